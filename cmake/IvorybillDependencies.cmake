@@ -1,0 +1,17 @@
+# Third-party packages, all from Debian 12 (scripts/install_deps.sh). Found once here so every
+# src/ target links the same imported targets. Quirks: ../BUILD_NOTES (TBB before OpenVDB).
+find_package(glm CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(yaml-cpp CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GDCM CONFIG REQUIRED PATHS /usr/lib/x86_64-linux-gnu/gdcm-3.0)
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(TBB CONFIG REQUIRED)
+if(IVORYBILL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages ivorybill builds, tests and benchmarks with. Safe to run again:
+# apt-get only installs what is missing. Needs root (or sudo).
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build ccache pkg-config git
+  # geometry and numerics (ARCHITECTURE.md)
+  libvtk9-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
+  libcgal-dev libeigen3-dev libtet1.5-dev libceres-dev libglm-dev
+  # configuration, command line, JSON manifests, formatting
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
+  # file formats: gzip (NRRD, NIfTI), TIFF stacks, DICOM series, sha256 of outputs
+  zlib1g-dev libtiff-dev libgdcm-dev libssl-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # headless rendering for QA images (VTK 9.1 on Debian is X11-only)
+  xvfb xauth
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install_deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+echo "install_deps: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install_deps: done"

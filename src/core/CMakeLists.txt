@@ -1,0 +1,10 @@
+add_library(ivorybill_core
+  atomic_file.cpp
+  hash.cpp
+  memory.cpp
+  progress.cpp
+  text.cpp
+)
+target_include_directories(ivorybill_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(ivorybill_core PUBLIC glm::glm fmt::fmt PRIVATE OpenSSL::Crypto)
+target_compile_definitions(ivorybill_core PUBLIC IVORYBILL_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,17 @@
+// Small text helpers shared by config validation and messages.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace ivorybill {
+
+// Levenshtein edit distance.
+std::size_t edit_distance(std::string_view a, std::string_view b);
+// The candidate nearest to `word` when it is close enough to be a likely typo, else "".
+std::string nearest_word(std::string_view word, const std::vector<std::string>& candidates);
+// "a, b or c"
+std::string join_alternatives(const std::vector<std::string>& words, std::string_view last = " or ");
+
+}  // namespace ivorybill

@@ -1,0 +1,31 @@
+# One GoogleTest executable per module (tests/<module>/*_test.cpp), each test labelled with its module
+# and with "quick" or "slow", so `ctest -L quick` is the fast subset.
+include(GoogleTest)
+
+# ivorybill_add_tests(MODULE name SOURCES a_test.cpp ... LIBS targets... [SLOW])
+function(ivorybill_add_tests)
+  cmake_parse_arguments(T "SLOW" "MODULE;NAME" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_NAME)
+    set(T_NAME ${T_MODULE})
+  endif()
+  set(exe ivorybill_${T_NAME}_tests)
+  add_executable(${exe} ${T_SOURCES})
+  target_link_libraries(${exe} PRIVATE ${T_LIBS} ivorybill_test_support GTest::gtest GTest::gtest_main)
+  set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  if(T_SLOW)
+    set(speed slow)
+  else()
+    set(speed quick)
+  endif()
+  gtest_discover_tests(${exe}
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+    PROPERTIES LABELS "${T_MODULE};${speed}"
+               ENVIRONMENT "IVORYBILL_SOURCE_DIR=${PROJECT_SOURCE_DIR};IVORYBILL_BIN=${IVORYBILL_BIN_DIR}/ivorybill"
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(ivorybill_test_support STATIC support/test_support.cpp)
+target_include_directories(ivorybill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ivorybill_test_support PUBLIC ivorybill_core GTest::gtest)
+
+add_subdirectory(core)
