@@ -29,6 +29,7 @@ set(IVORYBILL_BIN_DIR ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${IVORYBILL_BIN_DIR})
 
 add_subdirectory(src/core)
+add_subdirectory(src/io)
 
 if(IVORYBILL_BUILD_TESTS)
   enable_testing()

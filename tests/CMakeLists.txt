@@ -29,3 +29,4 @@ target_include_directories(ivorybill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(ivorybill_test_support PUBLIC ivorybill_core GTest::gtest)
 
 add_subdirectory(core)
+add_subdirectory(io)

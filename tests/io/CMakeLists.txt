@@ -1,0 +1,3 @@
+file(GLOB IVORYBILL_IO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+ivorybill_add_tests(MODULE io SOURCES ${IVORYBILL_IO_TESTS}
+  LIBS ivorybill_io ZLIB::ZLIB TIFF::TIFF gdcmMSFF gdcmDSED gdcmCommon)
