@@ -1,0 +1,176 @@
+#include "pipeline/option_schema.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <regex>
+
+#include <fmt/format.h>
+
+#include "core/text.h"
+
+namespace ivorybill::pipeline {
+namespace {
+
+std::string range_text(const OptionSpec& s) {
+  bool lo = std::isfinite(s.min), hi = std::isfinite(s.max);
+  std::string unit = s.unit.empty() ? "" : " " + s.unit;
+  if (lo && hi) return fmt::format(" between {} and {}{}", s.min, s.max, unit);
+  if (lo) return fmt::format(" >= {}{}", s.min, unit);
+  if (hi) return fmt::format(" <= {}{}", s.max, unit);
+  return unit.empty() ? "" : " (" + s.unit + ")";
+}
+
+// YAML 1.1 spellings that yaml-cpp and many users read as booleans; we refuse them everywhere so a value
+// never changes meaning silently.
+bool is_yaml11_boolean_word(const std::string& s) {
+  static const std::regex words("^(y|Y|yes|Yes|YES|n|N|no|No|NO|on|On|ON|off|Off|OFF|True|TRUE|False|FALSE)$");
+  return std::regex_match(s, words);
+}
+
+bool parse_plain_double(const std::string& s, double& out) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  out = std::strtod(s.c_str(), &end);
+  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(out);
+}
+
+bool parse_plain_integer(const std::string& s, std::int64_t& out) {
+  static const std::regex integer("^[-+]?[0-9]+$");
+  if (!std::regex_match(s, integer)) return false;
+  errno = 0;
+  out = std::strtoll(s.c_str(), nullptr, 10);
+  return errno == 0;
+}
+
+std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "nothing (null)";
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a mapping";
+  if (node.Tag() == "!") return fmt::format("the quoted string \"{}\"", node.Scalar());
+  return fmt::format("'{}'", node.Scalar());
+}
+
+}  // namespace
+
+std::string OptionSpec::allowed() const {
+  switch (type) {
+    case OptionType::boolean: return "true or false";
+    case OptionType::integer: return "a whole number" + range_text(*this);
+    case OptionType::number: return "a number" + range_text(*this);
+    case OptionType::text: return "text";
+    case OptionType::choice: return "one of " + join_alternatives(choices);
+    case OptionType::input_path: return "the path of an existing file or folder";
+    case OptionType::output_file: return "a file name inside the run directory";
+    case OptionType::number_triplet: return "a list of three numbers" + range_text(*this) + ", e.g. [0.26, 0.26, 0.518]";
+  }
+  return "";
+}
+
+OptionSpec boolean_option(std::string key, bool def, std::string help) {
+  return {std::move(key), OptionType::boolean, def, -INFINITY, INFINITY, {}, "", std::move(help)};
+}
+OptionSpec integer_option(std::string key, std::int64_t def, double min, double max, std::string unit, std::string help) {
+  return {std::move(key), OptionType::integer, def, min, max, {}, std::move(unit), std::move(help)};
+}
+OptionSpec number_option(std::string key, double def, double min, double max, std::string unit, std::string help) {
+  return {std::move(key), OptionType::number, def, min, max, {}, std::move(unit), std::move(help)};
+}
+OptionSpec optional_number_option(std::string key, double min, double max, std::string unit, std::string help) {
+  return {std::move(key), OptionType::number, std::monostate{}, min, max, {}, std::move(unit), std::move(help)};
+}
+OptionSpec text_option(std::string key, std::string def, std::string help) {
+  return {std::move(key), OptionType::text, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
+}
+OptionSpec choice_option(std::string key, std::string def, std::vector<std::string> choices, std::string help) {
+  return {std::move(key), OptionType::choice, std::move(def), -INFINITY, INFINITY, std::move(choices), "", std::move(help)};
+}
+OptionSpec output_file_option(std::string key, std::string def, std::string help) {
+  return {std::move(key), OptionType::output_file, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
+}
+OptionSpec optional_triplet_option(std::string key, double min, double max, std::string unit, std::string help) {
+  return {std::move(key), OptionType::number_triplet, std::monostate{}, min, max, {}, std::move(unit), std::move(help)};
+}
+
+std::string output_file_problem(const std::string& name) {
+  std::filesystem::path p(name);
+  if (name.empty()) return "an output file name must not be empty";
+  if (p.is_absolute()) return fmt::format("'{}' is an absolute path; outputs stay inside the run directory", name);
+  for (const auto& part : p.lexically_normal())
+    if (part == "..") return fmt::format("'{}' leaves the run directory; outputs stay inside it", name);
+  return "";
+}
+
+std::optional<OptionValue> parse_option_value(const YAML::Node& node, const OptionSpec& spec, std::string& problem) {
+  const bool optional = std::holds_alternative<std::monostate>(spec.default_value);
+  if (!node.IsDefined() || node.IsNull()) {
+    if (optional) return OptionValue{};
+    problem = fmt::format("got nothing (null); expected {}", spec.allowed());
+    return std::nullopt;
+  }
+  auto fail = [&](const std::string& extra = "") -> std::optional<OptionValue> {
+    problem = fmt::format("got {}; expected {}{}", describe(node), spec.allowed(), extra);
+    return std::nullopt;
+  };
+  auto check_range = [&](double v) {
+    return v >= spec.min && v <= spec.max;
+  };
+
+  if (spec.type == OptionType::number_triplet) {
+    if (!node.IsSequence() || node.size() != 3) return fail();
+    std::vector<double> values;
+    for (const auto& element : node) {
+      double v;
+      if (!element.IsScalar() || element.Tag() == "!" || !parse_plain_double(element.Scalar(), v)) return fail();
+      if (!check_range(v)) return fail();
+      values.push_back(v);
+    }
+    return OptionValue{values};
+  }
+  if (!node.IsScalar()) return fail();
+  const std::string& s = node.Scalar();
+  const bool quoted = node.Tag() == "!";
+
+  switch (spec.type) {
+    case OptionType::boolean:
+      if (!quoted && (s == "true" || s == "false")) return OptionValue{s == "true"};
+      return fail(is_yaml11_boolean_word(s) ? " (YAML 1.1 words like yes/no/on/off are not accepted)" : "");
+    case OptionType::integer: {
+      std::int64_t v;
+      if (quoted || !parse_plain_integer(s, v)) return fail(quoted ? "; write it without quotes" : "");
+      if (!check_range(static_cast<double>(v))) return fail();
+      return OptionValue{v};
+    }
+    case OptionType::number: {
+      double v;
+      if (quoted || !parse_plain_double(s, v)) return fail(quoted ? "; write it without quotes" : "");
+      if (!check_range(v)) return fail();
+      return OptionValue{v};
+    }
+    case OptionType::text:
+    case OptionType::input_path:
+      if (!quoted && is_yaml11_boolean_word(s))
+        return fail("; quote it if you mean the text");
+      return OptionValue{s};
+    case OptionType::choice: {
+      for (const auto& c : spec.choices)
+        if (s == c) return OptionValue{s};
+      std::string near = nearest_word(s, spec.choices);
+      return fail(near.empty() ? "" : fmt::format("; did you mean {}?", near));
+    }
+    case OptionType::output_file: {
+      std::string why = output_file_problem(s);
+      if (!why.empty()) {
+        problem = why;
+        return std::nullopt;
+      }
+      return OptionValue{s};
+    }
+    case OptionType::number_triplet: break;
+  }
+  return fail();
+}
+
+}  // namespace ivorybill::pipeline

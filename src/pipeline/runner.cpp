@@ -1,0 +1,211 @@
+#include "pipeline/runner.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <ctime>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/memory.h"
+#include "pipeline/build_info.h"
+#include "qa/run_report.h"
+#include "volume/hu_statistics.h"
+
+namespace ivorybill::pipeline {
+namespace {
+
+// The process itself (libraries, allocator slack) before any voxel is read; measured peak RSS of
+// `ivorybill plan` here is about 40 MB, so 64 MB is a safe floor.
+constexpr std::uint64_t kBaselineBytes = 64ull << 20;
+
+std::string utc_now() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+std::string stage_options_hash(const StageConfig& s) {
+  return sha256_hex(fmt::format("{}@{}:{}", s.definition->name, s.definition->version, s.options.to_json().dump()));
+}
+
+std::string host_name() {
+  char buf[256] = {0};
+  ::gethostname(buf, sizeof buf - 1);
+  return buf;
+}
+
+}  // namespace
+
+nlohmann::json library_versions() {
+  return {{"ivorybill", IVORYBILL_VERSION}, {"compiler", build_info::compiler}, {"vtk", build_info::vtk},
+          {"gdcm", build_info::gdcm},       {"tbb", build_info::tbb},          {"yaml-cpp", build_info::yaml_cpp},
+          {"nlohmann_json", build_info::nlohmann_json}, {"fmt", build_info::fmt}, {"glm", build_info::glm},
+          {"zlib", build_info::zlib},       {"libtiff", build_info::tiff},     {"openssl", build_info::openssl}};
+}
+
+RunPlan plan_pipeline(const PipelineConfig& config) {
+  RunPlan plan;
+  std::optional<io::VolumeHeader> header;
+  std::uint64_t kept = 0;
+  plan.peak_bytes = kBaselineBytes;
+  for (const auto& s : config.stages) {
+    EstimateContext ctx{s.options, config.input, header};
+    MemoryEstimate m = s.definition->estimate ? s.definition->estimate(ctx) : MemoryEstimate{};
+    header = ctx.header;
+    plan.peak_bytes = std::max(plan.peak_bytes, kBaselineBytes + kept + m.working_bytes);
+    kept += m.kept_bytes;
+    plan.stages.push_back({s.definition->name, stage_options_hash(s), m});
+  }
+  plan.header = header;
+  plan.available_bytes = available_memory_bytes();
+  return plan;
+}
+
+std::string RunPlan::text(const PipelineConfig& config) const {
+  std::string t = fmt::format("pipeline {} ({})\ninput    {}\n", config.name, config.file.string(), config.input.string());
+  if (header) {
+    const auto& g = header->geometry;
+    t += fmt::format("volume   {} x {} x {} voxels, {} stored, spacing {:.4g} x {:.4g} x {:.4g} mm, {} on disk{}\n",
+                     g.dims[0], g.dims[1], g.dims[2], header->scalar_type, g.spacing.x, g.spacing.y, g.spacing.z,
+                     format_bytes(header->file_bytes), header->compressed ? " (compressed)" : "");
+    if (!header->description.empty()) t += fmt::format("         {}\n", header->description);
+  }
+  t += "\nstages, in order:\n";
+  for (std::size_t i = 0; i < stages.size(); ++i)
+    t += fmt::format("  {}. {:<16} options {}  working {:>9}  keeps {:>9}\n", i + 1, stages[i].name,
+                     stages[i].options_hash.substr(0, 12), format_bytes(stages[i].memory.working_bytes),
+                     format_bytes(stages[i].memory.kept_bytes));
+  t += fmt::format("\nestimated peak memory {} of {} available{}\n", format_bytes(peak_bytes), format_bytes(available_bytes),
+                   peak_bytes > available_bytes ? "  -- TOO MUCH: `run` refuses without --force" : "");
+  t += "\nresolved configuration:\n" + config.resolved_yaml();
+  return t;
+}
+
+RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options, const ProgressCallback& progress) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  const std::string started = utc_now();
+
+  RunPlan plan = plan_pipeline(config);
+  if (options.available_bytes_override) plan.available_bytes = options.available_bytes_override;
+  if (plan.peak_bytes > plan.available_bytes && !options.force)
+    throw ResourceError(fmt::format("the plan for {} needs about {} of memory but {} is available; run `ivorybill plan` "
+                                    "to see where, or pass --force to try anyway",
+                                    config.input.string(), format_bytes(plan.peak_bytes), format_bytes(plan.available_bytes)));
+
+  RunDirectory run_dir(options.out, config.hash(), options.command_line, options.force);
+
+  nlohmann::json manifest;
+  manifest["format"] = "ivorybill-manifest/1";
+  manifest["status"] = "running";
+  manifest["pipeline"] = {{"name", config.name}, {"file", config.file.string()},
+                          {"sha256", sha256_file(config.file)}};
+  manifest["command_line"] = options.command_line;
+  manifest["host"] = host_name();
+  manifest["started_utc"] = started;
+  manifest["config_hash"] = config.hash();
+  manifest["config"] = config.resolved_json();
+  manifest["versions"] = library_versions();
+  manifest["memory"] = {{"estimated_peak_bytes", plan.peak_bytes}, {"available_bytes", plan.available_bytes}};
+
+  nlohmann::json metrics = nlohmann::json::object();
+  nlohmann::json stage_records = nlohmann::json::array();
+  nlohmann::json all_warnings = nlohmann::json::array();
+  ArtifactStore artifacts;
+
+  auto finish = [&](const std::string& status, const std::string& error) {
+    manifest["status"] = status;
+    if (!error.empty()) manifest["error"] = error;
+    manifest["stages"] = stage_records;
+    manifest["warnings"] = all_warnings;
+    manifest["finished_utc"] = utc_now();
+    manifest["wall_seconds"] = std::chrono::duration<double>(clock::now() - t0).count();
+    manifest["memory"]["peak_rss_bytes"] = peak_rss_bytes();
+    nlohmann::json outs = nlohmann::json::array();
+    for (const auto& o : run_dir.outputs()) outs.push_back({{"path", o.path}, {"sha256", o.sha256}, {"bytes", o.bytes}});
+    manifest["outputs"] = outs;
+    run_dir.write_manifest(manifest);
+  };
+
+  try {
+    run_dir.write_output("config.resolved.yaml", config.resolved_yaml());
+
+    // The input's identity is its content, so a moved or renamed copy is the same input.
+    nlohmann::json input_files = nlohmann::json::array();
+    Sha256 input_identity;
+    if (plan.header) {
+      const auto& files = plan.header->files;
+      for (std::size_t i = 0; i < files.size(); ++i) {
+        std::string h = sha256_file(files[i]);
+        input_identity.update(h);
+        input_files.push_back({{"path", files[i].string()}, {"sha256", h},
+                               {"bytes", static_cast<std::uint64_t>(std::filesystem::file_size(files[i]))}});
+        report_progress(progress, "hash input", static_cast<double>(i + 1) / files.size());
+      }
+    }
+    std::string upstream = input_identity.hex_digest();
+    manifest["input"] = {{"path", config.input.string()}, {"sha256", upstream}, {"files", input_files}};
+
+    for (std::size_t i = 0; i < config.stages.size(); ++i) {
+      const StageConfig& s = config.stages[i];
+      const std::string name = s.definition->name;
+      // Linear pipelines: a stage's upstream is everything before it, so its hash chains all earlier hashes.
+      const std::string stage_hash = sha256_hex(fmt::format("{}|{}", stage_options_hash(s), upstream));
+      nlohmann::json& stage_metrics = metrics[name];
+      stage_metrics = nlohmann::json::object();
+      std::vector<std::string> warnings;
+      ProgressCallback stage_progress;
+      if (progress)
+        stage_progress = [&progress, name](std::string_view task, double f) {
+          return progress(fmt::format("{}: {}", name, task), f);
+        };
+      StageContext ctx{s.options, config.input, artifacts, run_dir, stage_metrics, warnings, stage_progress};
+      const auto ts = clock::now();
+      const std::string stage_started = utc_now();
+      nlohmann::json record = {{"name", name}, {"version", s.definition->version}, {"hash", stage_hash},
+                               {"options_hash", stage_options_hash(s)}, {"started_utc", stage_started}};
+      try {
+        s.definition->run(ctx);
+      } catch (...) {
+        record["seconds"] = std::chrono::duration<double>(clock::now() - ts).count();
+        record["status"] = "failed";
+        stage_records.push_back(record);
+        throw;
+      }
+      record["seconds"] = std::chrono::duration<double>(clock::now() - ts).count();
+      record["peak_rss_bytes"] = peak_rss_bytes();
+      record["status"] = "complete";
+      stage_records.push_back(record);
+      for (const auto& w : warnings) all_warnings.push_back(fmt::format("{}: {}", name, w));
+      upstream = stage_hash;
+    }
+
+    run_dir.write_output("metrics.json", metrics.dump(2) + "\n");
+
+    qa::RunReportInput report;
+    report.manifest = &manifest;
+    report.metrics = &metrics;
+    report.resolved_yaml = config.resolved_yaml();
+    manifest["warnings"] = all_warnings;
+    manifest["stages"] = stage_records;
+    if (artifacts.has("hu_statistics")) {
+      const auto& h = artifacts.get<volume::HuStatistics>("hu_statistics");
+      report.histogram = qa::HistogramSeries{h.histogram_first_hu, h.bin_width_hu, h.histogram};
+    }
+    run_dir.write_output("report/index.html", qa::render_run_report(report));
+    finish("complete", "");
+  } catch (const CancelledError& e) {
+    finish("cancelled", e.what());
+    throw;
+  } catch (const std::exception& e) {
+    finish("failed", e.what());
+    throw;
+  }
+  return {run_dir.path(), manifest};
+}
+
+}  // namespace ivorybill::pipeline

@@ -1,0 +1,131 @@
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/hash.h"
+#include "support/test_support.h"
+
+namespace ivorybill {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::run_command;
+
+std::string ivb() { return testing::ivorybill_bin().string(); }
+
+TEST(Cli, EveryCommandHasHelp) {
+  for (const char* sub : {"run", "plan", "validate", "phantom"}) {
+    auto r = run_command(ivb() + " " + sub + " --help");
+    EXPECT_EQ(r.exit_code, 0) << sub << r.output;
+    EXPECT_THAT(r.output, HasSubstr("Usage")) << sub;
+  }
+  EXPECT_EQ(run_command(ivb() + " --help").exit_code, 0);
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(run_command(ivb()).exit_code, 2);
+  EXPECT_EQ(run_command(ivb() + " frobnicate").exit_code, 2);
+  EXPECT_EQ(run_command(ivb() + " run").exit_code, 2);  // PIPELINE missing
+  auto r = run_command(ivb() + " phantom --preset huge --out /nonexistent-never");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("tiny"));
+}
+
+class CliRun : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto r = run_command(ivb() + " phantom --preset tiny --out " + (dir_ / "phantom").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    testing::write_text(dir_ / "p.yaml",
+                        "pipeline: reconstruct\ninput: phantom/ct.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n");
+  }
+  testing::ScratchDir dir_;
+};
+
+TEST_F(CliRun, PhantomWritesVolumesAndTruth) {
+  for (const char* f : {"ct.nrrd", "labels_tissue.nrrd", "labels_bones.nrrd", "truth.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir_ / "phantom" / f)) << f;
+  auto truth = nlohmann::json::parse(read_file(dir_ / "phantom/truth.json"));
+  EXPECT_TRUE(truth.contains("joints"));
+  EXPECT_TRUE(truth.contains("bones"));
+}
+
+TEST_F(CliRun, ValidatePlanAndRunSucceed) {
+  auto v = run_command(ivb() + " validate " + (dir_ / "p.yaml").string());
+  EXPECT_EQ(v.exit_code, 0) << v.output;
+  EXPECT_THAT(v.output, HasSubstr("valid"));
+  auto p = run_command(ivb() + " plan " + (dir_ / "p.yaml").string());
+  EXPECT_EQ(p.exit_code, 0) << p.output;
+  EXPECT_THAT(p.output, HasSubstr("estimated peak memory"));
+  EXPECT_THAT(p.output, HasSubstr("hu_statistics"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "run"));
+
+  auto r = run_command(ivb() + " run " + (dir_ / "p.yaml").string() + " --out " + (dir_ / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("report/index.html"));
+  auto m = nlohmann::json::parse(read_file(dir_ / "run/manifest.json"));
+  EXPECT_EQ(m["status"], "complete");
+  for (const auto& o : m["outputs"])
+    EXPECT_EQ(o["sha256"], sha256_file(dir_ / "run" / o["path"].get<std::string>()));
+}
+
+TEST_F(CliRun, ConfigErrorsExitWithTwoAndNameTheSpot) {
+  testing::write_text(dir_ / "bad.yaml",
+                      "pipeline: r\ninput: phantom/ct.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_widht_hu: 5}\n");
+  auto r = run_command(ivb() + " validate " + (dir_ / "bad.yaml").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("bad.yaml:5: stages.hu_statistics.bin_widht_hu"));
+  EXPECT_THAT(r.output, HasSubstr("did you mean bin_width_hu?"));
+  auto s = run_command(ivb() + " run " + (dir_ / "p.yaml").string() + " --set hu_statistics.bin_width_hu=no --out " +
+                       (dir_ / "run").string());
+  EXPECT_EQ(s.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "run/manifest.json"));
+}
+
+TEST_F(CliRun, DataErrorsExitWithOneAndLeaveNoFinishedRun) {
+  testing::write_text(dir_ / "phantom/ct.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\nshort");
+  auto r = run_command(ivb() + " run " + (dir_ / "p.yaml").string() + " --out " + (dir_ / "run").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("ct.nrrd"));
+  auto m = nlohmann::json::parse(read_file(dir_ / "run/manifest.json"));
+  EXPECT_EQ(m["status"], "failed");
+}
+
+TEST_F(CliRun, InputOverrideAndOtherConfigNeedsForce) {
+  auto out = " --out " + (dir_ / "run").string();
+  ASSERT_EQ(run_command(ivb() + " run " + (dir_ / "p.yaml").string() + out).exit_code, 0);
+  auto r = run_command(ivb() + " run " + (dir_ / "p.yaml").string() + " --set hu_statistics.bin_width_hu=20" + out);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--force"));
+  EXPECT_EQ(run_command(ivb() + " run " + (dir_ / "p.yaml").string() + " --set hu_statistics.bin_width_hu=20 --force" + out).exit_code, 0);
+  auto missing = run_command(ivb() + " plan " + (dir_ / "p.yaml").string() + " --input " + (dir_ / "nope.nrrd").string());
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.output, HasSubstr("nope.nrrd does not exist"));
+}
+
+// `plan` reads headers only: a 1024 x 1024 x 1125 int16 volume (2.4 GB, the thesis head scan's size)
+// as a sparse file, planned in under a second.
+TEST(CliPlan, ThesisHeadScanHeaderPlansInUnderASecond) {
+  testing::ScratchDir dir;
+  const std::string header =
+      "NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 1024 1024 1125\n"
+      "space directions: (0.098,0,0) (0,0.098,0) (0,0,0.089)\nspace origin: (0,0,0)\nendian: little\nencoding: raw\n\n";
+  testing::write_text(dir / "head.nrrd", header);
+  std::filesystem::resize_file(dir / "head.nrrd", header.size() + 1024ull * 1024 * 1125 * 2);  // sparse: no disk used
+  testing::write_text(dir / "p.yaml", "pipeline: r\ninput: head.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n");
+  auto t0 = std::chrono::steady_clock::now();
+  auto r = run_command(ivb() + " plan " + (dir / "p.yaml").string());
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("1024 x 1024 x 1125"));
+  EXPECT_LT(seconds, 1.0);
+}
+
+}  // namespace
+}  // namespace ivorybill
