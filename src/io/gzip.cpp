@@ -1,0 +1,211 @@
+#include "io/gzip.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace ivorybill::io {
+namespace {
+
+constexpr std::size_t input_chunk = 1u << 20;   // compressed bytes read per refill
+constexpr std::size_t output_chunk = 4u << 20;  // decompressed bytes per sink call
+
+std::string zlib_text(const z_stream& z, int code) {
+  if (z.msg) return z.msg;
+  return fmt::format("zlib error {}", code);
+}
+
+// Owns an inflate stream over an istream with a byte budget for the compressed input.
+class Inflater {
+ public:
+  Inflater(std::istream& in, std::uint64_t max_compressed, const std::filesystem::path& file)
+      : in_(in), budget_(max_compressed), file_(file), input_(input_chunk) {
+    z_.zalloc = Z_NULL;
+    z_.zfree = Z_NULL;
+    z_.opaque = Z_NULL;
+    z_.next_in = Z_NULL;
+    z_.avail_in = 0;
+    // 15 + 32: zlib or gzip header, detected automatically.
+    if (inflateInit2(&z_, 15 + 32) != Z_OK) throw Error(fmt::format("{}: zlib could not start inflating", file.string()));
+  }
+  ~Inflater() { inflateEnd(&z_); }
+  Inflater(const Inflater&) = delete;
+  Inflater& operator=(const Inflater&) = delete;
+
+  // Decompresses into out[0, capacity); returns the bytes produced (0 only at the end of the stream).
+  std::size_t read(unsigned char* out, std::size_t capacity) {
+    std::size_t produced = 0;
+    while (produced < capacity && !ended_) {
+      if (z_.avail_in == 0) refill();
+      z_.next_out = out + produced;
+      z_.avail_out = static_cast<uInt>(std::min<std::size_t>(capacity - produced, std::numeric_limits<uInt>::max()));
+      const uInt before = z_.avail_out;
+      const uInt in_before = z_.avail_in;
+      int rc = inflate(&z_, Z_NO_FLUSH);
+      produced += before - z_.avail_out;
+      if (rc == Z_STREAM_END) {
+        // Another gzip member may follow (files written by `cat a.gz b.gz`).
+        if (z_.avail_in == 0) refill();
+        if (z_.avail_in >= 2 && z_.next_in[0] == 0x1f && z_.next_in[1] == 0x8b) {
+          inflateReset(&z_);
+          continue;
+        }
+        ended_ = true;
+        break;
+      }
+      if (rc == Z_BUF_ERROR || (rc == Z_OK && before == z_.avail_out && in_before == z_.avail_in)) {
+        if (z_.avail_in == 0 && eof_) {
+          truncated_ = true;
+          ended_ = true;
+          break;
+        }
+        if (rc == Z_BUF_ERROR && z_.avail_in != 0 && z_.avail_out != 0)
+          throw InvalidInputError(fmt::format("{}: the compressed data is corrupt (zlib made no progress)", file_.string()));
+        continue;
+      }
+      if (rc != Z_OK)
+        throw InvalidInputError(fmt::format("{}: the compressed data is corrupt ({}) after {} compressed bytes",
+                                            file_.string(), zlib_text(z_, rc), z_.total_in));
+    }
+    return produced;
+  }
+
+  bool truncated() const { return truncated_; }
+  std::uint64_t total_out() const { return total_out_before_reset_ + z_.total_out; }
+
+ private:
+  void refill() {
+    if (eof_) return;
+    std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(input_.size(), budget_));
+    if (want == 0) {
+      eof_ = true;
+      return;
+    }
+    in_.read(reinterpret_cast<char*>(input_.data()), static_cast<std::streamsize>(want));
+    std::size_t got = static_cast<std::size_t>(in_.gcount());
+    if (in_.bad()) throw IOError(fmt::format("cannot read {}", file_.string()));
+    budget_ -= got;
+    if (got < want || budget_ == 0) eof_ = true;
+    z_.next_in = input_.data();
+    z_.avail_in = static_cast<uInt>(got);
+  }
+
+  std::istream& in_;
+  std::uint64_t budget_;
+  const std::filesystem::path& file_;
+  std::vector<unsigned char> input_;
+  z_stream z_{};
+  bool eof_ = false;
+  bool ended_ = false;
+  bool truncated_ = false;
+  std::uint64_t total_out_before_reset_ = 0;
+};
+
+}  // namespace
+
+void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::uint64_t expected_bytes,
+                     const ByteSink& sink, const std::filesystem::path& file, std::string_view field) {
+  Inflater inflater(in, max_compressed_bytes, file);
+  std::vector<unsigned char> out(static_cast<std::size_t>(std::min<std::uint64_t>(output_chunk, std::max<std::uint64_t>(expected_bytes, 1))));
+  std::uint64_t done = 0;
+  while (done < expected_bytes) {
+    std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(out.size(), expected_bytes - done));
+    std::size_t got = inflater.read(out.data(), want);
+    if (got == 0) break;
+    sink(out.data(), got);
+    done += got;
+  }
+  if (done < expected_bytes)
+    throw InvalidInputError(fmt::format(
+        "{}: compressed data is truncated: {} declares {} bytes once inflated but the {} stream ends after {} bytes",
+        file.string(), field, expected_bytes, inflater.truncated() ? "compressed" : "gzip", done));
+  // One more byte tells whether the stream holds more than declared; we stop at the first extra byte.
+  unsigned char extra = 0;
+  if (inflater.read(&extra, 1) != 0)
+    throw InvalidInputError(fmt::format(
+        "{}: compressed data inflates past its declared size: {} declares {} bytes but the stream holds more; "
+        "refusing to inflate beyond the limit of {} bytes",
+        file.string(), field, expected_bytes, expected_bytes));
+}
+
+std::string inflate_prefix(std::istream& in, std::size_t bytes, const std::filesystem::path& file) {
+  Inflater inflater(in, std::numeric_limits<std::uint64_t>::max(), file);
+  std::string out(bytes, '\0');
+  std::size_t done = 0;
+  while (done < bytes) {
+    std::size_t got = inflater.read(reinterpret_cast<unsigned char*>(out.data()) + done, bytes - done);
+    if (got == 0) break;
+    done += got;
+  }
+  out.resize(done);
+  return out;
+}
+
+bool looks_like_gzip(std::string_view data) {
+  return data.size() >= 2 && static_cast<unsigned char>(data[0]) == 0x1f && static_cast<unsigned char>(data[1]) == 0x8b;
+}
+
+struct DeflateWriter::State {
+  z_stream z{};
+  std::vector<unsigned char> buffer = std::vector<unsigned char>(1u << 20);
+  bool finished = false;
+};
+
+DeflateWriter::DeflateWriter(ByteSink out, int level, Wrapper wrapper) : state_(new State), out_(std::move(out)) {
+  if (level < 0 || level > 9) {
+    delete state_;
+    throw ConfigError(fmt::format("gzip level {} is out of range; it must be between 0 and 9", level));
+  }
+  int window_bits = wrapper == Wrapper::gzip ? 15 + 16 : 15;
+  if (deflateInit2(&state_->z, level, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+    delete state_;
+    throw Error("zlib could not start compressing");
+  }
+}
+
+DeflateWriter::~DeflateWriter() {
+  deflateEnd(&state_->z);
+  delete state_;
+}
+
+void DeflateWriter::pump(int flush) {
+  z_stream& z = state_->z;
+  for (;;) {
+    z.next_out = state_->buffer.data();
+    z.avail_out = static_cast<uInt>(state_->buffer.size());
+    int rc = deflate(&z, flush);
+    if (rc == Z_STREAM_ERROR) throw Error("zlib failed while compressing");
+    std::size_t have = state_->buffer.size() - z.avail_out;
+    if (have) out_(state_->buffer.data(), have);
+    if (flush == Z_FINISH ? rc == Z_STREAM_END : (z.avail_in == 0 && z.avail_out != 0)) break;
+  }
+}
+
+void DeflateWriter::write(const void* data, std::size_t bytes) {
+  if (state_->finished) throw Error("DeflateWriter::write after finish");
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  while (bytes > 0) {
+    std::size_t n = std::min<std::size_t>(bytes, 1u << 30);
+    state_->z.next_in = const_cast<unsigned char*>(p);
+    state_->z.avail_in = static_cast<uInt>(n);
+    pump(Z_NO_FLUSH);
+    p += n;
+    bytes -= n;
+  }
+}
+
+void DeflateWriter::finish() {
+  if (state_->finished) return;
+  state_->z.next_in = Z_NULL;
+  state_->z.avail_in = 0;
+  pump(Z_FINISH);
+  state_->finished = true;
+}
+
+}  // namespace ivorybill::io

@@ -1,0 +1,54 @@
+// zlib helpers for the readers and the NRRD writer. Inflation is capped at the size a header declares:
+// a stream that would inflate past it is malformed (or a decompression bomb) and is refused as soon as
+// the first extra byte appears, so a hostile file can neither exhaust memory nor keep us busy.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <istream>
+#include <string>
+#include <string_view>
+
+namespace ivorybill::io {
+
+// Receives decompressed bytes in pieces of at most a few MiB.
+using ByteSink = std::function<void(const unsigned char* data, std::size_t bytes)>;
+
+// Inflates the gzip or zlib stream (detected from its first bytes) that starts at the current position of
+// `in`, reading at most `max_compressed_bytes` from it, and hands exactly `expected_bytes` decompressed
+// bytes to `sink`. Concatenated gzip members are followed. Throws InvalidInputError naming `file` and
+// `field` when the stream is corrupt, ends short ("truncated", with expected and actual byte counts) or
+// inflates past `expected_bytes`.
+void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::uint64_t expected_bytes,
+                     const ByteSink& sink, const std::filesystem::path& file, std::string_view field);
+
+// The first `bytes` decompressed bytes of the stream at the current position of `in` (fewer when the
+// stream is shorter), inflating no more than needed: for headers inside .nii.gz files.
+std::string inflate_prefix(std::istream& in, std::size_t bytes, const std::filesystem::path& file);
+
+// True when `data` starts with the gzip magic bytes 1f 8b.
+bool looks_like_gzip(std::string_view data);
+
+// Compresses a stream of bytes into gzip (or zlib) format, passing compressed pieces to `out` as they
+// fill, so the compressed file never needs to be held whole.
+class DeflateWriter {
+ public:
+  enum class Wrapper { gzip, zlib };
+  DeflateWriter(ByteSink out, int level, Wrapper wrapper = Wrapper::gzip);
+  DeflateWriter(const DeflateWriter&) = delete;
+  DeflateWriter& operator=(const DeflateWriter&) = delete;
+  ~DeflateWriter();
+
+  void write(const void* data, std::size_t bytes);
+  void finish();  // flushes the end of the stream; call once, after the last write()
+
+ private:
+  void pump(int flush);
+  struct State;
+  State* state_;
+  ByteSink out_;
+};
+
+}  // namespace ivorybill::io
