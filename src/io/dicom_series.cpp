@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -87,7 +87,10 @@ std::string fmt_vec(const glm::dvec3& v) { return fmt::format("({:.4f}, {:.4f}, 
 // Header values of one file: strings through gdcm::StringFilter, which handles binary VRs and byte order.
 class TagReader {
  public:
-  TagReader(const fs::path& file, const gdcm::File& f) : file_(file) { filter_.SetFile(f); ds_ = &f.GetDataSet(); }
+  TagReader(const fs::path& file, const gdcm::File& f) : file_(file) {
+    filter_.SetFile(f);
+    ds_ = &f.GetDataSet();
+  }
 
   bool has(const TagInfo& t) const {
     gdcm::Tag tag(t.group, t.element);
@@ -116,8 +119,8 @@ class TagReader {
       start = end + 1;
     }
     if (values.size() != expected)
-      throw InvalidInputError(fmt::format("{}: {} is '{}' ({} values); expected {} values", file_.string(), field_name(t),
-                                          s, values.size(), expected));
+      throw InvalidInputError(fmt::format("{}: {} is '{}' ({} values); expected {} values", file_.string(),
+                                          field_name(t), s, values.size(), expected));
     return values;
   }
   double number(const TagInfo& t, double fallback) const { return has(t) ? numbers(t, 1)[0] : fallback; }
@@ -125,13 +128,13 @@ class TagReader {
   long integer(const TagInfo& t, long lo, long hi, std::optional<long> fallback = std::nullopt) const {
     if (!has(t)) {
       if (fallback) return *fallback;
-      throw InvalidInputError(fmt::format("{}: {} is missing; it is required for an image slice", file_.string(),
-                                          field_name(t)));
+      throw InvalidInputError(
+          fmt::format("{}: {} is missing; it is required for an image slice", file_.string(), field_name(t)));
     }
     double v = numbers(t, 1)[0];
     if (v != std::floor(v) || v < lo || v > hi)
-      throw InvalidInputError(fmt::format("{}: {} is {}; expected an integer between {} and {}", file_.string(),
-                                          field_name(t), v, lo, hi));
+      throw InvalidInputError(
+          fmt::format("{}: {} is {}; expected an integer between {} and {}", file_.string(), field_name(t), v, lo, hi));
     return static_cast<long>(v);
   }
 
@@ -165,7 +168,8 @@ struct Series {
 bool has_dicom_extension(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext == ".dcm" || ext == ".dicom" || ext == ".ima" || ext.empty();
+  // Files without extension (IM0001, README) are common in both roles, so only these names are held to it.
+  return ext == ".dcm" || ext == ".dicom" || ext == ".ima";
 }
 
 // True for a file with the 128-byte preamble and "DICM". Files without it are not taken as DICOM (they
@@ -182,18 +186,22 @@ bool is_dicom_file(const fs::path& p, std::uint64_t size) {
   }
   if (!has_dicom_extension(p)) return false;
   if (size == 0)
-    throw InvalidInputError(fmt::format("{}: the file is empty (0 bytes); a DICOM file holds at least a 128-byte "
-                                        "preamble and the magic 'DICM' — re-copy the slice or remove it",
-                                        p.string()));
+    throw InvalidInputError(
+        fmt::format("{}: the file is empty (0 bytes); a DICOM file holds at least a 128-byte "
+                    "preamble and the magic 'DICM' — re-copy the slice or remove it",
+                    p.string()));
   if (size < 132)
-    throw InvalidInputError(fmt::format("{}: the file is {} bytes, shorter than the 132 bytes of a DICOM preamble and "
-                                        "'DICM' magic (truncated?)",
-                                        p.string(), size));
+    throw InvalidInputError(
+        fmt::format("{}: the file is {} bytes, shorter than the 132 bytes of a DICOM preamble and "
+                    "'DICM' magic (truncated?)",
+                    p.string(), size));
   std::string found;
-  for (char c : magic) found += (c >= 32 && c < 127) ? fmt::format("{}", c) : fmt::format("\\x{:02x}", (unsigned char)c);
-  throw InvalidInputError(fmt::format("{}: wrong magic: bytes 128-131 are '{}', a DICOM file has 'DICM' there (files "
-                                      "named .dcm/.dicom/.ima or without extension must be DICOM Part 10 files)",
-                                      p.string(), found));
+  for (char c : magic)
+    found += (c >= 32 && c < 127) ? fmt::format("{}", c) : fmt::format("\\x{:02x}", (unsigned char)c);
+  throw InvalidInputError(
+      fmt::format("{}: wrong magic: bytes 128-131 are '{}', a DICOM file has 'DICM' there (files "
+                  "named .dcm/.dicom/.ima must be DICOM Part 10 files)",
+                  p.string(), found));
 }
 
 // GDCM, as Debian builds it, stops the process on an assertion when a file ends inside a data element, so
@@ -257,7 +265,8 @@ class ElementWalker {
   static constexpr int max_depth = 32;
 
   [[noreturn]] void broken(const std::string& what) const {
-    throw InvalidInputError(fmt::format("{}: truncated or corrupt DICOM file ({} bytes): {}", file_.string(), size_, what));
+    throw InvalidInputError(
+        fmt::format("{}: truncated or corrupt DICOM file ({} bytes): {}", file_.string(), size_, what));
   }
   void read_at(std::uint64_t off, void* dst, std::size_t n) {
     in_.clear();
@@ -309,12 +318,14 @@ class ElementWalker {
   void check_fits(const Header& h) const {
     if (h.value_offset + h.length > size_) {
       if (h.group == 0x7FE0 && h.element == 0x0010)
-        broken(fmt::format("truncated pixel data: Pixel Data (7FE0,0010) declares {} bytes from byte {}, so the file "
-                           "needs {} bytes",
-                           h.length, h.value_offset, h.value_offset + h.length));
-      broken(fmt::format("data element ({:04X},{:04X}) at byte {} declares {} bytes of value, but the file ends at "
-                         "byte {}",
-                         h.group, h.element, h.offset, h.length, size_));
+        broken(
+            fmt::format("truncated pixel data: Pixel Data (7FE0,0010) declares {} bytes from byte {}, so the file "
+                        "needs {} bytes",
+                        h.length, h.value_offset, h.value_offset + h.length));
+      broken(
+          fmt::format("data element ({:04X},{:04X}) at byte {} declares {} bytes of value, but the file ends at "
+                      "byte {}",
+                      h.group, h.element, h.offset, h.length, size_));
     }
   }
   // Elements from `off` up to `end`, or up to an item delimiter when `until_delimiter`. Returns the offset
@@ -387,18 +398,19 @@ std::optional<Slice> read_slice_header(const fs::path& file, std::uint64_t size)
   gdcm::Reader reader;
   reader.SetFileName(file.string().c_str());
   if (!reader.ReadUpToTag(pixel_data, {pixel_data}))
-    throw InvalidInputError(fmt::format("{}: the DICOM header cannot be parsed (truncated or corrupt data element "
-                                        "before Pixel Data (7FE0,0010))",
-                                        file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: the DICOM header cannot be parsed (truncated or corrupt data element "
+                    "before Pixel Data (7FE0,0010))",
+                    file.string()));
   TagReader tags(file, reader.GetFile());
   if (!tags.has(tag_rows) && !tags.has(tag_columns)) {
     // An image SOP class without Rows/Columns is a file cut short, not a DICOMDIR or report to skip.
     gdcm::MediaStorage ms;
     if (ms.SetFromFile(reader.GetFile()) && gdcm::MediaStorage::IsImage(ms))
-      throw InvalidInputError(fmt::format("{}: {} and {} are missing from an image file (SOP class {}); the file is "
-                                          "truncated or corrupt",
-                                          file.string(), field_name(tag_rows), field_name(tag_columns),
-                                          ms.GetString() ? ms.GetString() : "?"));
+      throw InvalidInputError(fmt::format(
+          "{}: {} and {} are missing from an image file (SOP class {}); the file is "
+          "truncated or corrupt",
+          file.string(), field_name(tag_rows), field_name(tag_columns), ms.GetString() ? ms.GetString() : "?"));
     return std::nullopt;
   }
 
@@ -414,16 +426,17 @@ std::optional<Slice> read_slice_header(const fs::path& file, std::uint64_t size)
 
   long frames = tags.integer(tag_frames, 0, 1L << 30, 1L);
   if (frames > 1)
-    throw InvalidInputError(fmt::format("{}: {} is {}; multi-frame DICOM files are not supported — export the series "
-                                        "as one file per slice",
-                                        file.string(), field_name(tag_frames), frames));
+    throw InvalidInputError(
+        fmt::format("{}: {} is {}; multi-frame DICOM files are not supported — export the series "
+                    "as one file per slice",
+                    file.string(), field_name(tag_frames), frames));
   long samples = tags.integer(tag_samples_per_pixel, 1, 4, 1L);
   std::string photometric = tags.text(tag_photometric);
   if (samples != 1 || (!photometric.empty() && photometric != "MONOCHROME1" && photometric != "MONOCHROME2"))
-    throw InvalidInputError(fmt::format("{}: {} is {} and {} is '{}'; only grayscale slices (1 sample, MONOCHROME1/2) "
-                                        "hold CT values",
-                                        file.string(), field_name(tag_samples_per_pixel), samples,
-                                        field_name(tag_photometric), photometric));
+    throw InvalidInputError(fmt::format(
+        "{}: {} is {} and {} is '{}'; only grayscale slices (1 sample, MONOCHROME1/2) "
+        "hold CT values",
+        file.string(), field_name(tag_samples_per_pixel), samples, field_name(tag_photometric), photometric));
   s.rows = tags.integer(tag_rows, 1, 65536);
   s.cols = tags.integer(tag_columns, 1, 65536);
   s.bits_allocated = tags.integer(tag_bits_allocated, 1, 64);
@@ -435,7 +448,8 @@ std::optional<Slice> read_slice_header(const fs::path& file, std::uint64_t size)
   s.slope = tags.number(tag_rescale_slope, 1.0);
   s.intercept = tags.number(tag_rescale_intercept, 0.0);
   if (s.slope == 0)
-    throw InvalidInputError(fmt::format("{}: {} is 0; it must be non-zero", file.string(), field_name(tag_rescale_slope)));
+    throw InvalidInputError(
+        fmt::format("{}: {} is 0; it must be non-zero", file.string(), field_name(tag_rescale_slope)));
 
   if (!tags.has(tag_ipp) || !tags.has(tag_iop))
     throw InvalidInputError(fmt::format("{}: {} or {} is missing; both are needed to place and sort the slices",
@@ -472,10 +486,10 @@ std::optional<Slice> read_slice_header(const fs::path& file, std::uint64_t size)
     const std::uint64_t pixel_bytes = static_cast<std::uint64_t>(s.rows) * static_cast<std::uint64_t>(s.cols) *
                                       static_cast<std::uint64_t>(s.bits_allocated / 8);
     if (layout.pixel_length != 0xFFFFFFFFu && layout.pixel_length < pixel_bytes)
-      throw InvalidInputError(fmt::format("{}: truncated pixel data: Pixel Data (7FE0,0010) holds {} bytes but Rows {} × "
-                                          "Columns {} × {} bytes = {} bytes",
-                                          file.string(), layout.pixel_length, s.rows, s.cols, s.bits_allocated / 8,
-                                          pixel_bytes));
+      throw InvalidInputError(
+          fmt::format("{}: truncated pixel data: Pixel Data (7FE0,0010) holds {} bytes but Rows {} × "
+                      "Columns {} × {} bytes = {} bytes",
+                      file.string(), layout.pixel_length, s.rows, s.cols, s.bits_allocated / 8, pixel_bytes));
   }
   return s;
 }
@@ -483,9 +497,12 @@ std::optional<Slice> read_slice_header(const fs::path& file, std::uint64_t size)
 ScalarType scalar_type_of(const Slice& s) {
   bool sign = s.pixel_representation == 1;
   switch (s.bits_allocated) {
-    case 8: return sign ? ScalarType::int8 : ScalarType::uint8;
-    case 16: return sign ? ScalarType::int16 : ScalarType::uint16;
-    default: return sign ? ScalarType::int32 : ScalarType::uint32;
+    case 8:
+      return sign ? ScalarType::int8 : ScalarType::uint8;
+    case 16:
+      return sign ? ScalarType::int16 : ScalarType::uint16;
+    default:
+      return sign ? ScalarType::int32 : ScalarType::uint32;
   }
 }
 
@@ -503,8 +520,8 @@ std::vector<Slice> choose_series(const fs::path& folder, std::vector<Slice> all,
   for (const auto& [uid, slices] : by_uid) listing += "\n  " + series_line(uid, slices);
   if (wanted.empty()) {
     if (by_uid.size() == 1) return std::move(by_uid.begin()->second);
-    throw ConfigError(fmt::format("{} holds {} DICOM series; set load.series_uid to the one to read:{}", folder.string(),
-                                  by_uid.size(), listing));
+    throw ConfigError(fmt::format("{} holds {} DICOM series; set load.series_uid to the one to read:{}",
+                                  folder.string(), by_uid.size(), listing));
   }
   auto it = by_uid.find(wanted);
   if (it == by_uid.end())
@@ -518,9 +535,10 @@ void check_consistent(const std::vector<Slice>& slices) {
   const Slice& ref = slices.front();
   for (const Slice& s : slices) {
     if (s.rows != ref.rows || s.cols != ref.cols)
-      throw InvalidInputError(fmt::format("{}: Rows × Columns is {} × {} but {} has {} × {}; all slices of a series "
-                                          "must have the same size",
-                                          s.file.string(), s.rows, s.cols, ref.file.string(), ref.rows, ref.cols));
+      throw InvalidInputError(
+          fmt::format("{}: Rows × Columns is {} × {} but {} has {} × {}; all slices of a series "
+                      "must have the same size",
+                      s.file.string(), s.rows, s.cols, ref.file.string(), ref.rows, ref.cols));
     if (s.bits_allocated != ref.bits_allocated || s.pixel_representation != ref.pixel_representation ||
         s.bits_stored != ref.bits_stored)
       throw InvalidInputError(fmt::format(
@@ -529,16 +547,18 @@ void check_consistent(const std::vector<Slice>& slices) {
           s.file.string(), s.bits_allocated, s.bits_stored, s.pixel_representation, ref.file.string(),
           ref.bits_allocated, ref.bits_stored, ref.pixel_representation));
     if (glm::length(s.row_dir - ref.row_dir) > 1e-3 || glm::length(s.col_dir - ref.col_dir) > 1e-3)
-      throw InvalidInputError(fmt::format("{}: {} is row {} column {} but {} has row {} column {}; all slices of a "
-                                          "series must have the same orientation",
-                                          s.file.string(), field_name(tag_iop), fmt_vec(s.row_dir), fmt_vec(s.col_dir),
-                                          ref.file.string(), fmt_vec(ref.row_dir), fmt_vec(ref.col_dir)));
+      throw InvalidInputError(
+          fmt::format("{}: {} is row {} column {} but {} has row {} column {}; all slices of a "
+                      "series must have the same orientation",
+                      s.file.string(), field_name(tag_iop), fmt_vec(s.row_dir), fmt_vec(s.col_dir), ref.file.string(),
+                      fmt_vec(ref.row_dir), fmt_vec(ref.col_dir)));
     if (std::abs(s.row_spacing - ref.row_spacing) > 1e-4 * ref.row_spacing ||
         std::abs(s.col_spacing - ref.col_spacing) > 1e-4 * ref.col_spacing)
-      throw InvalidInputError(fmt::format("{}: {} is {}\\{} mm but {} has {}\\{} mm; all slices of a series must have "
-                                          "the same pixel spacing",
-                                          s.file.string(), field_name(tag_pixel_spacing), s.row_spacing, s.col_spacing,
-                                          ref.file.string(), ref.row_spacing, ref.col_spacing));
+      throw InvalidInputError(
+          fmt::format("{}: {} is {}\\{} mm but {} has {}\\{} mm; all slices of a series must have "
+                      "the same pixel spacing",
+                      s.file.string(), field_name(tag_pixel_spacing), s.row_spacing, s.col_spacing, ref.file.string(),
+                      ref.row_spacing, ref.col_spacing));
   }
 }
 
@@ -574,11 +594,11 @@ double check_slice_spacing(const fs::path& folder, const std::vector<Slice>& sli
   }
   for (std::size_t k = 0; k < gaps.size(); ++k) {
     if (std::abs(gaps[k] - median) > tolerance)
-      throw InvalidInputError(fmt::format(
-          "{}: non-uniform slice spacing: {} and {} are {:.4f} mm apart; slice spacing min/median/max is "
-          "{:.4f}/{:.4f}/{:.4f} mm and may differ from the median by at most {:.4f} mm",
-          folder.string(), slices[k].file.filename().string(), slices[k + 1].file.filename().string(), gaps[k],
-          sorted.front(), median, sorted.back(), tolerance));
+      throw InvalidInputError(
+          fmt::format("{}: non-uniform slice spacing: {} and {} are {:.4f} mm apart; slice spacing min/median/max is "
+                      "{:.4f}/{:.4f}/{:.4f} mm and may differ from the median by at most {:.4f} mm",
+                      folder.string(), slices[k].file.filename().string(), slices[k + 1].file.filename().string(),
+                      gaps[k], sorted.front(), median, sorted.back(), tolerance));
   }
   return median;
 }
@@ -622,7 +642,8 @@ Series scan_series(const fs::path& folder, const ReadOptions& options) {
   const Slice& ref = slices.front();
   const glm::dvec3 normal = glm::normalize(glm::cross(ref.row_dir, ref.col_dir));
   for (auto& s : slices) s.position = glm::dot(s.ipp, normal);
-  std::stable_sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) { return a.position < b.position; });
+  std::stable_sort(slices.begin(), slices.end(),
+                   [](const Slice& a, const Slice& b) { return a.position < b.position; });
 
   double slice_spacing = 0;
   if (slices.size() > 1) {
@@ -656,10 +677,11 @@ Series scan_series(const fs::path& folder, const ReadOptions& options) {
   h.geometry.spacing = {first.col_spacing, first.row_spacing, slice_spacing};
   if (options.spacing) {
     h.geometry.spacing = *options.spacing;
-    series.warnings.push_back(fmt::format("{}: spacing ({}, {}, {}) mm from load.spacing replaces the DICOM spacing "
-                                          "({:.4f}, {:.4f}, {:.4f}) mm",
-                                          folder.string(), options.spacing->x, options.spacing->y, options.spacing->z,
-                                          first.col_spacing, first.row_spacing, slice_spacing));
+    series.warnings.push_back(
+        fmt::format("{}: spacing ({}, {}, {}) mm from load.spacing replaces the DICOM spacing "
+                    "({:.4f}, {:.4f}, {:.4f}) mm",
+                    folder.string(), options.spacing->x, options.spacing->y, options.spacing->z, first.col_spacing,
+                    first.row_spacing, slice_spacing));
   }
   h.geometry.origin = first.ipp;
   h.geometry.direction = glm::dmat3(first.row_dir, first.col_dir, normal);
@@ -680,9 +702,10 @@ Series scan_series(const fs::path& folder, const ReadOptions& options) {
                               first.cols, first.rows, slices.size(), h.scalar_type, first.transfer_syntax,
                               per_slice_rescale ? ", rescale slope/intercept vary per slice" : "");
   if (options.rescale_slope || options.rescale_intercept)
-    series.warnings.push_back(fmt::format("{}: load.rescale_slope / load.rescale_intercept are ignored for DICOM, "
-                                          "which stores RescaleSlope/RescaleIntercept per slice",
-                                          folder.string()));
+    series.warnings.push_back(
+        fmt::format("{}: load.rescale_slope / load.rescale_intercept are ignored for DICOM, "
+                    "which stores RescaleSlope/RescaleIntercept per slice",
+                    folder.string()));
   return series;
 }
 
@@ -749,20 +772,24 @@ ReadResult read_dicom_series(const fs::path& folder, const ReadOptions& options,
     gdcm::ImageReader reader;
     reader.SetFileName(s.file.string().c_str());
     if (!reader.Read())
-      throw InvalidInputError(fmt::format("{}: GDCM cannot read the image (transfer syntax {})", s.file.string(),
-                                          s.transfer_syntax));
+      throw InvalidInputError(
+          fmt::format("{}: GDCM cannot read the image (transfer syntax {})", s.file.string(), s.transfer_syntax));
     const gdcm::Image& image = reader.GetImage();
-    if (image.GetDimension(0) != static_cast<unsigned>(s.cols) || image.GetDimension(1) != static_cast<unsigned>(s.rows))
+    if (image.GetDimension(0) != static_cast<unsigned>(s.cols) ||
+        image.GetDimension(1) != static_cast<unsigned>(s.rows))
       throw InvalidInputError(fmt::format("{}: the decoded image is {} × {} but Columns × Rows say {} × {}",
-                                          s.file.string(), image.GetDimension(0), image.GetDimension(1), s.cols, s.rows));
+                                          s.file.string(), image.GetDimension(0), image.GetDimension(1), s.cols,
+                                          s.rows));
     unsigned long length = image.GetBufferLength();
     if (length != slice_bytes)
-      throw InvalidInputError(fmt::format("{}: the decoded pixel data is {} bytes; Columns {} × Rows {} × {} bytes = {}",
-                                          s.file.string(), length, s.cols, s.rows, h.bytes_per_voxel, slice_bytes));
+      throw InvalidInputError(
+          fmt::format("{}: the decoded pixel data is {} bytes; Columns {} × Rows {} × {} bytes = {}", s.file.string(),
+                      length, s.cols, s.rows, h.bytes_per_voxel, slice_bytes));
     if (!image.GetBuffer(buffer.data()))
-      throw InvalidInputError(fmt::format("{}: the pixel data cannot be decoded (transfer syntax {}; truncated or "
-                                          "corrupt)",
-                                          s.file.string(), s.transfer_syntax));
+      throw InvalidInputError(
+          fmt::format("{}: the pixel data cannot be decoded (transfer syntax {}; truncated or "
+                      "corrupt)",
+                      s.file.string(), s.transfer_syntax));
     fix_bits_stored(buffer, series.type, static_cast<int>(s.bits_stored));
     // GDCM returns pixels in host byte order whatever the transfer syntax.
     convert_to_hu(buffer.data(), series.type, false, slice_voxels, s.slope, s.intercept,

@@ -99,24 +99,36 @@ struct SliceFormat {
   std::string type_text() const { return fmt::format("{}-bit {}", bits, sample_format_name(sample_format)); }
   static std::string sample_format_name(std::uint16_t f) {
     switch (f) {
-      case SAMPLEFORMAT_UINT: return "unsigned integer";
-      case SAMPLEFORMAT_INT: return "signed integer";
-      case SAMPLEFORMAT_IEEEFP: return "float";
-      default: return fmt::format("SampleFormat {}", f);
+      case SAMPLEFORMAT_UINT:
+        return "unsigned integer";
+      case SAMPLEFORMAT_INT:
+        return "signed integer";
+      case SAMPLEFORMAT_IEEEFP:
+        return "float";
+      default:
+        return fmt::format("SampleFormat {}", f);
     }
   }
 };
 
 std::string photometric_name(std::uint16_t p) {
   switch (p) {
-    case PHOTOMETRIC_MINISWHITE: return "0 (MinIsWhite)";
-    case PHOTOMETRIC_MINISBLACK: return "1 (MinIsBlack)";
-    case PHOTOMETRIC_RGB: return "2 (RGB)";
-    case PHOTOMETRIC_PALETTE: return "3 (Palette)";
-    case PHOTOMETRIC_MASK: return "4 (Mask)";
-    case PHOTOMETRIC_SEPARATED: return "5 (Separated/CMYK)";
-    case PHOTOMETRIC_YCBCR: return "6 (YCbCr)";
-    default: return std::to_string(p);
+    case PHOTOMETRIC_MINISWHITE:
+      return "0 (MinIsWhite)";
+    case PHOTOMETRIC_MINISBLACK:
+      return "1 (MinIsBlack)";
+    case PHOTOMETRIC_RGB:
+      return "2 (RGB)";
+    case PHOTOMETRIC_PALETTE:
+      return "3 (Palette)";
+    case PHOTOMETRIC_MASK:
+      return "4 (Mask)";
+    case PHOTOMETRIC_SEPARATED:
+      return "5 (Separated/CMYK)";
+    case PHOTOMETRIC_YCBCR:
+      return "6 (YCbCr)";
+    default:
+      return std::to_string(p);
   }
 }
 
@@ -134,19 +146,26 @@ SliceFormat read_format(const TiffFile& file, std::uint64_t file_bytes) {
   f.tiled = TIFFIsTiled(tif) != 0;
 
   if (f.samples != 1 || (f.photometric != PHOTOMETRIC_MINISBLACK && f.photometric != PHOTOMETRIC_MINISWHITE))
-    file.fail(fmt::format("SamplesPerPixel {} and PhotometricInterpretation {}: only grayscale slices "
-                          "(SamplesPerPixel 1, MinIsBlack or MinIsWhite) hold CT values — export the stack as "
-                          "8/16-bit grayscale",
-                          f.samples, photometric_name(f.photometric)));
-  if (f.bits == 8 && f.sample_format == SAMPLEFORMAT_UINT) f.type = ScalarType::uint8;
-  else if (f.bits == 8 && f.sample_format == SAMPLEFORMAT_INT) f.type = ScalarType::int8;
-  else if (f.bits == 16 && f.sample_format == SAMPLEFORMAT_UINT) f.type = ScalarType::uint16;
-  else if (f.bits == 16 && f.sample_format == SAMPLEFORMAT_INT) f.type = ScalarType::int16;
-  else if (f.bits == 32 && f.sample_format == SAMPLEFORMAT_IEEEFP) f.type = ScalarType::float32;
+    file.fail(
+        fmt::format("SamplesPerPixel {} and PhotometricInterpretation {}: only grayscale slices "
+                    "(SamplesPerPixel 1, MinIsBlack or MinIsWhite) hold CT values — export the stack as "
+                    "8/16-bit grayscale",
+                    f.samples, photometric_name(f.photometric)));
+  if (f.bits == 8 && f.sample_format == SAMPLEFORMAT_UINT)
+    f.type = ScalarType::uint8;
+  else if (f.bits == 8 && f.sample_format == SAMPLEFORMAT_INT)
+    f.type = ScalarType::int8;
+  else if (f.bits == 16 && f.sample_format == SAMPLEFORMAT_UINT)
+    f.type = ScalarType::uint16;
+  else if (f.bits == 16 && f.sample_format == SAMPLEFORMAT_INT)
+    f.type = ScalarType::int16;
+  else if (f.bits == 32 && f.sample_format == SAMPLEFORMAT_IEEEFP)
+    f.type = ScalarType::float32;
   else
-    file.fail(fmt::format("BitsPerSample {} with SampleFormat {} ({}) is not supported; accepted are 8- and 16-bit "
-                          "unsigned or signed integers and 32-bit float",
-                          f.bits, f.sample_format, SliceFormat::sample_format_name(f.sample_format)));
+    file.fail(
+        fmt::format("BitsPerSample {} with SampleFormat {} ({}) is not supported; accepted are 8- and 16-bit "
+                    "unsigned or signed integers and 32-bit float",
+                    f.bits, f.sample_format, SliceFormat::sample_format_name(f.sample_format)));
   if (!TIFFIsCODECConfigured(f.compression))
     file.fail(fmt::format("Compression {} is not supported by this libtiff", f.compression));
   if (f.width < 1 || f.height < 1 || f.width > max_slices || f.height > max_slices)
@@ -220,15 +239,16 @@ class FilePattern {
       }
       while (m < s.size() && std::isdigit(static_cast<unsigned char>(s[m]))) width_ = width_ * 10 + (s[m++] - '0');
       if (m >= s.size() || (s[m] != 'd' && s[m] != 'i' && s[m] != 'u') || width_ > 20)
-        throw ConfigError(fmt::format("{}: the file pattern may only hold an integer conversion such as %d or %04d "
-                                      "(and %% for a literal %); found '{}'",
-                                      s, s.substr(n, std::min<std::size_t>(m + 1, s.size()) - n)));
+        throw ConfigError(
+            fmt::format("{}: the file pattern may only hold an integer conversion such as %d or %04d "
+                        "(and %% for a literal %); found '{}'",
+                        s, s.substr(n, std::min<std::size_t>(m + 1, s.size()) - n)));
       ++conversions;
       n = m;
     }
     if (conversions != 1)
-      throw ConfigError(fmt::format("{}: a TIFF file pattern needs exactly one %d-style conversion, found {}", s,
-                                    conversions));
+      throw ConfigError(
+          fmt::format("{}: a TIFF file pattern needs exactly one %d-style conversion, found {}", s, conversions));
   }
 
   fs::path at(std::int64_t index) const {
@@ -255,10 +275,10 @@ class FilePattern {
     }
     for (std::int64_t later = index + 1; later <= index + pattern_lookahead; ++later)
       if (fs::is_regular_file(at(later), ec))
-        throw InvalidInputError(fmt::format("{}: missing slice: {} (index {}) does not exist but {} (index {}) does; "
-                                            "the stack found so far is indices {} … {}",
-                                            pattern_.string(), at(index).string(), index, at(later).string(), later,
-                                            first, index - 1));
+        throw InvalidInputError(
+            fmt::format("{}: missing slice: {} (index {}) does not exist but {} (index {}) does; "
+                        "the stack found so far is indices {} … {}",
+                        pattern_.string(), at(index).string(), index, at(later).string(), later, first, index - 1));
     range = fmt::format("indices {} … {} of {}", first, index - 1, pattern_.string());
     return files;
   }
@@ -273,9 +293,10 @@ class FilePattern {
 std::vector<fs::path> folder_files(const fs::path& folder, std::string& range) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec))
-    throw IOError(fmt::format("{}: no such folder (a TIFF stack is a folder of .tif files or a pattern such as "
-                              "scan/slice_%04d.tif)",
-                              folder.string()));
+    throw IOError(
+        fmt::format("{}: no such folder (a TIFF stack is a folder of .tif files or a pattern such as "
+                    "scan/slice_%04d.tif)",
+                    folder.string()));
   std::vector<fs::path> files;
   fs::directory_iterator it(folder, ec);
   if (ec) throw IOError(fmt::format("{}: cannot list the folder: {}", folder.string(), ec.message()));
@@ -286,13 +307,14 @@ std::vector<fs::path> folder_files(const fs::path& folder, std::string& range) {
     if (!entry.is_regular_file(ec) || name.starts_with(".") || (ext != ".tif" && ext != ".tiff")) continue;
     files.push_back(entry.path());
   }
-  if (files.empty()) throw InvalidInputError(fmt::format("{}: the folder holds no .tif or .tiff file", folder.string()));
+  if (files.empty())
+    throw InvalidInputError(fmt::format("{}: the folder holds no .tif or .tiff file", folder.string()));
   std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
     return natural_less(a.filename().string(), b.filename().string());
   });
   if (files.size() > static_cast<std::size_t>(max_slices))
-    throw InvalidInputError(fmt::format("{}: {} TIFF files; at most {} slices are supported", folder.string(),
-                                        files.size(), max_slices));
+    throw InvalidInputError(
+        fmt::format("{}: {} TIFF files; at most {} slices are supported", folder.string(), files.size(), max_slices));
   range = fmt::format("{} … {} in {}", files.front().filename().string(), files.back().filename().string(),
                       folder.string());
   return files;
@@ -321,23 +343,24 @@ Stack scan_stack(const fs::path& folder_or_pattern, const ReadOptions& options) 
     std::uint64_t bytes = fs::file_size(path, ec);
     if (ec) throw IOError(fmt::format("{}: cannot read the file size: {}", path.string(), ec.message()));
     if (bytes == 0)
-      throw InvalidInputError(fmt::format("{}: the file is empty (0 bytes); re-export the slice or remove it",
-                                          path.string()));
+      throw InvalidInputError(
+          fmt::format("{}: the file is empty (0 bytes); re-export the slice or remove it", path.string()));
     TiffFile file(path);
     SliceFormat f = read_format(file, bytes);
     if (k == 0) {
       stack.format = f;
     } else if (f.width != stack.format.width || f.height != stack.format.height || f.type != stack.format.type) {
-      throw InvalidInputError(fmt::format("{}: the slice is {} × {} {} but {} is {} × {} {}; all slices of a stack "
-                                          "must have the same width, height and sample type",
-                                          path.string(), f.width, f.height, f.type_text(), files.front().string(),
-                                          stack.format.width, stack.format.height, stack.format.type_text()));
+      throw InvalidInputError(
+          fmt::format("{}: the slice is {} × {} {} but {} is {} × {} {}; all slices of a stack "
+                      "must have the same width, height and sample type",
+                      path.string(), f.width, f.height, f.type_text(), files.front().string(), stack.format.width,
+                      stack.format.height, stack.format.type_text()));
     }
     h.compressed = h.compressed || f.compression != COMPRESSION_NONE;
     h.file_bytes += bytes;
     if (f.photometric == PHOTOMETRIC_MINISWHITE && stack.warnings.empty())
-      stack.warnings.push_back(fmt::format("{}: PhotometricInterpretation is MinIsWhite; values are used as stored",
-                                           path.string()));
+      stack.warnings.push_back(
+          fmt::format("{}: PhotometricInterpretation is MinIsWhite; values are used as stored", path.string()));
   }
 
   const SliceFormat& f = stack.format;
@@ -357,12 +380,14 @@ Stack scan_stack(const fs::path& folder_or_pattern, const ReadOptions& options) 
   h.description = fmt::format("TIFF stack of {} slices ({}), {} × {} {}{}", files.size(), range, f.width, f.height,
                               h.scalar_type, h.compressed ? ", compressed" : "");
   if (!options.rescale_slope && !options.rescale_intercept)
-    stack.warnings.push_back(fmt::format("{}: no load.rescale_slope / load.rescale_intercept given; TIFF values were "
-                                         "taken as HU",
-                                         folder_or_pattern.string()));
-  stack.warnings.push_back(fmt::format("{}: TIFF stores no orientation; assumed direction identity (i, j, k along L, P, "
-                                       "S) and origin (0, 0, 0)",
-                                       folder_or_pattern.string()));
+    stack.warnings.push_back(
+        fmt::format("{}: no load.rescale_slope / load.rescale_intercept given; TIFF values were "
+                    "taken as HU",
+                    folder_or_pattern.string()));
+  stack.warnings.push_back(
+      fmt::format("{}: TIFF stores no orientation; assumed direction identity (i, j, k along L, P, "
+                  "S) and origin (0, 0, 0)",
+                  folder_or_pattern.string()));
   return stack;
 }
 

@@ -36,7 +36,7 @@ struct SliceSpec {
   double row_spacing = 0.5;     // PixelSpacing[0]: between rows
   double col_spacing = 0.25;    // PixelSpacing[1]: between columns
   int rows = 3, cols = 4;
-  bool is_signed = false;       // PixelRepresentation
+  bool is_signed = false;  // PixelRepresentation
   double slope = 1, intercept = -1024;
   int frames = 1;
   std::vector<std::int32_t> stored;  // rows * cols values, row by row
@@ -141,6 +141,7 @@ TEST(DicomSeries, SortsByPositionAndAppliesRescale) {
     write_dicom_slice(dir / fmt::format("slice_{}.dcm", (k * 7) % 5), s);
   }
   ivorybill::testing::write_text(dir / "notes.txt", "not a slice\n");  // skipped: no DICM magic
+  ivorybill::testing::write_text(dir / "README", "scanned 2021\n");    // skipped too: no extension, no DICM
 
   std::vector<double> fractions;
   ReadResult r = read_dicom_series(dir.path(), {}, [&](std::string_view task, double f) {

@@ -1,8 +1,8 @@
 #include "io/tiff_stack.h"
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -346,8 +346,10 @@ void write_handmade_tiff(const fs::path& path, std::uint32_t width, std::uint32_
   u16(entries);
   auto entry = [&](std::uint16_t tag, std::uint16_t type, std::uint32_t value) {
     u16(tag), u16(type), u32(1);
-    if (type == 3) u16(value), u16(0);  // SHORT, left-justified in the value field
-    else u32(value);                    // LONG
+    if (type == 3)
+      u16(value), u16(0);  // SHORT, left-justified in the value field
+    else
+      u32(value);  // LONG
   };
   entry(256, 4, width);
   entry(257, 4, height);
@@ -373,7 +375,40 @@ TEST(TiffStack, HandmadeTiffReadsAndItsTruncatedStripIsNamed) {
   ScratchDir cut;
   write_handmade_tiff(cut / "cut.tif", 4, 3, 24, 10);
   std::string msg = error_of<InvalidInputError>([&] { read_tiff_stack(cut.path(), with_spacing(), {}); });
-  EXPECT_CONTAINS(msg, "cut.tif: truncated file: strip 0 declares bytes 122 … 146 (24 bytes) but the file has 132 bytes");
+  EXPECT_CONTAINS(msg,
+                  "cut.tif: truncated file: strip 0 declares bytes 122 … 146 (24 bytes) but the file has 132 bytes");
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
+// Every prefix of a real libtiff file (compressed, tiled) is an error naming the file or, when only the
+// trailing next-directory pointer is lost, a correct read; never a crash, hang or console output.
+TEST(TiffStack, FileCutAtAnyByteIsAnErrorOrCorrect) {
+  ScratchDir source;
+  TiffSpec s;
+  s.width = 20;
+  s.height = 18;
+  s.tile = 16;
+  s.compression = COMPRESSION_ADOBE_DEFLATE;
+  std::vector<std::uint16_t> v;
+  for (int n = 0; n < 20 * 18; ++n) v.push_back(static_cast<std::uint16_t>(n));
+  s.data = bytes_of(v);
+  write_tiff(source / "t.tif", s);
+  std::vector<char> all(fs::file_size(source / "t.tif"));
+  {
+    std::ifstream in(source / "t.tif", std::ios::binary);
+    in.read(all.data(), static_cast<std::streamsize>(all.size()));
+  }
+  ::testing::internal::CaptureStderr();
+  for (std::size_t length = 0; length < all.size(); ++length) {
+    ScratchDir dir;
+    ivorybill::testing::write_bytes(dir / "t.tif", all.data(), length);
+    try {
+      ReadResult r = read_tiff_stack(dir.path(), with_spacing(), {});
+      EXPECT_EQ(r.volume.at(19, 17, 0), 20 * 18 - 1) << "length " << length;
+    } catch (const InvalidInputError& e) {
+      EXPECT_CONTAINS(e.what(), "t.tif");
+    }
+  }
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
 }
 
