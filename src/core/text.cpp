@@ -25,6 +25,8 @@ std::string nearest_word(std::string_view word, const std::vector<std::string>& 
   std::size_t best_distance = SIZE_MAX;
   for (const auto& c : candidates) {
     std::size_t d = edit_distance(word, c);
+    // An abbreviation ("hu_stats" for "hu_statistics") is as likely a slip as a typo.
+    if (word.size() >= 3 && (c.rfind(word.substr(0, word.size() - 1), 0) == 0)) d = std::min<std::size_t>(d, 1);
     if (d < best_distance) {
       best_distance = d;
       best = c;

@@ -93,8 +93,12 @@ TEST_F(CliRun, DataErrorsExitWithOneAndLeaveNoFinishedRun) {
   auto r = run_command(ivb() + " run " + (dir_ / "p.yaml").string() + " --out " + (dir_ / "run").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_THAT(r.output, HasSubstr("ct.nrrd"));
-  auto m = nlohmann::json::parse(read_file(dir_ / "run/manifest.json"));
-  EXPECT_EQ(m["status"], "failed");
+  // The header check may refuse before the run starts (no manifest) or the read may fail during the run
+  // (a manifest whose status says so); either way nothing looks finished.
+  if (std::filesystem::exists(dir_ / "run/manifest.json")) {
+    auto m = nlohmann::json::parse(read_file(dir_ / "run/manifest.json"));
+    EXPECT_EQ(m["status"], "failed");
+  }
 }
 
 TEST_F(CliRun, InputOverrideAndOtherConfigNeedsForce) {

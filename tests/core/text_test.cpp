@@ -16,6 +16,7 @@ TEST(Text, NearestWordSuggestsTyposOnly) {
   EXPECT_EQ(nearest_word("bin_widht_hu", keys), "bin_width_hu");
   EXPECT_EQ(nearest_word("percentile", keys), "percentiles");
   EXPECT_EQ(nearest_word("completely_else", keys), "");
+  EXPECT_EQ(nearest_word("hu_stats", {"load", "hu_statistics"}), "hu_statistics");  // abbreviation
 }
 
 }  // namespace
