@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/memory.h"
 
 namespace ivorybill::io {
 
@@ -142,7 +143,15 @@ void check_read_memory(const VolumeHeader& header, const ReadOptions& options) {
   checked_voxel_bytes(header.path, "sizes", header.geometry.dims, header.bytes_per_voxel);
   std::uint64_t peak = streamed_read_peak_bytes(static_cast<std::uint64_t>(header.geometry.voxel_count()),
                                                 header.bytes_per_voxel, header.compressed);
-  check_memory_for(header.path, peak, options.memory_limit_bytes);
+  try {
+    check_memory_for(header.path, peak, options.memory_limit_bytes);
+  } catch (const ResourceError& e) {
+    // Say which declared sizes led to the number, so a wrong header is easy to spot.
+    const auto& d = header.geometry.dims;
+    throw ResourceError(fmt::format("{} (declared sizes {}×{}×{} of {}; the int16 result alone is {}{})", e.what(), d[0],
+                                    d[1], d[2], header.scalar_type, format_bytes(static_cast<std::uint64_t>(header.geometry.voxel_count()) * 2),
+                                    options.memory_limit_bytes ? "; limit from memory_limit_bytes" : ""));
+  }
 }
 
 Volume allocate_volume(const ImageGeometry& geometry) {

@@ -281,11 +281,23 @@ VolumeHeader to_volume_header(const VtiHeader& h, const ReadOptions& options) {
   return v;
 }
 
+// VTK messages start with "ERROR: In <source file>, line N" and span lines; keep the text after it.
+std::string clean_vtk_message(std::string m) {
+  if (m.rfind("ERROR: In ", 0) == 0 || m.rfind("Warning: In ", 0) == 0) {
+    std::size_t nl = m.find('\n');
+    m = nl == std::string::npos ? m : m.substr(nl + 1);
+  }
+  for (char& c : m)
+    if (c == '\n' || c == '\r') c = ' ';
+  return trim(m);
+}
+
 std::string join_messages(const std::vector<std::string>& a, const std::vector<std::string>& b) {
   std::string out;
   for (const auto* list : {&a, &b})
-    for (const auto& m : *list) {
-      if (m.empty()) continue;
+    for (const auto& raw : *list) {
+      const std::string m = clean_vtk_message(raw);
+      if (m.empty() || out.find(m) != std::string::npos) continue;
       if (!out.empty()) out += "; ";
       out += m.size() > 300 ? m.substr(0, 300) + "..." : m;
     }

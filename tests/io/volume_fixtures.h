@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -100,6 +102,8 @@ std::string expect_error(const std::function<void()>& f, const std::vector<std::
     f();
   } catch (const E& e) {
     std::string what = e.what();
+    // IVORYBILL_PRINT_ERRORS=1 prints every message, to review what users will read.
+    if (std::getenv("IVORYBILL_PRINT_ERRORS")) std::printf("    message: %s\n", what.c_str());
     for (const auto& p : parts) EXPECT_THAT(what, ::testing::HasSubstr(p));
     return what;
   } catch (const std::exception& e) {
