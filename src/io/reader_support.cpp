@@ -57,6 +57,12 @@ void VoxelSink::consume(const unsigned char* data, std::size_t bytes) {
 
 VoxelSink::Convert hu_converter(Volume& volume, ScalarType type, bool swap_bytes, double slope, double intercept,
                                 const std::filesystem::path& file) {
+  // Stored int16 HU in host order, the common case for CT: a plain copy, several times faster than the
+  // per-voxel conversion.
+  if (type == ScalarType::int16 && !swap_bytes && slope == 1.0 && intercept == 0.0)
+    return [&volume](const unsigned char* src, std::size_t count, std::size_t first) {
+      std::memcpy(volume.voxels.data() + first, src, count * sizeof(std::int16_t));
+    };
   return [&volume, type, swap_bytes, slope, intercept, file](const unsigned char* src, std::size_t count,
                                                               std::size_t first) {
     convert_to_hu(src, type, swap_bytes, count, slope, intercept, volume.voxels.data() + first, file, first);

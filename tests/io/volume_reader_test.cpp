@@ -1,11 +1,14 @@
 #include "io/volume_reader.h"
 
 #include <chrono>
+#include <cstdio>
+#include <fstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/memory.h"
 #include "io/nrrd_writer.h"
 #include "volume_fixtures.h"
 
@@ -174,6 +177,46 @@ TEST(VolumeReader, MemoryLimitRefusesBeforeAllocating) {
     SCOPED_TRACE(name);
     expect_error<ResourceError>([&] { read_volume(dir / name, o); }, {name, "needs", "only 40 B"});
   }
+}
+
+// The reconstruct pipeline reads the thesis's tucked scan, 1024 × 1024 × 515 int16 (1.08 GB), and must not
+// double memory while doing so. Disabled by default (it writes 1 GB twice); run alone, since peak RSS is
+// per process: --gtest_also_run_disabled_tests --gtest_filter='*ThesisSize*'.
+TEST(VolumeReader, DISABLED_ReadsThesisSizeWithoutDoublingMemory) {
+  testing::ScratchDir dir;
+  const std::uint64_t bytes = 1024ull * 1024 * 515 * 2;
+  {
+    // Written in slabs so the test itself never holds the volume twice.
+    write_file(dir / "tucked.nhdr", "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 515\n"
+                                    "space directions: (0.26,0,0) (0,0.26,0) (0,0,0.518)\nendian: little\n"
+                                    "encoding: raw\ndata file: tucked.raw\n");
+    std::ofstream out(dir / "tucked.raw", std::ios::binary);
+    std::vector<std::int16_t> slice(1024 * 1024);
+    for (int k = 0; k < 515; ++k) {
+      for (std::size_t n = 0; n < slice.size(); ++n) slice[n] = static_cast<std::int16_t>((n + k) % 3000 - 1000);
+      out.write(reinterpret_cast<const char*>(slice.data()), static_cast<std::streamsize>(slice.size() * 2));
+    }
+  }
+  const std::uint64_t before = peak_rss_bytes();
+  auto start = std::chrono::steady_clock::now();
+  ReadResult r = read_volume(dir / "tucked.nhdr");
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::uint64_t grown = peak_rss_bytes() - before;
+  std::printf("read %s in %.2f s, peak RSS grew by %s\n", format_bytes(bytes).c_str(), seconds, format_bytes(grown).c_str());
+  EXPECT_EQ(r.volume.voxels[1024 * 1024 * 3 + 5], static_cast<std::int16_t>((5 + 3) % 3000 - 1000));
+  EXPECT_LT(grown, bytes + (64u << 20));
+  // The gzip path, through the writer (which streams too): the peak must not grow past one volume.
+  NrrdWriteOptions o;
+  o.gzip_level = 1;
+  write_nrrd(dir / "tucked.nrrd", r.volume, o);
+  r = ReadResult{};
+  start = std::chrono::steady_clock::now();
+  ReadResult g = read_volume(dir / "tucked.nrrd");
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("gzip: read in %.2f s, peak RSS now %s above the start\n", seconds,
+              format_bytes(peak_rss_bytes() - before).c_str());
+  EXPECT_EQ(g.volume.voxels[1024 * 1024 * 3 + 5], static_cast<std::int16_t>((5 + 3) % 3000 - 1000));
+  EXPECT_LT(peak_rss_bytes() - before, bytes + (64u << 20));
 }
 
 }  // namespace
