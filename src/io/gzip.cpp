@@ -32,7 +32,8 @@ class Inflater {
     z_.next_in = Z_NULL;
     z_.avail_in = 0;
     // 15 + 32: zlib or gzip header, detected automatically.
-    if (inflateInit2(&z_, 15 + 32) != Z_OK) throw Error(fmt::format("{}: zlib could not start inflating", file.string()));
+    if (inflateInit2(&z_, 15 + 32) != Z_OK)
+      throw Error(fmt::format("{}: zlib could not start inflating", file.string()));
   }
   ~Inflater() { inflateEnd(&z_); }
   Inflater(const Inflater&) = delete;
@@ -66,7 +67,8 @@ class Inflater {
           break;
         }
         if (rc == Z_BUF_ERROR && z_.avail_in != 0 && z_.avail_out != 0)
-          throw InvalidInputError(fmt::format("{}: the compressed data is corrupt (zlib made no progress)", file_.string()));
+          throw InvalidInputError(
+              fmt::format("{}: the compressed data is corrupt (zlib made no progress)", file_.string()));
         continue;
       }
       if (rc != Z_OK)
@@ -77,7 +79,6 @@ class Inflater {
   }
 
   bool truncated() const { return truncated_; }
-  std::uint64_t total_out() const { return total_out_before_reset_ + z_.total_out; }
 
  private:
   void refill() {
@@ -104,7 +105,6 @@ class Inflater {
   bool eof_ = false;
   bool ended_ = false;
   bool truncated_ = false;
-  std::uint64_t total_out_before_reset_ = 0;
 };
 
 }  // namespace
@@ -112,7 +112,8 @@ class Inflater {
 void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::uint64_t expected_bytes,
                      const ByteSink& sink, const std::filesystem::path& file, std::string_view field) {
   Inflater inflater(in, max_compressed_bytes, file);
-  std::vector<unsigned char> out(static_cast<std::size_t>(std::min<std::uint64_t>(output_chunk, std::max<std::uint64_t>(expected_bytes, 1))));
+  std::vector<unsigned char> out(
+      static_cast<std::size_t>(std::min<std::uint64_t>(output_chunk, std::max<std::uint64_t>(expected_bytes, 1))));
   std::uint64_t done = 0;
   while (done < expected_bytes) {
     std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(out.size(), expected_bytes - done));

@@ -18,8 +18,8 @@ constexpr std::uint64_t max_header_bytes = 1u << 20;
 
 bool parse_element_type(const std::string& name, ScalarType& type) {
   static const std::map<std::string, ScalarType> names = {
-      {"MET_CHAR", ScalarType::int8},     {"MET_UCHAR", ScalarType::uint8}, {"MET_SHORT", ScalarType::int16},
-      {"MET_USHORT", ScalarType::uint16}, {"MET_INT", ScalarType::int32},   {"MET_UINT", ScalarType::uint32},
+      {"MET_CHAR", ScalarType::int8},     {"MET_UCHAR", ScalarType::uint8},   {"MET_SHORT", ScalarType::int16},
+      {"MET_USHORT", ScalarType::uint16}, {"MET_INT", ScalarType::int32},     {"MET_UINT", ScalarType::uint32},
       {"MET_FLOAT", ScalarType::float32}, {"MET_DOUBLE", ScalarType::float64}};
   auto it = names.find(name);
   if (it == names.end()) return false;
@@ -38,22 +38,33 @@ bool parse_bool(const std::string& value, const std::filesystem::path& file, con
 // so +i is +L in LPS). Returns the unit LPS vector of one letter.
 bool orientation_letter(char c, glm::dvec3& v) {
   switch (std::toupper(static_cast<unsigned char>(c))) {
-    case 'R': v = {1, 0, 0}; return true;
-    case 'L': v = {-1, 0, 0}; return true;
-    case 'A': v = {0, 1, 0}; return true;
-    case 'P': v = {0, -1, 0}; return true;
-    case 'I': v = {0, 0, 1}; return true;
-    case 'S': v = {0, 0, -1}; return true;
+    case 'R':
+      v = {1, 0, 0};
+      return true;
+    case 'L':
+      v = {-1, 0, 0};
+      return true;
+    case 'A':
+      v = {0, 1, 0};
+      return true;
+    case 'P':
+      v = {0, -1, 0};
+      return true;
+    case 'I':
+      v = {0, 0, 1};
+      return true;
+    case 'S':
+      v = {0, 0, -1};
+      return true;
   }
   return false;
 }
 
 // Keys that carry nothing ivorybill needs; accepted silently.
-const std::set<std::string> ignored_keys = {"comment",      "objectsubtype", "transformtype", "name",
-                                            "id",           "parentid",      "color",         "centerofrotation",
-                                            "elementmin",   "elementmax",    "elementsize",   "modality",
-                                            "sequenceid",   "distanceunits",
-                                            "acquisitiondate"};
+const std::set<std::string> ignored_keys = {"comment",    "objectsubtype", "transformtype",  "name",
+                                            "id",         "parentid",      "color",          "centerofrotation",
+                                            "elementmin", "elementmax",    "elementsize",    "modality",
+                                            "sequenceid", "distanceunits", "acquisitiondate"};
 
 }  // namespace
 
@@ -62,8 +73,8 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
   h.header_file = file;
   const std::uint64_t size = file_size_of(file);
   if (size == 0)
-    throw InvalidInputError(fmt::format("{}: file is empty (0 bytes); a MetaImage header starts with ObjectType = Image",
-                                        file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: file is empty (0 bytes); a MetaImage header starts with ObjectType = Image", file.string()));
   std::ifstream in = open_binary(file);
 
   std::map<std::string, std::string> values;   // lower-case key -> value
@@ -73,26 +84,31 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
   while (read_header_line(in, line, file)) {
     auto pos = in.rdbuf()->pubseekoff(0, std::ios::cur, std::ios::in);
     if (pos > static_cast<std::streamoff>(max_header_bytes))
-      throw InvalidInputError(fmt::format("{}: no ElementDataFile line ends the MetaImage header within the first {} bytes",
-                                          file.string(), max_header_bytes));
+      throw InvalidInputError(
+          fmt::format("{}: no ElementDataFile line ends the MetaImage header within the first {} bytes", file.string(),
+                      max_header_bytes));
     if (trim(line).empty()) continue;
     std::size_t eq = line.find('=');
     if (eq == std::string::npos) {
       if (first)
-        throw InvalidInputError(fmt::format("{}: wrong magic: the file starts with \"{}\" but a MetaImage header starts "
-                                            "with \"ObjectType = Image\" (or NDims = 3)",
-                                            file.string(), line.substr(0, 40)));
-      throw InvalidInputError(fmt::format("{}: header line \"{}\" is not \"Key = Value\"", file.string(), line.substr(0, 80)));
+        throw InvalidInputError(
+            fmt::format("{}: wrong magic: the file starts with \"{}\" but a MetaImage header starts "
+                        "with \"ObjectType = Image\" (or NDims = 3)",
+                        file.string(), line.substr(0, 40)));
+      throw InvalidInputError(
+          fmt::format("{}: header line \"{}\" is not \"Key = Value\"", file.string(), line.substr(0, 80)));
     }
     std::string key = trim(line.substr(0, eq));
     std::string value = trim(line.substr(eq + 1));
     std::string norm = to_lower(key);
     if (first && norm != "objecttype" && norm != "ndims")
-      throw InvalidInputError(fmt::format("{}: wrong magic: the first key is \"{}\" but a MetaImage header starts with "
-                                          "\"ObjectType = Image\" (or NDims = 3)",
-                                          file.string(), key.substr(0, 40)));
+      throw InvalidInputError(
+          fmt::format("{}: wrong magic: the first key is \"{}\" but a MetaImage header starts with "
+                      "\"ObjectType = Image\" (or NDims = 3)",
+                      file.string(), key.substr(0, 40)));
     first = false;
-    if (values.count(norm)) throw InvalidInputError(fmt::format("{}: key {} appears twice in the header", file.string(), key));
+    if (values.count(norm))
+      throw InvalidInputError(fmt::format("{}: key {} appears twice in the header", file.string(), key));
     values[norm] = value;
     written[norm] = key;
     // MetaIO: ElementDataFile is the last key; with LOCAL the data start on the next byte.
@@ -103,9 +119,10 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
     }
   }
   if (!ended)
-    throw InvalidInputError(fmt::format("{}: the MetaImage header has no ElementDataFile line, which must end it "
-                                        "(truncated file?)",
-                                        file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: the MetaImage header has no ElementDataFile line, which must end it "
+                    "(truncated file?)",
+                    file.string()));
 
   auto take = [&](const std::string& norm) -> std::optional<std::string> {
     auto it = values.find(norm);
@@ -116,7 +133,9 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
   };
   auto require = [&](const std::string& norm, const std::string& key) {
     auto v = take(norm);
-    if (!v) throw InvalidInputError(fmt::format("{}: the MetaImage header has no {} key, which is required", file.string(), key));
+    if (!v)
+      throw InvalidInputError(
+          fmt::format("{}: the MetaImage header has no {} key, which is required", file.string(), key));
     return *v;
   };
 
@@ -124,23 +143,28 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
     throw InvalidInputError(fmt::format("{}: ObjectType is \"{}\"; only Image is a volume", file.string(), *v));
   std::int64_t ndims = parse_int(require("ndims", "NDims"), file, "NDims");
   if (ndims != 3)
-    throw InvalidInputError(fmt::format("{}: NDims is {}; ivorybill reads 3-D volumes only (NDims = 3)", file.string(), ndims));
+    throw InvalidInputError(
+        fmt::format("{}: NDims is {}; ivorybill reads 3-D volumes only (NDims = 3)", file.string(), ndims));
   auto dims = parse_doubles(require("dimsize", "DimSize"), 3, file, "DimSize");
   for (int a = 0; a < 3; ++a) {
     if (dims[a] != std::floor(dims[a]) || dims[a] < 1 || dims[a] > 9e18)
-      throw InvalidInputError(fmt::format("{}: DimSize axis {} is {}; sizes must be positive integers", file.string(), a, dims[a]));
+      throw InvalidInputError(
+          fmt::format("{}: DimSize axis {} is {}; sizes must be positive integers", file.string(), a, dims[a]));
     h.geometry.dims[a] = static_cast<std::int64_t>(dims[a]);
   }
   h.element_type = require("elementtype", "ElementType");
   if (!parse_element_type(h.element_type, h.type))
-    throw InvalidInputError(fmt::format("{}: ElementType is \"{}\"; supported types are MET_CHAR, MET_UCHAR, MET_SHORT, "
-                                        "MET_USHORT, MET_INT, MET_UINT, MET_FLOAT and MET_DOUBLE",
-                                        file.string(), h.element_type));
+    throw InvalidInputError(
+        fmt::format("{}: ElementType is \"{}\"; supported types are MET_CHAR, MET_UCHAR, MET_SHORT, "
+                    "MET_USHORT, MET_INT, MET_UINT, MET_FLOAT and MET_DOUBLE",
+                    file.string(), h.element_type));
   checked_voxel_bytes(file, "DimSize", h.geometry.dims, bytes_per_voxel(h.type));
   if (auto v = take("elementnumberofchannels"); v && parse_int(*v, file, "ElementNumberOfChannels") != 1)
-    throw InvalidInputError(fmt::format("{}: ElementNumberOfChannels is {}; a CT volume has one channel", file.string(), *v));
+    throw InvalidInputError(
+        fmt::format("{}: ElementNumberOfChannels is {}; a CT volume has one channel", file.string(), *v));
   if (auto v = take("binarydata"); v && !parse_bool(*v, file, "BinaryData"))
-    throw InvalidInputError(fmt::format("{}: BinaryData is False (ASCII voxels), which ivorybill does not read", file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: BinaryData is False (ASCII voxels), which ivorybill does not read", file.string()));
 
   // Byte order: BinaryDataByteOrderMSB and ElementByteOrderMSB are synonyms in MetaIO.
   auto msb1 = take("binarydatabyteordermsb");
@@ -149,15 +173,16 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
   if (msb2) {
     bool b = parse_bool(*msb2, file, "ElementByteOrderMSB");
     if (msb1 && b != h.big_endian)
-      throw InvalidInputError(fmt::format("{}: BinaryDataByteOrderMSB is {} but ElementByteOrderMSB is {}", file.string(),
-                                          *msb1, *msb2));
+      throw InvalidInputError(
+          fmt::format("{}: BinaryDataByteOrderMSB is {} but ElementByteOrderMSB is {}", file.string(), *msb1, *msb2));
     h.big_endian = b;
   }
   if (auto v = take("compresseddata")) h.compressed = parse_bool(*v, file, "CompressedData");
   if (auto v = take("compresseddatasize")) {
     h.compressed_size = parse_int(*v, file, "CompressedDataSize");
     if (h.compressed_size < 1)
-      throw InvalidInputError(fmt::format("{}: CompressedDataSize is {}; it must be > 0", file.string(), h.compressed_size));
+      throw InvalidInputError(
+          fmt::format("{}: CompressedDataSize is {}; it must be > 0", file.string(), h.compressed_size));
   }
   if (auto v = take("headersize")) {
     h.header_size = parse_int(*v, file, "HeaderSize");
@@ -213,19 +238,22 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
       agrees = glm::dot(letter, d) > 0.5;
     }
     if (!agrees)
-      h.warnings.push_back(fmt::format("{}: AnatomicalOrientation {} does not match the TransformMatrix; used the "
-                                       "matrix (as ITK does)",
-                                       file.string(), *v));
+      h.warnings.push_back(
+          fmt::format("{}: AnatomicalOrientation {} does not match the TransformMatrix; used the "
+                      "matrix (as ITK does)",
+                      file.string(), *v));
   }
 
   const std::string data = require("elementdatafile", "ElementDataFile");
   if (data == "LOCAL" || to_lower(data) == "local") {
     h.local = true;
     h.data_file = file;
-  } else if (to_lower(data).rfind("list", 0) == 0 || data.find('%') != std::string::npos || data.find(' ') != std::string::npos) {
-    throw InvalidInputError(fmt::format("{}: ElementDataFile is \"{}\"; a volume split over several data files is not "
-                                        "supported, give one data file or LOCAL",
-                                        file.string(), data));
+  } else if (to_lower(data).rfind("list", 0) == 0 || data.find('%') != std::string::npos ||
+             data.find(' ') != std::string::npos) {
+    throw InvalidInputError(
+        fmt::format("{}: ElementDataFile is \"{}\"; a volume split over several data files is not "
+                    "supported, give one data file or LOCAL",
+                    file.string(), data));
   } else {
     std::filesystem::path p(data);
     h.data_file = p.is_absolute() ? p : file.parent_path() / p;
@@ -252,9 +280,10 @@ DataLocation locate_data(const MetaImageHeader& h, std::vector<std::string>& war
   loc.offset = h.local ? h.data_offset : 0;
   if (h.header_size == -1) {
     if (loc.file_bytes < loc.offset + stored)
-      throw InvalidInputError(fmt::format("{}: file is truncated: DimSize and ElementType declare {} bytes of voxel data "
-                                          "but the file holds {}",
-                                          h.data_file.string(), stored, loc.file_bytes - loc.offset));
+      throw InvalidInputError(
+          fmt::format("{}: file is truncated: DimSize and ElementType declare {} bytes of voxel data "
+                      "but the file holds {}",
+                      h.data_file.string(), stored, loc.file_bytes - loc.offset));
     loc.offset = loc.file_bytes - stored;
     return loc;
   }
@@ -271,9 +300,10 @@ DataLocation locate_data(const MetaImageHeader& h, std::vector<std::string>& war
   loc.compressed_bytes = available;
   if (h.compressed_size > 0) {
     if (static_cast<std::uint64_t>(h.compressed_size) > available)
-      throw InvalidInputError(fmt::format("{}: file is truncated: CompressedDataSize is {} bytes but the file holds {} after "
-                                          "byte {}",
-                                          h.data_file.string(), h.compressed_size, available, loc.offset));
+      throw InvalidInputError(
+          fmt::format("{}: file is truncated: CompressedDataSize is {} bytes but the file holds {} after "
+                      "byte {}",
+                      h.data_file.string(), h.compressed_size, available, loc.offset));
     loc.compressed_bytes = static_cast<std::uint64_t>(h.compressed_size);
   }
   return loc;
@@ -304,7 +334,8 @@ VolumeHeader read_metaimage_header(const std::filesystem::path& file, const Read
   return to_volume_header(h, locate_data(h, warnings), options);
 }
 
-ReadResult read_metaimage(const std::filesystem::path& file, const ReadOptions& options, const ProgressCallback& progress) {
+ReadResult read_metaimage(const std::filesystem::path& file, const ReadOptions& options,
+                          const ProgressCallback& progress) {
   MetaImageHeader h = parse_metaimage_header(file);
   ReadResult result;
   result.warnings = h.warnings;
@@ -325,9 +356,10 @@ ReadResult read_metaimage(const std::filesystem::path& file, const ReadOptions& 
     read_raw_into(in, sink.stored_bytes(), sink, h.data_file, loc.offset);
   } else {
     inflate_exactly(
-        in, loc.compressed_bytes, sink.stored_bytes(), [&sink](const unsigned char* d, std::size_t n) { sink.consume(d, n); },
-        h.data_file,
-        fmt::format("DimSize {} {} {} × {}", h.geometry.dims[0], h.geometry.dims[1], h.geometry.dims[2], h.element_type));
+        in, loc.compressed_bytes, sink.stored_bytes(),
+        [&sink](const unsigned char* d, std::size_t n) { sink.consume(d, n); }, h.data_file,
+        fmt::format("DimSize {} {} {} × {}", h.geometry.dims[0], h.geometry.dims[1], h.geometry.dims[2],
+                    h.element_type));
   }
   return result;
 }

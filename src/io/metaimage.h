@@ -20,15 +20,15 @@ namespace ivorybill::io {
 struct MetaImageHeader {
   std::filesystem::path header_file;
   ScalarType type = ScalarType::int16;
-  std::string element_type;               // as written: "MET_SHORT", ...
-  ImageGeometry geometry;                 // mm, LPS
+  std::string element_type;  // as written: "MET_SHORT", ...
+  ImageGeometry geometry;    // mm, LPS
   bool big_endian = false;
   bool compressed = false;
-  std::int64_t compressed_size = -1;      // CompressedDataSize, -1 when absent
-  std::int64_t header_size = 0;           // HeaderSize: bytes skipped in the data file; -1 = data at the end
-  std::filesystem::path data_file;        // header_file when LOCAL
+  std::int64_t compressed_size = -1;  // CompressedDataSize, -1 when absent
+  std::int64_t header_size = 0;       // HeaderSize: bytes skipped in the data file; -1 = data at the end
+  std::filesystem::path data_file;    // header_file when LOCAL
   bool local = false;
-  std::uint64_t data_offset = 0;          // LOCAL: first byte after the ElementDataFile line
+  std::uint64_t data_offset = 0;  // LOCAL: first byte after the ElementDataFile line
   std::vector<std::string> warnings;
 };
 

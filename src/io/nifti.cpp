@@ -40,14 +40,30 @@ class Fields {
 bool datatype_to_scalar(int code, ScalarType& type) {
   // nifti1.h DT_* codes.
   switch (code) {
-    case 2: type = ScalarType::uint8; return true;     // DT_UINT8
-    case 4: type = ScalarType::int16; return true;     // DT_INT16
-    case 8: type = ScalarType::int32; return true;     // DT_INT32
-    case 16: type = ScalarType::float32; return true;  // DT_FLOAT32
-    case 64: type = ScalarType::float64; return true;  // DT_FLOAT64
-    case 256: type = ScalarType::int8; return true;    // DT_INT8
-    case 512: type = ScalarType::uint16; return true;  // DT_UINT16
-    case 768: type = ScalarType::uint32; return true;  // DT_UINT32
+    case 2:
+      type = ScalarType::uint8;
+      return true;  // DT_UINT8
+    case 4:
+      type = ScalarType::int16;
+      return true;  // DT_INT16
+    case 8:
+      type = ScalarType::int32;
+      return true;  // DT_INT32
+    case 16:
+      type = ScalarType::float32;
+      return true;  // DT_FLOAT32
+    case 64:
+      type = ScalarType::float64;
+      return true;  // DT_FLOAT64
+    case 256:
+      type = ScalarType::int8;
+      return true;  // DT_INT8
+    case 512:
+      type = ScalarType::uint16;
+      return true;  // DT_UINT16
+    case 768:
+      type = ScalarType::uint32;
+      return true;  // DT_UINT32
   }
   return false;
 }
@@ -79,7 +95,9 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
   NiftiHeader h;
   h.file = file;
   const std::uint64_t size = file_size_of(file);
-  if (size == 0) throw InvalidInputError(fmt::format("{}: file is empty (0 bytes); a NIfTI-1 file has a 348-byte header", file.string()));
+  if (size == 0)
+    throw InvalidInputError(
+        fmt::format("{}: file is empty (0 bytes); a NIfTI-1 file has a 348-byte header", file.string()));
   std::ifstream in = open_binary(file);
   std::string bytes(2, '\0');
   in.read(bytes.data(), 2);
@@ -96,23 +114,28 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
   }
   if (bytes.size() < header_bytes)
     throw InvalidInputError(fmt::format("{}: file is truncated: a NIfTI-1 header is {} bytes but the {} holds only {}",
-                                        file.string(), header_bytes, h.gzip ? "decompressed stream" : "file", bytes.size()));
+                                        file.string(), header_bytes, h.gzip ? "decompressed stream" : "file",
+                                        bytes.size()));
 
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, bytes.data(), 4);
   if (sizeof_hdr != 348) {
     std::int32_t swapped = static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
-    if (swapped == 348) h.swapped = true;
+    if (swapped == 348)
+      h.swapped = true;
     else if (sizeof_hdr == 540 || swapped == 540)
-      throw InvalidInputError(fmt::format("{}: sizeof_hdr is 540: this is a NIfTI-2 file, ivorybill reads NIfTI-1", file.string()));
+      throw InvalidInputError(
+          fmt::format("{}: sizeof_hdr is 540: this is a NIfTI-2 file, ivorybill reads NIfTI-1", file.string()));
     else
-      throw InvalidInputError(fmt::format("{}: wrong magic: sizeof_hdr is {} but a NIfTI-1 header has 348", file.string(), sizeof_hdr));
+      throw InvalidInputError(
+          fmt::format("{}: wrong magic: sizeof_hdr is {} but a NIfTI-1 header has 348", file.string(), sizeof_hdr));
   }
   const std::string magic = bytes.substr(344, 4);
   if (magic == std::string("ni1\0", 4))
-    throw InvalidInputError(fmt::format("{}: magic is \"ni1\": a .hdr/.img pair; ivorybill reads single-file NIfTI (.nii, "
-                                        "magic \"n+1\")",
-                                        file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: magic is \"ni1\": a .hdr/.img pair; ivorybill reads single-file NIfTI (.nii, "
+                    "magic \"n+1\")",
+                    file.string()));
   if (magic != std::string("n+1\0", 4))
     throw InvalidInputError(fmt::format("{}: wrong magic: bytes 344-347 are \"{}\" but a NIfTI-1 file has \"n+1\"",
                                         file.string(), magic.substr(0, magic.find('\0'))));
@@ -122,21 +145,24 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
   std::int64_t dim[8];
   for (int i = 0; i < 8; ++i) dim[i] = f.i16(40 + 2 * i);
   if (ndim < 3 || ndim > 7)
-    throw InvalidInputError(fmt::format("{}: dim[0] is {}; ivorybill reads 3-D volumes (dim[0] = 3)", file.string(), ndim));
+    throw InvalidInputError(
+        fmt::format("{}: dim[0] is {}; ivorybill reads 3-D volumes (dim[0] = 3)", file.string(), ndim));
   for (int i = 4; i <= ndim; ++i)
     if (dim[i] != 1)
-      throw InvalidInputError(fmt::format("{}: dim[0] is {} and dim[{}] is {}: a {}-D image; ivorybill reads one 3-D volume",
-                                          file.string(), ndim, i, dim[i], ndim));
+      throw InvalidInputError(
+          fmt::format("{}: dim[0] is {} and dim[{}] is {}: a {}-D image; ivorybill reads one 3-D volume", file.string(),
+                      ndim, i, dim[i], ndim));
   h.geometry.dims = {dim[1], dim[2], dim[3]};
   h.datatype = f.i16(70);
   if (!datatype_to_scalar(h.datatype, h.type))
-    throw InvalidInputError(fmt::format("{}: datatype is {}; supported are 2 (uint8), 4 (int16), 8 (int32), 16 (float32), "
-                                        "64 (float64), 256 (int8), 512 (uint16) and 768 (uint32)",
-                                        file.string(), h.datatype));
+    throw InvalidInputError(
+        fmt::format("{}: datatype is {}; supported are 2 (uint8), 4 (int16), 8 (int32), 16 (float32), "
+                    "64 (float64), 256 (int8), 512 (uint16) and 768 (uint32)",
+                    file.string(), h.datatype));
   const int bitpix = f.i16(72);
   if (bitpix != 8 * bytes_per_voxel(h.type))
-    throw InvalidInputError(fmt::format("{}: bitpix is {} but datatype {} has {} bits", file.string(), bitpix, h.datatype,
-                                        8 * bytes_per_voxel(h.type)));
+    throw InvalidInputError(fmt::format("{}: bitpix is {} but datatype {} has {} bits", file.string(), bitpix,
+                                        h.datatype, 8 * bytes_per_voxel(h.type)));
   checked_voxel_bytes(file, "dim", h.geometry.dims, bytes_per_voxel(h.type));
 
   const double vox_offset = f.f32(108);
@@ -166,14 +192,16 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
   if (h.sform_code > 0) {
     glm::dmat3 steps;
     glm::dvec3 t;
-    for (int a = 0; a < 3; ++a) steps[a] = glm::dvec3(f.f32(280 + 4 * a), f.f32(296 + 4 * a), f.f32(312 + 4 * a)) * to_mm;
+    for (int a = 0; a < 3; ++a)
+      steps[a] = glm::dvec3(f.f32(280 + 4 * a), f.f32(296 + 4 * a), f.f32(312 + 4 * a)) * to_mm;
     t = glm::dvec3(f.f32(292), f.f32(308), f.f32(324)) * to_mm;
     done = geometry_from_affine(steps, t, g);
     if (!done) {
       if (h.qform_code <= 0)
-        throw InvalidInputError(fmt::format("{}: the sform (sform_code {}) has a zero or sheared axis and there is no qform; "
-                                            "ivorybill needs orthogonal voxel axes",
-                                            file.string(), h.sform_code));
+        throw InvalidInputError(
+            fmt::format("{}: the sform (sform_code {}) has a zero or sheared axis and there is no qform; "
+                        "ivorybill needs orthogonal voxel axes",
+                        file.string(), h.sform_code));
       h.warnings.push_back(fmt::format("{}: the sform is sheared or degenerate; used the qform", file.string()));
     }
   }
@@ -203,8 +231,8 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
     }
     glm::dvec3 t = glm::dvec3(f.f32(268), f.f32(272), f.f32(276)) * to_mm;
     if (!geometry_from_affine(r, t, g))
-      throw InvalidInputError(fmt::format("{}: the qform (quatern_b {}, c {}, d {}) gives no valid rotation", file.string(),
-                                          f.f32(256), f.f32(260), f.f32(264)));
+      throw InvalidInputError(fmt::format("{}: the qform (quatern_b {}, c {}, d {}) gives no valid rotation",
+                                          file.string(), f.f32(256), f.f32(260), f.f32(264)));
     done = true;
   }
   if (!done) {
@@ -216,9 +244,10 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
     }
     // NIfTI method 1 maps i, j, k to x, y, z (RAS) scaled by pixdim; in LPS the i and j axes point -x, -y.
     g.direction = glm::dmat3(glm::dvec3(-1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1));
-    h.warnings.push_back(fmt::format("{}: qform_code and sform_code are 0 (no orientation); assumed voxel axes along "
-                                     "RAS x, y, z with the origin at voxel 0",
-                                     file.string()));
+    h.warnings.push_back(
+        fmt::format("{}: qform_code and sform_code are 0 (no orientation); assumed voxel axes along "
+                    "RAS x, y, z with the origin at voxel 0",
+                    file.string()));
   }
   h.geometry = g;
   check_geometry(file, h.geometry);

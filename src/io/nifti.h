@@ -19,8 +19,8 @@ namespace ivorybill::io {
 struct NiftiHeader {
   std::filesystem::path file;
   bool gzip = false;
-  bool swapped = false;          // header (and data) in the other byte order
-  int datatype = 0;              // NIfTI datatype code
+  bool swapped = false;  // header (and data) in the other byte order
+  int datatype = 0;      // NIfTI datatype code
   ScalarType type = ScalarType::int16;
   ImageGeometry geometry;        // mm, LPS
   std::uint64_t vox_offset = 0;  // bytes before the voxel data (in the decompressed stream for .nii.gz)

@@ -25,21 +25,34 @@ std::uint64_t stream_position(std::istream& in) {
 
 // teem's spellings of each scalar type (nrrd/format.html, "type").
 bool parse_nrrd_type(const std::string& written, ScalarType& type) {
-  static const std::map<std::string, ScalarType> names = {
-      {"signed char", ScalarType::int8},     {"int8", ScalarType::int8},
-      {"int8_t", ScalarType::int8},          {"uchar", ScalarType::uint8},
-      {"unsigned char", ScalarType::uint8},  {"uint8", ScalarType::uint8},
-      {"uint8_t", ScalarType::uint8},        {"short", ScalarType::int16},
-      {"short int", ScalarType::int16},      {"signed short", ScalarType::int16},
-      {"signed short int", ScalarType::int16}, {"int16", ScalarType::int16},
-      {"int16_t", ScalarType::int16},        {"ushort", ScalarType::uint16},
-      {"unsigned short", ScalarType::uint16}, {"unsigned short int", ScalarType::uint16},
-      {"uint16", ScalarType::uint16},        {"uint16_t", ScalarType::uint16},
-      {"int", ScalarType::int32},            {"signed int", ScalarType::int32},
-      {"int32", ScalarType::int32},          {"int32_t", ScalarType::int32},
-      {"uint", ScalarType::uint32},          {"unsigned int", ScalarType::uint32},
-      {"uint32", ScalarType::uint32},        {"uint32_t", ScalarType::uint32},
-      {"float", ScalarType::float32},        {"double", ScalarType::float64}};
+  static const std::map<std::string, ScalarType> names = {{"signed char", ScalarType::int8},
+                                                          {"int8", ScalarType::int8},
+                                                          {"int8_t", ScalarType::int8},
+                                                          {"uchar", ScalarType::uint8},
+                                                          {"unsigned char", ScalarType::uint8},
+                                                          {"uint8", ScalarType::uint8},
+                                                          {"uint8_t", ScalarType::uint8},
+                                                          {"short", ScalarType::int16},
+                                                          {"short int", ScalarType::int16},
+                                                          {"signed short", ScalarType::int16},
+                                                          {"signed short int", ScalarType::int16},
+                                                          {"int16", ScalarType::int16},
+                                                          {"int16_t", ScalarType::int16},
+                                                          {"ushort", ScalarType::uint16},
+                                                          {"unsigned short", ScalarType::uint16},
+                                                          {"unsigned short int", ScalarType::uint16},
+                                                          {"uint16", ScalarType::uint16},
+                                                          {"uint16_t", ScalarType::uint16},
+                                                          {"int", ScalarType::int32},
+                                                          {"signed int", ScalarType::int32},
+                                                          {"int32", ScalarType::int32},
+                                                          {"int32_t", ScalarType::int32},
+                                                          {"uint", ScalarType::uint32},
+                                                          {"unsigned int", ScalarType::uint32},
+                                                          {"uint32", ScalarType::uint32},
+                                                          {"uint32_t", ScalarType::uint32},
+                                                          {"float", ScalarType::float32},
+                                                          {"double", ScalarType::float64}};
   auto it = names.find(to_lower(trim(written)));
   if (it == names.end()) return false;
   type = it->second;
@@ -67,15 +80,17 @@ std::vector<glm::dvec3> parse_vectors(const std::string& text, std::size_t count
     std::size_t b = text.find_first_not_of(" \t", pos);
     if (b == std::string::npos) break;
     if (text.compare(b, 4, "none") == 0)
-      throw InvalidInputError(fmt::format("{}: {} is \"{}\": axis {} is \"none\" (not spatial); a CT volume needs "
-                                          "three spatial axes",
-                                          file.string(), field, trim(text), out.size()));
+      throw InvalidInputError(
+          fmt::format("{}: {} is \"{}\": axis {} is \"none\" (not spatial); a CT volume needs "
+                      "three spatial axes",
+                      file.string(), field, trim(text), out.size()));
     if (text[b] != '(')
-      throw InvalidInputError(fmt::format("{}: {} is \"{}\": expected vectors written as (x,y,z)", file.string(), field,
-                                          trim(text)));
+      throw InvalidInputError(
+          fmt::format("{}: {} is \"{}\": expected vectors written as (x,y,z)", file.string(), field, trim(text)));
     std::size_t e = text.find(')', b);
     if (e == std::string::npos)
-      throw InvalidInputError(fmt::format("{}: {} is \"{}\": a vector has no closing ')'", file.string(), field, trim(text)));
+      throw InvalidInputError(
+          fmt::format("{}: {} is \"{}\": a vector has no closing ')'", file.string(), field, trim(text)));
     std::string inner = text.substr(b + 1, e - b - 1);
     std::replace(inner.begin(), inner.end(), ',', ' ');
     auto v = parse_doubles(inner, 3, file, field);
@@ -83,8 +98,8 @@ std::vector<glm::dvec3> parse_vectors(const std::string& text, std::size_t count
     pos = e + 1;
   }
   if (out.size() != count)
-    throw InvalidInputError(fmt::format("{}: {} is \"{}\": {} vectors, expected {}", file.string(), field, trim(text),
-                                        out.size(), count));
+    throw InvalidInputError(
+        fmt::format("{}: {} is \"{}\": {} vectors, expected {}", file.string(), field, trim(text), out.size(), count));
   return out;
 }
 
@@ -99,33 +114,38 @@ double space_unit_to_mm(const std::string& text, const std::filesystem::path& fi
     pos = e + 1;
   }
   if (units.size() != 3)
-    throw InvalidInputError(fmt::format("{}: space units is \"{}\"; expected three quoted units such as \"mm\" \"mm\" \"mm\"",
-                                        file.string(), trim(text)));
+    throw InvalidInputError(
+        fmt::format("{}: space units is \"{}\"; expected three quoted units such as \"mm\" \"mm\" \"mm\"",
+                    file.string(), trim(text)));
   if (!std::all_of(units.begin(), units.end(), [&](const std::string& u) { return u == units[0]; }))
-    throw InvalidInputError(fmt::format("{}: space units is \"{}\"; the axes must share one unit", file.string(), trim(text)));
+    throw InvalidInputError(
+        fmt::format("{}: space units is \"{}\"; the axes must share one unit", file.string(), trim(text)));
   const std::string& u = units[0];
   if (u == "mm" || u == "millimeter" || u == "millimeters" || u.empty()) return 1.0;
   if (u == "m" || u == "meter" || u == "meters") return 1000.0;
   if (u == "cm") return 10.0;
   if (u == "um" || u == "µm" || u == "micron" || u == "microns") return 1e-3;
-  throw InvalidInputError(fmt::format("{}: space units is \"{}\"; supported units are mm, cm, m and um", file.string(), u));
+  throw InvalidInputError(
+      fmt::format("{}: space units is \"{}\"; supported units are mm, cm, m and um", file.string(), u));
 }
 
 // Fields ivorybill reads are handled below; these are valid NRRD fields that carry nothing a CT volume
 // needs, so they are accepted silently (field names with spaces removed, as teem compares them).
 const std::set<std::string> ignored_fields = {
-    "kinds",      "labels",     "units",   "centers",     "centerings", "thicknesses", "axismins",
-    "axismaxs",   "min",        "max",     "oldmin",      "oldmax",     "sampleunits", "measurementframe",
-    "number",     "blocksize",  "spacedimension"};
+    "kinds", "labels", "units",  "centers",     "centerings",       "thicknesses", "axismins",  "axismaxs",      "min",
+    "max",   "oldmin", "oldmax", "sampleunits", "measurementframe", "number",      "blocksize", "spacedimension"};
 
 }  // namespace
 
 std::string nrrd_escape(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (c == '\\') out += "\\\\";
-    else if (c == '\n') out += "\\n";
-    else out += c;
+    if (c == '\\')
+      out += "\\\\";
+    else if (c == '\n')
+      out += "\\n";
+    else
+      out += c;
   }
   return out;
 }
@@ -147,18 +167,21 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
   NrrdHeader h;
   h.header_file = file;
   const std::uint64_t size = file_size_of(file);
-  if (size == 0) throw InvalidInputError(fmt::format("{}: file is empty (0 bytes); a NRRD file starts with \"NRRD000x\"", file.string()));
+  if (size == 0)
+    throw InvalidInputError(
+        fmt::format("{}: file is empty (0 bytes); a NRRD file starts with \"NRRD000x\"", file.string()));
   std::ifstream in = open_binary(file);
 
   std::string line;
   read_header_line(in, line, file, 64);
   if (line.size() != 8 || line.compare(0, 7, "NRRD000") != 0 || line[7] < '1' || line[7] > '9')
-    throw InvalidInputError(fmt::format("{}: wrong magic: the file starts with \"{}\" but a NRRD file starts with "
-                                        "\"NRRD0001\" ... \"NRRD0005\"",
-                                        file.string(), line.substr(0, 16)));
+    throw InvalidInputError(
+        fmt::format("{}: wrong magic: the file starts with \"{}\" but a NRRD file starts with "
+                    "\"NRRD0001\" ... \"NRRD0005\"",
+                    file.string(), line.substr(0, 16)));
   h.version = line[7] - '0';
 
-  std::map<std::string, std::string> fields;  // normalised name -> value
+  std::map<std::string, std::string> fields;   // normalised name -> value
   std::map<std::string, std::string> written;  // normalised name -> name as written, for messages
   bool blank_seen = false;
   while (read_header_line(in, line, file)) {
@@ -198,15 +221,18 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
   };
   auto require = [&](const std::string& norm, const std::string& name) {
     auto v = take(norm);
-    if (!v) throw InvalidInputError(fmt::format("{}: the NRRD header has no \"{}\" field, which is required", file.string(), name));
+    if (!v)
+      throw InvalidInputError(
+          fmt::format("{}: the NRRD header has no \"{}\" field, which is required", file.string(), name));
     return *v;
   };
 
   const std::string type = require("type", "type");
   if (!parse_nrrd_type(type, h.type))
-    throw InvalidInputError(fmt::format("{}: type is \"{}\"; supported types are signed/unsigned char, short, int, "
-                                        "float and double (64-bit integers and block are not)",
-                                        file.string(), type));
+    throw InvalidInputError(
+        fmt::format("{}: type is \"{}\"; supported types are signed/unsigned char, short, int, "
+                    "float and double (64-bit integers and block are not)",
+                    file.string(), type));
   h.type_name = type;
 
   const std::string dimension = require("dimension", "dimension");
@@ -221,27 +247,33 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
   auto sizes = parse_doubles(require("sizes", "sizes"), 3, file, "sizes");
   for (int a = 0; a < 3; ++a) {
     if (sizes[a] != std::floor(sizes[a]) || sizes[a] < 1 || sizes[a] > 9e18)
-      throw InvalidInputError(fmt::format("{}: sizes axis {} is {}; sizes must be positive integers", file.string(), a, sizes[a]));
+      throw InvalidInputError(
+          fmt::format("{}: sizes axis {} is {}; sizes must be positive integers", file.string(), a, sizes[a]));
     h.sizes[a] = static_cast<std::int64_t>(sizes[a]);
   }
   h.geometry.dims = h.sizes;
   checked_voxel_bytes(file, "sizes", h.sizes, bytes_per_voxel(h.type));
 
   const std::string encoding = to_lower(require("encoding", "encoding"));
-  if (encoding == "raw") h.encoding = NrrdEncoding::raw;
-  else if (encoding == "gzip" || encoding == "gz") h.encoding = NrrdEncoding::gzip;
+  if (encoding == "raw")
+    h.encoding = NrrdEncoding::raw;
+  else if (encoding == "gzip" || encoding == "gz")
+    h.encoding = NrrdEncoding::gzip;
   else
-    throw InvalidInputError(fmt::format("{}: encoding is \"{}\"; supported encodings are raw, gzip and gz", file.string(), encoding));
+    throw InvalidInputError(
+        fmt::format("{}: encoding is \"{}\"; supported encodings are raw, gzip and gz", file.string(), encoding));
 
   if (auto endian = take("endian")) {
     std::string e = to_lower(*endian);
-    if (e == "big") h.big_endian = true;
+    if (e == "big")
+      h.big_endian = true;
     else if (e != "little")
       throw InvalidInputError(fmt::format("{}: endian is \"{}\"; it must be little or big", file.string(), *endian));
   } else if (bytes_per_voxel(h.type) > 1) {
-    throw InvalidInputError(fmt::format("{}: the NRRD header has no \"endian\" field, which type \"{}\" ({} bytes per "
-                                        "voxel) requires",
-                                        file.string(), type, bytes_per_voxel(h.type)));
+    throw InvalidInputError(
+        fmt::format("{}: the NRRD header has no \"endian\" field, which type \"{}\" ({} bytes per "
+                    "voxel) requires",
+                    file.string(), type, bytes_per_voxel(h.type)));
   }
 
   if (auto v = take("byteskip")) {
@@ -249,8 +281,8 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     if (h.byte_skip < -1)
       throw InvalidInputError(fmt::format("{}: byte skip is {}; it must be -1 or >= 0", file.string(), h.byte_skip));
     if (h.byte_skip == -1 && h.encoding != NrrdEncoding::raw)
-      throw InvalidInputError(fmt::format("{}: byte skip is -1, which is only allowed with raw encoding (encoding is {})",
-                                          file.string(), encoding));
+      throw InvalidInputError(fmt::format(
+          "{}: byte skip is -1, which is only allowed with raw encoding (encoding is {})", file.string(), encoding));
   }
   if (auto v = take("lineskip")) {
     h.line_skip = parse_int(*v, file, "line skip");
@@ -261,17 +293,19 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
   if (auto v = take("datafile")) {
     const std::string& df = *v;
     if (df == "LIST" || df.rfind("LIST ", 0) == 0 || df.find('%') != std::string::npos)
-      throw InvalidInputError(fmt::format("{}: data file is \"{}\"; a volume split over several data files is not "
-                                          "supported, give one data file",
-                                          file.string(), df));
+      throw InvalidInputError(
+          fmt::format("{}: data file is \"{}\"; a volume split over several data files is not "
+                      "supported, give one data file",
+                      file.string(), df));
     std::filesystem::path p(df);
     h.data_file = p.is_absolute() ? p : file.parent_path() / p;
     h.detached = true;
   } else {
     if (!blank_seen)
-      throw InvalidInputError(fmt::format("{}: the header has no \"data file\" field and no blank line before attached "
-                                          "data; the file ends inside the header (truncated?)",
-                                          file.string()));
+      throw InvalidInputError(
+          fmt::format("{}: the header has no \"data file\" field and no blank line before attached "
+                      "data; the file ends inside the header (truncated?)",
+                      file.string()));
     h.data_file = file;
   }
 
@@ -285,18 +319,19 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     bool known = false;
     signs = space_to_lps_signs(*v, known);
     if (to_lower(*v).find("time") != std::string::npos)
-      throw InvalidInputError(fmt::format("{}: space is \"{}\", a space with time; ivorybill reads 3-D volumes only",
-                                          file.string(), *v));
+      throw InvalidInputError(
+          fmt::format("{}: space is \"{}\", a space with time; ivorybill reads 3-D volumes only", file.string(), *v));
     if (!known)
-      h.warnings.push_back(fmt::format("{}: space \"{}\" is not an anatomical frame; assumed left-posterior-superior (LPS)",
-                                       file.string(), *v));
+      h.warnings.push_back(fmt::format(
+          "{}: space \"{}\" is not an anatomical frame; assumed left-posterior-superior (LPS)", file.string(), *v));
   } else if (fields.count("spacedimension")) {
-    h.warnings.push_back(fmt::format("{}: the header gives \"space dimension\" but no anatomical space; assumed "
-                                     "left-posterior-superior (LPS)",
-                                     file.string()));
+    h.warnings.push_back(
+        fmt::format("{}: the header gives \"space dimension\" but no anatomical space; assumed "
+                    "left-posterior-superior (LPS)",
+                    file.string()));
   } else {
-    h.warnings.push_back(fmt::format("{}: the header has no \"space\" field; assumed left-posterior-superior (LPS)",
-                                     file.string()));
+    h.warnings.push_back(
+        fmt::format("{}: the header has no \"space\" field; assumed left-posterior-superior (LPS)", file.string()));
   }
   const glm::dmat3 flip(glm::dvec3(signs.x, 0, 0), glm::dvec3(0, signs.y, 0), glm::dvec3(0, 0, signs.z));
   auto directions = take("spacedirections");
@@ -307,21 +342,23 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
       glm::dvec3 v = flip * vs[a] * unit;
       double len = glm::length(v);
       if (!(len > 0) || !std::isfinite(len))
-        throw InvalidInputError(fmt::format("{}: space directions axis {} is ({},{},{}); it must be a finite non-zero vector",
-                                            file.string(), a, vs[a].x, vs[a].y, vs[a].z));
+        throw InvalidInputError(
+            fmt::format("{}: space directions axis {} is ({},{},{}); it must be a finite non-zero vector",
+                        file.string(), a, vs[a].x, vs[a].y, vs[a].z));
       h.geometry.spacing[a] = len;
       h.geometry.direction[a] = v / len;
     }
     if (spacings)
-      h.warnings.push_back(fmt::format("{}: both \"space directions\" and \"spacings\" are given; used space directions",
-                                       file.string()));
+      h.warnings.push_back(fmt::format(
+          "{}: both \"space directions\" and \"spacings\" are given; used space directions", file.string()));
   } else if (spacings) {
     auto s = parse_doubles(*spacings, 3, file, "spacings");
     for (int a = 0; a < 3; ++a) h.geometry.spacing[a] = s[a] * unit;
   } else {
-    h.warnings.push_back(fmt::format("{}: the header gives neither \"space directions\" nor \"spacings\"; assumed 1 mm "
-                                     "voxels",
-                                     file.string()));
+    h.warnings.push_back(
+        fmt::format("{}: the header gives neither \"space directions\" nor \"spacings\"; assumed 1 mm "
+                    "voxels",
+                    file.string()));
   }
   if (auto v = take("spaceorigin")) {
     auto o = parse_vectors(*v, 1, file, "space origin");
@@ -339,26 +376,24 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
 namespace {
 
 struct DataLocation {
-  std::uint64_t offset = 0;     // where raw data (or the compressed stream) starts in the data file
-  std::uint64_t file_bytes = 0; // size of the data file
+  std::uint64_t offset = 0;      // where raw data (or the compressed stream) starts in the data file
+  std::uint64_t file_bytes = 0;  // size of the data file
 };
 
 // Applies "line skip" (lines are counted in the data file, before decompression) and, for raw data,
 // "byte skip". Checks raw data against the file size.
-DataLocation locate_data(const NrrdHeader& h, std::uint64_t stored_bytes, std::vector<std::string>& warnings,
-                         std::ifstream* in) {
+DataLocation locate_data(const NrrdHeader& h, std::uint64_t stored_bytes, std::vector<std::string>& warnings) {
   DataLocation loc;
   loc.file_bytes = file_size_of(h.data_file);
   loc.offset = h.detached ? 0 : h.header_bytes;
   if (h.line_skip > 0) {
-    std::ifstream local;
-    std::ifstream& s = in ? *in : (local = open_binary(h.data_file));
+    std::ifstream s = open_binary(h.data_file);
     s.seekg(static_cast<std::streamoff>(loc.offset));
     for (std::int64_t n = 0; n < h.line_skip; ++n) {
       s.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
-      if (!s)
-        throw InvalidInputError(fmt::format("{}: line skip is {} but the data file {} has only {} lines", h.header_file.string(),
-                                            h.line_skip, h.data_file.string(), n));
+      if (!s || s.eof())
+        throw InvalidInputError(fmt::format("{}: line skip is {} but the data file {} has only {} lines",
+                                            h.header_file.string(), h.line_skip, h.data_file.string(), n));
     }
     loc.offset = static_cast<std::uint64_t>(s.tellg());
   }
@@ -366,9 +401,11 @@ DataLocation locate_data(const NrrdHeader& h, std::uint64_t stored_bytes, std::v
   if (h.encoding == NrrdEncoding::raw) {
     if (h.byte_skip == -1) {
       if (loc.file_bytes < loc.offset + stored_bytes)
-        throw InvalidInputError(fmt::format(
-            "{}: file is truncated: sizes and type declare {} bytes of voxel data but {} holds {} bytes after the header",
-            h.header_file.string(), stored_bytes, h.data_file.string(), loc.file_bytes > loc.offset ? loc.file_bytes - loc.offset : 0));
+        throw InvalidInputError(
+            fmt::format("{}: file is truncated: sizes and type declare {} bytes of voxel data but {} holds {} bytes "
+                        "after the header",
+                        h.header_file.string(), stored_bytes, h.data_file.string(),
+                        loc.file_bytes > loc.offset ? loc.file_bytes - loc.offset : 0));
       loc.offset = loc.file_bytes - stored_bytes;
     } else {
       loc.offset += static_cast<std::uint64_t>(h.byte_skip);
@@ -420,7 +457,7 @@ VolumeHeader read_nrrd_header(const std::filesystem::path& file, const ReadOptio
   NrrdHeader h = parse_nrrd_header(file);
   std::vector<std::string> warnings;
   std::uint64_t stored = static_cast<std::uint64_t>(h.geometry.voxel_count()) * bytes_per_voxel(h.type);
-  DataLocation loc = locate_data(h, stored, warnings, nullptr);
+  DataLocation loc = locate_data(h, stored, warnings);
   return to_volume_header(h, loc, options);
 }
 
@@ -429,7 +466,7 @@ ReadResult read_nrrd(const std::filesystem::path& file, const ReadOptions& optio
   ReadResult result;
   result.warnings = h.warnings;
   std::uint64_t stored = static_cast<std::uint64_t>(h.geometry.voxel_count()) * bytes_per_voxel(h.type);
-  DataLocation loc = locate_data(h, stored, result.warnings, nullptr);
+  DataLocation loc = locate_data(h, stored, result.warnings);
   result.header = to_volume_header(h, loc, options);
   check_geometry(file, result.header.geometry);
   check_read_memory(result.header, options);
@@ -443,14 +480,15 @@ ReadResult read_nrrd(const std::filesystem::path& file, const ReadOptions& optio
   return result;
 }
 
-LabelMap read_label_map(const std::filesystem::path& file, const ReadOptions& options, const ProgressCallback& progress) {
+LabelMap read_label_map(const std::filesystem::path& file, const ReadOptions& options,
+                        const ProgressCallback& progress) {
   NrrdHeader h = parse_nrrd_header(file);
   if (h.type != ScalarType::uint8)
-    throw InvalidInputError(fmt::format("{}: type is \"{}\"; a label map must be uchar (unsigned 8-bit)", file.string(),
-                                        h.type_name));
+    throw InvalidInputError(
+        fmt::format("{}: type is \"{}\"; a label map must be uchar (unsigned 8-bit)", file.string(), h.type_name));
   std::vector<std::string> warnings;
   std::uint64_t count = static_cast<std::uint64_t>(h.geometry.voxel_count());
-  DataLocation loc = locate_data(h, count, warnings, nullptr);
+  DataLocation loc = locate_data(h, count, warnings);
   // The label map itself plus one chunk and zlib's buffers.
   std::uint64_t peak = streamed_read_peak_bytes(count, 1, h.encoding == NrrdEncoding::gzip) - count;
   check_memory_for(file, peak, options.memory_limit_bytes);

@@ -23,19 +23,19 @@ enum class NrrdEncoding { raw, gzip };
 // Everything a NRRD header says that ivorybill uses, after validation.
 struct NrrdHeader {
   std::filesystem::path header_file;
-  int version = 0;                        // the x of NRRD000x
+  int version = 0;  // the x of NRRD000x
   ScalarType type = ScalarType::int16;
-  std::string type_name;                  // as written ("short", "unsigned char", ...)
+  std::string type_name;  // as written ("short", "unsigned char", ...)
   std::array<std::int64_t, 3> sizes{0, 0, 0};
   NrrdEncoding encoding = NrrdEncoding::raw;
   bool big_endian = false;
-  std::int64_t byte_skip = 0;             // -1: the data are the last bytes of the data file (raw only)
-  std::int64_t line_skip = 0;             // lines skipped in the data file before byte skip
-  std::filesystem::path data_file;        // header_file itself when the data are attached
+  std::int64_t byte_skip = 0;       // -1: the data are the last bytes of the data file (raw only)
+  std::int64_t line_skip = 0;       // lines skipped in the data file before byte skip
+  std::filesystem::path data_file;  // header_file itself when the data are attached
   bool detached = false;
-  std::uint64_t header_bytes = 0;         // attached: offset of the first data byte (after the blank line)
-  std::string space;                      // "left-posterior-superior", ... or "" when absent
-  ImageGeometry geometry;                 // mm, LPS
+  std::uint64_t header_bytes = 0;  // attached: offset of the first data byte (after the blank line)
+  std::string space;               // "left-posterior-superior", ... or "" when absent
+  ImageGeometry geometry;          // mm, LPS
   std::string content;
   std::vector<std::pair<std::string, std::string>> key_values;  // key:=value lines, unescaped, in order
   std::vector<std::string> warnings;

@@ -17,7 +17,8 @@ namespace {
 // Voxel bytes handed to zlib (or to the file) per step.
 constexpr std::size_t write_chunk_bytes = 4u << 20;
 
-static_assert(std::endian::native == std::endian::little, "the NRRD writer writes host-order data as \"endian: little\"");
+static_assert(std::endian::native == std::endian::little,
+              "the NRRD writer writes host-order data as \"endian: little\"");
 
 void check_options(const std::filesystem::path& path, const NrrdWriteOptions& o) {
   if (o.gzip && (o.gzip_level < 0 || o.gzip_level > 9))

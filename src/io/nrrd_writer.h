@@ -14,11 +14,11 @@
 namespace ivorybill::io {
 
 struct NrrdWriteOptions {
-  bool gzip = true;       // encoding gzip (else raw)
-  int gzip_level = 6;     // 0 ... 9; 6 is zlib's speed/size balance
+  bool gzip = true;    // encoding gzip (else raw)
+  int gzip_level = 6;  // 0 ... 9; 6 is zlib's speed/size balance
   // Written as "key:=value" lines (newlines and backslashes escaped); keys must not contain ":=".
   std::vector<std::pair<std::string, std::string>> key_values;
-  std::string content;    // the "content" field (one line); empty: no field
+  std::string content;  // the "content" field (one line); empty: no field
 };
 
 // CT volume, type short (int16 HU), little endian. Throws ConfigError for bad options, IOError when the

@@ -16,23 +16,31 @@ namespace {
 
 using nlohmann::json;
 
-const std::vector<std::string> known_keys = {"dims",         "spacing",      "origin",        "direction",
-                                             "scalar_type",  "endian",       "header_bytes",  "rescale_slope",
-                                             "rescale_intercept"};
-const std::vector<std::string> scalar_names = {"int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+const std::vector<std::string> known_keys = {"dims",         "spacing",       "origin",
+                                             "direction",    "scalar_type",   "endian",
+                                             "header_bytes", "rescale_slope", "rescale_intercept"};
+const std::vector<std::string> scalar_names = {"int8",  "uint8",  "int16",   "uint16",
+                                               "int32", "uint32", "float32", "float64"};
 
 std::string type_name(const json& j) {
   switch (j.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::boolean: return "a boolean";
-    case json::value_t::string: return "a string";
-    case json::value_t::array: return "an array";
-    case json::value_t::object: return "an object";
-    default: return "a number";
+    case json::value_t::null:
+      return "null";
+    case json::value_t::boolean:
+      return "a boolean";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::object:
+      return "an object";
+    default:
+      return "a number";
   }
 }
 
-std::vector<double> numbers(const json& j, std::size_t count, const std::filesystem::path& file, const std::string& key) {
+std::vector<double> numbers(const json& j, std::size_t count, const std::filesystem::path& file,
+                            const std::string& key) {
   if (!j.is_array() || j.size() != count)
     throw InvalidInputError(fmt::format("{}: \"{}\" is {} ({}); it must be an array of {} numbers", file.string(), key,
                                         type_name(j), j.dump(), count));
@@ -48,13 +56,15 @@ std::vector<double> numbers(const json& j, std::size_t count, const std::filesys
 
 double number(const json& j, const std::filesystem::path& file, const std::string& key) {
   if (!j.is_number())
-    throw InvalidInputError(fmt::format("{}: \"{}\" is {} ({}); it must be a number", file.string(), key, type_name(j), j.dump()));
+    throw InvalidInputError(
+        fmt::format("{}: \"{}\" is {} ({}); it must be a number", file.string(), key, type_name(j), j.dump()));
   return j.get<double>();
 }
 
 std::string text(const json& j, const std::filesystem::path& file, const std::string& key) {
   if (!j.is_string())
-    throw InvalidInputError(fmt::format("{}: \"{}\" is {} ({}); it must be a string", file.string(), key, type_name(j), j.dump()));
+    throw InvalidInputError(
+        fmt::format("{}: \"{}\" is {} ({}); it must be a string", file.string(), key, type_name(j), j.dump()));
   return j.get<std::string>();
 }
 
@@ -77,8 +87,8 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
   if (!sidecar) {
     std::filesystem::path b = raw_file;
     b.replace_extension(".json");
-    throw IOError(fmt::format("{}: no JSON sidecar describes this raw file (looked for {}.json and {})", raw_file.string(),
-                              raw_file.filename().string(), b.filename().string()));
+    throw IOError(fmt::format("{}: no JSON sidecar describes this raw file (looked for {}.json and {})",
+                              raw_file.string(), raw_file.filename().string(), b.filename().string()));
   }
   s.json_file = *sidecar;
   const std::filesystem::path& file = s.json_file;
@@ -89,7 +99,8 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
     throw InvalidInputError(fmt::format("{}: not valid JSON: {}", file.string(), e.what()));
   }
   if (!j.is_object())
-    throw InvalidInputError(fmt::format("{}: the sidecar must be a JSON object, it is {}", file.string(), type_name(j)));
+    throw InvalidInputError(
+        fmt::format("{}: the sidecar must be a JSON object, it is {}", file.string(), type_name(j)));
   for (const auto& [key, value] : j.items()) {
     if (std::find(known_keys.begin(), known_keys.end(), key) == known_keys.end()) {
       std::string near = nearest_word(key, known_keys);
@@ -102,12 +113,13 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
   auto dims = numbers(j["dims"], 3, file, "dims");
   for (int a = 0; a < 3; ++a) {
     if (dims[a] != std::floor(dims[a]) || dims[a] < 1 || dims[a] > 9e18)
-      throw InvalidInputError(fmt::format("{}: \"dims\"[{}] is {}; dims must be positive integers", file.string(), a, dims[a]));
+      throw InvalidInputError(
+          fmt::format("{}: \"dims\"[{}] is {}; dims must be positive integers", file.string(), a, dims[a]));
     s.geometry.dims[a] = static_cast<std::int64_t>(dims[a]);
   }
   if (!j.contains("scalar_type"))
-    throw InvalidInputError(fmt::format("{}: the key \"scalar_type\" is required ({})", file.string(),
-                                        join_alternatives(scalar_names)));
+    throw InvalidInputError(
+        fmt::format("{}: the key \"scalar_type\" is required ({})", file.string(), join_alternatives(scalar_names)));
   const std::string type = text(j["scalar_type"], file, "scalar_type");
   auto it = std::find(scalar_names.begin(), scalar_names.end(), type);
   if (it == scalar_names.end()) {
@@ -123,7 +135,8 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
     auto v = numbers(j["spacing"], 3, file, "spacing");
     s.geometry.spacing = {v[0], v[1], v[2]};
   } else if (!options.spacing) {
-    throw InvalidInputError(fmt::format("{}: the key \"spacing\" (mm) is required unless load.spacing is given", file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: the key \"spacing\" (mm) is required unless load.spacing is given", file.string()));
   }
   if (j.contains("origin")) {
     auto v = numbers(j["origin"], 3, file, "origin");
@@ -135,9 +148,11 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
   }
   if (j.contains("endian")) {
     std::string e = text(j["endian"], file, "endian");
-    if (e == "big") s.big_endian = true;
+    if (e == "big")
+      s.big_endian = true;
     else if (e != "little")
-      throw InvalidInputError(fmt::format("{}: \"endian\" is \"{}\"; it must be \"little\" or \"big\"", file.string(), e));
+      throw InvalidInputError(
+          fmt::format("{}: \"endian\" is \"{}\"; it must be \"little\" or \"big\"", file.string(), e));
   }
   if (j.contains("header_bytes")) {
     double hb = number(j["header_bytes"], file, "header_bytes");
@@ -148,7 +163,8 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
   if (j.contains("rescale_slope")) s.rescale_slope = number(j["rescale_slope"], file, "rescale_slope");
   if (j.contains("rescale_intercept")) s.rescale_intercept = number(j["rescale_intercept"], file, "rescale_intercept");
   if (s.rescale_slope && !(std::isfinite(*s.rescale_slope) && *s.rescale_slope != 0))
-    throw InvalidInputError(fmt::format("{}: \"rescale_slope\" is {}; it must be finite and non-zero", file.string(), *s.rescale_slope));
+    throw InvalidInputError(
+        fmt::format("{}: \"rescale_slope\" is {}; it must be finite and non-zero", file.string(), *s.rescale_slope));
   check_geometry(file, s.geometry);
   return s;
 }
@@ -191,7 +207,8 @@ VolumeHeader read_raw_header(const std::filesystem::path& raw_file, const ReadOp
   return to_volume_header(s, checked_size(s, warnings), options);
 }
 
-ReadResult read_raw(const std::filesystem::path& raw_file, const ReadOptions& options, const ProgressCallback& progress) {
+ReadResult read_raw(const std::filesystem::path& raw_file, const ReadOptions& options,
+                    const ProgressCallback& progress) {
   RawSidecar s = parse_raw_sidecar(raw_file, options);
   ReadResult result;
   result.header = to_volume_header(s, checked_size(s, result.warnings), options);

@@ -21,10 +21,10 @@ namespace ivorybill::io {
 struct RawSidecar {
   std::filesystem::path raw_file;
   std::filesystem::path json_file;
-  ImageGeometry geometry;              // mm, LPS
+  ImageGeometry geometry;  // mm, LPS
   ScalarType type = ScalarType::int16;
   bool big_endian = false;
-  std::uint64_t header_bytes = 0;      // bytes before the voxels in the raw file
+  std::uint64_t header_bytes = 0;                          // bytes before the voxels in the raw file
   std::optional<double> rescale_slope, rescale_intercept;  // as given in the sidecar
 };
 

@@ -64,7 +64,7 @@ VoxelSink::Convert hu_converter(Volume& volume, ScalarType type, bool swap_bytes
       std::memcpy(volume.voxels.data() + first, src, count * sizeof(std::int16_t));
     };
   return [&volume, type, swap_bytes, slope, intercept, file](const unsigned char* src, std::size_t count,
-                                                              std::size_t first) {
+                                                             std::size_t first) {
     convert_to_hu(src, type, swap_bytes, count, slope, intercept, volume.voxels.data() + first, file, first);
   };
 }
@@ -93,7 +93,8 @@ std::uint64_t file_size_of(const std::filesystem::path& file) {
 
 void read_raw_into(std::istream& in, std::uint64_t bytes, VoxelSink& sink, const std::filesystem::path& file,
                    std::uint64_t data_offset) {
-  std::vector<unsigned char> chunk(static_cast<std::size_t>(std::min<std::uint64_t>(read_chunk_bytes, std::max<std::uint64_t>(bytes, 1))));
+  std::vector<unsigned char> chunk(
+      static_cast<std::size_t>(std::min<std::uint64_t>(read_chunk_bytes, std::max<std::uint64_t>(bytes, 1))));
   std::uint64_t done = 0;
   while (done < bytes) {
     std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(chunk.size(), bytes - done));
@@ -105,8 +106,9 @@ void read_raw_into(std::istream& in, std::uint64_t bytes, VoxelSink& sink, const
     if (got < want) break;
   }
   if (done < bytes)
-    throw InvalidInputError(fmt::format("{}: file is truncated: expected {} bytes of voxel data from byte {} but found {}",
-                                        file.string(), bytes, data_offset, done));
+    throw InvalidInputError(
+        fmt::format("{}: file is truncated: expected {} bytes of voxel data from byte {} but found {}", file.string(),
+                    bytes, data_offset, done));
 }
 
 void check_raw_data_size(const std::filesystem::path& file, std::uint64_t file_bytes, std::uint64_t data_offset,
@@ -154,8 +156,9 @@ void check_read_memory(const VolumeHeader& header, const ReadOptions& options) {
   } catch (const ResourceError& e) {
     // Say which declared sizes led to the number, so a wrong header is easy to spot.
     const auto& d = header.geometry.dims;
-    throw ResourceError(fmt::format("{} (declared sizes {}×{}×{} of {}; the int16 result alone is {}{})", e.what(), d[0],
-                                    d[1], d[2], header.scalar_type, format_bytes(static_cast<std::uint64_t>(header.geometry.voxel_count()) * 2),
+    throw ResourceError(fmt::format("{} (declared sizes {}×{}×{} of {}; the int16 result alone is {}{})", e.what(),
+                                    d[0], d[1], d[2], header.scalar_type,
+                                    format_bytes(static_cast<std::uint64_t>(header.geometry.voxel_count()) * 2),
                                     options.memory_limit_bytes ? "; limit from memory_limit_bytes" : ""));
   }
 }
@@ -181,9 +184,10 @@ bool read_header_line(std::istream& in, std::string& line, const std::filesystem
     }
     if (c == '\n') break;
     if (line.size() >= max_bytes)
-      throw InvalidInputError(fmt::format("{}: header line longer than {} bytes; this is not a text header (binary "
-                                          "data or a wrong file type?)",
-                                          file.string(), max_bytes));
+      throw InvalidInputError(
+          fmt::format("{}: header line longer than {} bytes; this is not a text header (binary "
+                      "data or a wrong file type?)",
+                      file.string(), max_bytes));
     line.push_back(static_cast<char>(c));
   }
   if (!line.empty() && line.back() == '\r') line.pop_back();

@@ -53,10 +53,11 @@ VolumeFormat detect_folder(const std::filesystem::path& folder) {
     if (++looked == 16) break;
   }
   if (std::any_of(files.begin(), files.end(), is_tiff_name)) return VolumeFormat::tiff;
-  throw InvalidInputError(fmt::format("{}: the folder holds neither DICOM files (\"DICM\" at byte 128) nor .tif/.tiff "
-                                      "slices ({} files looked at); give load.format if the files are DICOM without a "
-                                      "preamble",
-                                      folder.string(), files.size()));
+  throw InvalidInputError(
+      fmt::format("{}: the folder holds neither DICOM files (\"DICM\" at byte 128) nor .tif/.tiff "
+                  "slices ({} files looked at); give load.format if the files are DICOM without a "
+                  "preamble",
+                  folder.string(), files.size()));
 }
 
 // Recognises a file of unknown extension by its first bytes.
@@ -73,14 +74,22 @@ std::optional<VolumeFormat> sniff(const std::filesystem::path& file) {
 
 std::string to_string(VolumeFormat format) {
   switch (format) {
-    case VolumeFormat::automatic: return "auto";
-    case VolumeFormat::nrrd: return "nrrd";
-    case VolumeFormat::metaimage: return "metaimage";
-    case VolumeFormat::nifti: return "nifti";
-    case VolumeFormat::vti: return "vti";
-    case VolumeFormat::dicom: return "dicom";
-    case VolumeFormat::tiff: return "tiff";
-    case VolumeFormat::raw: return "raw";
+    case VolumeFormat::automatic:
+      return "auto";
+    case VolumeFormat::nrrd:
+      return "nrrd";
+    case VolumeFormat::metaimage:
+      return "metaimage";
+    case VolumeFormat::nifti:
+      return "nifti";
+    case VolumeFormat::vti:
+      return "vti";
+    case VolumeFormat::dicom:
+      return "dicom";
+    case VolumeFormat::tiff:
+      return "tiff";
+    case VolumeFormat::raw:
+      return "raw";
   }
   return "?";
 }
@@ -115,26 +124,35 @@ VolumeFormat detect_volume_format(const std::filesystem::path& path) {
                                         path.string(), path.filename().string(), b.filename().string()));
   }
   if (has_suffix(path, ".dcm") || is_dicom_file(path))
-    throw InvalidInputError(fmt::format("{} is one DICOM file; name the folder that holds the series ({})", path.string(),
-                                        path.parent_path().string()));
+    throw InvalidInputError(fmt::format("{} is one DICOM file; name the folder that holds the series ({})",
+                                        path.string(), path.parent_path().string()));
   if (auto f = sniff(path)) return *f;
-  throw InvalidInputError(fmt::format("{}: cannot tell the volume format from the name or the first bytes; supported are "
-                                      ".nrrd/.nhdr, .mha/.mhd, .nii/.nii.gz, .vti, .raw/.bin with a JSON sidecar, a DICOM "
-                                      "folder and a TIFF folder or %d pattern (or set load.format)",
-                                      path.string()));
+  throw InvalidInputError(
+      fmt::format("{}: cannot tell the volume format from the name or the first bytes; supported are "
+                  ".nrrd/.nhdr, .mha/.mhd, .nii/.nii.gz, .vti, .raw/.bin with a JSON sidecar, a DICOM "
+                  "folder and a TIFF folder or %d pattern (or set load.format)",
+                  path.string()));
 }
 
 VolumeHeader read_volume_header(const std::filesystem::path& path, const ReadOptions& options) {
   const VolumeFormat format = options.format == VolumeFormat::automatic ? detect_volume_format(path) : options.format;
   switch (format) {
-    case VolumeFormat::nrrd: return read_nrrd_header(path, options);
-    case VolumeFormat::metaimage: return read_metaimage_header(path, options);
-    case VolumeFormat::nifti: return read_nifti_header(path, options);
-    case VolumeFormat::vti: return read_vti_header(path, options);
-    case VolumeFormat::raw: return read_raw_header(path, options);
-    case VolumeFormat::dicom: return read_dicom_series_header(path, options);
-    case VolumeFormat::tiff: return read_tiff_stack_header(path, options);
-    case VolumeFormat::automatic: break;
+    case VolumeFormat::nrrd:
+      return read_nrrd_header(path, options);
+    case VolumeFormat::metaimage:
+      return read_metaimage_header(path, options);
+    case VolumeFormat::nifti:
+      return read_nifti_header(path, options);
+    case VolumeFormat::vti:
+      return read_vti_header(path, options);
+    case VolumeFormat::raw:
+      return read_raw_header(path, options);
+    case VolumeFormat::dicom:
+      return read_dicom_series_header(path, options);
+    case VolumeFormat::tiff:
+      return read_tiff_stack_header(path, options);
+    case VolumeFormat::automatic:
+      break;
   }
   throw Error("read_volume_header: no format");
 }
@@ -142,30 +160,42 @@ VolumeHeader read_volume_header(const std::filesystem::path& path, const ReadOpt
 std::uint64_t estimate_read_peak_bytes(const VolumeHeader& header) {
   const auto& d = header.geometry.dims;
   const std::uint64_t voxels = static_cast<std::uint64_t>(std::max<std::int64_t>(header.geometry.voxel_count(), 0));
-  const std::uint64_t slice =
-      static_cast<std::uint64_t>(std::max<std::int64_t>(d[0] * d[1], 0)) * static_cast<std::uint64_t>(header.bytes_per_voxel);
+  const std::uint64_t slice = static_cast<std::uint64_t>(std::max<std::int64_t>(d[0] * d[1], 0)) *
+                              static_cast<std::uint64_t>(header.bytes_per_voxel);
   switch (header.format) {
-    case VolumeFormat::vti: return vti_read_peak_bytes(header);
+    case VolumeFormat::vti:
+      return vti_read_peak_bytes(header);
     // One decoded slice plus the library's copy of it (GDCM's pixel buffer, libtiff's strips), as the
     // DICOM and TIFF readers budget it.
     case VolumeFormat::dicom:
-    case VolumeFormat::tiff: return voxels * 2 + 2 * slice;
-    default: return streamed_read_peak_bytes(voxels, std::max(header.bytes_per_voxel, 1), header.compressed);
+    case VolumeFormat::tiff:
+      return voxels * 2 + 2 * slice;
+    default:
+      return streamed_read_peak_bytes(voxels, std::max(header.bytes_per_voxel, 1), header.compressed);
   }
 }
 
-ReadResult read_volume(const std::filesystem::path& path, const ReadOptions& options, const ProgressCallback& progress) {
+ReadResult read_volume(const std::filesystem::path& path, const ReadOptions& options,
+                       const ProgressCallback& progress) {
   const VolumeFormat format = options.format == VolumeFormat::automatic ? detect_volume_format(path) : options.format;
   // Each reader checks sizes and memory itself before it allocates.
   switch (format) {
-    case VolumeFormat::nrrd: return read_nrrd(path, options, progress);
-    case VolumeFormat::metaimage: return read_metaimage(path, options, progress);
-    case VolumeFormat::nifti: return read_nifti(path, options, progress);
-    case VolumeFormat::vti: return read_vti(path, options, progress);
-    case VolumeFormat::raw: return read_raw(path, options, progress);
-    case VolumeFormat::dicom: return read_dicom_series(path, options, progress);
-    case VolumeFormat::tiff: return read_tiff_stack(path, options, progress);
-    case VolumeFormat::automatic: break;
+    case VolumeFormat::nrrd:
+      return read_nrrd(path, options, progress);
+    case VolumeFormat::metaimage:
+      return read_metaimage(path, options, progress);
+    case VolumeFormat::nifti:
+      return read_nifti(path, options, progress);
+    case VolumeFormat::vti:
+      return read_vti(path, options, progress);
+    case VolumeFormat::raw:
+      return read_raw(path, options, progress);
+    case VolumeFormat::dicom:
+      return read_dicom_series(path, options, progress);
+    case VolumeFormat::tiff:
+      return read_tiff_stack(path, options, progress);
+    case VolumeFormat::automatic:
+      break;
   }
   throw Error("read_volume: no format");
 }

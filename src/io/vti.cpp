@@ -54,8 +54,8 @@ std::size_t find_tag(const std::string& xml, const std::string& name, std::size_
 
 bool vtk_type_to_scalar(const std::string& name, ScalarType& type) {
   static const std::map<std::string, ScalarType> names = {
-      {"Int8", ScalarType::int8},     {"UInt8", ScalarType::uint8},   {"Int16", ScalarType::int16},
-      {"UInt16", ScalarType::uint16}, {"Int32", ScalarType::int32},   {"UInt32", ScalarType::uint32},
+      {"Int8", ScalarType::int8},       {"UInt8", ScalarType::uint8},    {"Int16", ScalarType::int16},
+      {"UInt16", ScalarType::uint16},   {"Int32", ScalarType::int32},    {"UInt32", ScalarType::uint32},
       {"Float32", ScalarType::float32}, {"Float64", ScalarType::float64}};
   auto it = names.find(name);
   if (it == names.end()) return false;
@@ -66,14 +66,30 @@ bool vtk_type_to_scalar(const std::string& name, ScalarType& type) {
 bool vtk_data_type_to_scalar(int vtk_type, ScalarType& type) {
   switch (vtk_type) {
     case VTK_SIGNED_CHAR:
-    case VTK_CHAR: type = ScalarType::int8; return true;
-    case VTK_UNSIGNED_CHAR: type = ScalarType::uint8; return true;
-    case VTK_SHORT: type = ScalarType::int16; return true;
-    case VTK_UNSIGNED_SHORT: type = ScalarType::uint16; return true;
-    case VTK_INT: type = ScalarType::int32; return true;
-    case VTK_UNSIGNED_INT: type = ScalarType::uint32; return true;
-    case VTK_FLOAT: type = ScalarType::float32; return true;
-    case VTK_DOUBLE: type = ScalarType::float64; return true;
+    case VTK_CHAR:
+      type = ScalarType::int8;
+      return true;
+    case VTK_UNSIGNED_CHAR:
+      type = ScalarType::uint8;
+      return true;
+    case VTK_SHORT:
+      type = ScalarType::int16;
+      return true;
+    case VTK_UNSIGNED_SHORT:
+      type = ScalarType::uint16;
+      return true;
+    case VTK_INT:
+      type = ScalarType::int32;
+      return true;
+    case VTK_UNSIGNED_INT:
+      type = ScalarType::uint32;
+      return true;
+    case VTK_FLOAT:
+      type = ScalarType::float32;
+      return true;
+    case VTK_DOUBLE:
+      type = ScalarType::float64;
+      return true;
   }
   return false;
 }
@@ -153,7 +169,8 @@ VtiHeader parse_vti_header(const std::filesystem::path& file) {
   h.file = file;
   const std::uint64_t size = file_size_of(file);
   if (size == 0)
-    throw InvalidInputError(fmt::format("{}: file is empty (0 bytes); a .vti file is VTK XML starting with <VTKFile", file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: file is empty (0 bytes); a .vti file is VTK XML starting with <VTKFile", file.string()));
   std::ifstream in = open_binary(file);
   std::string xml(static_cast<std::size_t>(std::min<std::uint64_t>(size, max_header_bytes)), '\0');
   in.read(xml.data(), static_cast<std::streamsize>(xml.size()));
@@ -167,29 +184,35 @@ VtiHeader parse_vti_header(const std::filesystem::path& file) {
     std::string start = xml.substr(0, std::min<std::size_t>(xml.size(), 20));
     for (char& c : start)
       if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '.';
-    throw InvalidInputError(fmt::format("{}: wrong magic: no <VTKFile> element (the file starts with \"{}\"); this is not "
-                                        "a VTK XML file",
-                                        file.string(), start));
+    throw InvalidInputError(
+        fmt::format("{}: wrong magic: no <VTKFile> element (the file starts with \"{}\"); this is not "
+                    "a VTK XML file",
+                    file.string(), start));
   }
   if (a["type"] != "ImageData")
-    throw InvalidInputError(fmt::format("{}: VTKFile type is \"{}\"; a .vti file holds ImageData", file.string(), a["type"]));
+    throw InvalidInputError(
+        fmt::format("{}: VTKFile type is \"{}\"; a .vti file holds ImageData", file.string(), a["type"]));
   h.big_endian = a["byte_order"] == "BigEndian";
   const std::string header_type = a.count("header_type") ? a["header_type"] : "UInt32";
   if (header_type != "UInt32" && header_type != "UInt64")
-    throw InvalidInputError(fmt::format("{}: header_type is \"{}\"; it must be UInt32 or UInt64", file.string(), header_type));
+    throw InvalidInputError(
+        fmt::format("{}: header_type is \"{}\"; it must be UInt32 or UInt64", file.string(), header_type));
   h.compressed = a.count("compressor") && !a["compressor"].empty();
 
   if (find_tag(head, "ImageData", 0, a) == std::string::npos)
-    throw InvalidInputError(fmt::format("{}: no <ImageData> element in the XML header (truncated file?)", file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: no <ImageData> element in the XML header (truncated file?)", file.string()));
   if (!a.count("WholeExtent"))
     throw InvalidInputError(fmt::format("{}: <ImageData> has no WholeExtent attribute", file.string()));
   auto extent = parse_doubles(a["WholeExtent"], 6, file, "WholeExtent");
   for (int n = 0; n < 6; ++n) {
     if (extent[n] != std::floor(extent[n]) || std::abs(extent[n]) > 4e18)
-      throw InvalidInputError(fmt::format("{}: WholeExtent is \"{}\"; it must be six integers", file.string(), a["WholeExtent"]));
+      throw InvalidInputError(
+          fmt::format("{}: WholeExtent is \"{}\"; it must be six integers", file.string(), a["WholeExtent"]));
     h.whole_extent[n] = static_cast<std::int64_t>(extent[n]);
   }
-  for (int axis = 0; axis < 3; ++axis) h.geometry.dims[axis] = h.whole_extent[2 * axis + 1] - h.whole_extent[2 * axis] + 1;
+  for (int axis = 0; axis < 3; ++axis)
+    h.geometry.dims[axis] = h.whole_extent[2 * axis + 1] - h.whole_extent[2 * axis] + 1;
   if (a.count("Spacing")) {
     auto s = parse_doubles(a["Spacing"], 3, file, "Spacing");
     h.geometry.spacing = {s[0], s[1], s[2]};
@@ -210,8 +233,8 @@ VtiHeader parse_vti_header(const std::filesystem::path& file) {
   std::size_t point_data_end = 0;
   std::size_t pd = find_tag(head, "PointData", 0, a, &point_data_end);
   if (pd == std::string::npos)
-    throw InvalidInputError(fmt::format("{}: the image has no <PointData> (voxel values); cell data is not a CT volume",
-                                        file.string()));
+    throw InvalidInputError(
+        fmt::format("{}: the image has no <PointData> (voxel values); cell data is not a CT volume", file.string()));
   const std::string wanted = a.count("Scalars") ? a["Scalars"] : "";
   const std::size_t pd_close = head.find("</PointData", point_data_end);
   std::size_t pos = point_data_end;
@@ -233,9 +256,10 @@ VtiHeader parse_vti_header(const std::filesystem::path& file) {
   h.vtk_type = a["type"];
   h.format = a["format"];
   if (!vtk_type_to_scalar(h.vtk_type, h.type))
-    throw InvalidInputError(fmt::format("{}: DataArray \"{}\" has type \"{}\"; supported types are Int8, UInt8, Int16, "
-                                        "UInt16, Int32, UInt32, Float32 and Float64",
-                                        file.string(), h.array_name, h.vtk_type));
+    throw InvalidInputError(
+        fmt::format("{}: DataArray \"{}\" has type \"{}\"; supported types are Int8, UInt8, Int16, "
+                    "UInt16, Int32, UInt32, Float32 and Float64",
+                    file.string(), h.array_name, h.vtk_type));
   if (a.count("NumberOfComponents") && a["NumberOfComponents"] != "1")
     throw InvalidInputError(fmt::format("{}: DataArray \"{}\" has NumberOfComponents {}; a CT volume has one",
                                         file.string(), h.array_name, a["NumberOfComponents"]));
@@ -249,14 +273,16 @@ VtiHeader parse_vti_header(const std::filesystem::path& file) {
     find_tag(xml, "AppendedData", appended, ad, &ad_end);
     std::size_t underscore = xml.find('_', ad_end);
     if (ad["encoding"] == "raw" && underscore != std::string::npos) {
-      const std::uint64_t offset = a.count("offset") ? static_cast<std::uint64_t>(parse_int(a["offset"], file, "offset")) : 0;
+      const std::uint64_t offset =
+          a.count("offset") ? static_cast<std::uint64_t>(parse_int(a["offset"], file, "offset")) : 0;
       const std::uint64_t header_bytes = header_type == "UInt64" ? 8 : 4;
       const std::uint64_t stored = static_cast<std::uint64_t>(h.geometry.voxel_count()) * bytes_per_voxel(h.type);
       const std::uint64_t needed = underscore + 1 + offset + header_bytes + stored;
       if (size < needed)
-        throw InvalidInputError(fmt::format("{}: file is truncated: WholeExtent and type {} declare {} bytes of voxel data "
-                                            "ending at byte {} but the file has {} bytes",
-                                            file.string(), h.vtk_type, stored, needed, size));
+        throw InvalidInputError(
+            fmt::format("{}: file is truncated: WholeExtent and type {} declare {} bytes of voxel data "
+                        "ending at byte {} but the file has {} bytes",
+                        file.string(), h.vtk_type, stored, needed, size));
     }
   }
   return h;
@@ -351,20 +377,23 @@ ReadResult read_vti(const std::filesystem::path& file, const ReadOptions& option
       throw InvalidInputError(fmt::format("{}: VTK could not read the image data: {}", file.string(),
                                           messages.empty() ? "unknown error" : messages));
     if (!capture.messages().empty() || !events.warnings.empty())
-      result.warnings.push_back(fmt::format("{}: VTK: {}", file.string(), join_messages(events.warnings, capture.messages())));
+      result.warnings.push_back(
+          fmt::format("{}: VTK: {}", file.string(), join_messages(events.warnings, capture.messages())));
   }
   int dims[3];
   image->GetDimensions(dims);
   if (dims[0] != h.geometry.dims[0] || dims[1] != h.geometry.dims[1] || dims[2] != h.geometry.dims[2])
-    throw InvalidInputError(fmt::format("{}: VTK read {}×{}×{} voxels but WholeExtent declares {}×{}×{}", file.string(), dims[0],
-                                        dims[1], dims[2], h.geometry.dims[0], h.geometry.dims[1], h.geometry.dims[2]));
+    throw InvalidInputError(fmt::format("{}: VTK read {}×{}×{} voxels but WholeExtent declares {}×{}×{}", file.string(),
+                                        dims[0], dims[1], dims[2], h.geometry.dims[0], h.geometry.dims[1],
+                                        h.geometry.dims[2]));
   vtkDataArray* array = image->GetPointData()->GetArray(h.array_name.c_str());
   if (!array) array = image->GetPointData()->GetScalars();
   if (!array || array->GetNumberOfComponents() != 1 ||
       array->GetNumberOfTuples() != static_cast<vtkIdType>(h.geometry.voxel_count()))
-    throw InvalidInputError(fmt::format("{}: VTK read no complete single-component array \"{}\" of {} voxels (file truncated "
-                                        "or corrupt?)",
-                                        file.string(), h.array_name, h.geometry.voxel_count()));
+    throw InvalidInputError(
+        fmt::format("{}: VTK read no complete single-component array \"{}\" of {} voxels (file truncated "
+                    "or corrupt?)",
+                    file.string(), h.array_name, h.geometry.voxel_count()));
   ScalarType type;
   if (!vtk_data_type_to_scalar(array->GetDataType(), type))
     throw InvalidInputError(fmt::format("{}: VTK returned array type {}, which ivorybill cannot convert", file.string(),

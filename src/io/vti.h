@@ -22,9 +22,9 @@ struct VtiHeader {
   std::array<std::int64_t, 6> whole_extent{};  // i0 i1 j0 j1 k0 k1
   ImageGeometry geometry;                      // mm, LPS; origin is the centre of voxel (i0, j0, k0)
   ScalarType type = ScalarType::int16;
-  std::string vtk_type;                        // "Int16", ...
-  std::string array_name;                      // the point-data array that holds the voxels
-  std::string format;                          // DataArray format: "appended", "binary" or "ascii"
+  std::string vtk_type;    // "Int16", ...
+  std::string array_name;  // the point-data array that holds the voxels
+  std::string format;      // DataArray format: "appended", "binary" or "ascii"
   bool compressed = false;
   bool big_endian = false;
 };

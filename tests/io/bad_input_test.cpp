@@ -27,7 +27,8 @@ std::string nrrd_header(const std::string& type, const std::string& sizes, const
          "\nspace directions: (1,0,0) (0,1,0) (0,0,1)\nendian: little\nencoding: " + encoding + "\n\n";
 }
 
-std::string mha_header(const std::string& extra, const std::string& dims = "4 3 2", const std::string& type = "MET_SHORT") {
+std::string mha_header(const std::string& extra, const std::string& dims = "4 3 2",
+                       const std::string& type = "MET_SHORT") {
   return "ObjectType = Image\nNDims = 3\n" + extra + "DimSize = " + dims + "\nElementType = " + type +
          "\nElementDataFile = LOCAL\n";
 }
@@ -63,7 +64,8 @@ TEST(BadInput, ZeroByteFiles) {
 TEST(BadInput, WrongMagic) {
   testing::ScratchDir dir;
   write_file(dir / "w.nrrd", "NRRX0004\ntype: short\n\n");
-  expect_error<InvalidInputError>([&] { read_volume(dir / "w.nrrd"); }, {"w.nrrd", "wrong magic", "NRRX0004", "NRRD0001"});
+  expect_error<InvalidInputError>([&] { read_volume(dir / "w.nrrd"); },
+                                  {"w.nrrd", "wrong magic", "NRRX0004", "NRRD0001"});
   write_file(dir / "w.mha", "Hello = World\n");
   expect_error<InvalidInputError>([&] { read_volume(dir / "w.mha"); }, {"w.mha", "wrong magic", "Hello"});
   std::string nii = nifti_header(4, 16);
@@ -90,7 +92,8 @@ TEST(BadInput, TruncatedFiles) {
   const std::string voxels = encode<std::int16_t>(known_voxels());  // 48 bytes
   const std::string cut = voxels.substr(0, 30);
   write_file(dir / "t.nrrd", nrrd_header("short", "4 3 2", "raw") + cut);
-  expect_error<InvalidInputError>([&] { read_volume(dir / "t.nrrd"); }, {"t.nrrd", "truncated", "48 bytes", "holds 30"});
+  expect_error<InvalidInputError>([&] { read_volume(dir / "t.nrrd"); },
+                                  {"t.nrrd", "truncated", "48 bytes", "holds 30"});
   write_file(dir / "t.mha", mha_header("") + cut);
   expect_error<InvalidInputError>([&] { read_volume(dir / "t.mha"); }, {"t.mha", "truncated", "48 bytes", "holds 30"});
   write_file(dir / "t.nii", nifti_header(4, 16) + cut);
@@ -127,8 +130,10 @@ TEST(BadInput, GzipThatInflatesPastItsDeclaredSize) {
   write_file(dir / "b.nrrd", nrrd_header("short", "4 3 2", "gzip") + bomb);
   expect_error<InvalidInputError>([&] { read_volume(dir / "b.nrrd"); },
                                   {"b.nrrd", "inflates past its declared size", "48 bytes", "sizes 4 3 2"});
-  write_file(dir / "b.mha", mha_header("CompressedData = True\n") + compress(std::string(1000, '\0'), DeflateWriter::Wrapper::zlib));
-  expect_error<InvalidInputError>([&] { read_volume(dir / "b.mha"); }, {"b.mha", "inflates past its declared size", "48"});
+  write_file(dir / "b.mha",
+             mha_header("CompressedData = True\n") + compress(std::string(1000, '\0'), DeflateWriter::Wrapper::zlib));
+  expect_error<InvalidInputError>([&] { read_volume(dir / "b.mha"); },
+                                  {"b.mha", "inflates past its declared size", "48"});
   write_file(dir / "b.nii.gz", compress(nifti_header(4, 16) + std::string(1000, '\0')));
   expect_error<InvalidInputError>([&] { read_volume(dir / "b.nii.gz"); },
                                   {"b.nii.gz", "inflates past its declared size", "400 bytes"});
@@ -137,7 +142,8 @@ TEST(BadInput, GzipThatInflatesPastItsDeclaredSize) {
 TEST(BadInput, DimensionsWhoseProductOverflowsOrExceedsMemory) {
   testing::ScratchDir dir;
   write_file(dir / "o.nrrd", nrrd_header("short", "4294967296 4294967296 4", "raw"));
-  expect_error<InvalidInputError>([&] { read_volume(dir / "o.nrrd"); }, {"o.nrrd", "sizes axis 0 is 4294967296", "65536"});
+  expect_error<InvalidInputError>([&] { read_volume(dir / "o.nrrd"); },
+                                  {"o.nrrd", "sizes axis 0 is 4294967296", "65536"});
   write_file(dir / "n.nrrd", nrrd_header("short", "4 -3 2", "raw"));
   expect_error<InvalidInputError>([&] { read_volume(dir / "n.nrrd"); }, {"n.nrrd", "sizes axis 1 is -3"});
   write_file(dir / "o.mha", mha_header("", "100000 2 2"));
@@ -199,8 +205,9 @@ TEST(BadInput, MalformedFieldsNameFieldAndValue) {
 
 TEST(BadInput, DetachedDataFileMissing) {
   testing::ScratchDir dir;
-  write_file(dir / "d.nhdr", "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nendian: little\nencoding: raw\n"
-                             "data file: gone.raw\n");
+  write_file(dir / "d.nhdr",
+             "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nendian: little\nencoding: raw\n"
+             "data file: gone.raw\n");
   expect_error<IOError>([&] { read_volume_header(dir / "d.nhdr"); }, {"gone.raw", "does not exist"});
 }
 

@@ -18,7 +18,8 @@ std::string known_mha_header(const std::string& data_file, const std::string& ex
   return "ObjectType = Image\n"
          "NDims = 3\n"
          "BinaryData = True\n"
-         "BinaryDataByteOrderMSB = False\n" + extra +
+         "BinaryDataByteOrderMSB = False\n" +
+         extra +
          "TransformMatrix = 0 1 0 -1 0 0 0 0 1\n"
          "Offset = 10 -20 30\n"
          "CenterOfRotation = 0 0 0\n"
@@ -26,7 +27,8 @@ std::string known_mha_header(const std::string& data_file, const std::string& ex
          "ElementSpacing = 0.5 0.75 2\n"
          "DimSize = 4 3 2\n"
          "ElementType = MET_SHORT\n"
-         "ElementDataFile = " + data_file + "\n";
+         "ElementDataFile = " +
+         data_file + "\n";
 }
 
 TEST(MetaImage, LocalRawGivesValuesAndGeometry) {
@@ -54,8 +56,9 @@ TEST(MetaImage, DetachedMhdWithBigEndianFloat) {
 TEST(MetaImage, CompressedDataWithSize) {
   testing::ScratchDir dir;
   std::string z = compress(encode<std::int16_t>(known_voxels()), DeflateWriter::Wrapper::zlib);
-  write_file(dir / "z.mha",
-             known_mha_header("LOCAL", "CompressedData = True\nCompressedDataSize = " + std::to_string(z.size()) + "\n") + z);
+  write_file(
+      dir / "z.mha",
+      known_mha_header("LOCAL", "CompressedData = True\nCompressedDataSize = " + std::to_string(z.size()) + "\n") + z);
   ReadResult r = read_metaimage(dir / "z.mha");
   expect_known_voxels(r.volume);
   EXPECT_TRUE(r.header.compressed);
@@ -81,7 +84,8 @@ TEST(MetaImage, WrongNDimsTypeAndChannelsAreNamed) {
   h = known_mha_header("LOCAL");
   h.replace(h.find("MET_SHORT"), 9, "MET_LONG_LONG");
   write_file(dir / "t.mha", h);
-  expect_error<InvalidInputError>([&] { read_metaimage(dir / "t.mha"); }, {"t.mha", "ElementType is \"MET_LONG_LONG\""});
+  expect_error<InvalidInputError>([&] { read_metaimage(dir / "t.mha"); },
+                                  {"t.mha", "ElementType is \"MET_LONG_LONG\""});
   write_file(dir / "c.mha", known_mha_header("LOCAL", "ElementNumberOfChannels = 3\n"));
   expect_error<InvalidInputError>([&] { read_metaimage(dir / "c.mha"); }, {"c.mha", "ElementNumberOfChannels is 3"});
 }

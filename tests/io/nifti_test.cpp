@@ -37,7 +37,7 @@ struct NiftiBuilder {
     float pixdim[8] = {1, 0.5f, 0.75f, 2, 1, 1, 1, 1};
     for (int n = 0; n < 8; ++n) put<float>(76 + 4 * n, pixdim[n]);
     put<float>(108, 352);  // vox_offset
-    bytes[123] = 2;         // xyzt_units: mm
+    bytes[123] = 2;        // xyzt_units: mm
     std::memcpy(bytes.data() + 344, "n+1\0", 4);
   }
   // sform rows (RAS): the known LPS geometry with x and y negated.
@@ -64,8 +64,8 @@ TEST(Nifti, SformGivesLpsGeometryAndScaling) {
   testing::ScratchDir dir;
   NiftiBuilder b(false, 4, 16);
   b.known_sform();
-  b.put<float>(112, 2.0f);   // scl_slope
-  b.put<float>(116, -50.0f); // scl_inter
+  b.put<float>(112, 2.0f);    // scl_slope
+  b.put<float>(116, -50.0f);  // scl_inter
   std::vector<int> stored;
   for (auto v : known_voxels()) stored.push_back((v + 50) / 2);  // only even values survive halving
   write_file(dir / "a.nii", b.bytes + encode<std::int16_t>(stored));

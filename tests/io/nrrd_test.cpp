@@ -20,13 +20,18 @@ std::string known_header(const std::string& encoding, const std::string& space =
          "# a comment\n"
          "type: short\n"
          "dimension: 3\n"
-         "space: " + space + "\n"
+         "space: " +
+         space +
+         "\n"
          "sizes: 4 3 2\n"
          "space directions: (0,0.5,0) (-0.75,0,0) (0,0,2)\n"
          "kinds: domain domain domain\n"
          "endian: little\n"
-         "encoding: " + encoding + "\n"
-         "space origin: (10,-20,30)\n" + extra;
+         "encoding: " +
+         encoding +
+         "\n"
+         "space origin: (10,-20,30)\n" +
+         extra;
 }
 
 TEST(Nrrd, AttachedRawGivesValuesAndLpsGeometry) {
@@ -73,6 +78,25 @@ TEST(Nrrd, DetachedHeaderWithByteSkipAndRelativeDataFile) {
   expect_known_voxels(read_nrrd(dir / "hdr" / "end.nhdr").volume);
 }
 
+TEST(Nrrd, LineSkipAndSpaceUnits) {
+  testing::ScratchDir dir;
+  // Space units in cm: directions and origin are converted to mm.
+  std::string h =
+      "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 4 3 2\n"
+      "space directions: (0,0.05,0) (-0.075,0,0) (0,0,0.2)\nspace units: \"cm\" \"cm\" \"cm\"\n"
+      "space origin: (1,-2,3)\nendian: little\nencoding: raw\nline skip: 2\ndata file: l.raw\n";
+  write_file(dir / "l.nhdr", h);
+  write_file(dir / "l.raw", "first line\nsecond\n" + encode<std::int16_t>(known_voxels()));
+  ReadResult r = read_nrrd(dir / "l.nhdr");
+  expect_known_voxels(r.volume);
+  expect_geometry_near(r.volume.geometry, known_geometry(), 1e-12);
+  write_file(dir / "short.raw", "only one line\n");
+  std::string h2 = h;
+  h2.replace(h2.find("l.raw"), 5, "short.raw");
+  write_file(dir / "s.nhdr", h2);
+  expect_error<InvalidInputError>([&] { read_nrrd(dir / "s.nhdr"); }, {"s.nhdr", "line skip is 2", "only 1 lines"});
+}
+
 TEST(Nrrd, GzipByteSkipCountsDecompressedBytes) {
   testing::ScratchDir dir;
   write_file(dir / "c.nhdr", known_header("gz", "LPS", "byte skip: 3\ndata file: c.raw.gz\n"));
@@ -83,9 +107,10 @@ TEST(Nrrd, GzipByteSkipCountsDecompressedBytes) {
 TEST(Nrrd, RasSpaceIsFlippedToLps) {
   testing::ScratchDir dir;
   // The same physical volume written in RAS: x and y of every direction and of the origin negated.
-  std::string h = "NRRD0005\ntype: int16\ndimension: 3\nspace: right-anterior-superior\nsizes: 4 3 2\n"
-                  "space directions: (0,-0.5,0) (0.75,0,0) (0,0,2)\nendian: little\nencoding: raw\n"
-                  "space origin: (-10,20,30)\n\n";
+  std::string h =
+      "NRRD0005\ntype: int16\ndimension: 3\nspace: right-anterior-superior\nsizes: 4 3 2\n"
+      "space directions: (0,-0.5,0) (0.75,0,0) (0,0,2)\nendian: little\nencoding: raw\n"
+      "space origin: (-10,20,30)\n\n";
   write_file(dir / "ras.nrrd", h + encode<std::int16_t>(known_voxels()));
   ReadResult r = read_nrrd(dir / "ras.nrrd");
   expect_geometry_near(r.volume.geometry, known_geometry());
@@ -94,8 +119,9 @@ TEST(Nrrd, RasSpaceIsFlippedToLps) {
 
 TEST(Nrrd, MissingSpaceAssumesLpsWithWarningAndUsesSpacings) {
   testing::ScratchDir dir;
-  std::string h = "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nspacings: 0.5 0.75 2\nendian: little\n"
-                  "encoding: raw\n\n";
+  std::string h =
+      "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nspacings: 0.5 0.75 2\nendian: little\n"
+      "encoding: raw\n\n";
   write_file(dir / "s.nrrd", h + encode<std::int16_t>(known_voxels()));
   ReadResult r = read_nrrd(dir / "s.nrrd");
   EXPECT_EQ(r.volume.geometry.spacing, glm::dvec3(0.5, 0.75, 2));
@@ -107,9 +133,10 @@ TEST(Nrrd, MissingSpaceAssumesLpsWithWarningAndUsesSpacings) {
 TEST(Nrrd, HeaderReadDoesNotNeedVoxels) {
   testing::ScratchDir dir;
   // A header declaring a thesis-size volume over a data file we never create: the header alone answers.
-  write_file(dir / "big.nhdr", "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 1125\n"
-                               "space directions: (0.098,0,0) (0,0.098,0) (0,0,0.089)\nendian: little\n"
-                               "encoding: gzip\ndata file: big.raw.gz\n");
+  write_file(dir / "big.nhdr",
+             "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 1125\n"
+             "space directions: (0.098,0,0) (0,0.098,0) (0,0,0.089)\nendian: little\n"
+             "encoding: gzip\ndata file: big.raw.gz\n");
   write_file(dir / "big.raw.gz", compress(std::string(100, '\0')));
   VolumeHeader h = read_nrrd_header(dir / "big.nhdr");
   EXPECT_EQ(h.geometry.dims, (std::array<std::int64_t, 3>{1024, 1024, 1125}));
@@ -142,8 +169,10 @@ TEST(Nrrd, LongerRawDataIsWarningBelowASliceAndErrorAbove) {
   expect_known_voxels(r.volume);
   ASSERT_EQ(r.warnings.size(), 1u);
   EXPECT_THAT(r.warnings[0], HasSubstr("3 bytes after the declared voxel data"));
-  write_file(dir / "extra.nrrd", known_header("raw") + "\n" + encode<std::int16_t>(known_voxels()) + std::string(24, '\0'));
-  expect_error<InvalidInputError>([&] { read_nrrd(dir / "extra.nrrd"); }, {"extra.nrrd", "24 extra bytes", "whole slice"});
+  write_file(dir / "extra.nrrd",
+             known_header("raw") + "\n" + encode<std::int16_t>(known_voxels()) + std::string(24, '\0'));
+  expect_error<InvalidInputError>([&] { read_nrrd(dir / "extra.nrrd"); },
+                                  {"extra.nrrd", "24 extra bytes", "whole slice"});
 }
 
 TEST(NrrdWriter, RoundTripGzipAndRawKeepVoxelsGeometryAndKeys) {

@@ -58,8 +58,8 @@ TEST(RawSidecar, UnknownKeyIsNamedWithTheNearestValidKey) {
   testing::ScratchDir dir;
   write_file(dir / "s.raw", encode<std::int16_t>(known_voxels()));
   write_file(dir / "s.raw.json", R"({"dims": [4, 3, 2], "spacng": [1, 1, 1], "scalar_type": "int16"})");
-  expect_error<InvalidInputError>([&] { read_raw(dir / "s.raw"); }, {"s.raw.json", "unknown key \"spacng\"",
-                                                                     "did you mean \"spacing\""});
+  expect_error<InvalidInputError>([&] { read_raw(dir / "s.raw"); },
+                                  {"s.raw.json", "unknown key \"spacng\"", "did you mean \"spacing\""});
 }
 
 TEST(RawSidecar, WrongTypesAreNamed) {
@@ -88,8 +88,9 @@ TEST(RawSidecar, MissingSidecarAndMissingSpacing) {
 TEST(RawSidecar, NonOrthonormalDirectionIsRejected) {
   testing::ScratchDir dir;
   write_file(dir / "s.raw", encode<std::int16_t>(known_voxels()));
-  write_file(dir / "s.raw.json",
-             R"({"dims": [4, 3, 2], "spacing": [1, 1, 1], "scalar_type": "int16", "direction": [1, 0, 0, 1, 0, 0, 0, 0, 1]})");
+  write_file(
+      dir / "s.raw.json",
+      R"({"dims": [4, 3, 2], "spacing": [1, 1, 1], "scalar_type": "int16", "direction": [1, 0, 0, 1, 0, 0, 0, 0, 1]})");
   expect_error<InvalidInputError>([&] { read_raw(dir / "s.raw"); }, {"s.raw.json", "not orthonormal"});
 }
 

@@ -84,7 +84,8 @@ inline void expect_geometry_near(const ImageGeometry& actual, const ImageGeometr
     EXPECT_NEAR(actual.spacing[a], expected.spacing[a], tolerance) << "spacing " << a;
     EXPECT_NEAR(actual.origin[a], expected.origin[a], tolerance) << "origin " << a;
     for (int r = 0; r < 3; ++r)
-      EXPECT_NEAR(actual.direction[a][r], expected.direction[a][r], tolerance) << "direction column " << a << " row " << r;
+      EXPECT_NEAR(actual.direction[a][r], expected.direction[a][r], tolerance)
+          << "direction column " << a << " row " << r;
   }
 }
 

@@ -23,19 +23,22 @@ using ::testing::HasSubstr;
 void write_known_in_every_format(const testing::ScratchDir& dir) {
   write_nrrd(dir / "k.nrrd", known_volume());
   const std::string voxels = encode<std::int16_t>(known_voxels());
-  write_file(dir / "k.mha", "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
-                            "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 10 -20 30\nElementSpacing = 0.5 0.75 2\n"
-                            "DimSize = 4 3 2\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" + voxels);
+  write_file(dir / "k.mha",
+             "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+             "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 10 -20 30\nElementSpacing = 0.5 0.75 2\n"
+             "DimSize = 4 3 2\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" +
+                 voxels);
   write_file(dir / "k.raw", voxels);
   write_file(dir / "k.raw.json", R"({"dims": [4, 3, 2], "spacing": [0.5, 0.75, 2], "origin": [10, -20, 30],
                                      "direction": [0, 1, 0, -1, 0, 0, 0, 0, 1], "scalar_type": "int16"})");
   std::string values;
   for (auto v : known_voxels()) values += std::to_string(v) + " ";
-  write_file(dir / "k.vti", "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
-                            "<ImageData WholeExtent=\"0 3 0 2 0 1\" Origin=\"10 -20 30\" Spacing=\"0.5 0.75 2\" "
-                            "Direction=\"0 -1 0 1 0 0 0 0 1\">\n<Piece Extent=\"0 3 0 2 0 1\">\n<PointData>\n"
-                            "<DataArray type=\"Int16\" Name=\"ct\" format=\"ascii\">" + values +
-                            "</DataArray>\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n");
+  write_file(dir / "k.vti",
+             "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+             "<ImageData WholeExtent=\"0 3 0 2 0 1\" Origin=\"10 -20 30\" Spacing=\"0.5 0.75 2\" "
+             "Direction=\"0 -1 0 1 0 0 0 0 1\">\n<Piece Extent=\"0 3 0 2 0 1\">\n<PointData>\n"
+             "<DataArray type=\"Int16\" Name=\"ct\" format=\"ascii\">" +
+                 values + "</DataArray>\n</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n");
   // NIfTI: sform rows in RAS (x and y of the LPS geometry negated).
   std::string nii(352, '\0');
   auto put_i16 = [&](std::size_t o, std::int16_t v) { std::memcpy(nii.data() + o, &v, 2); };
@@ -91,7 +94,8 @@ TEST(VolumeReader, DetectsFormatsByExtensionFolderAndPattern) {
   EXPECT_EQ(detect_volume_format(dir / "tif" / "slice_%04d.tif"), VolumeFormat::tiff);
 
   write_file(dir / "lone.raw", "1234");
-  expect_error<InvalidInputError>([&] { detect_volume_format(dir / "lone.raw"); }, {"lone.raw", "JSON sidecar", "lone.json"});
+  expect_error<InvalidInputError>([&] { detect_volume_format(dir / "lone.raw"); },
+                                  {"lone.raw", "JSON sidecar", "lone.json"});
   expect_error<IOError>([&] { detect_volume_format(dir / "absent.nrrd"); }, {"absent.nrrd", "does not exist"});
   std::filesystem::create_directories(dir / "empty");
   expect_error<InvalidInputError>([&] { detect_volume_format(dir / "empty"); }, {"empty", "neither DICOM"});
@@ -133,10 +137,12 @@ TEST(VolumeReader, HeadersOfThesisSizeVolumesAnswerFast) {
   const std::uint64_t bytes = 1024ull * 1024 * 1125 * 2;
   write_file(dir / "head.raw", "");
   std::filesystem::resize_file(dir / "head.raw", bytes);
-  write_file(dir / "head.raw.json", R"({"dims": [1024, 1024, 1125], "spacing": [0.098, 0.098, 0.089], "scalar_type": "int16"})");
-  write_file(dir / "head.nhdr", "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 1125\n"
-                                "space directions: (0.098,0,0) (0,0.098,0) (0,0,0.089)\nendian: little\nencoding: raw\n"
-                                "data file: head.raw\n");
+  write_file(dir / "head.raw.json",
+             R"({"dims": [1024, 1024, 1125], "spacing": [0.098, 0.098, 0.089], "scalar_type": "int16"})");
+  write_file(dir / "head.nhdr",
+             "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 1125\n"
+             "space directions: (0.098,0,0) (0,0.098,0) (0,0,0.089)\nendian: little\nencoding: raw\n"
+             "data file: head.raw\n");
   for (const char* name : {"head.raw", "head.nhdr"}) {
     auto start = std::chrono::steady_clock::now();
     VolumeHeader h = read_volume_header(dir / name);
@@ -187,9 +193,10 @@ TEST(VolumeReader, DISABLED_ReadsThesisSizeWithoutDoublingMemory) {
   const std::uint64_t bytes = 1024ull * 1024 * 515 * 2;
   {
     // Written in slabs so the test itself never holds the volume twice.
-    write_file(dir / "tucked.nhdr", "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 515\n"
-                                    "space directions: (0.26,0,0) (0,0.26,0) (0,0,0.518)\nendian: little\n"
-                                    "encoding: raw\ndata file: tucked.raw\n");
+    write_file(dir / "tucked.nhdr",
+               "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 1024 1024 515\n"
+               "space directions: (0.26,0,0) (0,0.26,0) (0,0,0.518)\nendian: little\n"
+               "encoding: raw\ndata file: tucked.raw\n");
     std::ofstream out(dir / "tucked.raw", std::ios::binary);
     std::vector<std::int16_t> slice(1024 * 1024);
     for (int k = 0; k < 515; ++k) {
@@ -202,7 +209,8 @@ TEST(VolumeReader, DISABLED_ReadsThesisSizeWithoutDoublingMemory) {
   ReadResult r = read_volume(dir / "tucked.nhdr");
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::uint64_t grown = peak_rss_bytes() - before;
-  std::printf("read %s in %.2f s, peak RSS grew by %s\n", format_bytes(bytes).c_str(), seconds, format_bytes(grown).c_str());
+  std::printf("read %s in %.2f s, peak RSS grew by %s\n", format_bytes(bytes).c_str(), seconds,
+              format_bytes(grown).c_str());
   EXPECT_EQ(r.volume.voxels[1024 * 1024 * 3 + 5], static_cast<std::int16_t>((5 + 3) % 3000 - 1000));
   EXPECT_LT(grown, bytes + (64u << 20));
   // The gzip path, through the writer (which streams too): the peak must not grow past one volume.

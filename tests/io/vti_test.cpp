@@ -18,26 +18,32 @@ using ::testing::HasSubstr;
 std::string vti_head(const std::string& type = "Int16", const std::string& extra_vtkfile = "") {
   // Origin such that voxel (2, 0, 1) is at (10, -20, 30): O = p - D (s ⊙ (2, 0, 1)) = (10, -21, 28).
   return "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" "
-         "header_type=\"UInt32\"" + extra_vtkfile + ">\n"
+         "header_type=\"UInt32\"" +
+         extra_vtkfile +
+         ">\n"
          "  <ImageData WholeExtent=\"2 5 0 2 1 2\" Origin=\"10 -21 28\" Spacing=\"0.5 0.75 2\" "
          "Direction=\"0 -1 0 1 0 0 0 0 1\">\n"
          "  <Piece Extent=\"2 5 0 2 1 2\">\n"
          "    <PointData Scalars=\"ct\">\n"
-         "      <DataArray type=\"" + type + "\" Name=\"ct\" format=\"";
+         "      <DataArray type=\"" +
+         type + "\" Name=\"ct\" format=\"";
 }
 
 std::string ascii_vti() {
   std::string values;
   for (auto v : known_voxels()) values += std::to_string(v) + " ";
-  return vti_head() + "ascii\">\n" + values + "\n      </DataArray>\n    </PointData>\n    <CellData>\n    </CellData>\n"
+  return vti_head() + "ascii\">\n" + values +
+         "\n      </DataArray>\n    </PointData>\n    <CellData>\n    </CellData>\n"
          "  </Piece>\n  </ImageData>\n</VTKFile>\n";
 }
 
 std::string appended_vti(const std::string& payload_override = "", bool cut = false) {
   std::string data = encode<std::int16_t>(known_voxels());
-  std::string payload = encode<std::uint32_t>(std::vector<std::uint32_t>{static_cast<std::uint32_t>(data.size())}) + data;
+  std::string payload =
+      encode<std::uint32_t>(std::vector<std::uint32_t>{static_cast<std::uint32_t>(data.size())}) + data;
   if (!payload_override.empty()) payload = payload_override;
-  std::string head = vti_head() + "appended\" offset=\"0\"/>\n    </PointData>\n  </Piece>\n  </ImageData>\n"
+  std::string head = vti_head() +
+                     "appended\" offset=\"0\"/>\n    </PointData>\n  </Piece>\n  </ImageData>\n"
                      "  <AppendedData encoding=\"raw\">\n   _";
   // A file cut off in the middle of its voxel data.
   if (cut) return head + payload.substr(0, payload.size() / 2);
