@@ -30,6 +30,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${IVORYBILL_BIN_DIR})
 
 add_subdirectory(src/core)
 add_subdirectory(src/io)
+add_subdirectory(src/phantom)
 add_subdirectory(src/volume)
 add_subdirectory(src/qa)
 add_subdirectory(src/pipeline)

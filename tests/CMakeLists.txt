@@ -30,5 +30,6 @@ target_link_libraries(ivorybill_test_support PUBLIC ivorybill_core GTest::gtest)
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(phantom)
 add_subdirectory(volume)
 add_subdirectory(pipeline)
