@@ -34,6 +34,7 @@ add_subdirectory(src/phantom)
 add_subdirectory(src/volume)
 add_subdirectory(src/qa)
 add_subdirectory(src/pipeline)
+add_subdirectory(src/cli)
 
 if(IVORYBILL_BUILD_TESTS)
   enable_testing()

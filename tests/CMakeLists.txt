@@ -19,17 +19,25 @@ function(ivorybill_add_tests)
   endif()
   gtest_discover_tests(${exe}
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
-    PROPERTIES LABELS "${T_MODULE};${speed}"
-               ENVIRONMENT "IVORYBILL_SOURCE_DIR=${PROJECT_SOURCE_DIR};IVORYBILL_BIN=${IVORYBILL_BIN_DIR}/ivorybill"
+    TEST_LIST ${exe}_TESTS
     DISCOVERY_TIMEOUT 60)
+  # gtest_discover_tests flattens list-valued properties, so the two labels are set by a script that
+  # ctest includes after the discovered tests.
+  set(labels_script ${CMAKE_CURRENT_BINARY_DIR}/${exe}_labels.cmake)
+  file(WRITE ${labels_script}
+    "if(${exe}_TESTS)\n  set_tests_properties(\${${exe}_TESTS} PROPERTIES LABELS \"${T_MODULE};${speed}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_script})
 endfunction()
 
 add_library(ivorybill_test_support STATIC support/test_support.cpp)
 target_include_directories(ivorybill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ivorybill_test_support PUBLIC ivorybill_core GTest::gtest)
+target_compile_definitions(ivorybill_test_support PRIVATE
+  IVORYBILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IVORYBILL_BIN="${IVORYBILL_BIN_DIR}/ivorybill")
 
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(phantom)
 add_subdirectory(volume)
 add_subdirectory(pipeline)
+add_subdirectory(cli)

@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/hash.h"
+#include "io/volume_reader.h"
 #include "support/test_support.h"
 
 namespace ivorybill {
@@ -129,6 +130,53 @@ TEST(CliPlan, ThesisHeadScanHeaderPlansInUnderASecond) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("1024 x 1024 x 1125"));
   EXPECT_LT(seconds, 1.0);
+}
+
+}  // namespace
+}  // namespace ivorybill
+
+namespace ivorybill {
+namespace {
+
+// The README's main job on the bundled sample: a run directory whose manifest checks out.
+TEST(CliSample, ReconstructPipelineOnTheBundledSample) {
+  testing::ScratchDir dir;
+  auto r = run_command(ivb() + " run " + (testing::source_dir() / "pipelines/reconstruct.yaml").string() + " --out " +
+                       (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto m = nlohmann::json::parse(read_file(dir / "run/manifest.json"));
+  EXPECT_EQ(m["status"], "complete");
+  EXPECT_EQ(m["input"]["files"][0]["sha256"],
+            sha256_file(testing::source_dir() / "data_samples/phantom_sample/tucked/ct.nrrd"));
+  for (const auto& o : m["outputs"])
+    EXPECT_EQ(o["sha256"], sha256_file(dir / "run" / o["path"].get<std::string>())) << o["path"];
+  auto metrics = nlohmann::json::parse(read_file(dir / "run/metrics.json"));
+  // The sample specimen is mostly air with a body of soft tissue and bone (truth.json has the volumes).
+  const auto& bands = metrics["hu_statistics"]["band_fractions"];
+  EXPECT_GT(bands["air"].get<double>(), 0.5);
+  EXPECT_GT(bands["soft_tissue"].get<double>(), 0.01);
+  EXPECT_GT(bands["bone"].get<double>(), 0.0005);
+}
+
+}  // namespace
+}  // namespace ivorybill
+
+namespace ivorybill {
+namespace {
+
+// data_samples/phantom_sample is what `ivorybill phantom --preset sample` makes today: if the phantom
+// changes, this fails until the sample is regenerated (see data_samples/README.md).
+TEST(CliSample, BundledSampleMatchesTheCurrentPhantom) {
+  testing::ScratchDir dir;
+  auto r = run_command(ivb() + " phantom --preset sample --pose tucked --seed 1 --out " + (dir / "s").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto committed = testing::source_dir() / "data_samples/phantom_sample/tucked";
+  EXPECT_EQ(nlohmann::json::parse(read_file(dir / "s/truth.json")), nlohmann::json::parse(read_file(committed / "truth.json")));
+  for (const char* f : {"ct.nrrd", "labels_tissue.nrrd", "labels_bones.nrrd"}) {
+    io::ReadResult made = io::read_volume(dir / "s" / f), bundled = io::read_volume(committed / f);
+    EXPECT_TRUE(made.volume.geometry.same_grid(bundled.volume.geometry)) << f;
+    EXPECT_TRUE(made.volume.voxels == bundled.volume.voxels) << f;
+  }
 }
 
 }  // namespace

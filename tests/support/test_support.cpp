@@ -33,14 +33,14 @@ void write_bytes(const std::filesystem::path& path, const void* data, std::size_
   if (!out) throw std::runtime_error("test could not write " + path.string());
 }
 
-static std::filesystem::path env_path(const char* name) {
+// The build tree's paths, unless the environment names others (to test an installed command).
+static std::filesystem::path env_or(const char* name, const char* built_in) {
   const char* v = std::getenv(name);
-  if (!v) throw std::runtime_error(std::string("test environment variable ") + name + " is not set (run through ctest)");
-  return v;
+  return v ? v : built_in;
 }
 
-std::filesystem::path source_dir() { return env_path("IVORYBILL_SOURCE_DIR"); }
-std::filesystem::path ivorybill_bin() { return env_path("IVORYBILL_BIN"); }
+std::filesystem::path source_dir() { return env_or("IVORYBILL_SOURCE_DIR", IVORYBILL_SOURCE_DIR); }
+std::filesystem::path ivorybill_bin() { return env_or("IVORYBILL_BIN", IVORYBILL_BIN); }
 
 CommandResult run_command(const std::string& command_line) {
   CommandResult result;
