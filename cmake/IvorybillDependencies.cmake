@@ -10,8 +10,19 @@ find_package(TIFF REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GDCM CONFIG REQUIRED PATHS /usr/lib/x86_64-linux-gnu/gdcm-3.0)
-find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(VTK 9.1 REQUIRED COMPONENTS
+  CommonCore CommonDataModel IOXML IOGeometry IOPLY IOImage FiltersCore FiltersGeneral FiltersModeling
+  ImagingCore RenderingCore RenderingOpenGL2 RenderingFreeType RenderingAnnotation InteractionStyle)
 find_package(TBB CONFIG REQUIRED)
+# OpenVDB's find module lives beside its library; it needs TBB found first (BUILD_NOTES).
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+# meshoptimizer ships no CMake config on Debian 12.
+find_path(MESHOPTIMIZER_INCLUDE_DIR meshoptimizer.h REQUIRED)
+find_library(MESHOPTIMIZER_LIBRARY meshoptimizer REQUIRED)
+add_library(meshoptimizer::meshoptimizer UNKNOWN IMPORTED)
+set_target_properties(meshoptimizer::meshoptimizer PROPERTIES
+  IMPORTED_LOCATION ${MESHOPTIMIZER_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES ${MESHOPTIMIZER_INCLUDE_DIR})
 if(IVORYBILL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages ivorybill builds, tests and benchmarks with. Safe to run again:
-# apt-get only installs what is missing. Needs root (or sudo).
+# Installs the Debian 12 packages ivorybill builds and tests with. Safe to run again: apt-get only
+# installs what is missing. Needs root (or sudo).
+#   --bench   also what tests/bench compares against (scikit-image's marching cubes)
 set -euo pipefail
 
 packages=(
@@ -9,6 +10,8 @@ packages=(
   # geometry and numerics (ARCHITECTURE.md)
   libvtk9-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libcgal-dev libeigen3-dev libtet1.5-dev libceres-dev libglm-dev
+  # fast mesh decimation (meshopt_simplify: ~20x faster than vtkQuadricDecimation here, BUILD_NOTES)
+  libmeshoptimizer-dev
   # configuration, command line, JSON manifests, formatting
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   # file formats: gzip (NRRD, NIfTI), TIFF stacks, DICOM series, sha256 of outputs
@@ -18,6 +21,10 @@ packages=(
   # headless rendering for QA images (VTK 9.1 on Debian is X11-only)
   xvfb xauth
 )
+
+if [ "${1:-}" = "--bench" ]; then
+  packages+=(python3-skimage python3-numpy)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,1 +1,2 @@
-ivorybill_add_tests(MODULE volume SOURCES hu_statistics_test.cpp LIBS ivorybill_volume)
+file(GLOB IVORYBILL_VOLUME_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+ivorybill_add_tests(MODULE volume SOURCES ${IVORYBILL_VOLUME_TESTS} LIBS ivorybill_volume)
