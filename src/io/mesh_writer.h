@@ -1,0 +1,46 @@
+// Surface mesh files: VTK XML PolyData (.vtp), binary STL, binary PLY and Wavefront OBJ. Positions are
+// written as given (ivorybill meshes: mm, LPS) — the metadata says so to whoever reads the file, since
+// none of these formats has a notion of units or frame.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/tri_mesh.h"
+
+namespace ivorybill::io {
+
+enum class MeshFormat {
+  vtp,  // VTK XML PolyData, appended raw binary, zlib; positions float64; metadata as field data
+  stl,  // binary STL: float32 positions (~1e-4 mm at 1 m from the origin), triangle soup; metadata in the
+        // 80-byte header (truncated to fit)
+  ply,  // binary little-endian PLY: float64 positions, int32 indices; metadata as "comment" lines
+  obj,  // Wavefront OBJ text: shortest round-trip decimal positions (exact); metadata as "#" comments
+};
+
+// "vtp", "stl", "ply", "obj" (case-insensitive, a leading dot allowed); ConfigError naming the allowed values.
+MeshFormat parse_mesh_format(const std::string& name);
+std::string to_string(MeshFormat format);
+// The format of a path's extension; InvalidInputError for an unknown one.
+MeshFormat mesh_format_from_path(const std::filesystem::path& path);
+
+using MeshMetadata = std::vector<std::pair<std::string, std::string>>;  // e.g. {"frame", "LPS"}, {"units", "mm"}
+
+// Atomic: the file is written next to `path` under a temporary name, fsynced and renamed over `path`, so a
+// reader sees the old file or the complete new one, and a failure leaves neither half a file nor the
+// temporary behind. InvalidInputError for an empty mesh (nothing is written) or an index out of range;
+// IOError when the file system refuses.
+void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, MeshFormat format,
+                const MeshMetadata& metadata = {});
+
+// Reads .vtp, .stl, .ply or .obj (by extension) into a TriMesh, fan-triangulating polygons. STL's triangle
+// soup is welded at identical positions (VTK's point merging). Precision: VTP is exact (float64); VTK's
+// STL, PLY and OBJ readers return float32 positions (~1e-5 relative), whatever the file holds.
+// `metadata`, when given, receives the key=value pairs write_mesh stored (VTP string field data, PLY
+// comments, OBJ "#" comments, STL header). IOError when the file is missing, InvalidInputError when VTK
+// cannot parse it.
+TriMesh read_mesh(const std::filesystem::path& path, MeshMetadata* metadata = nullptr);
+
+}  // namespace ivorybill::io

@@ -1,0 +1,118 @@
+#include "io/mesh_writer.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "support/test_support.h"
+
+namespace ivorybill::io {
+namespace {
+
+// An axis-aligned box far from the origin with non-representable-in-float coordinates, plus a
+// tetrahedron: 12 vertices, 16 triangles, two components.
+TriMesh fixture_mesh() {
+  TriMesh m;
+  const glm::dvec3 o(100.123456789, -20.5, 3.3), s(1.1, 2.2, 3.3);
+  for (int k = 0; k < 8; ++k) m.vertices.push_back(o + s * glm::dvec3(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.triangles.push_back({q[0], q[1], q[2]});
+    m.triangles.push_back({q[0], q[2], q[3]});
+  }
+  m.vertices.insert(m.vertices.end(), {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}});
+  m.triangles.insert(m.triangles.end(), {{8, 10, 9}, {8, 9, 11}, {8, 11, 10}, {9, 10, 11}});
+  return m;
+}
+
+bool no_temporaries(const std::filesystem::path& folder) {
+  for (const auto& e : std::filesystem::directory_iterator(folder))
+    if (e.path().string().find(".tmp") != std::string::npos) return false;
+  return true;
+}
+
+class MeshRoundTrip : public ::testing::TestWithParam<MeshFormat> {};
+
+TEST_P(MeshRoundTrip, CountsPositionsAndTriangles) {
+  ivorybill::testing::ScratchDir dir;
+  const TriMesh mesh = fixture_mesh();
+  const auto path = dir / ("mesh." + to_string(GetParam()));
+  write_mesh(path, mesh, GetParam(), {{"frame", "LPS"}, {"units", "mm"}});
+  EXPECT_TRUE(no_temporaries(dir.path()));
+  MeshMetadata metadata;
+  const TriMesh back = read_mesh(path, &metadata);
+  EXPECT_EQ(metadata, (MeshMetadata{{"frame", "LPS"}, {"units", "mm"}}));
+  ASSERT_EQ(back.vertex_count(), mesh.vertex_count());
+  ASSERT_EQ(back.triangle_count(), mesh.triangle_count());
+  // VTK reads STL, PLY and OBJ as float32 (STL is a soup re-welded by VTK, so vertex order may differ:
+  // compare triangle corners). VTP is exact.
+  const double tolerance = GetParam() == MeshFormat::vtp ? 1e-12 : 1e-4;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LT(glm::length(back.vertices[back.triangles[f][k]] - mesh.vertices[mesh.triangles[f][k]]), tolerance)
+          << "triangle " << f << " corner " << k;
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, MeshRoundTrip,
+                         ::testing::Values(MeshFormat::vtp, MeshFormat::stl, MeshFormat::ply, MeshFormat::obj),
+                         [](const auto& info) { return to_string(info.param); });
+
+TEST(MeshWriter, MetadataIsReadableTextInTheUncompressedHeaders) {
+  ivorybill::testing::ScratchDir dir;
+  for (auto format : {MeshFormat::stl, MeshFormat::ply, MeshFormat::obj}) {
+    const auto path = dir / ("m." + to_string(format));
+    write_mesh(path, fixture_mesh(), format, {{"frame", "LPS"}, {"units", "mm"}});
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(bytes.find("LPS"), std::string::npos) << to_string(format);
+    EXPECT_NE(bytes.find("mm"), std::string::npos) << to_string(format);
+  }
+}
+
+TEST(MeshWriter, EmptyMeshIsNotWritten) {
+  ivorybill::testing::ScratchDir dir;
+  for (auto format : {MeshFormat::vtp, MeshFormat::stl, MeshFormat::ply, MeshFormat::obj}) {
+    const auto path = dir / ("empty." + to_string(format));
+    EXPECT_THROW(write_mesh(path, TriMesh{}, format), InvalidInputError);
+    EXPECT_FALSE(std::filesystem::exists(path));
+  }
+  EXPECT_TRUE(no_temporaries(dir.path()));
+  TriMesh bad = fixture_mesh();
+  bad.triangles[0][1] = 99;
+  EXPECT_THROW(write_mesh(dir / "bad.ply", bad, MeshFormat::ply), InvalidInputError);
+}
+
+TEST(MeshWriter, ReplacesAnExistingFileAtomically) {
+  ivorybill::testing::ScratchDir dir;
+  const auto path = dir / "skin.vtp";
+  ivorybill::testing::write_text(path, "old");
+  write_mesh(path, fixture_mesh(), MeshFormat::vtp);
+  EXPECT_EQ(read_mesh(path).triangle_count(), 16u);
+  EXPECT_TRUE(no_temporaries(dir.path()));
+}
+
+TEST(MeshWriter, UnwritableFolderIsAnIOError) {
+  EXPECT_THROW(write_mesh("/nonexistent-folder/x.vtp", fixture_mesh(), MeshFormat::vtp), IOError);
+  EXPECT_THROW(write_mesh("/nonexistent-folder/x.stl", fixture_mesh(), MeshFormat::stl), IOError);
+}
+
+TEST(MeshFormatNames, ParseAndErrors) {
+  EXPECT_EQ(parse_mesh_format("PLY"), MeshFormat::ply);
+  EXPECT_EQ(parse_mesh_format(".obj"), MeshFormat::obj);
+  try {
+    parse_mesh_format("gltf");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("vtp, stl, ply, obj"), std::string::npos);
+  }
+  EXPECT_THROW(read_mesh("/nonexistent.vtp"), IOError);
+  ivorybill::testing::ScratchDir dir;
+  ivorybill::testing::write_text(dir / "junk.vtp", "not xml at all");
+  EXPECT_THROW(read_mesh(dir / "junk.vtp"), InvalidInputError);
+  ivorybill::testing::write_text(dir / "mesh.gltf", "{}");
+  EXPECT_THROW(read_mesh(dir / "mesh.gltf"), InvalidInputError);
+}
+
+}  // namespace
+}  // namespace ivorybill::io
