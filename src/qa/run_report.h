@@ -1,5 +1,6 @@
-// The QA report of a run: report/index.html, self-contained (inline SVG, no scripts, no network), so it
-// opens offline in any browser and can be mailed or archived with the run.
+// The QA report of a run: report/index.html with the pictures beside it in report/ (PNG files named
+// relative to the page), the HU histogram inline as SVG, the metrics table and the resolved configuration.
+// No scripts, no network: the folder opens offline in any browser and can be archived with the run.
 #pragma once
 
 #include <cstdint>
@@ -9,12 +10,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "qa/histogram_plot.h"  // HistogramSeries, histogram_svg
+
 namespace ivorybill::qa {
 
-struct HistogramSeries {
-  int first_hu = 0;
-  int bin_width_hu = 1;
-  std::vector<std::int64_t> counts;
+// One picture of the report. Either `file` (a PNG in report/, relative name such as "skin_dorsal.png")
+// or `missing` (why there is no picture: "skin mesh is empty", "no X display: ..."), never a blank image.
+struct ReportImage {
+  std::string file;
+  std::string caption;
+  std::string missing;      // non-empty: the panel shows "missing: <this>" instead of an image
+  bool incomplete = false;  // missing because of this machine (no display), not the data: marks the report incomplete
 };
 
 struct RunReportInput {
@@ -22,12 +28,14 @@ struct RunReportInput {
   const nlohmann::json* metrics = nullptr;   // metrics.json
   std::string resolved_yaml;
   std::optional<HistogramSeries> histogram;
+  HistogramMarks histogram_marks;             // window shaded and thresholds drawn on the histogram
+  std::vector<ReportImage> images;            // in display order
+  std::vector<std::string> incomplete_reasons;  // more reasons for an "incomplete" banner
 };
 
+// The page as HTML text. Incomplete when an image is marked incomplete or a reason is given: a banner
+// at the top says so and why.
 std::string render_run_report(const RunReportInput& input);
-
-// The HU histogram as an SVG chart: log-scale voxel counts, the nominal tissue HU marked.
-std::string histogram_svg(const HistogramSeries& histogram, int width_px = 760, int height_px = 300);
 
 std::string html_escape(const std::string& text);
 

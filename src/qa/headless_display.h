@@ -1,0 +1,40 @@
+// An X display for VTK's offscreen rendering. Debian's VTK 9.1 is built for X11/OpenGL only (no EGL, no
+// OSMesa), so even offscreen renders need an X server; on a headless machine that is a private Xvfb
+// (Mesa llvmpipe does the drawing). See BUILD_NOTES.md.
+#pragma once
+
+#include <string>
+
+#include "core/error.h"
+
+namespace ivorybill::qa {
+
+// No usable display and no way to start one. Callers that can live without pictures (the run report)
+// catch this one class and mark their output incomplete.
+class DisplayUnavailableError : public ResourceError {
+ public:
+  using ResourceError::ResourceError;
+};
+
+struct DisplayOptions {
+  // The X server to start when $DISPLAY is unset or does not answer. The environment variable
+  // IVORYBILL_XVFB overrides it (a path or a command name looked up in PATH).
+  std::string xvfb_command = "Xvfb";
+  std::string screen = "1280x1024x24";  // Xvfb -screen 0 WxHxDEPTH; 24-bit so PNGs are exact RGB
+  double start_timeout_s = 20.0;        // seconds to wait for Xvfb to accept connections
+  bool use_existing_display = true;     // try $DISPLAY first
+
+  // Empty when usable, else what is wrong.
+  std::string validate() const;
+};
+
+// Makes sure $DISPLAY names an X server that accepts connections: the existing one if it answers, else a
+// private Xvfb started on a free display number (Xvfb picks it, -displayfd), kept for the life of the
+// process and terminated at exit. Thread-safe and idempotent: once a display is established later calls
+// return at once. Throws DisplayUnavailableError with a message saying how to run headless.
+void ensure_display(const DisplayOptions& options = {});
+
+// The display ensure_display() settled on (":0", ":91", ...), empty before the first success.
+std::string current_display();
+
+}  // namespace ivorybill::qa
