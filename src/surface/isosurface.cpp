@@ -1,6 +1,7 @@
 #include "surface/isosurface.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <utility>
 
