@@ -29,8 +29,8 @@ constexpr const char* kHowToRunHeadless =
 
 struct DisplayState {
   std::mutex mutex;
-  std::string display;   // established display, empty until then
-  pid_t xvfb_pid = -1;   // our private server, if we started one
+  std::string display;  // established display, empty until then
+  pid_t xvfb_pid = -1;  // our private server, if we started one
 };
 
 DisplayState& state() {
@@ -99,7 +99,8 @@ std::string read_tail(const std::filesystem::path& file, std::size_t max_chars) 
 // polling of lock files.
 std::string start_private_xvfb(const std::string& executable, const DisplayOptions& options) {
   int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) throw DisplayUnavailableError(fmt::format("cannot create a pipe for Xvfb: {}", std::strerror(errno)));
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    throw DisplayUnavailableError(fmt::format("cannot create a pipe for Xvfb: {}", std::strerror(errno)));
   char log_template[] = "/tmp/ivorybill-xvfb-XXXXXX.log";
   int log_fd = ::mkstemps(log_template, 4);
   std::string log_path = log_fd >= 0 ? log_template : "";
@@ -107,7 +108,8 @@ std::string start_private_xvfb(const std::string& executable, const DisplayOptio
   // Everything the child needs is prepared before fork: after fork in a threaded process only
   // async-signal-safe calls are allowed.
   std::string fd_text = std::to_string(fds[1]);
-  std::vector<std::string> args = {executable, "-displayfd", fd_text, "-screen", "0", options.screen, "-nolisten", "tcp"};
+  std::vector<std::string> args = {executable, "-displayfd",   fd_text,     "-screen",
+                                   "0",        options.screen, "-nolisten", "tcp"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -147,7 +149,8 @@ std::string start_private_xvfb(const std::string& executable, const DisplayOptio
   bool ended = false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.start_timeout_s);
   while (!ended) {
-    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
     if (left <= 0) break;
     pollfd p{fds[0], POLLIN, 0};
     int r = ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 200)));
@@ -170,11 +173,13 @@ std::string start_private_xvfb(const std::string& executable, const DisplayOptio
     ::waitpid(pid, nullptr, 0);
     std::string log = log_path.empty() ? "" : read_tail(log_path, 600);
     if (!log_path.empty()) ::unlink(log_path.c_str());
-    throw DisplayUnavailableError(fmt::format("{} ({}){}. {}.", what, executable, log.empty() ? "" : ": " + log, kHowToRunHeadless));
+    throw DisplayUnavailableError(
+        fmt::format("{} ({}){}. {}.", what, executable, log.empty() ? "" : ": " + log, kHowToRunHeadless));
   };
   while (!number.empty() && (number.back() == '\n' || number.back() == ' ')) number.pop_back();
   if (number.empty() || number.find_first_not_of("0123456789") != std::string::npos)
-    fail(ended ? "Xvfb exited before accepting connections" : fmt::format("Xvfb did not accept connections within {} s", options.start_timeout_s));
+    fail(ended ? "Xvfb exited before accepting connections"
+               : fmt::format("Xvfb did not accept connections within {} s", options.start_timeout_s));
   if (!log_path.empty()) ::unlink(log_path.c_str());  // Xvfb keeps writing to the unlinked file; harmless
 
   state().xvfb_pid = pid;
@@ -197,8 +202,10 @@ std::string DisplayOptions::validate() const {
   std::istringstream in(screen);
   in >> w >> x1 >> h >> x2 >> depth;
   if (!in || x1 != 'x' || x2 != 'x' || w < 64 || h < 64 || (depth != 24 && depth != 32))
-    return fmt::format("screen '{}' is not WIDTHxHEIGHTxDEPTH with sides >= 64 and depth 24 or 32 (e.g. 1280x1024x24)", screen);
-  if (!(start_timeout_s > 0.0 && start_timeout_s <= 600.0)) return fmt::format("start_timeout_s {} is outside (0, 600] s", start_timeout_s);
+    return fmt::format("screen '{}' is not WIDTHxHEIGHTxDEPTH with sides >= 64 and depth 24 or 32 (e.g. 1280x1024x24)",
+                       screen);
+  if (!(start_timeout_s > 0.0 && start_timeout_s <= 600.0))
+    return fmt::format("start_timeout_s {} is outside (0, 600] s", start_timeout_s);
   return {};
 }
 
@@ -218,11 +225,13 @@ void ensure_display(const DisplayOptions& options) {
   const char* override_command = std::getenv("IVORYBILL_XVFB");
   std::string command = override_command && *override_command ? override_command : options.xvfb_command;
   std::string executable = find_executable(command);
-  std::string why_not_existing = existing.empty() ? "DISPLAY is not set" : fmt::format("DISPLAY={} does not answer", existing);
+  std::string why_not_existing =
+      existing.empty() ? "DISPLAY is not set" : fmt::format("DISPLAY={} does not answer", existing);
   if (executable.empty())
-    throw DisplayUnavailableError(fmt::format("no X display for rendering: {}, and the X virtual framebuffer '{}' is not installed or not "
-                                              "in PATH. {}.",
-                                              why_not_existing, command, kHowToRunHeadless));
+    throw DisplayUnavailableError(
+        fmt::format("no X display for rendering: {}, and the X virtual framebuffer '{}' is not installed or not "
+                    "in PATH. {}.",
+                    why_not_existing, command, kHowToRunHeadless));
   std::string display = start_private_xvfb(executable, options);
   // setenv under the lock; VTK reads DISPLAY when a render window first opens, after this returns.
   ::setenv("DISPLAY", display.c_str(), 1);

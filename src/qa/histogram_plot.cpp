@@ -16,7 +16,8 @@ struct Marker {
   const char* label;
 };
 // Nominal HU of REFERENCE_VALUES.md (thesis ch. 4).
-constexpr Marker kMarkers[] = {{-1000, "air"}, {0, "water"}, {60, "soft tissue"}, {1000, "bone"}, {3071, "top of range"}};
+constexpr Marker kMarkers[] = {
+    {-1000, "air"}, {0, "water"}, {60, "soft tissue"}, {1000, "bone"}, {3071, "top of range"}};
 
 // Maps HU and counts to chart pixels; shared by the SVG and PNG so both show the same thing.
 struct ChartScale {
@@ -29,7 +30,9 @@ struct ChartScale {
 };
 
 ChartScale make_scale(const HistogramSeries& h, double left, double top, double plot_w, double plot_h) {
-  ChartScale s{left, top, plot_w, plot_h, double(h.first_hu), double(h.first_hu) + double(h.counts.size()) * h.bin_width_hu, 1.0, 1};
+  ChartScale s{
+      left, top, plot_w, plot_h, double(h.first_hu), double(h.first_hu) + double(h.counts.size()) * h.bin_width_hu,
+      1.0,  1};
   for (auto c : h.counts) s.peak = std::max(s.peak, c);
   s.log_peak = std::log10(static_cast<double>(s.peak) + 1.0);
   return s;
@@ -72,13 +75,15 @@ std::string histogram_svg(const HistogramSeries& h, const HistogramMarks& marks,
     // Clipped to the plot so a wide window does not paint the axes.
     double x0 = std::clamp(s.x_of(marks.window->level_hu - marks.window->width_hu / 2), s.left, s.left + s.plot_w);
     double x1 = std::clamp(s.x_of(marks.window->level_hu + marks.window->width_hu / 2), s.left, s.left + s.plot_w);
-    svg += fmt::format("<rect x='{:.1f}' y='{}' width='{:.1f}' height='{}' fill='#f2c94c' fill-opacity='0.25'/>"
-                       "<text x='{:.1f}' y='{}' fill='#8a6d00'>window L {:g} W {:g}</text>\n",
-                       x0, top, x1 - x0, s.plot_h, x0 + 3, top + s.plot_h - 6, marks.window->level_hu, marks.window->width_hu);
+    svg += fmt::format(
+        "<rect x='{:.1f}' y='{}' width='{:.1f}' height='{}' fill='#f2c94c' fill-opacity='0.25'/>"
+        "<text x='{:.1f}' y='{}' fill='#8a6d00'>window L {:g} W {:g}</text>\n",
+        x0, top, x1 - x0, s.plot_h, x0 + 3, top + s.plot_h - 6, marks.window->level_hu, marks.window->width_hu);
   }
   std::string path = fmt::format("M{:.1f},{:.1f}", s.x_of(s.lo), s.y_of(0));
   for (std::size_t b = 0; b < h.counts.size(); ++b) {
-    double x0 = s.x_of(s.lo + static_cast<double>(b) * h.bin_width_hu), x1 = s.x_of(s.lo + static_cast<double>(b + 1) * h.bin_width_hu);
+    double x0 = s.x_of(s.lo + static_cast<double>(b) * h.bin_width_hu),
+           x1 = s.x_of(s.lo + static_cast<double>(b + 1) * h.bin_width_hu);
     double y = s.y_of(static_cast<double>(h.counts[b]));
     path += fmt::format(" L{:.1f},{:.1f} L{:.1f},{:.1f}", x0, y, x1, y);
   }
@@ -88,26 +93,29 @@ std::string histogram_svg(const HistogramSeries& h, const HistogramMarks& marks,
     for (const auto& m : kMarkers) {
       if (m.hu < s.lo || m.hu > s.hi) continue;
       double x = s.x_of(m.hu);
-      svg += fmt::format("<line x1='{0:.1f}' y1='{1}' x2='{0:.1f}' y2='{2}' stroke='#c0392b' stroke-dasharray='3,3'/>"
-                         "<text x='{3:.1f}' y='{4}' fill='#c0392b'>{5} ({6})</text>\n",
-                         x, top, top + s.plot_h, x + 3, top + 12, m.label, m.hu);
+      svg += fmt::format(
+          "<line x1='{0:.1f}' y1='{1}' x2='{0:.1f}' y2='{2}' stroke='#c0392b' stroke-dasharray='3,3'/>"
+          "<text x='{3:.1f}' y='{4}' fill='#c0392b'>{5} ({6})</text>\n",
+          x, top, top + s.plot_h, x + 3, top + 12, m.label, m.hu);
     }
   for (std::size_t i = 0; i < marks.thresholds.size(); ++i) {
     const auto& t = marks.thresholds[i];
     if (t.hu < s.lo || t.hu > s.hi) continue;
     double x = s.x_of(t.hu);
     std::string c = svg_colour(t.rgb);
-    svg += fmt::format("<line class='threshold' x1='{0:.1f}' y1='{1}' x2='{0:.1f}' y2='{2}' stroke='{3}' stroke-width='2'/>"
-                       "<text x='{4:.1f}' y='{5}' fill='{3}' font-weight='bold'>{6} {7:g} HU</text>\n",
-                       x, top, top + s.plot_h, c, x + 4, top + 28 + 14 * static_cast<int>(i), t.label, t.hu);
+    svg += fmt::format(
+        "<line class='threshold' x1='{0:.1f}' y1='{1}' x2='{0:.1f}' y2='{2}' stroke='{3}' stroke-width='2'/>"
+        "<text x='{4:.1f}' y='{5}' fill='{3}' font-weight='bold'>{6} {7:g} HU</text>\n",
+        x, top, top + s.plot_h, c, x + 4, top + 28 + 14 * static_cast<int>(i), t.label, t.hu);
   }
   const int step = 500;  // the original chart's ticks; the PNG adapts its step
   for (int t = static_cast<int>(std::ceil(s.lo / step)) * step; t <= s.hi; t += step)
     svg += fmt::format("<text x='{:.1f}' y='{}' text-anchor='middle'>{}</text>\n", s.x_of(t), top + s.plot_h + 14, t);
-  svg += fmt::format("<text x='{:.1f}' y='{}' text-anchor='middle'>Hounsfield units (bin {} HU)</text>\n", left + s.plot_w / 2,
-                     height - 6, h.bin_width_hu);
+  svg += fmt::format("<text x='{:.1f}' y='{}' text-anchor='middle'>Hounsfield units (bin {} HU)</text>\n",
+                     left + s.plot_w / 2, height - 6, h.bin_width_hu);
   for (int e = 0; std::pow(10.0, e) <= s.peak; ++e)
-    svg += fmt::format("<text x='{}' y='{:.1f}' text-anchor='end'>1e{}</text>\n", left - 4, s.y_of(std::pow(10.0, e)) + 4, e);
+    svg += fmt::format("<text x='{}' y='{:.1f}' text-anchor='end'>1e{}</text>\n", left - 4,
+                       s.y_of(std::pow(10.0, e)) + 4, e);
   svg += fmt::format("<text transform='translate(14,{:.1f}) rotate(-90)' text-anchor='middle'>voxels (log)</text>\n",
                      top + s.plot_h / 2);
   svg += "</svg>\n";
@@ -118,8 +126,10 @@ void write_histogram_png(const HistogramSeries& h, const HistogramMarks& marks, 
                          const HistogramPlotOptions& options) {
   if (std::string why = options.validate(); !why.empty()) throw ConfigError("histogram plot options: " + why);
   if (h.counts.empty() || h.bin_width_hu <= 0)
-    throw InvalidInputError(fmt::format("histogram {}: no bins (bin width {} HU)", png.filename().string(), h.bin_width_hu));
-  const Rgb8 paper{255, 255, 255}, ink{34, 34, 34}, grid{225, 225, 225}, fill{74, 122, 181}, edge{35, 70, 110}, nominal{192, 57, 43};
+    throw InvalidInputError(
+        fmt::format("histogram {}: no bins (bin width {} HU)", png.filename().string(), h.bin_width_hu));
+  const Rgb8 paper{255, 255, 255}, ink{34, 34, 34}, grid{225, 225, 225}, fill{74, 122, 181}, edge{35, 70, 110},
+      nominal{192, 57, 43};
   RgbImage im(options.width, options.height, paper);
   const int title_h = options.title.empty() ? 0 : 24;
   const int left = 70, right = 16, top = 22 + title_h, bottom = 48;
@@ -134,11 +144,14 @@ void write_histogram_png(const HistogramSeries& h, const HistogramMarks& marks, 
     draw_text(im, left - 6, y - 7, fmt::format("1e{}", e), TextStyle{.font_px = 12, .align = TextStyle::Align::right});
   }
   if (marks.window) {
-    int x0 = static_cast<int>(std::lround(std::clamp(s.x_of(marks.window->level_hu - marks.window->width_hu / 2), s.left, s.left + s.plot_w)));
-    int x1 = static_cast<int>(std::lround(std::clamp(s.x_of(marks.window->level_hu + marks.window->width_hu / 2), s.left, s.left + s.plot_w)));
+    int x0 = static_cast<int>(std::lround(
+        std::clamp(s.x_of(marks.window->level_hu - marks.window->width_hu / 2), s.left, s.left + s.plot_w)));
+    int x1 = static_cast<int>(std::lround(
+        std::clamp(s.x_of(marks.window->level_hu + marks.window->width_hu / 2), s.left, s.left + s.plot_w)));
     blend_rect(im, x0, py0, x1, py1, Rgb8{242, 201, 76}, 0.35);
     // Above the plot, right-aligned, where no bar or mark can cover it.
-    const std::string text = fmt::format("display window L {:g} W {:g} HU (shaded)", marks.window->level_hu, marks.window->width_hu);
+    const std::string text =
+        fmt::format("display window L {:g} W {:g} HU (shaded)", marks.window->level_hu, marks.window->width_hu);
     const int tx = px1, ty = std::max(2, py0 - 18);
     TextStyle style{.font_px = 12, .colour = Rgb8{138, 109, 0}, .align = TextStyle::Align::right};
     TextBox box = measure_text(text, style);
@@ -147,7 +160,8 @@ void write_histogram_png(const HistogramSeries& h, const HistogramMarks& marks, 
   }
   // Bars: one column per output pixel takes the largest bin it covers, so narrow peaks survive.
   for (int x = px0; x < px1; ++x) {
-    double hu0 = s.lo + (x - s.left) / s.plot_w * (s.hi - s.lo), hu1 = s.lo + (x + 1 - s.left) / s.plot_w * (s.hi - s.lo);
+    double hu0 = s.lo + (x - s.left) / s.plot_w * (s.hi - s.lo),
+           hu1 = s.lo + (x + 1 - s.left) / s.plot_w * (s.hi - s.lo);
     auto b0 = static_cast<std::ptrdiff_t>(std::floor((hu0 - s.lo) / h.bin_width_hu));
     auto b1 = static_cast<std::ptrdiff_t>(std::ceil((hu1 - s.lo) / h.bin_width_hu));
     b0 = std::clamp<std::ptrdiff_t>(b0, 0, static_cast<std::ptrdiff_t>(h.counts.size()) - 1);
@@ -192,7 +206,8 @@ void write_histogram_png(const HistogramSeries& h, const HistogramMarks& marks, 
     draw_line(im, x, py1, x, py1 + 4, ink);
     draw_text(im, x, py1 + 7, std::to_string(t), TextStyle{.font_px = 12, .align = TextStyle::Align::center});
   }
-  draw_text(im, left + static_cast<int>(s.plot_w / 2), options.height - 20, fmt::format("Hounsfield units (bin {} HU)", h.bin_width_hu),
+  draw_text(im, left + static_cast<int>(s.plot_w / 2), options.height - 20,
+            fmt::format("Hounsfield units (bin {} HU)", h.bin_width_hu),
             TextStyle{.font_px = 13, .align = TextStyle::Align::center});
   TextStyle vertical{.font_px = 13, .rotation_deg = 90};
   TextBox vb = measure_text("voxels (log)", vertical);

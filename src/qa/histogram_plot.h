@@ -27,7 +27,7 @@ struct HuWindow {
 
 struct HuThreshold {
   double hu = 0;
-  std::string label;            // "skin", "bone"
+  std::string label;              // "skin", "bone"
   glm::dvec3 rgb{0.8, 0.2, 0.2};  // line colour, 0..1 (the same colour as the mask outline)
 };
 
@@ -45,10 +45,11 @@ struct HistogramPlotOptions {
 
 // SVG markup (no scripts). The first form is the original chart (nominal marks only).
 std::string histogram_svg(const HistogramSeries& histogram, int width_px = 760, int height_px = 300);
-std::string histogram_svg(const HistogramSeries& histogram, const HistogramMarks& marks, int width_px = 760, int height_px = 300);
+std::string histogram_svg(const HistogramSeries& histogram, const HistogramMarks& marks, int width_px = 760,
+                          int height_px = 300);
 
 // The same chart as a PNG (atomic write). Needs no display. Throws InvalidInputError for an empty series.
-void write_histogram_png(const HistogramSeries& histogram, const HistogramMarks& marks, const std::filesystem::path& png,
-                         const HistogramPlotOptions& options = {});
+void write_histogram_png(const HistogramSeries& histogram, const HistogramMarks& marks,
+                         const std::filesystem::path& png, const HistogramPlotOptions& options = {});
 
 }  // namespace ivorybill::qa

@@ -51,12 +51,18 @@ struct ViewFrame {
 
 ViewFrame view_frame(const RenderOptions& o) {
   switch (o.view) {
-    case View::dorsal: return {o.dorsal, o.anterior};
-    case View::ventral: return {-o.dorsal, o.anterior};
-    case View::left_lateral: return {o.left, o.dorsal};
-    case View::right_lateral: return {-o.left, o.dorsal};
-    case View::anterior: return {o.anterior, o.dorsal};
-    case View::posterior: return {-o.anterior, o.dorsal};
+    case View::dorsal:
+      return {o.dorsal, o.anterior};
+    case View::ventral:
+      return {-o.dorsal, o.anterior};
+    case View::left_lateral:
+      return {o.left, o.dorsal};
+    case View::right_lateral:
+      return {-o.left, o.dorsal};
+    case View::anterior:
+      return {o.anterior, o.dorsal};
+    case View::posterior:
+      return {-o.anterior, o.dorsal};
   }
   return {o.dorsal, o.anterior};
 }
@@ -68,7 +74,8 @@ std::string direction_name(const glm::dvec3& v, const RenderOptions& o) {
     const char* plus;
     const char* minus;
   };
-  const Named names[] = {{o.anterior, "anterior", "posterior"}, {o.left, "left", "right"}, {o.dorsal, "dorsal", "ventral"}};
+  const Named names[] = {
+      {o.anterior, "anterior", "posterior"}, {o.left, "left", "right"}, {o.dorsal, "dorsal", "ventral"}};
   const Named* best = &names[0];
   double best_dot = 0;
   for (const auto& n : names)
@@ -87,7 +94,8 @@ vtkSmartPointer<vtkPolyData> to_polydata(const TriMesh& mesh, const std::string&
     points->SetPoint(static_cast<vtkIdType>(i), p.x, p.y, p.z);
   }
   vtkNew<vtkCellArray> cells;
-  cells->AllocateExact(static_cast<vtkIdType>(mesh.triangles.size()), static_cast<vtkIdType>(mesh.triangles.size()) * 3);
+  cells->AllocateExact(static_cast<vtkIdType>(mesh.triangles.size()),
+                       static_cast<vtkIdType>(mesh.triangles.size()) * 3);
   const auto nv = static_cast<std::int64_t>(mesh.vertices.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
@@ -105,8 +113,8 @@ vtkSmartPointer<vtkPolyData> to_polydata(const TriMesh& mesh, const std::string&
   return poly;
 }
 
-vtkSmartPointer<vtkTextActor> text_actor(const std::string& text, int font_px, glm::dvec3 rgb, int x, int y, int hjust, int vjust,
-                                         bool bold = false) {
+vtkSmartPointer<vtkTextActor> text_actor(const std::string& text, int font_px, glm::dvec3 rgb, int x, int y, int hjust,
+                                         int vjust, bool bold = false) {
   auto a = vtkSmartPointer<vtkTextActor>::New();
   a->SetInput(text.c_str());
   vtkTextProperty* p = a->GetTextProperty();
@@ -155,12 +163,18 @@ struct VtkErrors {
 
 std::string_view view_name(View v) {
   switch (v) {
-    case View::dorsal: return "dorsal";
-    case View::ventral: return "ventral";
-    case View::left_lateral: return "left lateral";
-    case View::right_lateral: return "right lateral";
-    case View::anterior: return "anterior";
-    case View::posterior: return "posterior";
+    case View::dorsal:
+      return "dorsal";
+    case View::ventral:
+      return "ventral";
+    case View::left_lateral:
+      return "left lateral";
+    case View::right_lateral:
+      return "right lateral";
+    case View::anterior:
+      return "anterior";
+    case View::posterior:
+      return "posterior";
   }
   return "unknown";
 }
@@ -170,19 +184,23 @@ std::string RenderOptions::validate() const {
     return fmt::format("size {}x{} px is outside [64, 4096] per side", width, height);
   const std::pair<const char*, glm::dvec3> axes[] = {{"anterior", anterior}, {"left", left}, {"dorsal", dorsal}};
   for (const auto& [name, a] : axes)
-    if (!(std::abs(glm::length(a) - 1.0) < 1e-3)) return fmt::format("axis {} ({}, {}, {}) is not a unit vector", name, a.x, a.y, a.z);
-  if (std::abs(glm::dot(anterior, left)) > 1e-3 || std::abs(glm::dot(anterior, dorsal)) > 1e-3 || std::abs(glm::dot(left, dorsal)) > 1e-3)
+    if (!(std::abs(glm::length(a) - 1.0) < 1e-3))
+      return fmt::format("axis {} ({}, {}, {}) is not a unit vector", name, a.x, a.y, a.z);
+  if (std::abs(glm::dot(anterior, left)) > 1e-3 || std::abs(glm::dot(anterior, dorsal)) > 1e-3 ||
+      std::abs(glm::dot(left, dorsal)) > 1e-3)
     return "axes anterior, left and dorsal are not orthogonal";
   if (glm::dot(glm::cross(left, dorsal), anterior) < 0)
     return "axes are mirrored: left x dorsal must equal anterior (check the sign of one axis)";
-  if (max_depth_peels < 1 || max_depth_peels > 100) return fmt::format("max_depth_peels {} is outside [1, 100]", max_depth_peels);
+  if (max_depth_peels < 1 || max_depth_peels > 100)
+    return fmt::format("max_depth_peels {} is outside [1, 100]", max_depth_peels);
   if (!(margin >= 0 && margin < 0.4)) return fmt::format("margin {} is outside [0, 0.4)", margin);
   for (double c : {background.r, background.g, background.b})
     if (!(c >= 0 && c <= 1)) return "background colour components must be in [0, 1]";
   return {};
 }
 
-MeshRenderResult render_meshes_png(const std::vector<MeshLayer>& layers, const RenderOptions& o, const std::filesystem::path& png) {
+MeshRenderResult render_meshes_png(const std::vector<MeshLayer>& layers, const RenderOptions& o,
+                                   const std::filesystem::path& png) {
   const auto start = std::chrono::steady_clock::now();
   if (std::string why = o.validate(); !why.empty()) throw ConfigError("render options: " + why);
   MeshRenderResult result;
@@ -194,8 +212,8 @@ MeshRenderResult render_meshes_png(const std::vector<MeshLayer>& layers, const R
       drawn.push_back(&l);
   }
   if (drawn.empty())
-    throw NothingToRenderError(fmt::format("render {}: nothing to draw, every mesh is empty or missing ({})", png.filename().string(),
-                                           fmt::join(result.skipped_layers, ", ")));
+    throw NothingToRenderError(fmt::format("render {}: nothing to draw, every mesh is empty or missing ({})",
+                                           png.filename().string(), fmt::join(result.skipped_layers, ", ")));
 
   const ViewFrame f = view_frame(o);
   const glm::dvec3 toward_eye = glm::normalize(f.toward_eye), up = glm::normalize(f.up);
@@ -291,21 +309,27 @@ MeshRenderResult render_meshes_png(const std::vector<MeshLayer>& layers, const R
     legend_y -= 18;
   }
   for (const auto& s : result.skipped_layers) {
-    renderer->AddActor2D(text_actor(fmt::format("{}: empty mesh, not drawn", s), 13, {0.65, 0.1, 0.1}, 32, legend_y, VTK_TEXT_LEFT, VTK_TEXT_TOP));
+    renderer->AddActor2D(text_actor(fmt::format("{}: empty mesh, not drawn", s), 13, {0.65, 0.1, 0.1}, 32, legend_y,
+                                    VTK_TEXT_LEFT, VTK_TEXT_TOP));
     legend_y -= 18;
   }
   if (o.orientation_labels) {
-    renderer->AddActor2D(text_actor(direction_name(up, o), 13, muted, o.width / 2, o.height - 8, VTK_TEXT_CENTERED, VTK_TEXT_TOP));
-    renderer->AddActor2D(text_actor(direction_name(-up, o), 13, muted, o.width / 2, 8, VTK_TEXT_CENTERED, VTK_TEXT_BOTTOM));
-    renderer->AddActor2D(text_actor(direction_name(-right, o), 13, muted, 8, o.height / 2, VTK_TEXT_LEFT, VTK_TEXT_CENTERED));
-    renderer->AddActor2D(text_actor(direction_name(right, o), 13, muted, o.width - 8, o.height / 2, VTK_TEXT_RIGHT, VTK_TEXT_CENTERED));
+    renderer->AddActor2D(
+        text_actor(direction_name(up, o), 13, muted, o.width / 2, o.height - 8, VTK_TEXT_CENTERED, VTK_TEXT_TOP));
+    renderer->AddActor2D(
+        text_actor(direction_name(-up, o), 13, muted, o.width / 2, 8, VTK_TEXT_CENTERED, VTK_TEXT_BOTTOM));
+    renderer->AddActor2D(
+        text_actor(direction_name(-right, o), 13, muted, 8, o.height / 2, VTK_TEXT_LEFT, VTK_TEXT_CENTERED));
+    renderer->AddActor2D(
+        text_actor(direction_name(right, o), 13, muted, o.width - 8, o.height / 2, VTK_TEXT_RIGHT, VTK_TEXT_CENTERED));
   }
   if (o.scale_bar) {
     const ScaleBarLength bar = choose_scale_bar(o.width * result.mm_per_px, 0.2);
     const double bar_px = bar.mm / result.mm_per_px;
     const double x0 = 20, y0 = 28;
     renderer->AddActor2D(rect_actor(x0, y0, x0 + bar_px, y0 + 5, ink));
-    renderer->AddActor2D(text_actor(bar.label, 13, ink, static_cast<int>(x0 + bar_px / 2), static_cast<int>(y0 + 9), VTK_TEXT_CENTERED, VTK_TEXT_BOTTOM));
+    renderer->AddActor2D(text_actor(bar.label, 13, ink, static_cast<int>(x0 + bar_px / 2), static_cast<int>(y0 + 9),
+                                    VTK_TEXT_CENTERED, VTK_TEXT_BOTTOM));
   }
 
   vtkNew<vtkRenderWindow> window;
@@ -313,11 +337,12 @@ MeshRenderResult render_meshes_png(const std::vector<MeshLayer>& layers, const R
   renderer->AddObserver(vtkCommand::ErrorEvent, on_error);
   window->SetOffScreenRendering(true);
   window->SetSize(o.width, o.height);
-  window->SetMultiSamples(0);   // MSAA is not deterministic across drivers and fights depth peeling
+  window->SetMultiSamples(0);       // MSAA is not deterministic across drivers and fights depth peeling
   window->SetAlphaBitPlanes(true);  // depth peeling needs destination alpha
   window->AddRenderer(renderer);
   window->Render();
-  if (!errors.first.empty()) throw ResourceError(fmt::format("render {}: OpenGL rendering failed: {}", png.filename().string(), errors.first));
+  if (!errors.first.empty())
+    throw ResourceError(fmt::format("render {}: OpenGL rendering failed: {}", png.filename().string(), errors.first));
 
   vtkNew<vtkWindowToImageFilter> grab;
   grab->SetInput(window);
@@ -329,11 +354,13 @@ MeshRenderResult render_meshes_png(const std::vector<MeshLayer>& layers, const R
   int dims[3];
   pixels->GetDimensions(dims);
   if (dims[0] != o.width || dims[1] != o.height || pixels->GetNumberOfScalarComponents() != 3)
-    throw ResourceError(fmt::format("render {}: the window gave {}x{} pixels, {}x{} were asked for", png.filename().string(), dims[0], dims[1], o.width, o.height));
+    throw ResourceError(fmt::format("render {}: the window gave {}x{} pixels, {}x{} were asked for",
+                                    png.filename().string(), dims[0], dims[1], o.width, o.height));
   RgbImage image(o.width, o.height, {});
   const auto* src = static_cast<const std::uint8_t*>(pixels->GetScalarPointer());
   const std::size_t row = static_cast<std::size_t>(o.width) * 3;
-  for (int y = 0; y < o.height; ++y) std::memcpy(image.rgb.data() + y * row, src + static_cast<std::size_t>(o.height - 1 - y) * row, row);
+  for (int y = 0; y < o.height; ++y)
+    std::memcpy(image.rgb.data() + y * row, src + static_cast<std::size_t>(o.height - 1 - y) * row, row);
   window->Finalize();  // release the GL context and X window now, not at some later destruction
   write_png(image, png);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

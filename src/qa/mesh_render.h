@@ -49,16 +49,16 @@ struct RenderOptions {
   bool orientation_labels = true;  // "anterior", "dorsal", ... at the image edges
   std::string title;               // top-left text; empty: "<view> view"
   glm::dvec3 background{0.96, 0.96, 0.96};
-  int max_depth_peels = 12;        // enough for skin over bone (a few layers); more costs time
-  double margin = 0.08;            // empty border around the meshes, fraction of the image
-  std::string validate() const;    // empty when usable
+  int max_depth_peels = 12;      // enough for skin over bone (a few layers); more costs time
+  double margin = 0.08;          // empty border around the meshes, fraction of the image
+  std::string validate() const;  // empty when usable
 };
 
 struct MeshRenderResult {
   std::vector<std::string> skipped_layers;  // names of null or empty layers
   std::size_t triangles_drawn = 0;
-  double mm_per_px = 0;                     // picture scale
-  double seconds = 0;                       // wall time of the render and write
+  double mm_per_px = 0;  // picture scale
+  double seconds = 0;    // wall time of the render and write
 };
 
 // Renders the non-empty layers into `png` (atomic write). Throws NothingToRenderError when all layers are

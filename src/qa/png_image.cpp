@@ -26,15 +26,18 @@ RgbImage::RgbImage(int w, int h, Rgb8 fill) : width(w), height(h), rgb(static_ca
 }
 
 void write_png(const RgbImage& image, const std::filesystem::path& png) {
-  if (image.width <= 0 || image.height <= 0 || image.rgb.size() != static_cast<std::size_t>(image.width) * image.height * 3)
-    throw InvalidInputError(fmt::format("write_png {}: image is {}x{} with {} bytes", png.string(), image.width, image.height, image.rgb.size()));
+  if (image.width <= 0 || image.height <= 0 ||
+      image.rgb.size() != static_cast<std::size_t>(image.width) * image.height * 3)
+    throw InvalidInputError(fmt::format("write_png {}: image is {}x{} with {} bytes", png.string(), image.width,
+                                        image.height, image.rgb.size()));
   vtkNew<vtkImageData> data;
   data->SetDimensions(image.width, image.height, 1);
   data->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
   auto* dst = static_cast<std::uint8_t*>(data->GetScalarPointer());
   const std::size_t row = static_cast<std::size_t>(image.width) * 3;
   for (int y = 0; y < image.height; ++y)  // VTK row 0 is the bottom
-    std::memcpy(dst + static_cast<std::size_t>(image.height - 1 - y) * row, image.rgb.data() + static_cast<std::size_t>(y) * row, row);
+    std::memcpy(dst + static_cast<std::size_t>(image.height - 1 - y) * row,
+                image.rgb.data() + static_cast<std::size_t>(y) * row, row);
   vtkNew<vtkPNGWriter> writer;
   writer->SetInputData(data);
   writer->WriteToMemoryOn();
@@ -43,12 +46,14 @@ void write_png(const RgbImage& image, const std::filesystem::path& png) {
   vtkUnsignedCharArray* bytes = writer->GetResult();
   if (writer->GetErrorCode() != 0 || !bytes || bytes->GetNumberOfValues() == 0)
     throw IOError(fmt::format("cannot encode PNG for {}", png.string()));
-  write_file_atomic(png, std::string_view(reinterpret_cast<const char*>(bytes->GetPointer(0)), static_cast<std::size_t>(bytes->GetNumberOfValues())));
+  write_file_atomic(png, std::string_view(reinterpret_cast<const char*>(bytes->GetPointer(0)),
+                                          static_cast<std::size_t>(bytes->GetNumberOfValues())));
 }
 
 RgbImage read_png(const std::filesystem::path& png) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(png, ec)) throw IOError(fmt::format("cannot read PNG {}: no such file", png.string()));
+  if (!std::filesystem::is_regular_file(png, ec))
+    throw IOError(fmt::format("cannot read PNG {}: no such file", png.string()));
   vtkNew<vtkPNGReader> reader;
   if (!reader->CanReadFile(png.c_str())) throw InvalidInputError(fmt::format("{} is not a PNG file", png.string()));
   reader->SetFileName(png.c_str());

@@ -117,7 +117,9 @@ TextBox draw_text(RgbImage& im, int x, int y_top, const std::string& text, const
       const double a = s[3] / 255.0;
       if (a <= 0.0) continue;
       Rgb8 u = im.at(px, y);
-      auto mix = [a](std::uint8_t under, std::uint8_t over) { return static_cast<std::uint8_t>(std::lround(under * (1.0 - a) + over * a)); };
+      auto mix = [a](std::uint8_t under, std::uint8_t over) {
+        return static_cast<std::uint8_t>(std::lround(under * (1.0 - a) + over * a));
+      };
       im.set(px, y, {mix(u.r, s[0]), mix(u.g, s[1]), mix(u.b, s[2])});
     }
   }

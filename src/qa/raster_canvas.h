@@ -20,11 +20,11 @@ void draw_line(RgbImage& image, int x0, int y0, int x1, int y1, Rgb8 colour, int
 void draw_frame(RgbImage& image, int x0, int y0, int x1, int y1, Rgb8 colour, int thickness = 1);
 
 struct TextStyle {
-  int font_px = 14;          // nominal font size, pixels (72 dpi points)
+  int font_px = 14;  // nominal font size, pixels (72 dpi points)
   Rgb8 colour{34, 34, 34};
   bool bold = false;
   enum class Align { left, center, right } align = Align::left;  // relative to the x given
-  double rotation_deg = 0;   // counter-clockwise; 90 for a vertical axis title
+  double rotation_deg = 0;                                       // counter-clockwise; 90 for a vertical axis title
 };
 
 struct TextBox {

@@ -5,7 +5,8 @@
 
 namespace ivorybill::qa {
 
-ReportImage make_report_panel(const std::filesystem::path& report_dir, const std::string& file, const std::string& caption,
+ReportImage make_report_panel(const std::filesystem::path& report_dir, const std::string& file,
+                              const std::string& caption,
                               const std::function<void(const std::filesystem::path& png)>& draw) {
   ReportImage panel;
   panel.caption = caption;

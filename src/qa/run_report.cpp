@@ -15,9 +15,11 @@ std::string value_text(const nlohmann::json& v) {
 }
 
 // Flattens nested metrics into rows "a.b.c" -> value, skipping bulky arrays.
-void flatten(const nlohmann::json& j, const std::string& prefix, std::vector<std::pair<std::string, std::string>>& rows) {
+void flatten(const nlohmann::json& j, const std::string& prefix,
+             std::vector<std::pair<std::string, std::string>>& rows) {
   if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it) flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), rows);
+    for (auto it = j.begin(); it != j.end(); ++it)
+      flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), rows);
   } else if (j.is_array() && j.size() > 12) {
     rows.emplace_back(prefix, fmt::format("[{} values]", j.size()));
   } else {
@@ -32,12 +34,23 @@ std::string html_escape(const std::string& text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;  // attributes here are single-quoted
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;  // attributes here are single-quoted
+      default:
+        out += c;
     }
   }
   return out;
@@ -52,7 +65,8 @@ std::string render_run_report(const RunReportInput& in) {
       "table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}}"
       "th{{background:#eee}}pre{{background:#f4f4f4;padding:1em;overflow:auto;font-size:12px}}"
       ".warn{{color:#a04000}}.incomplete{{background:#fff3cd;border:1px solid #e0b252;padding:.6em 1em}}"
-      "figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}figure img{{max-width:100%;border:1px solid #ddd}}"
+      "figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}figure img{{max-width:100%;border:1px solid "
+      "#ddd}}"
       "figcaption{{font-size:13px;color:#444}}"
       ".missing{{width:400px;height:120px;display:flex;align-items:center;justify-content:center;text-align:center;"
       "border:1px dashed #b55;color:#a33;background:#fbf3f3;font-size:14px;padding:0 1em}}"
@@ -85,8 +99,8 @@ std::string render_run_report(const RunReportInput& in) {
     html += "<h2>Stages</h2><table><tr><th>stage</th><th>seconds</th><th>peak RSS</th><th>hash</th></tr>\n";
     for (const auto& s : m["stages"])
       html += fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{:.1f} MB</td><td><code>{}</code></td></tr>\n",
-                          html_escape(s.value("name", "")), s.value("seconds", 0.0), s.value("peak_rss_bytes", 0.0) / 1e6,
-                          s.value("hash", "").substr(0, 16));
+                          html_escape(s.value("name", "")), s.value("seconds", 0.0),
+                          s.value("peak_rss_bytes", 0.0) / 1e6, s.value("hash", "").substr(0, 16));
     html += "</table>\n";
   }
 
@@ -94,11 +108,12 @@ std::string render_run_report(const RunReportInput& in) {
     html += "<h2>Pictures</h2>\n";
     for (const auto& im : in.images) {
       if (im.missing.empty() && !im.file.empty())
-        html += fmt::format("<figure><img src='{}' alt='{}'><figcaption>{}</figcaption></figure>\n", html_escape(im.file),
-                            html_escape(im.caption), html_escape(im.caption));
+        html += fmt::format("<figure><img src='{}' alt='{}'><figcaption>{}</figcaption></figure>\n",
+                            html_escape(im.file), html_escape(im.caption), html_escape(im.caption));
       else
-        html += fmt::format("<figure><div class='missing'>missing: {}</div><figcaption>{}</figcaption></figure>\n",
-                            html_escape(im.missing.empty() ? "no picture was made" : im.missing), html_escape(im.caption));
+        html +=
+            fmt::format("<figure><div class='missing'>missing: {}</div><figcaption>{}</figcaption></figure>\n",
+                        html_escape(im.missing.empty() ? "no picture was made" : im.missing), html_escape(im.caption));
     }
   }
 
@@ -108,7 +123,8 @@ std::string render_run_report(const RunReportInput& in) {
 
   if (m.contains("warnings") && !m["warnings"].empty()) {
     html += "<h2>Warnings</h2><ul>\n";
-    for (const auto& w : m["warnings"]) html += fmt::format("<li class='warn'>{}</li>\n", html_escape(w.get<std::string>()));
+    for (const auto& w : m["warnings"])
+      html += fmt::format("<li class='warn'>{}</li>\n", html_escape(w.get<std::string>()));
     html += "</ul>\n";
   }
 
@@ -116,7 +132,8 @@ std::string render_run_report(const RunReportInput& in) {
     html += "<h2>Metrics</h2><table><tr><th>metric</th><th>value</th></tr>\n";
     std::vector<std::pair<std::string, std::string>> rows;
     flatten(*in.metrics, "", rows);
-    for (const auto& [k, v] : rows) html += fmt::format("<tr><td>{}</td><td>{}</td></tr>\n", html_escape(k), html_escape(v));
+    for (const auto& [k, v] : rows)
+      html += fmt::format("<tr><td>{}</td><td>{}</td></tr>\n", html_escape(k), html_escape(v));
     html += "</table>\n";
   }
 

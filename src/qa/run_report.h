@@ -28,8 +28,8 @@ struct RunReportInput {
   const nlohmann::json* metrics = nullptr;   // metrics.json
   std::string resolved_yaml;
   std::optional<HistogramSeries> histogram;
-  HistogramMarks histogram_marks;             // window shaded and thresholds drawn on the histogram
-  std::vector<ReportImage> images;            // in display order
+  HistogramMarks histogram_marks;               // window shaded and thresholds drawn on the histogram
+  std::vector<ReportImage> images;              // in display order
   std::vector<std::string> incomplete_reasons;  // more reasons for an "incomplete" banner
 };
 

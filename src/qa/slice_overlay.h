@@ -13,9 +13,9 @@
 namespace ivorybill::qa {
 
 struct GraySlice {
-  int width = 0, height = 0;                        // pixels
-  double spacing_x_mm = 1.0, spacing_y_mm = 1.0;    // pixel size, mm
-  std::vector<std::uint8_t> pixels;                 // width*height, row 0 = top, already windowed
+  int width = 0, height = 0;                      // pixels
+  double spacing_x_mm = 1.0, spacing_y_mm = 1.0;  // pixel size, mm
+  std::vector<std::uint8_t> pixels;               // width*height, row 0 = top, already windowed
 };
 
 struct MaskOverlay {
@@ -35,9 +35,9 @@ struct SliceOverlayOptions {
 // Where the slice landed in the PNG, for callers (and tests) that map voxels to picture pixels.
 struct SliceOverlayLayout {
   int png_width = 0, png_height = 0;
-  int slice_left = 0, slice_top = 0;          // top-left of the drawn slice in the PNG
-  int slice_width = 0, slice_height = 0;      // drawn size, pixels
-  double mm_per_px = 1.0;                     // output pixels are square in mm
+  int slice_left = 0, slice_top = 0;      // top-left of the drawn slice in the PNG
+  int slice_width = 0, slice_height = 0;  // drawn size, pixels
+  double mm_per_px = 1.0;                 // output pixels are square in mm
 };
 
 // Throws InvalidInputError when sizes disagree, IOError when the PNG cannot be written.

@@ -49,7 +49,8 @@ TEST(HeadlessDisplay, OptionsValidate) {
 // Runs in a child process (below) with no DISPLAY and IVORYBILL_XVFB pointing nowhere: a fresh process is
 // the only honest test, since ensure_display() keeps its first success for the life of the process.
 TEST(HeadlessDisplayChild, MissingXvfbSaysHowToRunHeadless) {
-  if (!std::getenv("IVORYBILL_QA_DISPLAY_CHILD")) GTEST_SKIP() << "runs only as the child of MissingXvfbGivesAClearMessage";
+  if (!std::getenv("IVORYBILL_QA_DISPLAY_CHILD"))
+    GTEST_SKIP() << "runs only as the child of MissingXvfbGivesAClearMessage";
   try {
     ensure_display();
     FAIL() << "ensure_display() succeeded without DISPLAY and Xvfb";
@@ -64,8 +65,8 @@ TEST(HeadlessDisplayChild, MissingXvfbSaysHowToRunHeadless) {
 
 TEST(HeadlessDisplay, MissingXvfbGivesAClearMessage) {
   auto r = ivorybill::testing::run_command(
-      "env -u DISPLAY IVORYBILL_QA_DISPLAY_CHILD=1 IVORYBILL_XVFB=/nonexistent/Xvfb /proc/" + std::to_string(::getpid()) +
-      "/exe --gtest_filter=HeadlessDisplayChild.MissingXvfbSaysHowToRunHeadless");
+      "env -u DISPLAY IVORYBILL_QA_DISPLAY_CHILD=1 IVORYBILL_XVFB=/nonexistent/Xvfb /proc/" +
+      std::to_string(::getpid()) + "/exe --gtest_filter=HeadlessDisplayChild.MissingXvfbSaysHowToRunHeadless");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("1 test"));
   EXPECT_THAT(r.output, Not(HasSubstr("SKIPPED"))) << r.output;

@@ -35,7 +35,8 @@ double fraction_if(const RgbImage& im, bool (*pred)(Rgb8)) {
   return static_cast<double>(n) / (double(im.width) * im.height);
 }
 
-RgbImage render(const std::vector<MeshLayer>& layers, const RenderOptions& o, const std::filesystem::path& png, double* seconds = nullptr) {
+RgbImage render(const std::vector<MeshLayer>& layers, const RenderOptions& o, const std::filesystem::path& png,
+                double* seconds = nullptr) {
   MeshRenderResult r = render_meshes_png(layers, o, png);
   if (seconds) *seconds = r.seconds;
   keep_for_viewing(png);
@@ -90,7 +91,8 @@ TEST_F(MeshRender, SameRenderTwiceIsIdentical) {
 }
 
 TEST_F(MeshRender, AllSixViewsRender) {
-  for (View v : {View::dorsal, View::ventral, View::left_lateral, View::right_lateral, View::anterior, View::posterior}) {
+  for (View v :
+       {View::dorsal, View::ventral, View::left_lateral, View::right_lateral, View::anterior, View::posterior}) {
     RenderOptions o;
     o.width = 200, o.height = 160, o.view = v;
     RgbImage im = render(specimen.layers(), o, dir / "view.png");
@@ -102,7 +104,8 @@ TEST_F(MeshRender, EmptyLayerIsSkippedAndNamed) {
   TriMesh empty;
   RenderOptions o;
   o.width = 320, o.height = 240;
-  std::vector<MeshLayer> layers = {{&specimen.bone, kBoneColour, 1.0, "skeleton"}, {&empty, kSkinColour, kSkinOpacity, "skin"}};
+  std::vector<MeshLayer> layers = {{&specimen.bone, kBoneColour, 1.0, "skeleton"},
+                                   {&empty, kSkinColour, kSkinOpacity, "skin"}};
   MeshRenderResult r = render_meshes_png(layers, o, dir / "skin_empty.png");
   keep_for_viewing(dir / "skin_empty.png");
   ASSERT_EQ(r.skipped_layers.size(), 1u);
@@ -112,7 +115,8 @@ TEST_F(MeshRender, EmptyLayerIsSkippedAndNamed) {
 
 TEST_F(MeshRender, AllEmptyThrowsNothingToRender) {
   TriMesh empty;
-  std::vector<MeshLayer> layers = {{&empty, kSkinColour, kSkinOpacity, "skin"}, {nullptr, kBoneColour, 1.0, "skeleton"}};
+  std::vector<MeshLayer> layers = {{&empty, kSkinColour, kSkinOpacity, "skin"},
+                                   {nullptr, kBoneColour, 1.0, "skeleton"}};
   try {
     render_meshes_png(layers, RenderOptions{}, dir / "nothing.png");
     FAIL();
@@ -125,7 +129,21 @@ TEST_F(MeshRender, AllEmptyThrowsNothingToRender) {
 TEST_F(MeshRender, BadTriangleIndexIsInvalidInput) {
   TriMesh bad = specimen.bone;
   bad.triangles[3][1] = 99;
-  EXPECT_THROW(render_meshes_png({{&bad, kBoneColour, 1.0, "bone"}}, RenderOptions{}, dir / "bad.png"), InvalidInputError);
+  EXPECT_THROW(render_meshes_png({{&bad, kBoneColour, 1.0, "bone"}}, RenderOptions{}, dir / "bad.png"),
+               InvalidInputError);
+}
+
+// About a third of a thesis-size skin (327 k triangles) over a box: prints the time for the record.
+TEST_F(MeshRender, LargeMeshRendersInSeconds) {
+  TriMesh skin = make_sphere(30.0, {0, 0, 0}, 7);
+  TriMesh bone = make_box({0, 0, 0}, {10, 5, 20});
+  RenderOptions o;  // 800x600
+  MeshRenderResult r = render_meshes_png(
+      {{&bone, kBoneColour, 1.0, "skeleton"}, {&skin, kSkinColour, kSkinOpacity, "skin"}}, o, dir / "large.png");
+  keep_for_viewing(dir / "large.png");
+  std::cout << "800x600 render of " << r.triangles_drawn << " triangles: " << r.seconds << " s\n";
+  EXPECT_EQ(r.triangles_drawn, skin.triangle_count() + bone.triangle_count());
+  EXPECT_LT(r.seconds, 30.0);
 }
 
 TEST(RenderOptions, Validate) {

@@ -9,11 +9,12 @@ namespace ivorybill::qa::testing {
 
 TriMesh make_sphere(double radius, glm::dvec3 centre, int subdivisions) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<glm::dvec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                               {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                       {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                       {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<glm::dvec3> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                               {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (auto& p : v) p = glm::normalize(p);
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<int, int>, int> mid;
@@ -42,7 +43,8 @@ TriMesh make_sphere(double radius, glm::dvec3 centre, int subdivisions) {
 
 TriMesh make_box(glm::dvec3 c, glm::dvec3 h) {
   TriMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back(c + glm::dvec3((i & 1) ? h.x : -h.x, (i & 2) ? h.y : -h.y, (i & 4) ? h.z : -h.z));
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back(c + glm::dvec3((i & 1) ? h.x : -h.x, (i & 2) ? h.y : -h.y, (i & 4) ? h.z : -h.z));
   // Faces as quads CCW seen from outside, split into two triangles.
   const int quads[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
   for (auto& q : quads) {
@@ -83,7 +85,8 @@ void keep_for_viewing(const std::filesystem::path& png) {
   const char* keep = std::getenv("IVORYBILL_QA_KEEP");
   if (!keep || !*keep) return;
   std::filesystem::create_directories(keep);
-  std::filesystem::copy_file(png, std::filesystem::path(keep) / png.filename(), std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(png, std::filesystem::path(keep) / png.filename(),
+                             std::filesystem::copy_options::overwrite_existing);
 }
 
 }  // namespace ivorybill::qa::testing

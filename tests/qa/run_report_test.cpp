@@ -15,8 +15,11 @@ namespace ivorybill::qa {
 namespace {
 
 nlohmann::json manifest() {
-  return {{"pipeline", {{"name", "tucked"}}}, {"input", {{"path", "scan.nrrd"}}}, {"versions", {{"ivorybill", "0.1.0"}}},
-          {"stages", nlohmann::json::array({{{"name", "load"}, {"seconds", 1.5}, {"peak_rss_bytes", 1e8}, {"hash", "abcdef"}}})}};
+  return {{"pipeline", {{"name", "tucked"}}},
+          {"input", {{"path", "scan.nrrd"}}},
+          {"versions", {{"ivorybill", "0.1.0"}}},
+          {"stages",
+           nlohmann::json::array({{{"name", "load"}, {"seconds", 1.5}, {"peak_rss_bytes", 1e8}, {"hash", "abcdef"}}})}};
 }
 
 TEST(RunReport, ImagesCaptionsMissingPanelsMetricsAndConfig) {
@@ -76,7 +79,9 @@ TEST(ReportPanel, KnownFailuresBecomeMissingPanels) {
   });
   EXPECT_FALSE(empty.incomplete);
   EXPECT_THAT(empty.missing, HasSubstr("empty"));
-  EXPECT_THROW(make_report_panel(dir.path(), "d.png", "D", [](const std::filesystem::path&) { throw IOError("disk full"); }), IOError);
+  EXPECT_THROW(
+      make_report_panel(dir.path(), "d.png", "D", [](const std::filesystem::path&) { throw IOError("disk full"); }),
+      IOError);
 }
 
 }  // namespace

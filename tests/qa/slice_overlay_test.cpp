@@ -19,7 +19,7 @@ using namespace ivorybill::qa::testing;
 // [x0, x1) x [y0, y1).
 struct SquareSlice {
   static constexpr int w = 40, h = 30, x0 = 10, x1 = 30, y0 = 8, y1 = 22;
-  GraySlice slice{w, h, 0.5, 0.5, std::vector<std::uint8_t>(w * h, 90)};
+  GraySlice slice{w, h, 0.5, 0.5, std::vector<std::uint8_t>(w* h, 90)};
   std::vector<std::uint8_t> mask = std::vector<std::uint8_t>(w * h, 0);
   SquareSlice() {
     for (int y = y0; y < y1; ++y)
@@ -32,7 +32,8 @@ TEST(SliceOverlay, SquareContourLiesOnTheSquareBoundaryInItsColour) {
   SquareSlice s;
   const glm::dvec3 red{1.0, 0.2, 0.2};
   SliceOverlayOptions options;
-  SliceOverlayLayout L = write_slice_overlay_png(s.slice, {{s.mask, red, "skin"}}, dir / "slice.png", "slice 12 of 30, window L 400 W 2000", options);
+  SliceOverlayLayout L = write_slice_overlay_png(s.slice, {{s.mask, red, "skin"}}, dir / "slice.png",
+                                                 "slice 12 of 30, window L 400 W 2000", options);
   keep_for_viewing(dir / "slice.png");
   RgbImage im = read_png(dir / "slice.png");
   ASSERT_EQ(im.width, L.png_width);
@@ -96,7 +97,8 @@ TEST(SliceOverlay, SizeMismatchIsInvalidInput) {
   ivorybill::testing::ScratchDir dir;
   SquareSlice s;
   std::vector<std::uint8_t> short_mask(10, 1);
-  EXPECT_THROW(write_slice_overlay_png(s.slice, {{short_mask, {1, 0, 0}, "skin"}}, dir / "x.png", ""), InvalidInputError);
+  EXPECT_THROW(write_slice_overlay_png(s.slice, {{short_mask, {1, 0, 0}, "skin"}}, dir / "x.png", ""),
+               InvalidInputError);
   GraySlice empty;
   EXPECT_THROW(write_slice_overlay_png(empty, {}, dir / "y.png", ""), InvalidInputError);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
