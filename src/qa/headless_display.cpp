@@ -73,9 +73,11 @@ std::string find_executable(const std::string& command) {
   const char* path = std::getenv("PATH");
   std::stringstream dirs(path ? path : "");
   for (std::string dir; std::getline(dirs, dir, ':');) {
-    if (dir.empty()) dir = ".";
-    std::string candidate = dir + "/" + command;
-    if (::access(candidate.c_str(), X_OK) == 0 && !std::filesystem::is_directory(candidate)) return candidate;
+    // An empty PATH entry means the current folder (POSIX).
+    const std::filesystem::path candidate = std::filesystem::path(dir.empty() ? std::string(".") : dir) / command;
+    std::error_code ec;
+    if (::access(candidate.c_str(), X_OK) == 0 && !std::filesystem::is_directory(candidate, ec))
+      return candidate.string();
   }
   return {};
 }
