@@ -22,6 +22,8 @@ option(IVORYBILL_BUILD_BENCHMARKS "Build tests/bench" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(IvorybillDependencies)
+# A dependency's find module sets BUILD_SHARED_LIBS; ivorybill's own libraries stay static.
+set(BUILD_SHARED_LIBS OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
@@ -40,4 +42,8 @@ add_subdirectory(src/cli)
 if(IVORYBILL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+add_subdirectory(notebooks_cpp)
+if(IVORYBILL_BUILD_BENCHMARKS)
+  add_subdirectory(tests/bench)
 endif()

@@ -24,6 +24,7 @@ struct PhantomFlags {
   bool feathers = false;
   bool metal = false;
   std::uint64_t seed = 1;
+  bool raw = false;
   std::string out;
 };
 
@@ -33,12 +34,14 @@ Command add_phantom_command(CLI::App& app) {
   auto f = std::make_shared<PhantomFlags>();
   CLI::App* sub = app.add_subcommand(
       "phantom", "write a synthetic woodpecker CT scan with its ground truth (ct.nrrd, label maps, truth.json)");
-  sub->add_option("--preset", f->preset, "tiny (tests), sample (about 256x256x160) or thesis (1024x1024x515)")
+  sub->add_option("--preset", f->preset,
+                  "tiny (tests), sample (256x256x160), medium (512x512x258) or thesis (1024x1024x515)")
       ->capture_default_str();
   sub->add_option("--pose", f->pose, "tucked or spread (wings partly spread)")->capture_default_str();
   sub->add_flag("--feathers", f->feathers, "add remiges and rectrices as thin sheets of skin-like density");
   sub->add_flag("--metal", f->metal, "add a lead pellet with streaks in the left wing");
   sub->add_option("--seed", f->seed, "noise seed (same seed, same volume)")->capture_default_str();
+  sub->add_flag("--raw", f->raw, "write uncompressed NRRD (much faster for the thesis preset)");
   sub->add_option("--out", f->out, "output folder")->required();
 
   return [f]() -> int {
@@ -66,6 +69,7 @@ Command add_phantom_command(CLI::App& app) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     io::NrrdWriteOptions w;
+    w.gzip = !f->raw;
     w.key_values = {{"ivorybill_phantom", fmt::format("preset={} pose={} feathers={} metal={} seed={}", f->preset, f->pose,
                                                       o.feathers, o.metal, o.seed)}};
     w.content = "ivorybill phantom CT (HU)";

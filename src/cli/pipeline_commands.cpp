@@ -17,6 +17,7 @@ namespace {
 struct PipelineFlags {
   std::string pipeline;
   std::string input;
+  std::string truth;
   std::string out;
   std::vector<std::string> sets;
   int threads = 0;
@@ -26,6 +27,7 @@ struct PipelineFlags {
 void add_shared_flags(CLI::App* sub, PipelineFlags& f, bool with_run_flags) {
   sub->add_option("PIPELINE", f.pipeline, "pipeline file (YAML), e.g. pipelines/reconstruct.yaml")->required();
   sub->add_option("--input", f.input, "input volume (file, DICOM/TIFF folder or TIFF pattern); replaces the file's input");
+  sub->add_option("--truth", f.truth, "ground truth (a phantom's truth.json) to measure against; default: truth.json beside the input");
   sub->add_option("--set", f.sets, "override an option: stage.key=value (YAML value), repeatable")->take_all();
   if (with_run_flags) {
     sub->add_option("--out", f.out, "run directory (default runs/<pipeline name>)");
@@ -39,6 +41,7 @@ void add_shared_flags(CLI::App* sub, PipelineFlags& f, bool with_run_flags) {
 pipeline::PipelineConfig load(const PipelineFlags& f) {
   pipeline::ConfigOverrides o;
   if (!f.input.empty()) o.input = f.input;
+  if (!f.truth.empty()) o.truth = f.truth;
   o.sets = f.sets;
   return pipeline::load_pipeline(f.pipeline, o);
 }

@@ -16,6 +16,7 @@ std::string to_string(Preset p) {
   switch (p) {
     case Preset::tiny: return "tiny";
     case Preset::sample: return "sample";
+    case Preset::medium: return "medium";
     case Preset::thesis: return "thesis";
   }
   return "?";
@@ -24,8 +25,9 @@ std::string to_string(Preset p) {
 Preset parse_preset(const std::string& s) {
   if (s == "tiny") return Preset::tiny;
   if (s == "sample") return Preset::sample;
+  if (s == "medium") return Preset::medium;
   if (s == "thesis") return Preset::thesis;
-  throw ConfigError("unknown preset '" + s + "' (allowed: tiny, sample, thesis)");
+  throw ConfigError("unknown preset '" + s + "' (allowed: tiny, sample, medium, thesis)");
 }
 
 double nominal_hu(Tissue t) {
@@ -62,6 +64,11 @@ PresetSpec preset_spec(Preset preset, Pose pose) {
       break;
     case Preset::sample:
       dims = {256, 256, 160};  // the same field as the thesis scan
+      break;
+    case Preset::medium:
+      // Half the thesis resolution along each axis: the middle size of the benchmark's scaling series.
+      dims = {thesis_dims[0] / 2, thesis_dims[1] / 2, (thesis_dims[2] + 1) / 2};
+      s.subsamples = 3;
       break;
     case Preset::tiny:
       // The same specimen on a coarse grid (1.66 x 1.66 x 2.67 mm): the coarsest at which the label

@@ -20,7 +20,7 @@
 
 namespace ivorybill::phantom {
 
-enum class Preset { tiny, sample, thesis };
+enum class Preset { tiny, sample, medium, thesis };  // medium: half the thesis resolution (benchmarks)
 Preset parse_preset(const std::string& s);  // throws ConfigError listing allowed values
 std::string to_string(Preset p);
 

@@ -9,9 +9,16 @@ add_library(ivorybill_pipeline
   stage_registry.cpp
   stages/load.cpp
   stages/hu_statistics.cpp
+  stages/thresholds.cpp
+  stages/masks.cpp
+  stages/surfaces.cpp
+  stages/surface_metrics.cpp
+  stages/qa_images.cpp
 )
 target_include_directories(ivorybill_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ivorybill_pipeline
-  PUBLIC ivorybill_core ivorybill_io ivorybill_volume ivorybill_qa yaml-cpp nlohmann_json::nlohmann_json)
+  PUBLIC ivorybill_core ivorybill_io ivorybill_volume ivorybill_surface ivorybill_phantom ivorybill_qa yaml-cpp
+         nlohmann_json::nlohmann_json
+  PRIVATE TBB::tbb)
 # g++ 12 flags yaml-cpp 0.7's own node headers with a false -Wdangling-pointer positive.
 target_compile_options(ivorybill_pipeline PRIVATE -Wno-dangling-pointer)

@@ -13,7 +13,7 @@
 namespace ivorybill::pipeline {
 namespace {
 
-const std::vector<std::string> kTopLevelKeys = {"pipeline", "description", "input", "stages"};
+const std::vector<std::string> kTopLevelKeys = {"pipeline", "description", "input", "truth", "stages"};
 
 class Problems {
  public:
@@ -207,6 +207,23 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
     problems.add(config.input_location, "input",
                  fmt::format("{} does not exist", config.input.string()));
 
+  // Ground truth (a phantom's truth.json): given, or found beside the input as `ivorybill phantom` writes it.
+  if (overrides.truth) {
+    config.truth = std::filesystem::absolute(*overrides.truth).lexically_normal();
+    if (!std::filesystem::is_regular_file(config.truth))
+      problems.add({"--truth", 0}, "truth", fmt::format("{} does not exist", config.truth.string()));
+  } else if (root["truth"].IsDefined()) {
+    std::string given = text_field("truth", false);
+    if (!given.empty()) {
+      config.truth = resolve_relative(given, base);
+      if (!std::filesystem::is_regular_file(config.truth))
+        problems.add_at(root["truth"], "truth", fmt::format("{} does not exist", config.truth.string()));
+    }
+  } else if (!config.input.empty()) {
+    auto beside = config.input.parent_path() / "truth.json";
+    if (std::filesystem::is_regular_file(beside)) config.truth = beside;
+  }
+
   YAML::Node stages = root["stages"];
   if (!stages.IsDefined()) {
     problems.add({file.string(), 0}, "stages", "missing; list the stages to run, e.g. load: {}");
@@ -249,6 +266,7 @@ nlohmann::json PipelineConfig::resolved_json() const {
   nlohmann::json j;
   j["pipeline"] = name;
   j["input"] = input.string();
+  j["truth"] = truth.string();
   nlohmann::json st = nlohmann::json::array();
   for (const auto& s : stages) st.push_back({{"stage", s.definition->name}, {"version", s.definition->version},
                                              {"options", s.options.to_json()}});
@@ -263,6 +281,7 @@ std::string PipelineConfig::resolved_yaml() const {
   out << YAML::Key << "pipeline" << YAML::Value << name;
   if (!description.empty()) out << YAML::Key << "description" << YAML::Value << description;
   out << YAML::Key << "input" << YAML::Value << input.string();
+  if (!truth.empty()) out << YAML::Key << "truth" << YAML::Value << truth.string();
   out << YAML::Key << "stages" << YAML::Value << YAML::BeginMap;
   for (const auto& s : stages) {
     out << YAML::Key << s.definition->name << YAML::Value << YAML::BeginMap;

@@ -5,6 +5,7 @@
 //   pipeline: reconstruct            # a name for humans and run folders
 //   description: ...                 # optional
 //   input: ../data_samples/x.nrrd    # relative to this file; --input replaces it
+//   truth: ../data_samples/truth.json  # optional ground truth; default: truth.json beside the input
 //   stages:                          # run in this order
 //     load: {format: auto}
 //     hu_statistics: {bin_width_hu: 10}
@@ -36,6 +37,7 @@ struct PipelineConfig {
   std::string description;
   std::filesystem::path input;  // absolute
   SourceLocation input_location;
+  std::filesystem::path truth;  // absolute; empty when there is none
   std::vector<StageConfig> stages;
 
   nlohmann::json resolved_json() const;  // name, input and every stage's options (canonical order)
@@ -45,6 +47,7 @@ struct PipelineConfig {
 
 struct ConfigOverrides {
   std::optional<std::filesystem::path> input;  // relative to the current folder
+  std::optional<std::filesystem::path> truth;  // relative to the current folder
   std::vector<std::string> sets;               // "stage.key=value", value in YAML syntax
 };
 

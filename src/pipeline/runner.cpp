@@ -11,6 +11,7 @@
 #include "core/hash.h"
 #include "core/memory.h"
 #include "pipeline/build_info.h"
+#include "pipeline/stages/stages.h"
 #include "qa/run_report.h"
 #include "volume/hu_statistics.h"
 
@@ -163,7 +164,7 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
         stage_progress = [&progress, name](std::string_view task, double f) {
           return progress(fmt::format("{}: {}", name, task), f);
         };
-      StageContext ctx{s.options, config.input, artifacts, run_dir, stage_metrics, warnings, stage_progress};
+      StageContext ctx{s.options, config.input, config.truth, artifacts, run_dir, stage_metrics, warnings, stage_progress};
       const auto ts = clock::now();
       const std::string stage_started = utc_now();
       nlohmann::json record = {{"name", name}, {"version", s.definition->version}, {"hash", stage_hash},
@@ -196,6 +197,14 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
       const auto& h = artifacts.get<volume::HuStatistics>("hu_statistics");
       report.histogram = qa::HistogramSeries{h.histogram_first_hu, h.bin_width_hu, h.histogram};
     }
+    if (artifacts.has("thresholds")) {
+      const auto& t = artifacts.get<stages::Thresholds>("thresholds");
+      report.histogram_marks.window = qa::HuWindow{t.window_level_hu, t.window_width_hu};
+      report.histogram_marks.thresholds = {{t.air_tissue_hu, "skin", {0.91, 0.60, 0.55}},
+                                           {t.tissue_bone_hu, "bone", {0.65, 0.62, 0.55}}};
+    }
+    if (artifacts.has("report_images"))
+      report.images = artifacts.get<std::vector<qa::ReportImage>>("report_images");
     run_dir.write_output("report/index.html", qa::render_run_report(report));
     finish("complete", "");
   } catch (const CancelledError& e) {

@@ -35,6 +35,7 @@ struct EstimateContext {
 struct StageContext {
   const ResolvedOptions& options;
   std::filesystem::path input;  // the pipeline's input (file, folder or pattern)
+  std::filesystem::path truth;  // ground truth (truth.json) or empty
   ArtifactStore& artifacts;
   RunDirectory& run_dir;
   nlohmann::json& metrics;              // this stage's entry in metrics.json

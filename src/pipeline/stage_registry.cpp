@@ -19,6 +19,13 @@ const std::vector<StageDefinition>& stage_registry() {
   static const std::vector<StageDefinition> registry = {
       stages::load_stage(),
       stages::hu_statistics_stage(),
+      stages::thresholds_stage(),
+      stages::skin_mask_stage(),
+      stages::bone_mask_stage(),
+      stages::skin_surface_stage(),
+      stages::skeleton_surface_stage(),
+      stages::surface_metrics_stage(),
+      stages::qa_images_stage(),
   };
   return registry;
 }

@@ -49,7 +49,7 @@ TEST(PhantomOptions, ParseAndValidate) {
     parse_preset("huge");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("tiny, sample, thesis"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("tiny, sample, medium, thesis"), std::string::npos);
   }
   EXPECT_THROW(parse_pose("open"), ConfigError);
   PhantomOptions o;

@@ -1,11 +1,28 @@
-// The definitions of the built-in stages, one file each.
+// The definitions of the built-in stages, one file each, and the small values they pass on.
 #pragma once
+
+#include <string>
 
 #include "pipeline/stage.h"
 
 namespace ivorybill::pipeline::stages {
 
+// The thresholds and window in use (artifact "thresholds"), whether suggested or set by the user.
+struct Thresholds {
+  double air_tissue_hu = 0;  // skin surface isovalue
+  double tissue_bone_hu = 0; // skeleton surface isovalue
+  double window_level_hu = 0;
+  double window_width_hu = 0;
+};
+
 StageDefinition load_stage();           // input file/folder -> "volume" (HU)
 StageDefinition hu_statistics_stage();  // "volume" -> HU histogram and statistics
+StageDefinition thresholds_stage();     // "volume" -> "thresholds" (suggested from the histogram or set)
+StageDefinition skin_mask_stage();      // "volume", "thresholds" -> "skin_mask"
+StageDefinition bone_mask_stage();      // "volume", "thresholds" -> "bone_mask"
+StageDefinition skin_surface_stage();   // "volume", "thresholds", "skin_mask" -> "skin_mesh", skin.vtp
+StageDefinition skeleton_surface_stage();  // "volume", "thresholds", "bone_mask" -> "skeleton_mesh", skeleton.vtp
+StageDefinition surface_metrics_stage();   // meshes (+ truth) -> metrics
+StageDefinition qa_images_stage();         // everything -> PNG renders, slice overlay, histogram; report images
 
 }  // namespace ivorybill::pipeline::stages

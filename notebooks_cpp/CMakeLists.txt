@@ -1,0 +1,13 @@
+# Executable notebooks: one concept each, built and run by the tests so none goes stale.
+# Each takes the repository root as its only argument (to find data_samples/).
+function(ivorybill_notebook name)
+  add_executable(notebook_${name} ${name}.cpp)
+  target_link_libraries(notebook_${name} PRIVATE ${ARGN})
+  set_target_properties(notebook_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/notebooks)
+  if(IVORYBILL_BUILD_TESTS)
+    add_test(NAME notebook.${name} COMMAND notebook_${name} ${PROJECT_SOURCE_DIR})
+    set_tests_properties(notebook.${name} PROPERTIES LABELS "notebooks;quick")
+  endif()
+endfunction()
+
+ivorybill_notebook(01_reconstruct ivorybill_io ivorybill_volume ivorybill_surface ivorybill_phantom)

@@ -1,0 +1,93 @@
+// Stages `skin_mask` and `bone_mask`: threshold, optional hole filling, islands below a size dropped
+// (every other piece kept: a bird skeleton in CT is many pieces), optional open/close with a radius in mm.
+#include <fmt/format.h>
+
+#include "pipeline/stages/stages.h"
+#include "volume/connected_components.h"
+#include "volume/crop.h"
+#include "volume/fill_holes.h"
+#include "volume/morphology.h"
+#include "volume/threshold_mask.h"
+
+namespace ivorybill::pipeline::stages {
+namespace {
+
+struct MaskKind {
+  const char* name;
+  const char* artifact;
+  bool fill_holes_default;
+  double min_island_default_mm3;
+  const char* summary;
+};
+
+StageDefinition mask_stage(const MaskKind& kind) {
+  StageDefinition s;
+  s.name = kind.name;
+  s.summary = kind.summary;
+  s.consumes = {"volume", "thresholds"};
+  s.produces = {kind.artifact};
+  s.options = {
+      boolean_option("fill_holes", kind.fill_holes_default, "fill cavities not connected to the outside"),
+      number_option("min_island_mm3", kind.min_island_default_mm3, 0, 1e9, "mm3",
+                    "drop connected pieces smaller than this; keep all others"),
+      number_option("open_radius_mm", 0, 0, 50, "mm", "morphological opening radius (0: none); removes thin spurs"),
+      number_option("close_radius_mm", 0, 0, 50, "mm", "morphological closing radius (0: none); bridges thin gaps"),
+  };
+  // The mask (1 byte per voxel) is kept; thresholding, hole filling and labelling work beside it.
+  s.estimate = [](EstimateContext& c) {
+    std::uint64_t voxels = c.header ? static_cast<std::uint64_t>(c.header->geometry.voxel_count()) : 0;
+    return MemoryEstimate{voxels * 6, voxels / 2};
+  };
+  const std::string artifact = kind.artifact;
+  const bool is_skin = std::string(kind.name) == "skin_mask";
+  s.run = [artifact, is_skin](StageContext& c) {
+    const Volume& hu = c.artifacts.get<Volume>("volume");
+    const auto& t = c.artifacts.get<Thresholds>("thresholds");
+    const double threshold = is_skin ? t.air_tissue_hu : t.tissue_bone_hu;
+    LabelMap mask = volume::threshold_mask(hu, threshold, std::nullopt, c.progress);
+    const double voxel_mm3 = hu.geometry.voxel_volume_mm3();
+    auto count = [](const LabelMap& m) {
+      std::int64_t n = 0;
+      for (auto v : m.voxels) n += v != 0;
+      return n;
+    };
+    c.metrics["threshold_hu"] = threshold;
+    c.metrics["thresholded_mm3"] = static_cast<double>(count(mask)) * voxel_mm3;
+    if (c.options.number("close_radius_mm") > 0)
+      mask = volume::close_mask(mask, c.options.number("close_radius_mm"), c.progress);
+    if (c.options.number("open_radius_mm") > 0)
+      mask = volume::open_mask(mask, c.options.number("open_radius_mm"), c.progress);
+    if (c.options.boolean("fill_holes"))
+      c.metrics["holes_filled_mm3"] = static_cast<double>(volume::fill_holes(mask, c.progress)) * voxel_mm3;
+    volume::IslandRemoval islands = volume::remove_small_components(mask, c.options.number("min_island_mm3"), c.progress);
+    c.metrics["islands"] = islands.to_json();
+    const std::int64_t kept = count(mask);
+    if (kept == 0)
+      throw InvalidInputError(fmt::format("{}: nothing is left after dropping islands below {} mm3 (threshold {} HU)",
+                                          artifact, c.options.number("min_island_mm3"), threshold));
+    c.metrics["mask_mm3"] = static_cast<double>(kept) * voxel_mm3;
+    // Kept over the specimen's bounding box only; two voxels of margin hold the blurred edge that the
+    // isosurface interpolates.
+    const volume::IndexBox box = *volume::nonzero_bounds(mask, 2);
+    c.metrics["bounding_box_voxels"] = {{"first", box.lo}, {"end", box.hi}};
+    c.artifacts.put(artifact, volume::crop(mask, box));
+  };
+  return s;
+}
+
+}  // namespace
+
+StageDefinition skin_mask_stage() {
+  // Skin: specks of noise outside the body are far below 50 mm3 (a few voxels); the smallest real part
+  // (a toe tip) is larger.
+  return mask_stage({"skin_mask", "skin_mask", true, 50.0,
+                     "everything denser than the air/tissue threshold, cavities filled, specks dropped"});
+}
+
+StageDefinition bone_mask_stage() {
+  // Bone: keep every bone; the smallest of the phantom's (an alular digit) encloses ~15 mm3.
+  return mask_stage({"bone_mask", "bone_mask", false, 5.0,
+                     "everything denser than the tissue/bone threshold, specks dropped, every bone kept"});
+}
+
+}  // namespace ivorybill::pipeline::stages
