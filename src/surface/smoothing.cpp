@@ -57,9 +57,13 @@ void restore_component_volumes(const TriMesh& before, TriMesh& after) {
   std::vector<double> scale(nc, 1.0);
   for (std::size_t c = 0; c < nc; ++c) {
     const double v0 = labels.components[c].enclosed_volume_mm3, v1 = volume_after[c];
-    // Open patches and sign flips have no meaningful volume to keep.
-    if (v0 * v1 > 0.0 && std::abs(v0) > 1e-12 * std::pow(labels.components[c].area_mm2, 1.5))
-      scale[c] = std::cbrt(v0 / v1);
+    // Open patches and sign flips have no meaningful volume to keep. A speck of a few triangles can
+    // collapse almost to a point under the filter; scaling it back by the volume ratio would throw its
+    // vertices far out, so only ratios a smoothing filter plausibly causes (within 2x) are undone.
+    const double ratio = v1 != 0.0 ? v0 / v1 : 0.0;
+    if (v0 * v1 > 0.0 && std::abs(v0) > 1e-12 * std::pow(labels.components[c].area_mm2, 1.5) && ratio > 0.5 &&
+        ratio < 2.0)
+      scale[c] = std::cbrt(ratio);
   }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, after.vertices.size(), 1 << 16),
                     [&](const tbb::blocked_range<std::size_t>& r) {

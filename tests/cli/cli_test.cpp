@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/hash.h"
+#include "io/mesh_writer.h"
 #include "io/volume_reader.h"
 #include "support/test_support.h"
 
@@ -156,6 +157,23 @@ TEST(CliSample, ReconstructPipelineOnTheBundledSample) {
   EXPECT_GT(bands["air"].get<double>(), 0.5);
   EXPECT_GT(bands["soft_tissue"].get<double>(), 0.01);
   EXPECT_GT(bands["bone"].get<double>(), 0.0005);
+
+  // The surfaces lie inside the scanned field (a smoothing fault once threw specks hundreds of mm away).
+  const auto& g = metrics["load"]["geometry"];
+  for (const char* f : {"skin.vtp", "skeleton.vtp"}) {
+    TriMesh mesh = io::read_mesh(dir / "run" / f);
+    ASSERT_FALSE(mesh.empty()) << f;
+    for (int a = 0; a < 3; ++a) {
+      const double lo = g["origin_mm_lps"][a].get<double>(), hi = lo + g["extent_mm"][a].get<double>();
+      for (const auto& v : mesh.vertices) ASSERT_TRUE(v[a] >= lo - 1 && v[a] <= hi + 1) << f << " axis " << a << ": " << v[a];
+    }
+  }
+  // The accuracy targets of the reconstruction on the sample (thresholds chosen automatically).
+  const auto& truth = metrics["surface_metrics"]["truth"];
+  EXPECT_LE(truth["skin"]["distance"]["mean_voxels"].get<double>(), 0.25);
+  EXPECT_LE(truth["skin"]["distance"]["p95_voxels"].get<double>(), 0.5);
+  EXPECT_LE(std::abs(truth["skin"]["volume_error_percent"].get<double>()), 1.0);
+  EXPECT_EQ(metrics["surface_metrics"]["skin"]["closed"], true);
 }
 
 }  // namespace
