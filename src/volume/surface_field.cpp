@@ -11,8 +11,10 @@
 
 namespace ivorybill::volume {
 
-Volume surface_field(const Volume& hu, const LabelMap& final_mask, double threshold_hu, double inside_hu,
-                     double outside_hu) {
+namespace {
+
+void edit(const Volume& hu, const LabelMap& final_mask, double threshold_hu, double inside_hu, double outside_hu,
+          Volume& out) {
   if (!(std::isfinite(threshold_hu) && std::isfinite(inside_hu) && std::isfinite(outside_hu)) ||
       !(outside_hu < threshold_hu && threshold_hu < inside_hu))
     throw ConfigError(fmt::format(
@@ -30,9 +32,6 @@ Volume surface_field(const Volume& hu, const LabelMap& final_mask, double thresh
   const int in_v = std::max(inside, t);       // stays >= t even after clamping
   const int out_v = std::min(outside, t - 1); // stays < t
 
-  Volume out;
-  out.geometry = hu.geometry;
-  out.voxels.resize(hu.voxels.size());
   const std::int64_t slice = hu.geometry.dims[0] * hu.geometry.dims[1];
   tbb::parallel_for(std::int64_t{0}, hu.geometry.dims[2], [&](std::int64_t k) {
     const std::int16_t* src = hu.voxels.data() + k * slice;
@@ -47,6 +46,21 @@ Volume surface_field(const Volume& hu, const LabelMap& final_mask, double thresh
       dst[v] = static_cast<std::int16_t>(r);
     }
   });
+}
+
+}  // namespace
+
+void edit_surface_field(Volume& field, const LabelMap& final_mask, double threshold_hu, double inside_hu,
+                        double outside_hu) {
+  edit(field, final_mask, threshold_hu, inside_hu, outside_hu, field);  // each voxel reads before it writes
+}
+
+Volume surface_field(const Volume& hu, const LabelMap& final_mask, double threshold_hu, double inside_hu,
+                     double outside_hu) {
+  Volume out;
+  out.geometry = hu.geometry;
+  out.voxels.resize(hu.voxels.size());
+  edit(hu, final_mask, threshold_hu, inside_hu, outside_hu, out);
   return out;
 }
 

@@ -27,6 +27,10 @@ namespace ivorybill::volume {
 
 // hu and final_mask must share the grid. Requires outside_hu < threshold_hu < inside_hu (ConfigError
 // otherwise); InvalidInputError when the grids differ. Values are clamped to the int16 HU range.
+// The same edit in place on `field` (for example a cropped copy of the HU volume): one copy fewer.
+void edit_surface_field(Volume& field, const LabelMap& final_mask, double threshold_hu, double inside_hu,
+                        double outside_hu);
+
 Volume surface_field(const Volume& hu, const LabelMap& final_mask, double threshold_hu, double inside_hu,
                      double outside_hu);
 

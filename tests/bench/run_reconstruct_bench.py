@@ -10,6 +10,7 @@ alone. It prints medians and ratios (the machine is shared and noisy) and writes
 build/bench/reconstruct_bench.json and .md.
 """
 import argparse
+import os
 import json
 import statistics
 import subprocess
@@ -38,7 +39,7 @@ def phantom(size):
 
 def ivorybill_run(ct, run_dir, sets):
     cmd = [IVORYBILL, "run", ROOT / "pipelines" / "reconstruct.yaml", "--input", ct, "--out", run_dir, "--force",
-           "--set", "qa_images.enabled=false"]
+           "--set", "qa_images.enabled=false", "--set", "surface_metrics.compare_with_truth=false"]
     for s in sets:
         cmd += ["--set", s]
     t = time.perf_counter()
@@ -58,15 +59,21 @@ def bench_size(size, repeats):
     work = BENCH / "work" / size
     work.mkdir(parents=True, exist_ok=True)
     # A first ivorybill run picks the thresholds from the histogram; both pipelines then use them.
-    _, _, m0 = ivorybill_run(ct, work / "ivorybill", [])
+    _, _, m0 = ivorybill_run(ct, work / "ivorybill", [])  # thresholds only; truth metrics are off in the timed runs
     skin_hu = m0["thresholds"]["air_tissue_hu"]
     bone_hu = m0["thresholds"]["tissue_bone_hu"]
-    rows = {"stock_wall": [], "stock_rss": [], "ivb_wall": [], "ivb_rss": [], "ivb_iso": [], "sk_iso": []}
+    rows = {"stock_wall": [], "stock_rss": [], "stock_hp_wall": [], "ivb_wall": [], "ivb_rss": [], "ivb_iso": [],
+            "sk_iso": []}
     stock = None
     for r in range(repeats):
         stock = json.loads(run([STOCK, ct, skin_hu, bone_hu, work]).stdout)
         rows["stock_wall"].append(stock["wall_s"])
         rows["stock_rss"].append(stock["peak_rss_bytes"])
+        # The stock chain again with the huge-page malloc tunable ivorybill sets for itself (src/cli/main.cpp),
+        # to show how much of the difference that alone makes.
+        hp = json.loads(run([STOCK, ct, skin_hu, bone_hu, work],
+                            env={**os.environ, "GLIBC_TUNABLES": "glibc.malloc.hugetlb=1"}).stdout)
+        rows["stock_hp_wall"].append(hp["wall_s"])
         sets = [f"thresholds.air_tissue_hu={skin_hu}", f"thresholds.tissue_bone_hu={bone_hu}",
                 f"skin_surface.target_triangles={stock['skin']['triangles']}",
                 f"skeleton_surface.target_triangles={stock['skeleton']['triangles']}"]
@@ -88,6 +95,7 @@ def bench_size(size, repeats):
                           ("flying_edges_s", "connectivity_s", "windowed_sinc_s", "quadric_decimation_s", "write_s")},
         "median": med,
         "speedup_whole": med["stock_wall"] / med["ivb_wall"],
+        "speedup_vs_stock_with_huge_pages": med["stock_hp_wall"] / med["ivb_wall"],
         "rss_ratio": med["ivb_rss"] / med["stock_rss"],
         "speedup_isosurface_vs_skimage": med["sk_iso"] / med["ivb_iso"],
         "raw": rows,
@@ -102,13 +110,14 @@ def main():
     run([ROOT / "scripts" / "install_deps.sh", "--bench"])
     run([ROOT / "scripts" / "build.sh"])
     results = [bench_size(s, a.repeats) for s in a.sizes]
-    lines = ["| size | voxels | stock VTK s | ivorybill s | speed-up | RSS stock | RSS ivorybill | RSS ratio | "
-             "isosurface s | scikit-image s | iso speed-up | ivorybill ns/voxel |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| size | voxels | stock VTK s | ivorybill s | speed-up | stock+huge pages s | speed-up | RSS stock | "
+             "RSS ivorybill | RSS ratio | isosurface s | scikit-image s | iso speed-up | ivorybill ns/voxel |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         m = r["median"]
         lines.append(f"| {r['size']} | {r['voxels']:,} | {m['stock_wall']:.2f} | {m['ivb_wall']:.2f} | "
-                     f"{r['speedup_whole']:.2f}x | {m['stock_rss'] / 1e9:.2f} GB | {m['ivb_rss'] / 1e9:.2f} GB | "
+                     f"{r['speedup_whole']:.2f}x | {m['stock_hp_wall']:.2f} | {r['speedup_vs_stock_with_huge_pages']:.2f}x | "
+                     f"{m['stock_rss'] / 1e9:.2f} GB | {m['ivb_rss'] / 1e9:.2f} GB | "
                      f"{r['rss_ratio']:.2f} | {m['ivb_iso']:.2f} | {m['sk_iso']:.2f} | "
                      f"{r['speedup_isosurface_vs_skimage']:.2f}x | {1e9 * m['ivb_wall'] / r['voxels']:.1f} |")
     table = "\n".join(lines)

@@ -53,6 +53,7 @@ StageDefinition surface_metrics_stage() {
   s.summary = "mesh topology, area and volume; with a truth: distance to the true surfaces and volume errors";
   s.consumes = {"volume", "skin_mesh", "skeleton_mesh"};
   s.options = {
+      boolean_option("compare_with_truth", true, "measure against the ground truth when there is one"),
       integer_option("samples_per_triangle", 3, 0, 100, "", "surface samples per triangle besides its vertices"),
   };
   s.estimate = [](EstimateContext&) { return MemoryEstimate{64ull << 20, 0}; };
@@ -62,7 +63,7 @@ StageDefinition surface_metrics_stage() {
     const TriMesh& skeleton = c.artifacts.get<TriMesh>("skeleton_mesh");
     c.metrics["skin"] = surface::compute_mesh_metrics(skin).to_json();
     c.metrics["skeleton"] = surface::compute_mesh_metrics(skeleton).to_json();
-    if (c.truth.empty()) {
+    if (c.truth.empty() || !c.options.boolean("compare_with_truth")) {
       c.metrics["truth"] = nullptr;
       return;
     }

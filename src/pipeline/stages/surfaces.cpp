@@ -62,8 +62,8 @@ StageDefinition surface_stage(const SurfaceKind& kind) {
     {
       // The mask covers the specimen's bounding box; the field is cut to the same box.
       const LabelMap& mask = c.artifacts.get<LabelMap>(k.mask);
-      Volume field = volume::surface_field(volume::crop(hu, volume::box_in(hu.geometry, mask.geometry)), mask,
-                                           threshold, threshold + margin, threshold - margin);
+      Volume field = volume::crop(hu, volume::box_in(hu.geometry, mask.geometry));
+      volume::edit_surface_field(field, mask, threshold, threshold + margin, threshold - margin);
       surface::IsosurfaceOptions iso;
       iso.method = c.options.text("method") == "openvdb" ? surface::IsosurfaceMethod::openvdb
                                                          : surface::IsosurfaceMethod::flying_edges;
