@@ -82,7 +82,8 @@ def bench_size(size, repeats):
         rows["ivb_rss"].append(manifest["memory"]["peak_rss_bytes"])
         rows["ivb_iso"].append(metrics["skin_surface"]["isosurface"]["seconds"] +
                                metrics["skeleton_surface"]["isosurface"]["seconds"])
-        sk = json.loads(run([sys.executable, Path(__file__).parent / "skimage_marching_cubes.py", ct, skin_hu, bone_hu]).stdout)
+        # Debian's python3-skimage belongs to the system interpreter, whatever python runs this script.
+        sk = json.loads(run(["/usr/bin/python3", Path(__file__).parent / "skimage_marching_cubes.py", ct, skin_hu, bone_hu]).stdout)
         rows["sk_iso"].append(sk[str(skin_hu)]["seconds"] + sk[str(bone_hu)]["seconds"])
         print(f"  {size} repeat {r + 1}: stock {stock['wall_s']:.2f} s, ivorybill {wall:.2f} s, "
               f"isosurface {rows['ivb_iso'][-1]:.2f} s vs scikit-image {rows['sk_iso'][-1]:.2f} s", flush=True)

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """scikit-image's marching_cubes on a raw NRRD volume, for the isosurface step of the benchmark.
 
 usage: skimage_marching_cubes.py CT.nrrd ISOVALUE_HU [ISOVALUE_HU ...]

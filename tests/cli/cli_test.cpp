@@ -199,3 +199,55 @@ TEST(CliSample, BundledSampleMatchesTheCurrentPhantom) {
 
 }  // namespace
 }  // namespace ivorybill
+
+namespace ivorybill {
+namespace {
+
+// Bad reconstruction settings fail with exit 1 and a message that says what and why; nothing that looks
+// finished and no empty mesh is left.
+class CliReconstructBadInput : public ::testing::Test {
+ protected:
+  testing::CommandResult run_with(const std::string& sets) {
+    return run_command(ivb() + " run " + (testing::source_dir() / "pipelines/reconstruct.yaml").string() +
+                       " --set qa_images.enabled=false " + sets + " --out " + (dir_ / "run").string());
+  }
+  void expect_failed_run() {
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "run/skin.vtp") && std::filesystem::file_size(dir_ / "run/skin.vtp") == 0);
+    if (std::filesystem::exists(dir_ / "run/manifest.json"))
+      EXPECT_EQ(nlohmann::json::parse(read_file(dir_ / "run/manifest.json"))["status"], "failed");
+  }
+  testing::ScratchDir dir_;
+};
+
+TEST_F(CliReconstructBadInput, ThresholdThatSelectsNothing) {
+  auto r = run_with("--set thresholds.air_tissue_hu=3000 --set thresholds.tissue_bone_hu=3050");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("threshold 3000 HU selects 0"));
+  EXPECT_THAT(r.output, HasSubstr("range"));
+  expect_failed_run();
+}
+
+TEST_F(CliReconstructBadInput, DecimationTargetLargerThanTheMesh) {
+  auto r = run_with("--set skin_surface.target_triangles=900000000");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("900000000"));
+  expect_failed_run();
+}
+
+TEST_F(CliReconstructBadInput, VolumeWithoutSoftTissuePeak) {
+  // Air and a block of bone, nothing in between: no soft-tissue peak to suggest a threshold from.
+  const std::string header = "NRRD0004\ntype: short\ndimension: 3\nsizes: 16 16 16\nspacing: 1 1 1\nencoding: raw\nendian: little\n\n";
+  std::vector<std::int16_t> v(16 * 16 * 16, -1000);
+  for (int k = 4; k < 12; ++k)
+    for (int j = 4; j < 12; ++j)
+      for (int i = 4; i < 12; ++i) v[(k * 16 + j) * 16 + i] = 1200;
+  testing::write_text(dir_ / "scan.nrrd", header + std::string(reinterpret_cast<const char*>(v.data()), v.size() * 2));
+  auto r = run_command(ivb() + " run " + (testing::source_dir() / "pipelines/reconstruct.yaml").string() + " --input " +
+                       (dir_ / "scan.nrrd").string() + " --out " + (dir_ / "run").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("soft-tissue peak"));
+  expect_failed_run();
+}
+
+}  // namespace
+}  // namespace ivorybill
