@@ -26,5 +26,8 @@ stages:
     method: flying_edges
     smoothing_iterations: 20
     decimate_reduction: 0.5
-  surface_metrics: {}
-  qa_images: {}
+  surface_metrics:
+    compare_with_truth: true  # distances and volume errors against truth.json when there is one
+  qa_images:
+    all_views: true           # dorsal, ventral, both lateral, anterior, posterior
+    slices_per_axis: 3        # axial, coronal and sagittal slices with the mask outlines

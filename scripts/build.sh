@@ -2,6 +2,8 @@
 # Configures (once) and builds ivorybill into build/ with Ninja and ccache. Extra arguments go to ninja.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Paths inside the repository hash relative to it, so every clone shares the ccache.
+export CCACHE_BASEDIR="$PWD"
 if [ ! -f build/build.ninja ]; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
 fi

@@ -197,12 +197,8 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
       const auto& h = artifacts.get<volume::HuStatistics>("hu_statistics");
       report.histogram = qa::HistogramSeries{h.histogram_first_hu, h.bin_width_hu, h.histogram};
     }
-    if (artifacts.has("thresholds")) {
-      const auto& t = artifacts.get<stages::Thresholds>("thresholds");
-      report.histogram_marks.window = qa::HuWindow{t.window_level_hu, t.window_width_hu};
-      report.histogram_marks.thresholds = {{t.air_tissue_hu, "skin", {0.91, 0.60, 0.55}},
-                                           {t.tissue_bone_hu, "bone", {0.65, 0.62, 0.55}}};
-    }
+    if (artifacts.has("thresholds"))
+      report.histogram_marks = stages::histogram_marks(artifacts.get<stages::Thresholds>("thresholds"));
     if (artifacts.has("report_images"))
       report.images = artifacts.get<std::vector<qa::ReportImage>>("report_images");
     run_dir.write_output("report/index.html", qa::render_run_report(report));

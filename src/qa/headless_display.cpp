@@ -103,8 +103,9 @@ std::string start_private_xvfb(const std::string& executable, const DisplayOptio
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
     throw DisplayUnavailableError(fmt::format("cannot create a pipe for Xvfb: {}", std::strerror(errno)));
-  char log_template[] = "/tmp/ivorybill-xvfb-XXXXXX.log";
-  int log_fd = ::mkstemps(log_template, 4);
+  // The server's log, for the error message if it does not come up; in the temp folder ($TMPDIR honoured).
+  std::string log_template = (std::filesystem::temp_directory_path() / "ivorybill-xvfb-XXXXXX.log").string();
+  int log_fd = ::mkstemps(log_template.data(), 4);
   std::string log_path = log_fd >= 0 ? log_template : "";
 
   // Everything the child needs is prepared before fork: after fork in a threaded process only

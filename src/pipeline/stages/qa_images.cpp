@@ -18,15 +18,27 @@
 namespace ivorybill::pipeline::stages {
 namespace {
 
-// The mask's outline on axial slice k of the full volume (masks are kept cropped to their box).
-std::vector<std::uint8_t> axial_mask_slice(const LabelMap& mask, const ImageGeometry& full, std::int64_t k) {
-  std::vector<std::uint8_t> out(static_cast<std::size_t>(full.dims[0] * full.dims[1]), 0);
+// Outline colour of bone on slices and histograms: ivory (the render colour) vanishes on white bone, so
+// outlines use a blue that stands apart from grey, white and the skin's pink.
+constexpr glm::dvec3 kBoneOutline{0.20, 0.55, 1.00};
+
+// The mask on slice `index` along `axis` of the full volume, in window_slice's pixel layout (masks are kept
+// cropped to their box, so the cropped slice is pasted at the box's place; rows of coronal and sagittal
+// slices run from superior down, see volume/window.h).
+std::vector<std::uint8_t> full_mask_slice(const LabelMap& mask, const ImageGeometry& full, volume::SliceAxis axis,
+                                          std::int64_t index) {
+  const volume::Slice8 layout = volume::slice_layout(full, axis);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(layout.width) * layout.height, 0);
   const volume::IndexBox box = volume::box_in(full, mask.geometry);
-  if (k < box.lo[2] || k >= box.hi[2]) return out;
-  const std::vector<std::uint8_t> part = volume::extract_label_slice(mask, volume::SliceAxis::axial, k - box.lo[2]);
-  const std::int64_t w = mask.geometry.dims[0], h = mask.geometry.dims[1];
-  for (std::int64_t y = 0; y < h; ++y)
-    std::copy_n(part.begin() + y * w, w, out.begin() + (box.lo[1] + y) * full.dims[0] + box.lo[0]);
+  const int fixed = axis == volume::SliceAxis::axial ? 2 : axis == volume::SliceAxis::coronal ? 1 : 0;
+  if (index < box.lo[fixed] || index >= box.hi[fixed]) return out;
+  const std::vector<std::uint8_t> part = volume::extract_label_slice(mask, axis, index - box.lo[fixed]);
+  const volume::Slice8 part_layout = volume::slice_layout(mask.geometry, axis);
+  const std::int64_t x0 = axis == volume::SliceAxis::sagittal ? box.lo[1] : box.lo[0];
+  const std::int64_t y0 = axis == volume::SliceAxis::axial ? box.lo[1] : full.dims[2] - box.hi[2];
+  for (std::int64_t y = 0; y < part_layout.height; ++y)
+    std::copy_n(part.begin() + y * part_layout.width, part_layout.width,
+                out.begin() + (y0 + y) * layout.width + x0);
   return out;
 }
 
@@ -43,16 +55,25 @@ void specimen_axes(const StageContext& c, qa::RenderOptions& r) {
 
 }  // namespace
 
+qa::HistogramMarks histogram_marks(const Thresholds& t) {
+  qa::HistogramMarks marks;
+  marks.window = qa::HuWindow{t.window_level_hu, t.window_width_hu};
+  marks.thresholds = {{t.air_tissue_hu, "skin", qa::kSkinColour}, {t.tissue_bone_hu, "bone", kBoneOutline}};
+  return marks;
+}
+
 StageDefinition qa_images_stage() {
   StageDefinition s;
   s.name = "qa_images";
-  s.summary = "renders (dorsal, lateral), HU histogram with window and thresholds, a slice with outlines";
+  s.summary = "renders from six anatomical views, HU histogram with window and thresholds, slices with outlines";
   s.consumes = {"volume", "hu_statistics", "thresholds", "skin_mask", "bone_mask", "skin_mesh", "skeleton_mesh"};
   s.produces = {"report_images"};
   s.options = {
       boolean_option("enabled", true, "make the pictures (false: the report has numbers only)"),
       integer_option("width_px", 800, 64, 4096, "px", "render width"),
       integer_option("height_px", 600, 64, 4096, "px", "render height"),
+      boolean_option("all_views", true, "all six anatomical views (false: dorsal and left lateral only)"),
+      integer_option("slices_per_axis", 3, 1, 20, "", "slice overlays along each of the three axes"),
   };
   s.estimate = [](EstimateContext&) { return MemoryEstimate{400ull << 20, 0}; };
   s.run = [](StageContext& c) {
@@ -70,35 +91,47 @@ StageDefinition qa_images_stage() {
     };
 
     // Histogram: needs no display.
-    qa::HistogramMarks marks;
-    marks.window = qa::HuWindow{t.window_level_hu, t.window_width_hu};
-    marks.thresholds = {{t.air_tissue_hu, "skin", qa::kSkinColour}, {t.tissue_bone_hu, "bone", qa::kBoneColour * 0.7}};
-    qa::write_histogram_png({stats.histogram_first_hu, stats.bin_width_hu, stats.histogram}, marks,
+    qa::write_histogram_png({stats.histogram_first_hu, stats.bin_width_hu, stats.histogram}, histogram_marks(t),
                             c.run_dir.output_path("report/histogram.png"), {});
     add("histogram.png", fmt::format("HU histogram, window {:.0f}/{:.0f} HU, thresholds skin {:.0f} HU and bone {:.0f} HU",
                                      t.window_level_hu, t.window_width_hu, t.air_tissue_hu, t.tissue_bone_hu));
 
-    // One axial slice through the middle of the specimen, with both outlines.
+    // Slices through the specimen along each axis, evenly spaced inside its box, with both outlines.
     const LabelMap& skin_mask = c.artifacts.get<LabelMap>("skin_mask");
     const LabelMap& bone_mask = c.artifacts.get<LabelMap>("bone_mask");
     const volume::IndexBox box = volume::box_in(hu.geometry, skin_mask.geometry);
-    const std::int64_t k = (box.lo[2] + box.hi[2]) / 2;
-    volume::Slice8 w = volume::window_slice(hu, volume::SliceAxis::axial, k, {t.window_level_hu, t.window_width_hu});
-    qa::GraySlice g{w.width, w.height, w.spacing_x_mm, w.spacing_y_mm, std::move(w.pixels)};
-    const std::string slice_file = fmt::format("slice_axial_{:03d}.png", k);
-    qa::write_slice_overlay_png(g,
-                                {{axial_mask_slice(skin_mask, hu.geometry, k), qa::kSkinColour, "skin"},
-                                 {axial_mask_slice(bone_mask, hu.geometry, k), qa::kBoneColour * 0.7, "bone"}},
-                                c.run_dir.output_path("report/" + slice_file),
-                                fmt::format("axial slice {} (window {:.0f}/{:.0f} HU)", k, t.window_level_hu, t.window_width_hu));
-    add(slice_file, fmt::format("axial slice {} with the skin and bone mask outlines", k));
+    const int per_axis = static_cast<int>(c.options.integer("slices_per_axis"));
+    for (auto axis : {volume::SliceAxis::axial, volume::SliceAxis::coronal, volume::SliceAxis::sagittal}) {
+      const int fixed = axis == volume::SliceAxis::axial ? 2 : axis == volume::SliceAxis::coronal ? 1 : 0;
+      for (int n = 1; n <= per_axis; ++n) {
+        const std::int64_t index = box.lo[fixed] + (box.hi[fixed] - box.lo[fixed]) * n / (per_axis + 1);
+        volume::Slice8 w = volume::window_slice(hu, axis, index, {t.window_level_hu, t.window_width_hu});
+        qa::GraySlice g{w.width, w.height, w.spacing_x_mm, w.spacing_y_mm, std::move(w.pixels)};
+        const std::string name = volume::slice_axis_name(axis);
+        const std::string file = fmt::format("slice_{}_{:03d}.png", name, index);
+        qa::write_slice_overlay_png(g,
+                                    {{full_mask_slice(skin_mask, hu.geometry, axis, index), qa::kSkinColour, "skin"},
+                                     {full_mask_slice(bone_mask, hu.geometry, axis, index), kBoneOutline, "bone"}},
+                                    c.run_dir.output_path("report/" + file),
+                                    fmt::format("{} slice {} (window {:.0f}/{:.0f} HU)", name, index, t.window_level_hu,
+                                                t.window_width_hu));
+        add(file, fmt::format("{} slice {} with the skin and bone mask outlines", name, index));
+      }
+    }
 
     // Renders need a display; without one the run goes on and the report says what is missing.
     const TriMesh& skin = c.artifacts.get<TriMesh>("skin_mesh");
     const TriMesh& skeleton = c.artifacts.get<TriMesh>("skeleton_mesh");
     std::vector<qa::MeshLayer> layers = {{&skeleton, qa::kBoneColour, 1.0, "skeleton"},
                                          {&skin, qa::kSkinColour, qa::kSkinOpacity, "skin"}};
-    for (auto [view, file] : {std::pair{qa::View::dorsal, "view_dorsal.png"}, {qa::View::left_lateral, "view_lateral_left.png"}}) {
+    std::vector<std::pair<qa::View, std::string>> views = {{qa::View::dorsal, "view_dorsal.png"},
+                                                           {qa::View::left_lateral, "view_lateral_left.png"}};
+    if (c.options.boolean("all_views"))
+      views.insert(views.end(), {{qa::View::ventral, "view_ventral.png"},
+                                 {qa::View::right_lateral, "view_lateral_right.png"},
+                                 {qa::View::anterior, "view_anterior.png"},
+                                 {qa::View::posterior, "view_posterior.png"}});
+    for (const auto& [view, file] : views) {
       qa::RenderOptions r;
       r.width = static_cast<int>(c.options.integer("width_px"));
       r.height = static_cast<int>(c.options.integer("height_px"));
@@ -106,7 +139,7 @@ StageDefinition qa_images_stage() {
       specimen_axes(c, r);
       const std::string caption = fmt::format("{} view: skin (translucent) over skeleton", qa::view_name(view));
       try {
-        qa::render_meshes_png(layers, r, c.run_dir.output_path(std::string("report/") + file));
+        qa::render_meshes_png(layers, r, c.run_dir.output_path("report/" + file));
         add(file, caption);
       } catch (const qa::DisplayUnavailableError& e) {
         images.push_back({file, caption, e.what(), true});

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "pipeline/stage.h"
+#include "qa/histogram_plot.h"
 
 namespace ivorybill::pipeline::stages {
 
@@ -24,5 +25,8 @@ StageDefinition skin_surface_stage();   // "volume", "thresholds", "skin_mask" -
 StageDefinition skeleton_surface_stage();  // "volume", "thresholds", "bone_mask" -> "skeleton_mesh", skeleton.vtp
 StageDefinition surface_metrics_stage();   // meshes (+ truth) -> metrics
 StageDefinition qa_images_stage();         // everything -> PNG renders, slice overlay, histogram; report images
+
+// The window and thresholds as marks on the HU histogram (the report's SVG and the PNG agree).
+qa::HistogramMarks histogram_marks(const Thresholds& thresholds);
 
 }  // namespace ivorybill::pipeline::stages
