@@ -14,5 +14,6 @@ using Command = std::function<int()>;
 // run, plan and validate share the pipeline flags.
 Command add_pipeline_commands(CLI::App& app, const std::string& command_line);
 Command add_phantom_command(CLI::App& app);
+Command add_view_command(CLI::App& app);
 
 }  // namespace ivorybill::cli

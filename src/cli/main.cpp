@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(IVORYBILL_VERSION));
   cli::Command pipeline_command = cli::add_pipeline_commands(app, command_line);
   cli::Command phantom_command = cli::add_phantom_command(app);
+  cli::Command view_command = cli::add_view_command(app);
 
   try {
     app.parse(argc, argv);
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
   cli::install_interrupt_handler();
   try {
     if (app.got_subcommand("phantom")) return phantom_command();
+    if (app.got_subcommand("view")) return view_command();
     return pipeline_command();
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "\nivorybill: %s\n", e.what());
