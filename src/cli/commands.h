@@ -15,5 +15,6 @@ using Command = std::function<int()>;
 Command add_pipeline_commands(CLI::App& app, const std::string& command_line);
 Command add_phantom_command(CLI::App& app);
 Command add_view_command(CLI::App& app);
+Command add_report_command(CLI::App& app);
 
 }  // namespace ivorybill::cli

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   cli::Command pipeline_command = cli::add_pipeline_commands(app, command_line);
   cli::Command phantom_command = cli::add_phantom_command(app);
   cli::Command view_command = cli::add_view_command(app);
+  cli::Command report_command = cli::add_report_command(app);
 
   try {
     app.parse(argc, argv);
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("phantom")) return phantom_command();
     if (app.got_subcommand("view")) return view_command();
+    if (app.got_subcommand("report")) return report_command();
     return pipeline_command();
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "\nivorybill: %s\n", e.what());

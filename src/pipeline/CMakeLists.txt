@@ -5,6 +5,7 @@ add_library(ivorybill_pipeline
   option_schema.cpp
   pipeline_config.cpp
   run_directory.cpp
+  run_report_files.cpp
   runner.cpp
   stage_registry.cpp
   stages/load.cpp

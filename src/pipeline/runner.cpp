@@ -11,9 +11,7 @@
 #include "core/hash.h"
 #include "core/memory.h"
 #include "pipeline/build_info.h"
-#include "pipeline/stages/stages.h"
-#include "qa/run_report.h"
-#include "volume/hu_statistics.h"
+#include "pipeline/run_report_files.h"
 
 namespace ivorybill::pipeline {
 namespace {
@@ -187,21 +185,9 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
 
     run_dir.write_output("metrics.json", metrics.dump(2) + "\n");
 
-    qa::RunReportInput report;
-    report.manifest = &manifest;
-    report.metrics = &metrics;
-    report.resolved_yaml = config.resolved_yaml();
     manifest["warnings"] = all_warnings;
     manifest["stages"] = stage_records;
-    if (artifacts.has("hu_statistics")) {
-      const auto& h = artifacts.get<volume::HuStatistics>("hu_statistics");
-      report.histogram = qa::HistogramSeries{h.histogram_first_hu, h.bin_width_hu, h.histogram};
-    }
-    if (artifacts.has("thresholds"))
-      report.histogram_marks = stages::histogram_marks(artifacts.get<stages::Thresholds>("thresholds"));
-    if (artifacts.has("report_images"))
-      report.images = artifacts.get<std::vector<qa::ReportImage>>("report_images");
-    run_dir.write_output("report/index.html", qa::render_run_report(report));
+    run_dir.write_output("report/index.html", render_report_from_run_dir(run_dir.path(), manifest));
     finish("complete", "");
   } catch (const CancelledError& e) {
     finish("cancelled", e.what());

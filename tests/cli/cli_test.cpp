@@ -158,6 +158,21 @@ TEST(CliSample, ReconstructPipelineOnTheBundledSample) {
   EXPECT_GT(bands["soft_tissue"].get<double>(), 0.01);
   EXPECT_GT(bands["bone"].get<double>(), 0.0005);
 
+  // `ivorybill report` rebuilds the same page from the run directory's files, and the manifest still checks out.
+  const std::string page = read_file(dir / "run/report/index.html");
+  EXPECT_THAT(page, HasSubstr("view_dorsal.png"));
+  EXPECT_THAT(page, HasSubstr("slice_sagittal_"));
+  std::filesystem::remove(dir / "run/report/index.html");
+  auto rebuilt = run_command(ivb() + " report " + (dir / "run").string());
+  ASSERT_EQ(rebuilt.exit_code, 0) << rebuilt.output;
+  const std::string again = read_file(dir / "run/report/index.html");
+  for (const char* part : {"view_dorsal.png", "slice_sagittal_", "histogram.png", "skin_surface", "<svg"})
+    EXPECT_THAT(again, HasSubstr(part)) << part;
+  m = nlohmann::json::parse(read_file(dir / "run/manifest.json"));
+  for (const auto& o : m["outputs"])
+    EXPECT_EQ(o["sha256"], sha256_file(dir / "run" / o["path"].get<std::string>())) << o["path"];
+  EXPECT_EQ(run_command(ivb() + " report " + (dir / "nowhere").string()).exit_code, 1);
+
   // The surfaces lie inside the scanned field (a smoothing fault once threw specks hundreds of mm away).
   const auto& g = metrics["load"]["geometry"];
   for (const char* f : {"skin.vtp", "skeleton.vtp"}) {

@@ -67,7 +67,7 @@ StageDefinition qa_images_stage() {
   s.name = "qa_images";
   s.summary = "renders from six anatomical views, HU histogram with window and thresholds, slices with outlines";
   s.consumes = {"volume", "hu_statistics", "thresholds", "skin_mask", "bone_mask", "skin_mesh", "skeleton_mesh"};
-  s.produces = {"report_images"};
+  s.produces = {};
   s.options = {
       boolean_option("enabled", true, "make the pictures (false: the report has numbers only)"),
       integer_option("width_px", 800, 64, 4096, "px", "render width"),
@@ -78,10 +78,7 @@ StageDefinition qa_images_stage() {
   s.estimate = [](EstimateContext&) { return MemoryEstimate{400ull << 20, 0}; };
   s.run = [](StageContext& c) {
     std::vector<qa::ReportImage> images;
-    if (!c.options.boolean("enabled")) {
-      c.artifacts.put("report_images", images);
-      return;
-    }
+    if (!c.options.boolean("enabled")) return;
     const Volume& hu = c.artifacts.get<Volume>("volume");
     const auto& t = c.artifacts.get<Thresholds>("thresholds");
     const auto& stats = c.artifacts.get<volume::HuStatistics>("hu_statistics");
@@ -147,7 +144,11 @@ StageDefinition qa_images_stage() {
       }
     }
     c.metrics["images"] = images.size();
-    c.artifacts.put("report_images", images);
+    // The list with captions, for the report (and for `ivorybill report` to rebuild it from the files).
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& i : images)
+      list.push_back({{"file", i.file}, {"caption", i.caption}, {"missing", i.missing}, {"incomplete", i.incomplete}});
+    c.run_dir.write_output("report/images.json", list.dump(2) + "\n");
   };
   return s;
 }

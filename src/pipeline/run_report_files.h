@@ -1,0 +1,20 @@
+// The QA report is built from the run directory's files alone (manifest, metrics.json,
+// config.resolved.yaml, the histogram CSV, report/images.json), so `ivorybill report RUN_DIR` rebuilds
+// exactly the page the run wrote, and a report can never show numbers the run directory does not hold.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace ivorybill::pipeline {
+
+// The report page for run directory `dir`; `manifest` is the manifest as written (or about to be).
+std::string render_report_from_run_dir(const std::filesystem::path& dir, const nlohmann::json& manifest);
+
+// Rebuilds dir/report/index.html and updates its sha256 and size in the manifest (both written
+// atomically). Throws IOError when the directory is in use by a run or has no valid manifest.
+void rebuild_report(const std::filesystem::path& dir);
+
+}  // namespace ivorybill::pipeline
