@@ -10,6 +10,8 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/memory.h"
+#include <meshoptimizer.h>
+
 #include "pipeline/build_info.h"
 #include "pipeline/run_report_files.h"
 
@@ -43,7 +45,8 @@ nlohmann::json library_versions() {
   return {{"ivorybill", IVORYBILL_VERSION}, {"compiler", build_info::compiler}, {"vtk", build_info::vtk},
           {"gdcm", build_info::gdcm},       {"tbb", build_info::tbb},          {"yaml-cpp", build_info::yaml_cpp},
           {"nlohmann_json", build_info::nlohmann_json}, {"fmt", build_info::fmt}, {"glm", build_info::glm},
-          {"zlib", build_info::zlib},       {"libtiff", build_info::tiff},     {"openssl", build_info::openssl}};
+          {"zlib", build_info::zlib},       {"libtiff", build_info::tiff},     {"openssl", build_info::openssl},
+          {"openvdb", build_info::openvdb}, {"meshoptimizer", std::to_string(MESHOPTIMIZER_VERSION)}};
 }
 
 RunPlan plan_pipeline(const PipelineConfig& config) {
