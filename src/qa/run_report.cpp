@@ -56,6 +56,46 @@ std::string html_escape(const std::string& text) {
   return out;
 }
 
+namespace {
+
+// The reconstruction at a glance: what a reader looks for first (topology, volume and, with a truth, the
+// errors), taken from the surface_metrics entry of metrics.json when the run has one.
+std::string surface_summary(const nlohmann::json& metrics) {
+  if (!metrics.contains("surface_metrics")) return "";
+  const nlohmann::json& sm = metrics["surface_metrics"];
+  const nlohmann::json truth = sm.value("truth", nlohmann::json());
+  auto cell = [](const nlohmann::json& j, const char* key, const char* format) -> std::string {
+    if (!j.is_object() || !j.contains(key) || j[key].is_null()) return "<td class='num'>–</td>";
+    const auto& v = j[key];
+    if (v.is_boolean()) return fmt::format("<td>{}</td>", v.get<bool>() ? "yes" : "no");
+    return fmt::format("<td class='num'>{}</td>", fmt::format(fmt::runtime(format), v.get<double>()));
+  };
+  std::string html =
+      "<h2>Surfaces</h2><table><tr><th>surface</th><th>triangles</th><th>volume mm³</th><th>area mm²</th>"
+      "<th>closed</th><th>manifold</th><th>pieces</th><th>mean distance to truth (voxels)</th>"
+      "<th>95th percentile (voxels)</th><th>max (mm)</th><th>volume error %</th></tr>\n";
+  for (const char* name : {"skin", "skeleton"}) {
+    const nlohmann::json m = sm.value(name, nlohmann::json());
+    const nlohmann::json t = truth.is_object() ? truth.value(name, nlohmann::json()) : nlohmann::json();
+    const nlohmann::json d = t.is_object() ? t.value("distance", nlohmann::json()) : nlohmann::json();
+    html += fmt::format("<tr><th>{}</th>", name) + cell(m, "triangles", "{:.0f}") + cell(m, "enclosed_volume_mm3", "{:.0f}") +
+            cell(m, "area_mm2", "{:.0f}") + cell(m, "closed", "") + cell(m, "edge_manifold", "") +
+            cell(m, "components", "{:.0f}") + cell(d, "mean_voxels", "{:.3f}") + cell(d, "p95_voxels", "{:.3f}") +
+            cell(d, "max_mm", "{:.2f}") + cell(t, "volume_error_percent", "{:+.2f}") + "</tr>\n";
+  }
+  html += "</table>\n";
+  if (truth.is_object() && truth.contains("skeleton") && truth["skeleton"].contains("bones_found")) {
+    const auto& b = truth["skeleton"]["bones_found"];
+    std::string missing;
+    for (const auto& n : b.value("missing", nlohmann::json::array())) missing += (missing.empty() ? "" : ", ") + n.get<std::string>();
+    html += fmt::format("<p>Bones found by the skeleton surface: {} of {}{}.</p>\n", b.value("found", 0), b.value("bones", 0),
+                        missing.empty() ? "" : " (missing: " + html_escape(missing) + ")");
+  }
+  return html;
+}
+
+}  // namespace
+
 std::string render_run_report(const RunReportInput& in) {
   const nlohmann::json& m = *in.manifest;
   std::string title = fmt::format("ivorybill — {}", m["pipeline"].value("name", "run"));
@@ -65,8 +105,9 @@ std::string render_run_report(const RunReportInput& in) {
       "table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}}"
       "th{{background:#eee}}pre{{background:#f4f4f4;padding:1em;overflow:auto;font-size:12px}}"
       ".warn{{color:#a04000}}.incomplete{{background:#fff3cd;border:1px solid #e0b252;padding:.6em 1em}}"
-      "figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}figure img{{max-width:100%;border:1px solid "
-      "#ddd}}"
+      ".pictures{{display:grid;grid-template-columns:repeat(auto-fill,minmax(300px,1fr));gap:1em}}"
+      "figure{{margin:0}}figure img{{width:100%;border:1px solid #ddd}}"
+      "td.num{{text-align:right;font-variant-numeric:tabular-nums}}"
       "figcaption{{font-size:13px;color:#444}}"
       ".missing{{width:400px;height:120px;display:flex;align-items:center;justify-content:center;text-align:center;"
       "border:1px dashed #b55;color:#a33;background:#fbf3f3;font-size:14px;padding:0 1em}}"
@@ -104,17 +145,20 @@ std::string render_run_report(const RunReportInput& in) {
     html += "</table>\n";
   }
 
+  if (in.metrics) html += surface_summary(*in.metrics);
+
   if (!in.images.empty()) {
-    html += "<h2>Pictures</h2>\n";
+    html += "<h2>Pictures</h2>\n<div class='pictures'>\n";
     for (const auto& im : in.images) {
       if (im.missing.empty() && !im.file.empty())
-        html += fmt::format("<figure><img src='{}' alt='{}'><figcaption>{}</figcaption></figure>\n",
-                            html_escape(im.file), html_escape(im.caption), html_escape(im.caption));
+        html += fmt::format("<figure><a href='{0}'><img src='{0}' alt='{1}'></a><figcaption>{1}</figcaption></figure>\n",
+                            html_escape(im.file), html_escape(im.caption));
       else
         html +=
             fmt::format("<figure><div class='missing'>missing: {}</div><figcaption>{}</figcaption></figure>\n",
                         html_escape(im.missing.empty() ? "no picture was made" : im.missing), html_escape(im.caption));
     }
+    html += "</div>\n";
   }
 
   if (in.histogram) {

@@ -2,6 +2,8 @@
 // from dorsal and lateral views, the HU histogram with the window and thresholds, and one windowed slice
 // with the skin and bone outlines. Without a display the run still finishes: the data outputs are
 // written and the report says which pictures are missing and why.
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
@@ -143,6 +145,8 @@ StageDefinition qa_images_stage() {
         c.warnings.push_back(e.what());
       }
     }
+    // The renders lead the report: they are what a reader looks at first.
+    std::stable_partition(images.begin(), images.end(), [](const qa::ReportImage& i) { return i.file.rfind("view_", 0) == 0; });
     c.metrics["images"] = images.size();
     // The list with captions, for the report (and for `ivorybill report` to rebuild it from the files).
     nlohmann::json list = nlohmann::json::array();
