@@ -33,10 +33,12 @@ StageDefinition mask_stage(const MaskKind& kind) {
       number_option("open_radius_mm", 0, 0, 50, "mm", "morphological opening radius (0: none); removes thin spurs"),
       number_option("close_radius_mm", 0, 0, 50, "mm", "morphological closing radius (0: none); bridges thin gaps"),
   };
-  // The mask (1 byte per voxel) is kept; thresholding, hole filling and labelling work beside it.
+  // Working: the full-size mask (1 byte per voxel) and its cropped copy; hole filling and labelling work
+  // on row runs, which are few. Kept: the mask over the specimen's box, about half the field or less
+  // (a quarter of it on the thesis-size phantom; measured peak of the whole pipeline there: 2.0 GB).
   s.estimate = [](EstimateContext& c) {
     std::uint64_t voxels = c.header ? static_cast<std::uint64_t>(c.header->geometry.voxel_count()) : 0;
-    return MemoryEstimate{voxels * 6, voxels / 2};
+    return MemoryEstimate{voxels * 2 + (64ull << 20), voxels / 2};
   };
   const std::string artifact = kind.artifact;
   const bool is_skin = std::string(kind.name) == "skin_mask";
