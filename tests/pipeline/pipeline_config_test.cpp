@@ -113,7 +113,7 @@ TEST_F(PipelineConfigTest, MissingInputAndMissingFields) {
 TEST_F(PipelineConfigTest, OutputFileMustStayInsideTheRunDirectory) {
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: ../../etc/h.csv}\n"),
               HasSubstr("leaves the run directory"));
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: /tmp/h.csv}\n"),
+  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: /var/h.csv}\n"),
               HasSubstr("is an absolute path"));
 }
 
