@@ -266,3 +266,27 @@ TEST_F(CliReconstructBadInput, VolumeWithoutSoftTissuePeak) {
 
 }  // namespace
 }  // namespace ivorybill
+
+namespace ivorybill {
+namespace {
+
+// No display and no Xvfb: the data outputs are still written, the run finishes, and the report says
+// which pictures are missing and how to run headless.
+TEST(CliSample, NoDisplayStillWritesDataAndMarksTheReportIncomplete) {
+  testing::ScratchDir dir;
+  auto r = run_command("env -u DISPLAY IVORYBILL_XVFB=/nonexistent/Xvfb " + ivb() + " run " +
+                       (testing::source_dir() / "pipelines/reconstruct.yaml").string() + " --set qa_images.slices_per_axis=1" +
+                       " --out " + (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto m = nlohmann::json::parse(read_file(dir / "run/manifest.json"));
+  EXPECT_EQ(m["status"], "complete");
+  ASSERT_EQ(m["warnings"].size(), 1u);
+  EXPECT_THAT(m["warnings"][0].get<std::string>(), HasSubstr("xvfb-run"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "run/skin.vtp"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "run/report/histogram.png"));  // drawn without a display
+  EXPECT_FALSE(std::filesystem::exists(dir / "run/report/view_dorsal.png"));
+  EXPECT_THAT(read_file(dir / "run/report/index.html"), HasSubstr("Report incomplete"));
+}
+
+}  // namespace
+}  // namespace ivorybill

@@ -142,7 +142,7 @@ StageDefinition qa_images_stage() {
         add(file, caption);
       } catch (const qa::DisplayUnavailableError& e) {
         images.push_back({file, caption, e.what(), true});
-        c.warnings.push_back(e.what());
+        if (c.warnings.empty() || c.warnings.back() != e.what()) c.warnings.push_back(e.what());
       }
     }
     // The renders lead the report: they are what a reader looks at first.
