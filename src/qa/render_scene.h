@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
-#include <glm/glm.hpp>
 #include <vtkActor2D.h>
 #include <vtkPolyData.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
 #include <vtkTextActor.h>
+#include <glm/glm.hpp>
 
 #include "core/tri_mesh.h"
 #include "qa/mesh_render.h"
