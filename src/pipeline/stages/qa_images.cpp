@@ -2,12 +2,16 @@
 // from dorsal and lateral views, the HU histogram with the window and thresholds, and one windowed slice
 // with the skin and bone outlines. Without a display the run still finishes: the data outputs are
 // written and the report says which pictures are missing and why.
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
 #include "pipeline/stages/stages.h"
+#include "phantom/phantom.h"
+#include "qa/distance_map.h"
 #include "qa/headless_display.h"
 #include "qa/histogram_plot.h"
 #include "qa/mesh_render.h"
@@ -76,6 +80,7 @@ StageDefinition qa_images_stage() {
       integer_option("height_px", 600, 64, 4096, "px", "render height"),
       boolean_option("all_views", true, "all six anatomical views (false: dorsal and left lateral only)"),
       integer_option("slices_per_axis", 3, 1, 20, "", "slice overlays along each of the three axes"),
+      boolean_option("distance_maps", true, "with a truth: surfaces coloured by their distance to it"),
   };
   s.estimate = [](EstimateContext&) { return MemoryEstimate{400ull << 20, 0}; };
   s.run = [](StageContext& c) {
@@ -145,8 +150,38 @@ StageDefinition qa_images_stage() {
         if (c.warnings.empty() || c.warnings.back() != e.what()) c.warnings.push_back(e.what());
       }
     }
+    // With a ground truth: each surface coloured by its distance to the true surface (dorsal view).
+    if (!c.truth.empty() && c.options.boolean("distance_maps")) {
+      const auto truth = phantom::SpecimenTruth::from_json(nlohmann::json::parse(read_file(c.truth)));
+      for (const bool is_skin : {true, false}) {
+        const TriMesh& mesh = is_skin ? skin : skeleton;
+        if (mesh.empty()) continue;
+        std::vector<double> distance(mesh.vertices.size());
+        tbb::parallel_for(std::size_t{0}, mesh.vertices.size(), [&](std::size_t v) {
+          const glm::dvec3& p = mesh.vertices[v];
+          distance[v] = std::abs(is_skin ? truth.skin_signed_distance(p) : truth.bone_signed_distance(p));
+        });
+        const std::string name = is_skin ? "skin" : "skeleton";
+        const std::string file = "distance_" + name + "_truth.png";
+        qa::DistanceMapOptions o;
+        o.render.width = static_cast<int>(c.options.integer("width_px"));
+        o.render.height = static_cast<int>(c.options.integer("height_px"));
+        o.render.view = qa::View::dorsal;
+        specimen_axes(c, o.render);
+        o.title = "distance of the " + name + " surface to the true surface";
+        const std::string caption = "dorsal view: " + name + " coloured by its distance to the truth (mm)";
+        try {
+          qa::render_distance_map_png(mesh, distance, o, c.run_dir.output_path("report/" + file));
+          add(file, caption);
+        } catch (const qa::DisplayUnavailableError& e) {
+          images.push_back({file, caption, e.what(), true});
+        }
+      }
+    }
     // The renders lead the report: they are what a reader looks at first.
-    std::stable_partition(images.begin(), images.end(), [](const qa::ReportImage& i) { return i.file.rfind("view_", 0) == 0; });
+    std::stable_partition(images.begin(), images.end(), [](const qa::ReportImage& i) {
+      return i.file.rfind("view_", 0) == 0 || i.file.rfind("distance_", 0) == 0;
+    });
     c.metrics["images"] = images.size();
     // The list with captions, for the report (and for `ivorybill report` to rebuild it from the files).
     nlohmann::json list = nlohmann::json::array();
