@@ -14,20 +14,19 @@ std::string value_text(const nlohmann::json& v) {
   return v.dump();
 }
 
-// Flattens nested metrics into rows "a.b.c" -> value, skipping bulky arrays.
-void flatten(const nlohmann::json& j, const std::string& prefix,
-             std::vector<std::pair<std::string, std::string>>& rows) {
+}  // namespace
+
+void flatten_json(const nlohmann::json& j, const std::string& prefix,
+                  std::vector<std::pair<std::string, std::string>>& rows) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it)
-      flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), rows);
+      flatten_json(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), rows);
   } else if (j.is_array() && j.size() > 12) {
     rows.emplace_back(prefix, fmt::format("[{} values]", j.size()));
   } else {
     rows.emplace_back(prefix, value_text(j));
   }
 }
-
-}  // namespace
 
 std::string html_escape(const std::string& text) {
   std::string out;
@@ -175,7 +174,7 @@ std::string render_run_report(const RunReportInput& in) {
   if (in.metrics) {
     html += "<h2>Metrics</h2><table><tr><th>metric</th><th>value</th></tr>\n";
     std::vector<std::pair<std::string, std::string>> rows;
-    flatten(*in.metrics, "", rows);
+    flatten_json(*in.metrics, "", rows);
     for (const auto& [k, v] : rows)
       html += fmt::format("<tr><td>{}</td><td>{}</td></tr>\n", html_escape(k), html_escape(v));
     html += "</table>\n";

@@ -39,4 +39,7 @@ std::string render_run_report(const RunReportInput& input);
 
 std::string html_escape(const std::string& text);
 
+// Nested JSON as table rows "a.b.c" -> value text; arrays longer than 12 become "[N values]".
+void flatten_json(const nlohmann::json& j, const std::string& prefix, std::vector<std::pair<std::string, std::string>>& rows);
+
 }  // namespace ivorybill::qa

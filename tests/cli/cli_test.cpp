@@ -173,6 +173,20 @@ TEST(CliSample, ReconstructPipelineOnTheBundledSample) {
     EXPECT_EQ(o["sha256"], sha256_file(dir / "run" / o["path"].get<std::string>())) << o["path"];
   EXPECT_EQ(run_command(ivb() + " report " + (dir / "nowhere").string()).exit_code, 1);
 
+  // Two runs side by side: a different bone threshold shows in the configuration, the metrics and the pictures.
+  auto other = run_command(ivb() + " run " + (testing::source_dir() / "pipelines/reconstruct.yaml").string() +
+                           " --set thresholds.tissue_bone_hu=400 --set qa_images.all_views=false --out " + (dir / "other").string());
+  ASSERT_EQ(other.exit_code, 0) << other.output;
+  auto cmp = run_command(ivb() + " report " + (dir / "run").string() + " " + (dir / "other").string() + " --out " +
+                         (dir / "cmp").string());
+  ASSERT_EQ(cmp.exit_code, 0) << cmp.output;
+  EXPECT_THAT(cmp.output, HasSubstr("pictures compared"));
+  const std::string comparison = read_file(dir / "cmp/index.html");
+  EXPECT_THAT(comparison, HasSubstr("tissue_bone_hu"));
+  EXPECT_THAT(comparison, HasSubstr("difference_view_dorsal.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "cmp/difference_view_dorsal.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "cmp/a/view_dorsal.png"));
+
   // The surfaces lie inside the scanned field (a smoothing fault once threw specks hundreds of mm away).
   const auto& g = metrics["load"]["geometry"];
   for (const char* f : {"skin.vtp", "skeleton.vtp"}) {
