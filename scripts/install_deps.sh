@@ -10,6 +10,8 @@ packages=(
   # geometry and numerics (ARCHITECTURE.md)
   libvtk9-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libcgal-dev libeigen3-dev libtet1.5-dev libceres-dev libglm-dev
+  # the tetgen command checks animation meshes for self-intersections (tetgen -d)
+  tetgen
   # fast mesh decimation (meshopt_simplify: ~20x faster than vtkQuadricDecimation here, BUILD_NOTES)
   libmeshoptimizer-dev
   # configuration, command line, JSON manifests, formatting

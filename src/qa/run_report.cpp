@@ -136,11 +136,16 @@ std::string render_run_report(const RunReportInput& in) {
   html += "</table>\n";
 
   if (m.contains("stages")) {
-    html += "<h2>Stages</h2><table><tr><th>stage</th><th>seconds</th><th>peak RSS</th><th>hash</th></tr>\n";
+    // Each stage's time as a bar beside its row: where a run spends its time shows at a glance.
+    double longest = 1e-9;
+    for (const auto& s : m["stages"]) longest = std::max(longest, s.value("seconds", 0.0));
+    html += "<h2>Stages</h2><table><tr><th>stage</th><th>seconds</th><th></th><th>peak RSS</th><th>hash</th></tr>\n";
     for (const auto& s : m["stages"])
-      html += fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{:.1f} MB</td><td><code>{}</code></td></tr>\n",
-                          html_escape(s.value("name", "")), s.value("seconds", 0.0),
-                          s.value("peak_rss_bytes", 0.0) / 1e6, s.value("hash", "").substr(0, 16));
+      html += fmt::format(
+          "<tr><td>{}</td><td class='num'>{:.3f}</td><td><svg width='160' height='10'><rect width='{:.1f}' "
+          "height='10' fill='#4a7ab5'/></svg></td><td class='num'>{:.1f} MB</td><td><code>{}</code></td></tr>\n",
+          html_escape(s.value("name", "")), s.value("seconds", 0.0), 160.0 * s.value("seconds", 0.0) / longest,
+          s.value("peak_rss_bytes", 0.0) / 1e6, s.value("hash", "").substr(0, 16));
     html += "</table>\n";
   }
 
