@@ -18,6 +18,16 @@ find_package(TBB CONFIG REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 # meshoptimizer ships no CMake config on Debian 12.
+# Ceres (joint-centre and symmetry fits) and CGAL (mesh repair; header-only, included by one file).
+find_package(Ceres REQUIRED)
+find_package(CGAL CONFIG REQUIRED)
+# TetGen 1.5 (Debian libtet1.5-dev): a plain library without a CMake package.
+find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
+find_library(TETGEN_LIBRARY tet REQUIRED)
+add_library(tetgen::tetgen UNKNOWN IMPORTED)
+set_target_properties(tetgen::tetgen PROPERTIES
+  IMPORTED_LOCATION ${TETGEN_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES ${TETGEN_INCLUDE_DIR}
+  INTERFACE_COMPILE_DEFINITIONS TETLIBRARY)
 find_path(MESHOPTIMIZER_INCLUDE_DIR meshoptimizer.h REQUIRED)
 find_library(MESHOPTIMIZER_LIBRARY meshoptimizer REQUIRED)
 add_library(meshoptimizer::meshoptimizer UNKNOWN IMPORTED)

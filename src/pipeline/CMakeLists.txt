@@ -1,5 +1,7 @@
 # Config schema, stage registry, run directories, manifests and the runner.
 configure_file(build_info.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/pipeline/build_info.h @ONLY)
+# Stages are globbed: one file a stage.
+file(GLOB IVORYBILL_STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stages/*.cpp)
 add_library(ivorybill_pipeline
   option_value.cpp
   option_schema.cpp
@@ -8,13 +10,7 @@ add_library(ivorybill_pipeline
   run_report_files.cpp
   runner.cpp
   stage_registry.cpp
-  stages/load.cpp
-  stages/hu_statistics.cpp
-  stages/thresholds.cpp
-  stages/masks.cpp
-  stages/surfaces.cpp
-  stages/surface_metrics.cpp
-  stages/qa_images.cpp
+  ${IVORYBILL_STAGE_SOURCES}
 )
 target_include_directories(ivorybill_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ivorybill_pipeline
