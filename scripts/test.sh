@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 ./scripts/install_deps.sh
 ./scripts/build.sh
 cd build
-# A test is run once more before it counts as failed: one render test (Viewer.KeysToggle…) aborts at
-# start-up about once in 15 runs when another test starts its Xvfb at the same moment; under
-# investigation. A test that fails twice fails the suite.
+# A test is run once more before it counts as failed, as a guard on this shared 2-core machine; a test
+# that fails twice fails the suite. (The one known flake — VTK aborting when its own XOpenDisplay failed
+# during parallel Xvfb start-ups — is fixed: render windows share one connection opened with retries.)
 ctest --output-on-failure -j "$(nproc)" --repeat until-pass:2 "$@"

@@ -31,6 +31,7 @@ struct DisplayState {
   std::mutex mutex;
   std::string display;  // established display, empty until then
   pid_t xvfb_pid = -1;  // our private server, if we started one
+  Display* connection = nullptr;  // shared by all render windows (shared_display_connection)
 };
 
 DisplayState& state() {
@@ -239,6 +240,21 @@ void ensure_display(const DisplayOptions& options) {
   // setenv under the lock; VTK reads DISPLAY when a render window first opens, after this returns.
   ::setenv("DISPLAY", display.c_str(), 1);
   s.display = display;
+}
+
+void* shared_display_connection() {
+  ensure_display();
+  DisplayState& s = state();
+  std::lock_guard lock(s.mutex);
+  if (s.connection) return s.connection;
+  for (int attempt = 0; attempt < 40 && !s.connection; ++attempt) {
+    if (attempt > 0) ::usleep(50000);
+    s.connection = XOpenDisplay(s.display.c_str());
+  }
+  if (!s.connection)
+    throw DisplayUnavailableError(fmt::format("cannot connect to the X display {} (tried for 2 s). {}.", s.display,
+                                              kHowToRunHeadless));
+  return s.connection;
 }
 
 std::string current_display() {

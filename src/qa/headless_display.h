@@ -37,4 +37,12 @@ void ensure_display(const DisplayOptions& options = {});
 // The display ensure_display() settled on (":0", ":91", ...), empty before the first success.
 std::string current_display();
 
+// One X connection to that display (an Xlib Display*, typed void* to keep X11 out of headers), opened on
+// first use with a few retries and kept for the life of the process; hand it to every render window
+// (vtkRenderWindow::SetDisplayId) before the window first renders. VTK opening its own connection calls
+// abort() when XOpenDisplay fails, which it did about once in ten parallel test starts on a server that
+// had just answered; here a failure is retried and otherwise becomes a DisplayUnavailableError.
+// Calls ensure_display() first. Windows must render on one thread at a time (Xlib is not made thread-safe).
+void* shared_display_connection();
+
 }  // namespace ivorybill::qa

@@ -1,5 +1,7 @@
 #include "qa/render_scene.h"
 
+#include "qa/headless_display.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -251,6 +253,7 @@ RgbImage render_to_image(vtkRenderer* renderer, const RenderOptions& o, const st
     vtkRenderer* r;
     ~Detach() { r->RemoveObservers(vtkCommand::ErrorEvent); }
   } detach{renderer};
+  window->SetDisplayId(shared_display_connection());
   window->SetOffScreenRendering(true);
   window->SetSize(o.width, o.height);
   window->SetMultiSamples(0);       // MSAA is not deterministic across drivers and fights depth peeling

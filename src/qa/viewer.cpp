@@ -606,6 +606,7 @@ Viewer::Viewer(std::vector<ViewerLayer> layers, ViewerOptions options) : impl_(s
 
   m.window->AddObserver(vtkCommand::ErrorEvent, m.on_error);
   m.renderer->AddObserver(vtkCommand::ErrorEvent, m.on_error);
+  m.window->SetDisplayId(shared_display_connection());
   m.window->SetOffScreenRendering(m.options.offscreen);
   m.window->SetSize(m.options.width, m.options.height);
   m.window->SetMultiSamples(0);       // fights depth peeling
