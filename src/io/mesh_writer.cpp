@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <vtkAlgorithm.h>
@@ -219,6 +220,80 @@ void write_obj(const std::filesystem::path& path, const TriMesh& mesh, const Mes
   file.commit();
 }
 
+void write_off(const std::filesystem::path& path, const TriMesh& mesh, const MeshMetadata& metadata) {
+  AtomicFileWriter file(path);
+  Buffered out(file);
+  std::string& s = out.text();
+  // TetGen 1.5's OFF reader fails on comment lines before the data, so the metadata goes at the end.
+  s = "OFF\n";
+  fmt::format_to(std::back_inserter(s), "{} {} 0\n", mesh.vertices.size(), mesh.triangles.size());
+  for (const auto& p : mesh.vertices) {
+    fmt::format_to(std::back_inserter(s), "{} {} {}\n", p.x, p.y, p.z);
+    if (s.size() > (1u << 20)) out.flush_text();
+  }
+  for (const auto& t : mesh.triangles) {
+    fmt::format_to(std::back_inserter(s), "3 {} {} {}\n", t[0], t[1], t[2]);
+    if (s.size() > (1u << 20)) out.flush_text();
+  }
+  s += "# written by ivorybill\n";
+  for (const auto& [k, v] : metadata) s += "# " + one_line(k) + "=" + one_line(v) + "\n";
+  out.flush_text();
+  out.flush();
+  file.commit();
+}
+
+// OFF text: "OFF", then counts "V F E", V positions, F polygons "n i0 i1 ..." (0-based); "#" comments.
+TriMesh read_off(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  auto next_line = [&]() -> bool {
+    while (std::getline(in, line)) {
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.erase(hash);
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
+    }
+    return false;
+  };
+  auto bad = [&](const std::string& what) {
+    return InvalidInputError(fmt::format("{}: not a valid OFF file: {}", path.string(), what));
+  };
+  if (!next_line() || line.substr(line.find_first_not_of(" \t"), 3) != "OFF") throw bad("first line is not \"OFF\"");
+  {
+    const auto rest = line.substr(line.find("OFF") + 3);
+    if (rest.find_first_not_of(" \t\r") == std::string::npos && !next_line()) throw bad("no counts line");
+    if (rest.find_first_not_of(" \t\r") != std::string::npos) line = rest;
+  }
+  long long nv = -1, nf = -1;
+  {
+    std::istringstream counts(line);
+    if (!(counts >> nv >> nf) || nv < 0 || nf < 0) throw bad("counts line \"" + line + "\"");
+  }
+  TriMesh mesh;
+  mesh.vertices.reserve(static_cast<std::size_t>(nv));
+  for (long long i = 0; i < nv; ++i) {
+    double x, y, z;
+    if (!next_line()) throw bad(fmt::format("{} of {} vertices", i, nv));
+    std::istringstream v(line);
+    if (!(v >> x >> y >> z)) throw bad(fmt::format("vertex {}: \"{}\"", i, line));
+    mesh.vertices.emplace_back(x, y, z);
+  }
+  for (long long f = 0; f < nf; ++f) {
+    if (!next_line()) throw bad(fmt::format("{} of {} faces", f, nf));
+    std::istringstream p(line);
+    long long n = 0;
+    std::vector<long long> idx;
+    if (!(p >> n) || n < 3) throw bad(fmt::format("face {}: \"{}\"", f, line));
+    for (long long k = 0, i = 0; k < n; ++k) {
+      if (!(p >> i) || i < 0 || i >= nv) throw bad(fmt::format("face {}: index out of range in \"{}\"", f, line));
+      idx.push_back(i);
+    }
+    for (std::size_t k = 1; k + 1 < idx.size(); ++k)
+      mesh.triangles.push_back({static_cast<std::int32_t>(idx[0]), static_cast<std::int32_t>(idx[k]),
+                                static_cast<std::int32_t>(idx[k + 1])});
+  }
+  return mesh;
+}
+
 // VTK writers want a file name, so the VTP goes to "<path>.tmp-XXXXXXXX" in the same folder, is fsynced
 // and renamed; the folder is fsynced so the rename survives a crash.
 void write_vtp(const std::filesystem::path& path, const TriMesh& mesh, const MeshMetadata& metadata) {
@@ -279,7 +354,8 @@ MeshFormat parse_mesh_format(const std::string& name) {
   if (n == "stl") return MeshFormat::stl;
   if (n == "ply") return MeshFormat::ply;
   if (n == "obj") return MeshFormat::obj;
-  throw ConfigError(fmt::format("unknown mesh format \"{}\"; allowed: vtp, stl, ply, obj", name));
+  if (n == "off") return MeshFormat::off;
+  throw ConfigError(fmt::format("unknown mesh format \"{}\"; allowed: vtp, stl, ply, obj, off", name));
 }
 
 std::string to_string(MeshFormat format) {
@@ -288,6 +364,7 @@ std::string to_string(MeshFormat format) {
     case MeshFormat::stl: return "stl";
     case MeshFormat::ply: return "ply";
     case MeshFormat::obj: return "obj";
+    case MeshFormat::off: return "off";
   }
   return "vtp";
 }
@@ -296,7 +373,7 @@ MeshFormat mesh_format_from_path(const std::filesystem::path& path) {
   try {
     return parse_mesh_format(path.extension().string());
   } catch (const ConfigError&) {
-    throw InvalidInputError(fmt::format("{}: unknown mesh file extension \"{}\"; allowed: .vtp, .stl, .ply, .obj",
+    throw InvalidInputError(fmt::format("{}: unknown mesh file extension \"{}\"; allowed: .vtp, .stl, .ply, .obj, .off",
                                         path.string(), path.extension().string()));
   }
 }
@@ -313,6 +390,7 @@ void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, MeshForm
       return write_stl(path, mesh, metadata);
     case MeshFormat::ply: return write_ply(path, mesh, metadata);
     case MeshFormat::obj: return write_obj(path, mesh, metadata);
+    case MeshFormat::off: return write_off(path, mesh, metadata);
   }
 }
 
@@ -346,6 +424,9 @@ MeshMetadata read_text_metadata(const std::filesystem::path& path, MeshFormat fo
     if (format == MeshFormat::ply) {
       if (line.rfind("end_header", 0) == 0) break;
       if (line.rfind("comment ", 0) == 0) add_pair(out, line.substr(8));
+    } else if (format == MeshFormat::off) {  // off: comments anywhere (ivorybill writes them last)
+      if (!line.empty() && line[0] == '#') add_pair(out, line.substr(1));
+      continue;
     } else {  // obj: comments come first
       if (line.empty()) continue;
       if (line[0] != '#') break;
@@ -362,6 +443,10 @@ TriMesh read_mesh(const std::filesystem::path& path, MeshMetadata* metadata) {
   if (!std::filesystem::is_regular_file(path, ec))
     throw IOError(fmt::format("{}: no such mesh file", path.string()));
   const MeshFormat format = mesh_format_from_path(path);
+  if (format == MeshFormat::off) {
+    if (metadata) *metadata = read_text_metadata(path, format);
+    return read_off(path);
+  }
   vtkSmartPointer<vtkAlgorithm> reader;
   switch (format) {
     case MeshFormat::vtp: {
@@ -389,6 +474,7 @@ TriMesh read_mesh(const std::filesystem::path& path, MeshMetadata* metadata) {
       reader = r;
       break;
     }
+    case MeshFormat::off: break;  // parsed above
   }
   VtkMessages messages(reader);
   reader->Update();

@@ -18,9 +18,11 @@ enum class MeshFormat {
         // 80-byte header (truncated to fit)
   ply,  // binary little-endian PLY: float64 positions, int32 indices; metadata as "comment" lines
   obj,  // Wavefront OBJ text: shortest round-trip decimal positions (exact); metadata as "#" comments
+  off,  // Object File Format text (Geomview; read by TetGen, MeshLab, CGAL, Blender add-ons): exact decimal
+        // positions as OBJ; metadata as "#" comments at the end (TetGen rejects them before the data)
 };
 
-// "vtp", "stl", "ply", "obj" (case-insensitive, a leading dot allowed); ConfigError naming the allowed values.
+// "vtp", "stl", "ply", "obj", "off" (case-insensitive, a leading dot allowed); ConfigError naming the allowed values.
 MeshFormat parse_mesh_format(const std::string& name);
 std::string to_string(MeshFormat format);
 // The format of a path's extension; InvalidInputError for an unknown one.
@@ -35,11 +37,11 @@ using MeshMetadata = std::vector<std::pair<std::string, std::string>>;  // e.g. 
 void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, MeshFormat format,
                 const MeshMetadata& metadata = {});
 
-// Reads .vtp, .stl, .ply or .obj (by extension) into a TriMesh, fan-triangulating polygons. STL's triangle
+// Reads .vtp, .stl, .ply, .obj or .off (by extension) into a TriMesh, fan-triangulating polygons. STL's triangle
 // soup is welded at identical positions (VTK's point merging). Precision: VTP is exact (float64); VTK's
 // STL, PLY and OBJ readers return float32 positions (~1e-5 relative), whatever the file holds.
 // `metadata`, when given, receives the key=value pairs write_mesh stored (VTP string field data, PLY
-// comments, OBJ "#" comments, STL header). IOError when the file is missing, InvalidInputError when VTK
+// comments, OBJ and OFF "#" comments, STL header). OFF is parsed here (exact doubles; polygons fanned). IOError when the file is missing, InvalidInputError when VTK
 // cannot parse it.
 TriMesh read_mesh(const std::filesystem::path& path, MeshMetadata* metadata = nullptr);
 

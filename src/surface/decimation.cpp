@@ -1,5 +1,6 @@
 #include "surface/decimation.h"
 
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <vector>
@@ -12,9 +13,13 @@
 namespace ivorybill::surface {
 
 std::string DecimationOptions::validate() const {
-  const bool has_target = target_triangles != 0, has_reduction = reduction != 0.0;
-  if (has_target == has_reduction)
-    return fmt::format("set exactly one of target_triangles ({}) and reduction ({})", target_triangles, reduction);
+  const bool has_target = target_triangles != 0, has_reduction = reduction != 0.0, has_vertices = target_vertices != 0;
+  if (int(has_target) + int(has_reduction) + int(has_vertices) != 1)
+    return fmt::format("set exactly one of target_triangles ({}), target_vertices ({}) and reduction ({})",
+                       target_triangles, target_vertices, reduction);
+  if (has_vertices && target_vertices < 4) return fmt::format("target_vertices is {}; must be >= 4", target_vertices);
+  if (!(vertex_tolerance > 0.0 && vertex_tolerance < 1.0))
+    return fmt::format("vertex_tolerance is {}; allowed (0, 1)", vertex_tolerance);
   if (has_target && target_triangles < 1) return fmt::format("target_triangles is {}; must be >= 1", target_triangles);
   if (has_reduction && !(reduction > 0.0 && reduction < 1.0))
     return fmt::format("reduction is {}; allowed (0, 1), e.g. 0.9 keeps 10 % of the triangles", reduction);
@@ -25,6 +30,8 @@ std::string DecimationOptions::validate() const {
 nlohmann::json DecimationResult::to_json() const {
   return {{"triangles_before", triangles_before}, {"target_triangles", target_triangles},
           {"triangles_after", triangles_after},   {"welded_vertices", welded_vertices},
+          {"vertices_before", vertices_before},   {"target_vertices", target_vertices},
+          {"vertices_after", vertices_after},     {"passes", passes},
           {"error_mm", error_mm}};
 }
 
@@ -34,9 +41,9 @@ DecimationResult decimate(const TriMesh& mesh, const DecimationOptions& options,
   DecimationResult result;
   const auto nf = static_cast<std::int64_t>(mesh.triangles.size());
   result.triangles_before = nf;
-  result.target_triangles = options.target_triangles != 0
-                                ? options.target_triangles
-                                : std::max<std::int64_t>(1, std::llround(nf * (1.0 - options.reduction)));
+  result.target_triangles = options.target_triangles != 0 ? options.target_triangles
+                            : options.reduction != 0.0   ? std::max<std::int64_t>(1, std::llround(nf * (1.0 - options.reduction)))
+                                                         : nf;
   if (result.target_triangles > nf)
     throw InvalidInputError(fmt::format("decimation target of {} triangles is larger than the mesh's {} triangles",
                                         result.target_triangles, nf));
@@ -62,6 +69,16 @@ DecimationResult decimate(const TriMesh& mesh, const DecimationOptions& options,
     for (char u : used) referenced += u;
   }
   result.welded_vertices = referenced - static_cast<std::int64_t>(unique);
+  result.vertices_before = static_cast<std::int64_t>(unique);
+  if (options.target_vertices != 0) {
+    result.target_vertices = options.target_vertices;
+    if (options.target_vertices > result.vertices_before)
+      throw InvalidInputError(fmt::format("decimation target of {} vertices is larger than the mesh's {} vertices",
+                                          options.target_vertices, result.vertices_before));
+    // First guess from the vertex/triangle ratio of the input; corrected after each pass below.
+    result.target_triangles = std::clamp<std::int64_t>(
+        std::llround(static_cast<double>(nf) * options.target_vertices / result.vertices_before), 1, nf);
+  }
 
   // meshoptimizer works in float: positions relative to the bounding-box centre keep ~1e-4 mm resolution
   // even for a scanner frame whose origin is far from the specimen.
@@ -78,12 +95,44 @@ DecimationResult decimate(const TriMesh& mesh, const DecimationOptions& options,
   const float target_error =
       std::isinf(options.max_error_mm) || scale <= 0.0f ? FLT_MAX : static_cast<float>(options.max_error_mm / scale);
   std::vector<unsigned int> simplified(index_count);
-  float result_error = 0.0f;
-  const std::size_t out_count = meshopt_simplify(
-      simplified.data(), welded.data(), index_count, xyz.data(), unique, 3 * sizeof(float),
-      static_cast<std::size_t>(3 * result.target_triangles), target_error,
-      options.lock_boundary ? static_cast<unsigned>(meshopt_SimplifyLockBorder) : 0u, &result_error);
-  result.error_mm = static_cast<double>(result_error) * scale;
+  std::size_t out_count = 0;
+  auto simplify = [&](std::int64_t target_triangles) {
+    float result_error = 0.0f;
+    out_count = meshopt_simplify(simplified.data(), welded.data(), index_count, xyz.data(), unique, 3 * sizeof(float),
+                                 static_cast<std::size_t>(3 * target_triangles), target_error,
+                                 options.lock_boundary ? static_cast<unsigned>(meshopt_SimplifyLockBorder) : 0u,
+                                 &result_error);
+    result.error_mm = static_cast<double>(result_error) * scale;
+  };
+  auto count_vertices = [&] {
+    std::vector<char> used(unique, 0);
+    std::int64_t n = 0;
+    for (std::size_t i = 0; i < out_count; ++i) n += !used[simplified[i]], used[simplified[i]] = 1;
+    return n;
+  };
+  simplify(result.target_triangles);
+  if (options.target_vertices != 0) {
+    // meshoptimizer targets indices; the vertex count follows the triangle count almost linearly, so a
+    // secant-like correction of the triangle target converges in two or three passes.
+    const auto tv = static_cast<double>(options.target_vertices);
+    std::int64_t best_target = result.target_triangles, got = count_vertices();
+    double best_miss = std::abs(got - tv);
+    for (int pass = 1; pass < 8 && best_miss > options.vertex_tolerance * tv; ++pass) {
+      const std::int64_t next = std::clamp<std::int64_t>(
+          std::llround(static_cast<double>(result.target_triangles) + 2.0 * (tv - static_cast<double>(got))), 1, nf);
+      if (next == result.target_triangles) break;
+      result.target_triangles = next;
+      simplify(next);
+      ++result.passes;
+      got = count_vertices();
+      if (std::abs(got - tv) < best_miss) best_miss = std::abs(got - tv), best_target = next;
+    }
+    if (best_target != result.target_triangles) {
+      result.target_triangles = best_target;
+      simplify(best_target);
+      ++result.passes;
+    }
+  }
   report_progress(progress, "decimation", 0.9);
 
   // Compact: only vertices still referenced, in first-use order, with their exact double positions.
@@ -99,6 +148,7 @@ DecimationResult decimate(const TriMesh& mesh, const DecimationOptions& options,
     out.triangles[i / 3][i % 3] = n;
   }
   result.triangles_after = static_cast<std::int64_t>(out.triangles.size());
+  result.vertices_after = static_cast<std::int64_t>(out.vertices.size());
   if (out.empty())
     throw InvalidInputError(fmt::format("decimation of {} triangles to {} left no triangles", nf, result.target_triangles));
   report_progress(progress, "decimation", 1.0);

@@ -16,8 +16,12 @@
 namespace ivorybill::surface {
 
 struct DecimationOptions {
-  // Exactly one of target_triangles and reduction is set (non-zero).
+  // Exactly one of target_triangles, target_vertices and reduction is set (non-zero).
   std::int64_t target_triangles = 0;  // triangles to keep
+  // Vertices to keep (rigging tools count vertices). Reached within vertex_tolerance by re-running the
+  // simplifier from the input with a corrected triangle target (V ~ F/2 + 2 per closed component).
+  std::int64_t target_vertices = 0;
+  double vertex_tolerance = 0.01;  // relative, for target_vertices
   double reduction = 0.0;             // fraction of triangles to remove, in (0, 1): 0.9 keeps 10 %
   // Largest allowed geometric deviation, mm. Collapses stop when the next would exceed it, so the target
   // may then not be reached (DecimationResult says what was). Infinity: the triangle target alone decides.
@@ -34,6 +38,10 @@ struct DecimationResult {
   std::int64_t triangles_before = 0;
   std::int64_t target_triangles = 0;
   std::int64_t triangles_after = 0;
+  std::int64_t vertices_before = 0;   // referenced, after welding
+  std::int64_t target_vertices = 0;   // 0 when the target was in triangles
+  std::int64_t vertices_after = 0;
+  int passes = 1;                     // simplifier runs (more than one only for target_vertices)
   std::int64_t welded_vertices = 0;  // duplicate positions merged before simplifying
   double error_mm = 0.0;             // meshoptimizer's estimate of the largest deviation, mm
 
@@ -41,7 +49,7 @@ struct DecimationResult {
 };
 
 // Welds coincident vertices (an STL-style triangle soup cannot be simplified), then simplifies.
-// InvalidInputError when the mesh is empty or the target exceeds its triangle count (both numbers named);
+// InvalidInputError when the mesh is empty or the target exceeds its triangle (or vertex) count (both named);
 // ConfigError on invalid options.
 DecimationResult decimate(const TriMesh& mesh, const DecimationOptions& options, const ProgressCallback& progress = {});
 inline TriMesh decimate_mesh(const TriMesh& mesh, const DecimationOptions& options,

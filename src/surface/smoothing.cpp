@@ -22,49 +22,77 @@ namespace ivorybill::surface {
 std::string SmoothingOptions::validate() const {
   if (iterations < 1 || iterations > 1000) return fmt::format("iterations is {}; allowed 1..1000", iterations);
   if (!(passband > 0.0 && passband < 2.0)) return fmt::format("passband is {}; allowed (0, 2)", passband);
+  if (!(volume_budget > 0.0 && volume_budget < 1.0))
+    return fmt::format("volume_budget is {}; allowed (0, 1), e.g. 0.005 for 0.5 %", volume_budget);
+  if (!(min_budget_fraction >= 0.0 && min_budget_fraction <= 1.0))
+    return fmt::format("min_budget_fraction is {}; allowed [0, 1]", min_budget_fraction);
   return {};
+}
+
+nlohmann::json SmoothingResult::to_json() const {
+  return {{"volume_before_mm3", volume_before_mm3},
+          {"volume_after_mm3", volume_after_mm3},
+          {"relative_change", relative_change},
+          {"max_component_relative_change", max_component_relative_change},
+          {"components", components},
+          {"corrected_components", corrected_components},
+          {"uncorrected_components", uncorrected_components},
+          {"volume_budget", volume_budget},
+          {"within_budget", within_budget}};
 }
 
 namespace {
 
-// Per component: scale about the vertex centroid by cbrt(V_before / V_after).
-void restore_component_volumes(const TriMesh& before, TriMesh& after) {
-  const ComponentLabels labels = label_components(before);
+// Which component each vertex belongs to (-1: unreferenced), from the triangles' labels.
+std::vector<std::int32_t> vertex_components(const TriMesh& mesh, const ComponentLabels& labels) {
+  std::vector<std::int32_t> vc(mesh.vertices.size(), -1);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k) vc[mesh.triangles[f][k]] = labels.triangle_component[f];
+  return vc;
+}
+
+struct ComponentMeasures {
+  std::vector<double> volume, area;
+};
+
+// Signed volume relative to each component's first vertex (the same number, fewer cancelling digits).
+ComponentMeasures measure_components(const TriMesh& mesh, const ComponentLabels& labels) {
   const std::size_t nc = labels.components.size();
-  std::vector<double> volume_after(nc, 0.0);
+  ComponentMeasures m{std::vector<double>(nc, 0.0), std::vector<double>(nc, 0.0)};
+  std::vector<glm::dvec3> ref(nc, glm::dvec3(0.0));
+  std::vector<char> has_ref(nc, 0);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    const std::int32_t c = labels.triangle_component[f];
+    if (!has_ref[c]) ref[c] = mesh.vertices[t[0]], has_ref[c] = 1;
+    const glm::dvec3 a = mesh.vertices[t[0]] - ref[c], b = mesh.vertices[t[1]] - ref[c], d = mesh.vertices[t[2]] - ref[c];
+    m.volume[c] += glm::dot(a, glm::cross(b, d)) / 6.0;
+    m.area[c] += 0.5 * glm::length(glm::cross(b - a, d - a));
+  }
+  return m;
+}
+
+// Open patches and sign flips have no meaningful volume to keep. A speck of a few triangles can collapse
+// almost to a point under the filter; restoring it by the volume ratio would throw its vertices far out,
+// so only ratios a smoothing filter plausibly causes (within 2x) are undone.
+bool correctable(double v0, double v1, double area0) {
+  const double ratio = v1 != 0.0 ? v0 / v1 : 0.0;
+  return v0 * v1 > 0.0 && std::abs(v0) > 1e-12 * std::pow(area0, 1.5) && ratio > 0.5 && ratio < 2.0;
+}
+
+// Per component: scale about the vertex centroid by cbrt(V_before / V_after).
+void rescale_components(const ComponentLabels& labels, const std::vector<std::int32_t>& vertex_component,
+                        const std::vector<char>& correct, TriMesh& after) {
+  const std::size_t nc = labels.components.size();
   std::vector<glm::dvec3> centroid(nc, glm::dvec3(0.0));
   std::vector<std::int64_t> count(nc, 0);
-  std::vector<std::int32_t> vertex_component(after.vertices.size(), -1);
-  for (std::size_t f = 0; f < after.triangles.size(); ++f) {
-    const auto& t = after.triangles[f];
-    const std::int32_t c = labels.triangle_component[f];
-    for (int k = 0; k < 3; ++k) vertex_component[t[k]] = c;
-  }
   for (std::size_t v = 0; v < after.vertices.size(); ++v)
-    if (const std::int32_t c = vertex_component[v]; c >= 0) {
-      centroid[c] += after.vertices[v];
-      ++count[c];
-    }
+    if (const std::int32_t c = vertex_component[v]; c >= 0) centroid[c] += after.vertices[v], ++count[c];
   for (std::size_t c = 0; c < nc; ++c) centroid[c] /= static_cast<double>(std::max<std::int64_t>(count[c], 1));
-  // Volume relative to the component's centroid: the same number, fewer cancelling digits.
-  for (std::size_t f = 0; f < after.triangles.size(); ++f) {
-    const auto& t = after.triangles[f];
-    const std::int32_t c = labels.triangle_component[f];
-    const glm::dvec3 a = after.vertices[t[0]] - centroid[c], b = after.vertices[t[1]] - centroid[c],
-                     d = after.vertices[t[2]] - centroid[c];
-    volume_after[c] += glm::dot(a, glm::cross(b, d)) / 6.0;
-  }
+  const ComponentMeasures m = measure_components(after, labels);
   std::vector<double> scale(nc, 1.0);
-  for (std::size_t c = 0; c < nc; ++c) {
-    const double v0 = labels.components[c].enclosed_volume_mm3, v1 = volume_after[c];
-    // Open patches and sign flips have no meaningful volume to keep. A speck of a few triangles can
-    // collapse almost to a point under the filter; scaling it back by the volume ratio would throw its
-    // vertices far out, so only ratios a smoothing filter plausibly causes (within 2x) are undone.
-    const double ratio = v1 != 0.0 ? v0 / v1 : 0.0;
-    if (v0 * v1 > 0.0 && std::abs(v0) > 1e-12 * std::pow(labels.components[c].area_mm2, 1.5) && ratio > 0.5 &&
-        ratio < 2.0)
-      scale[c] = std::cbrt(ratio);
-  }
+  for (std::size_t c = 0; c < nc; ++c)
+    if (correct[c]) scale[c] = std::cbrt(labels.components[c].enclosed_volume_mm3 / m.volume[c]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, after.vertices.size(), 1 << 16),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t v = r.begin(); v != r.end(); ++v)
@@ -73,11 +101,48 @@ void restore_component_volumes(const TriMesh& before, TriMesh& after) {
                     });
 }
 
+// Per component: offset along unit area-weighted vertex normals by d, with dV/dd ~ area; a few Newton
+// steps make V(d) = V_before to ~1e-10 relative (V is cubic in d, and d is a fraction of an edge).
+void offset_components(const ComponentLabels& labels, const std::vector<std::int32_t>& vertex_component,
+                       const std::vector<char>& correct, TriMesh& after) {
+  const std::size_t nc = labels.components.size();
+  std::vector<glm::dvec3> normal(after.vertices.size(), glm::dvec3(0.0));
+  for (const auto& t : after.triangles) {
+    const glm::dvec3 n = glm::cross(after.vertices[t[1]] - after.vertices[t[0]], after.vertices[t[2]] - after.vertices[t[0]]);
+    for (int k = 0; k < 3; ++k) normal[t[k]] += n;
+  }
+  for (auto& n : normal) {
+    const double l = glm::length(n);
+    n = l > 0.0 ? n / l : glm::dvec3(0.0);
+  }
+  const std::vector<glm::dvec3> base = after.vertices;
+  std::vector<double> offset(nc, 0.0);
+  for (int step = 0; step < 6; ++step) {
+    const ComponentMeasures m = measure_components(after, labels);
+    bool converged = true;
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (!correct[c] || m.area[c] <= 0.0) continue;
+      const double v0 = labels.components[c].enclosed_volume_mm3, dv = v0 - m.volume[c];
+      if (std::abs(dv) > 1e-11 * std::abs(v0)) converged = false;
+      offset[c] += dv / m.area[c];
+    }
+    if (converged) break;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, after.vertices.size(), 1 << 16),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t v = r.begin(); v != r.end(); ++v)
+                          if (const std::int32_t c = vertex_component[v]; c >= 0 && correct[c])
+                            after.vertices[v] = base[v] + offset[c] * normal[v];
+                      });
+  }
+}
+
+TriMesh windowed_sinc(const TriMesh& mesh, const SmoothingOptions& options, const ProgressCallback& progress);
+
 }  // namespace
 
-TriMesh smooth_mesh(const TriMesh& mesh, const SmoothingOptions& options, const ProgressCallback& progress) {
-  if (const std::string problem = options.validate(); !problem.empty()) throw ConfigError("smoothing: " + problem);
-  if (mesh.empty()) return mesh;
+namespace {
+
+TriMesh windowed_sinc(const TriMesh& mesh, const SmoothingOptions& options, const ProgressCallback& progress) {
   vtkSmartPointer<vtkPolyData> input = to_vtk_polydata(mesh);
   vtkNew<vtkWindowedSincPolyDataFilter> smoother;
   detail::VtkFilterGuard guard(smoother, "smoothing (windowed sinc)", sub_progress(progress, 0.0, 0.9));
@@ -113,9 +178,71 @@ TriMesh smooth_mesh(const TriMesh& mesh, const SmoothingOptions& options, const 
       result.vertices[i] = {p[0], p[1], p[2]};
     }
   }
-  if (options.preserve_volume) restore_component_volumes(mesh, result);
-  report_progress(progress, "smoothing", 1.0);
   return result;
+}
+
+}  // namespace
+
+SmoothingResult smooth_mesh_measured(const TriMesh& mesh, const SmoothingOptions& options,
+                                     const ProgressCallback& progress) {
+  if (const std::string problem = options.validate(); !problem.empty()) throw ConfigError("smoothing: " + problem);
+  SmoothingResult r;
+  r.volume_budget = options.volume_budget;
+  if (mesh.empty()) {
+    r.mesh = mesh;
+    r.within_budget = true;
+    return r;
+  }
+  r.mesh = windowed_sinc(mesh, options, progress);
+  const ComponentLabels labels = label_components(mesh);
+  const std::size_t nc = labels.components.size();
+  r.components = static_cast<std::int64_t>(nc);
+  const std::vector<std::int32_t> vertex_component = vertex_components(mesh, labels);
+  std::vector<char> correct(nc, 0);
+  if (options.preserve_volume) {
+    const ComponentMeasures m = measure_components(r.mesh, labels);
+    for (std::size_t c = 0; c < nc; ++c) {
+      correct[c] = correctable(labels.components[c].enclosed_volume_mm3, m.volume[c], labels.components[c].area_mm2);
+      r.corrected_components += correct[c];
+    }
+    r.uncorrected_components = r.components - r.corrected_components;
+    if (options.correction == SmoothingOptions::Correction::rescale)
+      rescale_components(labels, vertex_component, correct, r.mesh);
+    else
+      offset_components(labels, vertex_component, correct, r.mesh);
+  }
+  const ComponentMeasures m = measure_components(r.mesh, labels);
+  double total_abs = 0.0;
+  for (const auto& c : labels.components) r.volume_before_mm3 += c.enclosed_volume_mm3, total_abs += std::abs(c.enclosed_volume_mm3);
+  for (double v : m.volume) r.volume_after_mm3 += v;
+  r.relative_change = r.volume_before_mm3 != 0.0 ? (r.volume_after_mm3 - r.volume_before_mm3) / std::abs(r.volume_before_mm3) : 0.0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const double v0 = labels.components[c].enclosed_volume_mm3;
+    if (std::abs(v0) < options.min_budget_fraction * total_abs) continue;
+    r.max_component_relative_change = std::max(r.max_component_relative_change, std::abs(m.volume[c] - v0) / std::abs(v0));
+  }
+  r.within_budget = std::abs(r.relative_change) <= options.volume_budget &&
+                    r.max_component_relative_change <= options.volume_budget;
+  report_progress(progress, "smoothing", 1.0);
+  return r;
+}
+
+SmoothingResult smooth_mesh_within_budget(const TriMesh& mesh, const SmoothingOptions& options,
+                                          const ProgressCallback& progress) {
+  SmoothingResult r = smooth_mesh_measured(mesh, options, progress);
+  if (!r.within_budget)
+    throw InvalidInputError(fmt::format(
+        "smoothing changed the enclosed volume by {:.3f} % (whole mesh {:.1f} -> {:.1f} mm^3; largest change of a "
+        "component holding >= {:g} of the volume: {:.3f} %), more than the budget of {:.3f} %; {} of {} components "
+        "could not be corrected{}",
+        100.0 * r.relative_change, r.volume_before_mm3, r.volume_after_mm3, options.min_budget_fraction,
+        100.0 * r.max_component_relative_change, 100.0 * options.volume_budget, r.uncorrected_components, r.components,
+        options.preserve_volume ? "" : " (preserve_volume is off)"));
+  return r;
+}
+
+TriMesh smooth_mesh(const TriMesh& mesh, const SmoothingOptions& options, const ProgressCallback& progress) {
+  return smooth_mesh_measured(mesh, options, progress).mesh;
 }
 
 }  // namespace ivorybill::surface

@@ -1,0 +1,311 @@
+// The one translation unit that includes CGAL (it compiles slowly; nothing else needs to).
+#include "surface/mesh_repair.h"
+
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/compute_normal.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Polygon_mesh_processing/manifoldness.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/repair.h>
+#include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/repair_self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/shape_predicates.h>
+#include <CGAL/Polygon_mesh_processing/stitch_borders.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
+#include <CGAL/Surface_mesh.h>
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "surface/mesh_metrics.h"
+
+namespace ivorybill::surface {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using Mesh = CGAL::Surface_mesh<Point>;
+using Polygon = std::vector<std::size_t>;
+
+void to_soup(const TriMesh& mesh, std::vector<Point>& points, std::vector<Polygon>& polygons) {
+  points.reserve(mesh.vertices.size());
+  for (const auto& p : mesh.vertices) points.emplace_back(p.x, p.y, p.z);
+  polygons.reserve(mesh.triangles.size());
+  const auto n = static_cast<std::int64_t>(mesh.vertices.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < 0 || t[k] >= n)
+        throw InvalidInputError(fmt::format("mesh repair: triangle {} refers to vertex {}; the mesh has {} vertices", f,
+                                            t[k], n));
+    polygons.push_back({static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2])});
+  }
+}
+
+TriMesh from_mesh(Mesh& m) {
+  m.collect_garbage();
+  TriMesh out;
+  out.vertices.reserve(m.number_of_vertices());
+  for (auto v : m.vertices()) {
+    const Point& p = m.point(v);
+    out.vertices.emplace_back(p.x(), p.y(), p.z());
+  }
+  out.triangles.reserve(m.number_of_faces());
+  for (auto f : m.faces()) {
+    std::array<std::int32_t, 3> t{};
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
+      if (k < 3) t[k] = static_cast<std::int32_t>(static_cast<std::size_t>(v));
+      ++k;
+    }
+    if (k == 3) out.triangles.push_back(t);
+  }
+  return out;
+}
+
+// Welds, drops degenerate and duplicated triangles, orients, splits pinch points; counts into `report`.
+Mesh soup_to_mesh(const TriMesh& mesh, RepairReport* report) {
+  std::vector<Point> points;
+  std::vector<Polygon> polygons;
+  to_soup(mesh, points, polygons);
+  const std::size_t polygons0 = polygons.size();
+  const std::size_t merged = PMP::merge_duplicate_points_in_polygon_soup(points, polygons);
+  // A repeated vertex (also one created by welding) makes a triangle degenerate.
+  std::size_t removed = 0;
+  for (std::size_t i = 0; i < polygons.size();) {
+    const Polygon& p = polygons[i];
+    if (p[0] == p[1] || p[1] == p[2] || p[0] == p[2]) {
+      polygons[i] = polygons.back();
+      polygons.pop_back();
+      ++removed;
+    } else {
+      ++i;
+    }
+  }
+  removed += PMP::merge_duplicate_polygons_in_polygon_soup(points, polygons);
+  PMP::remove_isolated_points_in_polygon_soup(points, polygons);
+  // Orientation flips reverse a polygon in place; compare against the pre-orientation copy to count them.
+  const std::vector<Polygon> before = polygons;
+  const std::size_t points0 = points.size();
+  PMP::orient_polygon_soup(points, polygons);
+  std::int64_t flipped = 0;
+  for (std::size_t i = 0; i < polygons.size() && i < before.size(); ++i) {
+    const Polygon& a = before[i];
+    const Polygon& b = polygons[i];
+    // Same cyclic order <=> b is a rotation of a. Split vertices change indices, so compare positions.
+    auto same = [&](std::size_t x, std::size_t y) { return points[x] == points[y]; };
+    bool rotation = false;
+    for (int r = 0; r < 3 && !rotation; ++r)
+      rotation = same(a[0], b[r]) && same(a[1], b[(r + 1) % 3]) && same(a[2], b[(r + 2) % 3]);
+    flipped += !rotation;
+  }
+  Mesh m;
+  PMP::polygon_soup_to_polygon_mesh(points, polygons, m);
+  const std::size_t split = PMP::duplicate_non_manifold_vertices(m);
+  if (report) {
+    report->merged_vertices = static_cast<std::int64_t>(merged);
+    report->degenerate_triangles_removed = static_cast<std::int64_t>(removed);
+    report->faces_reoriented = flipped;
+    report->non_manifold_vertices_split = static_cast<std::int64_t>(points.size() - points0 + split);
+  }
+  (void)polygons0;
+  return m;
+}
+
+std::int64_t self_intersection_pairs(const Mesh& m) {
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  PMP::self_intersections(m, std::back_inserter(pairs));
+  return static_cast<std::int64_t>(pairs.size());
+}
+
+struct HoleCounts {
+  std::int64_t filled = 0, triangles = 0, left_open = 0;
+};
+
+HoleCounts fill_all_holes(Mesh& m, std::int64_t max_hole_edges) {
+  HoleCounts c;
+  std::vector<Mesh::Halfedge_index> cycles;
+  PMP::extract_boundary_cycles(m, std::back_inserter(cycles));
+  for (auto h : cycles) {
+    if (!m.is_border(h)) continue;  // closed by an earlier fill
+    std::int64_t edges = 0;
+    for (auto g : CGAL::halfedges_around_face(h, m)) (void)g, ++edges;
+    if (max_hole_edges > 0 && edges > max_hole_edges) {
+      ++c.left_open;
+      continue;
+    }
+    std::vector<Mesh::Face_index> patch;
+    PMP::triangulate_hole(m, h, std::back_inserter(patch));
+    if (patch.empty()) {
+      ++c.left_open;
+    } else {
+      ++c.filled;
+      c.triangles += static_cast<std::int64_t>(patch.size());
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+std::string RepairOptions::validate() const {
+  if (max_hole_edges < 0) return fmt::format("max_hole_edges is {}; must be >= 0 (0: no limit)", max_hole_edges);
+  return {};
+}
+
+std::string RepairReport::problems() const {
+  std::vector<std::string> p;
+  if (!closed) p.push_back("not closed (holes left open: " + std::to_string(holes_left_open) + ")");
+  if (!manifold) p.push_back("not manifold");
+  if (!oriented) p.push_back("not consistently outward oriented");
+  if (!self_intersection_free)
+    p.push_back(fmt::format("self-intersecting ({} face pairs)", self_intersecting_pairs_after));
+  std::string s;
+  for (const auto& x : p) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+nlohmann::json RepairReport::to_json() const {
+  return {{"triangles_before", triangles_before},
+          {"vertices_before", vertices_before},
+          {"triangles_after", triangles_after},
+          {"vertices_after", vertices_after},
+          {"merged_vertices", merged_vertices},
+          {"degenerate_triangles_removed", degenerate_triangles_removed},
+          {"faces_reoriented", faces_reoriented},
+          {"non_manifold_vertices_split", non_manifold_vertices_split},
+          {"borders_stitched", borders_stitched},
+          {"holes_filled", holes_filled},
+          {"hole_triangles_added", hole_triangles_added},
+          {"holes_left_open", holes_left_open},
+          {"self_intersecting_pairs_before", self_intersecting_pairs_before},
+          {"self_intersecting_pairs_after", self_intersecting_pairs_after},
+          {"self_intersection_method", self_intersection_method},
+          {"components_reversed", components_reversed},
+          {"closed", closed},
+          {"manifold", manifold},
+          {"oriented", oriented},
+          {"self_intersection_free", self_intersection_free},
+          {"volume_before_mm3", volume_before_mm3},
+          {"volume_after_mm3", volume_after_mm3},
+          {"seconds", seconds}};
+}
+
+RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, const ProgressCallback& progress) {
+  if (const std::string problem = options.validate(); !problem.empty()) throw ConfigError("mesh repair: " + problem);
+  if (mesh.empty()) throw InvalidInputError("mesh repair: the mesh has no triangles");
+  const auto t0 = std::chrono::steady_clock::now();
+  RepairReport r;
+  r.triangles_before = static_cast<std::int64_t>(mesh.triangle_count());
+  r.vertices_before = static_cast<std::int64_t>(mesh.vertex_count());
+  r.volume_before_mm3 = mesh_signed_volume_mm3(mesh);
+  report_progress(progress, "mesh repair", 0.0);
+
+  Mesh m = soup_to_mesh(mesh, &r);
+  r.borders_stitched = static_cast<std::int64_t>(PMP::stitch_borders(m));
+  {
+    // Zero-area (collinear) triangles: CGAL collapses or flips them away.
+    std::int64_t degenerate = 0;
+    for (auto f : m.faces()) degenerate += PMP::is_degenerate_triangle_face(f, m);
+    if (degenerate > 0) {
+      PMP::remove_degenerate_faces(m);
+      r.degenerate_triangles_removed += degenerate;
+    }
+  }
+  report_progress(progress, "mesh repair", 0.2);
+
+  if (options.fill_holes) {
+    const HoleCounts h = fill_all_holes(m, options.max_hole_edges);
+    r.holes_filled += h.filled, r.hole_triangles_added += h.triangles, r.holes_left_open = h.left_open;
+  }
+  report_progress(progress, "mesh repair", 0.4);
+
+  r.self_intersecting_pairs_before = self_intersection_pairs(m);
+  r.self_intersection_method = "none";
+  if (r.self_intersecting_pairs_before > 0 && options.remove_self_intersections) {
+    // Autorefinement keeps the outer boundary of the union (two overlapping bones become one solid);
+    // when it cannot (open or non-manifold pieces), CGAL's local remove-and-fill is tried instead.
+    Mesh refined = m;
+    bool fixed = false;
+    try {
+      fixed = PMP::experimental::autorefine_and_remove_self_intersections(refined) && !PMP::does_self_intersect(refined);
+    } catch (const std::exception&) {
+      fixed = false;  // CGAL precondition failures: fall through to the local method
+    }
+    if (fixed) {
+      m = std::move(refined);
+      r.self_intersection_method = "autorefine";
+    } else {
+      Mesh local = m;
+      try {
+        PMP::experimental::remove_self_intersections(local);
+      } catch (const std::exception&) {
+      }
+      m = std::move(local);
+      r.self_intersection_method = "remove_and_fill";
+    }
+    if (options.fill_holes) {
+      const HoleCounts h = fill_all_holes(m, options.max_hole_edges);
+      r.holes_filled += h.filled, r.hole_triangles_added += h.triangles, r.holes_left_open = h.left_open;
+    }
+  }
+  report_progress(progress, "mesh repair", 0.8);
+
+  const bool closed_cgal = CGAL::is_closed(m);
+  r.self_intersecting_pairs_after = self_intersection_pairs(m);
+  if (closed_cgal && r.self_intersecting_pairs_after == 0) {
+    // Face normals before and after tell which components were reversed (faces keep their indices).
+    std::vector<Kernel::Vector_3> normals;
+    for (auto f : m.faces()) normals.push_back(PMP::compute_face_normal(f, m));
+    PMP::orient_to_bound_a_volume(m);
+    std::vector<std::size_t> reversed_faces;
+    std::size_t i = 0;
+    for (auto f : m.faces()) {
+      if (normals[i] * PMP::compute_face_normal(f, m) < 0) reversed_faces.push_back(i);
+      ++i;
+    }
+    if (!reversed_faces.empty()) {
+      // Count components among the reversed faces.
+      auto fcc = m.add_property_map<Mesh::Face_index, std::size_t>("f:cc", 0).first;
+      PMP::connected_components(m, fcc);
+      std::vector<char> seen(m.number_of_faces() + 1, 0);
+      for (std::size_t f : reversed_faces) {
+        const std::size_t c = fcc[Mesh::Face_index(static_cast<Mesh::size_type>(f))];
+        if (c < seen.size() && !seen[c]) seen[c] = 1, ++r.components_reversed;
+      }
+      m.remove_property_map(fcc);
+    }
+  }
+
+  TriMesh out = from_mesh(m);
+  const MeshMetrics metrics = compute_mesh_metrics(out);
+  r.triangles_after = metrics.triangles;
+  r.vertices_after = metrics.vertices;
+  r.volume_after_mm3 = metrics.enclosed_volume_mm3;
+  r.closed = metrics.closed && closed_cgal;
+  r.manifold = metrics.edge_manifold && metrics.vertex_manifold;
+  r.oriented = metrics.consistently_oriented && metrics.enclosed_volume_mm3 > 0.0;
+  r.self_intersection_free = r.self_intersecting_pairs_after == 0;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report_progress(progress, "mesh repair", 1.0);
+  if (options.require_valid && !r.valid())
+    throw InvalidInputError(fmt::format("mesh repair of {} triangles could not make a valid animation mesh: {}",
+                                        r.triangles_before, r.problems()));
+  return {std::move(out), r};
+}
+
+std::int64_t count_self_intersections(const TriMesh& mesh) {
+  if (mesh.empty()) return 0;
+  const Mesh m = soup_to_mesh(mesh, nullptr);
+  return self_intersection_pairs(m);
+}
+
+}  // namespace ivorybill::surface

@@ -1,0 +1,154 @@
+// Repair to an animation mesh on tiny meshes built in code, each with one known defect.
+#include "surface/mesh_repair.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "surface/mesh_metrics.h"
+#include "surface_fixtures.h"
+
+namespace ivorybill::surface {
+namespace {
+
+void expect_valid(const RepairReport& r) {
+  EXPECT_TRUE(r.closed);
+  EXPECT_TRUE(r.manifold);
+  EXPECT_TRUE(r.oriented);
+  EXPECT_TRUE(r.self_intersection_free);
+  EXPECT_TRUE(r.valid()) << r.problems();
+}
+
+TEST(MeshRepair, CleanCubeIsUnchanged) {
+  const RepairResult r = repair_mesh(testing::cube_mesh(2.0));
+  expect_valid(r.report);
+  EXPECT_EQ(r.report.faces_reoriented, 0);
+  EXPECT_EQ(r.report.holes_filled, 0);
+  EXPECT_EQ(r.report.merged_vertices, 0);
+  EXPECT_EQ(r.mesh.triangle_count(), 12u);
+  EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 8.0, 1e-12);
+}
+
+TEST(MeshRepair, FlippedFaceIsReoriented) {
+  TriMesh m = testing::cube_mesh(2.0);
+  std::swap(m.triangles[3][1], m.triangles[3][2]);
+  ASSERT_FALSE(compute_mesh_metrics(m).consistently_oriented);
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
+  EXPECT_EQ(r.report.faces_reoriented, 1);
+  EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 8.0, 1e-12);
+}
+
+TEST(MeshRepair, InsideOutSphereIsTurnedOutward) {
+  const RepairResult r = repair_mesh(testing::flipped(testing::icosphere({{0, 0, 0}, 5.0}, 2)));
+  expect_valid(r.report);
+  EXPECT_EQ(r.report.components_reversed, 1);
+  EXPECT_GT(mesh_signed_volume_mm3(r.mesh), 0.9 * 4.0 / 3.0 * M_PI * 125.0);
+}
+
+TEST(MeshRepair, HoleIsFilled) {
+  TriMesh m = testing::icosphere({{0, 0, 0}, 5.0}, 3);
+  m.triangles.erase(m.triangles.begin() + 10);
+  m.triangles.erase(m.triangles.begin() + 10);  // two neighbours gone: one hole of 4 border edges (or two)
+  ASSERT_FALSE(compute_mesh_metrics(m).closed);
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
+  EXPECT_GE(r.report.holes_filled, 1);
+  EXPECT_EQ(r.report.hole_triangles_added, 2);
+  EXPECT_EQ(r.mesh.triangle_count(), testing::icosphere({{0, 0, 0}, 5.0}, 3).triangle_count());
+}
+
+TEST(MeshRepair, LargeHoleCanBeLeftOpenAndThenRefuses) {
+  TriMesh m = testing::icosphere({{0, 0, 0}, 5.0}, 3);
+  m.triangles.resize(m.triangles.size() - 40);
+  RepairOptions o;
+  o.max_hole_edges = 4;
+  o.require_valid = false;
+  const RepairResult r = repair_mesh(m, o);
+  EXPECT_FALSE(r.report.closed);
+  EXPECT_GE(r.report.holes_left_open, 1);
+  o.require_valid = true;
+  try {
+    (void)repair_mesh(m, o);
+    FAIL() << "expected InvalidInputError";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not closed"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MeshRepair, DuplicatedSeamIsWelded) {
+  // A cube as a triangle soup: every triangle has its own three vertices (an STL read without merging).
+  const TriMesh cube = testing::cube_mesh(2.0);
+  TriMesh soup;
+  for (const auto& t : cube.triangles) {
+    const auto n = static_cast<std::int32_t>(soup.vertices.size());
+    for (int k = 0; k < 3; ++k) soup.vertices.push_back(cube.vertices[t[k]]);
+    soup.triangles.push_back({n, n + 1, n + 2});
+  }
+  const RepairResult r = repair_mesh(soup);
+  expect_valid(r.report);
+  EXPECT_EQ(r.report.merged_vertices + r.report.borders_stitched > 0, true);
+  EXPECT_EQ(r.mesh.vertex_count(), 8u);
+  EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 8.0, 1e-12);
+}
+
+TEST(MeshRepair, DegenerateTrianglesAreRemoved) {
+  TriMesh m = testing::cube_mesh(2.0);
+  m.triangles.push_back({0, 0, 1});   // repeated index
+  m.triangles.push_back(m.triangles[0]);  // duplicated triangle
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
+  EXPECT_EQ(r.report.degenerate_triangles_removed, 2);
+  EXPECT_EQ(r.mesh.triangle_count(), 12u);
+}
+
+TEST(MeshRepair, NonManifoldVertexIsSplit) {
+  // Two tetrahedra touching at one vertex (a pinch point): closed, but the vertex has two fans.
+  TriMesh a = testing::tetrahedron_mesh(1.0);
+  TriMesh b = a;
+  for (auto& p : b.vertices) p = -p;  // point reflection through the origin turns it inside out...
+  b = testing::flipped(b);             // ...so flip it back
+  TriMesh m = testing::concatenate(a, b);
+  for (auto& t : m.triangles)
+    for (auto& i : t)
+      if (i == 4) i = 0;  // share vertex 0 (origin)
+  ASSERT_FALSE(compute_mesh_metrics(m).vertex_manifold);
+  RepairOptions o;
+  o.require_valid = false;  // the split copies coincide: touching, which CGAL may call an intersection
+  const RepairResult r = repair_mesh(m, o);
+  EXPECT_EQ(r.report.non_manifold_vertices_split, 1);
+  EXPECT_TRUE(r.report.manifold);
+  EXPECT_TRUE(r.report.closed);
+  EXPECT_EQ(r.mesh.triangle_count(), 8u);
+}
+
+TEST(MeshRepair, IntersectingSpheresBecomeTheirUnion) {
+  const TriMesh a = testing::icosphere({{0, 0, 0}, 5.0}, 3), b = testing::icosphere({{6, 0.3, 0.2}, 5.0}, 3);
+  const TriMesh m = testing::concatenate(a, b);
+  ASSERT_GT(count_self_intersections(m), 0);
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
+  EXPECT_GT(r.report.self_intersecting_pairs_before, 0);
+  EXPECT_EQ(r.report.self_intersecting_pairs_after, 0);
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+  // Union of two balls of radius R at distance d: 2 V_ball - lens, lens = pi (4R + d)(2R - d)^2 / 12.
+  const double R = 5.0, d = std::sqrt(36.0 + 0.09 + 0.04);
+  const double ball = mesh_signed_volume_mm3(a);  // the polyhedral ball, slightly under 4/3 pi R^3
+  const double lens = M_PI * (4 * R + d) * std::pow(2 * R - d, 2) / 12.0 * ball / (4.0 / 3.0 * M_PI * R * R * R);
+  EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 2 * ball - lens, 0.01 * (2 * ball - lens));
+  EXPECT_EQ(compute_mesh_metrics(r.mesh).components, 1);
+}
+
+TEST(MeshRepair, EmptyAndBadIndices) {
+  EXPECT_THROW(repair_mesh(TriMesh{}), InvalidInputError);
+  TriMesh m = testing::cube_mesh();
+  m.triangles[0][0] = 99;
+  EXPECT_THROW(repair_mesh(m), InvalidInputError);
+  RepairOptions o;
+  o.max_hole_edges = -1;
+  EXPECT_THROW(repair_mesh(testing::cube_mesh(), o), ConfigError);
+}
+
+}  // namespace
+}  // namespace ivorybill::surface
