@@ -112,13 +112,18 @@ void apply_set(PipelineConfig& config, const std::string& assignment, Problems& 
   std::string stage_name = assignment.substr(0, dot);
   std::string key = assignment.substr(dot + 1, eq - dot - 1);
   std::string text = assignment.substr(eq + 1);
-  StageConfig* stage = nullptr;
+  // A name that is no stage of the pipeline addresses the family of stages named *_<name>: `surface`
+  // sets skin_surface and skeleton_surface alike, `mask` skin_mask and bone_mask.
+  std::vector<StageConfig*> targets;
   std::vector<std::string> present;
   for (auto& s : config.stages) {
     present.push_back(s.definition->name);
-    if (s.definition->name == stage_name) stage = &s;
+    if (s.definition->name == stage_name) targets = {&s};
   }
-  if (!stage) {
+  if (targets.empty())
+    for (auto& s : config.stages)
+      if (s.definition->name.ends_with("_" + stage_name)) targets.push_back(&s);
+  if (targets.empty()) {
     problems.add(where, stage_name, unknown_key_message(stage_name, present, "stage of this pipeline"));
     return;
   }
@@ -130,7 +135,7 @@ void apply_set(PipelineConfig& config, const std::string& assignment, Problems& 
     return;
   }
   // --set paths are relative to where the user typed the command.
-  apply_option(*stage, key, value, where, problems, std::filesystem::current_path());
+  for (StageConfig* stage : targets) apply_option(*stage, key, value, where, problems, std::filesystem::current_path());
 }
 
 void emit(YAML::Emitter& out, const OptionValue& v) {

@@ -48,7 +48,9 @@ struct PipelineConfig {
 struct ConfigOverrides {
   std::optional<std::filesystem::path> input;  // relative to the current folder
   std::optional<std::filesystem::path> truth;  // relative to the current folder
-  std::vector<std::string> sets;               // "stage.key=value", value in YAML syntax
+  // "stage.key=value", value in YAML syntax; a name that is no stage sets every stage named *_<name>
+  // ("surface.method=openvdb" sets skin_surface and skeleton_surface).
+  std::vector<std::string> sets;
 };
 
 // Reads and validates a pipeline file. Throws ConfigError listing every problem found.

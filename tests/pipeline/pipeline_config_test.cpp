@@ -136,5 +136,24 @@ TEST_F(PipelineConfigTest, SetOverridesAndInputOverride) {
   EXPECT_THAT(error_of(kGood, o), HasSubstr("expected stage.key=value"));
 }
 
+TEST_F(PipelineConfigTest, SetOnAFamilyNameSetsEveryStageOfThatFamily) {
+  const std::string surfaces =
+      "pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  thresholds: {}\n  skin_mask: {}\n  bone_mask: {}\n"
+      "  skin_surface: {}\n  skeleton_surface: {}\n";
+  ConfigOverrides o;
+  o.sets = {"surface.method=openvdb", "skin_surface.smoothing_iterations=5"};
+  PipelineConfig c = load_pipeline(write(surfaces), o);
+  ASSERT_EQ(c.stages.size(), 6u);
+  EXPECT_EQ(c.stages[4].options.text("method"), "openvdb");
+  EXPECT_EQ(c.stages[5].options.text("method"), "openvdb");
+  EXPECT_EQ(c.stages[4].options.integer("smoothing_iterations"), 5);
+  EXPECT_EQ(c.stages[5].options.integer("smoothing_iterations"), 20);
+  // A bad value is reported for each stage it reaches; a family nobody has is an unknown stage.
+  o.sets = {"surface.method=marching_squares"};
+  EXPECT_THAT(error_of(surfaces, o), HasSubstr("stages.skeleton_surface.method"));
+  o.sets = {"tiling.method=openvdb"};
+  EXPECT_THAT(error_of(surfaces, o), HasSubstr("unknown stage of this pipeline 'tiling'"));
+}
+
 }  // namespace
 }  // namespace ivorybill::pipeline
