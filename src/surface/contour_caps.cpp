@@ -11,7 +11,8 @@ namespace ivorybill::surface::detail {
 namespace {
 
 struct VertexInfo {
-  std::int32_t id = -1;  // -1: a vertex CGAL added (crossing constraints), not one of ours
+  std::int32_t id = 0;
+  bool ours = false;  // false: a vertex CGAL added (crossing constraints)
 };
 struct FaceInfo {
   int nesting = -1;  // constrained edges crossed from the infinite face; odd = inside the polygon
@@ -53,7 +54,7 @@ std::vector<std::array<std::int32_t, 3>> triangulate_polygon_with_holes(const st
     vh.reserve(ring.size());
     for (std::size_t p = 0; p < ring.size(); ++p) {
       vh.push_back(cdt.insert(Cdt::Point(ring[p].x, ring[p].y)));
-      vh.back()->info().id = ids[r][p];
+      vh.back()->info() = {ids[r][p], true};
     }
     for (std::size_t p = 0; p < vh.size(); ++p)
       if (vh[p] != vh[(p + 1) % vh.size()]) cdt.insert_constraint(vh[p], vh[(p + 1) % vh.size()]);
@@ -69,9 +70,8 @@ std::vector<std::array<std::int32_t, 3>> triangulate_polygon_with_holes(const st
   std::vector<std::array<std::int32_t, 3>> out;
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
     if (f->info().nesting % 2 != 1) continue;
-    const std::array<std::int32_t, 3> t = {f->vertex(0)->info().id, f->vertex(1)->info().id, f->vertex(2)->info().id};
-    if (t[0] < 0 || t[1] < 0 || t[2] < 0) continue;
-    out.push_back(t);
+    if (!f->vertex(0)->info().ours || !f->vertex(1)->info().ours || !f->vertex(2)->info().ours) continue;
+    out.push_back({f->vertex(0)->info().id, f->vertex(1)->info().id, f->vertex(2)->info().id});
   }
   return out;
 }

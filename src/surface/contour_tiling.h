@@ -33,13 +33,12 @@ namespace ivorybill::surface {
 struct ContourTilingOptions {
   // A slice with more contours than this is an InvalidInputError (a mask broken into dust); 1..1e7.
   int max_contours_per_slice = 2000;
-  // Band of the tiling programme: only vertex pairs whose normalized arc-length positions differ by at most
-  // band_fraction (plus band_min_points vertices either side) are considered. Adjacent slices' contours are
-  // nearly the same curve, so the minimum-area path stays close to the arc-length diagonal; the band makes
-  // the programme ~5x cheaper than the full m*n table on the phantom's skin. (0, 1]; 1 = full programme.
-  double band_fraction = 0.1;
-  int band_min_points = 12;                   // >= 0
-  std::int64_t full_programme_max_cells = 20000;  // m*n up to this: full programme regardless of the band
+  // Band of the tiling programme: only cells within band_vertices (>= 1) of the greedy path (Christiansen's
+  // shorter-diagonal rule) are considered. Adjacent slices' contours are nearly the same curve, so the
+  // minimum-area path stays near the greedy one; the band makes the programme O((m + n) * band) instead of
+  // O(m * n). Pairs with m * n up to full_programme_max_cells get the full table.
+  int band_vertices = 8;
+  std::int64_t full_programme_max_cells = 4096;  // >= 0
   // End caps lifted to the estimated crossing between slices (true) or left on the slice (false).
   bool lift_caps = true;
   // Surface fitting after tiling: windowed-sinc smoothing (smoothing.h). Off by default because the

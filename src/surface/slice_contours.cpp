@@ -25,7 +25,6 @@ SliceContours extract_slice_contours(const Volume& field, double isovalue_hu, st
     if (i < 0 || j < 0 || i >= nx || j >= ny) return outside;
     return slice[j * nx + i];
   };
-  auto inside = [&](std::int64_t i, std::int64_t j) { return value(i, j) >= isovalue_hu; };
 
   // Crossing vertices, one per grid edge: horizontal edges (i, j)-(i+1, j), i in [-1, nx-1], j in [0, ny-1];
   // vertical edges (i, j)-(i, j+1), i in [0, nx-1], j in [-1, ny-1].
@@ -58,13 +57,31 @@ SliceContours extract_slice_contours(const Volume& field, double isovalue_hu, st
     return v;
   };
 
+  // Inside flags with a one-voxel border of "outside", and which padded rows hold any inside point, so
+  // empty stretches of the slice cost one byte test per cell.
+  const std::int64_t px = nx + 2;
+  std::vector<std::uint8_t> pin(static_cast<std::size_t>(px * (ny + 2)), 0), row_any(static_cast<std::size_t>(ny + 2), 0);
+  for (std::int64_t j = 0; j < ny; ++j) {
+    std::uint8_t any = 0;
+    std::uint8_t* row = pin.data() + (j + 1) * px + 1;
+    const std::int16_t* src = slice + j * nx;
+    for (std::int64_t i = 0; i < nx; ++i) {
+      row[i] = static_cast<double>(src[i]) >= isovalue_hu;
+      any |= row[i];
+    }
+    row_any[static_cast<std::size_t>(j + 1)] = any;
+  }
+
   // Cells (i, j)-(i+1, j+1); corners c0..c3 counter-clockwise, edge m runs from corner m to corner m+1.
   // A contour segment runs from an edge going inside->outside (counter-clockwise around the cell) to the
   // next edge going outside->inside, which leaves the material on its left. In a saddle with the centre
   // outside the pairing is with the previous such edge instead, which separates the two inside corners.
-  for (std::int64_t j = -1; j < ny; ++j)
+  for (std::int64_t j = -1; j < ny; ++j) {
+    if (!row_any[static_cast<std::size_t>(j + 1)] && !row_any[static_cast<std::size_t>(j + 2)]) continue;
+    const std::uint8_t* r0 = pin.data() + (j + 1) * px + 1;  // row j, r0[i] for i in [-1, nx]
+    const std::uint8_t* r1 = r0 + px;                        // row j + 1
     for (std::int64_t i = -1; i < nx; ++i) {
-      const bool in[4] = {inside(i, j), inside(i + 1, j), inside(i + 1, j + 1), inside(i, j + 1)};
+      const bool in[4] = {r0[i] != 0, r0[i + 1] != 0, r1[i + 1] != 0, r1[i] != 0};
       const int code = in[0] | in[1] << 1 | in[2] << 2 | in[3] << 3;
       if (code == 0 || code == 15) continue;
       auto edge_vertex = [&](int m) {
@@ -91,6 +108,7 @@ SliceContours extract_slice_contours(const Volume& field, double isovalue_hu, st
         }
       }
     }
+  }
 
   // Loops.
   std::vector<std::int32_t> contour_of(pos.size(), -1);

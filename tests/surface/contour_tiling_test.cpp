@@ -182,12 +182,12 @@ TEST(ContourTiling, BandedProgrammeMatchesFullProgramme) {
   const testing::Sphere s = testing::unit_test_sphere();
   const Volume v = testing::sphere_volume(testing::sphere_geometry(), {s});
   ContourTilingOptions full, banded;
-  full.band_fraction = 1.0;
+  full.full_programme_max_cells = std::int64_t{1} << 40;
   banded.full_programme_max_cells = 0;
   const double a_full = mesh_area_mm2(contour_tiling_surface(v, 0.0, full));
   const double a_band = mesh_area_mm2(contour_tiling_surface(v, 0.0, banded));
   EXPECT_GE(a_band, a_full - 1e-6);           // the full programme is the minimum
-  EXPECT_NEAR(a_band, a_full, 1e-3 * a_full);  // and the band finds it (nearly)
+  EXPECT_NEAR(a_band, a_full, 2e-4 * a_full);  // and the band finds it (nearly)
 }
 
 TEST(ContourTiling, TooManyContoursNamesSliceAndOption) {
@@ -214,7 +214,7 @@ TEST(ContourTiling, TooManyContoursNamesSliceAndOption) {
 
 TEST(ContourTiling, BadOptionsAndEmptyField) {
   ContourTilingOptions o;
-  o.band_fraction = 0.0;
+  o.band_vertices = 0;
   EXPECT_FALSE(o.validate().empty());
   const Volume v = testing::sphere_volume(testing::sphere_geometry(), {testing::unit_test_sphere()});
   EXPECT_THROW(contour_tiling(v, 0.0, o), ConfigError);
