@@ -154,10 +154,47 @@ HoleCounts fill_all_holes(Mesh& m, std::int64_t max_hole_edges) {
   return c;
 }
 
+// Removes components bounding no volume (flat) or less than min_volume; returns count and |volume| removed.
+std::pair<std::int64_t, double> remove_small_components(Mesh& m, double min_volume) {
+  auto fcc = m.add_property_map<Mesh::Face_index, std::size_t>("f:ivorybill_cc", 0).first;
+  const std::size_t nc = PMP::connected_components(m, fcc);
+  std::vector<double> volume(nc, 0.0), area(nc, 0.0);
+  std::vector<Point> ref(nc);
+  std::vector<char> has_ref(nc, 0);
+  for (auto f : m.faces()) {
+    const std::size_t c = fcc[f];
+    const auto h = m.halfedge(f);
+    const Point& a = m.point(m.target(h));
+    const Point& b = m.point(m.target(m.next(h)));
+    const Point& d = m.point(m.target(m.next(m.next(h))));
+    if (!has_ref[c]) ref[c] = a, has_ref[c] = 1;
+    const Kernel::Vector_3 pa = a - ref[c], pb = b - ref[c], pd = d - ref[c];
+    volume[c] += CGAL::scalar_product(pa, CGAL::cross_product(pb, pd)) / 6.0;
+    area[c] += std::sqrt(CGAL::cross_product(b - a, d - a).squared_length()) / 2.0;
+  }
+  std::vector<std::size_t> remove;
+  double removed_volume = 0.0;
+  for (std::size_t c = 0; c < nc; ++c)
+    if (std::abs(volume[c]) <= 1e-6 * std::pow(area[c], 1.5) || std::abs(volume[c]) < min_volume) {
+      remove.push_back(c);
+      removed_volume += std::abs(volume[c]);
+    }
+  if (!remove.empty()) {
+    PMP::remove_connected_components(m, remove, fcc);
+    m.remove_property_map(fcc);
+    m.collect_garbage();
+  } else {
+    m.remove_property_map(fcc);
+  }
+  return {static_cast<std::int64_t>(remove.size()), removed_volume};
+}
+
 }  // namespace
 
 std::string RepairOptions::validate() const {
   if (max_hole_edges < 0) return fmt::format("max_hole_edges is {}; must be >= 0 (0: no limit)", max_hole_edges);
+  if (!(min_component_volume_mm3 >= 0.0))
+    return fmt::format("min_component_volume_mm3 is {}; must be >= 0", min_component_volume_mm3);
   return {};
 }
 
@@ -186,6 +223,8 @@ nlohmann::json RepairReport::to_json() const {
           {"holes_filled", holes_filled},
           {"hole_triangles_added", hole_triangles_added},
           {"holes_left_open", holes_left_open},
+          {"components_removed", components_removed},
+          {"removed_volume_mm3", removed_volume_mm3},
           {"self_intersecting_pairs_before", self_intersecting_pairs_before},
           {"self_intersecting_pairs_after", self_intersecting_pairs_after},
           {"self_intersection_method", self_intersection_method},
@@ -228,33 +267,55 @@ RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, cons
   }
   report_progress(progress, "mesh repair", 0.4);
 
+  {
+    const auto [n, v] = remove_small_components(m, options.min_component_volume_mm3);
+    r.components_removed = n, r.removed_volume_mm3 = v;
+  }
+  if (m.number_of_faces() == 0)
+    throw InvalidInputError(fmt::format("mesh repair: all {} triangles are in components that bound no volume (or "
+                                        "less than min_component_volume_mm3 = {} mm^3)",
+                                        r.triangles_before, options.min_component_volume_mm3));
+
   r.self_intersecting_pairs_before = self_intersection_pairs(m);
   r.self_intersection_method = "none";
+  auto refill = [&] {
+    if (!options.fill_holes) return;
+    const HoleCounts h = fill_all_holes(m, options.max_hole_edges);
+    r.holes_filled += h.filled, r.hole_triangles_added += h.triangles, r.holes_left_open = h.left_open;
+  };
   if (r.self_intersecting_pairs_before > 0 && options.remove_self_intersections) {
-    // Autorefinement keeps the outer boundary of the union (two overlapping bones become one solid);
-    // when it cannot (open or non-manifold pieces), CGAL's local remove-and-fill is tried instead.
-    Mesh refined = m;
-    bool fixed = false;
-    try {
-      fixed = PMP::experimental::autorefine_and_remove_self_intersections(refined) && !PMP::does_self_intersect(refined);
-    } catch (const std::exception&) {
-      fixed = false;  // CGAL precondition failures: fall through to the local method
+    // Autorefinement first: it keeps the outer boundary of the union, so two overlapping solids (bones,
+    // spheres) become one. CGAL 5.5 marks it experimental; it was seen to crash on flat two-triangle
+    // components, which are removed above. What it leaves (folds it cannot classify as inside/outside)
+    // goes to the local method, which removes the intersecting patches and fills them.
+    {
+      Mesh refined = m;
+      bool fixed = false;
+      try {
+        fixed = PMP::experimental::autorefine_and_remove_self_intersections(refined) && CGAL::is_valid_polygon_mesh(refined);
+      } catch (const std::exception&) {
+        fixed = false;
+      }
+      if (fixed) {
+        m = std::move(refined);
+        r.self_intersection_method = "autorefine";
+        refill();
+      }
     }
-    if (fixed) {
-      m = std::move(refined);
-      r.self_intersection_method = "autorefine";
-    } else {
+    if (self_intersection_pairs(m) > 0) {
       Mesh local = m;
+      bool ok = true;
       try {
         PMP::experimental::remove_self_intersections(local);
       } catch (const std::exception&) {
+        ok = false;  // CGAL precondition failures: keep the mesh as it was
       }
-      m = std::move(local);
-      r.self_intersection_method = "remove_and_fill";
-    }
-    if (options.fill_holes) {
-      const HoleCounts h = fill_all_holes(m, options.max_hole_edges);
-      r.holes_filled += h.filled, r.hole_triangles_added += h.triangles, r.holes_left_open = h.left_open;
+      if (ok && CGAL::is_valid_polygon_mesh(local)) {
+        m = std::move(local);
+        r.self_intersection_method =
+            r.self_intersection_method == "none" ? "remove_and_fill" : r.self_intersection_method + "+remove_and_fill";
+        refill();
+      }
     }
   }
   report_progress(progress, "mesh repair", 0.8);

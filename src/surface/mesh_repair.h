@@ -7,9 +7,10 @@
 //      (a repeated vertex) and duplicated triangles;
 //   2. orient the soup consistently, splitting non-manifold vertices (pinch points) where needed;
 //   3. build a halfedge mesh; stitch remaining borders; remove zero-area (collinear) triangles;
-//   4. fill holes (triangulate each border cycle);
+//   4. fill holes (triangulate each border cycle); remove components that bound no volume (or too little);
 //   5. remove self-intersections: autorefine and drop the inner patches (the union of two overlapping
-//      bones), else CGAL's local remove-and-fill (experimental::remove_self_intersections);
+//      bones: experimental::autorefine_and_remove_self_intersections), then for what is left CGAL's local
+//      remove-and-fill (experimental::remove_self_intersections);
 //   6. orient every component to bound a volume (outer shells outward, cavities inward).
 #pragma once
 
@@ -29,6 +30,10 @@ struct RepairOptions {
   // patch by accident); 0 = no limit.
   std::int64_t max_hole_edges = 0;
   bool remove_self_intersections = true;
+  // Components that bound no volume are removed always: flat "pillows" (two triangles back to back) and
+  // slivers that decimation leaves of a speck, |V| <= 1e-6 A^1.5. Components with |V| below this are
+  // removed as well (mm^3; 0 = only the flat ones).
+  double min_component_volume_mm3 = 0.0;
   // Throw InvalidInputError when the result is not closed, manifold, oriented and self-intersection
   // free. Off: return whatever was reached, with the flags saying what is wrong.
   bool require_valid = true;
@@ -47,9 +52,11 @@ struct RepairReport {
   std::int64_t holes_filled = 0;
   std::int64_t hole_triangles_added = 0;
   std::int64_t holes_left_open = 0;              // larger than max_hole_edges, or triangulation failed
+  std::int64_t components_removed = 0;           // flat, or below min_component_volume_mm3
+  double removed_volume_mm3 = 0.0;               // sum of their |volume|
   std::int64_t self_intersecting_pairs_before = 0;  // after steps 1-4
   std::int64_t self_intersecting_pairs_after = 0;
-  std::string self_intersection_method;          // "none", "autorefine", "remove_and_fill"
+  std::string self_intersection_method;          // "none", "autorefine", "remove_and_fill", "autorefine+remove_and_fill"
   std::int64_t components_reversed = 0;          // whole components flipped by orient_to_bound_a_volume
   bool closed = false;
   bool manifold = false;

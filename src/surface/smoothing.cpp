@@ -22,8 +22,8 @@ namespace ivorybill::surface {
 std::string SmoothingOptions::validate() const {
   if (iterations < 1 || iterations > 1000) return fmt::format("iterations is {}; allowed 1..1000", iterations);
   if (!(passband > 0.0 && passband < 2.0)) return fmt::format("passband is {}; allowed (0, 2)", passband);
-  if (!(volume_budget > 0.0 && volume_budget < 1.0))
-    return fmt::format("volume_budget is {}; allowed (0, 1), e.g. 0.005 for 0.5 %", volume_budget);
+  if (!(volume_budget >= 0.0 && volume_budget < 1.0))
+    return fmt::format("volume_budget is {}; allowed [0, 1), e.g. 0.005 for 0.5 %", volume_budget);
   if (!(min_budget_fraction >= 0.0 && min_budget_fraction <= 1.0))
     return fmt::format("min_budget_fraction is {}; allowed [0, 1]", min_budget_fraction);
   return {};
@@ -52,13 +52,14 @@ std::vector<std::int32_t> vertex_components(const TriMesh& mesh, const Component
 }
 
 struct ComponentMeasures {
-  std::vector<double> volume, area;
+  std::vector<double> volume, area, mean_edge;
 };
 
 // Signed volume relative to each component's first vertex (the same number, fewer cancelling digits).
 ComponentMeasures measure_components(const TriMesh& mesh, const ComponentLabels& labels) {
   const std::size_t nc = labels.components.size();
-  ComponentMeasures m{std::vector<double>(nc, 0.0), std::vector<double>(nc, 0.0)};
+  ComponentMeasures m{std::vector<double>(nc, 0.0), std::vector<double>(nc, 0.0), std::vector<double>(nc, 0.0)};
+  std::vector<std::int64_t> triangles(nc, 0);
   std::vector<glm::dvec3> ref(nc, glm::dvec3(0.0));
   std::vector<char> has_ref(nc, 0);
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
@@ -68,16 +69,27 @@ ComponentMeasures measure_components(const TriMesh& mesh, const ComponentLabels&
     const glm::dvec3 a = mesh.vertices[t[0]] - ref[c], b = mesh.vertices[t[1]] - ref[c], d = mesh.vertices[t[2]] - ref[c];
     m.volume[c] += glm::dot(a, glm::cross(b, d)) / 6.0;
     m.area[c] += 0.5 * glm::length(glm::cross(b - a, d - a));
+    m.mean_edge[c] += glm::length(b - a) + glm::length(d - b) + glm::length(a - d);
+    ++triangles[c];
   }
+  for (std::size_t c = 0; c < nc; ++c) m.mean_edge[c] /= static_cast<double>(std::max<std::int64_t>(3 * triangles[c], 1));
   return m;
 }
 
-// Open patches and sign flips have no meaningful volume to keep. A speck of a few triangles can collapse
-// almost to a point under the filter; restoring it by the volume ratio would throw its vertices far out,
-// so only ratios a smoothing filter plausibly causes (within 2x) are undone.
-bool correctable(double v0, double v1, double area0) {
-  const double ratio = v1 != 0.0 ? v0 / v1 : 0.0;
-  return v0 * v1 > 0.0 && std::abs(v0) > 1e-12 * std::pow(area0, 1.5) && ratio > 0.5 && ratio < 2.0;
+// Open patches and sign flips have no meaningful volume to keep. Otherwise the limit depends on how the
+// volume is restored. A rescale by cbrt(V0/V1) moves vertices in proportion to the component's size, so
+// a speck that collapsed almost to a point would be thrown far out: only ratios within 2x are undone.
+// A normal offset moves every vertex by d ~ (V0 - V1) / area, whatever the component's size: it is undone
+// while d stays within the component's mean edge length (thin bones the filter shrank to a third of their
+// volume need ~0.3 mm on the sample phantom; a collapsed speck would need more and is left).
+bool correctable(SmoothingOptions::Correction correction, double v0, double v1, double area0, double area1,
+                 double mean_edge) {
+  if (!(v0 * v1 > 0.0) || std::abs(v0) <= 1e-12 * std::pow(area0, 1.5)) return false;
+  if (correction == SmoothingOptions::Correction::rescale) {
+    const double ratio = v0 / v1;
+    return ratio > 0.5 && ratio < 2.0;
+  }
+  return area1 > 0.0 && std::abs(v0 - v1) / area1 <= mean_edge;
 }
 
 // Per component: scale about the vertex centroid by cbrt(V_before / V_after).
@@ -202,7 +214,8 @@ SmoothingResult smooth_mesh_measured(const TriMesh& mesh, const SmoothingOptions
   if (options.preserve_volume) {
     const ComponentMeasures m = measure_components(r.mesh, labels);
     for (std::size_t c = 0; c < nc; ++c) {
-      correct[c] = correctable(labels.components[c].enclosed_volume_mm3, m.volume[c], labels.components[c].area_mm2);
+      correct[c] = correctable(options.correction, labels.components[c].enclosed_volume_mm3, m.volume[c],
+                               labels.components[c].area_mm2, m.area[c], m.mean_edge[c]);
       r.corrected_components += correct[c];
     }
     r.uncorrected_components = r.components - r.corrected_components;

@@ -20,16 +20,18 @@ struct SmoothingOptions {
   // to the unit cube first, so this does not depend on the mesh's size in mm. 0.1 removes voxel
   // staircases; lower values smooth more (0.01 is very smooth), values above ~0.5 barely smooth.
   double passband = 0.1;
-  // Rescale each connected component about its own vertex centroid (uniformly, by the cube root of the
-  // volume ratio) so that its enclosed volume is that before smoothing. Per component, because a
-  // skeleton is many bones and a global factor would let a shrinking thin bone borrow volume from the
-  // skull. Components with (near) zero enclosed volume, i.e. open patches, are left as smoothed.
+  // Restore each connected component's enclosed volume to that before smoothing (see `correction`). Per
+  // component, because a skeleton is many bones and a global factor would let a shrinking thin bone
+  // borrow volume from the skull. Components with (near) zero enclosed volume, i.e. open patches, and
+  // specks the filter collapsed beyond a plausible correction are left as smoothed (and counted).
   bool preserve_volume = true;
   // How a component's volume is restored (when preserve_volume):
   //  normal_offset: move every vertex along its area-weighted normal by one distance per component,
   //    d = (V_before - V_after) / area, repeated until the volume matches (Newton on V(d)). The length of
-  //    a thin bone is unchanged; only its girth regains what the filter took.
+  //    a thin bone is unchanged; only its girth regains what the filter took. Applied while |d| stays
+  //    within the component's mean edge length.
   //  rescale: scale uniformly about the centroid by cbrt(V_before / V_after) — also lengthens a bone.
+  //    Applied while the volume ratio is within 2x.
   enum class Correction { normal_offset, rescale };
   Correction correction = Correction::normal_offset;
   // Largest allowed relative change of enclosed volume, |V_after - V_before| / |V_before|, of the whole

@@ -94,7 +94,7 @@ TEST(SmoothingBudget, NormalOffsetKeepsThinComponentLength) {
 
 TEST(SmoothingBudget, BadBudget) {
   SmoothingOptions o;
-  o.volume_budget = 0.0;
+  o.volume_budget = -0.001;
   EXPECT_THROW(smooth_mesh_within_budget(testing::cube_mesh(), o), ConfigError);
   o.volume_budget = 1.5;
   EXPECT_THROW(smooth_mesh_within_budget(testing::cube_mesh(), o), ConfigError);
