@@ -161,6 +161,13 @@ TEST(MeshDistance, SpeedAgainstVtkLocatorAndBruteForce) {
   const double vtk_s = seconds_since(t0);
   EXPECT_LT(max_diff, 1e-4);  // vtkPoints hold floats
 
+  // The same vertex queries, one thread, as the VTK loop above.
+  t0 = std::chrono::steady_clock::now();
+  double checksum = 0.0;
+  for (const auto& v : a.vertices) checksum += field.unsigned_distance(v);
+  const double ours_serial_s = seconds_since(t0);
+  EXPECT_GT(checksum, 0.0);
+
   t0 = std::chrono::steady_clock::now();
   const int brute = 100;
   for (int i = 0; i < brute; ++i) {
@@ -172,9 +179,10 @@ TEST(MeshDistance, SpeedAgainstVtkLocatorAndBruteForce) {
   std::printf(
       "mesh distance %zu x %zu triangles: build %.3f s, %zu queries %.3f s (%.2f us each, all threads); "
       "vtkStaticCellLocator build+%zu queries %.3f s (%.2f us each, one thread); brute force %.1f us/query "
-      "(x%.0f slower per query)\n",
+      "(x%.0f slower per query); one thread, vertex queries: ours %.2f us, VTK/ours %.1f\n",
       a.triangles.size(), b.triangles.size(), build_s, queries, query_s, 1e6 * ours_per_query, a.vertices.size(), vtk_s,
-      1e6 * vtk_s / a.vertices.size(), 1e6 * brute_per_query, brute_per_query / ours_per_query);
+      1e6 * vtk_s / a.vertices.size(), 1e6 * brute_per_query, brute_per_query / ours_per_query,
+      1e6 * ours_serial_s / a.vertices.size(), vtk_s / ours_serial_s);
   EXPECT_LT(build_s + query_s, 5.0);
 }
 
