@@ -200,13 +200,20 @@ struct Builder {
       }
     }
     std::vector<std::size_t> offset(m + 2, 0);
-    for (std::size_t i = 0; i <= m; ++i) offset[i + 1] = offset[i] + (hi[i] - lo[i] + 1);
-    std::vector<double> cost(offset[m + 1]);
-    std::vector<char> from_lower(offset[m + 1], 0);
+    std::vector<double> cost;
+    std::vector<char> from_lower;
     // How far the best path into a cell ran along i = 0 (run_j) and along j = 0 (run_i) at its start. The
     // unrolled rows i = 0 and i = m are the same vertex b_0 (likewise j = 0 and j = n): cells (0, j) and
     // (m, j) are the same spanning edge, so a path that started up column 0 past j may not end through (m, j).
-    std::vector<std::int32_t> run_i(offset[m + 1], 0), run_j(offset[m + 1], 0);
+    std::vector<std::int32_t> run_i, run_j;
+    auto allocate = [&] {
+      for (std::size_t i = 0; i <= m; ++i) offset[i + 1] = offset[i] + (hi[i] - lo[i] + 1);
+      cost.assign(offset[m + 1], 0.0);
+      from_lower.assign(offset[m + 1], 0);
+      run_i.assign(offset[m + 1], 0);
+      run_j.assign(offset[m + 1], 0);
+    };
+    allocate();
     auto cell_of = [&](std::size_t i, std::size_t j) { return offset[i] + (j - lo[i]); };
     // First unrolled position of each position's vertex (itself when it occurs once): a repeat of the
     // spanning edge b_i–t_j can only lie at rows >= first_b[i] and columns >= first_t[j].
@@ -270,8 +277,16 @@ struct Builder {
         }
       return cost[cell_of(m, n)] < std::numeric_limits<double>::infinity();
     };
-    // Refusing can (rarely) leave no path; then the unconstrained optimum is taken.
-    if (!run(constrained) && constrained) run(false);
+    // Refusing repeats can leave no path inside the band (rarely); then the full table is searched, and
+    // only if that fails too is the unconstrained optimum taken.
+    if (!run(constrained)) {
+      if (!full) {
+        std::fill(lo.begin(), lo.end(), 0);
+        std::fill(hi.begin(), hi.end(), n);
+        allocate();
+      }
+      if (!run(constrained) && constrained) run(false);
+    }
     std::size_t i = m, j = n;
     while (i > 0 || j > 0) {
       if (from_lower[cell_of(i, j)]) {

@@ -178,6 +178,53 @@ TEST(ContourTiling, ClosedTubeKeepsItsCavity) {
   EXPECT_NEAR(m.enclosed_volume_mm3, vol, 0.03 * vol);
 }
 
+// Random unions of tilted capsules (seeded): merging, splitting and many-to-many groups, small pieces
+// living on one slice, nested shapes. Every one must come out closed, manifold and outward with the volume
+// of flying edges on the same field.
+TEST(ContourTiling, RandomCapsuleUnionsStayClosedAndManifold) {
+  std::uint64_t state = 12345;
+  auto uniform = [&](double a, double b) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return a + (b - a) * static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<std::array<glm::dvec3, 2>> ends;
+    std::vector<double> radii;
+    const int count = 3 + trial % 5;
+    for (int c = 0; c < count; ++c) {
+      ends.push_back({glm::dvec3(uniform(-14, 14), uniform(-14, 14), uniform(-14, 14)),
+                      glm::dvec3(uniform(-14, 14), uniform(-14, 14), uniform(-14, 14))});
+      radii.push_back(uniform(1.2, 5.0));
+    }
+    const Sdf sdf = [&](const glm::dvec3& p) {
+      double d = 1e30;
+      for (std::size_t c = 0; c < ends.size(); ++c) d = std::min(d, capsule(p, ends[c][0], ends[c][1], radii[c]));
+      return d;
+    };
+    const Volume v = sdf_volume(grid({1, 1, 1.0 + 0.25 * (trial % 4)}, 21), sdf);
+    const ContourTilingResult r = contour_tiling(v, 0.0);
+    const MeshMetrics m = compute_mesh_metrics(r.mesh);
+    SCOPED_TRACE(::testing::Message() << "trial " << trial << ", " << r.to_json().dump());
+    expect_closed_manifold(m);
+    const MeshMetrics fe = compute_mesh_metrics(extract_isosurface(v, {}));
+    EXPECT_NEAR(m.enclosed_volume_mm3, fe.enclosed_volume_mm3, 0.03 * fe.enclosed_volume_mm3);
+  }
+}
+
+TEST(ContourTiling, SmoothingKeepsTheSurfaceClosedAndItsVolume) {
+  const testing::Sphere s = testing::unit_test_sphere();
+  const Volume v = testing::sphere_volume(testing::sphere_geometry(), {s});
+  ContourTilingOptions o;
+  o.smooth = true;
+  const ContourTilingResult r = contour_tiling(v, 0.0, o);
+  const MeshMetrics m = compute_mesh_metrics(r.mesh);
+  expect_closed_manifold(m);
+  const double vol = 4.0 / 3.0 * pi * std::pow(s.radius, 3);
+  EXPECT_NEAR(m.enclosed_volume_mm3, vol, 0.01 * vol);
+  const auto d = distance_to_sdf(r.mesh, [&](const glm::dvec3& p) { return testing::spheres_sdf({s}, p); }, 1.0);
+  EXPECT_LT(d.p95_mm, 0.25);
+}
+
 TEST(ContourTiling, BandedProgrammeMatchesFullProgramme) {
   const testing::Sphere s = testing::unit_test_sphere();
   const Volume v = testing::sphere_volume(testing::sphere_geometry(), {s});
