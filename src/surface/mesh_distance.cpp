@@ -132,7 +132,7 @@ MeshDistanceField::MeshDistanceField(const TriMesh& mesh) {
   build(order, centroid, 0, static_cast<std::int32_t>(nf), mesh);
 }
 
-// Builds the tree over order[begin, end) into nodes_[0] (allocated by the caller), breadth by an explicit
+// Builds the tree over order[begin, end) into nodes_[0] (allocated by the caller), depth first with an explicit
 // stack: inner nodes split at the median centroid along the longest centroid extent; leaves copy their
 // triangles into tris_ in leaf order, so a query reads them contiguously. Returns the root index.
 std::int32_t MeshDistanceField::build(std::vector<std::int32_t>& order, const std::vector<dvec3>& centroid,
