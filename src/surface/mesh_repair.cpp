@@ -2,6 +2,7 @@
 #include "surface/mesh_repair.h"
 
 #include <chrono>
+#include <map>
 #include <cmath>
 #include <vector>
 
@@ -120,6 +121,28 @@ Mesh soup_to_mesh(const TriMesh& mesh, RepairReport* report) {
   return m;
 }
 
+// Vertices split at a pinch point still coincide, so their fans touch there, which CGAL and TetGen count
+// as an intersection. Each copy moves 1 % of the way toward its own one-ring centroid: a gap of a few
+// micrometres at a millimetre-sized mesh, and the fans no longer meet.
+std::int64_t separate_coincident_vertices(Mesh& m) {
+  std::map<Point, std::vector<Mesh::Vertex_index>> at;
+  for (auto v : m.vertices()) at[m.point(v)].push_back(v);
+  std::int64_t moved = 0;
+  for (const auto& [p, vs] : at) {
+    if (vs.size() < 2) continue;
+    for (auto v : vs) {
+      Kernel::Vector_3 sum(0, 0, 0);
+      int n = 0;
+      for (auto w : CGAL::vertices_around_target(m.halfedge(v), m)) sum = sum + (m.point(w) - CGAL::ORIGIN), ++n;
+      if (n == 0) continue;
+      const Point c = CGAL::ORIGIN + sum / n;
+      m.point(v) = p + 0.01 * (c - p);
+      ++moved;
+    }
+  }
+  return moved;
+}
+
 std::int64_t self_intersection_pairs(const Mesh& m) {
   std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
   PMP::self_intersections(m, std::back_inserter(pairs));
@@ -219,6 +242,7 @@ nlohmann::json RepairReport::to_json() const {
           {"degenerate_triangles_removed", degenerate_triangles_removed},
           {"faces_reoriented", faces_reoriented},
           {"non_manifold_vertices_split", non_manifold_vertices_split},
+          {"pinch_vertices_separated", pinch_vertices_separated},
           {"borders_stitched", borders_stitched},
           {"holes_filled", holes_filled},
           {"hole_triangles_added", hole_triangles_added},
@@ -249,6 +273,7 @@ RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, cons
   report_progress(progress, "mesh repair", 0.0);
 
   Mesh m = soup_to_mesh(mesh, &r);
+  if (r.non_manifold_vertices_split > 0) r.pinch_vertices_separated = separate_coincident_vertices(m);
   r.borders_stitched = static_cast<std::int64_t>(PMP::stitch_borders(m));
   {
     // Zero-area (collinear) triangles: CGAL collapses or flips them away.

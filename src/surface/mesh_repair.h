@@ -5,7 +5,8 @@
 // Order of operations (each one counted in RepairReport):
 //   1. polygon soup: merge coincident vertices (duplicated seams, STL soups), drop degenerate triangles
 //      (a repeated vertex) and duplicated triangles;
-//   2. orient the soup consistently, splitting non-manifold vertices (pinch points) where needed;
+//   2. orient the soup consistently, splitting non-manifold vertices (pinch points) where needed, and move
+//      the split copies apart by 1 % of their fan's size (coincident, they would touch: an intersection);
 //   3. build a halfedge mesh; stitch remaining borders; remove zero-area (collinear) triangles;
 //   4. fill holes (triangulate each border cycle); remove components that bound no volume (or too little);
 //   5. remove self-intersections: autorefine and drop the inner patches (the union of two overlapping
@@ -48,6 +49,7 @@ struct RepairReport {
   std::int64_t degenerate_triangles_removed = 0;  // repeated index, duplicated triangle or zero area
   std::int64_t faces_reoriented = 0;            // triangles flipped to agree with their neighbours
   std::int64_t non_manifold_vertices_split = 0;  // vertices duplicated to separate fans
+  std::int64_t pinch_vertices_separated = 0;     // split copies moved 1 % toward their fan so fans do not touch
   std::int64_t borders_stitched = 0;             // halfedge pairs stitched
   std::int64_t holes_filled = 0;
   std::int64_t hole_triangles_added = 0;

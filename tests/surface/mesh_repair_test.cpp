@@ -114,12 +114,13 @@ TEST(MeshRepair, NonManifoldVertexIsSplit) {
     for (auto& i : t)
       if (i == 4) i = 0;  // share vertex 0 (origin)
   ASSERT_FALSE(compute_mesh_metrics(m).vertex_manifold);
-  RepairOptions o;
-  o.require_valid = false;  // the split copies coincide: touching, which CGAL may call an intersection
-  const RepairResult r = repair_mesh(m, o);
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
   EXPECT_EQ(r.report.non_manifold_vertices_split, 1);
-  EXPECT_TRUE(r.report.manifold);
-  EXPECT_TRUE(r.report.closed);
+  EXPECT_EQ(r.report.pinch_vertices_separated, 2);
+  EXPECT_EQ(r.report.self_intersecting_pairs_before, 0);
+  // The two copies are apart, but by little: 1 % of the way to their one-ring centroids (~0.005 here).
+  EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 2.0 / 6.0, 0.01);
   EXPECT_EQ(r.mesh.triangle_count(), 8u);
 }
 
