@@ -54,7 +54,8 @@ std::optional<qa::HistogramSeries> read_histogram(const std::filesystem::path& d
 
 }  // namespace
 
-std::string render_report_from_run_dir(const std::filesystem::path& dir, const nlohmann::json& manifest) {
+std::string render_report_from_run_dir(const std::filesystem::path& dir, const nlohmann::json& manifest,
+                                       std::vector<std::string>* written) {
   const nlohmann::json metrics = read_json_if_present(dir / "metrics.json");
   qa::RunReportInput report;
   report.manifest = &manifest;
@@ -71,6 +72,11 @@ std::string render_report_from_run_dir(const std::filesystem::path& dir, const n
   if (images.is_array())
     for (const auto& i : images)
       report.images.push_back({i.value("file", ""), i.value("caption", ""), i.value("missing", ""), i.value("incomplete", false)});
+  // The charts are drawn from the same manifest and metrics as the page, so the PNG files show what the
+  // inline SVG shows.
+  for (const auto& file : qa::write_report_charts(qa::report_charts(manifest, report.metrics), dir / "report"))
+    if (written) written->push_back("report/" + file);
+  report.chart_files = true;
   return qa::render_run_report(report);
 }
 
@@ -94,16 +100,20 @@ void rebuild_report(const std::filesystem::path& dir) {
       throw InvalidInputError(fmt::format("{}: not valid JSON ({})", manifest_file.string(), e.what()));
     }
     std::filesystem::create_directories(dir / "report");
-    write_file_atomic(dir / "report/index.html", render_report_from_run_dir(dir, manifest));
-    nlohmann::json record = {{"path", "report/index.html"}, {"sha256", sha256_file(dir / "report/index.html")},
-                             {"bytes", std::filesystem::file_size(dir / "report/index.html")}};
-    bool found = false;
-    for (auto& o : manifest["outputs"])
-      if (o.value("path", "") == "report/index.html") {
-        o = record;
-        found = true;
-      }
-    if (!found) manifest["outputs"].push_back(record);
+    std::vector<std::string> files;
+    write_file_atomic(dir / "report/index.html", render_report_from_run_dir(dir, manifest, &files));
+    files.push_back("report/index.html");
+    if (!manifest.contains("outputs") || !manifest["outputs"].is_array()) manifest["outputs"] = nlohmann::json::array();
+    for (const auto& file : files) {
+      nlohmann::json record = {{"path", file}, {"sha256", sha256_file(dir / file)}, {"bytes", std::filesystem::file_size(dir / file)}};
+      bool found = false;
+      for (auto& o : manifest["outputs"])
+        if (o.value("path", "") == file) {
+          o = record;
+          found = true;
+        }
+      if (!found) manifest["outputs"].push_back(record);
+    }
     write_file_atomic(manifest_file, manifest.dump(2) + "\n");
   } catch (...) {
     ::close(fd);

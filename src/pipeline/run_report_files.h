@@ -5,15 +5,20 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace ivorybill::pipeline {
 
 // The report page for run directory `dir`; `manifest` is the manifest as written (or about to be).
-std::string render_report_from_run_dir(const std::filesystem::path& dir, const nlohmann::json& manifest);
+// Writes the page's charts beside it first (report/stages.png and .svg, report/surface_*.png and .svg,
+// see qa::report_charts) and, when `written` is given, appends their paths relative to `dir`
+// ("report/stages.png") so the caller can record them as outputs.
+std::string render_report_from_run_dir(const std::filesystem::path& dir, const nlohmann::json& manifest,
+                                       std::vector<std::string>* written = nullptr);
 
-// Rebuilds dir/report/index.html and updates its sha256 and size in the manifest (both written
+// Rebuilds dir/report/index.html and its charts and updates their sha256 and size in the manifest (both written
 // atomically). Throws IOError when the directory is in use by a run or has no valid manifest.
 void rebuild_report(const std::filesystem::path& dir);
 

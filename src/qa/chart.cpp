@@ -368,6 +368,7 @@ ChartScene bar_chart_scene(const BarChart& chart, const BarChartOptions& o) {
       }
     for (const auto& ref : m.references) {
       add_line(s, {sx(ref.value), rows_top - 2}, {sx(ref.value), rows_bottom}, kReference, "reference", 1, true);
+      if (ref.label.empty()) continue;
       add_text(s, sx(ref.value), rows_top - font - 4, ref.label,
                TextStyle{.font_px = font - 1, .colour = kReference, .align = TextStyle::Align::center}, "reference");
     }

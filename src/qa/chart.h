@@ -51,35 +51,35 @@ std::string tick_text(double value, double step);
 // "grid", "series", "marker", "label", "reference"); the SVG writes it as class='role', tests find shapes by it.
 struct ChartRect {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  Rgb8 fill;
+  Rgb8 fill{};
   double opacity = 1;
-  std::string role;
-  std::string tag;  // which datum: "stage load / time (s) / A"
+  std::string role{};
+  std::string tag{};  // which datum: "stage load / time (s) / A"
 };
 struct ChartLine {
-  std::vector<glm::dvec2> points;  // a polyline
-  Rgb8 colour;
+  std::vector<glm::dvec2> points{};  // a polyline
+  Rgb8 colour{};
   int width = 1;  // px
   bool dashed = false;
-  std::string role;
+  std::string role{};
 };
 struct ChartMarker {
   glm::dvec2 centre{0, 0};
   double radius = 3.5;  // px
-  Rgb8 fill;
-  std::string role;
+  Rgb8 fill{};
+  std::string role{};
 };
 struct ChartText {
   double x = 0, y_top = 0;  // x per style.align; for rotation_deg 90, x is the left edge and y_top the centre
-  std::string text;
-  TextStyle style;
-  std::string role;
+  std::string text{};
+  TextStyle style{};
+  std::string role{};
 };
 using ChartShape = std::variant<ChartRect, ChartLine, ChartMarker, ChartText>;
 
 struct ChartScene {
   int width = 0, height = 0;  // px
-  std::vector<ChartShape> shapes;  // in drawing order
+  std::vector<ChartShape> shapes{};  // in drawing order
 };
 
 std::string scene_svg(const ChartScene& scene);  // markup with no scripts, font-family sans-serif
@@ -88,28 +88,28 @@ RgbImage scene_image(const ChartScene& scene);   // white background
 // ---- horizontal bar chart ---------------------------------------------------------------------------
 
 struct BarSeries {
-  std::string name;                          // legend entry (a legend is drawn when a measure has > 1 series)
-  std::vector<std::optional<double>> values;  // one per row label; nullopt = no bar ("–"), e.g. a failed stage
+  std::string name{};                          // legend entry (a legend is drawn when a measure has > 1 series)
+  std::vector<std::optional<double>> values{};  // one per row label; nullopt = no bar ("–"), e.g. a failed stage
 };
 
 // A vertical dashed line across a measure's rows: a target or a limit.
 struct BarReference {
   double value = 0;
-  std::string label;  // "target 0.5"
+  std::string label{};  // "target 0.5"; empty: the line only (e.g. the lower one of a ± pair)
 };
 
 struct BarMeasure {
-  std::string axis_title;         // with its unit: "time (s)", "peak RSS (MB)"
-  std::string value_unit;         // appended to the value text at the bar's end: " s", " MB"; may be empty
+  std::string axis_title{};         // with its unit: "time (s)", "peak RSS (MB)"
+  std::string value_unit{};         // appended to the value text at the bar's end: " s", " MB"; may be empty
   std::string value_format = "{:.3g}";  // fmt format of one double
-  std::vector<BarSeries> series;  // series i drawn in palette_colour(i); bars of a row side by side
-  std::vector<BarReference> references;
+  std::vector<BarSeries> series{};  // series i drawn in palette_colour(i); bars of a row side by side
+  std::vector<BarReference> references{};
 };
 
 struct BarChart {
-  std::string title;                // drawn above when not empty
-  std::vector<std::string> labels;  // one per row, drawn on the left
-  std::vector<BarMeasure> measures;  // 1 or 2, side by side sharing the row labels
+  std::string title{};                // drawn above when not empty
+  std::vector<std::string> labels{};  // one per row, drawn on the left
+  std::vector<BarMeasure> measures{};  // 1 to 3, side by side sharing the row labels
 };
 
 struct BarChartOptions {
@@ -130,27 +130,27 @@ void write_bar_chart_png(const BarChart& chart, const std::filesystem::path& png
 
 struct XyPoint {
   double x = 0, y = 0;
-  std::string label;  // drawn beside the point when not empty
+  std::string label{};  // drawn beside the point when not empty
 };
 
 struct XySeries {
-  std::string name;             // legend entry
-  std::vector<XyPoint> points;  // joined in the given order (sort by x for a sweep)
-  std::optional<std::size_t> colour_index;  // palette index; default: the series' position
+  std::string name{};             // legend entry
+  std::vector<XyPoint> points{};  // joined in the given order (sort by x for a sweep)
+  std::optional<std::size_t> colour_index{};  // palette index; default: the series' position
   bool lines = true;
   bool markers = true;
 };
 
 struct XyAxis {
-  std::string title;  // with its unit: "smoothing iterations", "p95 distance (voxels)"
+  std::string title{};  // with its unit: "smoothing iterations", "p95 distance (voxels)"
   bool log = false;   // base 10; every value must then be > 0
-  std::optional<double> min, max;  // force the range (still widened to nice ticks)
+  std::optional<double> min{}, max{};  // force the range (still widened to nice ticks)
 };
 
 struct XyChart {
-  std::string title;
-  XyAxis x_axis, y_axis;
-  std::vector<XySeries> series;
+  std::string title{};
+  XyAxis x_axis{}, y_axis{};
+  std::vector<XySeries> series{};
 };
 
 struct XyChartOptions {

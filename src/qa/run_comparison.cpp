@@ -1,5 +1,6 @@
 #include "qa/run_comparison.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 
@@ -8,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "qa/chart.h"
 #include "qa/image_difference.h"
 #include "qa/run_report.h"
 
@@ -54,6 +56,39 @@ nlohmann::json config_by_stage(const nlohmann::json& manifest) {
   return c;
 }
 
+// Both runs' stages in one chart: A's stages in order, then any only B has; a stage one run lacks has no bar.
+BarChart stage_comparison_chart(const Run& a, const Run& b) {
+  BarChart c;
+  c.title = "Stages: A and B";
+  auto stages_of = [](const Run& r) { return r.manifest.value("stages", nlohmann::json::array()); };
+  for (const Run* r : {&a, &b})
+    for (const auto& s : stages_of(*r)) {
+      const std::string name = s.value("name", "?");
+      if (std::find(c.labels.begin(), c.labels.end(), name) == c.labels.end()) c.labels.push_back(name);
+    }
+  if (c.labels.empty()) return c;
+  BarMeasure seconds, rss;
+  seconds.axis_title = "time (s)", seconds.value_unit = " s";
+  rss.axis_title = "peak RSS so far (MB)", rss.value_unit = " MB", rss.value_format = "{:.0f}";
+  for (const auto& [run, name] : {std::pair{&a, "A"}, std::pair{&b, "B"}}) {
+    BarSeries t{name, {}}, m{name, {}};
+    for (const auto& label : c.labels) {
+      std::optional<double> sec, mb;
+      for (const auto& s : stages_of(*run))
+        if (s.value("name", "?") == label) {
+          if (s.contains("seconds") && s["seconds"].is_number()) sec = s["seconds"].get<double>();
+          if (s.contains("peak_rss_bytes") && s["peak_rss_bytes"].is_number()) mb = s["peak_rss_bytes"].get<double>() / 1e6;
+        }
+      t.values.push_back(sec);
+      m.values.push_back(mb);
+    }
+    seconds.series.push_back(t);
+    rss.series.push_back(m);
+  }
+  c.measures = {seconds, rss};
+  return c;
+}
+
 std::string label(const Run& r) {
   return fmt::format("{} ({})", r.dir.filename().string(), r.manifest.value("started_utc", ""));
 }
@@ -96,6 +131,16 @@ RunComparisonResult write_run_comparison(const std::filesystem::path& run_a, con
     for (const auto& [k, v] : config_diff)
       html += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n", html_escape(k), html_escape(v.first), html_escape(v.second));
     html += "</table>\n";
+  }
+
+  // Where each run spent its time and memory, stage by stage.
+  if (const BarChart stages = stage_comparison_chart(a, b); !stages.labels.empty()) {
+    const ChartScene scene = bar_chart_scene(stages);
+    write_png(scene_image(scene), out / "stages.png");
+    write_file_atomic(out / "stages.svg", scene_svg(scene));
+    html += "<h2>Stages</h2>\n<figure class='chart' id='chart-stages'>\n" + scene_svg(scene) +
+            "<figcaption>Time and peak RSS per stage, A and B — <a href='stages.png'>stages.png</a> · "
+            "<a href='stages.svg'>stages.svg</a></figcaption></figure>\n";
   }
 
   // Pictures both reports have: A | B | yellow-scale difference.

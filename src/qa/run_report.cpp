@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "core/atomic_file.h"
+
 namespace ivorybill::qa {
 namespace {
 
@@ -95,6 +97,134 @@ std::string surface_summary(const nlohmann::json& metrics) {
 
 }  // namespace
 
+namespace {
+
+// Accuracy targets of the reconstruction on the sample specimen, as asserted by the end-to-end test
+// (tests/cli/cli_test.cpp, "the accuracy targets of the reconstruction on the sample"): skin mean
+// distance <= 0.25 voxel, 95th percentile <= 0.5 voxel, |volume error| <= 1 %.
+constexpr double kTargetMeanVoxels = 0.25, kTargetP95Voxels = 0.5, kTargetVolumeErrorPercent = 1.0;
+
+std::optional<double> number_at(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* p = &j;
+  for (const char* key : path) {
+    if (!p->is_object() || !p->contains(key)) return std::nullopt;
+    p = &(*p)[key];
+  }
+  if (!p->is_number()) return std::nullopt;
+  return p->get<double>();
+}
+
+// The surfaces of surface_metrics (objects with a triangle count), skin and skeleton first.
+std::vector<std::string> surface_names(const nlohmann::json& sm) {
+  std::vector<std::string> names;
+  for (const char* n : {"skin", "skeleton"})
+    if (sm.contains(n) && sm[n].is_object() && sm[n].contains("triangles")) names.emplace_back(n);
+  for (auto it = sm.begin(); it != sm.end(); ++it)
+    if (it.key() != "truth" && it.value().is_object() && it.value().contains("triangles") &&
+        std::find(names.begin(), names.end(), it.key()) == names.end())
+      names.push_back(it.key());
+  return names;
+}
+
+BarMeasure measure(std::string axis_title, std::string unit, std::string format, BarSeries series,
+                   std::vector<BarReference> references = {}) {
+  BarMeasure m;
+  m.axis_title = std::move(axis_title), m.value_unit = std::move(unit), m.value_format = std::move(format);
+  m.series = {std::move(series)};
+  m.references = std::move(references);
+  return m;
+}
+
+std::string chart_figure(const ReportChart& c, bool links) {
+  std::string html = fmt::format("<figure class='chart' id='chart-{}'>\n{}<figcaption>{}", html_escape(c.stem),
+                                 bar_chart_svg(c.chart), html_escape(c.caption));
+  if (links) html += fmt::format(" — <a href='{0}.png'>{0}.png</a> · <a href='{0}.svg'>{0}.svg</a>", html_escape(c.stem));
+  return html + "</figcaption></figure>\n";
+}
+
+}  // namespace
+
+std::vector<ReportChart> report_charts(const nlohmann::json& manifest, const nlohmann::json* metrics) {
+  std::vector<ReportChart> charts;
+  if (manifest.contains("stages") && manifest["stages"].is_array() && !manifest["stages"].empty()) {
+    ReportChart c{"stages", "stages", "Time and memory per stage (peak RSS is the process's peak when the stage ended)", {}};
+    BarSeries seconds{"run", {}}, rss{"run", {}};
+    for (const auto& st : manifest["stages"]) {
+      c.chart.labels.push_back(st.value("name", "?"));
+      seconds.values.push_back(number_at(st, {"seconds"}));
+      const auto bytes = number_at(st, {"peak_rss_bytes"});
+      rss.values.push_back(bytes ? std::optional<double>(*bytes / 1e6) : std::nullopt);
+    }
+    c.chart.title = "Stages";
+    c.chart.measures = {measure("time (s)", " s", "{:.3g}", seconds),
+                        measure("peak RSS so far (MB)", " MB", "{:.0f}", rss)};
+    charts.push_back(std::move(c));
+  }
+  if (!metrics || !metrics->contains("surface_metrics") || !(*metrics)["surface_metrics"].is_object()) return charts;
+  const nlohmann::json& sm = (*metrics)["surface_metrics"];
+  const std::vector<std::string> names = surface_names(sm);
+  if (names.empty()) return charts;
+
+  ReportChart sizes{"surface_sizes", "surfaces", "Size of each surface mesh", {}};
+  sizes.chart.title = "Surface sizes";
+  sizes.chart.labels = names;
+  BarSeries triangles{"run", {}}, vertices{"run", {}};
+  for (const auto& n : names) {
+    triangles.values.push_back(number_at(sm, {n.c_str(), "triangles"}));
+    vertices.values.push_back(number_at(sm, {n.c_str(), "vertices"}));
+  }
+  sizes.chart.measures = {measure("triangles", "", "{:.0f}", triangles), measure("vertices", "", "{:.0f}", vertices)};
+  charts.push_back(std::move(sizes));
+
+  if (!sm.contains("truth") || !sm["truth"].is_object()) return charts;
+  const nlohmann::json& truth = sm["truth"];
+  BarSeries mean{"run", {}}, p95{"run", {}}, volume{"run", {}};
+  bool any_distance = false, any_volume = false;
+  for (const auto& n : names) {
+    mean.values.push_back(number_at(truth, {n.c_str(), "distance", "mean_voxels"}));
+    p95.values.push_back(number_at(truth, {n.c_str(), "distance", "p95_voxels"}));
+    volume.values.push_back(number_at(truth, {n.c_str(), "volume_error_percent"}));
+    any_distance = any_distance || mean.values.back() || p95.values.back();
+    any_volume = any_volume || volume.values.back();
+  }
+  if (any_distance) {
+    ReportChart d{"surface_distances", "surfaces",
+                  "Distance from each surface to the truth, in voxels (dashed: the accuracy targets of the skin)", {}};
+    d.chart.title = "Surface distances to the truth";
+    d.chart.labels = names;
+    d.chart.measures = {measure("mean distance (voxels)", "", "{:.3g}", mean,
+                                {{kTargetMeanVoxels, fmt::format("target {:g}", kTargetMeanVoxels)}}),
+                        measure("95th percentile distance (voxels)", "", "{:.3g}", p95,
+                                {{kTargetP95Voxels, fmt::format("target {:g}", kTargetP95Voxels)}})};
+    charts.push_back(std::move(d));
+  }
+  if (any_volume) {
+    ReportChart v{"surface_volume_errors", "surfaces",
+                  "Enclosed volume against the truth's (dashed: the ±1 % target of the skin)", {}};
+    v.chart.title = "Surface volume errors";
+    v.chart.labels = names;
+    v.chart.measures = {measure("volume error (%)", " %", "{:+.2f}", volume,
+                                {{-kTargetVolumeErrorPercent, ""},
+                                 {kTargetVolumeErrorPercent, fmt::format("target ±{:g} %", kTargetVolumeErrorPercent)}})};
+    charts.push_back(std::move(v));
+  }
+  return charts;
+}
+
+std::vector<std::string> write_report_charts(const std::vector<ReportChart>& charts,
+                                             const std::filesystem::path& report_dir) {
+  std::vector<std::string> written;
+  std::filesystem::create_directories(report_dir);
+  for (const auto& c : charts) {
+    const ChartScene scene = bar_chart_scene(c.chart);
+    write_png(scene_image(scene), report_dir / (c.stem + ".png"));
+    write_file_atomic(report_dir / (c.stem + ".svg"), scene_svg(scene));
+    written.push_back(c.stem + ".png");
+    written.push_back(c.stem + ".svg");
+  }
+  return written;
+}
+
 std::string render_run_report(const RunReportInput& in) {
   const nlohmann::json& m = *in.manifest;
   std::string title = fmt::format("ivorybill — {}", m["pipeline"].value("name", "run"));
@@ -107,7 +237,7 @@ std::string render_run_report(const RunReportInput& in) {
       ".pictures{{display:grid;grid-template-columns:repeat(auto-fill,minmax(300px,1fr));gap:1em}}"
       "figure{{margin:0}}figure img{{width:100%;border:1px solid #ddd}}"
       "td.num{{text-align:right;font-variant-numeric:tabular-nums}}"
-      "figcaption{{font-size:13px;color:#444}}"
+      "figcaption{{font-size:13px;color:#444}}figure.chart{{margin:.5em 0 1em}}figure.chart svg{{max-width:100%;height:auto}}"
       ".missing{{width:400px;height:120px;display:flex;align-items:center;justify-content:center;text-align:center;"
       "border:1px dashed #b55;color:#a33;background:#fbf3f3;font-size:14px;padding:0 1em}}"
       "</style></head><body>\n<h1>{}</h1>\n",
@@ -135,21 +265,26 @@ std::string render_run_report(const RunReportInput& in) {
   row("ivorybill", m["versions"].value("ivorybill", ""));
   html += "</table>\n";
 
+  const std::vector<ReportChart> charts = report_charts(m, in.metrics);
+  auto figures = [&](const char* section) {
+    std::string out;
+    for (const auto& c : charts)
+      if (c.section == section) out += chart_figure(c, in.chart_files);
+    return out;
+  };
   if (m.contains("stages")) {
-    // Each stage's time as a bar beside its row: where a run spends its time shows at a glance.
-    double longest = 1e-9;
-    for (const auto& s : m["stages"]) longest = std::max(longest, s.value("seconds", 0.0));
-    html += "<h2>Stages</h2><table><tr><th>stage</th><th>seconds</th><th></th><th>peak RSS</th><th>hash</th></tr>\n";
+    // Where a run spends its time and memory at a glance, then the numbers.
+    html += "<h2>Stages</h2>\n" + figures("stages");
+    html += "<table><tr><th>stage</th><th>seconds</th><th>peak RSS</th><th>hash</th></tr>\n";
     for (const auto& s : m["stages"])
       html += fmt::format(
-          "<tr><td>{}</td><td class='num'>{:.3f}</td><td><svg width='160' height='10'><rect width='{:.1f}' "
-          "height='10' fill='#4a7ab5'/></svg></td><td class='num'>{:.1f} MB</td><td><code>{}</code></td></tr>\n",
-          html_escape(s.value("name", "")), s.value("seconds", 0.0), 160.0 * s.value("seconds", 0.0) / longest,
-          s.value("peak_rss_bytes", 0.0) / 1e6, s.value("hash", "").substr(0, 16));
+          "<tr><td>{}</td><td class='num'>{:.3f}</td><td class='num'>{:.1f} MB</td><td><code>{}</code></td></tr>\n",
+          html_escape(s.value("name", "")), s.value("seconds", 0.0), s.value("peak_rss_bytes", 0.0) / 1e6,
+          s.value("hash", "").substr(0, 16));
     html += "</table>\n";
   }
 
-  if (in.metrics) html += surface_summary(*in.metrics);
+  if (in.metrics) html += surface_summary(*in.metrics) + figures("surfaces");
 
   if (!in.images.empty()) {
     html += "<h2>Pictures</h2>\n<div class='pictures'>\n";

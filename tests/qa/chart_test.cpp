@@ -51,7 +51,9 @@ TEST(ChartTicks, NiceNumbersCoveringTheRange) {
     EXPECT_TRUE(is_nice(step)) << step;
     for (std::size_t i = 0; i < t.size(); ++i) {
       EXPECT_NEAR(t[i] / step, std::round(t[i] / step), 1e-9) << "tick " << t[i] << " is not a multiple of " << step;
-      if (i) EXPECT_NEAR(t[i] - t[i - 1], step, step * 1e-9);
+      if (i > 0) {
+        EXPECT_NEAR(t[i] - t[i - 1], step, step * 1e-9);
+      }
     }
   }
   EXPECT_EQ(nice_ticks(0, 2.35, 5), (std::vector<double>{0, 0.5, 1, 1.5, 2, 2.5}));
