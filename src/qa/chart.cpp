@@ -321,7 +321,7 @@ ChartScene bar_chart_scene(const BarChart& chart, const BarChartOptions& o) {
   for (std::size_t mi = 0; mi < chart.measures.size(); ++mi) {
     const BarMeasure& m = chart.measures[mi];
     double lo = 0, hi = 0;
-    int text_w = measure_text("–", value_style).width;
+    int text_w = measure_text("n/a", value_style).width;
     for (const auto& se : m.series)
       for (const auto& v : se.values)
         if (v) {
@@ -355,7 +355,7 @@ ChartScene bar_chart_scene(const BarChart& chart, const BarChartOptions& o) {
         const auto& v = m.series[si].values[r];
         const double tx_centre = by + o.bar_px / 2.0 - (font - 1) * 0.55;
         if (!v) {
-          add_text(s, sx(0) + 4, tx_centre, "–", value_style, "value");
+          add_text(s, sx(0) + 4, tx_centre, "n/a", value_style, "value");
           continue;
         }
         // One pixel between the bars of a row keeps two series apart.

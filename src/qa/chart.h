@@ -13,6 +13,7 @@
 //
 // Bad data (NaN or infinite values, no rows, a series without points, a value <= 0 on a log axis) throws
 // InvalidInputError naming the chart, the series and the point; bad options throw ConfigError.
+// Text is drawn with VTK's bundled Arial, which lacks some symbols (± and the U+2212 minus came out blank): keep chart text ASCII.
 #pragma once
 
 #include <cstddef>
@@ -89,7 +90,7 @@ RgbImage scene_image(const ChartScene& scene);   // white background
 
 struct BarSeries {
   std::string name{};                          // legend entry (a legend is drawn when a measure has > 1 series)
-  std::vector<std::optional<double>> values{};  // one per row label; nullopt = no bar ("–"), e.g. a failed stage
+  std::vector<std::optional<double>> values{};  // one per row label; nullopt = no bar ("n/a"), e.g. a failed stage
 };
 
 // A vertical dashed line across a measure's rows: a target or a limit.

@@ -205,7 +205,7 @@ std::vector<ReportChart> report_charts(const nlohmann::json& manifest, const nlo
     v.chart.labels = names;
     v.chart.measures = {measure("volume error (%)", " %", "{:+.2f}", volume,
                                 {{-kTargetVolumeErrorPercent, ""},
-                                 {kTargetVolumeErrorPercent, fmt::format("target ±{:g} %", kTargetVolumeErrorPercent)}})};
+                                 {kTargetVolumeErrorPercent, fmt::format("target -{0:g}..+{0:g} %", kTargetVolumeErrorPercent)}})};
     charts.push_back(std::move(v));
   }
   return charts;

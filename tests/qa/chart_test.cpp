@@ -150,7 +150,7 @@ TEST(BarChart, MissingValueReferenceLinesAndNegativeValues) {
   ASSERT_EQ(bars.size(), 1u);
   EXPECT_LT(bars[0].x1, bars[0].x0);  // extends left of zero
   const std::string svg = scene_svg(s);
-  EXPECT_THAT(svg, HasSubstr(">–</text>"));
+  EXPECT_THAT(svg, HasSubstr(">n/a</text>"));
   EXPECT_THAT(svg, HasSubstr(">limit -1</text>"));
   EXPECT_THAT(svg, HasSubstr("stroke-dasharray"));
 }
