@@ -27,6 +27,10 @@ namespace {
 // Outline colour of bone on slices and histograms: ivory (the render colour) vanishes on white bone, so
 // outlines use a blue that stands apart from grey, white and the skin's pink.
 constexpr glm::dvec3 kBoneOutline{0.20, 0.55, 1.00};
+// The masks of what was taken out, when the pipeline made them: feathers (green, apart from the skin's
+// pink and the bone's blue) and metal with its streaks (orange).
+constexpr glm::dvec3 kFeatherOutline{0.25, 0.85, 0.30};
+constexpr glm::dvec3 kMetalOutline{1.00, 0.55, 0.05};
 
 // The mask on slice `index` along `axis` of the full volume, in window_slice's pixel layout (masks are kept
 // cropped to their box, so the cropped slice is pasted at the box's place; rows of coronal and sagittal
@@ -105,6 +109,12 @@ StageDefinition qa_images_stage() {
     const LabelMap& bone_mask = c.artifacts.get<LabelMap>("bone_mask");
     const volume::IndexBox box = volume::box_in(hu.geometry, skin_mask.geometry);
     const int per_axis = static_cast<int>(c.options.integer("slices_per_axis"));
+    std::vector<std::tuple<std::string, glm::dvec3, std::string>> optional_outlines;
+    if (c.artifacts.has("feather_mask")) optional_outlines.emplace_back("feather_mask", kFeatherOutline, "feathers removed");
+    if (c.artifacts.has("metal_mask")) optional_outlines.emplace_back("metal_mask", kMetalOutline, "metal");
+    std::string outline_names = "skin";
+    for (std::size_t i = 0; i < optional_outlines.size(); ++i) outline_names += ", " + std::get<2>(optional_outlines[i]);
+    outline_names += " and bone";
     for (auto axis : {volume::SliceAxis::axial, volume::SliceAxis::coronal, volume::SliceAxis::sagittal}) {
       const int fixed = axis == volume::SliceAxis::axial ? 2 : axis == volume::SliceAxis::coronal ? 1 : 0;
       for (int n = 1; n <= per_axis; ++n) {
@@ -113,13 +123,16 @@ StageDefinition qa_images_stage() {
         qa::GraySlice g{w.width, w.height, w.spacing_x_mm, w.spacing_y_mm, std::move(w.pixels)};
         const std::string name = volume::slice_axis_name(axis);
         const std::string file = fmt::format("slice_{}_{:03d}.png", name, index);
-        qa::write_slice_overlay_png(g,
-                                    {{full_mask_slice(skin_mask, hu.geometry, axis, index), qa::kSkinColour, "skin"},
-                                     {full_mask_slice(bone_mask, hu.geometry, axis, index), kBoneOutline, "bone"}},
-                                    c.run_dir.output_path("report/" + file),
+        std::vector<qa::MaskOverlay> outlines = {
+            {full_mask_slice(skin_mask, hu.geometry, axis, index), qa::kSkinColour, "skin"},
+            {full_mask_slice(bone_mask, hu.geometry, axis, index), kBoneOutline, "bone"}};
+        for (const auto& [artifact, colour, label] : optional_outlines)
+          outlines.push_back(
+              {full_mask_slice(c.artifacts.get<LabelMap>(artifact), hu.geometry, axis, index), colour, label});
+        qa::write_slice_overlay_png(g, outlines, c.run_dir.output_path("report/" + file),
                                     fmt::format("{} slice {} (window {:.0f}/{:.0f} HU)", name, index, t.window_level_hu,
                                                 t.window_width_hu));
-        add(file, fmt::format("{} slice {} with the skin and bone mask outlines", name, index));
+        add(file, fmt::format("{} slice {} with the {} outlines", name, index, outline_names));
       }
     }
 
