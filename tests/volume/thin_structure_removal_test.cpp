@@ -1,0 +1,156 @@
+// Feather removal on a shape built in code: an "arm" (cylinder along y, radius 8 mm) with a "feather" on
+// one side (a rachis rod of radius 0.5 mm from the skin, carrying a 0.3 mm vane from 4 mm out) and a
+// 1.2 mm "patagium" sheet attached along the arm on the other; partial-volume HU (4³ sub-samples),
+// sample-phantom spacing 1.04 × 1.04 × 1.667 mm and its PSF (sigma 0.5 voxel).
+#include "volume/thin_structure_removal.h"
+
+#include <algorithm>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "mask_fixtures.h"
+
+namespace ivorybill::volume {
+namespace {
+
+constexpr double kAir = -1000, kTissue = 60;
+
+enum Part { none = 0, body = 1, vane = 2, patagium = 3 };
+
+// Which part a point lies in (mm): sheets tilted a little against the grid.
+Part part_at(const glm::dvec3& p) {
+  if (std::hypot(p.x, p.z) <= 8) return body;
+  const glm::dvec3 n = glm::normalize(glm::dvec3(0.0, 0.25, 1.0));
+  const double h = glm::dot(p, n);
+  if (p.x >= 7 && p.x <= 34 && std::hypot(p.y, p.z) <= 0.5) return vane;  // rachis
+  if (p.x >= 12 && p.x <= 34 && std::abs(p.y) <= 8 && std::abs(h) <= 0.15) return vane;
+  if (p.x <= -7 && p.x >= -32 && std::abs(p.y) <= 14 && std::abs(h) <= 0.6) return patagium;
+  return none;
+}
+
+struct Scene {
+  Volume hu;
+  LabelMap truth;  // Part of the voxel centre
+};
+
+Scene scene() {
+  Scene s;
+  s.hu.geometry = testing::centred_grid({72, 40, 24}, {1.04, 1.04, 1.667});
+  const auto& g = s.hu.geometry;
+  s.hu.voxels.resize(static_cast<std::size_t>(g.voxel_count()));
+  s.truth.geometry = g;
+  s.truth.voxels.resize(s.hu.voxels.size());
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        int hits = 0;
+        for (int c = 0; c < 4; ++c)
+          for (int b = 0; b < 4; ++b)
+            for (int a = 0; a < 4; ++a)
+              hits += part_at(g.index_to_physical(glm::dvec3(i + (a + 0.5) / 4 - 0.5, j + (b + 0.5) / 4 - 0.5,
+                                                              k + (c + 0.5) / 4 - 0.5))) != none;
+        s.hu.at(i, j, k) = static_cast<std::int16_t>(std::lround(kAir + (kTissue - kAir) * hits / 64.0));
+        s.truth.at(i, j, k) = static_cast<std::uint8_t>(part_at(g.index_to_physical(glm::dvec3(i, j, k))));
+      }
+  // The phantom's PSF: a Gaussian of sigma 0.5 voxel along each axis (docs/phantom.md).
+  const double w[3] = {std::exp(-2.0), 1.0, std::exp(-2.0)};
+  const double sum = w[0] + w[1] + w[2];
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> src(s.hu.voxels.begin(), s.hu.voxels.end());
+    const std::int64_t stride = axis == 0 ? 1 : axis == 1 ? g.dims[0] : g.dims[0] * g.dims[1];
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+          const std::int64_t c[3] = {i, j, k};
+          const std::int64_t n = static_cast<std::int64_t>(g.linear_index(i, j, k));
+          double v = 0;
+          for (int t = -1; t <= 1; ++t) {
+            const std::int64_t at = std::clamp<std::int64_t>(c[axis] + t, 0, g.dims[axis] - 1) - c[axis];
+            v += w[t + 1] * src[static_cast<std::size_t>(n + at * stride)];
+          }
+          s.hu.voxels[static_cast<std::size_t>(n)] = static_cast<std::int16_t>(std::lround(v / sum));
+        }
+  }
+  return s;
+}
+
+// The mask a low threshold gives (10% of the contrast), so the 0.3 mm vane is in it.
+LabelMap low_mask(const Volume& hu) {
+  LabelMap m;
+  m.geometry = hu.geometry;
+  m.voxels.resize(hu.voxels.size());
+  for (std::size_t n = 0; n < hu.voxels.size(); ++n) m.voxels[n] = hu.voxels[n] >= kAir + 0.1 * (kTissue - kAir);
+  return m;
+}
+
+ThinStructureOptions options() {
+  ThinStructureOptions o;
+  o.air_hu = kAir;
+  o.tissue_hu = kTissue;
+  o.min_island_mm3 = 5;
+  return o;
+}
+
+TEST(ThinStructureRemoval, RemovesTheVaneKeepsBodyAndPatagium) {
+  const Scene s = scene();
+  LabelMap mask = low_mask(s.hu);
+  const LabelMap before = mask;
+  const ThinStructureResult r = remove_thin_structures(s.hu, mask, options());
+  std::int64_t vane_in = 0, vane_left = 0, pat_in = 0, pat_left = 0, body_in = 0, body_left = 0;
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n) {
+    if (!before.voxels[n]) continue;
+    // By region: beyond the arm's surface (x > 9.5 mm: feather; x < -9.5 mm: patagium), inside it: body.
+    const auto& g = s.hu.geometry;
+    const std::int64_t i = static_cast<std::int64_t>(n) % g.dims[0], j = (static_cast<std::int64_t>(n) / g.dims[0]) % g.dims[1],
+                       k = static_cast<std::int64_t>(n) / (g.dims[0] * g.dims[1]);
+    const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
+    const int t = p.x > 9.5 ? vane : p.x < -9.5 ? patagium : std::hypot(p.x, p.z) < 7 ? body : none;
+    if (t == none) continue;
+    (t == vane ? vane_in : t == patagium ? pat_in : body_in) += 1;
+    if (mask.voxels[n]) (t == vane ? vane_left : t == patagium ? pat_left : body_left) += 1;
+  }
+  ASSERT_GT(vane_in, 50);
+  EXPECT_EQ(vane_left, 0);
+  EXPECT_GE(static_cast<double>(pat_left), 0.95 * static_cast<double>(pat_in));
+  EXPECT_GE(static_cast<double>(body_left), 0.995 * static_cast<double>(body_in));  // no peel of the body
+  std::int64_t removed = 0;
+  for (auto v : r.removed.voxels) removed += v;
+  EXPECT_EQ(removed, r.removed_voxels);
+  EXPECT_NEAR(r.removed_mm3, static_cast<double>(removed) * s.hu.geometry.voxel_volume_mm3(), 1e-6);
+}
+
+TEST(ThinStructureRemoval, ThicknessBelowTheResolvableLimitIsAConfigError) {
+  const Scene s = scene();
+  LabelMap mask = low_mask(s.hu);
+  ThinStructureOptions o = options();
+  o.min_thickness_mm = 0.01;  // below 5% of 1.04 mm
+  try {
+    remove_thin_structures(s.hu, mask, o);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("min_thickness_mm is 0.01 mm, below the 0.052 mm"), std::string::npos) << e.what();
+  }
+  o.min_thickness_mm = 7;  // beyond what a 3 mm window measures
+  EXPECT_THROW(remove_thin_structures(s.hu, mask, o), ConfigError);
+}
+
+TEST(ThinStructureRemoval, ThicknessLargerThanTheBodyIsAnInputError) {
+  // Only the 1.2 mm sheet: a 2 mm limit would remove all of it.
+  Scene s = scene();
+  LabelMap mask = low_mask(s.hu);
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n)
+    if (s.truth.voxels[n] != patagium) mask.voxels[n] = 0;
+  ThinStructureOptions o = options();
+  o.min_thickness_mm = 2.0;
+  try {
+    remove_thin_structures(s.hu, mask, o);
+    FAIL() << "no error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("as thick as the body"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ivorybill::volume
