@@ -118,7 +118,7 @@ struct Builder {
   // cell on the path is a spanning edge b_i–t_j. A composite visits its bridge ends twice, so a path could
   // use the same spanning edge twice (four triangles on one edge); such steps are refused, tracing the
   // best path back from the predecessor whenever a repeated vertex is involved.
-  void tile(const std::vector<std::int32_t>& lower, const std::vector<std::int32_t>& upper) const {
+  void tile(const std::vector<std::int32_t>& lower, const std::vector<std::int32_t>& upper, bool branching) const {
     const std::size_t m = lower.size(), n = upper.size();
     auto repeats = [](const std::vector<std::int32_t>& seq) {
       std::vector<std::int32_t> sorted = seq;
@@ -172,7 +172,9 @@ struct Builder {
     // advance on the side whose new spanning edge is shorter), which follows the two curves' mutual
     // correspondence; the minimum-area path departs from it only locally.
     std::vector<std::size_t> lo(m + 1, 0), hi(m + 1, n);
-    const bool full = static_cast<double>(m) * static_cast<double>(n) <= static_cast<double>(options.full_programme_max_cells);
+    const double cells = static_cast<double>(m) * static_cast<double>(n);
+    const bool full = cells <= static_cast<double>(options.full_programme_max_cells) ||
+                      (branching && cells <= static_cast<double>(options.branching_full_programme_max_cells));
     if (!full) {
       std::vector<std::size_t> g_lo(m + 1, n), g_hi(m + 1, 0);
       std::size_t i = 0, j = 0;
@@ -186,7 +188,7 @@ struct Builder {
         g_lo[i] = std::min(g_lo[i], j);
         g_hi[i] = std::max(g_hi[i], j);
       }
-      const auto w = static_cast<std::size_t>(options.band_vertices);
+      const auto w = static_cast<std::size_t>(options.band_vertices) * (branching ? 4 : 1);
       for (std::size_t r = 0; r <= m; ++r) {
         lo[r] = g_lo[r] > w ? g_lo[r] - w : 0;
         hi[r] = std::min(n, g_hi[r] + w);
@@ -435,7 +437,8 @@ void run_slab(const SlabTask& task, const Builder& builder) {
     std::vector<const std::vector<std::int32_t>*> lp, up;
     for (int c : g.lower) lp.push_back(&(*task.lower_ids)[static_cast<std::size_t>(c)]);
     for (int c : g.upper) up.push_back(&(*task.upper_ids)[static_cast<std::size_t>(c)]);
-    builder.tile(lp.size() == 1 ? *lp[0] : builder.composite(lp, false), up.size() == 1 ? *up[0] : builder.composite(up, true));
+    builder.tile(lp.size() == 1 ? *lp[0] : builder.composite(lp, false), up.size() == 1 ? *up[0] : builder.composite(up, true),
+                 g.branching());
     ++builder.out.tiled_groups;
     builder.out.branchings += g.branching();
   }
@@ -450,6 +453,8 @@ std::string ContourTilingOptions::validate() const {
     return fmt::format("max_contours_per_slice = {} must be in 1 … 10000000", max_contours_per_slice);
   if (band_vertices < 1) return fmt::format("band_vertices = {} must be >= 1", band_vertices);
   if (full_programme_max_cells < 0) return fmt::format("full_programme_max_cells = {} must be >= 0", full_programme_max_cells);
+  if (branching_full_programme_max_cells < 0)
+    return fmt::format("branching_full_programme_max_cells = {} must be >= 0", branching_full_programme_max_cells);
   if (smooth) {
     if (std::string e = smoothing.validate(); !e.empty()) return "smoothing: " + e;
   }

@@ -39,6 +39,12 @@ struct ContourTilingOptions {
   // O(m * n). Pairs with m * n up to full_programme_max_cells get the full table.
   int band_vertices = 8;
   std::int64_t full_programme_max_cells = 4096;  // >= 0
+  // Composite contours (branching) differ from their partner far more, and the greedy path through a
+  // bridge can go badly wrong (on random capsule unions the banded programme left p95 errors of 1.4 mm
+  // where the full one gives 0.3 mm), so branching groups get the full table up to this size (>= 0), and a
+  // band four times as wide above it (the skin's large composites: the full table there cost 50 % more
+  // time for no measurable gain).
+  std::int64_t branching_full_programme_max_cells = 40000;
   // End caps lifted to the estimated crossing between slices (true) or left on the slice (false).
   bool lift_caps = true;
   // Surface fitting after tiling: windowed-sinc smoothing (smoothing.h). Off by default because the
