@@ -87,6 +87,9 @@ OptionSpec text_option(std::string key, std::string def, std::string help) {
 OptionSpec choice_option(std::string key, std::string def, std::vector<std::string> choices, std::string help) {
   return {std::move(key), OptionType::choice, std::move(def), -INFINITY, INFINITY, std::move(choices), "", std::move(help)};
 }
+OptionSpec input_path_option(std::string key, std::string help) {
+  return {std::move(key), OptionType::input_path, std::string(), -INFINITY, INFINITY, {}, "", std::move(help)};
+}
 OptionSpec output_file_option(std::string key, std::string def, std::string help) {
   return {std::move(key), OptionType::output_file, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
 }

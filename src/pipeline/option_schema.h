@@ -46,6 +46,9 @@ OptionSpec optional_number_option(std::string key, double min, double max, std::
 OptionSpec text_option(std::string key, std::string def, std::string help);
 OptionSpec choice_option(std::string key, std::string def, std::vector<std::string> choices, std::string help);
 OptionSpec output_file_option(std::string key, std::string def, std::string help);
+// An existing file or folder, relative to the pipeline file (to the current folder under --set); the
+// default is empty, meaning none.
+OptionSpec input_path_option(std::string key, std::string help);
 OptionSpec optional_triplet_option(std::string key, double min, double max, std::string unit, std::string help);
 
 // Parses `node` for `spec`. On success returns the value; otherwise returns std::nullopt and sets

@@ -89,7 +89,8 @@ void apply_option(StageConfig& stage, const std::string& key, const YAML::Node& 
     problems.add(where, path, problem);
     return;
   }
-  if (spec->type == OptionType::input_path && std::holds_alternative<std::string>(*v)) {
+  if (spec->type == OptionType::input_path && std::holds_alternative<std::string>(*v) &&
+      !std::get<std::string>(*v).empty()) {
     auto resolved = resolve_relative(std::get<std::string>(*v), base);
     if (!input_exists(resolved)) {
       problems.add(where, path, fmt::format("'{}' does not exist (looked for {})", std::get<std::string>(*v), resolved.string()));

@@ -190,7 +190,10 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
 
     manifest["warnings"] = all_warnings;
     manifest["stages"] = stage_records;
-    run_dir.write_output("report/index.html", render_report_from_run_dir(run_dir.path(), manifest));
+    std::vector<std::string> chart_files;
+    const std::string page = render_report_from_run_dir(run_dir.path(), manifest, &chart_files);
+    for (const auto& f : chart_files) run_dir.record_output(f);
+    run_dir.write_output("report/index.html", page);
     finish("complete", "");
   } catch (const CancelledError& e) {
     finish("cancelled", e.what());

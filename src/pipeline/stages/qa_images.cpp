@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
+#include "core/plane.h"
+#include "io/mesh_writer.h"
 #include "pipeline/stages/stages.h"
 #include "phantom/phantom.h"
 #include "qa/distance_map.h"
@@ -17,6 +19,9 @@
 #include "qa/mesh_render.h"
 #include "qa/run_report.h"
 #include "qa/slice_overlay.h"
+#include "surface/mesh_distance.h"
+#include "surface/mirror_mesh.h"
+#include "surface/surface_distance.h"
 #include "volume/crop.h"
 #include "volume/hu_statistics.h"
 #include "volume/window.h"
@@ -84,7 +89,11 @@ StageDefinition qa_images_stage() {
       integer_option("height_px", 600, 64, 4096, "px", "render height"),
       boolean_option("all_views", true, "all six anatomical views (false: dorsal and left lateral only)"),
       integer_option("slices_per_axis", 3, 1, 20, "", "slice overlays along each of the three axes"),
-      boolean_option("distance_maps", true, "with a truth: surfaces coloured by their distance to it"),
+      boolean_option("distance_maps", true,
+                     "surfaces coloured by their distance to the truth (when there is one), to the reference run "
+                     "and to their mirror image (after a symmetry stage)"),
+      input_path_option("reference_run", "an earlier run directory: skin and skeleton coloured by their signed "
+                                         "distance to its skin.vtp and skeleton.vtp"),
   };
   s.estimate = [](EstimateContext&) { return MemoryEstimate{400ull << 20, 0}; };
   s.run = [](StageContext& c) {
@@ -163,32 +172,65 @@ StageDefinition qa_images_stage() {
         if (c.warnings.empty() || c.warnings.back() != e.what()) c.warnings.push_back(e.what());
       }
     }
-    // With a ground truth: each surface coloured by its distance to the true surface (dorsal view).
-    if (!c.truth.empty() && c.options.boolean("distance_maps")) {
+    // Distance maps, dorsal view: to the true surface, to an earlier run's surface and to the mirror image.
+    auto distance_map = [&](const std::string& name, const TriMesh& mesh, const std::vector<double>& distance,
+                            const std::string& against, const std::string& what) {
+      const std::string file = "distance_" + name + "_" + against + ".png";
+      qa::DistanceMapOptions o;
+      o.render.width = static_cast<int>(c.options.integer("width_px"));
+      o.render.height = static_cast<int>(c.options.integer("height_px"));
+      o.render.view = qa::View::dorsal;
+      specimen_axes(c, o.render);
+      o.title = "distance of the " + name + " surface to " + what;
+      const std::string caption = "dorsal view: " + name + " coloured by its distance to " + what + " (mm)";
+      try {
+        qa::render_distance_map_png(mesh, distance, o, c.run_dir.output_path("report/" + file));
+        add(file, caption);
+      } catch (const qa::DisplayUnavailableError& e) {
+        images.push_back({file, caption, e.what(), true});
+      }
+    };
+    const std::vector<std::pair<std::string, const TriMesh*>> surfaces = {{"skin", &skin}, {"skeleton", &skeleton}};
+    if (c.options.boolean("distance_maps") && !c.truth.empty()) {
       const auto truth = phantom::SpecimenTruth::from_json(nlohmann::json::parse(read_file(c.truth)));
-      for (const bool is_skin : {true, false}) {
-        const TriMesh& mesh = is_skin ? skin : skeleton;
-        if (mesh.empty()) continue;
-        std::vector<double> distance(mesh.vertices.size());
-        tbb::parallel_for(std::size_t{0}, mesh.vertices.size(), [&](std::size_t v) {
-          const glm::dvec3& p = mesh.vertices[v];
+      for (const auto& [name, mesh] : surfaces) {
+        if (mesh->empty()) continue;
+        std::vector<double> distance(mesh->vertices.size());
+        const bool is_skin = name == "skin";
+        tbb::parallel_for(std::size_t{0}, mesh->vertices.size(), [&](std::size_t v) {
+          const glm::dvec3& p = mesh->vertices[v];
           distance[v] = std::abs(is_skin ? truth.skin_signed_distance(p) : truth.bone_signed_distance(p));
         });
-        const std::string name = is_skin ? "skin" : "skeleton";
-        const std::string file = "distance_" + name + "_truth.png";
-        qa::DistanceMapOptions o;
-        o.render.width = static_cast<int>(c.options.integer("width_px"));
-        o.render.height = static_cast<int>(c.options.integer("height_px"));
-        o.render.view = qa::View::dorsal;
-        specimen_axes(c, o.render);
-        o.title = "distance of the " + name + " surface to the true surface";
-        const std::string caption = "dorsal view: " + name + " coloured by its distance to the truth (mm)";
-        try {
-          qa::render_distance_map_png(mesh, distance, o, c.run_dir.output_path("report/" + file));
-          add(file, caption);
-        } catch (const qa::DisplayUnavailableError& e) {
-          images.push_back({file, caption, e.what(), true});
+        distance_map(name, *mesh, distance, "truth", "the true surface");
+      }
+    }
+    const std::string reference = c.options.text("reference_run");
+    if (c.options.boolean("distance_maps") && !reference.empty()) {
+      // Signed (outside the reference positive) when the reference surface is closed, else unsigned.
+      for (const auto& [name, mesh] : surfaces) {
+        const std::filesystem::path file = std::filesystem::path(reference) / (name + ".vtp");
+        if (mesh->empty() || !std::filesystem::exists(file)) {
+          c.warnings.push_back(fmt::format("qa_images: reference_run {} has no {}.vtp; no distance map to it", reference, name));
+          continue;
         }
+        const surface::MeshDistanceField field(io::read_mesh(file));
+        surface::MeshDistanceOptions o;
+        o.signed_distance = field.closed();
+        o.voxel_size_mm = surface::distance_voxel_size_mm(hu.geometry);
+        const surface::MeshDistanceResult r = surface::mesh_distance(*mesh, field, o, c.progress);
+        c.metrics["distance_to_reference"][name] = r.to_json();
+        distance_map(name, *mesh, r.vertex_distance_mm, "reference", "the reference run's (" + file.string() + ")");
+      }
+    }
+    if (c.options.boolean("distance_maps") && c.artifacts.has("symmetry_plane")) {
+      const auto& plane = c.artifacts.get<Plane>("symmetry_plane");
+      for (const auto& [name, mesh] : surfaces) {
+        if (mesh->empty()) continue;
+        surface::MeshDistanceOptions o;
+        o.voxel_size_mm = surface::distance_voxel_size_mm(hu.geometry);
+        const surface::MeshDistanceResult r = surface::mesh_distance(*mesh, surface::reflect_mesh(*mesh, plane), o, c.progress);
+        c.metrics["distance_to_mirror"][name] = r.to_json();
+        distance_map(name, *mesh, r.vertex_distance_mm, "mirror", "its mirror image across the symmetry plane");
       }
     }
     // The renders lead the report: they are what a reader looks at first.
