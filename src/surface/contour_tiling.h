@@ -38,7 +38,7 @@ struct ContourTilingOptions {
   // minimum-area path stays near the greedy one; the band makes the programme O((m + n) * band) instead of
   // O(m * n). Pairs with m * n up to full_programme_max_cells get the full table.
   int band_vertices = 8;
-  std::int64_t full_programme_max_cells = 4096;  // >= 0
+  std::int64_t full_programme_max_cells = 20000;  // >= 0
   // Composite contours (branching) differ from their partner far more, and the greedy path through a
   // bridge can go badly wrong (on random capsule unions the banded programme left p95 errors of 1.4 mm
   // where the full one gives 0.3 mm), so branching groups get the full table up to this size (>= 0), and a
