@@ -2,6 +2,7 @@
 // grids), a torus (holes on the slices, genus 1), a "Y" that branches, an arch whose two legs merge, a cone
 // whose tip needs a cap and a closed tube with a cavity. Each must be closed, manifold and outward, with its
 // volume and area close to the analytic value (or to flying edges' on the same field).
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -257,6 +258,19 @@ TEST(ContourTiling, TooManyContoursNamesSliceAndOption) {
   }
   o.max_contours_per_slice = 400;
   EXPECT_TRUE(compute_mesh_metrics(contour_tiling_surface(v, 0.0, o)).closed);
+}
+
+TEST(ContourTiling, ReportsProgressAndHonoursCancellation) {
+  const Volume v = testing::sphere_volume(testing::sphere_geometry(), {testing::unit_test_sphere()});
+  std::vector<double> seen;
+  contour_tiling(v, 0.0, {}, [&](std::string_view, double f) {
+    seen.push_back(f);
+    return true;
+  });
+  ASSERT_GE(seen.size(), 2u);
+  EXPECT_DOUBLE_EQ(seen.back(), 1.0);
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+  EXPECT_THROW(contour_tiling(v, 0.0, {}, [](std::string_view, double f) { return f < 0.5; }), CancelledError);
 }
 
 TEST(ContourTiling, BadOptionsAndEmptyField) {
