@@ -55,10 +55,6 @@ struct Builder {
     return -static_cast<std::int32_t>(out.new_vertices.size());
   }
 
-  double area(std::int32_t a, std::int32_t b, std::int32_t c) const {
-    const glm::dvec3& pa = vertices[static_cast<std::size_t>(a)];
-    return 0.5 * glm::length(glm::cross(vertices[static_cast<std::size_t>(b)] - pa, vertices[static_cast<std::size_t>(c)] - pa));
-  }
   double distance2(std::int32_t a, std::int32_t b) const {
     const glm::dvec3 d = vertices[static_cast<std::size_t>(a)] - vertices[static_cast<std::size_t>(b)];
     return glm::dot(d, d);

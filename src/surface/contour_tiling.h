@@ -13,9 +13,14 @@
 //
 // Use the same field as the isosurface (volume::edit_surface_field on the HU volume) and its isovalue.
 // Output: TriMesh in mm, LPS (origin, spacing and direction applied; anisotropic slice spacing is fine),
-// triangles counter-clockwise seen from outside (normals towards lower HU, as extract_isosurface), closed
-// and edge-manifold by construction. Not guaranteed free of self-intersections: a bridge or a cap can cut
-// through a neighbouring contour's tiling where shapes change a lot between slices.
+// triangles counter-clockwise seen from outside (normals towards lower HU, as extract_isosurface). Closed
+// by construction (every contour edge is used once from above and once from below, by a tiling or a cap).
+// Manifold: the tiling programme refuses a spanning edge twice (bridge ends are visited twice by a
+// composite), falling back to the unrestricted optimum only when no such path exists; edge- and
+// vertex-manifold on every test shape, on 1500 random capsule unions and on the phantom's skin and
+// skeleton. Not guaranteed free of self-intersections: a bridge or a cap can cut through a neighbouring
+// contour's tiling where shapes change a lot between slices. Voxels outside the grid count as below the
+// isovalue, so the surface is closed at the volume's border too (flying edges leaves it open there).
 #pragma once
 
 #include <cstdint>
