@@ -1,0 +1,2 @@
+file(GLOB IVORYBILL_RIG_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+ivorybill_add_tests(MODULE rig SOURCES ${IVORYBILL_RIG_TESTS} LIBS ivorybill_rig TBB::tbb fmt::fmt)
