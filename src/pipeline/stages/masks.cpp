@@ -1,11 +1,13 @@
 // Stages `skin_mask` and `bone_mask`: threshold, optional hole filling, islands below a size dropped
 // (every other piece kept: a bird skeleton in CT is many pieces), optional open/close with a radius in mm.
+// When a `metal` stage ran before, its region is re-decided from the slices around the metal first.
 #include <fmt/format.h>
 
 #include "pipeline/stages/stages.h"
 #include "volume/connected_components.h"
 #include "volume/crop.h"
 #include "volume/fill_holes.h"
+#include "volume/metal.h"
 #include "volume/morphology.h"
 #include "volume/threshold_mask.h"
 
@@ -48,6 +50,14 @@ StageDefinition mask_stage(const MaskKind& kind) {
     const double threshold = is_skin ? t.air_tissue_hu : t.tissue_bone_hu;
     LabelMap mask = volume::threshold_mask(hu, threshold, std::nullopt, c.progress);
     const double voxel_mm3 = hu.geometry.voxel_volume_mm3();
+    // Embedded metal (stage `metal`): inside its halo and streaks the threshold is not trusted; those
+    // voxels take the HU interpolated across the metal's slices, so the pellet stays out of the bone mask
+    // and its streaks neither punch holes in nor add specks to the skin.
+    if (c.artifacts.has("metal_mask")) {
+      const std::int64_t changed =
+          volume::rethreshold_across_region(mask, hu, threshold, c.artifacts.get<LabelMap>("metal_mask"));
+      c.metrics["metal_region_changed_voxels"] = changed;
+    }
     auto count = [](const LabelMap& m) {
       std::int64_t n = 0;
       for (auto v : m.voxels) n += v != 0;
