@@ -8,7 +8,12 @@
 // directions is the sheet thickness (within ~10% for a normal between the sampled directions).
 // `cross_mm`, the minimum over directions at least 70° from the minimising one, tells rods (thin in two
 // directions: cross ≈ diameter) from sheets (cross ≥ T / cos 45° ≈ 1.4 T, and ≥ 2 × window inside a
-// wide sheet). Physical step lengths honour anisotropic spacing.
+// wide sheet). Lines are sampled every half of the smallest voxel spacing with trilinear interpolation of
+// f, in mm along the physical direction (anisotropic spacing honoured): voxel-spaced samples (prefix sums
+// along grid lines) alias a blurred 1 mm sheet along a body diagonal, 2.2 mm per step at the sample
+// spacing, by up to ~40%. Only voxels near the mask boundary are measured (a background voxel among their
+// 26 neighbours or at a window end), in parallel over slices, so the cost follows the surface, not the
+// volume: 0.3 s on the sample phantom, ~2 s at half the thesis resolution (2 cores).
 #pragma once
 
 #include <array>

@@ -112,3 +112,18 @@ TEST(ThinStructurePhantom, SampleSpread) {
 
 }  // namespace
 }  // namespace ivorybill::volume
+
+namespace ivorybill::volume {
+namespace {
+// The medium preset (512 × 512 × 258, half the thesis resolution): run by hand with
+// --gtest_also_run_disabled_tests (about 20 s). Measured: tucked Dice 0.9882 -> 0.9957, feathers in the
+// mask 74.2% -> 22.1%, patagium kept 98.9%; spread Dice 0.9913 -> 0.9969, feathers 44.5% -> 6.8%,
+// patagium kept 98.5%.
+TEST(ThinStructurePhantom, DISABLED_MediumTuckedAndSpread) {
+  for (auto pose : {phantom::Pose::tucked, phantom::Pose::spread}) {
+    const Scores s = run(pose, phantom::Preset::medium);
+    EXPECT_GE(s.dice_after, 0.98);
+  }
+}
+}  // namespace
+}  // namespace ivorybill::volume
