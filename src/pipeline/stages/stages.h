@@ -19,6 +19,8 @@ struct Thresholds {
 StageDefinition load_stage();           // input file/folder -> "volume" (HU)
 StageDefinition hu_statistics_stage();  // "volume" -> HU histogram and statistics
 StageDefinition thresholds_stage();     // "volume" -> "thresholds" (suggested from the histogram or set)
+StageDefinition metal_stage();            // "volume", "thresholds" -> "metal_mask" (pellets and streaks), metal.json
+StageDefinition feather_removal_stage();  // "volume", "thresholds", "skin_mask" -> "skin_mask" without feathers, "feather_mask"
 StageDefinition skin_mask_stage();      // "volume", "thresholds" -> "skin_mask"
 StageDefinition bone_mask_stage();      // "volume", "thresholds" -> "bone_mask"
 StageDefinition skin_surface_stage();   // "volume", "thresholds", "skin_mask" -> "skin_mesh", skin.vtp
