@@ -95,63 +95,57 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
   // Thickness per search voxel, quantised to 1/255 of the cap 2 × window (deep voxels get the cap).
   const double cap = 2 * options.window_mm;
   auto quantise = [&](double t) { return static_cast<std::uint8_t>(std::clamp(std::lround(t / cap * 255.0), 0L, 255L)); };
-  std::vector<std::uint8_t> qmin(search.voxels.size(), 0), qcross(search.voxels.size(), 0);
-  for (std::size_t n = 0; n < search.voxels.size(); ++n)
+  std::vector<std::uint8_t> qmin(mask.voxels.size(), 0), qcross(mask.voxels.size(), 0);
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n)
     if (search.voxels[n]) qmin[n] = qcross[n] = 255;
-  std::vector<std::uint8_t> sampled(search.voxels.size(), 0);
+  // Measured voxels get codes up to 254; 255 marks the unmeasured (deep) ones.
   for (const auto& s : lt.samples) {
     const auto n = static_cast<std::size_t>(s.index);
-    qmin[n] = quantise(s.min_mm);
+    qmin[n] = std::min<std::uint8_t>(254, quantise(s.min_mm));
     qcross[n] = quantise(s.cross_mm);
-    sampled[n] = 1;
   }
-  // A voxel takes the thickness of the thickest search voxel among itself and its 26 neighbours: in the
-  // blur halo beside a sheet a line along the sheet sees only the halo's low fill and reads thin, while
-  // the sheet voxel next to it has the sheet's thickness. Voxels inside a vane stay thin (all neighbours
-  // in the search mask are vane).
-  std::vector<std::uint8_t> emin = qmin, ecross = qcross;
-  if (options.inherit_neighbour_thickness)
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nk), [&](const tbb::blocked_range<std::int64_t>& rk) {
-      for (std::int64_t k = rk.begin(); k != rk.end(); ++k)
-        for (std::int64_t j = 0; j < nj; ++j)
-          for (std::int64_t i = 0; i < ni; ++i) {
-            const std::size_t n = m.linear_index(i, j, k);
-            if (!search.voxels[n] || !sampled[n]) continue;
-            std::size_t best = n;
+  const std::uint8_t q_min_thickness = quantise(options.min_thickness_mm);
+  const std::uint8_t q_grow = quantise(options.grow_max_thickness_mm);
+  const std::uint8_t q_rod = quantise(options.rod_max_thickness_mm);
+  // Solid sheets a little thicker than the limit (the patagium; also a rachis with its vanes).
+  auto solid_sheet = [&](std::size_t q) {
+    return qmin[q] >= q_min_thickness && qmin[q] < q_grow && qcross[q] >= q_rod;
+  };
+  std::vector<std::uint8_t> kind(mask.voxels.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nk), [&](const tbb::blocked_range<std::int64_t>& rk) {
+    for (std::int64_t k = rk.begin(); k != rk.end(); ++k)
+      for (std::int64_t j = 0; j < nj; ++j)
+        for (std::int64_t i = 0; i < ni; ++i) {
+          const std::size_t n = m.linear_index(i, j, k);
+          if (!search.voxels[n]) continue;
+          kind[n] = 1;
+          if (qmin[n] == 255) continue;
+          // A seed must stay thin when it takes the thickness of the thickest search voxel among its 26
+          // neighbours: in the blur halo beside a sheet a line along the sheet sees only the halo's low fill
+          // and reads thin, while the sheet voxel next to it has the sheet's thickness. Voxels inside a vane
+          // stay thin (all their neighbours in the search mask are vane). Growth uses the voxel's own value.
+          std::uint8_t inherited = qmin[n];
+          if (qmin[n] < q_min_thickness && options.inherit_neighbour_thickness)
             for (int c = -1; c <= 1; ++c)
               for (int b = -1; b <= 1; ++b)
                 for (int a = -1; a <= 1; ++a) {
                   const std::int64_t x = i + a, y = j + b, z = k + c;
                   if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
                   const std::size_t q = m.linear_index(x, y, z);
-                  if (search.voxels[q] && qmin[q] > qmin[best]) best = q;
+                  if (search.voxels[q]) inherited = std::max(inherited, qmin[q]);
                 }
-            emin[n] = qmin[best];
-            ecross[n] = qcross[best];
-          }
-    });
-  const std::uint8_t q_min_thickness = quantise(options.min_thickness_mm);
-  const std::uint8_t q_grow = quantise(options.grow_max_thickness_mm);
-  const std::uint8_t q_rod = quantise(options.rod_max_thickness_mm);
-  std::vector<std::uint8_t> kind(search.voxels.size(), 0);
-  // Solid sheets a little thicker than the limit (the patagium; also a rachis with its vanes).
-  std::vector<std::uint8_t> solid_sheet(search.voxels.size(), 0);
-  for (std::size_t n = 0; n < search.voxels.size(); ++n) {
-    if (!search.voxels[n]) continue;
-    kind[n] = 1;
-    if (!sampled[n]) continue;
-    // Seeds need the inherited thickness below the limit; growth and sheets use the voxel's own.
-    if (emin[n] < q_min_thickness)
-      kind[n] = 3;
-    else if (qmin[n] < q_grow || qcross[n] < q_rod)
-      kind[n] = 2;
-    solid_sheet[n] = qmin[n] >= q_min_thickness && qmin[n] < q_grow && qcross[n] >= q_rod;
-  }
+          if (inherited < q_min_thickness)
+            kind[n] = 3;
+          else if (qmin[n] < q_grow || qcross[n] < q_rod)
+            kind[n] = 2;
+        }
+  });
+  std::vector<std::uint8_t>().swap(search.voxels);  // kind holds it from here on
   // Front labels: 0 none, 1 body, 2 feather. Body seeds: mask voxels not near the boundary (not sampled).
-  std::vector<std::uint8_t> front(search.voxels.size(), 0);
+  std::vector<std::uint8_t> front(mask.voxels.size(), 0);
   std::vector<std::int64_t> body_queue, feather_queue;
-  for (std::size_t n = 0; n < search.voxels.size(); ++n)
-    if (mask.voxels[n] && !sampled[n]) {
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n)
+    if (mask.voxels[n] && qmin[n] == 255) {
       front[n] = 1;
       body_queue.push_back(static_cast<std::int64_t>(n));
     }
@@ -169,7 +163,7 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
               const std::int64_t x = i + a, y = j + b, z = k + c;
               if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
               count += kind[m.linear_index(x, y, z)] == 3;
-              rim = rim || solid_sheet[m.linear_index(x, y, z)];
+              rim = rim || solid_sheet(m.linear_index(x, y, z));
             }
         if (count >= options.seed_min_neighbours && !(rim && options.exclude_rim_seeds)) {
           front[n] = 2;
@@ -193,7 +187,7 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
   // body's surface shell, which the feather front may not take; thicker feather stacks farther out it may.
   const double min_spacing = std::min({m.spacing.x, m.spacing.y, m.spacing.z});
   const int protect_steps = static_cast<int>(std::ceil((options.window_mm + min_spacing) / min_spacing));
-  std::vector<std::uint8_t> body_steps(search.voxels.size(), 255);
+  std::vector<std::uint8_t> body_steps(mask.voxels.size(), 255);
   {
     std::vector<std::int64_t> queue = body_queue, next;
     for (const std::int64_t n : queue) body_steps[static_cast<std::size_t>(n)] = 0;
@@ -213,8 +207,8 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
   // feather_sheet_cost in solid-sheet voxels (a rachis band is crossed, a wide patagium is not reached
   // before the body reaches it) and may not enter the body's surface shell. Ties go to the body.
   const int sheet_cost = std::max(1, options.feather_sheet_cost);
-  std::vector<std::uint16_t> tentative(search.voxels.size(), 0xFFFF);
-  std::vector<std::uint8_t> tentative_label(search.voxels.size(), 0);
+  std::vector<std::uint16_t> tentative(mask.voxels.size(), 0xFFFF);
+  std::vector<std::uint8_t> tentative_label(mask.voxels.size(), 0);
   std::vector<std::vector<std::int64_t>> buckets[2];  // [0] body, [1] feather, by distance
   auto push = [&](std::int64_t n, int d, std::uint8_t label) {
     auto& b = buckets[label - 1];
@@ -240,7 +234,7 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
           int cost = 1;
           if (label == 2) {
             if (kind[q] == 1 && body_steps[q] != 255) return;
-            if (solid_sheet[q]) cost = sheet_cost;
+            if (solid_sheet(q)) cost = sheet_cost;
           }
           const int nd = static_cast<int>(d) + cost;
           if (nd >= 0xFFFF) return;
