@@ -127,3 +127,14 @@ TEST(ThinStructurePhantom, DISABLED_MediumTuckedAndSpread) {
 }
 }  // namespace
 }  // namespace ivorybill::volume
+
+namespace ivorybill::volume {
+namespace {
+// The thesis preset (1024 × 1024 × 515): run by hand with --gtest_also_run_disabled_tests (~2 min, ~5 GB).
+// Measured: Dice 0.9861 -> 0.9971, feathers in the mask 92.1% -> 14.7%, patagium kept 99.6%, removal 40 s.
+TEST(ThinStructurePhantom, DISABLED_ThesisTucked) {
+  const Scores s = run(phantom::Pose::tucked, phantom::Preset::thesis);
+  EXPECT_GE(s.dice_after, 0.98);
+}
+}  // namespace
+}  // namespace ivorybill::volume
