@@ -2,8 +2,8 @@
 #include "surface/mesh_repair.h"
 
 #include <chrono>
-#include <map>
 #include <cmath>
+#include <map>
 #include <vector>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -45,9 +45,10 @@ void to_soup(const TriMesh& mesh, std::vector<Point>& points, std::vector<Polygo
     const auto& t = mesh.triangles[f];
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= n)
-        throw InvalidInputError(fmt::format("mesh repair: triangle {} refers to vertex {}; the mesh has {} vertices", f,
-                                            t[k], n));
-    polygons.push_back({static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2])});
+        throw InvalidInputError(
+            fmt::format("mesh repair: triangle {} refers to vertex {}; the mesh has {} vertices", f, t[k], n));
+    polygons.push_back(
+        {static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2])});
   }
 }
 
@@ -149,6 +150,34 @@ std::int64_t self_intersection_pairs(const Mesh& m) {
   return static_cast<std::int64_t>(pairs.size());
 }
 
+// Total area and the sum of |enclosed volume| over connected components (an inside-out component counts
+// like an outward one, so orientation steps do not look like losses). Volume is meaningful once closed.
+struct SurfaceMeasure {
+  double area = 0.0, volume = 0.0;
+  std::int64_t faces = 0;
+};
+
+// Adds and removes a temporary property map only; the geometry is not touched.
+SurfaceMeasure measure(Mesh& m) {
+  SurfaceMeasure s;
+  auto map = m.add_property_map<Mesh::Face_index, std::size_t>("f:ivorybill_measure_cc", 0).first;
+  const std::size_t nc = PMP::connected_components(m, map);
+  std::vector<double> volume(nc, 0.0);
+  for (auto f : m.faces()) {
+    const auto h = m.halfedge(f);
+    const Point& a = m.point(m.target(h));
+    const Point& b = m.point(m.target(m.next(h)));
+    const Point& d = m.point(m.target(m.next(m.next(h))));
+    volume[map[f]] +=
+        CGAL::scalar_product(a - CGAL::ORIGIN, CGAL::cross_product(b - CGAL::ORIGIN, d - CGAL::ORIGIN)) / 6.0;
+    s.area += std::sqrt(CGAL::cross_product(b - a, d - a).squared_length()) / 2.0;
+    ++s.faces;
+  }
+  m.remove_property_map(map);
+  for (double v : volume) s.volume += std::abs(v);
+  return s;
+}
+
 struct HoleCounts {
   std::int64_t filled = 0, triangles = 0, left_open = 0;
 };
@@ -177,8 +206,13 @@ HoleCounts fill_all_holes(Mesh& m, std::int64_t max_hole_edges) {
   return c;
 }
 
-// Removes components bounding no volume (flat) or less than min_volume; returns count and |volume| removed.
-std::pair<std::int64_t, double> remove_small_components(Mesh& m, double min_volume) {
+struct RemovedComponents {
+  std::int64_t count = 0;
+  double volume = 0.0, area = 0.0;  // sums of |volume| and area of the removed components
+};
+
+// Removes components bounding no volume (flat) or less than min_volume.
+RemovedComponents remove_small_components(Mesh& m, double min_volume) {
   auto fcc = m.add_property_map<Mesh::Face_index, std::size_t>("f:ivorybill_cc", 0).first;
   const std::size_t nc = PMP::connected_components(m, fcc);
   std::vector<double> volume(nc, 0.0), area(nc, 0.0);
@@ -196,12 +230,14 @@ std::pair<std::int64_t, double> remove_small_components(Mesh& m, double min_volu
     area[c] += std::sqrt(CGAL::cross_product(b - a, d - a).squared_length()) / 2.0;
   }
   std::vector<std::size_t> remove;
-  double removed_volume = 0.0;
+  RemovedComponents removed;
   for (std::size_t c = 0; c < nc; ++c)
     if (std::abs(volume[c]) <= 1e-6 * std::pow(area[c], 1.5) || std::abs(volume[c]) < min_volume) {
       remove.push_back(c);
-      removed_volume += std::abs(volume[c]);
+      removed.volume += std::abs(volume[c]);
+      removed.area += area[c];
     }
+  removed.count = static_cast<std::int64_t>(remove.size());
   if (!remove.empty()) {
     PMP::remove_connected_components(m, remove, fcc);
     m.remove_property_map(fcc);
@@ -209,13 +245,124 @@ std::pair<std::int64_t, double> remove_small_components(Mesh& m, double min_volu
   } else {
     m.remove_property_map(fcc);
   }
-  return {static_cast<std::int64_t>(remove.size()), removed_volume};
+  return removed;
+}
+
+// Self-intersections are removed group by group: the components that intersect each other (or
+// themselves) form a group, and each group is repaired on its own copy, so no group's repair can touch the
+// rest of the mesh. Autorefinement is tried first: it keeps the outer boundary of a union (two overlapping
+// bones become one). CGAL 5.5 marks it experimental, and its patch classification is made for unions: at a
+// local fold inside one body (a decimation artefact) it may keep the fold and drop the body (a 40k-triangle
+// skin was reduced to its feather fragments this way; the body's patch is tied by the union-find to a patch
+// it marks for removal). So its result is accepted only if the group keeps more than (1 - max_lost_fraction)
+// of its area and volume; otherwise, or for what it leaves, CGAL's local remove-and-fill is used, under the
+// same condition. A group neither method can repair is kept as it was (and reported as self-intersecting).
+struct SelfIntersectionFix {
+  std::string method = "none";
+  HoleCounts holes;
+};
+
+bool keeps_enough(Mesh& before, Mesh& after, double max_lost_fraction) {
+  if (!CGAL::is_valid_polygon_mesh(after) || after.number_of_faces() == 0) return false;
+  const SurfaceMeasure a = measure(before), b = measure(after);
+  const double keep = 1.0 - max_lost_fraction;
+  if (CGAL::is_closed(before) && !CGAL::is_closed(after)) return false;
+  return b.area >= keep * a.area && (!CGAL::is_closed(before) || b.volume >= keep * a.volume);
+}
+
+SelfIntersectionFix fix_self_intersections(Mesh& m, const RepairOptions& options) {
+  SelfIntersectionFix fix;
+  auto fcc = m.add_property_map<Mesh::Face_index, std::size_t>("f:ivorybill_si_cc", 0).first;
+  const std::size_t nc = PMP::connected_components(m, fcc);
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  PMP::self_intersections(m, std::back_inserter(pairs));
+  // Union-find over components joined by an intersecting face pair.
+  std::vector<std::size_t> parent(nc);
+  for (std::size_t c = 0; c < nc; ++c) parent[c] = c;
+  auto find = [&](std::size_t c) {
+    while (parent[c] != c) c = parent[c] = parent[parent[c]];
+    return c;
+  };
+  std::vector<char> involved(nc, 0);
+  for (const auto& [f, g] : pairs) {
+    involved[fcc[f]] = involved[fcc[g]] = 1;
+    parent[find(fcc[f])] = find(fcc[g]);
+  }
+  std::map<std::size_t, std::vector<std::size_t>> groups;
+  std::vector<std::size_t> untouched;
+  for (std::size_t c = 0; c < nc; ++c) (involved[c] ? groups[find(c)] : untouched).push_back(c);
+
+  bool used_autorefine = false, used_local = false;
+  // Holes are counted only for a result that is kept.
+  auto fill = [&](Mesh& g) { return options.fill_holes ? fill_all_holes(g, options.max_hole_edges) : HoleCounts{}; };
+  auto count = [&](const HoleCounts& h) {
+    fix.holes.filled += h.filled, fix.holes.triangles += h.triangles, fix.holes.left_open += h.left_open;
+  };
+  Mesh out;
+  if (!untouched.empty()) {
+    out = m;
+    auto out_cc = out.property_map<Mesh::Face_index, std::size_t>("f:ivorybill_si_cc").first;
+    PMP::keep_connected_components(out, untouched, out_cc);
+    out.remove_property_map(out_cc);
+    out.collect_garbage();
+  }
+  for (const auto& entry : groups) {
+    const std::vector<std::size_t>& members = entry.second;
+    Mesh group = m;
+    auto group_cc = group.property_map<Mesh::Face_index, std::size_t>("f:ivorybill_si_cc").first;
+    PMP::keep_connected_components(group, members, group_cc);
+    group.remove_property_map(group_cc);
+    group.collect_garbage();
+    {
+      Mesh refined = group;
+      bool fixed = false;
+      try {
+        // Its return value says whether every intersection was fixed; what is left goes to the local method.
+        PMP::experimental::autorefine_and_remove_self_intersections(refined);
+        fixed = true;
+      } catch (const std::exception&) {
+        fixed = false;  // CGAL precondition failures: keep the group as it was
+      }
+      const HoleCounts h = fixed ? fill(refined) : HoleCounts{};
+      if (fixed && keeps_enough(group, refined, options.max_lost_fraction)) {
+        count(h);
+        group = std::move(refined);
+        used_autorefine = true;
+      }
+    }
+    if (self_intersection_pairs(group) > 0) {
+      Mesh local = group;
+      bool ok = true;
+      try {
+        PMP::experimental::remove_self_intersections(local);
+      } catch (const std::exception&) {
+        ok = false;
+      }
+      const HoleCounts h = ok ? fill(local) : HoleCounts{};
+      if (ok && keeps_enough(group, local, options.max_lost_fraction)) {
+        count(h);
+        group = std::move(local);
+        used_local = true;
+      }
+    }
+    out += group;
+  }
+  m.remove_property_map(fcc);
+  out.collect_garbage();
+  m = std::move(out);
+  if (used_autorefine)
+    fix.method = used_local ? "autorefine+remove_and_fill" : "autorefine";
+  else if (used_local)
+    fix.method = "remove_and_fill";
+  return fix;
 }
 
 }  // namespace
 
 std::string RepairOptions::validate() const {
   if (max_hole_edges < 0) return fmt::format("max_hole_edges is {}; must be >= 0 (0: no limit)", max_hole_edges);
+  if (!(max_lost_fraction > 0.0 && max_lost_fraction <= 1.0))
+    return fmt::format("max_lost_fraction is {}; must be in (0, 1]", max_lost_fraction);
   if (!(min_component_volume_mm3 >= 0.0))
     return fmt::format("min_component_volume_mm3 is {}; must be >= 0", min_component_volume_mm3);
   return {};
@@ -272,7 +419,38 @@ RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, cons
   r.volume_before_mm3 = mesh_signed_volume_mm3(mesh);
   report_progress(progress, "mesh repair", 0.0);
 
+  // Loss guard: no step may remove more than options.max_lost_fraction of the area, or (between closed
+  // meshes) of the enclosed volume, that the step before had, beyond what the small-component rule removed
+  // on purpose; nor may the whole repair. A repair that silently returns a fragment of its input is worse
+  // than one that refuses.
+  const double input_area = mesh_area_mm2(mesh);
+  SurfaceMeasure last;
+  bool last_closed = false;
+  double volume_base = -1.0;                            // |volume| when the mesh was first closed
+  double accounted_area = 0.0, accounted_volume = 0.0;  // removed by the small-component rule
+  auto guard = [&](const char* step, Mesh& now, double rule_area = 0.0, double rule_volume = 0.0) {
+    const SurfaceMeasure s = measure(now);
+    const bool closed = CGAL::is_closed(now);
+    const double f = options.max_lost_fraction;
+    auto lost = [&](const std::string& what, const char* unit, double before, double after, double rule) {
+      const double expected = before - rule;
+      if (expected > 0.0 && after < (1.0 - f) * expected)
+        throw InvalidInputError(fmt::format(
+            "mesh repair: step '{}' lost {:.1f} % of the {} ({:.6g} -> {:.6g} {}, of which {:.6g} {} in small "
+            "components removed by rule), more than max_lost_fraction = {}; refusing to return a fragment of the input",
+            step, 100.0 * (1.0 - after / expected), what, before, after, unit, rule, unit, f));
+    };
+    lost("area", "mm^2", last.faces > 0 ? last.area : input_area, s.area, rule_area);
+    lost("area of the input", "mm^2", input_area, s.area, accounted_area);
+    if (last_closed && closed) lost("enclosed volume", "mm^3", last.volume, s.volume, rule_volume);
+    if (volume_base >= 0.0 && closed)
+      lost("enclosed volume of the first closed mesh", "mm^3", volume_base, s.volume, accounted_volume);
+    if (volume_base < 0.0 && closed) volume_base = s.volume, accounted_volume = 0.0;
+    last = s, last_closed = closed;
+  };
+
   Mesh m = soup_to_mesh(mesh, &r);
+  guard("soup to mesh", m);
   if (r.non_manifold_vertices_split > 0) r.pinch_vertices_separated = separate_coincident_vertices(m);
   r.borders_stitched = static_cast<std::int64_t>(PMP::stitch_borders(m));
   {
@@ -284,64 +462,36 @@ RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, cons
       r.degenerate_triangles_removed += degenerate;
     }
   }
+  guard("stitch and degenerate faces", m);
   report_progress(progress, "mesh repair", 0.2);
 
   if (options.fill_holes) {
     const HoleCounts h = fill_all_holes(m, options.max_hole_edges);
     r.holes_filled += h.filled, r.hole_triangles_added += h.triangles, r.holes_left_open = h.left_open;
+    guard("fill holes", m);
   }
   report_progress(progress, "mesh repair", 0.4);
 
   {
-    const auto [n, v] = remove_small_components(m, options.min_component_volume_mm3);
-    r.components_removed = n, r.removed_volume_mm3 = v;
+    const RemovedComponents removed = remove_small_components(m, options.min_component_volume_mm3);
+    r.components_removed = removed.count, r.removed_volume_mm3 = removed.volume;
+    accounted_area += removed.area, accounted_volume += removed.volume;
+    if (m.number_of_faces() > 0) guard("remove small components", m, removed.area, removed.volume);
   }
   if (m.number_of_faces() == 0)
-    throw InvalidInputError(fmt::format("mesh repair: all {} triangles are in components that bound no volume (or "
-                                        "less than min_component_volume_mm3 = {} mm^3)",
-                                        r.triangles_before, options.min_component_volume_mm3));
+    throw InvalidInputError(
+        fmt::format("mesh repair: all {} triangles are in components that bound no volume (or "
+                    "less than min_component_volume_mm3 = {} mm^3)",
+                    r.triangles_before, options.min_component_volume_mm3));
 
   r.self_intersecting_pairs_before = self_intersection_pairs(m);
   r.self_intersection_method = "none";
-  auto refill = [&] {
-    if (!options.fill_holes) return;
-    const HoleCounts h = fill_all_holes(m, options.max_hole_edges);
-    r.holes_filled += h.filled, r.hole_triangles_added += h.triangles, r.holes_left_open = h.left_open;
-  };
   if (r.self_intersecting_pairs_before > 0 && options.remove_self_intersections) {
-    // Autorefinement first: it keeps the outer boundary of the union, so two overlapping solids (bones,
-    // spheres) become one. CGAL 5.5 marks it experimental; it was seen to crash on flat two-triangle
-    // components, which are removed above. What it leaves (folds it cannot classify as inside/outside)
-    // goes to the local method, which removes the intersecting patches and fills them.
-    {
-      Mesh refined = m;
-      bool fixed = false;
-      try {
-        fixed = PMP::experimental::autorefine_and_remove_self_intersections(refined) && CGAL::is_valid_polygon_mesh(refined);
-      } catch (const std::exception&) {
-        fixed = false;
-      }
-      if (fixed) {
-        m = std::move(refined);
-        r.self_intersection_method = "autorefine";
-        refill();
-      }
-    }
-    if (self_intersection_pairs(m) > 0) {
-      Mesh local = m;
-      bool ok = true;
-      try {
-        PMP::experimental::remove_self_intersections(local);
-      } catch (const std::exception&) {
-        ok = false;  // CGAL precondition failures: keep the mesh as it was
-      }
-      if (ok && CGAL::is_valid_polygon_mesh(local)) {
-        m = std::move(local);
-        r.self_intersection_method =
-            r.self_intersection_method == "none" ? "remove_and_fill" : r.self_intersection_method + "+remove_and_fill";
-        refill();
-      }
-    }
+    const SelfIntersectionFix fix = fix_self_intersections(m, options);
+    r.self_intersection_method = fix.method;
+    r.holes_filled += fix.holes.filled, r.hole_triangles_added += fix.holes.triangles;
+    r.holes_left_open += fix.holes.left_open;
+    guard("remove self-intersections", m);
   }
   report_progress(progress, "mesh repair", 0.8);
 
@@ -352,6 +502,7 @@ RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, cons
     std::vector<Kernel::Vector_3> normals;
     for (auto f : m.faces()) normals.push_back(PMP::compute_face_normal(f, m));
     PMP::orient_to_bound_a_volume(m);
+    guard("orient to bound a volume", m);
     std::vector<std::size_t> reversed_faces;
     std::size_t i = 0;
     for (auto f : m.faces()) {

@@ -2,16 +2,20 @@
 // self-intersection-free surface per solid, as Blender/Maya skinning and TetGen expect. CGAL Polygon Mesh
 // Processing does the work (only mesh_repair.cpp includes CGAL, so this header is cheap).
 //
-// Order of operations (each one counted in RepairReport):
+// Order of operations (each one counted in RepairReport; after each one the loss guard of
+// RepairOptions::max_lost_fraction checks that the mesh did not lose most of itself):
 //   1. polygon soup: merge coincident vertices (duplicated seams, STL soups), drop degenerate triangles
 //      (a repeated vertex) and duplicated triangles;
 //   2. orient the soup consistently, splitting non-manifold vertices (pinch points) where needed, and move
 //      the split copies apart by 1 % of their fan's size (coincident, they would touch: an intersection);
 //   3. build a halfedge mesh; stitch remaining borders; remove zero-area (collinear) triangles;
 //   4. fill holes (triangulate each border cycle); remove components that bound no volume (or too little);
-//   5. remove self-intersections: autorefine and drop the inner patches (the union of two overlapping
-//      bones: experimental::autorefine_and_remove_self_intersections), then for what is left CGAL's local
-//      remove-and-fill (experimental::remove_self_intersections);
+//   5. remove self-intersections group by group (the components that intersect each other or themselves;
+//      the rest is not touched): autorefine and drop the inner patches (the union of two overlapping bones:
+//      experimental::autorefine_and_remove_self_intersections), then for what is left CGAL's local
+//      remove-and-fill (experimental::remove_self_intersections). A method's result is kept only if the
+//      group stays closed and keeps more than 1 - max_lost_fraction of its area and volume (autorefine can
+//      drop a whole body at a local fold);
 //   6. orient every component to bound a volume (outer shells outward, cavities inward).
 #pragma once
 
@@ -35,6 +39,12 @@ struct RepairOptions {
   // slivers that decimation leaves of a speck, |V| <= 1e-6 A^1.5. Components with |V| below this are
   // removed as well (mm^3; 0 = only the flat ones).
   double min_component_volume_mm3 = 0.0;
+  // Loss guard: throw InvalidInputError when one step, or the repair as a whole, removes more than this
+  // fraction of the surface area (or, between closed meshes, of the enclosed volume, summed as |volume| per
+  // component) beyond what the small-component rule above removed. Legitimate losses are far smaller: the
+  // union of two balls of radius R at distance R loses 25 % of their area (2 caps of 2 pi R h, h = R/2, of 8 pi R^2)
+  // and 16 % of their summed volume; hole filling and welding lose none. 1 = never throw.
+  double max_lost_fraction = 0.5;
   // Throw InvalidInputError when the result is not closed, manifold, oriented and self-intersection
   // free. Off: return whatever was reached, with the flags saying what is wrong.
   bool require_valid = true;
@@ -45,21 +55,21 @@ struct RepairOptions {
 struct RepairReport {
   std::int64_t triangles_before = 0, vertices_before = 0;
   std::int64_t triangles_after = 0, vertices_after = 0;
-  std::int64_t merged_vertices = 0;             // coincident positions welded (soup)
+  std::int64_t merged_vertices = 0;               // coincident positions welded (soup)
   std::int64_t degenerate_triangles_removed = 0;  // repeated index, duplicated triangle or zero area
-  std::int64_t faces_reoriented = 0;            // triangles flipped to agree with their neighbours
-  std::int64_t non_manifold_vertices_split = 0;  // vertices duplicated to separate fans
-  std::int64_t pinch_vertices_separated = 0;     // split copies moved 1 % toward their fan so fans do not touch
-  std::int64_t borders_stitched = 0;             // halfedge pairs stitched
+  std::int64_t faces_reoriented = 0;              // triangles flipped to agree with their neighbours
+  std::int64_t non_manifold_vertices_split = 0;   // vertices duplicated to separate fans
+  std::int64_t pinch_vertices_separated = 0;      // split copies moved 1 % toward their fan so fans do not touch
+  std::int64_t borders_stitched = 0;              // halfedge pairs stitched
   std::int64_t holes_filled = 0;
   std::int64_t hole_triangles_added = 0;
-  std::int64_t holes_left_open = 0;              // larger than max_hole_edges, or triangulation failed
-  std::int64_t components_removed = 0;           // flat, or below min_component_volume_mm3
-  double removed_volume_mm3 = 0.0;               // sum of their |volume|
+  std::int64_t holes_left_open = 0;                 // larger than max_hole_edges, or triangulation failed
+  std::int64_t components_removed = 0;              // flat, or below min_component_volume_mm3
+  double removed_volume_mm3 = 0.0;                  // sum of their |volume|
   std::int64_t self_intersecting_pairs_before = 0;  // after steps 1-4
   std::int64_t self_intersecting_pairs_after = 0;
-  std::string self_intersection_method;          // "none", "autorefine", "remove_and_fill", "autorefine+remove_and_fill"
-  std::int64_t components_reversed = 0;          // whole components flipped by orient_to_bound_a_volume
+  std::string self_intersection_method;  // "none", "autorefine", "remove_and_fill", "autorefine+remove_and_fill"
+  std::int64_t components_reversed = 0;  // whole components flipped by orient_to_bound_a_volume
   bool closed = false;
   bool manifold = false;
   bool oriented = false;  // consistently, with outer shells bounding positive volume
@@ -77,7 +87,8 @@ struct RepairResult {
   RepairReport report;
 };
 
-// ConfigError on invalid options; InvalidInputError for an empty mesh, an index out of range, or (with
+// ConfigError on invalid options; InvalidInputError for an empty mesh, an index out of range, a step that
+// lost more than max_lost_fraction (the message names the step, the quantity and both values), or (with
 // require_valid) a mesh CGAL cannot make valid — the message lists what remains wrong and no mesh is returned.
 RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options = {}, const ProgressCallback& progress = {});
 

@@ -95,7 +95,7 @@ TEST(MeshRepair, DuplicatedSeamIsWelded) {
 
 TEST(MeshRepair, DegenerateTrianglesAreRemoved) {
   TriMesh m = testing::cube_mesh(2.0);
-  m.triangles.push_back({0, 0, 1});   // repeated index
+  m.triangles.push_back({0, 0, 1});       // repeated index
   m.triangles.push_back(m.triangles[0]);  // duplicated triangle
   const RepairResult r = repair_mesh(m);
   expect_valid(r.report);
@@ -108,7 +108,7 @@ TEST(MeshRepair, NonManifoldVertexIsSplit) {
   TriMesh a = testing::tetrahedron_mesh(1.0);
   TriMesh b = a;
   for (auto& p : b.vertices) p = -p;  // point reflection through the origin turns it inside out...
-  b = testing::flipped(b);             // ...so flip it back
+  b = testing::flipped(b);            // ...so flip it back
   TriMesh m = testing::concatenate(a, b);
   for (auto& t : m.triangles)
     for (auto& i : t)
@@ -139,6 +139,59 @@ TEST(MeshRepair, IntersectingSpheresBecomeTheirUnion) {
   const double lens = M_PI * (4 * R + d) * std::pow(2 * R - d, 2) / 12.0 * ball / (4.0 / 3.0 * M_PI * R * R * R);
   EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 2 * ball - lens, 0.01 * (2 * ball - lens));
   EXPECT_EQ(compute_mesh_metrics(r.mesh).components, 1);
+}
+
+// A large body with a local fold (one vertex pushed past its neighbour, as decimation leaves them) and small
+// fragments: two balls half through the skin and two overlapping balls apart from it. CGAL 5.5's autorefine
+// kept the fragments and dropped the body (113 cm^3 -> 10 mm^3), the failure seen on a decimated bird skin.
+TriMesh folded_body_with_fragments(double* body_volume) {
+  TriMesh body = testing::icosphere({{0, 0, 0}, 30.0}, 4);
+  std::int32_t w = -1;
+  for (const auto& t : body.triangles)
+    for (int j = 0; j < 3; ++j)
+      if (t[j] == 0) w = t[(j + 1) % 3];
+  const glm::dvec3 v = body.vertices[0], q = body.vertices[w];
+  body.vertices[0] = q + 1.2 * (q - v);
+  *body_volume = mesh_signed_volume_mm3(body);
+  TriMesh m = body;
+  for (const testing::Sphere& s : {testing::Sphere{{0, 0, -30.5}, 1.0}, testing::Sphere{{0, 31.5, 0}, 1.0},
+                                   testing::Sphere{{40, 0, 0}, 1.0}, testing::Sphere{{40.8, 0.2, 0.1}, 1.0}})
+    m = testing::concatenate(m, testing::icosphere(s, 1));
+  return m;
+}
+
+TEST(MeshRepair, LocalFoldDoesNotLoseTheBody) {
+  double body_volume = 0.0;
+  const TriMesh m = folded_body_with_fragments(&body_volume);
+  ASSERT_GT(count_self_intersections(m), 0);
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+  EXPECT_GT(r.report.self_intersecting_pairs_before, 0);
+  // The body plus at most the fragments' few mm^3 (a ball of radius 1 at level 1: < 4.2 mm^3 each).
+  EXPECT_NEAR(r.report.volume_after_mm3, body_volume, 0.005 * body_volume);
+  EXPECT_GT(static_cast<double>(r.mesh.vertex_count()), 0.95 * static_cast<double>(m.vertex_count()));
+  EXPECT_NEAR(mesh_area_mm2(r.mesh), mesh_area_mm2(m), 0.02 * mesh_area_mm2(m));
+}
+
+TEST(MeshRepair, LossGuardNamesTheStep) {
+  // Every triangle of a cube twice, with its own vertices: welding and duplicate removal keep one half of
+  // the area, which is legitimate but more than a guard of 40 % lets pass.
+  const TriMesh cube = testing::cube_mesh(2.0);
+  TriMesh m = testing::concatenate(cube, cube);
+  RepairOptions o;
+  EXPECT_NEAR(mesh_signed_volume_mm3(repair_mesh(m, o).mesh), 8.0, 1e-9);  // 50 %: the default lets it pass
+  o.max_lost_fraction = 0.4;
+  try {
+    (void)repair_mesh(m, o);
+    FAIL() << "expected InvalidInputError";
+  } catch (const InvalidInputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("step 'soup to mesh' lost 50.0 % of the area"), std::string::npos) << what;
+    EXPECT_NE(what.find("max_lost_fraction = 0.4"), std::string::npos) << what;
+  }
+  o.max_lost_fraction = 0.0;
+  EXPECT_THROW(repair_mesh(cube, o), ConfigError);
 }
 
 TEST(MeshRepair, EmptyAndBadIndices) {
