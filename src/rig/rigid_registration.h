@@ -1,0 +1,74 @@
+// Rigid registration of one bone between two scans (e.g. wings tucked -> spread): the rigid transform
+// that carries the bone's points in the source scan onto its surface in the target scan (mm, LPS).
+//
+// Method: point-to-plane ICP (Chen & Medioni 1992). Each round matches every (transformed) source point
+// to its closest point on the target mesh (surface::MeshDistanceField, a BVH) and solves, with Ceres, for
+// the transform minimising the robust sum of n.(T p - q)^2 over the pairs, with the rotation as a unit
+// quaternion on ceres::EigenQuaternionManifold about the source centroid (conditioning). Point-to-plane
+// lets points slide along the surface, which two different tessellations of the same bone need, and
+// converges in a few rounds. Pairs farther apart than max_correspondence_mm are left out (the bone's
+// part that one scan cut off or fused with a neighbour); the robust loss handles the rest.
+// Start: the caller's initial transform, else the identity and the four proper alignments of the
+// source's and target's principal axes (a long bone's axes are distinct; their signs are not): the two
+// whose matches lie closest are run for start_rounds rounds, the better one is continued.
+//
+// Failure: SolverError naming the bone when the rounds do not converge, too few pairs overlap, or the
+// final RMS is above max_rms_mm; InvalidInputError for empty or non-finite input; ConfigError for bad
+// options.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/tri_mesh.h"
+#include "rig/centre_estimate.h"
+#include "rig/rigid_transform.h"
+
+namespace ivorybill::rig {
+
+struct RigidRegistrationOptions {
+  std::string bone = "bone";            // named in errors
+  RobustLoss loss{};                    // Cauchy, 0.5 mm
+  int max_iterations = 60;              // ICP rounds
+  int start_rounds = 3;                 // rounds run from each principal-axes start before choosing one
+  double convergence_rotation_deg = 1e-4;  // stop when a round turns less than this ...
+  double convergence_translation_mm = 1e-4;  // ... and moves the source centroid less than this
+  double max_correspondence_mm = 5.0;   // pairs farther apart are not used
+  int max_points = 4000;                // source points used (evenly strided)
+  double max_rms_mm = 1.0;              // final RMS point-to-plane distance of the used pairs above this: failure
+  double min_overlap_fraction = 0.5;    // fraction of source points with a pair within max_correspondence_mm
+  bool try_principal_axes_starts = true;  // without an initial transform
+
+  std::string validate() const;  // "" or what is wrong
+};
+
+struct RigidRegistrationResult {
+  std::string bone;
+  RigidTransform transform;        // source -> target, mm LPS
+  double rotation_deg = 0.0;       // angle of transform.rotation
+  // 1-sigma uncertainties from the Ceres covariance of the last round, scaled by the residual variance:
+  // largest rotation sd (deg, about any axis) and largest sd of the translated source centroid (mm).
+  double rotation_sd_deg = 0.0;
+  double translation_sd_mm = 0.0;
+  double rms_mm = 0.0;             // RMS point-to-plane distance over the pairs used
+  double overlap_fraction = 0.0;   // source points paired within max_correspondence_mm
+  int points_used = 0;
+  int iterations = 0;              // ICP rounds of the chosen start
+  int start = 0;                   // 0: the initial transform or the identity; 1-4: principal-axes alignments
+  bool converged = false;
+  double solve_ms = 0.0;
+
+  nlohmann::json to_json() const;
+};
+
+// source: the bone's points in the source scan (#P, mm LPS); target: the bone's surface in the target
+// scan. initial: a transform to start from (source -> target).
+RigidRegistrationResult register_rigid(const std::vector<glm::dvec3>& source, const TriMesh& target,
+                                       const RigidRegistrationOptions& options = {},
+                                       const std::optional<RigidTransform>& initial = std::nullopt);
+
+}  // namespace ivorybill::rig

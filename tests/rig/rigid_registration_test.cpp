@@ -1,0 +1,124 @@
+// Point-to-plane ICP on a synthetic asymmetric bone (an ellipsoid with a condyle bump) moved by a known
+// rigid transform: the transform is recovered from a different tessellation with noise, from principal-
+// axes starts; failures name the bone.
+#include "rig/rigid_registration.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+
+namespace ivorybill::rig {
+namespace {
+
+using glm::dvec3;
+constexpr double pi = 3.14159265358979323846;
+
+// A closed UV-sphere mesh deformed into a long bone: semi-axes (20, 5, 3.5) mm with a bump toward d0.
+TriMesh bone_mesh(int nlat, int nlon) {
+  TriMesh m;
+  const dvec3 a(20.0, 5.0, 3.5), d0 = glm::normalize(dvec3(1.0, 0.6, 0.3));
+  auto pos = [&](double th, double ph) {
+    const dvec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+    const dvec3 dd = glm::normalize(d * dvec3(1.0, 1.0, 1.0));
+    const double bump = 1.0 + 0.35 * std::exp(-glm::dot(dd - d0, dd - d0) / 0.15);
+    return dvec3(d.z * a.x, d.x * a.y, d.y * a.z) * bump;
+  };
+  m.vertices.push_back(pos(0.0, 0.0));
+  for (int i = 1; i < nlat; ++i)
+    for (int j = 0; j < nlon; ++j) m.vertices.push_back(pos(pi * i / nlat, 2 * pi * j / nlon));
+  m.vertices.push_back(pos(pi, 0.0));
+  const int south = static_cast<int>(m.vertices.size()) - 1;
+  auto v = [&](int i, int j) { return 1 + (i - 1) * nlon + (j % nlon); };
+  for (int j = 0; j < nlon; ++j) m.triangles.push_back({0, v(1, j), v(1, j + 1)});
+  for (int i = 1; i < nlat - 1; ++i)
+    for (int j = 0; j < nlon; ++j) {
+      m.triangles.push_back({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      m.triangles.push_back({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  for (int j = 0; j < nlon; ++j) m.triangles.push_back({south, v(nlat - 1, j + 1), v(nlat - 1, j)});
+  return m;
+}
+
+TriMesh moved(TriMesh m, const RigidTransform& t) {
+  for (auto& p : m.vertices) p = t.apply(p);
+  return m;
+}
+
+std::vector<dvec3> noisy_vertices(const TriMesh& m, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, sigma);
+  std::vector<dvec3> p;
+  for (const auto& v : m.vertices) p.push_back(v + dvec3(g(rng), g(rng), g(rng)));
+  return p;
+}
+
+const RigidTransform truth{axis_angle_rotation(dvec3(0.3, 1.0, 0.5), 70.0 * pi / 180.0), dvec3(15.0, -8.0, 30.0)};
+
+TEST(RigidRegistration, RecoversAKnownTransformFromPrincipalAxesStarts) {
+  const TriMesh target = moved(bone_mesh(60, 90), truth);
+  const auto source = noisy_vertices(bone_mesh(41, 67), 0.05, 1);  // another tessellation
+  RigidRegistrationOptions o;
+  o.bone = "humerus_left";
+  const RigidRegistrationResult r = register_rigid(source, target, o);
+  EXPECT_TRUE(r.converged);
+  const double rot_err = rotation_angle_deg(glm::transpose(truth.rotation) * r.transform.rotation);
+  const dvec3 probe(20.0, 0.0, 0.0);  // the bone's distal end
+  const double end_err = glm::length(r.transform.apply(probe) - truth.apply(probe));
+  EXPECT_LT(rot_err, 0.1);
+  EXPECT_LT(end_err, 0.05);
+  EXPECT_NEAR(r.rotation_deg, 70.0, 0.1);
+  EXPECT_LT(r.rms_mm, 0.1);
+  EXPECT_GT(r.overlap_fraction, 0.99);
+  EXPECT_GT(r.start, 0);  // 70 deg away: a principal-axes start, not the identity
+  EXPECT_GT(r.rotation_sd_deg, 0.0);
+  EXPECT_LT(rot_err, 5.0 * r.rotation_sd_deg + 0.01);
+  std::printf("ICP: %d points, %d rounds, %.1f ms, rotation error %.4f deg (sd %.4f), end error %.4f mm, RMS %.3f mm\n",
+              r.points_used, r.iterations, r.solve_ms, rot_err, r.rotation_sd_deg, end_err, r.rms_mm);
+}
+
+TEST(RigidRegistration, StartsFromTheGivenTransform) {
+  const TriMesh target = moved(bone_mesh(50, 70), truth);
+  const auto source = noisy_vertices(bone_mesh(37, 53), 0.05, 2);
+  RigidTransform guess = truth;
+  guess.rotation = axis_angle_rotation(dvec3(1, 0, 0), 8.0 * pi / 180.0) * guess.rotation;
+  guess.translation += dvec3(1.5, -1.0, 0.5);
+  const RigidRegistrationResult r = register_rigid(source, target, {}, guess);
+  EXPECT_EQ(r.start, 0);
+  EXPECT_LT(rotation_angle_deg(glm::transpose(truth.rotation) * r.transform.rotation), 0.1);
+  EXPECT_LT(glm::length(r.transform.translation - truth.translation), 0.1);
+  EXPECT_LT(r.solve_ms, 200.0);
+}
+
+TEST(RigidRegistration, FailuresNameTheBone) {
+  const TriMesh target = moved(bone_mesh(40, 60), truth);
+  RigidRegistrationOptions o;
+  o.bone = "ulna_right";
+  // Points of a different, much larger shape cannot be brought onto the bone.
+  std::vector<dvec3> ball;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int i = 0; i < 2000; ++i) ball.push_back(60.0 * glm::normalize(dvec3(g(rng), g(rng), g(rng))));
+  try {
+    register_rigid(ball, target, o);
+    FAIL() << "no error";
+  } catch (const SolverError& e) {
+    EXPECT_NE(std::string(e.what()).find("ulna_right: rigid registration"), std::string::npos) << e.what();
+    std::printf("%s\n", e.what());
+  }
+  o.max_iterations = 2;
+  o.start_rounds = 1;
+  try {
+    register_rigid(noisy_vertices(bone_mesh(30, 40), 0.05, 4), target, o);
+    FAIL() << "no error";
+  } catch (const SolverError& e) {
+    EXPECT_NE(std::string(e.what()).find("did not converge"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(register_rigid(std::vector<dvec3>(5, dvec3(0.0)), target, o), InvalidInputError);
+  EXPECT_THROW(register_rigid(ball, TriMesh{}, o), InvalidInputError);
+}
+
+}  // namespace
+}  // namespace ivorybill::rig
