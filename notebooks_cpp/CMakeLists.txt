@@ -12,3 +12,4 @@ endfunction()
 
 ivorybill_notebook(01_reconstruct ivorybill_io ivorybill_volume ivorybill_surface ivorybill_phantom)
 ivorybill_notebook(03_visual_qa ivorybill_io ivorybill_volume ivorybill_surface ivorybill_phantom ivorybill_qa)
+ivorybill_notebook(02_animation_mesh ivorybill_io ivorybill_volume ivorybill_surface ivorybill_phantom ivorybill_fem)
