@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <map>
 #include <vector>
 
 #include <fmt/format.h>
@@ -31,7 +32,7 @@ nlohmann::json DecimationResult::to_json() const {
   return {{"triangles_before", triangles_before}, {"target_triangles", target_triangles},
           {"triangles_after", triangles_after},   {"welded_vertices", welded_vertices},
           {"vertices_before", vertices_before},   {"target_vertices", target_vertices},
-          {"vertices_after", vertices_after},     {"passes", passes},
+          {"vertices_after", vertices_after},     {"passes", passes},     {"pillows_removed", pillows_removed},
           {"error_mm", error_mm}};
 }
 
@@ -134,6 +135,31 @@ DecimationResult decimate(const TriMesh& mesh, const DecimationOptions& options,
     }
   }
   report_progress(progress, "decimation", 0.9);
+
+  // Collapses can fold two triangles onto each other, back to back (a "pillow" of zero volume): their
+  // shared edges then carry four triangles and the surface stops being manifold. Both go; a duplicate
+  // with the same orientation goes alone.
+  {
+    std::map<std::array<unsigned, 3>, std::size_t> seen;  // sorted corners -> first triangle
+    std::vector<char> drop(out_count / 3, 0);
+    for (std::size_t t = 0; t < out_count / 3; ++t) {
+      std::array<unsigned, 3> key = {simplified[3 * t], simplified[3 * t + 1], simplified[3 * t + 2]};
+      std::sort(key.begin(), key.end());
+      auto [it, fresh] = seen.emplace(key, t);
+      if (fresh) continue;
+      const std::size_t u = it->second;
+      // Same orientation when some rotation of t's corners equals u's.
+      bool same = false;
+      for (int r = 0; r < 3; ++r)
+        same = same || (simplified[3 * t + r] == simplified[3 * u] && simplified[3 * t + (r + 1) % 3] == simplified[3 * u + 1]);
+      drop[t] = 1;
+      if (!same && !drop[u]) drop[u] = 1, ++result.pillows_removed;
+    }
+    std::size_t kept = 0;
+    for (std::size_t t = 0; t < out_count / 3; ++t)
+      if (!drop[t]) std::copy_n(&simplified[3 * t], 3, &simplified[3 * kept++]);
+    out_count = 3 * kept;
+  }
 
   // Compact: only vertices still referenced, in first-use order, with their exact double positions.
   std::vector<std::int32_t> new_index(unique, -1);

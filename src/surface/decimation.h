@@ -42,6 +42,7 @@ struct DecimationResult {
   std::int64_t target_vertices = 0;   // 0 when the target was in triangles
   std::int64_t vertices_after = 0;
   int passes = 1;                     // simplifier runs (more than one only for target_vertices)
+  std::int64_t pillows_removed = 0;   // back-to-back triangle pairs the collapses folded together, removed
   std::int64_t welded_vertices = 0;  // duplicate positions merged before simplifying
   double error_mm = 0.0;             // meshoptimizer's estimate of the largest deviation, mm
 

@@ -37,6 +37,7 @@ nlohmann::json SmoothingResult::to_json() const {
           {"components", components},
           {"corrected_components", corrected_components},
           {"uncorrected_components", uncorrected_components},
+          {"restored_components", restored_components},
           {"volume_budget", volume_budget},
           {"within_budget", within_budget}};
 }
@@ -224,7 +225,22 @@ SmoothingResult smooth_mesh_measured(const TriMesh& mesh, const SmoothingOptions
     else
       offset_components(labels, vertex_component, correct, r.mesh);
   }
-  const ComponentMeasures m = measure_components(r.mesh, labels);
+  ComponentMeasures m = measure_components(r.mesh, labels);
+  if (options.preserve_volume) {
+    // A piece still outside the budget after the correction — a thin bone one or two slices long, which
+    // the filter flattens — keeps its unsmoothed shape: a staircase is a smaller error than a lost bone.
+    std::vector<char> restore(nc, 0);
+    for (std::size_t c = 0; c < nc; ++c) {
+      const double v0 = labels.components[c].enclosed_volume_mm3;
+      restore[c] = v0 != 0.0 && std::abs(m.volume[c] - v0) > options.volume_budget * std::abs(v0);
+      r.restored_components += restore[c];
+    }
+    if (r.restored_components > 0) {
+      for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+        if (vertex_component[v] >= 0 && restore[vertex_component[v]]) r.mesh.vertices[v] = mesh.vertices[v];
+      m = measure_components(r.mesh, labels);
+    }
+  }
   double total_abs = 0.0;
   for (const auto& c : labels.components) r.volume_before_mm3 += c.enclosed_volume_mm3, total_abs += std::abs(c.enclosed_volume_mm3);
   for (double v : m.volume) r.volume_after_mm3 += v;

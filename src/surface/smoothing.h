@@ -52,6 +52,9 @@ struct SmoothingResult {
   std::int64_t components = 0;
   std::int64_t corrected_components = 0;          // components whose volume was restored
   std::int64_t uncorrected_components = 0;        // open patches, specks or implausible ratios left as smoothed
+  // With preserve_volume: components still outside the budget after the correction, given back their
+  // unsmoothed positions (so the budget holds for every closed piece).
+  std::int64_t restored_components = 0;
   double volume_budget = 0.0;
   bool within_budget = false;
 
