@@ -1,0 +1,349 @@
+#include "rig/bone_naming.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+
+#include <fmt/format.h>
+
+namespace ivorybill::rig {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+class Namer {
+ public:
+  Namer(const std::vector<PieceFeatures>& p, const std::vector<std::vector<double>>& gap, double length,
+        const BoneNamingOptions& o)
+      : p_(p), gap_(gap), L_(length), o_(o) {
+    out_.names.assign(p.size(), "");
+    out_.reasons.assign(p.size(), "");
+    for (const auto& n : o.reserved) where_[n] = -1;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      total_mm3_ += p[i].volume_mm3;
+      if (!p[i].fixed_name.empty()) {
+        out_.names[i] = p[i].fixed_name;
+        out_.reasons[i] = "landmark";
+        where_[p[i].fixed_name] = static_cast<int>(i);
+      }
+    }
+  }
+
+  BoneNaming run() {
+    axial();
+    for (int side : {1, -1}) limbs(side);
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      if (out_.names[i].empty() && out_.reasons[i].empty()) out_.reasons[i] = "no rule matched";
+    return std::move(out_);
+  }
+
+ private:
+  const PieceFeatures& f(int i) const { return p_[static_cast<std::size_t>(i)]; }
+  double a(int i) const { return f(i).body.x; }
+  double l(int i) const { return f(i).body.y; }
+  double d(int i) const { return f(i).body.z; }
+  double vol(int i) const { return f(i).volume_mm3; }
+  bool free(int i) const { return out_.names[static_cast<std::size_t>(i)].empty(); }
+  bool midline(int i) const { return std::abs(l(i)) <= o_.midline_fraction * L_; }
+  bool on_side(int i, int side) const { return side * l(i) > o_.midline_fraction * L_; }
+  int at(const std::string& name) const {  // -1: no piece (not named, or reserved)
+    const auto it = where_.find(name);
+    return it == where_.end() ? -1 : it->second;
+  }
+  bool taken(const std::string& name) const { return where_.count(name) != 0; }
+  double dist(int i, int j) const { return glm::length(f(i).body - f(j).body); }  // centroids, mm
+  double gap(int i, int j) const {
+    if (i < 0 || j < 0) return kInf;
+    return gap_[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+  }
+  double gap_to(int i, const std::vector<int>& set) const {
+    double g = kInf;
+    for (int j : set) g = std::min(g, gap(i, j));
+    return g;
+  }
+
+  // Names piece i (if the name is not a landmark's already).
+  void give(int i, const std::string& name, const std::string& reason) {
+    if (i < 0 || taken(name)) return;
+    out_.names[static_cast<std::size_t>(i)] = name;
+    out_.reasons[static_cast<std::size_t>(i)] = reason;
+    where_[name] = i;
+  }
+  void miss(const std::string& name, const std::string& reason) {
+    if (!taken(name)) out_.missing.push_back(name + ": " + reason);
+  }
+  // The free piece minimising key among those passing keep; -1 when none.
+  int best(const std::function<bool(int)>& keep, const std::function<double(int)>& key) const {
+    int b = -1;
+    double bk = kInf;
+    for (int i = 0; i < static_cast<int>(p_.size()); ++i)
+      if (free(i) && keep(i) && key(i) < bk) b = i, bk = key(i);
+    return b;
+  }
+  // Free pieces passing keep, by increasing key.
+  std::vector<int> ranked(const std::function<bool(int)>& keep, const std::function<double(int)>& key) const {
+    std::vector<int> r;
+    for (int i = 0; i < static_cast<int>(p_.size()); ++i)
+      if (free(i) && keep(i)) r.push_back(i);
+    std::stable_sort(r.begin(), r.end(), [&](int x, int y) { return key(x) < key(y); });
+    return r;
+  }
+
+  void axial() {
+    // Skull: the most anterior midline piece that is not a speck (0.5 % of the skeleton: the braincase and
+    // bill of any bird are far above that; a stray fragment of the bill tip is below).
+    if (!taken("skull")) {
+      const int s = best([&](int i) { return midline(i) && vol(i) >= 0.005 * total_mm3_; }, [&](int i) { return -a(i); });
+      if (s >= 0) give(s, "skull", "most anterior sizeable midline piece");
+      else miss("skull", "no midline piece of 0.5 % of the skeleton's volume");
+    }
+    const int skull = at("skull");
+    if (!taken("pygostyle")) {
+      const int p = best([&](int i) { return midline(i) && a(i) < 0; }, [&](int i) { return a(i); });
+      if (p >= 0) give(p, "pygostyle", "most posterior midline piece");
+      else miss("pygostyle", "no midline piece posterior of the body centre");
+    }
+    double largest_midline = 0;
+    for (int i = 0; i < static_cast<int>(p_.size()); ++i)
+      if (free(i) && midline(i)) largest_midline = std::max(largest_midline, vol(i));
+    if (!taken("sternum")) {
+      const int s = best([&](int i) { return midline(i) && vol(i) >= 0.2 * largest_midline; }, [&](int i) { return d(i); });
+      if (s >= 0) give(s, "sternum", "most ventral large midline piece");
+      else miss("sternum", "no large midline piece");
+    }
+    const int sternum = at("sternum");
+    // The vertebral column: the largest remaining midline piece dorsal of the sternum.
+    const double sternum_d = sternum >= 0 ? d(sternum) : -kInf;
+    int column = at("thoracic_spine");
+    if (column < 0) column = best([&](int i) { return midline(i) && d(i) > sternum_d; }, [&](int i) { return -vol(i); });
+    if (column < 0) {
+      miss("thoracic_spine", "no midline piece dorsal of the sternum");
+      miss("synsacrum", "no midline piece dorsal of the sternum");
+      return;
+    }
+    column_ = column;
+    const double mid_d = sternum >= 0 ? 0.5 * (d(column) + sternum_d) : d(column) - 0.1 * L_;
+    if (!taken("furcula")) {
+      const int fu = best([&](int i) { return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)); },
+                          [&](int i) { return -vol(i); });
+      if (fu >= 0) give(fu, "furcula", "midline piece anterior of the sternum, ventral of the column");
+      else miss("furcula", "no midline piece anterior of the sternum and ventral of the column");
+    }
+    // The second large dorsal midline piece: thoracic spine and synsacrum told apart by position.
+    const int other = best([&](int i) { return i != column && midline(i) && d(i) >= mid_d && vol(i) >= 0.25 * vol(column); },
+                           [&](int i) { return -vol(i); });
+    if (free(column)) {
+      if (other >= 0) {
+        const bool column_posterior = a(column) < a(other);
+        give(column_posterior ? column : other, "synsacrum", "posterior of the two large dorsal midline pieces");
+        give(column_posterior ? other : column, "thoracic_spine", "anterior of the two large dorsal midline pieces");
+      } else {
+        give(column, "thoracic_spine", "largest dorsal midline piece");
+        miss("synsacrum", "not separated from the thoracic spine (no second large dorsal midline piece)");
+      }
+    } else if (other >= 0 && !taken("synsacrum") && a(other) < a(column)) {
+      give(other, "synsacrum", "large dorsal midline piece posterior of the thoracic spine");
+    }
+    const int spine = at("thoracic_spine") >= 0 ? at("thoracic_spine") : column;
+    hip_ = at("synsacrum") >= 0 ? at("synsacrum") : spine;
+    // Cervical vertebrae: the midline pieces between the thoracic spine's anterior end and the skull.
+    const double neck_start = a(spine) + 0.4 * f(spine).length_mm * std::abs(f(spine).axis_body.x);
+    const double neck_end = skull >= 0 ? a(skull) : kInf;
+    std::vector<int> neck = ranked([&](int i) { return midline(i) && d(i) >= mid_d && a(i) > neck_start && a(i) < neck_end; },
+                                   [&](int i) { return a(i); });
+    const int n = o_.cervical_count;
+    if (static_cast<int>(neck.size()) == n) {
+      for (int k = 0; k < n; ++k)
+        give(neck[static_cast<std::size_t>(k)], fmt::format("cervical_{}", k + 1),
+             fmt::format("neck piece {} of {} from the thoracic spine", k + 1, n));
+    } else {
+      for (int i : neck)
+        out_.reasons[static_cast<std::size_t>(i)] =
+            fmt::format("neck piece, but the neck splits into {} pieces and {} cervical vertebrae are expected", neck.size(), n);
+      for (int k = 1; k <= n; ++k)
+        miss(fmt::format("cervical_{}", k),
+             fmt::format("the neck splits into {} pieces, {} expected (vertebrae merged or missing)", neck.size(), n));
+    }
+  }
+
+  void limbs(int side) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const int sternum = at("sternum");
+    const auto lateral = [&](int i) { return on_side(i, side); };
+    const double column_d = column_ >= 0 ? d(column_) : kInf;
+    if (!taken(s + "coracoid")) {
+      if (sternum < 0) {
+        miss(s + "coracoid", "no sternum to start from");
+      } else {
+        const int c = best([&](int i) { return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm; },
+                           [&](int i) { return gap(i, sternum); });
+        if (c >= 0) give(c, s + "coracoid", "lateral piece anterior of the sternum nearest to it");
+        else miss(s + "coracoid", fmt::format("no lateral piece anterior of the sternum within {} mm of it", 2 * o_.max_joint_gap_mm));
+      }
+    }
+    const int coracoid = at(s + "coracoid");
+    if (!taken(s + "scapula")) {
+      const double min_d = coracoid >= 0 ? d(coracoid) : -kInf;
+      const int c = best([&](int i) { return lateral(i) && d(i) > min_d && std::abs(f(i).axis_body.x) >= 0.7 &&
+                                             gap(i, column_) <= 2 * o_.max_joint_gap_mm; },
+                         [&](int i) { return gap(i, column_); });
+      if (c >= 0) give(c, s + "scapula", "lateral piece along the body axis nearest to the vertebral column");
+      else miss(s + "scapula", fmt::format("no lateral piece along the body axis within {} mm of the vertebral column",
+                                           2 * o_.max_joint_gap_mm));
+    }
+    std::vector<int> shoulder;
+    for (const char* b : {"coracoid", "scapula"})
+      if (at(s + b) >= 0) shoulder.push_back(at(s + b));
+    const double g = o_.max_joint_gap_mm;
+    // Wing: humerus, forearm, hand, digits outward from the shoulder.
+    const char* wing_beyond[] = {"radius", "ulna", "carpometacarpus", "major_digit", "alular_digit"};
+    int humerus = at(s + "humerus");
+    if (humerus < 0) {
+      if (shoulder.empty()) {
+        miss(s + "humerus", "no coracoid or scapula to find the shoulder");
+      } else {
+        humerus = best([&](int i) { return lateral(i) && gap_to(i, shoulder) <= g; }, [&](int i) { return gap_to(i, shoulder); });
+        if (humerus >= 0) give(humerus, s + "humerus", "lateral piece nearest to the shoulder (coracoid, scapula)");
+        else miss(s + "humerus", fmt::format("no piece within {} mm of the shoulder (coracoid, scapula)", g));
+        humerus = at(s + "humerus");
+      }
+    }
+    if (humerus < 0) {
+      for (const char* b : wing_beyond) miss(s + b, "the wing chain stops before it: no humerus");
+    } else {
+      chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)");
+      std::vector<int> forearm;
+      for (const char* b : {"radius", "ulna"})
+        if (at(s + b) >= 0) forearm.push_back(at(s + b));
+      int cmc = at(s + "carpometacarpus");
+      if (cmc < 0 && !forearm.empty()) {
+        cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g; }, [&](int i) { return gap_to(i, forearm); });
+        if (cmc >= 0) give(cmc, s + "carpometacarpus", "piece nearest to the wrist (radius, ulna)");
+        cmc = at(s + "carpometacarpus");
+      }
+      if (cmc < 0) {
+        miss(s + "carpometacarpus", forearm.empty() ? "the wing chain stops before it: no radius or ulna"
+                                                    : fmt::format("no piece within {} mm of the radius and ulna", g));
+        miss(s + "major_digit", "the wing chain stops before it: no carpometacarpus");
+        miss(s + "alular_digit", "the wing chain stops before it: no carpometacarpus");
+      } else {
+        chain_pair(side, {cmc}, "alular_digit", "major_digit", "the hand (carpometacarpus)", true);
+      }
+    }
+    // Leg: femur, tibiotarsus, tarsometatarsus, toes outward from the synsacrum.
+    int prev = hip_;
+    const double hip_d = hip_ >= 0 ? d(hip_) : kInf;
+    const double sternum_a = sternum >= 0 ? a(sternum) : kInf;
+    for (const char* b : {"femur", "tibiotarsus", "tarsometatarsus"}) {
+      int here = at(s + b);
+      if (here < 0 && prev >= 0) {
+        const bool first = std::string(b) == "femur";
+        const double limit = first ? 2 * g : g;  // the hip joint is a deep socket: a wider gap in CT
+        // The femur hangs ventral of the synsacrum and posterior of the sternum's centre (the hip is behind
+        // the breastbone in every bird).
+        // Beyond the femur each bone lies farther from the hip than the one before (by a quarter of that
+        // one's length), so fragments of one bone side by side are not taken for the next bone.
+        const double reach = first ? 0.0 : dist(prev, hip_) + 0.25 * f(prev).length_mm;
+        here = best([&](int i) {
+                      return lateral(i) && gap(i, prev) <= limit &&
+                             (first ? (d(i) < hip_d && a(i) < sternum_a) : dist(i, hip_) > reach);
+                    },
+                    [&](int i) { return gap(i, prev); });
+        if (here >= 0) give(here, s + b, first ? "lateral piece ventral of the synsacrum nearest to it" : "next piece of the leg chain");
+        else miss(s + b, fmt::format("no piece within {} mm of the previous bone of the leg{}", limit,
+                                     first ? " (ventral of the synsacrum, posterior of the sternum)" : " and farther from the hip"));
+        here = at(s + b);
+      } else if (here < 0) {
+        miss(s + b, "the leg chain stops before it");
+      }
+      prev = here;
+    }
+    const std::string toes[] = {s + "toe_1", s + "toe_2", s + "toe_3", s + "toe_4"};
+    if (prev < 0) {
+      for (const auto& t : toes) miss(t, "the leg chain stops before it: no tarsometatarsus");
+      return;
+    }
+    const double toe_reach = hip_ >= 0 ? dist(prev, hip_) : -kInf;
+    std::vector<int> near = ranked([&](int i) { return lateral(i) && gap(i, prev) <= g && (hip_ < 0 || dist(i, hip_) > toe_reach); },
+                                   [&](int i) { return gap(i, prev); });
+    int wanted = 0;
+    for (const auto& t : toes) wanted += !taken(t);
+    if (wanted == 0) return;
+    if (static_cast<int>(near.size()) != wanted) {
+      for (int i : near)
+        out_.reasons[static_cast<std::size_t>(i)] =
+            fmt::format("toe piece, but {} pieces lie at the foot and {} toes are expected", near.size(), wanted);
+      for (const auto& t : toes)
+        miss(t, fmt::format("{} pieces at the foot, {} toes expected (toes merged or missing)", near.size(), wanted));
+      return;
+    }
+    // Hallux: the one pointing back (most posterior centroid); the others medial to lateral.
+    std::stable_sort(near.begin(), near.end(), [&](int x, int y) { return a(x) < a(y); });
+    std::size_t k = 0;
+    if (!taken(toes[0])) give(near[k++], toes[0], "most posterior toe piece (hallux)");
+    std::vector<int> rest(near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
+    std::stable_sort(rest.begin(), rest.end(), [&](int x, int y) { return std::abs(l(x)) < std::abs(l(y)); });
+    std::size_t r = 0;
+    for (int t = 1; t < 4; ++t)
+      if (!taken(toes[t])) give(rest[r++], toes[t], "forward toe, medial to lateral");
+  }
+
+  // The two bones that follow `from` in a chain: the smaller and the larger of the (up to two) nearest
+  // pieces. One piece alone is the larger bone only when `single_is_larger` (a digit whose small neighbour
+  // is below the resolution); otherwise both are reported missing (not told apart).
+  void chain_pair(int side, const std::vector<int>& from, const char* smaller, const char* larger, const char* where,
+                  bool single_is_larger = false) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const double g = o_.max_joint_gap_mm;
+    if (taken(s + smaller) && taken(s + larger)) return;
+    std::vector<int> near = ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g; },
+                                   [&](int i) { return gap_to(i, from); });
+    const int want = !taken(s + smaller) + !taken(s + larger);
+    if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));
+    if (near.empty()) {
+      miss(s + smaller, fmt::format("no piece within {} mm of {}", g, where));
+      miss(s + larger, fmt::format("no piece within {} mm of {}", g, where));
+      return;
+    }
+    if (want == 1) {
+      give(near[0], s + (taken(s + smaller) ? larger : smaller), std::string("remaining piece nearest to ") + where);
+      return;
+    }
+    if (near.size() == 1) {
+      if (single_is_larger) {
+        give(near[0], s + larger, std::string("only piece at ") + where);
+        miss(s + smaller, fmt::format("only one piece within {} mm of {}", g, where));
+      } else {
+        out_.reasons[static_cast<std::size_t>(near[0])] =
+            fmt::format("one piece at {}: {} and {} not told apart", where, smaller, larger);
+        miss(s + smaller, fmt::format("one piece at {}, {} and {} not told apart", where, smaller, larger));
+        miss(s + larger, fmt::format("one piece at {}, {} and {} not told apart", where, smaller, larger));
+      }
+      return;
+    }
+    const bool first_larger = vol(near[0]) >= vol(near[1]);
+    give(first_larger ? near[1] : near[0], s + smaller, std::string("smaller of two pieces at ") + where);
+    give(first_larger ? near[0] : near[1], s + larger, std::string("larger of two pieces at ") + where);
+  }
+
+  const std::vector<PieceFeatures>& p_;
+  const std::vector<std::vector<double>>& gap_;
+  double L_;
+  BoneNamingOptions o_;
+  BoneNaming out_;
+  std::map<std::string, int> where_;
+  double total_mm3_ = 0;
+  int column_ = -1;
+  int hip_ = -1;
+};
+
+}  // namespace
+
+BoneNaming name_bone_pieces(const std::vector<PieceFeatures>& pieces, const std::vector<std::vector<double>>& gap_mm,
+                            double body_length_mm, const BoneNamingOptions& options) {
+  return Namer(pieces, gap_mm, body_length_mm, options).run();
+}
+
+}  // namespace ivorybill::rig

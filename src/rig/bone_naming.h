@@ -1,0 +1,57 @@
+// Naming the pieces of a separated skeleton from their position, size and the gaps between them — the
+// anatomy half of bone separation (bone_separation.h), kept apart so that it can be tested on pieces
+// described by numbers alone.
+//
+// Coordinates are body coordinates (anterior, left, dorsal) in mm relative to a point on the midsagittal
+// plane. The rules follow a bird's skeleton (thesis 2.3; the phantom, src/phantom/specimen.cpp):
+//  - midline pieces (centroid within midline_fraction x body length of the plane): the skull is the most
+//    anterior sizeable one, the pygostyle the most posterior; the sternum the most ventral of the large
+//    ones; the furcula the one anterior of the sternum and ventral of the vertebral column; of the two
+//    largest dorsal ones the posterior is the synsacrum and the anterior the thoracic spine; the pieces
+//    between the thoracic spine and the skull are the cervical vertebrae, named 1 (posterior) to N only
+//    when there are exactly N of them.
+//  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column
+//    closest to the sternum; the scapula the piece along the anterior axis closest to the column and
+//    dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the
+//    smallest gaps: humerus, then the forearm (the larger of two pieces the ulna, the smaller the radius),
+//    the carpometacarpus, the digits (major the larger, alular the smaller); the leg a chain from the
+//    synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4
+//    from medial to lateral).
+// A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
+// missing with that reason rather than guessed from fragments.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace ivorybill::rig {
+
+struct PieceFeatures {
+  double volume_mm3 = 0.0;
+  glm::dvec3 body{0.0};       // centroid (anterior, left, dorsal), mm
+  glm::dvec3 axis_body{0.0};  // unit main axis in body coordinates (sign arbitrary)
+  double length_mm = 0.0;     // extent along the main axis
+  std::string fixed_name;     // already named (e.g. by a landmark): kept, and taken out of the rules
+};
+
+struct BoneNamingOptions {
+  double midline_fraction = 0.05;
+  double max_joint_gap_mm = 8.0;
+  int cervical_count = 5;
+  std::vector<std::string> reserved;  // names no rule may give (e.g. a landmark's bone absent from the mask)
+};
+
+struct BoneNaming {
+  std::vector<std::string> names;    // per piece, "" when unnamed
+  std::vector<std::string> reasons;  // per piece: the rule, or why no rule applied
+  std::vector<std::string> missing;  // "name: reason" for expected bones left without a piece
+};
+
+// gap_mm[a][b]: smallest distance between the two pieces' voxel centres (symmetric; +inf when farther
+// than any chain link could be). body_length_mm > 0.
+BoneNaming name_bone_pieces(const std::vector<PieceFeatures>& pieces, const std::vector<std::vector<double>>& gap_mm,
+                            double body_length_mm, const BoneNamingOptions& options = {});
+
+}  // namespace ivorybill::rig

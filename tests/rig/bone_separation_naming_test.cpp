@@ -1,0 +1,135 @@
+// Naming rules on a skeleton described by numbers: each bone a rod (two end points in body coordinates,
+// anterior/left/dorsal mm) with a volume, laid out like the phantom's tucked pose.
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "rig/bone_naming.h"
+#include "rig/bone_separation.h"
+
+namespace ivorybill::rig {
+namespace {
+
+using glm::dvec3;
+
+struct Rod {
+  std::string name;
+  dvec3 a, b;
+  double volume;
+};
+
+std::vector<Rod> skeleton() {
+  std::vector<Rod> r = {
+      {"skull", {70, 0, 58}, {100, 0, 52}, 2000},        {"thoracic_spine", {-20, 0, 14}, {38, 0, 19}, 1900},
+      {"synsacrum", {-50, 0, 14}, {-22, 0, 14}, 1800},   {"pygostyle", {-61, 0, 14}, {-71, 0, 13}, 100},
+      {"sternum", {-30, 0, -17}, {22, 0, -17}, 3000},    {"furcula", {42, 0, -10}, {40, 0, 5}, 150},
+  };
+  const dvec3 neck[6] = {{40, 0, 18}, {46, 0, 28}, {49, 0, 39}, {54, 0, 48}, {61, 0, 54}, {69, 0, 57}};
+  for (int i = 0; i < 5; ++i) {
+    const dvec3 d = glm::normalize(neck[i + 1] - neck[i]);
+    r.push_back({"cervical_" + std::to_string(i + 1), neck[i] + 1.2 * d, neck[i + 1] - 1.2 * d, 50});
+  }
+  for (int s : {1, -1}) {
+    const std::string p = s > 0 ? "l_" : "r_";
+    auto m = [s](double a, double l, double d) { return dvec3(a, s * l, d); };
+    const std::vector<Rod> side = {
+        {p + "coracoid", m(30, 15, 9), m(27, 9, -16), 300},       {p + "scapula", m(29, 15, 17), m(-22, 12, 23), 180},
+        {p + "humerus", m(32, 22, 14), m(-30, 30, 6), 1200},      {p + "ulna", m(-30, 33, 6), m(30, 37, 4), 500},
+        {p + "radius", m(-29, 27, 6), m(30, 31, 4), 300},         {p + "carpometacarpus", m(33, 35, 4), m(0, 39, 2), 200},
+        {p + "major_digit", m(-2, 39, 2), m(-20, 41, 1), 30},     {p + "alular_digit", m(31, 30, 3), m(23, 28, 3), 7},
+        {p + "femur", m(-32, 13, 0), m(-11, 19, -30), 450},       {p + "tibiotarsus", m(-12, 19, -32), m(-47, 22, -75), 500},
+        {p + "tarsometatarsus", m(-47, 22, -77), m(-34, 22, -102), 200},
+        {p + "toe_1", m(-35, 28, -104), m(-37, 35, -104), 15},    {p + "toe_2", m(-31, 20, -104), m(-15, 14, -106), 29},
+        {p + "toe_3", m(-31, 22, -104), m(-10, 22, -106), 39},    {p + "toe_4", m(-31, 25, -104), m(-12, 31, -106), 29},
+    };
+    r.insert(r.end(), side.begin(), side.end());
+  }
+  return r;
+}
+
+double segment_gap(const Rod& x, const Rod& y, double rx, double ry) {
+  double best = 1e300;
+  for (int i = 0; i <= 40; ++i)
+    for (int j = 0; j <= 40; ++j)
+      best = std::min(best, glm::length(glm::mix(x.a, x.b, i / 40.0) - glm::mix(y.a, y.b, j / 40.0)));
+  return std::max(0.0, best - rx - ry);
+}
+
+BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, std::string>& fixed = {}) {
+  std::vector<PieceFeatures> f(rods.size());
+  std::vector<double> radius(rods.size());
+  for (std::size_t i = 0; i < rods.size(); ++i) {
+    const double len = glm::length(rods[i].b - rods[i].a);
+    f[i].volume_mm3 = rods[i].volume;
+    f[i].body = 0.5 * (rods[i].a + rods[i].b);
+    f[i].axis_body = (rods[i].b - rods[i].a) / len;
+    f[i].length_mm = len;
+    if (auto it = fixed.find(rods[i].name); it != fixed.end()) f[i].fixed_name = it->second;
+    radius[i] = std::sqrt(rods[i].volume / (3.14159 * len));
+  }
+  std::vector<std::vector<double>> gap(rods.size(), std::vector<double>(rods.size(), 0.0));
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    for (std::size_t j = i + 1; j < rods.size(); ++j) gap[i][j] = gap[j][i] = segment_gap(rods[i], rods[j], radius[i], radius[j]);
+  return name_bone_pieces(f, gap, 190.0);
+}
+
+TEST(BoneNaming, NamesEveryBoneOfACompleteSkeleton) {
+  const auto rods = skeleton();
+  ASSERT_EQ(rods.size(), expected_bone_names().size());
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i) EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+  EXPECT_TRUE(n.missing.empty()) << n.missing.front();
+}
+
+TEST(BoneNaming, AMissingHumerusStopsTheWingChainWithReasons) {
+  auto rods = skeleton();
+  rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_humerus"; }));
+  const BoneNaming n = name_rods(rods);
+  const auto has = [&](const std::string& prefix) {
+    return std::any_of(n.missing.begin(), n.missing.end(), [&](const std::string& m) { return m.rfind(prefix, 0) == 0; });
+  };
+  EXPECT_TRUE(has("l_humerus: no piece within 8 mm of the shoulder")) << n.missing.front();
+  EXPECT_TRUE(has("l_ulna: the wing chain stops before it: no humerus"));
+  EXPECT_TRUE(has("l_carpometacarpus: the wing chain stops before it"));
+  for (std::size_t i = 0; i < rods.size(); ++i) {
+    if (rods[i].name.rfind("l_", 0) == 0 && rods[i].name != "l_ulna" && rods[i].name != "l_radius" &&
+        rods[i].name.find("digit") == std::string::npos && rods[i].name != "l_carpometacarpus")
+      EXPECT_EQ(n.names[i], rods[i].name);
+    if (rods[i].name == "l_ulna" || rods[i].name == "l_carpometacarpus") EXPECT_EQ(n.names[i], "") << n.reasons[i];
+    if (rods[i].name.rfind("r_", 0) == 0) EXPECT_EQ(n.names[i], rods[i].name);
+  }
+}
+
+TEST(BoneNaming, MergedNeckVertebraeAreReportedNotGuessed) {
+  auto rods = skeleton();
+  // cervical_2 and cervical_3 as one piece.
+  auto c2 = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "cervical_2"; });
+  auto c3 = c2 + 1;
+  c2->b = c3->b;
+  c2->volume += c3->volume;
+  rods.erase(c3);
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    if (rods[i].name.rfind("cervical_", 0) == 0) {
+      EXPECT_EQ(n.names[i], "");
+      EXPECT_NE(n.reasons[i].find("neck splits into 4 pieces and 5 cervical vertebrae are expected"), std::string::npos)
+          << n.reasons[i];
+    }
+  EXPECT_EQ(std::count_if(n.missing.begin(), n.missing.end(), [](const std::string& m) { return m.rfind("cervical_", 0) == 0; }), 5);
+}
+
+TEST(BoneNaming, LandmarkNamesAreKeptAndTakenOutOfTheRules) {
+  auto rods = skeleton();
+  // The user's landmarks call the left ulna and radius the other way round: trusted over the rule.
+  const BoneNaming n = name_rods(rods, {{"l_ulna", "l_radius"}, {"l_radius", "l_ulna"}});
+  for (std::size_t i = 0; i < rods.size(); ++i) {
+    if (rods[i].name == "l_ulna") EXPECT_EQ(n.names[i], "l_radius");
+    if (rods[i].name == "l_radius") EXPECT_EQ(n.names[i], "l_ulna");
+    if (rods[i].name == "l_carpometacarpus") EXPECT_EQ(n.names[i], "l_carpometacarpus");
+  }
+}
+
+}  // namespace
+}  // namespace ivorybill::rig
