@@ -39,6 +39,10 @@ TEST(AnimationMeshPipeline, BundledSampleGivesMeshesThatPassTetgen) {
     EXPECT_EQ(a["tetgen"]["self_intersection_free"], true) << mesh;
     EXPECT_TRUE(std::filesystem::exists(dir / "run" / (std::string(mesh) + "_animation.off"))) << mesh;
   }
+  // After the symmetry stage the report colours each surface by its distance to its mirror image; the
+  // phantom is bilateral but for its keel (yawed 4 degrees on purpose), so the skin's asymmetry is small.
+  EXPECT_TRUE(std::filesystem::exists(dir / "run/report/distance_skin_mirror.png"));
+  EXPECT_LT(m["qa_images"]["distance_to_mirror"]["skin"]["p95_mm"].get<double>(), 0.5);
   // The symmetry plane within 0.5 degree and 0.5 voxel of the truth.
   const auto& sym = m["symmetry"]["truth"];
   EXPECT_LE(sym["angle_deg"].get<double>(), 0.5);

@@ -175,8 +175,16 @@ TEST(CliSample, ReconstructPipelineOnTheBundledSample) {
 
   // Two runs side by side: a different bone threshold shows in the configuration, the metrics and the pictures.
   auto other = run_command(ivb() + " run " + (testing::source_dir() / "pipelines/reconstruct.yaml").string() +
-                           " --set thresholds.tissue_bone_hu=400 --set qa_images.all_views=false --out " + (dir / "other").string());
+                           " --set thresholds.tissue_bone_hu=400 --set qa_images.all_views=false --set qa_images.reference_run=" +
+                           (dir / "run").string() + " --out " + (dir / "other").string());
   ASSERT_EQ(other.exit_code, 0) << other.output;
+  // Its surfaces coloured by their signed distance to the first run's: the skin is the same surface (same
+  // skin threshold), the skeleton moved out with the lower bone threshold.
+  const auto other_metrics = nlohmann::json::parse(read_file(dir / "other/metrics.json"));
+  const auto& to_reference = other_metrics["qa_images"]["distance_to_reference"];
+  EXPECT_LT(to_reference["skin"]["max_mm"].get<double>(), 1e-6);
+  EXPECT_GT(to_reference["skeleton"]["signed_mean_mm"].get<double>(), 0.05);
+  EXPECT_TRUE(std::filesystem::exists(dir / "other/report/distance_skeleton_reference.png"));
   auto cmp = run_command(ivb() + " report " + (dir / "run").string() + " " + (dir / "other").string() + " --out " +
                          (dir / "cmp").string());
   ASSERT_EQ(cmp.exit_code, 0) << cmp.output;
