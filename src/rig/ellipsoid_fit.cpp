@@ -182,7 +182,8 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   const double a_min = 1e-3 * sd(2);
   for (int k = 0; k < 3; ++k) problem.SetParameterLowerBound(a, k, a_min);
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 9 unknowns, thousands of rows
+  so.logging_type = ceres::SILENT;
   so.max_num_iterations = options.max_iterations;
   so.num_threads = 1;
   ceres::Solver::Summary summary;

@@ -200,7 +200,8 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     for (int k = 0; k < 3; ++k) starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(k))));
 
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // few unknowns, thousands of rows
+  so.logging_type = ceres::SILENT;
   so.max_num_iterations = options.max_iterations;
   so.num_threads = 1;
   ceres::Covariance::Options co;

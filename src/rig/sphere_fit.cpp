@@ -137,7 +137,8 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
                              make_loss(options.loss), c, rad);
   problem.SetParameterLowerBound(rad, 0, 0.0);
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // few unknowns, thousands of rows
+  so.logging_type = ceres::SILENT;
   so.max_num_iterations = options.max_iterations;
   so.num_threads = 1;
   ceres::Solver::Summary summary;
