@@ -31,9 +31,12 @@ PrincipalAxes principal_axes(const std::vector<glm::dvec3>& points) {
 
 ceres::LossFunction* make_loss(const RobustLoss& loss) {
   switch (loss.kind) {
-    case LossKind::huber: return new ceres::HuberLoss(loss.scale_mm);
-    case LossKind::cauchy: return new ceres::CauchyLoss(loss.scale_mm);
-    case LossKind::none: break;
+    case LossKind::huber:
+      return new ceres::HuberLoss(loss.scale_mm);
+    case LossKind::cauchy:
+      return new ceres::CauchyLoss(loss.scale_mm);
+    case LossKind::none:
+      break;
   }
   return nullptr;
 }
@@ -41,9 +44,12 @@ ceres::LossFunction* make_loss(const RobustLoss& loss) {
 double loss_weight(const RobustLoss& loss, double r) {
   const double s = r * r, a2 = loss.scale_mm * loss.scale_mm;
   switch (loss.kind) {
-    case LossKind::huber: return s <= a2 ? 1.0 : loss.scale_mm / std::sqrt(s);
-    case LossKind::cauchy: return 1.0 / (1.0 + s / a2);
-    case LossKind::none: break;
+    case LossKind::huber:
+      return s <= a2 ? 1.0 : loss.scale_mm / std::sqrt(s);
+    case LossKind::cauchy:
+      return 1.0 / (1.0 + s / a2);
+    case LossKind::none:
+      break;
   }
   return 1.0;
 }
@@ -64,8 +70,7 @@ Eigen::Vector3d eigenvalues(const glm::dmat3& m) {
 }  // namespace detail
 
 std::string RobustLoss::validate() const {
-  if (kind != LossKind::none && !(scale_mm > 0.0) )
-    return fmt::format("loss scale_mm {} must be > 0", scale_mm);
+  if (kind != LossKind::none && !(scale_mm > 0.0)) return fmt::format("loss scale_mm {} must be > 0", scale_mm);
   return "";
 }
 
@@ -78,9 +83,12 @@ LossKind loss_kind_from_string(const std::string& s) {
 
 std::string to_string(LossKind kind) {
   switch (kind) {
-    case LossKind::huber: return "huber";
-    case LossKind::cauchy: return "cauchy";
-    case LossKind::none: break;
+    case LossKind::huber:
+      return "huber";
+    case LossKind::cauchy:
+      return "cauchy";
+    case LossKind::none:
+      break;
   }
   return "none";
 }
@@ -177,7 +185,8 @@ CombinedEstimate combine_estimates(const std::vector<CentreEstimate>& estimates,
   out.estimate.covariance = detail::to_glm_mat(cov);
   out.estimate.identifiable = determined == 3;
   if (!out.estimate.identifiable)
-    out.estimate.reason = fmt::format("the estimates ({}) together determine only {} of 3 directions", names, determined);
+    out.estimate.reason =
+        fmt::format("the estimates ({}) together determine only {} of 3 directions", names, determined);
   int dof = -determined;
   double worst = 0.0;
   for (std::size_t k = 0; k < estimates.size(); ++k) {

@@ -34,12 +34,12 @@ std::string to_string(LossKind kind);
 // (mm^2). Directions that the data do not determine carry `unidentified_variance_mm2` (and
 // `identifiable` is false when any direction is undetermined).
 struct CentreEstimate {
-  std::string joint;                  // e.g. "shoulder_left"
-  std::string method;                 // "sphere", "ellipsoid", "score", "combined", ...
-  bool identifiable = false;          // false: do not use `centre` (see reason)
-  std::string reason;                 // why not identifiable ("" when identifiable)
-  glm::dvec3 centre{0.0};             // mm LPS
-  glm::dmat3 covariance{0.0};         // mm^2, symmetric (glm is column-major: covariance[j][i] = C(i, j))
+  std::string joint;           // e.g. "shoulder_left"
+  std::string method;          // "sphere", "ellipsoid", "score", "combined", ...
+  bool identifiable = false;   // false: do not use `centre` (see reason)
+  std::string reason;          // why not identifiable ("" when identifiable)
+  glm::dvec3 centre{0.0};      // mm LPS
+  glm::dmat3 covariance{0.0};  // mm^2, symmetric (glm is column-major: covariance[j][i] = C(i, j))
   // Largest standard deviation over directions: sqrt of the largest eigenvalue of `covariance` (mm), the
   // conservative 1-sigma radius of the error ellipsoid's longest axis.
   double sd_mm() const;
@@ -63,7 +63,7 @@ inline constexpr double unidentified_variance_mm2 = 1e8;
 struct CombinedEstimate {
   CentreEstimate estimate;
   double chi2 = 0.0;
-  int dof = 0;           // determined directions summed over the inputs, minus 3
+  int dof = 0;  // determined directions summed over the inputs, minus 3
   bool consistent = true;
   std::vector<double> mahalanobis;  // per input: distance of its centre to the combined one, in its sigmas
   nlohmann::json to_json() const;

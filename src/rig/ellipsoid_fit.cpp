@@ -5,9 +5,9 @@
 #include <cmath>
 #include <numeric>
 
+#include <fmt/format.h>
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
-#include <fmt/format.h>
 
 #include "core/error.h"
 #include "rig/fit_support.h"
@@ -143,15 +143,16 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   if (sd(1) < options.min_thickness_fraction * sd(2))
     return fail(fmt::format("the points are collinear (principal sds {:.3g}, {:.3g}, {:.3g} mm)", sd(2), sd(1), sd(0)));
   if (sd(0) < options.min_thickness_fraction * sd(2))
-    return fail(fmt::format("the points are coplanar (principal sds {:.3g}, {:.3g}, {:.3g} mm): a flat patch defines no "
-                            "centre",
-                            sd(2), sd(1), sd(0)));
+    return fail(
+        fmt::format("the points are coplanar (principal sds {:.3g}, {:.3g}, {:.3g} mm): a flat patch defines no "
+                    "centre",
+                    sd(2), sd(1), sd(0)));
 
   // Start.
   Eigen::Vector3d c0, a0;
   Eigen::Matrix3d r0;
-  r.algebraic_start = algebraic_ellipsoid(points, pa.mean, c0, a0, r0) &&
-                      a0.maxCoeff() <= options.max_axis_ratio * a0.minCoeff();
+  r.algebraic_start =
+      algebraic_ellipsoid(points, pa.mean, c0, a0, r0) && a0.maxCoeff() <= options.max_axis_ratio * a0.minCoeff();
   if (!r.algebraic_start) {
     SphereFitOptions so;
     so.joint = options.joint;
@@ -236,19 +237,20 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   // Rotation determined when each pair of semi-axes differs by more than 3 combined sds.
   r.rotation_identifiable = true;
   for (int k = 0; k < 2; ++k)
-    if (r.semi_axes_mm[k] - r.semi_axes_mm[k + 1] <
-        3.0 * std::hypot(r.semi_axes_sd_mm[k], r.semi_axes_sd_mm[k + 1]))
+    if (r.semi_axes_mm[k] - r.semi_axes_mm[k + 1] < 3.0 * std::hypot(r.semi_axes_sd_mm[k], r.semi_axes_sd_mm[k + 1]))
       r.rotation_identifiable = false;
   r.solve_ms = clock.ms();
 
   if (r.cap_half_angle_deg < options.min_cap_half_angle_deg)
-    return fail(fmt::format("the patch covers a cap of half-angle {:.1f} deg, at least {:.1f} deg needed for an "
-                            "ellipsoid: too flat to define a centre",
-                            r.cap_half_angle_deg, options.min_cap_half_angle_deg));
+    return fail(
+        fmt::format("the patch covers a cap of half-angle {:.1f} deg, at least {:.1f} deg needed for an "
+                    "ellipsoid: too flat to define a centre",
+                    r.cap_half_angle_deg, options.min_cap_half_angle_deg));
   if (r.semi_axes_mm.x > options.max_axis_ratio * r.semi_axes_mm.z)
-    return fail(fmt::format("the fitted semi-axes {:.3g}, {:.3g}, {:.3g} mm have a ratio above {:.3g}: the patch does "
-                            "not bound the ellipsoid",
-                            r.semi_axes_mm.x, r.semi_axes_mm.y, r.semi_axes_mm.z, options.max_axis_ratio));
+    return fail(
+        fmt::format("the fitted semi-axes {:.3g}, {:.3g}, {:.3g} mm have a ratio above {:.3g}: the patch does "
+                    "not bound the ellipsoid",
+                    r.semi_axes_mm.x, r.semi_axes_mm.y, r.semi_axes_mm.z, options.max_axis_ratio));
   const double s = r.estimate.sd_mm();
   if (!(s <= options.max_sd_mm))
     return fail(fmt::format("the centre's sd {:.3g} mm exceeds the limit {:.3g} mm (patch too flat or too noisy)", s,

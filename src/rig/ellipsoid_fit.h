@@ -45,13 +45,13 @@ struct EllipsoidFitResult {
   CentreEstimate estimate;       // centre (mm LPS), covariance (mm^2) scaled by the residual variance
   glm::dvec3 semi_axes_mm{0.0};  // descending
   glm::dvec3 semi_axes_sd_mm{0.0};
-  glm::dmat3 axes{1.0};          // columns: unit directions (LPS) of the semi-axes, right-handed
+  glm::dmat3 axes{1.0};                // columns: unit directions (LPS) of the semi-axes, right-handed
   bool rotation_identifiable = false;  // false when two semi-axes agree within their sds
   double rms_residual_mm = 0.0;        // over points within 3 loss scales
   double rms_residual_all_mm = 0.0;
-  double residual_sd_mm = 0.0;         // sqrt(sum w r^2 / (sum w - 9)), scales the covariance
-  double cap_half_angle_deg = 0.0;     // angular extent of the patch seen from the centre
-  bool algebraic_start = false;        // the start was the algebraic ellipsoid (else the sphere fit)
+  double residual_sd_mm = 0.0;      // sqrt(sum w r^2 / (sum w - 9)), scales the covariance
+  double cap_half_angle_deg = 0.0;  // angular extent of the patch seen from the centre
+  bool algebraic_start = false;     // the start was the algebraic ellipsoid (else the sphere fit)
   int points_used = 0;
   int inliers = 0;
   int iterations = 0;

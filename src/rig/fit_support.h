@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include <ceres/ceres.h>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
-#include <ceres/ceres.h>
 #include <glm/glm.hpp>
 
 #include "rig/centre_estimate.h"

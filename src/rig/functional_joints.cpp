@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "core/error.h"
 #include "rig/fit_support.h"
@@ -31,7 +31,8 @@ struct System {
 void check_rotation(const glm::dmat3& r, const std::string& who, const char* bone, std::size_t k) {
   const Eigen::Matrix3d e = to_eigen(r);
   if (!e.allFinite() || (e.transpose() * e - Eigen::Matrix3d::Identity()).norm() > 1e-6 || e.determinant() < 0.0)
-    throw InvalidInputError(fmt::format("{}: the {} bone's rotation in pose {} is not a proper rotation", who, bone, k));
+    throw InvalidInputError(
+        fmt::format("{}: the {} bone's rotation in pose {} is not a proper rotation", who, bone, k));
 }
 
 System build(const std::vector<RigidTransform>& pa, const std::vector<RigidTransform>& pb,
@@ -108,7 +109,8 @@ dvec3 rotation_axis(const glm::dmat3& r) {
 std::string FunctionalJointOptions::validate() const {
   if (!(min_rotation_deg >= 0.0 && min_rotation_deg < 180.0))
     return fmt::format("min_rotation_deg {} must be in [0, 180)", min_rotation_deg);
-  if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) return fmt::format("rank_tolerance {} must be in (0, 1)", rank_tolerance);
+  if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0))
+    return fmt::format("rank_tolerance {} must be in (0, 1)", rank_tolerance);
   if (!(max_sd_mm > 0.0)) return fmt::format("max_sd_mm {} must be > 0", max_sd_mm);
   if (!(pose_sd_mm >= 0.0)) return fmt::format("pose_sd_mm {} must be >= 0", pose_sd_mm);
   if (!(max_hinge_ratio > 0.0 && max_hinge_ratio <= 1.0))
@@ -164,8 +166,8 @@ nlohmann::json SaraResult::to_json() const {
   return j;
 }
 
-ScoreResult score_centre(const std::vector<RigidTransform>& parent_poses, const std::vector<RigidTransform>& child_poses,
-                         const FunctionalJointOptions& options) {
+ScoreResult score_centre(const std::vector<RigidTransform>& parent_poses,
+                         const std::vector<RigidTransform>& child_poses, const FunctionalJointOptions& options) {
   if (const std::string e = options.validate(); !e.empty()) throw ConfigError("SCoRE: " + e);
   const std::string who = options.joint + ": SCoRE";
   const System sys = build(parent_poses, child_poses, options, who);
@@ -206,7 +208,8 @@ ScoreResult score_centre(const std::vector<RigidTransform>& parent_poses, const 
   const Eigen::Vector3d c0 = sys.j * x + sys.offset;
   const double l2 = jd.squaredNorm();
   double lambda = 0.0;
-  if (l2 > 0.0) lambda = (Eigen::Vector3d(options.prior ? to_eigen(*options.prior) : Eigen::Vector3d::Zero()) - c0).dot(jd) / l2;
+  if (l2 > 0.0)
+    lambda = (Eigen::Vector3d(options.prior ? to_eigen(*options.prior) : Eigen::Vector3d::Zero()) - c0).dot(jd) / l2;
   x += lambda * v6;
   const Eigen::Vector3d d = l2 > 0.0 ? Eigen::Vector3d(jd / std::sqrt(l2)) : Eigen::Vector3d::UnitZ();
   r.line_direction = canonical_sign(to_glm(d));
@@ -248,7 +251,8 @@ SaraResult sara_axis(const std::vector<RigidTransform>& parent_poses, const std:
   const Eigen::Vector3d jd = sys.j * v6;
   const Eigen::Vector3d c0 = sys.j * x + sys.offset;
   const double l2 = jd.squaredNorm();
-  const double lambda = (Eigen::Vector3d(options.prior ? to_eigen(*options.prior) : Eigen::Vector3d::Zero()) - c0).dot(jd) / l2;
+  const double lambda =
+      (Eigen::Vector3d(options.prior ? to_eigen(*options.prior) : Eigen::Vector3d::Zero()) - c0).dot(jd) / l2;
   x += lambda * v6;
   dvec3 axis = to_glm(Eigen::Vector3d(jd / std::sqrt(l2)));
   const dvec3 canon = canonical_sign(axis);
@@ -275,7 +279,8 @@ SaraResult sara_axis(const std::vector<RigidTransform>& parent_poses, const std:
   r.axis_spread_deg = count ? std::sqrt(s2 / count) : 0.0;
   if (r.hinge_ratio > options.max_hinge_ratio) {
     r.reason = fmt::format(
-        "the motion has no fixed axis (smallest / second-smallest singular value {:.3g} above {:.3g}; relative rotation "
+        "the motion has no fixed axis (smallest / second-smallest singular value {:.3g} above {:.3g}; relative "
+        "rotation "
         "axes spread {:.2f} deg): not a hinge, use SCoRE",
         r.hinge_ratio, options.max_hinge_ratio, r.axis_spread_deg);
     return r;

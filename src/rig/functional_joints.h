@@ -34,10 +34,10 @@
 namespace ivorybill::rig {
 
 struct FunctionalJointOptions {
-  std::string joint = "joint";       // named in reasons and errors
-  int reference_pose = 0;            // the pose whose specimen frame the results are given in
-  std::optional<glm::dvec3> prior;   // specimen frame of the reference pose, mm: picks the point on a line
-  double min_rotation_deg = 5.0;     // largest relative rotation between poses below this: nothing determined
+  std::string joint = "joint";      // named in reasons and errors
+  int reference_pose = 0;           // the pose whose specimen frame the results are given in
+  std::optional<glm::dvec3> prior;  // specimen frame of the reference pose, mm: picks the point on a line
+  double min_rotation_deg = 5.0;    // largest relative rotation between poses below this: nothing determined
   // A direction whose singular value is below rank_tolerance times the largest is undetermined (exact
   // degeneracy: two poses, coaxial rotations).
   double rank_tolerance = 1e-6;
@@ -60,12 +60,12 @@ struct ScoreResult {
   // coaxial rotations) identifiable is false, the centre is the line's point closest to the prior (or to
   // the frame origin without a prior) and the variance along the line is unidentified_variance_mm2.
   CentreEstimate estimate;
-  bool line_only = false;               // the data determine a line (the rotation axis), not a point
-  glm::dvec3 line_direction{0.0};       // unit, reference-pose specimen frame (when line_only)
-  glm::dvec3 centre_in_parent{0.0};     // c_A, parent bone frame
-  glm::dvec3 centre_in_child{0.0};      // c_B, child bone frame
-  double rms_mm = 0.0;                  // RMS over poses of |T_A^k c_A - T_B^k c_B| / sqrt(3), per coordinate
-  double residual_sd_mm = 0.0;          // sd used to scale the covariance
+  bool line_only = false;            // the data determine a line (the rotation axis), not a point
+  glm::dvec3 line_direction{0.0};    // unit, reference-pose specimen frame (when line_only)
+  glm::dvec3 centre_in_parent{0.0};  // c_A, parent bone frame
+  glm::dvec3 centre_in_child{0.0};   // c_B, child bone frame
+  double rms_mm = 0.0;               // RMS over poses of |T_A^k c_A - T_B^k c_B| / sqrt(3), per coordinate
+  double residual_sd_mm = 0.0;       // sd used to scale the covariance
   double max_relative_rotation_deg = 0.0;
   int poses = 0;
   std::vector<double> singular_values;  // of the 3K x 6 system, descending
@@ -74,13 +74,13 @@ struct ScoreResult {
 
 struct SaraResult {
   std::string joint;
-  bool identifiable = false;            // the axis (a line) is determined
+  bool identifiable = false;  // the axis (a line) is determined
   std::string reason;
-  glm::dvec3 axis{0.0, 0.0, 1.0};       // unit, reference-pose specimen frame; largest-magnitude component > 0
-  glm::dvec3 point{0.0};                // on the axis, closest to the prior (or the frame origin), mm LPS
+  glm::dvec3 axis{0.0, 0.0, 1.0};  // unit, reference-pose specimen frame; largest-magnitude component > 0
+  glm::dvec3 point{0.0};           // on the axis, closest to the prior (or the frame origin), mm LPS
   glm::dvec3 axis_in_parent{0.0}, axis_in_child{0.0};  // unit, bone frames
-  glm::dmat3 point_covariance{0.0};     // across the axis (mm^2); nothing along it
-  double point_sd_mm = 0.0;             // sqrt of its largest eigenvalue
+  glm::dmat3 point_covariance{0.0};                    // across the axis (mm^2); nothing along it
+  double point_sd_mm = 0.0;                            // sqrt of its largest eigenvalue
   // RMS angle between each pose's relative rotation axis and the fitted axis (degrees): 0 for an ideal
   // hinge; with two poses there is one relative rotation and this is 0 by construction.
   double axis_spread_deg = 0.0;
@@ -99,8 +99,8 @@ struct SaraResult {
 // parent_poses[k], child_poses[k]: the two bones' transforms in pose k (bone frame -> specimen frame).
 // InvalidInputError when the lists differ in length, hold fewer than 2 poses, or a rotation is not
 // orthonormal; ConfigError on invalid options. Degenerate motion gives an unidentifiable result.
-ScoreResult score_centre(const std::vector<RigidTransform>& parent_poses, const std::vector<RigidTransform>& child_poses,
-                         const FunctionalJointOptions& options = {});
+ScoreResult score_centre(const std::vector<RigidTransform>& parent_poses,
+                         const std::vector<RigidTransform>& child_poses, const FunctionalJointOptions& options = {});
 SaraResult sara_axis(const std::vector<RigidTransform>& parent_poses, const std::vector<RigidTransform>& child_poses,
                      const FunctionalJointOptions& options = {});
 

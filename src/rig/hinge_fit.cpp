@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "core/error.h"
 #include "rig/fit_support.h"
@@ -108,7 +108,8 @@ HingeModel hinge_model_from_string(const std::string& s) {
 std::string HingeFitOptions::validate() const {
   if (const std::string e = loss.validate(); !e.empty()) return e;
   if (min_points < 6) return fmt::format("min_points {} must be >= 6", min_points);
-  if (!(min_arc_deg >= 0.0 && min_arc_deg <= 360.0)) return fmt::format("min_arc_deg {} must be in [0, 360]", min_arc_deg);
+  if (!(min_arc_deg >= 0.0 && min_arc_deg <= 360.0))
+    return fmt::format("min_arc_deg {} must be in [0, 360]", min_arc_deg);
   if (!(max_axis_sd_deg > 0.0)) return fmt::format("max_axis_sd_deg {} must be > 0", max_axis_sd_deg);
   if (!(max_point_sd_mm > 0.0)) return fmt::format("max_point_sd_mm {} must be > 0", max_point_sd_mm);
   if (!(min_thickness_fraction >= 0.0 && min_thickness_fraction < 1.0))
@@ -194,8 +195,10 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
   for (const auto& p : points) local.push_back(p - mean);
 
   std::vector<dvec3> starts;
-  if (glm::length(options.axis_hint) > 0.0) starts.push_back(glm::normalize(options.axis_hint));
-  else if (options.model == HingeModel::circle) starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(0))));
+  if (glm::length(options.axis_hint) > 0.0)
+    starts.push_back(glm::normalize(options.axis_hint));
+  else if (options.model == HingeModel::circle)
+    starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(0))));
   else
     for (int k = 0; k < 3; ++k) starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(k))));
 
@@ -249,9 +252,9 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     ceres::Problem problem;
     for (const auto& p : local) {
       if (options.model == HingeModel::cylinder)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CylinderResidual, 1, 3, 2, 1>(
-                                     new CylinderResidual{p, dvec3(0.0), e1, e2}),
-                                 make_loss(options.loss), d, uv, rad);
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<CylinderResidual, 1, 3, 2, 1>(new CylinderResidual{p, dvec3(0.0), e1, e2}),
+            make_loss(options.loss), d, uv, rad);
       else
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CircleResidual, 2, 3, 3, 1>(new CircleResidual{p}),
                                  make_loss(options.loss), c, d, rad);
@@ -291,8 +294,10 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     }
     ceres::Covariance covariance(co);
     std::vector<std::pair<const double*, const double*>> blocks = {{d, d}, {rad, rad}};
-    if (options.model == HingeModel::cylinder) blocks.push_back({uv, uv});
-    else blocks.push_back({c, c});
+    if (options.model == HingeModel::cylinder)
+      blocks.push_back({uv, uv});
+    else
+      blocks.push_back({c, c});
     if (!covariance.Compute(blocks, &problem)) {
       last_failure = "the fit's Jacobian is rank-deficient: the points do not determine an axis";
       continue;
@@ -333,18 +338,21 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
   r.point_sd_mm = largest_sd(r.point_covariance);
   r.solve_ms = clock.ms();
   if (r.arc_deg < options.min_arc_deg)
-    return fail(fmt::format("the points span an arc of {:.1f} deg around the axis (radius {:.2f} mm), at least {:.1f} "
-                            "deg needed: too flat to define an axis",
-                            r.arc_deg, r.radius_mm, options.min_arc_deg));
+    return fail(
+        fmt::format("the points span an arc of {:.1f} deg around the axis (radius {:.2f} mm), at least {:.1f} "
+                    "deg needed: too flat to define an axis",
+                    r.arc_deg, r.radius_mm, options.min_arc_deg));
   if (options.model == HingeModel::cylinder && r.axial_extent_mm < options.min_axial_extent_fraction * r.radius_mm)
-    return fail(fmt::format("the points extend {:.3g} mm along the axis, less than {:.3g} of the radius {:.3g} mm: a "
-                            "ring defines no cylinder axis (use the circle model)",
-                            r.axial_extent_mm, options.min_axial_extent_fraction, r.radius_mm));
+    return fail(
+        fmt::format("the points extend {:.3g} mm along the axis, less than {:.3g} of the radius {:.3g} mm: a "
+                    "ring defines no cylinder axis (use the circle model)",
+                    r.axial_extent_mm, options.min_axial_extent_fraction, r.radius_mm));
   if (!(r.axis_sd_deg <= options.max_axis_sd_deg))
-    return fail(fmt::format("the axis direction's sd {:.3g} deg exceeds the limit {:.3g} deg (the points extend {:.3g} "
-                            "mm along the axis{})",
-                            r.axis_sd_deg, options.max_axis_sd_deg, r.axial_extent_mm,
-                            options.model == HingeModel::cylinder ? "; for a ring of points use the circle model" : ""));
+    return fail(
+        fmt::format("the axis direction's sd {:.3g} deg exceeds the limit {:.3g} deg (the points extend {:.3g} "
+                    "mm along the axis{})",
+                    r.axis_sd_deg, options.max_axis_sd_deg, r.axial_extent_mm,
+                    options.model == HingeModel::cylinder ? "; for a ring of points use the circle model" : ""));
   if (!(r.point_sd_mm <= options.max_point_sd_mm))
     return fail(fmt::format("the axis point's sd {:.3g} mm exceeds the limit {:.3g} mm", r.point_sd_mm,
                             options.max_point_sd_mm));

@@ -35,16 +35,16 @@ std::string to_string(HingeModel model);
 HingeModel hinge_model_from_string(const std::string& s);  // "cylinder" | "circle"; ConfigError otherwise
 
 struct HingeFitOptions {
-  std::string joint = "joint";      // named in reasons and errors
+  std::string joint = "joint";  // named in reasons and errors
   HingeModel model = HingeModel::cylinder;
-  RobustLoss loss{};                // Cauchy, 0.5 mm
-  glm::dvec3 axis_hint{0.0};        // start direction (any length); zero: try the points' principal axes
+  RobustLoss loss{};          // Cauchy, 0.5 mm
+  glm::dvec3 axis_hint{0.0};  // start direction (any length); zero: try the points' principal axes
   int min_points = 20;
-  double min_arc_deg = 45.0;        // angular span of the points around the axis
-  double max_axis_sd_deg = 10.0;    // axis direction sd above this: not identifiable
+  double min_arc_deg = 45.0;               // angular span of the points around the axis
+  double max_axis_sd_deg = 10.0;           // axis direction sd above this: not identifiable
   double min_axial_extent_fraction = 0.5;  // cylinder: axial extent (5-95 %) / radius below this is a ring
-  double max_point_sd_mm = 5.0;     // axis point (circle centre) sd above this: not identifiable
-  double min_thickness_fraction = 0.01;  // collinear below (second / largest principal sd)
+  double max_point_sd_mm = 5.0;            // axis point (circle centre) sd above this: not identifiable
+  double min_thickness_fraction = 0.01;    // collinear below (second / largest principal sd)
   int max_iterations = 100;
 
   std::string validate() const;  // "" or what is wrong
@@ -54,22 +54,22 @@ struct HingeFitResult {
   std::string joint;
   HingeModel model = HingeModel::cylinder;
   bool identifiable = false;
-  std::string reason;               // why not ("" when identifiable)
-  glm::dvec3 axis{0.0, 0.0, 1.0};   // unit direction (LPS); sign: its largest-magnitude component > 0
+  std::string reason;              // why not ("" when identifiable)
+  glm::dvec3 axis{0.0, 0.0, 1.0};  // unit direction (LPS); sign: its largest-magnitude component > 0
   // cylinder: where the axis crosses the plane through the start point perpendicular to the start axis
   // (near the points' centroid); circle: the circle's centre.
-  glm::dvec3 point{0.0};            // mm LPS
+  glm::dvec3 point{0.0};  // mm LPS
   double radius_mm = 0.0;
   double radius_sd_mm = 0.0;
-  glm::dmat3 axis_covariance{0.0};  // ambient covariance of the unit axis (rad^2, rank 2)
-  glm::dmat3 point_covariance{0.0}; // mm^2 (cylinder: rank 2, nothing along the axis)
-  double axis_sd_deg = 0.0;         // sqrt of the largest eigenvalue of axis_covariance, degrees
-  double point_sd_mm = 0.0;         // sqrt of the largest eigenvalue of point_covariance
-  double rms_residual_mm = 0.0;     // over points within 3 loss scales
+  glm::dmat3 axis_covariance{0.0};   // ambient covariance of the unit axis (rad^2, rank 2)
+  glm::dmat3 point_covariance{0.0};  // mm^2 (cylinder: rank 2, nothing along the axis)
+  double axis_sd_deg = 0.0;          // sqrt of the largest eigenvalue of axis_covariance, degrees
+  double point_sd_mm = 0.0;          // sqrt of the largest eigenvalue of point_covariance
+  double rms_residual_mm = 0.0;      // over points within 3 loss scales
   double rms_residual_all_mm = 0.0;
-  double residual_sd_mm = 0.0;      // scales the covariances
-  double arc_deg = 0.0;             // angular span of the points around the axis (360 - largest gap)
-  double axial_extent_mm = 0.0;     // 5th-95th percentile extent of the points along the axis
+  double residual_sd_mm = 0.0;   // scales the covariances
+  double arc_deg = 0.0;          // angular span of the points around the axis (360 - largest gap)
+  double axial_extent_mm = 0.0;  // 5th-95th percentile extent of the points along the axis
   int points_used = 0;
   int inliers = 0;
   int iterations = 0;

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <Eigen/Geometry>
 
 #include "core/error.h"
 #include "rig/fit_support.h"
@@ -131,7 +131,8 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
     st.overlap = static_cast<double>(used) / static_cast<double>(n);
     st.score = trunc / static_cast<double>(n);
     if (used < 10) {
-      st.message = fmt::format("only {} of {} points have a match within {:.3g} mm", used, n, options.max_correspondence_mm);
+      st.message =
+          fmt::format("only {} of {} points have a match within {:.3g} mm", used, n, options.max_correspondence_mm);
       return st;
     }
     problem.SetManifold(quat, new ceres::EigenQuaternionManifold());
@@ -198,8 +199,8 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
       Eigen::Matrix3d fs = spa.axes, ft = tpa.axes;
       if (fs.determinant() < 0) fs.col(0) = -fs.col(0);
       if (ft.determinant() < 0) ft.col(0) = -ft.col(0);
-      for (const Eigen::Vector3d sgn : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1), Eigen::Vector3d(-1, 1, -1),
-                                        Eigen::Vector3d(-1, -1, 1)}) {
+      for (const Eigen::Vector3d& sgn : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1),
+                                         Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(-1, -1, 1)}) {
         State s;
         s.rot = Eigen::Quaterniond(Eigen::Matrix3d(ft * sgn.asDiagonal() * fs.transpose())).normalized();
         s.t = tpa.mean - spa.mean;
@@ -271,18 +272,20 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
   r.rotation_deg = rotation_angle_deg(r.transform.rotation);
   r.solve_ms = clock.ms();
   if (!r.converged)
-    throw SolverError(fmt::format("{} did not converge in {} rounds (last round still moved; RMS {:.3g} mm, overlap "
-                                  "{:.0f} %)",
-                                  who, options.max_iterations, r.rms_mm, 100.0 * r.overlap_fraction));
+    throw SolverError(
+        fmt::format("{} did not converge in {} rounds (last round still moved; RMS {:.3g} mm, overlap "
+                    "{:.0f} %)",
+                    who, options.max_iterations, r.rms_mm, 100.0 * r.overlap_fraction));
   if (r.overlap_fraction < options.min_overlap_fraction)
-    throw SolverError(fmt::format("{} converged to a poor fit: only {:.0f} % of the points lie within {:.3g} mm of the "
-                                  "target surface, at least {:.0f} % needed",
-                                  who, 100.0 * r.overlap_fraction, options.max_correspondence_mm,
-                                  100.0 * options.min_overlap_fraction));
+    throw SolverError(fmt::format(
+        "{} converged to a poor fit: only {:.0f} % of the points lie within {:.3g} mm of the "
+        "target surface, at least {:.0f} % needed",
+        who, 100.0 * r.overlap_fraction, options.max_correspondence_mm, 100.0 * options.min_overlap_fraction));
   if (r.rms_mm > options.max_rms_mm)
-    throw SolverError(fmt::format("{} converged to a poor fit: RMS point-to-plane distance {:.3g} mm above the limit "
-                                  "{:.3g} mm",
-                                  who, r.rms_mm, options.max_rms_mm));
+    throw SolverError(
+        fmt::format("{} converged to a poor fit: RMS point-to-plane distance {:.3g} mm above the limit "
+                    "{:.3g} mm",
+                    who, r.rms_mm, options.max_rms_mm));
   return r;
 }
 

@@ -31,34 +31,34 @@
 namespace ivorybill::rig {
 
 struct RigidRegistrationOptions {
-  std::string bone = "bone";            // named in errors
-  RobustLoss loss{};                    // Cauchy, 0.5 mm
-  int max_iterations = 60;              // ICP rounds
-  int start_rounds = 3;                 // rounds run from each principal-axes start before choosing one
-  double convergence_rotation_deg = 1e-4;  // stop when a round turns less than this ...
+  std::string bone = "bone";                 // named in errors
+  RobustLoss loss{};                         // Cauchy, 0.5 mm
+  int max_iterations = 60;                   // ICP rounds
+  int start_rounds = 3;                      // rounds run from each principal-axes start before choosing one
+  double convergence_rotation_deg = 1e-4;    // stop when a round turns less than this ...
   double convergence_translation_mm = 1e-4;  // ... and moves the source centroid less than this
-  double max_correspondence_mm = 5.0;   // pairs farther apart are not used
-  int max_points = 4000;                // source points used (evenly strided)
-  double max_rms_mm = 1.0;              // final RMS point-to-plane distance of the used pairs above this: failure
-  double min_overlap_fraction = 0.5;    // fraction of source points with a pair within max_correspondence_mm
-  bool try_principal_axes_starts = true;  // without an initial transform
+  double max_correspondence_mm = 5.0;        // pairs farther apart are not used
+  int max_points = 4000;                     // source points used (evenly strided)
+  double max_rms_mm = 1.0;                   // final RMS point-to-plane distance of the used pairs above this: failure
+  double min_overlap_fraction = 0.5;         // fraction of source points with a pair within max_correspondence_mm
+  bool try_principal_axes_starts = true;     // without an initial transform
 
   std::string validate() const;  // "" or what is wrong
 };
 
 struct RigidRegistrationResult {
   std::string bone;
-  RigidTransform transform;        // source -> target, mm LPS
-  double rotation_deg = 0.0;       // angle of transform.rotation
+  RigidTransform transform;   // source -> target, mm LPS
+  double rotation_deg = 0.0;  // angle of transform.rotation
   // 1-sigma uncertainties from the Ceres covariance of the last round, scaled by the residual variance:
   // largest rotation sd (deg, about any axis) and largest sd of the translated source centroid (mm).
   double rotation_sd_deg = 0.0;
   double translation_sd_mm = 0.0;
-  double rms_mm = 0.0;             // RMS point-to-plane distance over the pairs used
-  double overlap_fraction = 0.0;   // source points paired within max_correspondence_mm
+  double rms_mm = 0.0;            // RMS point-to-plane distance over the pairs used
+  double overlap_fraction = 0.0;  // source points paired within max_correspondence_mm
   int points_used = 0;
-  int iterations = 0;              // ICP rounds of the chosen start
-  int start = 0;                   // 0: the initial transform or the identity; 1-4: principal-axes alignments
+  int iterations = 0;  // ICP rounds of the chosen start
+  int start = 0;       // 0: the initial transform or the identity; 1-4: principal-axes alignments
   bool converged = false;
   double solve_ms = 0.0;
 

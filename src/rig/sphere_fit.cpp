@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "core/error.h"
 #include "rig/fit_support.h"
@@ -65,11 +65,16 @@ std::string SphereFitOptions::validate() const {
 }
 
 nlohmann::json SphereFitResult::to_json() const {
-  return {{"estimate", estimate.to_json()},     {"radius_mm", radius_mm},
-          {"radius_sd_mm", radius_sd_mm},       {"rms_residual_mm", rms_residual_mm},
-          {"rms_residual_all_mm", rms_residual_all_mm}, {"residual_sd_mm", residual_sd_mm},
-          {"cap_half_angle_deg", cap_half_angle_deg},   {"points_used", points_used},
-          {"inliers", inliers},                 {"iterations", iterations},
+  return {{"estimate", estimate.to_json()},
+          {"radius_mm", radius_mm},
+          {"radius_sd_mm", radius_sd_mm},
+          {"rms_residual_mm", rms_residual_mm},
+          {"rms_residual_all_mm", rms_residual_all_mm},
+          {"residual_sd_mm", residual_sd_mm},
+          {"cap_half_angle_deg", cap_half_angle_deg},
+          {"points_used", points_used},
+          {"inliers", inliers},
+          {"iterations", iterations},
           {"solve_ms", solve_ms}};
 }
 
@@ -120,9 +125,10 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
   if (sd(1) < options.min_thickness_fraction * sd(2))
     return fail(fmt::format("the points are collinear (principal sds {:.3g}, {:.3g}, {:.3g} mm)", sd(2), sd(1), sd(0)));
   if (sd(0) < options.min_thickness_fraction * sd(2))
-    return fail(fmt::format("the points are coplanar (principal sds {:.3g}, {:.3g}, {:.3g} mm): a flat patch defines no "
-                            "centre",
-                            sd(2), sd(1), sd(0)));
+    return fail(
+        fmt::format("the points are coplanar (principal sds {:.3g}, {:.3g}, {:.3g} mm): a flat patch defines no "
+                    "centre",
+                    sd(2), sd(1), sd(0)));
 
   dvec3 c0;
   double r0 = 0.0;
@@ -180,9 +186,10 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
   r.solve_ms = clock.ms();
 
   if (r.cap_half_angle_deg < options.min_cap_half_angle_deg)
-    return fail(fmt::format("the patch covers a cap of half-angle {:.1f} deg (radius {:.2f} mm), at least {:.1f} deg "
-                            "needed: too flat to define a centre",
-                            r.cap_half_angle_deg, r.radius_mm, options.min_cap_half_angle_deg));
+    return fail(
+        fmt::format("the patch covers a cap of half-angle {:.1f} deg (radius {:.2f} mm), at least {:.1f} deg "
+                    "needed: too flat to define a centre",
+                    r.cap_half_angle_deg, r.radius_mm, options.min_cap_half_angle_deg));
   const double s = r.estimate.sd_mm();
   if (!(s <= options.max_sd_mm))
     return fail(fmt::format("the centre's sd {:.3g} mm exceeds the limit {:.3g} mm (patch too flat or too noisy)", s,

@@ -24,19 +24,19 @@
 namespace ivorybill::rig {
 
 struct SphereFitOptions {
-  std::string joint = "joint";          // named in reasons and errors
-  RobustLoss loss{};                    // Cauchy, 0.5 mm
-  int min_points = 20;                  // 4 parameters; fewer points cannot show the noise level
-  double min_cap_half_angle_deg = 15.0; // cap half-angle (95th percentile of point angles from the mean direction)
-  double min_thickness_fraction = 0.01; // smallest / largest principal sd of the points (coplanar below)
-  double max_sd_mm = 5.0;               // centre sd (sd_mm) above this: not identifiable
-  int max_iterations = 50;              // Ceres iterations
+  std::string joint = "joint";           // named in reasons and errors
+  RobustLoss loss{};                     // Cauchy, 0.5 mm
+  int min_points = 20;                   // 4 parameters; fewer points cannot show the noise level
+  double min_cap_half_angle_deg = 15.0;  // cap half-angle (95th percentile of point angles from the mean direction)
+  double min_thickness_fraction = 0.01;  // smallest / largest principal sd of the points (coplanar below)
+  double max_sd_mm = 5.0;                // centre sd (sd_mm) above this: not identifiable
+  int max_iterations = 50;               // Ceres iterations
 
   std::string validate() const;  // "" or what is wrong
 };
 
 struct SphereFitResult {
-  CentreEstimate estimate;           // centre (mm LPS), covariance (mm^2) scaled by the residual variance
+  CentreEstimate estimate;  // centre (mm LPS), covariance (mm^2) scaled by the residual variance
   double radius_mm = 0.0;
   double radius_sd_mm = 0.0;
   // RMS of the geometric residuals |p - c| - r over the points within 3 loss scales (mm), and over all.
@@ -45,11 +45,11 @@ struct SphereFitResult {
   // Residual variance used to scale the covariance: sum of w_i r_i^2 / (sum w_i - 4), with w_i the robust
   // loss weight rho'(r_i^2) (1 for least squares).
   double residual_sd_mm = 0.0;
-  double cap_half_angle_deg = 0.0;   // angular extent of the patch seen from the centre
-  int points_used = 0;               // points given (all enter the robust fit)
-  int inliers = 0;                   // within 3 loss scales
+  double cap_half_angle_deg = 0.0;  // angular extent of the patch seen from the centre
+  int points_used = 0;              // points given (all enter the robust fit)
+  int inliers = 0;                  // within 3 loss scales
   int iterations = 0;
-  double solve_ms = 0.0;             // wall time of the whole fit (start, solve, covariance)
+  double solve_ms = 0.0;  // wall time of the whole fit (start, solve, covariance)
 
   const glm::dvec3& centre() const { return estimate.centre; }
   bool identifiable() const { return estimate.identifiable; }

@@ -24,8 +24,8 @@ glm::dmat3 rotation(const dvec3& axis, double angle_deg) {
 
 // Points on the ellipsoid c + R (a * d) for directions d uniform on the sphere cap of half-angle `half`
 // around `dir` (body frame), moved along the surface normal by N(0, sigma).
-std::vector<dvec3> egg_points(const dvec3& c, const dvec3& a, const glm::dmat3& R, const dvec3& dir, double half,
-                              int n, double sigma, unsigned seed) {
+std::vector<dvec3> egg_points(const dvec3& c, const dvec3& a, const glm::dmat3& R, const dvec3& dir, double half, int n,
+                              double sigma, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> g(0.0, sigma);
@@ -64,9 +64,10 @@ TEST(EllipsoidFit, RecoversAnEggShapedHead) {
   // The sphere fit on the same patch misplaces the centre by far more.
   const SphereFitResult s = fit_sphere(pts);
   EXPECT_GT(glm::length(s.centre() - c), 10.0 * err);
-  std::printf("ellipsoid fit: 3000 points, %.2f ms, %d iterations, algebraic start %d, error %.4f mm, sd %.4f mm; "
-              "sphere fit error %.3f mm\n",
-              r.solve_ms, r.iterations, r.algebraic_start, err, r.estimate.sd_mm(), glm::length(s.centre() - c));
+  std::printf(
+      "ellipsoid fit: 3000 points, %.2f ms, %d iterations, algebraic start %d, error %.4f mm, sd %.4f mm; "
+      "sphere fit error %.3f mm\n",
+      r.solve_ms, r.iterations, r.algebraic_start, err, r.estimate.sd_mm(), glm::length(s.centre() - c));
 }
 
 TEST(EllipsoidFit, ReportedSdMatchesTheErrorOverSeeds) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "rig/sphere_fit.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -67,7 +68,8 @@ TEST(Score, RecoversTheCentreFromThreeOrMorePoses) {
   EXPECT_GT(ratio, 0.3);
   EXPECT_LT(ratio, 3.0);
   EXPECT_LT(std::sqrt(e2 / seeds), 0.5);  // 0.14 mm per equation, rotations of 20-60 deg
-  std::printf("SCoRE, 5 poses, 0.1 mm pose noise: rms error %.3f mm, error / sd = %.2f\n", std::sqrt(e2 / seeds), ratio);
+  std::printf("SCoRE, 5 poses, 0.1 mm pose noise: rms error %.3f mm, error / sd = %.2f\n", std::sqrt(e2 / seeds),
+              ratio);
 }
 
 TEST(Score, TwoPosesGiveALineNotAPoint) {
@@ -177,6 +179,43 @@ TEST(CombineEstimates, WeighsByInformationAndUsesALineAcrossItsAxis) {
   const CombinedEstimate two = combine_estimates({line, line});
   EXPECT_FALSE(two.estimate.identifiable);
   EXPECT_NE(two.estimate.reason.find("2 of 3"), std::string::npos) << two.estimate.reason;
+}
+
+// The two-scan case end to end: a geometric sphere fit of the head, SCoRE over the two poses (a line,
+// given the sphere centre as prior) and their combination, which is tighter across the line.
+TEST(CombineEstimates, SphereFitAndTwoPoseScore) {
+  const dvec3 c(30.0, -15.0, 120.0);
+  std::mt19937 rng(21);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<dvec3> head;
+  for (int i = 0; i < 1500; ++i) {
+    dvec3 d = glm::normalize(dvec3(g(rng), g(rng), std::abs(g(rng)) + 0.8));  // a cap around +z
+    head.push_back(c + (5.0 + 0.15 * g(rng)) * d);
+  }
+  SphereFitOptions so;
+  so.joint = "shoulder_left";
+  const SphereFitResult sphere = fit_sphere(head, so);
+  ASSERT_TRUE(sphere.identifiable()) << sphere.estimate.reason;
+  std::vector<RigidTransform> a, b;
+  ball_joint_poses(c, 2, 0.02, 4, a, b);
+  FunctionalJointOptions fo;
+  fo.joint = "shoulder_left";
+  fo.prior = sphere.centre();
+  fo.pose_sd_mm = 0.03;
+  const ScoreResult score = score_centre(a, b, fo);
+  ASSERT_TRUE(score.line_only);
+  const CombinedEstimate both = combine_estimates({sphere.estimate, score.estimate});
+  ASSERT_TRUE(both.estimate.identifiable) << both.estimate.reason;
+  EXPECT_TRUE(both.consistent);
+  EXPECT_LT(glm::length(both.estimate.centre - c), 3.0 * both.estimate.sd_mm());
+  // Across the line the combination is at least as tight as the sphere; along it, the sphere's.
+  const dvec3 d = score.line_direction;
+  dvec3 across = glm::normalize(glm::cross(d, dvec3(1.0, 0.0, 0.0)));
+  EXPECT_LT(glm::dot(across, both.estimate.covariance * across), glm::dot(across, sphere.estimate.covariance * across));
+  EXPECT_NEAR(glm::dot(d, both.estimate.covariance * d), glm::dot(d, sphere.estimate.covariance * d),
+              0.05 * glm::dot(d, sphere.estimate.covariance * d) + 1e-6);
+  std::printf("sphere error %.3f mm (sd %.3f), combined error %.3f mm (sd %.3f)\n", glm::length(sphere.centre() - c),
+              sphere.estimate.sd_mm(), glm::length(both.estimate.centre - c), both.estimate.sd_mm());
 }
 
 }  // namespace

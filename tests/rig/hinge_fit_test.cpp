@@ -52,9 +52,10 @@ TEST(HingeFit, RecoversTheAxisOfAPartialCylinder) {
   EXPECT_NEAR(r.rms_residual_mm, 0.08, 0.01);
   EXPECT_LT(angle_deg(r.axis, d), 4.0 * r.axis_sd_deg);
   EXPECT_LT(r.solve_ms, 50.0);
-  std::printf("hinge (cylinder) fit: 2500 points, %.2f ms, axis error %.3f deg (sd %.3f), point error "
-              "%.4f mm (sd %.4f)\n",
-              r.solve_ms, angle_deg(r.axis, d), r.axis_sd_deg, line_distance(r.point, x0, d), r.point_sd_mm);
+  std::printf(
+      "hinge (cylinder) fit: 2500 points, %.2f ms, axis error %.3f deg (sd %.3f), point error "
+      "%.4f mm (sd %.4f)\n",
+      r.solve_ms, angle_deg(r.axis, d), r.axis_sd_deg, line_distance(r.point, x0, d), r.point_sd_mm);
 }
 
 TEST(HingeFit, AxisSdMatchesTheErrorOverSeeds) {

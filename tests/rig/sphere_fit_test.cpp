@@ -54,8 +54,8 @@ TEST(SphereFit, RecoversTheCentreOfANoisyCap) {
   EXPECT_EQ(r.points_used, 2000);
   EXPECT_LT(ms, 50.0);
   EXPECT_LT(r.solve_ms, 50.0);
-  std::printf("sphere fit: 2000 points, %.2f ms, error %.4f mm, sd %.4f mm\n", r.solve_ms,
-              glm::length(r.centre() - c), r.estimate.sd_mm());
+  std::printf("sphere fit: 2000 points, %.2f ms, error %.4f mm, sd %.4f mm\n", r.solve_ms, glm::length(r.centre() - c),
+              r.estimate.sd_mm());
 }
 
 TEST(SphereFit, ReportedSdMatchesTheErrorOverSeeds) {
