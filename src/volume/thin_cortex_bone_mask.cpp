@@ -1,0 +1,85 @@
+#include "volume/thin_cortex_bone_mask.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "volume/connected_components.h"
+#include "volume/threshold_mask.h"
+
+namespace ivorybill::volume {
+
+std::string ThinCortexOptions::validate() const {
+  if (!std::isfinite(core_hu) || !std::isfinite(low_hu)) return "core_hu and low_hu must be finite";
+  if (low_hu >= core_hu) return fmt::format("low_hu = {} must be below core_hu = {}", low_hu, core_hu);
+  return "";
+}
+
+ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& o, const ProgressCallback& progress) {
+  if (const std::string e = o.validate(); !e.empty()) throw ConfigError("thin-cortex bone mask: " + e);
+  LabelMap low = threshold_mask(hu, o.low_hu, std::nullopt, sub_progress(progress, 0.0, 0.2));
+  const RunLabelling runs = label_runs(low, true, Connectivity::full26, sub_progress(progress, 0.2, 0.8));
+  const auto& g = hu.geometry;
+  // Components holding a core voxel.
+  std::vector<std::uint8_t> has_core(runs.component_count, 0);
+  ThinCortexMask out;
+  const std::int16_t core = static_cast<std::int16_t>(std::ceil(o.core_hu));
+  for (std::int64_t row = 0; row < runs.nj * runs.nk; ++row) {
+    const std::int64_t j = row % runs.nj, k = row / runs.nj;
+    for (std::int64_t q = runs.row_first[static_cast<std::size_t>(row)]; q < runs.row_first[static_cast<std::size_t>(row) + 1]; ++q) {
+      const auto& run = runs.runs[static_cast<std::size_t>(q)];
+      const std::int16_t* v = hu.voxels.data() + g.linear_index(run.i0, j, k);
+      for (std::int32_t i = 0; i < run.i1 - run.i0; ++i)
+        if (v[i] >= core) {
+          has_core[runs.component[static_cast<std::size_t>(q)]] = 1;
+          ++out.core_voxels;
+        }
+    }
+  }
+  if (out.core_voxels == 0)
+    throw InvalidInputError(fmt::format("thin-cortex bone mask: no voxel reaches core_hu = {} HU", o.core_hu));
+  report_progress(progress, "thin-cortex bone mask", 0.9);
+  out.mask.geometry = g;
+  out.mask.voxels.assign(low.voxels.size(), 0);
+  std::int64_t kept = 0;
+  for (std::int64_t row = 0; row < runs.nj * runs.nk; ++row) {
+    const std::int64_t j = row % runs.nj, k = row / runs.nj;
+    for (std::int64_t q = runs.row_first[static_cast<std::size_t>(row)]; q < runs.row_first[static_cast<std::size_t>(row) + 1]; ++q) {
+      if (!has_core[runs.component[static_cast<std::size_t>(q)]]) continue;
+      const auto& run = runs.runs[static_cast<std::size_t>(q)];
+      std::fill_n(out.mask.voxels.begin() + static_cast<std::ptrdiff_t>(g.linear_index(run.i0, j, k)), run.i1 - run.i0, 1);
+      kept += run.i1 - run.i0;
+    }
+  }
+  if (o.drop_core_halo) {
+    // A faint voxel with a core voxel among its 26 neighbours is the edge of thick bone.
+    const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
+    std::vector<std::uint8_t> drop(out.mask.voxels.size(), 0);
+    for (std::int64_t k = 0; k < nk; ++k)
+      for (std::int64_t j = 0; j < nj; ++j)
+        for (std::int64_t i = 0; i < ni; ++i) {
+          const std::size_t v = g.linear_index(i, j, k);
+          if (!out.mask.voxels[v] || hu.voxels[v] >= core) continue;
+          bool near_core = false;
+          for (std::int64_t dk = -1; dk <= 1 && !near_core; ++dk)
+            for (std::int64_t dj = -1; dj <= 1 && !near_core; ++dj)
+              for (std::int64_t di = -1; di <= 1; ++di) {
+                const std::int64_t a = i + di, b = j + dj, c = k + dk;
+                if (a < 0 || b < 0 || c < 0 || a >= ni || b >= nj || c >= nk) continue;
+                if (hu.voxels[g.linear_index(a, b, c)] >= core) {
+                  near_core = true;
+                  break;
+                }
+              }
+          drop[v] = near_core;
+        }
+    for (std::size_t v = 0; v < drop.size(); ++v)
+      if (drop[v]) out.mask.voxels[v] = 0, ++out.halo_voxels, --kept;
+  }
+  out.added_voxels = kept - out.core_voxels;
+  report_progress(progress, "thin-cortex bone mask", 1.0);
+  return out;
+}
+
+}  // namespace ivorybill::volume

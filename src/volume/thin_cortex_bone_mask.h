@@ -1,0 +1,40 @@
+// A bone mask that keeps thin cortex: hysteresis thresholding (Canny's two-threshold idea applied to HU).
+//
+// Why: the half-maximum bone threshold (midway between soft tissue and cortical bone, ~530 HU) is right for
+// bone thicker than the scanner's blur, but a cortical shell thinner than a voxel (a pneumatic wing bone's
+// 0.5-0.6 mm wall in 1 x 1 x 1.7 mm voxels) never reaches it: its voxels average bone with marrow air or
+// soft tissue and peak at a few hundred HU. A lower threshold alone would also admit noise and denser soft
+// tissue; requiring the low-threshold voxels to be connected (26-connectivity) to voxels above the core
+// threshold keeps only faint bone attached to unmistakable bone.
+// Units: HU. The result has the volume's geometry (1 = bone).
+#pragma once
+
+#include <string>
+
+#include "core/image.h"
+#include "core/progress.h"
+
+namespace ivorybill::volume {
+
+struct ThinCortexOptions {
+  double core_hu = 530;  // unmistakable bone: the usual half-maximum bone threshold
+  double low_hu = 250;   // faint bone: HU of a sub-voxel cortex, well above soft tissue (+60) and its noise
+  // Faint voxels touching a core voxel (26-neighbours) are dropped when true: around thick bone they are
+  // the blurred edge, outside the half-maximum surface, and keeping them would grow every thick bone by a
+  // voxel (and bridge nearby bones); a thin shaft's faint voxels are mostly farther from any core voxel.
+  bool drop_core_halo = true;
+  std::string validate() const;  // "" or what is wrong (non-finite, low >= core)
+};
+
+struct ThinCortexMask {
+  LabelMap mask;
+  std::int64_t core_voxels = 0;   // voxels >= core_hu
+  std::int64_t added_voxels = 0;  // voxels in [low_hu, core_hu) connected to the core (and kept)
+  std::int64_t halo_voxels = 0;   // of those, dropped as the blurred edge of core bone
+};
+
+// Throws ConfigError for invalid options, InvalidInputError when no voxel reaches core_hu.
+ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& options,
+                                     const ProgressCallback& progress = {});
+
+}  // namespace ivorybill::volume
