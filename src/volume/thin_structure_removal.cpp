@@ -45,6 +45,14 @@ std::string ThinStructureOptions::validate(const ImageGeometry* grid) const {
     return fmt::format("min_island_mm3 is {}; it must be >= 0 mm3", min_island_mm3);
   if (!std::isfinite(air_hu) || !std::isfinite(tissue_hu) || tissue_hu <= air_hu)
     return fmt::format("tissue_hu ({} HU) must lie above air_hu ({} HU)", tissue_hu, air_hu);
+  if (!std::isfinite(sheet_max_thickness_mm) || sheet_max_thickness_mm < 0 || sheet_max_thickness_mm > 2 * window_mm)
+    return fmt::format("sheet_max_thickness_mm is {} mm; it must lie in [0, {}] mm (2 × window_mm)", sheet_max_thickness_mm, 2 * window_mm);
+  if (!std::isfinite(stack_min_thickness_mm) || stack_min_thickness_mm < 0)
+    return fmt::format("stack_min_thickness_mm is {} mm; it must be >= 0 mm (0: off)", stack_min_thickness_mm);
+  if (!std::isfinite(min_attachment_mm2) || min_attachment_mm2 < 0)
+    return fmt::format("min_attachment_mm2 is {} mm2; it must be >= 0 mm2 (0: off)", min_attachment_mm2);
+  if (!(max_attached_fraction > 0 && max_attached_fraction <= 1))
+    return fmt::format("max_attached_fraction is {}; it must lie in (0, 1]", max_attached_fraction);
   if (!(max_removed_fraction > 0 && max_removed_fraction <= 1))
     return fmt::format("max_removed_fraction is {}; it must lie in (0, 1]", max_removed_fraction);
   return "";
@@ -52,10 +60,83 @@ std::string ThinStructureOptions::validate(const ImageGeometry* grid) const {
 
 nlohmann::json ThinStructureResult::to_json() const {
   return {{"removed_voxels", removed_voxels}, {"removed_mm3", removed_mm3},     {"thin_voxels", thin_voxels},
-          {"body_seed_voxels", body_seed_voxels},       {"island_voxels", island_voxels}, {"islands", islands},
+          {"body_seed_voxels", body_seed_voxels}, {"sheet_pass_voxels", sheet_pass_voxels}, {"sheet_pieces", sheet_pieces}, {"added_voxels", added_voxels},       {"island_voxels", island_voxels}, {"islands", islands},
           {"seed_voxels", seed_voxels},       {"boundary_voxels", boundary_voxels},
           {"kept_voxels", kept_voxels},       {"kept_mm3", kept_mm3}};
 }
+
+namespace {
+
+// The second pass (see the header, step 5). `qmin` holds the quantised sheet thickness per voxel (255: deep),
+// `q_sheet` the code of sheet_max_thickness_mm, `mm_per_code` the code step. Removes the loose pieces from
+// `mask`, marks them in `removed`, returns the voxel count and counts the pieces in `pieces`.
+std::int64_t remove_loose_sheets(LabelMap& mask, const std::vector<std::uint8_t>& qmin, std::uint8_t q_sheet,
+                                 double mm_per_code, const ThinStructureOptions& options, LabelMap& removed,
+                                 int& pieces) {
+  const auto& m = mask.geometry;
+  const std::int64_t ni = m.dims[0], nj = m.dims[1], nk = m.dims[2];
+  auto sheet = [&](std::size_t n) { return mask.voxels[n] != 0 && qmin[n] < q_sheet; };
+  auto for_neighbours = [&](std::int64_t n, auto&& visit) {
+    const std::int64_t i = n % ni, j = (n / ni) % nj, k = n / (ni * nj);
+    for (int c = -1; c <= 1; ++c)
+      for (int b = -1; b <= 1; ++b)
+        for (int a = -1; a <= 1; ++a) {
+          if (a == 0 && b == 0 && c == 0) continue;
+          const std::int64_t x = i + a, y = j + b, z = k + c;
+          if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
+          visit(m.linear_index(x, y, z));
+        }
+  };
+  // A contact voxel touches the thick body; its share of the piece's voxels tells a surface layer (nearly
+  // all contact) from a sheet reaching out; their face area (voxel volume^(2/3) each) is the attachment.
+  const double face_mm2 = std::cbrt(m.voxel_volume_mm3()) * std::cbrt(m.voxel_volume_mm3());
+  std::vector<std::uint8_t> seen(mask.voxels.size(), 0);
+  std::vector<std::int64_t> piece, stack;
+  std::vector<std::uint8_t> codes;
+  std::int64_t taken = 0;
+  for (std::size_t s0 = 0; s0 < mask.voxels.size(); ++s0) {
+    if (seen[s0] || !sheet(s0)) continue;
+    piece.clear();
+    stack.assign(1, static_cast<std::int64_t>(s0));
+    seen[s0] = 1;
+    std::int64_t contact = 0;
+    while (!stack.empty()) {
+      const std::int64_t n = stack.back();
+      stack.pop_back();
+      piece.push_back(n);
+      bool touches = false;
+      for_neighbours(n, [&](std::size_t q) {
+        if (!mask.voxels[q]) return;
+        if (!sheet(q)) {
+          touches = true;
+          return;
+        }
+        if (seen[q]) return;
+        seen[q] = 1;
+        stack.push_back(static_cast<std::int64_t>(q));
+      });
+      contact += touches;
+    }
+    const double n_voxels = static_cast<double>(piece.size());
+    if (static_cast<double>(contact) >= options.max_attached_fraction * n_voxels) continue;  // a surface layer
+    codes.clear();
+    for (const std::int64_t n : piece) codes.push_back(qmin[static_cast<std::size_t>(n)]);
+    std::nth_element(codes.begin(), codes.begin() + static_cast<std::ptrdiff_t>(codes.size() / 2), codes.end());
+    const double median_mm = codes[codes.size() / 2] * mm_per_code;
+    const bool stack_of_vanes = options.stack_min_thickness_mm > 0 && median_mm >= options.stack_min_thickness_mm;
+    const bool hanging = static_cast<double>(contact) * face_mm2 < options.min_attachment_mm2;
+    if (!stack_of_vanes && !hanging) continue;
+    ++pieces;
+    for (const std::int64_t n : piece) {
+      mask.voxels[static_cast<std::size_t>(n)] = 0;
+      removed.voxels[static_cast<std::size_t>(n)] = 1;
+    }
+    taken += static_cast<std::int64_t>(piece.size());
+  }
+  return taken;
+}
+
+}  // namespace
 
 ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, const ThinStructureOptions& options,
                                            const ProgressCallback& progress) {
@@ -264,6 +345,35 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
         static_cast<double>(before - kept) * voxel_mm3, static_cast<double>(before) * voxel_mm3,
         100 * options.max_removed_fraction));
   };
+  if (options.second_pass) {
+    report_progress(progress, "thin-structure removal: sheets left", 0.85);
+    r.sheet_pass_voxels = remove_loose_sheets(mask, qmin, quantise(options.sheet_max_thickness_mm), cap / 255.0, options,
+                                              r.removed, r.sheet_pieces);
+    r.thin_voxels += r.sheet_pass_voxels;
+  }
+  if (options.fill_sheet_gaps) {
+    // Sheet voxels the threshold missed (a 1.2 mm sheet in 1.667 mm slices falls below it in places): a
+    // search-mask voxel the body front took that lies between two kept sheet voxels (opposite 26-neighbours).
+    const std::uint8_t q_sheet = quantise(options.sheet_max_thickness_mm);
+    auto kept_sheet = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) return false;
+      const std::size_t q = m.linear_index(x, y, z);
+      return mask.voxels[q] != 0 && qmin[q] < q_sheet;
+    };
+    std::vector<std::size_t> added;
+    for (std::int64_t k = 0; k < nk; ++k)
+      for (std::int64_t j = 0; j < nj; ++j)
+        for (std::int64_t i = 0; i < ni; ++i) {
+          const std::size_t n = m.linear_index(i, j, k);
+          if (mask.voxels[n] || front[n] != 1) continue;
+          bool between = false;
+          for (const auto& d : thickness_directions())
+            between = between || (kept_sheet(i + d[0], j + d[1], k + d[2]) && kept_sheet(i - d[0], j - d[1], k - d[2]));
+          if (between) added.push_back(n);
+        }
+    for (const std::size_t n : added) mask.voxels[n] = 1;
+    r.added_voxels = static_cast<std::int64_t>(added.size());
+  }
   std::int64_t left = before - r.thin_voxels;
   if (left == 0 || static_cast<double>(before - left) > options.max_removed_fraction * static_cast<double>(before))
     fail_too_much(left);
@@ -280,7 +390,7 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
       }
   }
   r.removed_voxels = r.thin_voxels + r.island_voxels;
-  r.kept_voxels = before - r.removed_voxels;
+  r.kept_voxels = before - r.removed_voxels + r.added_voxels;
   if (r.kept_voxels == 0 ||
       static_cast<double>(r.removed_voxels) > options.max_removed_fraction * static_cast<double>(before))
     fail_too_much(r.kept_voxels);

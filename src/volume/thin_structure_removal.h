@@ -19,8 +19,16 @@
 //      body. The patagium, attached to the arm along two edges, is reached from the body first except near
 //      where a feather touches it; a feather, attached by its root only, goes to the feather front; the
 //      body surface is never candidate (a window thick along its normal), so it is never peeled;
-//   5. feather-front voxels of the skin mask are removed, then remaining pieces below min_island_mm3
-//      (feather fragments cut off) too.
+//   5. feather-front voxels of the skin mask are removed. The fronts leave vanes stacked on a folded wing
+//      (the tucked pose's shingled remiges read 1.5–2.4 mm, as thick as the patagium, and the body front
+//      reaches them first), so a second pass looks at sheet pieces: the connected parts of what is left that
+//      are thinner than sheet_max_thickness_mm, cut from the thicker body. A piece with max_attached_fraction
+//      or more of its voxels touching the body is the body's own surface layer and stays. Of the others
+//      (sheets reaching out of the body) a piece goes when it is a stack of vanes (median thickness at least
+//      stack_min_thickness_mm: the patagium, one 1.2 mm sheet, reads 1.21–1.35 mm) or hangs by a root
+//      (attached over less than min_attachment_mm2, the contact voxels' face area: a feather is attached by
+//      one end, the patagium along two arm edges, ~190 mm² per wing at the sample preset);
+//   6. remaining pieces below min_island_mm3 (feather fragments cut off) go too.
 // Units: mm, mm³, HU.
 #pragma once
 
@@ -43,6 +51,13 @@ struct ThinStructureOptions {
   bool inherit_neighbour_thickness = true;  // a voxel reads the thickest of its 26 neighbours (sheet halos)
   bool exclude_rim_seeds = false;      // thin voxels touching a solid sheet seed nothing
   int seed_min_neighbours = 2;         // a feather seed has this many seed neighbours of 26 (a sheet, not a rim line)
+  bool second_pass = true;             // step 5: loose sheet pieces left by the fronts go
+  double sheet_max_thickness_mm = 2.6; // step 5: mask voxels thinner than this form sheet pieces
+  double stack_min_thickness_mm = 1.45; // step 5: a loose piece this thick (median) is stacked vanes (0: off)
+  double min_attachment_mm2 = 80;      // step 5: a loose piece attached over less than this hangs by a root (0: off)
+  double max_attached_fraction = 0.5;  // step 5: pieces with this share of voxels touching the body are its surface
+  bool fill_sheet_gaps = false;        // search voxels between two kept sheet voxels join the mask (sample
+                                       // tucked: patagium 93.2 -> 94.3 %, but spread adds 77 non-patagium voxels)
   double min_island_mm3 = 50;          // remaining pieces smaller than this go, mm³ (0: keep all)
   double window_mm = 3.0;              // local-thickness window half-length, mm (volume/local_thickness.h)
   double air_hu = -1000;               // fill fraction 0, HU (the histogram's air peak)
@@ -64,6 +79,9 @@ struct ThinStructureResult {
   double removed_mm3 = 0;
   std::int64_t thin_voxels = 0;     // removed as thin pieces
   std::int64_t body_seed_voxels = 0; // deep body voxels (body front start)
+  std::int64_t sheet_pass_voxels = 0; // removed by the second pass (included in thin_voxels)
+  int sheet_pieces = 0;             // loose sheet pieces the second pass removed
+  std::int64_t added_voxels = 0;    // sheet gaps filled (not in the input mask; not in `removed`)
   std::int64_t island_voxels = 0;   // removed as small islands afterwards
   int islands = 0;
   std::int64_t seed_voxels = 0;     // voxels below min_thickness_mm

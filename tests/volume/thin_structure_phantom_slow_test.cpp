@@ -26,7 +26,7 @@ struct Scores {
   double removed_mm3 = 0, seconds = 0;
 };
 
-Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample) {
+Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample, ThinStructureOptions o = {}) {
   phantom::PhantomOptions po;
   po.preset = preset;
   po.pose = pose;
@@ -51,7 +51,6 @@ Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample)
   const LabelMap truth = crop(truth_full, box);
   const LabelMap tissue = crop(ph.tissue, box);
 
-  ThinStructureOptions o;
   o.air_hu = t.air_peak_hu;
   o.tissue_hu = t.tissue_peak_hu;
   const auto t0 = std::chrono::steady_clock::now();
@@ -97,16 +96,16 @@ Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample)
 // below are what the method reaches (measured: see the printed line), so a regression fails.
 TEST(ThinStructurePhantom, SampleTucked) {
   const Scores s = run(phantom::Pose::tucked);
-  EXPECT_GE(s.dice_after, 0.99);          // measured 0.9924 (0.9895 before)
+  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9970 (0.9895 before)
   EXPECT_GT(s.dice_after, s.dice_before);
-  EXPECT_LE(s.feather_left, 0.40);         // measured 37.5% (from 60.0%): vanes stacked on the folded wing
+  EXPECT_LE(s.feather_left, 0.015);        // measured 0.96% (from 60.0%; 37.5% before the second pass)
   EXPECT_GE(s.patagium_kept, s.patagium_before - 0.002);  // measured 93.18%, all that the threshold kept
 }
 
 TEST(ThinStructurePhantom, SampleSpread) {
   const Scores s = run(phantom::Pose::spread);
-  EXPECT_GE(s.dice_after, 0.99);          // measured 0.9957 (0.9949 before)
-  EXPECT_LE(s.feather_left, 0.065);        // measured 5.75% (from 11.9%)
+  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9963 (0.9949 before)
+  EXPECT_LE(s.feather_left, 0.02);         // measured 1.56% (from 11.9%; 5.75% before the second pass)
   EXPECT_GE(s.patagium_kept, s.patagium_before - 0.002);  // measured 92.64%, all that the threshold kept
 }
 
@@ -116,13 +115,15 @@ TEST(ThinStructurePhantom, SampleSpread) {
 namespace ivorybill::volume {
 namespace {
 // The medium preset (512 × 512 × 258, half the thesis resolution): run by hand with
-// --gtest_also_run_disabled_tests (about 20 s). Measured: tucked Dice 0.9882 -> 0.9957, feathers in the
-// mask 74.2% -> 22.1%, patagium kept 98.9%; spread Dice 0.9913 -> 0.9969, feathers 44.5% -> 6.8%,
-// patagium kept 98.5%.
+// --gtest_also_run_disabled_tests (about 20 s). Measured with the second pass: tucked Dice 0.9882 -> 0.9986,
+// feathers in the mask 74.2% -> 0.40%, patagium kept 98.9%; spread Dice 0.9913 -> 0.9977, feathers
+// 44.5% -> 1.24%, patagium kept 98.5% (before it: tucked 0.9957, 22.1%; spread 0.9969, 6.8%).
 TEST(ThinStructurePhantom, DISABLED_MediumTuckedAndSpread) {
   for (auto pose : {phantom::Pose::tucked, phantom::Pose::spread}) {
     const Scores s = run(pose, phantom::Preset::medium);
-    EXPECT_GE(s.dice_after, 0.98);
+    EXPECT_GE(s.dice_after, 0.995);
+    EXPECT_LE(s.feather_left, 0.02);
+    EXPECT_GE(s.patagium_kept, s.patagium_before - 0.002);
   }
 }
 }  // namespace
@@ -138,3 +139,4 @@ TEST(ThinStructurePhantom, DISABLED_ThesisTucked) {
 }
 }  // namespace
 }  // namespace ivorybill::volume
+

@@ -152,5 +152,39 @@ TEST(ThinStructureRemoval, ThicknessLargerThanTheBodyIsAnInputError) {
   }
 }
 
+// The second pass tells stacked vanes from the patagium by the median thickness of a loose sheet piece:
+// the 1.2 mm sheet here reads ~1.3 mm, so a stack limit of 1.45 mm keeps it and a limit of 1.0 mm takes it
+// as a stack (and nothing of the arm, whose surface layer touches the body everywhere).
+TEST(ThinStructureRemoval, SecondPassTakesLooseSheetsThickerThanTheStackLimit) {
+  const Scene s = scene();
+  const auto& g = s.hu.geometry;
+  auto count = [&](const LabelMap& m, bool patagium_side) {
+    std::int64_t c = 0;
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+          const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
+          const bool in = patagium_side ? p.x < -9.5 : std::hypot(p.x, p.z) < 7;
+          c += in && m.at(i, j, k) != 0;
+        }
+    return c;
+  };
+  const LabelMap before = low_mask(s.hu);
+  ThinStructureOptions o = options();
+  o.min_attachment_mm2 = 0;
+  LabelMap kept = before;
+  const ThinStructureResult rk = remove_thin_structures(s.hu, kept, o);
+  EXPECT_GE(static_cast<double>(count(kept, true)), 0.95 * static_cast<double>(count(before, true)));
+  EXPECT_EQ(rk.sheet_pieces, 0);
+  o.stack_min_thickness_mm = 1.0;
+  LabelMap taken = before;
+  const ThinStructureResult rt = remove_thin_structures(s.hu, taken, o);
+  EXPECT_GE(rt.sheet_pieces, 1);
+  EXPECT_LE(static_cast<double>(count(taken, true)), 0.1 * static_cast<double>(count(before, true)));
+  EXPECT_GE(static_cast<double>(count(taken, false)), 0.995 * static_cast<double>(count(before, false)));
+  o.stack_min_thickness_mm = -1;
+  EXPECT_THROW(remove_thin_structures(s.hu, taken, o), ConfigError);
+}
+
 }  // namespace
 }  // namespace ivorybill::volume

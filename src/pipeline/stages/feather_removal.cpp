@@ -29,6 +29,18 @@ StageDefinition feather_removal_stage() {
       number_option("window_mm", d.window_mm, 0.1, 100, "mm", "half-length of the thickness line windows"),
       number_option("low_fill_fraction", d.low_fill_fraction, 0, 0.99, "",
                     "search level for vanes below the skin threshold, fraction of the air-tissue contrast"),
+      boolean_option("second_pass", d.second_pass,
+                     "loose sheet pieces left by the fronts go: vane stacks and sheets hanging by a root"),
+      number_option("sheet_max_thickness_mm", d.sheet_max_thickness_mm, 0, 200, "mm",
+                    "second pass: voxels thinner than this form the sheet pieces"),
+      number_option("stack_min_thickness_mm", d.stack_min_thickness_mm, 0, 100, "mm",
+                    "second pass: a loose piece this thick (median) is stacked vanes (the patagium reads ~1.3 mm); 0: off"),
+      number_option("min_attachment_mm2", d.min_attachment_mm2, 0, 1e6, "mm2",
+                    "second pass: a loose piece attached to the body over less than this hangs by a root; 0: off"),
+      number_option("max_attached_fraction", d.max_attached_fraction, 0.001, 1, "",
+                    "second pass: pieces with this share of voxels touching the body are its surface and stay"),
+      boolean_option("fill_sheet_gaps", d.fill_sheet_gaps,
+                     "search-level voxels between two kept sheet voxels join the mask (patagium the threshold missed)"),
       number_option("min_island_mm3", d.min_island_mm3, 0, 1e9, "mm3", "pieces left smaller than this go too"),
       number_option("max_removed_fraction", d.max_removed_fraction, 0.001, 1, "",
                     "removing more of the skin mask than this is an error (a limit as thick as the body)"),
@@ -49,6 +61,12 @@ StageDefinition feather_removal_stage() {
     o.rod_max_thickness_mm = c.options.number("rod_max_thickness_mm");
     o.window_mm = c.options.number("window_mm");
     o.low_fill_fraction = c.options.number("low_fill_fraction");
+    o.second_pass = c.options.boolean("second_pass");
+    o.sheet_max_thickness_mm = c.options.number("sheet_max_thickness_mm");
+    o.stack_min_thickness_mm = c.options.number("stack_min_thickness_mm");
+    o.min_attachment_mm2 = c.options.number("min_attachment_mm2");
+    o.max_attached_fraction = c.options.number("max_attached_fraction");
+    o.fill_sheet_gaps = c.options.boolean("fill_sheet_gaps");
     o.min_island_mm3 = c.options.number("min_island_mm3");
     o.max_removed_fraction = c.options.number("max_removed_fraction");
     // Fill-fraction levels: the histogram's air and soft-tissue peaks.
