@@ -32,8 +32,8 @@ bool parse_system_is_ras(std::string_view value, const std::string& where) {
   const std::string v = lower(std::string(trim(value)));
   if (v == "ras" || v == "0") return true;
   if (v == "lps" || v == "1") return false;
-  throw InvalidInputError(fmt::format("{}: coordinate system '{}' is not one of LPS, RAS (or 0 = RAS, 1 = LPS)",
-                                      where, std::string(trim(value))));
+  throw InvalidInputError(fmt::format("{}: coordinate system '{}' is not one of LPS, RAS (or 0 = RAS, 1 = LPS)", where,
+                                      std::string(trim(value))));
 }
 
 glm::dvec3 to_lps(glm::dvec3 p, bool ras) { return ras ? glm::dvec3(-p.x, -p.y, p.z) : p; }
@@ -66,14 +66,13 @@ std::vector<MarkupPoint> parse_mrk_json(std::string_view text, const std::string
     bool ras = false;  // Slicer writes the field always; LPS is what 5.x writes by default
     if (mk.contains("coordinateSystem")) {
       if (!mk["coordinateSystem"].is_string())
-        throw InvalidInputError(fmt::format("{}: {}.coordinateSystem is {}, not a string", name, field,
-                                            mk["coordinateSystem"].dump()));
+        throw InvalidInputError(
+            fmt::format("{}: {}.coordinateSystem is {}, not a string", name, field, mk["coordinateSystem"].dump()));
       ras = parse_system_is_ras(mk["coordinateSystem"].get<std::string>(), name + ": " + field + ".coordinateSystem");
     }
     if (!mk.contains("controlPoints")) continue;  // an empty list (e.g. a curve with no points yet)
     const auto& cps = mk["controlPoints"];
-    if (!cps.is_array())
-      throw InvalidInputError(fmt::format("{}: {}.controlPoints is not an array", name, field));
+    if (!cps.is_array()) throw InvalidInputError(fmt::format("{}: {}.controlPoints is not an array", name, field));
     for (std::size_t i = 0; i < cps.size(); ++i) {
       const std::string pf = fmt::format("{}.controlPoints[{}]", field, i);
       const auto& cp = cps[i];
@@ -85,7 +84,8 @@ std::vector<MarkupPoint> parse_mrk_json(std::string_view text, const std::string
       glm::dvec3 p;
       for (int a = 0; a < 3; ++a) {
         if (!pos[a].is_number() || !std::isfinite(pos[a].get<double>()))
-          throw InvalidInputError(fmt::format("{}: {}.position[{}] is {}, not a finite number", name, pf, a, pos[a].dump()));
+          throw InvalidInputError(
+              fmt::format("{}: {}.position[{}] is {}, not a finite number", name, pf, a, pos[a].dump()));
         p[a] = pos[a].get<double>();
       }
       MarkupPoint mp;
@@ -151,8 +151,8 @@ std::vector<MarkupPoint> read_slicer_markups(const std::filesystem::path& file) 
   const std::string text = read_file(file);
   if (ends_with(n, ".json")) return parse_mrk_json(text, file.string());
   if (ends_with(n, ".fcsv")) return parse_fcsv(text, file.string());
-  throw InvalidInputError(fmt::format("{}: not a Slicer markups file (expected a name ending in .mrk.json or .fcsv)",
-                                      file.string()));
+  throw InvalidInputError(
+      fmt::format("{}: not a Slicer markups file (expected a name ending in .mrk.json or .fcsv)", file.string()));
 }
 
 std::string format_mrk_json(const std::vector<MarkupPoint>& points, const std::string& list_name) {
@@ -171,8 +171,9 @@ std::string format_mrk_json(const std::vector<MarkupPoint>& points, const std::s
                    {"positionStatus", "defined"}});
   }
   nlohmann::json doc = {
-      {"@schema", "https://raw.githubusercontent.com/slicer/slicer/master/Modules/Loadable/Markups/Resources/Schema/"
-                  "markups-schema-v1.0.3.json#"},
+      {"@schema",
+       "https://raw.githubusercontent.com/slicer/slicer/master/Modules/Loadable/Markups/Resources/Schema/"
+       "markups-schema-v1.0.3.json#"},
       {"markups",
        {{{"type", "Fiducial"},
          {"coordinateSystem", "LPS"},

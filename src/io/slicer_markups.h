@@ -18,8 +18,8 @@
 namespace ivorybill::io {
 
 struct MarkupPoint {
-  std::string label;          // the point's name (e.g. "l_humerus", "l_elbow")
-  glm::dvec3 position{0.0};   // mm, LPS
+  std::string label;         // the point's name (e.g. "l_humerus", "l_elbow")
+  glm::dvec3 position{0.0};  // mm, LPS
 };
 
 // Reads a .mrk.json or .fcsv file (chosen by the name's ending). Throws IOError when the file cannot be

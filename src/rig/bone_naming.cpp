@@ -95,29 +95,38 @@ class Namer {
     // Skull: the most anterior midline piece that is not a speck (0.5 % of the skeleton: the braincase and
     // bill of any bird are far above that; a stray fragment of the bill tip is below).
     if (!taken("skull")) {
-      const int s = best([&](int i) { return midline(i) && vol(i) >= 0.005 * total_mm3_; }, [&](int i) { return -a(i); });
-      if (s >= 0) give(s, "skull", "most anterior sizeable midline piece");
-      else miss("skull", "no midline piece of 0.5 % of the skeleton's volume");
+      const int s =
+          best([&](int i) { return midline(i) && vol(i) >= 0.005 * total_mm3_; }, [&](int i) { return -a(i); });
+      if (s >= 0)
+        give(s, "skull", "most anterior sizeable midline piece");
+      else
+        miss("skull", "no midline piece of 0.5 % of the skeleton's volume");
     }
     const int skull = at("skull");
     if (!taken("pygostyle")) {
       const int p = best([&](int i) { return midline(i) && a(i) < 0; }, [&](int i) { return a(i); });
-      if (p >= 0) give(p, "pygostyle", "most posterior midline piece");
-      else miss("pygostyle", "no midline piece posterior of the body centre");
+      if (p >= 0)
+        give(p, "pygostyle", "most posterior midline piece");
+      else
+        miss("pygostyle", "no midline piece posterior of the body centre");
     }
     double largest_midline = 0;
     for (int i = 0; i < static_cast<int>(p_.size()); ++i)
       if (free(i) && midline(i)) largest_midline = std::max(largest_midline, vol(i));
     if (!taken("sternum")) {
-      const int s = best([&](int i) { return midline(i) && vol(i) >= 0.2 * largest_midline; }, [&](int i) { return d(i); });
-      if (s >= 0) give(s, "sternum", "most ventral large midline piece");
-      else miss("sternum", "no large midline piece");
+      const int s =
+          best([&](int i) { return midline(i) && vol(i) >= 0.2 * largest_midline; }, [&](int i) { return d(i); });
+      if (s >= 0)
+        give(s, "sternum", "most ventral large midline piece");
+      else
+        miss("sternum", "no large midline piece");
     }
     const int sternum = at("sternum");
     // The vertebral column: the largest remaining midline piece dorsal of the sternum.
     const double sternum_d = sternum >= 0 ? d(sternum) : -kInf;
     int column = at("thoracic_spine");
-    if (column < 0) column = best([&](int i) { return midline(i) && d(i) > sternum_d; }, [&](int i) { return -vol(i); });
+    if (column < 0)
+      column = best([&](int i) { return midline(i) && d(i) > sternum_d; }, [&](int i) { return -vol(i); });
     if (column < 0) {
       miss("thoracic_spine", "no midline piece dorsal of the sternum");
       miss("synsacrum", "no midline piece dorsal of the sternum");
@@ -126,14 +135,18 @@ class Namer {
     column_ = column;
     const double mid_d = sternum >= 0 ? 0.5 * (d(column) + sternum_d) : d(column) - 0.1 * L_;
     if (!taken("furcula")) {
-      const int fu = best([&](int i) { return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)); },
-                          [&](int i) { return -vol(i); });
-      if (fu >= 0) give(fu, "furcula", "midline piece anterior of the sternum, ventral of the column");
-      else miss("furcula", "no midline piece anterior of the sternum and ventral of the column");
+      const int fu =
+          best([&](int i) { return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)); },
+               [&](int i) { return -vol(i); });
+      if (fu >= 0)
+        give(fu, "furcula", "midline piece anterior of the sternum, ventral of the column");
+      else
+        miss("furcula", "no midline piece anterior of the sternum and ventral of the column");
     }
     // The second large dorsal midline piece: thoracic spine and synsacrum told apart by position.
-    const int other = best([&](int i) { return i != column && midline(i) && d(i) >= mid_d && vol(i) >= 0.25 * vol(column); },
-                           [&](int i) { return -vol(i); });
+    const int other =
+        best([&](int i) { return i != column && midline(i) && d(i) >= mid_d && vol(i) >= 0.25 * vol(column); },
+             [&](int i) { return -vol(i); });
     if (free(column)) {
       if (other >= 0) {
         const bool column_posterior = a(column) < a(other);
@@ -151,8 +164,9 @@ class Namer {
     // Cervical vertebrae: the midline pieces between the thoracic spine's anterior end and the skull.
     const double neck_start = a(spine) + 0.4 * f(spine).length_mm * std::abs(f(spine).axis_body.x);
     const double neck_end = skull >= 0 ? a(skull) : kInf;
-    std::vector<int> neck = ranked([&](int i) { return midline(i) && d(i) >= mid_d && a(i) > neck_start && a(i) < neck_end; },
-                                   [&](int i) { return a(i); });
+    std::vector<int> neck =
+        ranked([&](int i) { return midline(i) && d(i) >= mid_d && a(i) > neck_start && a(i) < neck_end; },
+               [&](int i) { return a(i); });
     const int n = o_.cervical_count;
     if (static_cast<int>(neck.size()) == n) {
       for (int k = 0; k < n; ++k)
@@ -160,8 +174,8 @@ class Namer {
              fmt::format("neck piece {} of {} from the thoracic spine", k + 1, n));
     } else {
       for (int i : neck)
-        out_.reasons[static_cast<std::size_t>(i)] =
-            fmt::format("neck piece, but the neck splits into {} pieces and {} cervical vertebrae are expected", neck.size(), n);
+        out_.reasons[static_cast<std::size_t>(i)] = fmt::format(
+            "neck piece, but the neck splits into {} pieces and {} cervical vertebrae are expected", neck.size(), n);
       for (int k = 1; k <= n; ++k)
         miss(fmt::format("cervical_{}", k),
              fmt::format("the neck splits into {} pieces, {} expected (vertebrae merged or missing)", neck.size(), n));
@@ -177,21 +191,32 @@ class Namer {
       if (sternum < 0) {
         miss(s + "coracoid", "no sternum to start from");
       } else {
-        const int c = best([&](int i) { return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm; },
-                           [&](int i) { return gap(i, sternum); });
-        if (c >= 0) give(c, s + "coracoid", "lateral piece anterior of the sternum nearest to it");
-        else miss(s + "coracoid", fmt::format("no lateral piece anterior of the sternum within {} mm of it", 2 * o_.max_joint_gap_mm));
+        const int c = best(
+            [&](int i) {
+              return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm;
+            },
+            [&](int i) { return gap(i, sternum); });
+        if (c >= 0)
+          give(c, s + "coracoid", "lateral piece anterior of the sternum nearest to it");
+        else
+          miss(s + "coracoid",
+               fmt::format("no lateral piece anterior of the sternum within {} mm of it", 2 * o_.max_joint_gap_mm));
       }
     }
     const int coracoid = at(s + "coracoid");
     if (!taken(s + "scapula")) {
       const double min_d = coracoid >= 0 ? d(coracoid) : -kInf;
-      const int c = best([&](int i) { return lateral(i) && d(i) > min_d && std::abs(f(i).axis_body.x) >= 0.7 &&
-                                             gap(i, column_) <= 2 * o_.max_joint_gap_mm; },
-                         [&](int i) { return gap(i, column_); });
-      if (c >= 0) give(c, s + "scapula", "lateral piece along the body axis nearest to the vertebral column");
-      else miss(s + "scapula", fmt::format("no lateral piece along the body axis within {} mm of the vertebral column",
-                                           2 * o_.max_joint_gap_mm));
+      const int c = best(
+          [&](int i) {
+            return lateral(i) && d(i) > min_d && std::abs(f(i).axis_body.x) >= 0.7 &&
+                   gap(i, column_) <= 2 * o_.max_joint_gap_mm;
+          },
+          [&](int i) { return gap(i, column_); });
+      if (c >= 0)
+        give(c, s + "scapula", "lateral piece along the body axis nearest to the vertebral column");
+      else
+        miss(s + "scapula", fmt::format("no lateral piece along the body axis within {} mm of the vertebral column",
+                                        2 * o_.max_joint_gap_mm));
     }
     std::vector<int> shoulder;
     for (const char* b : {"coracoid", "scapula"})
@@ -204,9 +229,12 @@ class Namer {
       if (shoulder.empty()) {
         miss(s + "humerus", "no coracoid or scapula to find the shoulder");
       } else {
-        humerus = best([&](int i) { return lateral(i) && gap_to(i, shoulder) <= g; }, [&](int i) { return gap_to(i, shoulder); });
-        if (humerus >= 0) give(humerus, s + "humerus", "lateral piece nearest to the shoulder (coracoid, scapula)");
-        else miss(s + "humerus", fmt::format("no piece within {} mm of the shoulder (coracoid, scapula)", g));
+        humerus = best([&](int i) { return lateral(i) && gap_to(i, shoulder) <= g; },
+                       [&](int i) { return gap_to(i, shoulder); });
+        if (humerus >= 0)
+          give(humerus, s + "humerus", "lateral piece nearest to the shoulder (coracoid, scapula)");
+        else
+          miss(s + "humerus", fmt::format("no piece within {} mm of the shoulder (coracoid, scapula)", g));
         humerus = at(s + "humerus");
       }
     }
@@ -219,7 +247,8 @@ class Namer {
         if (at(s + b) >= 0) forearm.push_back(at(s + b));
       int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
-        cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g; }, [&](int i) { return gap_to(i, forearm); });
+        cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g; },
+                   [&](int i) { return gap_to(i, forearm); });
         if (cmc >= 0) give(cmc, s + "carpometacarpus", "piece nearest to the wrist (radius, ulna)");
         cmc = at(s + "carpometacarpus");
       }
@@ -246,14 +275,19 @@ class Namer {
         // Beyond the femur each bone lies farther from the hip than the one before (by a quarter of that
         // one's length), so fragments of one bone side by side are not taken for the next bone.
         const double reach = first ? 0.0 : dist(prev, hip_) + 0.25 * f(prev).length_mm;
-        here = best([&](int i) {
-                      return lateral(i) && gap(i, prev) <= limit &&
-                             (first ? (d(i) < hip_d && a(i) < sternum_a) : dist(i, hip_) > reach);
-                    },
-                    [&](int i) { return gap(i, prev); });
-        if (here >= 0) give(here, s + b, first ? "lateral piece ventral of the synsacrum nearest to it" : "next piece of the leg chain");
-        else miss(s + b, fmt::format("no piece within {} mm of the previous bone of the leg{}", limit,
-                                     first ? " (ventral of the synsacrum, posterior of the sternum)" : " and farther from the hip"));
+        here = best(
+            [&](int i) {
+              return lateral(i) && gap(i, prev) <= limit &&
+                     (first ? (d(i) < hip_d && a(i) < sternum_a) : dist(i, hip_) > reach);
+            },
+            [&](int i) { return gap(i, prev); });
+        if (here >= 0)
+          give(here, s + b,
+               first ? "lateral piece ventral of the synsacrum nearest to it" : "next piece of the leg chain");
+        else
+          miss(s + b, fmt::format("no piece within {} mm of the previous bone of the leg{}", limit,
+                                  first ? " (ventral of the synsacrum, posterior of the sternum)"
+                                        : " and farther from the hip"));
         here = at(s + b);
       } else if (here < 0) {
         miss(s + b, "the leg chain stops before it");
@@ -266,8 +300,9 @@ class Namer {
       return;
     }
     const double toe_reach = hip_ >= 0 ? dist(prev, hip_) : -kInf;
-    std::vector<int> near = ranked([&](int i) { return lateral(i) && gap(i, prev) <= g && (hip_ < 0 || dist(i, hip_) > toe_reach); },
-                                   [&](int i) { return gap(i, prev); });
+    std::vector<int> near =
+        ranked([&](int i) { return lateral(i) && gap(i, prev) <= g && (hip_ < 0 || dist(i, hip_) > toe_reach); },
+               [&](int i) { return gap(i, prev); });
     int wanted = 0;
     for (const auto& t : toes) wanted += !taken(t);
     if (wanted == 0) return;
@@ -298,8 +333,8 @@ class Namer {
     const std::string s = side > 0 ? "l_" : "r_";
     const double g = o_.max_joint_gap_mm;
     if (taken(s + smaller) && taken(s + larger)) return;
-    std::vector<int> near = ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g; },
-                                   [&](int i) { return gap_to(i, from); });
+    std::vector<int> near =
+        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g; }, [&](int i) { return gap_to(i, from); });
     const int want = !taken(s + smaller) + !taken(s + larger);
     if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));
     if (near.empty()) {

@@ -9,8 +9,8 @@
 #include <queue>
 #include <set>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "core/error.h"
 #include "rig/bone_naming.h"
@@ -62,7 +62,7 @@ struct Grid {
 
 // 1-D squared distance transform with sites at f == 0 (and virtual background sites just outside both
 // ends, so the box border counts as background); Felzenszwalb & Huttenlocher 2012, alg. 1.
-void edt_line(std::vector<float>& f, std::int64_t n, double step, std::vector<double>& buf_v, std::vector<double>& buf_z,
+void edt_line(const std::vector<float>& f, std::int64_t n, double step, std::vector<double>& buf_z,
               std::vector<float>& out) {
   // Positions: -1 (virtual), 0..n-1, n (virtual).
   std::int64_t k = 0;
@@ -99,7 +99,6 @@ void edt_line(std::vector<float>& f, std::int64_t n, double step, std::vector<do
     const double dq = (pos(q) - pos(v[static_cast<std::size_t>(j)])) * step;
     out[static_cast<std::size_t>(q)] = static_cast<float>(dq * dq + fv(v[static_cast<std::size_t>(j)]));
   }
-  (void)buf_v;
 }
 
 // Distance (mm) from each voxel centre to the nearest background voxel centre (0 on background).
@@ -109,7 +108,7 @@ std::vector<float> distance_to_background(const LabelMap& m) {
   std::vector<float> d(m.voxels.size());
   for (std::size_t v = 0; v < d.size(); ++v) d[v] = m.voxels[v] ? kInfF : 0.0f;
   std::vector<float> line, out;
-  std::vector<double> bv, bz;
+  std::vector<double> bz;
   const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
   for (int axis = 0; axis < 3; ++axis) {
     const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
@@ -123,8 +122,9 @@ std::vector<float> distance_to_background(const LabelMap& m) {
           any |= line[static_cast<std::size_t>(q)] != 0.0f;
         }
         if (!any) continue;
-        edt_line(line, n[axis], g.spacing[axis], bv, bz, out);
-        for (std::int64_t q = 0; q < n[axis]; ++q) d[static_cast<std::size_t>(base + q * stride[axis])] = out[static_cast<std::size_t>(q)];
+        edt_line(line, n[axis], g.spacing[axis], bz, out);
+        for (std::int64_t q = 0; q < n[axis]; ++q)
+          d[static_cast<std::size_t>(base + q * stride[axis])] = out[static_cast<std::size_t>(q)];
       }
   }
   for (auto& x : d) x = std::sqrt(x);
@@ -138,7 +138,8 @@ struct UnionFind {
     return parent.back();
   }
   int find(int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    while (parent[static_cast<std::size_t>(x)] != x)
+      x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
     return x;
   }
 };
@@ -148,26 +149,40 @@ struct UnionFind {
 std::string BoneSeparationOptions::validate() const {
   auto bad = [](double v, double lo, double hi) { return !std::isfinite(v) || v < lo || v > hi; };
   if (bad(min_piece_mm3, 0, 1e6)) return fmt::format("min_piece_mm3 = {} is outside [0, 1e6] mm3", min_piece_mm3);
-  if (bad(constriction_ratio, 0, 1)) return fmt::format("constriction_ratio = {} is outside [0, 1]", constriction_ratio);
-  if (bad(min_split_depth_voxels, 0, 100)) return fmt::format("min_split_depth_voxels = {} is outside [0, 100]", min_split_depth_voxels);
-  if (bad(min_split_piece_mm3, 0, 1e6)) return fmt::format("min_split_piece_mm3 = {} is outside [0, 1e6] mm3", min_split_piece_mm3);
+  if (bad(constriction_ratio, 0, 1))
+    return fmt::format("constriction_ratio = {} is outside [0, 1]", constriction_ratio);
+  if (bad(min_split_depth_voxels, 0, 100))
+    return fmt::format("min_split_depth_voxels = {} is outside [0, 100]", min_split_depth_voxels);
+  if (bad(min_split_piece_mm3, 0, 1e6))
+    return fmt::format("min_split_piece_mm3 = {} is outside [0, 1e6] mm3", min_split_piece_mm3);
   if (bad(midline_fraction, 0, 0.5)) return fmt::format("midline_fraction = {} is outside [0, 0.5]", midline_fraction);
-  if (bad(max_joint_gap_mm, 0, 1000)) return fmt::format("max_joint_gap_mm = {} is outside [0, 1000] mm", max_joint_gap_mm);
-  if (cervical_count < 1 || cervical_count > 30) return fmt::format("cervical_count = {} is outside [1, 30]", cervical_count);
-  if (bad(max_seed_distance_mm, 0, 1000)) return fmt::format("max_seed_distance_mm = {} is outside [0, 1000] mm", max_seed_distance_mm);
+  if (bad(max_joint_gap_mm, 0, 1000))
+    return fmt::format("max_joint_gap_mm = {} is outside [0, 1000] mm", max_joint_gap_mm);
+  if (cervical_count < 1 || cervical_count > 30)
+    return fmt::format("cervical_count = {} is outside [1, 30]", cervical_count);
+  if (bad(max_seed_distance_mm, 0, 1000))
+    return fmt::format("max_seed_distance_mm = {} is outside [0, 1000] mm", max_seed_distance_mm);
   return "";
 }
 
 nlohmann::json BodyAxes::to_json() const {
   auto v = [](const dvec3& x) { return nlohmann::json::array({x.x, x.y, x.z}); };
-  return {{"origin_mm", v(origin)}, {"anterior", v(anterior)}, {"left", v(left)}, {"dorsal", v(dorsal)},
-          {"body_length_mm", body_length_mm}, {"plane_given", plane_given}, {"evidence", evidence}};
+  return {{"origin_mm", v(origin)}, {"anterior", v(anterior)},          {"left", v(left)},
+          {"dorsal", v(dorsal)},    {"body_length_mm", body_length_mm}, {"plane_given", plane_given},
+          {"evidence", evidence}};
 }
 
 nlohmann::json SeparatedBone::to_json() const {
   auto v = [](const dvec3& x) { return nlohmann::json::array({x.x, x.y, x.z}); };
-  return {{"label", label}, {"name", name}, {"reason", reason}, {"from_seed", from_seed}, {"voxels", voxel_count},
-          {"volume_mm3", volume_mm3}, {"centroid_mm", v(centroid)}, {"body_mm", v(body)}, {"length_mm", length_mm}};
+  return {{"label", label},
+          {"name", name},
+          {"reason", reason},
+          {"from_seed", from_seed},
+          {"voxels", voxel_count},
+          {"volume_mm3", volume_mm3},
+          {"centroid_mm", v(centroid)},
+          {"body_mm", v(body)},
+          {"length_mm", length_mm}};
 }
 
 const SeparatedBone* BoneSeparationResult::find(const std::string& name) const {
@@ -183,9 +198,14 @@ int BoneSeparationResult::named_count() const {
 }
 
 nlohmann::json BoneSeparationResult::to_json() const {
-  nlohmann::json j = {{"connected_pieces", connected_pieces}, {"split_pieces", split_pieces}, {"named", named_count()},
-                      {"dropped_mm3", dropped_mm3},           {"seconds", seconds},           {"axes", axes.to_json()},
-                      {"missing", missing},                   {"warnings", warnings}};
+  nlohmann::json j = {{"connected_pieces", connected_pieces},
+                      {"split_pieces", split_pieces},
+                      {"named", named_count()},
+                      {"dropped_mm3", dropped_mm3},
+                      {"seconds", seconds},
+                      {"axes", axes.to_json()},
+                      {"missing", missing},
+                      {"warnings", warnings}};
   j["bones"] = nlohmann::json::array();
   for (const auto& b : bones) j["bones"].push_back(b.to_json());
   return j;
@@ -195,8 +215,9 @@ std::vector<std::string> expected_bone_names(int cervical_count) {
   std::vector<std::string> n = {"skull", "pygostyle", "sternum", "furcula", "thoracic_spine", "synsacrum"};
   for (int k = 1; k <= cervical_count; ++k) n.push_back(fmt::format("cervical_{}", k));
   for (const char* s : {"l_", "r_"})
-    for (const char* b : {"coracoid", "scapula", "humerus", "radius", "ulna", "carpometacarpus", "major_digit", "alular_digit",
-                          "femur", "tibiotarsus", "tarsometatarsus", "toe_1", "toe_2", "toe_3", "toe_4"})
+    for (const char* b :
+         {"coracoid", "scapula", "humerus", "radius", "ulna", "carpometacarpus", "major_digit", "alular_digit", "femur",
+          "tibiotarsus", "tarsometatarsus", "toe_1", "toe_2", "toe_3", "toe_4"})
       n.push_back(std::string(s) + b);
   return n;
 }
@@ -208,8 +229,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   if (const std::string e = o.validate(); !e.empty()) throw ConfigError("bone separation: " + e);
   const ImageGeometry& g = mask.geometry;
   if (mask.voxels.size() != static_cast<std::size_t>(g.voxel_count()))
-    throw InvalidInputError(fmt::format("bone separation: the bone mask holds {} voxels, its geometry {}", mask.voxels.size(),
-                                        g.voxel_count()));
+    throw InvalidInputError(fmt::format("bone separation: the bone mask holds {} voxels, its geometry {}",
+                                        mask.voxels.size(), g.voxel_count()));
   const Grid grid(g);
   const Neighbours nb(g);
   const double voxel_mm3 = g.voxel_volume_mm3();
@@ -248,16 +269,20 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   std::vector<bool> comp_kept(comp_size.size());
   for (std::size_t c = 0; c < comp_size.size(); ++c) {
     comp_kept[c] = static_cast<double>(comp_size[c]) * voxel_mm3 >= o.min_piece_mm3;
-    if (comp_kept[c]) ++r.connected_pieces;
-    else r.dropped_mm3 += static_cast<double>(comp_size[c]) * voxel_mm3;
+    if (comp_kept[c])
+      ++r.connected_pieces;
+    else
+      r.dropped_mm3 += static_cast<double>(comp_size[c]) * voxel_mm3;
   }
   if (r.connected_pieces == 0)
-    throw InvalidInputError(fmt::format("bone separation: every piece of the bone mask is below min_piece_mm3 = {} mm3", o.min_piece_mm3));
+    throw InvalidInputError(
+        fmt::format("bone separation: every piece of the bone mask is below min_piece_mm3 = {} mm3", o.min_piece_mm3));
   report_progress(progress, "bone separation", 0.1);
 
   // Kept voxels and their distance to the background.
   LabelMap kept = mask;
-  for (std::size_t v = 0; v < kept.voxels.size(); ++v) kept.voxels[v] = (mask.voxels[v] && comp_kept[static_cast<std::size_t>(comp[v])]) ? 1 : 0;
+  for (std::size_t v = 0; v < kept.voxels.size(); ++v)
+    kept.voxels[v] = (mask.voxels[v] && comp_kept[static_cast<std::size_t>(comp[v])]) ? 1 : 0;
   const std::vector<float> dt = distance_to_background(kept);
   report_progress(progress, "bone separation", 0.25);
 
@@ -269,9 +294,11 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   {
     std::set<std::string> names;
     for (const auto& s : seeds) {
-      if (s.name.empty()) throw InvalidInputError(fmt::format("bone separation: the landmark at {} has no name", fmt_point(s.position)));
+      if (s.name.empty())
+        throw InvalidInputError(fmt::format("bone separation: the landmark at {} has no name", fmt_point(s.position)));
       if (!names.insert(s.name).second)
-        throw InvalidInputError(fmt::format("bone separation: landmark '{}' is given twice (one landmark per bone)", s.name));
+        throw InvalidInputError(
+            fmt::format("bone separation: landmark '{}' is given twice (one landmark per bone)", s.name));
       const dvec3 c = g.physical_to_index(s.position);
       double best = std::numeric_limits<double>::infinity();
       std::size_t best_v = 0;
@@ -291,9 +318,11 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
           }
       if (best > o.max_seed_distance_mm) {
         const std::string why = fmt::format(
-            "its landmark at {} is {} from the bone mask (limit max_seed_distance_mm = {} mm): the bone is missing from "
+            "its landmark at {} is {} from the bone mask (limit max_seed_distance_mm = {} mm): the bone is missing "
+            "from "
             "the mask (too thin or faint for the bone threshold?) or the landmark belongs to another scan or pose",
-            fmt_point(s.position), std::isfinite(best) ? fmt::format("{:.1f} mm", best) : std::string("farther than the limit"),
+            fmt_point(s.position),
+            std::isfinite(best) ? fmt::format("{:.1f} mm", best) : std::string("farther than the limit"),
             o.max_seed_distance_mm);
         if (o.strict_seeds) throw InvalidInputError(fmt::format("bone separation: landmark '{}': {}", s.name, why));
         r.missing.push_back(s.name + ": " + why);
@@ -349,8 +378,10 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   for (std::size_t s = 0; s < seed_voxel.size(); ++s) {
     const std::size_t v = seed_voxel[s];
     if (piece[v] >= 0) {
-      const std::string other = placed_seeds[static_cast<std::size_t>(piece_seed[static_cast<std::size_t>(piece[v])])].name;
-      throw InvalidInputError(fmt::format("bone separation: landmarks '{}' and '{}' fall on the same voxel", other, placed_seeds[s].name));
+      const std::string other =
+          placed_seeds[static_cast<std::size_t>(piece_seed[static_cast<std::size_t>(piece[v])])].name;
+      throw InvalidInputError(
+          fmt::format("bone separation: landmarks '{}' and '{}' fall on the same voxel", other, placed_seeds[s].name));
     }
     piece[v] = piece_count++;
     piece_seed.push_back(static_cast<int>(s));
@@ -381,7 +412,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
         sep.push_back(0.0f);
         continue;
       }
-      std::sort(roots.begin(), roots.end(), [&](int x, int y) { return peak[static_cast<std::size_t>(x)] > peak[static_cast<std::size_t>(y)]; });
+      std::sort(roots.begin(), roots.end(),
+                [&](int x, int y) { return peak[static_cast<std::size_t>(x)] > peak[static_cast<std::size_t>(y)]; });
       int keep = roots[0];
       const double saddle = dt[v];
       for (std::size_t q = 1; q < roots.size(); ++q) {
@@ -392,11 +424,15 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
         const bool joint = saddle < o.constriction_ratio * thinner && thinner - saddle >= depth;
         if (!joint) {
           uf.parent[static_cast<std::size_t>(other)] = main;
-          peak[static_cast<std::size_t>(main)] = std::max(peak[static_cast<std::size_t>(main)], peak[static_cast<std::size_t>(other)]);
-          sep[static_cast<std::size_t>(main)] = std::max(sep[static_cast<std::size_t>(main)], sep[static_cast<std::size_t>(other)]);
+          peak[static_cast<std::size_t>(main)] =
+              std::max(peak[static_cast<std::size_t>(main)], peak[static_cast<std::size_t>(other)]);
+          sep[static_cast<std::size_t>(main)] =
+              std::max(sep[static_cast<std::size_t>(main)], sep[static_cast<std::size_t>(other)]);
         } else {
-          sep[static_cast<std::size_t>(main)] = std::max<float>(sep[static_cast<std::size_t>(main)], static_cast<float>(saddle));
-          sep[static_cast<std::size_t>(other)] = std::max<float>(sep[static_cast<std::size_t>(other)], static_cast<float>(saddle));
+          sep[static_cast<std::size_t>(main)] =
+              std::max<float>(sep[static_cast<std::size_t>(main)], static_cast<float>(saddle));
+          sep[static_cast<std::size_t>(other)] =
+              std::max<float>(sep[static_cast<std::size_t>(other)], static_cast<float>(saddle));
         }
         keep = uf.find(main);
       }
@@ -432,7 +468,9 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
       std::map<std::pair<int, int>, std::int64_t> contact;
       for (std::size_t v : order) {
         const int p = piece[v];
-        if (p < first_auto || static_cast<double>(size[static_cast<std::size_t>(p)]) * voxel_mm3 >= o.min_split_piece_mm3) continue;
+        if (p < first_auto ||
+            static_cast<double>(size[static_cast<std::size_t>(p)]) * voxel_mm3 >= o.min_split_piece_mm3)
+          continue;
         const auto at = grid.ijk(v);
         for (int n = 0; n < 26; ++n) {
           if (!grid.inside(at, nb.off[n])) continue;
@@ -450,12 +488,15 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
       std::iota(remap.begin(), remap.end(), 0);
       for (const auto& [p, t] : target) {
         // Merge into the neighbour unless the neighbour itself merges into p (keep the larger).
-        if (target.count(t.second) && target[t.second].second == p && size[static_cast<std::size_t>(p)] > size[static_cast<std::size_t>(t.second)]) continue;
+        if (target.count(t.second) && target[t.second].second == p &&
+            size[static_cast<std::size_t>(p)] > size[static_cast<std::size_t>(t.second)])
+          continue;
         remap[static_cast<std::size_t>(p)] = t.second;
       }
       for (std::size_t v : order) {
         int p = piece[v];
-        for (int hop = 0; hop < 64 && remap[static_cast<std::size_t>(p)] != p; ++hop) p = remap[static_cast<std::size_t>(p)];
+        for (int hop = 0; hop < 64 && remap[static_cast<std::size_t>(p)] != p; ++hop)
+          p = remap[static_cast<std::size_t>(p)];
         piece[v] = p;
       }
     }
@@ -470,13 +511,17 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   for (int p = 0; p < piece_count; ++p)
     if (psize[static_cast<std::size_t>(p)] > 0) label_of[static_cast<std::size_t>(p)] = ++labels;
   if (labels > 255)
-    throw InvalidInputError(fmt::format("bone separation: {} pieces of at least min_piece_mm3 = {} mm3; a label map holds 255 "
-                                        "(raise min_piece_mm3 or clean the bone mask)", labels, o.min_piece_mm3));
+    throw InvalidInputError(
+        fmt::format("bone separation: {} pieces of at least min_piece_mm3 = {} mm3; a label map holds 255 "
+                    "(raise min_piece_mm3 or clean the bone mask)",
+                    labels, o.min_piece_mm3));
   r.split_pieces = labels;
   r.bones.resize(static_cast<std::size_t>(labels));
   std::vector<int> bone_seed(static_cast<std::size_t>(labels), -1);
   for (int p = 0; p < piece_count; ++p)
-    if (label_of[static_cast<std::size_t>(p)] > 0) bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] = piece_seed[static_cast<std::size_t>(p)];
+    if (label_of[static_cast<std::size_t>(p)] > 0)
+      bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] =
+          piece_seed[static_cast<std::size_t>(p)];
   std::vector<Eigen::Matrix3d> second(static_cast<std::size_t>(labels), Eigen::Matrix3d::Zero());
   for (auto& b : r.bones) {
     b.bbox_min = {g.dims[0], g.dims[1], g.dims[2]};
@@ -549,15 +594,19 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
           const dvec3 m = g.physical_to_index(cand.reflect(grid.point(order[q])));
           const std::int64_t i = std::llround(m.x), j = std::llround(m.y), kk = std::llround(m.z);
           ++tried;
-          if (i >= 0 && j >= 0 && kk >= 0 && i < g.dims[0] && j < g.dims[1] && kk < g.dims[2] && kept.voxels[g.linear_index(i, j, kk)]) ++hit;
+          if (i >= 0 && j >= 0 && kk >= 0 && i < g.dims[0] && j < g.dims[1] && kk < g.dims[2] &&
+              kept.voxels[g.linear_index(i, j, kk)])
+            ++hit;
         }
         const double score = static_cast<double>(hit) / static_cast<double>(std::max<std::size_t>(1, tried));
         if (score > best) best = score, plane = cand;
       }
       // Left is +x of LPS when the specimen lies in the patient frame (surface/symmetry_plane.h).
       if (plane.normal.x < 0) plane.normal = -plane.normal;
-      r.warnings.push_back(fmt::format("midsagittal plane estimated from the bone mask (mirror overlap {:.2f}); pass the "
-                                       "fitted symmetry plane for a better one", best));
+      r.warnings.push_back(
+          fmt::format("midsagittal plane estimated from the bone mask (mirror overlap {:.2f}); pass the "
+                      "fitted symmetry plane for a better one",
+                      best));
     }
     ax.midsagittal = plane;
     ax.left = plane.normal;
@@ -569,7 +618,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     ax.anterior = glm::normalize(dvec3(e.x(), e.y(), e.z()));
     std::vector<double> along;
     along.reserve(order.size() / stride + 1);
-    for (std::size_t q = 0; q < order.size(); q += stride) along.push_back(glm::dot(grid.point(order[q]) - ax.origin, ax.anterior));
+    for (std::size_t q = 0; q < order.size(); q += stride)
+      along.push_back(glm::dot(grid.point(order[q]) - ax.origin, ax.anterior));
     std::sort(along.begin(), along.end());
     const double lo = along[along.size() / 100], hi = along[along.size() - 1 - along.size() / 100];
     ax.body_length_mm = std::max(hi - lo, min_spacing);
@@ -581,18 +631,24 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     double t_front = -1e300, t_back = 1e300;
     for (std::size_t i = 0; i < r.bones.size(); ++i) {
       const auto& b = r.bones[i];
-      if (b.volume_mm3 < 0.005 * total || std::abs(plane.signed_distance(b.centroid)) > o.midline_fraction * ax.body_length_mm) continue;
+      if (b.volume_mm3 < 0.005 * total ||
+          std::abs(plane.signed_distance(b.centroid)) > o.midline_fraction * ax.body_length_mm)
+        continue;
       const double t = glm::dot(b.centroid - ax.origin, ax.anterior);
       if (t > t_front) t_front = t, front = static_cast<int>(i);
       if (t < t_back) t_back = t, back = static_cast<int>(i);
     }
     if (front < 0 || front == back) {
-      r.warnings.push_back("fewer than two sizeable midline pieces: anterior cannot be told from posterior (taken as the principal axis)");
+      r.warnings.push_back(
+          "fewer than two sizeable midline pieces: anterior cannot be told from posterior (taken as the principal "
+          "axis)");
       ax.evidence = "no two sizeable midline end pieces";
     } else {
-      const double vf = r.bones[static_cast<std::size_t>(front)].volume_mm3, vb = r.bones[static_cast<std::size_t>(back)].volume_mm3;
+      const double vf = r.bones[static_cast<std::size_t>(front)].volume_mm3,
+                   vb = r.bones[static_cast<std::size_t>(back)].volume_mm3;
       if (vb > vf) ax.anterior = -ax.anterior;
-      ax.evidence = fmt::format("midline end pieces: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)", std::max(vf, vb), std::min(vf, vb));
+      ax.evidence = fmt::format("midline end pieces: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)", std::max(vf, vb),
+                                std::min(vf, vb));
       if (std::max(vf, vb) < 2.0 * std::min(vf, vb))
         r.warnings.push_back("the midline end pieces differ little in volume (" + ax.evidence +
                              "): anterior may be reversed; pass landmarks (skull, pygostyle) to be sure");
@@ -649,7 +705,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     const auto& b = r.bones[i];
     features[i].volume_mm3 = b.volume_mm3;
     features[i].body = b.body;
-    features[i].axis_body = {glm::dot(b.main_axis, ax.anterior), glm::dot(b.main_axis, ax.left), glm::dot(b.main_axis, ax.dorsal)};
+    features[i].axis_body = {glm::dot(b.main_axis, ax.anterior), glm::dot(b.main_axis, ax.left),
+                             glm::dot(b.main_axis, ax.dorsal)};
     features[i].length_mm = b.length_mm;
     if (bone_seed[i] >= 0) features[i].fixed_name = placed_seeds[static_cast<std::size_t>(bone_seed[i])].name;
   }
@@ -660,8 +717,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     r.bones[i].reason = naming.reasons[i];
     r.bones[i].from_seed = bone_seed[i] >= 0;
     if (r.bones[i].name.empty())
-      r.warnings.push_back(fmt::format("piece {} ({:.0f} mm3 at {}) is not named: {}", r.bones[i].label, r.bones[i].volume_mm3,
-                                       fmt_point(r.bones[i].centroid), r.bones[i].reason));
+      r.warnings.push_back(fmt::format("piece {} ({:.0f} mm3 at {}) is not named: {}", r.bones[i].label,
+                                       r.bones[i].volume_mm3, fmt_point(r.bones[i].centroid), r.bones[i].reason));
   }
   r.missing.insert(r.missing.end(), naming.missing.begin(), naming.missing.end());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -671,7 +728,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
 
 LabelMap single_bone_mask(const BoneSeparationResult& result, std::uint8_t label, std::int64_t margin) {
   if (label == 0 || label > result.bones.size())
-    throw InvalidInputError(fmt::format("bone separation: no bone has label {} (labels 1 ... {})", label, result.bones.size()));
+    throw InvalidInputError(
+        fmt::format("bone separation: no bone has label {} (labels 1 ... {})", label, result.bones.size()));
   const SeparatedBone& b = result.bones[label - 1u];
   const ImageGeometry& g = result.labels.geometry;
   std::array<std::int64_t, 3> lo{}, hi{};

@@ -44,21 +44,21 @@ struct BoneSeed {
 };
 
 struct BoneSeparationOptions {
-  double min_piece_mm3 = 3.0;          // connected pieces smaller than this are specks, left unlabelled
+  double min_piece_mm3 = 3.0;  // connected pieces smaller than this are specks, left unlabelled
   // A saddle narrower than this fraction of the thinner bone's half-width is a joint. 0.75: the phantom's
   // neck joints narrow to about half the vertebra's radius; a tapering long bone never forms a saddle.
   double constriction_ratio = 0.75;
-  double min_split_depth_voxels = 0.9; // the thinner maximum exceeds the saddle by this many voxel sizes
-                                       // (smallest spacing): distance values are quantised by the grid
-  double min_split_piece_mm3 = 8.0;    // a split-off part smaller than this goes back to its neighbour
-  double midline_fraction = 0.05;      // a piece whose centroid is within this fraction of the body length
-                                       // of the midsagittal plane is a midline (axial) bone
-  double max_joint_gap_mm = 8.0;       // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)
-                                       // are at most this far apart (closest voxel centres)
-  int cervical_count = 5;              // neck vertebrae named cervical_1 (posterior) ... cervical_N
-  double max_seed_distance_mm = 5.0;   // a landmark farther than this from the mask marks a missing bone
-  bool strict_seeds = false;           // true: such a landmark is an error instead of a `missing` entry
-  std::string validate() const;        // "" or what is wrong
+  double min_split_depth_voxels = 0.9;  // the thinner maximum exceeds the saddle by this many voxel sizes
+                                        // (smallest spacing): distance values are quantised by the grid
+  double min_split_piece_mm3 = 8.0;     // a split-off part smaller than this goes back to its neighbour
+  double midline_fraction = 0.05;       // a piece whose centroid is within this fraction of the body length
+                                        // of the midsagittal plane is a midline (axial) bone
+  double max_joint_gap_mm = 8.0;        // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)
+                                        // are at most this far apart (closest voxel centres)
+  int cervical_count = 5;               // neck vertebrae named cervical_1 (posterior) ... cervical_N
+  double max_seed_distance_mm = 5.0;    // a landmark farther than this from the mask marks a missing bone
+  bool strict_seeds = false;            // true: such a landmark is an error instead of a `missing` entry
+  std::string validate() const;         // "" or what is wrong
 };
 
 // The bird's axes in the scan (unit vectors, LPS) and where they were found.
@@ -68,7 +68,7 @@ struct BodyAxes {
   double body_length_mm = 0.0;  // extent of the mask along `anterior` (1st to 99th percentile)
   Plane midsagittal;            // normal = left
   bool plane_given = false;
-  std::string evidence;         // how anterior's sign was decided
+  std::string evidence;  // how anterior's sign was decided
   // (anterior, left, dorsal) coordinates of p relative to origin, mm.
   glm::dvec3 to_body(const glm::dvec3& p) const {
     const glm::dvec3 q = p - origin;
@@ -78,29 +78,29 @@ struct BodyAxes {
 };
 
 struct SeparatedBone {
-  std::uint8_t label = 0;        // value in BoneSeparationResult::labels
-  std::string name;              // "" when it could not be named
-  std::string reason;            // which rule named it, or why none did
-  bool from_seed = false;        // named by a landmark
+  std::uint8_t label = 0;  // value in BoneSeparationResult::labels
+  std::string name;        // "" when it could not be named
+  std::string reason;      // which rule named it, or why none did
+  bool from_seed = false;  // named by a landmark
   std::int64_t voxel_count = 0;
   double volume_mm3 = 0.0;
-  glm::dvec3 centroid{0.0};      // mm LPS
-  glm::dvec3 body{0.0};          // centroid in body coordinates (anterior, left, dorsal), mm
-  glm::dvec3 main_axis{0.0};     // unit, LPS: direction of largest extent
-  double length_mm = 0.0;        // extent along main_axis
+  glm::dvec3 centroid{0.0};   // mm LPS
+  glm::dvec3 body{0.0};       // centroid in body coordinates (anterior, left, dorsal), mm
+  glm::dvec3 main_axis{0.0};  // unit, LPS: direction of largest extent
+  double length_mm = 0.0;     // extent along main_axis
   std::array<std::int64_t, 3> bbox_min{0, 0, 0}, bbox_max{0, 0, 0};  // voxel index in labels, inclusive
   nlohmann::json to_json() const;
 };
 
 struct BoneSeparationResult {
-  LabelMap labels;                     // bone mask's geometry; 0 = no bone; bones[i].label == i + 1
+  LabelMap labels;  // bone mask's geometry; 0 = no bone; bones[i].label == i + 1
   std::vector<SeparatedBone> bones;
   BodyAxes axes;
-  std::vector<std::string> missing;    // "name: reason" for every expected bone no piece was given
-  std::vector<std::string> warnings;   // landmarks used, pieces left unnamed, ...
-  int connected_pieces = 0;            // 26-connected pieces >= min_piece_mm3, before splitting
-  int split_pieces = 0;                // pieces after splitting at constrictions
-  double dropped_mm3 = 0.0;            // volume of the specks below min_piece_mm3
+  std::vector<std::string> missing;   // "name: reason" for every expected bone no piece was given
+  std::vector<std::string> warnings;  // landmarks used, pieces left unnamed, ...
+  int connected_pieces = 0;           // 26-connected pieces >= min_piece_mm3, before splitting
+  int split_pieces = 0;               // pieces after splitting at constrictions
+  double dropped_mm3 = 0.0;           // volume of the specks below min_piece_mm3
   double seconds = 0.0;
 
   const SeparatedBone* find(const std::string& name) const;  // nullptr when no bone has that name

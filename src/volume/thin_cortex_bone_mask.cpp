@@ -27,7 +27,8 @@ ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& 
   const std::int16_t core = static_cast<std::int16_t>(std::ceil(o.core_hu));
   for (std::int64_t row = 0; row < runs.nj * runs.nk; ++row) {
     const std::int64_t j = row % runs.nj, k = row / runs.nj;
-    for (std::int64_t q = runs.row_first[static_cast<std::size_t>(row)]; q < runs.row_first[static_cast<std::size_t>(row) + 1]; ++q) {
+    for (std::int64_t q = runs.row_first[static_cast<std::size_t>(row)];
+         q < runs.row_first[static_cast<std::size_t>(row) + 1]; ++q) {
       const auto& run = runs.runs[static_cast<std::size_t>(q)];
       const std::int16_t* v = hu.voxels.data() + g.linear_index(run.i0, j, k);
       for (std::int32_t i = 0; i < run.i1 - run.i0; ++i)
@@ -45,10 +46,12 @@ ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& 
   std::int64_t kept = 0;
   for (std::int64_t row = 0; row < runs.nj * runs.nk; ++row) {
     const std::int64_t j = row % runs.nj, k = row / runs.nj;
-    for (std::int64_t q = runs.row_first[static_cast<std::size_t>(row)]; q < runs.row_first[static_cast<std::size_t>(row) + 1]; ++q) {
+    for (std::int64_t q = runs.row_first[static_cast<std::size_t>(row)];
+         q < runs.row_first[static_cast<std::size_t>(row) + 1]; ++q) {
       if (!has_core[runs.component[static_cast<std::size_t>(q)]]) continue;
       const auto& run = runs.runs[static_cast<std::size_t>(q)];
-      std::fill_n(out.mask.voxels.begin() + static_cast<std::ptrdiff_t>(g.linear_index(run.i0, j, k)), run.i1 - run.i0, 1);
+      std::fill_n(out.mask.voxels.begin() + static_cast<std::ptrdiff_t>(g.linear_index(run.i0, j, k)), run.i1 - run.i0,
+                  1);
       kept += run.i1 - run.i0;
     }
   }

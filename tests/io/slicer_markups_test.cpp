@@ -49,8 +49,9 @@ TEST(SlicerMarkups, FcsvHeaderSelectsTheFrame) {
   const std::string header_ras =
       "# Markups fiducial file version = 4.11\n# CoordinateSystem = 0\n"
       "# columns = id,x,y,z,ow,ox,oy,oz,vis,sel,lock,label,desc,associatedNodeID\n";
-  const std::string rows = "vtkMRMLMarkupsFiducialNode_0,1.5,2,3,0,0,0,1,1,1,0,l_ulna,,\r\n"
-                           "vtkMRMLMarkupsFiducialNode_1,-4,5,6,0,0,0,1,1,1,0,furcula,,\n";
+  const std::string rows =
+      "vtkMRMLMarkupsFiducialNode_0,1.5,2,3,0,0,0,1,1,1,0,l_ulna,,\r\n"
+      "vtkMRMLMarkupsFiducialNode_1,-4,5,6,0,0,0,1,1,1,0,furcula,,\n";
   auto pts = parse_fcsv(header_ras + rows, "p.fcsv");
   ASSERT_EQ(pts.size(), 2u);
   EXPECT_EQ(pts[0].label, "l_ulna");
@@ -88,7 +89,8 @@ TEST(SlicerMarkups, BadInputNamesFileFieldAndValue) {
   EXPECT_NE(m.find("'abc'"), std::string::npos) << m;
   m = error_of([] { parse_fcsv("id,1,nan,3\n", "p.fcsv"); });
   EXPECT_NE(m.find("nan"), std::string::npos) << m;
-  m = error_of([] { parse_mrk_json(R"({"markups":[{"controlPoints":[{"label":"a","position":[1,"x",3]}]}]})", "m.json"); });
+  m = error_of(
+      [] { parse_mrk_json(R"({"markups":[{"controlPoints":[{"label":"a","position":[1,"x",3]}]}]})", "m.json"); });
   EXPECT_NE(m.find("m.json"), std::string::npos) << m;
   EXPECT_NE(m.find("markups[0].controlPoints[0].position[1]"), std::string::npos) << m;
   m = error_of([] { parse_mrk_json(R"({"markups":[{"coordinateSystem":"XYZ","controlPoints":[]}]})", "m.json"); });

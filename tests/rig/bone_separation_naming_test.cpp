@@ -22,9 +22,9 @@ struct Rod {
 
 std::vector<Rod> skeleton() {
   std::vector<Rod> r = {
-      {"skull", {70, 0, 58}, {100, 0, 52}, 2000},        {"thoracic_spine", {-20, 0, 14}, {38, 0, 19}, 1900},
-      {"synsacrum", {-50, 0, 14}, {-22, 0, 14}, 1800},   {"pygostyle", {-61, 0, 14}, {-71, 0, 13}, 100},
-      {"sternum", {-30, 0, -17}, {22, 0, -17}, 3000},    {"furcula", {42, 0, -10}, {40, 0, 5}, 150},
+      {"skull", {70, 0, 58}, {100, 0, 52}, 2000},      {"thoracic_spine", {-20, 0, 14}, {38, 0, 19}, 1900},
+      {"synsacrum", {-50, 0, 14}, {-22, 0, 14}, 1800}, {"pygostyle", {-61, 0, 14}, {-71, 0, 13}, 100},
+      {"sternum", {-30, 0, -17}, {22, 0, -17}, 3000},  {"furcula", {42, 0, -10}, {40, 0, 5}, 150},
   };
   const dvec3 neck[6] = {{40, 0, 18}, {46, 0, 28}, {49, 0, 39}, {54, 0, 48}, {61, 0, 54}, {69, 0, 57}};
   for (int i = 0; i < 5; ++i) {
@@ -35,14 +35,21 @@ std::vector<Rod> skeleton() {
     const std::string p = s > 0 ? "l_" : "r_";
     auto m = [s](double a, double l, double d) { return dvec3(a, s * l, d); };
     const std::vector<Rod> side = {
-        {p + "coracoid", m(30, 15, 9), m(27, 9, -16), 300},       {p + "scapula", m(29, 15, 17), m(-22, 12, 23), 180},
-        {p + "humerus", m(32, 22, 14), m(-30, 30, 6), 1200},      {p + "ulna", m(-30, 33, 6), m(30, 37, 4), 500},
-        {p + "radius", m(-29, 27, 6), m(30, 31, 4), 300},         {p + "carpometacarpus", m(33, 35, 4), m(0, 39, 2), 200},
-        {p + "major_digit", m(-2, 39, 2), m(-20, 41, 1), 30},     {p + "alular_digit", m(31, 30, 3), m(23, 28, 3), 7},
-        {p + "femur", m(-32, 13, 0), m(-11, 19, -30), 450},       {p + "tibiotarsus", m(-12, 19, -32), m(-47, 22, -75), 500},
+        {p + "coracoid", m(30, 15, 9), m(27, 9, -16), 300},
+        {p + "scapula", m(29, 15, 17), m(-22, 12, 23), 180},
+        {p + "humerus", m(32, 22, 14), m(-30, 30, 6), 1200},
+        {p + "ulna", m(-30, 33, 6), m(30, 37, 4), 500},
+        {p + "radius", m(-29, 27, 6), m(30, 31, 4), 300},
+        {p + "carpometacarpus", m(33, 35, 4), m(0, 39, 2), 200},
+        {p + "major_digit", m(-2, 39, 2), m(-20, 41, 1), 30},
+        {p + "alular_digit", m(31, 30, 3), m(23, 28, 3), 7},
+        {p + "femur", m(-32, 13, 0), m(-11, 19, -30), 450},
+        {p + "tibiotarsus", m(-12, 19, -32), m(-47, 22, -75), 500},
         {p + "tarsometatarsus", m(-47, 22, -77), m(-34, 22, -102), 200},
-        {p + "toe_1", m(-35, 28, -104), m(-37, 35, -104), 15},    {p + "toe_2", m(-31, 20, -104), m(-15, 14, -106), 29},
-        {p + "toe_3", m(-31, 22, -104), m(-10, 22, -106), 39},    {p + "toe_4", m(-31, 25, -104), m(-12, 31, -106), 29},
+        {p + "toe_1", m(-35, 28, -104), m(-37, 35, -104), 15},
+        {p + "toe_2", m(-31, 20, -104), m(-15, 14, -106), 29},
+        {p + "toe_3", m(-31, 22, -104), m(-10, 22, -106), 39},
+        {p + "toe_4", m(-31, 25, -104), m(-12, 31, -106), 29},
     };
     r.insert(r.end(), side.begin(), side.end());
   }
@@ -71,7 +78,8 @@ BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, s
   }
   std::vector<std::vector<double>> gap(rods.size(), std::vector<double>(rods.size(), 0.0));
   for (std::size_t i = 0; i < rods.size(); ++i)
-    for (std::size_t j = i + 1; j < rods.size(); ++j) gap[i][j] = gap[j][i] = segment_gap(rods[i], rods[j], radius[i], radius[j]);
+    for (std::size_t j = i + 1; j < rods.size(); ++j)
+      gap[i][j] = gap[j][i] = segment_gap(rods[i], rods[j], radius[i], radius[j]);
   return name_bone_pieces(f, gap, 190.0);
 }
 
@@ -88,17 +96,23 @@ TEST(BoneNaming, AMissingHumerusStopsTheWingChainWithReasons) {
   rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_humerus"; }));
   const BoneNaming n = name_rods(rods);
   const auto has = [&](const std::string& prefix) {
-    return std::any_of(n.missing.begin(), n.missing.end(), [&](const std::string& m) { return m.rfind(prefix, 0) == 0; });
+    return std::any_of(n.missing.begin(), n.missing.end(),
+                       [&](const std::string& m) { return m.rfind(prefix, 0) == 0; });
   };
   EXPECT_TRUE(has("l_humerus: no piece within 8 mm of the shoulder")) << n.missing.front();
   EXPECT_TRUE(has("l_ulna: the wing chain stops before it: no humerus"));
   EXPECT_TRUE(has("l_carpometacarpus: the wing chain stops before it"));
   for (std::size_t i = 0; i < rods.size(); ++i) {
     if (rods[i].name.rfind("l_", 0) == 0 && rods[i].name != "l_ulna" && rods[i].name != "l_radius" &&
-        rods[i].name.find("digit") == std::string::npos && rods[i].name != "l_carpometacarpus")
+        rods[i].name.find("digit") == std::string::npos && rods[i].name != "l_carpometacarpus") {
       EXPECT_EQ(n.names[i], rods[i].name);
-    if (rods[i].name == "l_ulna" || rods[i].name == "l_carpometacarpus") EXPECT_EQ(n.names[i], "") << n.reasons[i];
-    if (rods[i].name.rfind("r_", 0) == 0) EXPECT_EQ(n.names[i], rods[i].name);
+    }
+    if (rods[i].name == "l_ulna" || rods[i].name == "l_carpometacarpus") {
+      EXPECT_EQ(n.names[i], "") << n.reasons[i];
+    }
+    if (rods[i].name.rfind("r_", 0) == 0) {
+      EXPECT_EQ(n.names[i], rods[i].name);
+    }
   }
 }
 
@@ -117,7 +131,9 @@ TEST(BoneNaming, MergedNeckVertebraeAreReportedNotGuessed) {
       EXPECT_NE(n.reasons[i].find("neck splits into 4 pieces and 5 cervical vertebrae are expected"), std::string::npos)
           << n.reasons[i];
     }
-  EXPECT_EQ(std::count_if(n.missing.begin(), n.missing.end(), [](const std::string& m) { return m.rfind("cervical_", 0) == 0; }), 5);
+  EXPECT_EQ(std::count_if(n.missing.begin(), n.missing.end(),
+                          [](const std::string& m) { return m.rfind("cervical_", 0) == 0; }),
+            5);
 }
 
 TEST(BoneNaming, LandmarkNamesAreKeptAndTakenOutOfTheRules) {
@@ -125,9 +141,15 @@ TEST(BoneNaming, LandmarkNamesAreKeptAndTakenOutOfTheRules) {
   // The user's landmarks call the left ulna and radius the other way round: trusted over the rule.
   const BoneNaming n = name_rods(rods, {{"l_ulna", "l_radius"}, {"l_radius", "l_ulna"}});
   for (std::size_t i = 0; i < rods.size(); ++i) {
-    if (rods[i].name == "l_ulna") EXPECT_EQ(n.names[i], "l_radius");
-    if (rods[i].name == "l_radius") EXPECT_EQ(n.names[i], "l_ulna");
-    if (rods[i].name == "l_carpometacarpus") EXPECT_EQ(n.names[i], "l_carpometacarpus");
+    if (rods[i].name == "l_ulna") {
+      EXPECT_EQ(n.names[i], "l_radius");
+    }
+    if (rods[i].name == "l_radius") {
+      EXPECT_EQ(n.names[i], "l_ulna");
+    }
+    if (rods[i].name == "l_carpometacarpus") {
+      EXPECT_EQ(n.names[i], "l_carpometacarpus");
+    }
   }
 }
 

@@ -84,10 +84,12 @@ TEST(BoneSeparation, LandmarksSplitTouchingRodsMidwayAndNameThem) {
   // Two capsules of radius 2.5 mm, axes from z = -20 to -1 and 1 to 20: they touch without a constriction
   // (as the phantom's vertebrae do), so only landmarks can separate them.
   const LabelMap m = make_mask({24, 24, 100}, dvec3(0.5), [](const dvec3& p) {
-    return segment_distance(p, dvec3(0, 0, -20), dvec3(0, 0, -1)) <= 2.5 || segment_distance(p, dvec3(0, 0, 1), dvec3(0, 0, 20)) <= 2.5;
+    return segment_distance(p, dvec3(0, 0, -20), dvec3(0, 0, -1)) <= 2.5 ||
+           segment_distance(p, dvec3(0, 0, 1), dvec3(0, 0, 20)) <= 2.5;
   });
   EXPECT_EQ(separate_bones(m).split_pieces, 1);
-  const BoneSeparationResult r = separate_bones(m, std::nullopt, {{"cervical_1", {0, 0, -10.5}}, {"cervical_2", {0.4, 0, 10.5}}});
+  const BoneSeparationResult r =
+      separate_bones(m, std::nullopt, {{"cervical_1", {0, 0, -10.5}}, {"cervical_2", {0.4, 0, 10.5}}});
   ASSERT_EQ(r.split_pieces, 2);
   const SeparatedBone* a = r.find("cervical_1");
   const SeparatedBone* b = r.find("cervical_2");

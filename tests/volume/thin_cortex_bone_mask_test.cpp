@@ -18,10 +18,10 @@ Volume scene() {
       for (int j = j0; j < j1; ++j)
         for (int i = i0; i < i1; ++i) v.at(i, j, k) = hu;
   };
-  box(2, 10, 5, 15, 5, 15, 1000);   // thick bone: 8 x 10 x 10 = 800 voxels
-  box(10, 11, 5, 15, 5, 15, 300);   // its blurred edge toward the shaft: one faint layer (100 voxels)
-  box(11, 30, 9, 11, 9, 11, 300);   // thin faint shaft attached through that edge: 19 x 2 x 2 = 76 voxels
-  box(33, 37, 9, 11, 9, 11, 300);   // faint blob, not attached: 16 voxels
+  box(2, 10, 5, 15, 5, 15, 1000);  // thick bone: 8 x 10 x 10 = 800 voxels
+  box(10, 11, 5, 15, 5, 15, 300);  // its blurred edge toward the shaft: one faint layer (100 voxels)
+  box(11, 30, 9, 11, 9, 11, 300);  // thin faint shaft attached through that edge: 19 x 2 x 2 = 76 voxels
+  box(33, 37, 9, 11, 9, 11, 300);  // faint blob, not attached: 16 voxels
   return v;
 }
 

@@ -51,7 +51,8 @@ Score run(phantom::Preset preset, phantom::Pose pose, bool landmarks) {
       double best = 1e300;
       glm::dvec3 at = c;
       for (std::size_t v = 0; v < truth.voxels.size(); ++v)
-        if (truth.voxels[v] == id && mask.voxels[v] && glm::length(point(v) - c) < best) best = glm::length(point(v) - c), at = point(v);
+        if (truth.voxels[v] == id && mask.voxels[v] && glm::length(point(v) - c) < best)
+          best = glm::length(point(v) - c), at = point(v);
       seeds.push_back({name, at});
     }
   const BoneSeparationResult r = separate_bones(mask, Plane{{1, 0, 0}, {0, 0, 0}}, seeds);
@@ -85,8 +86,9 @@ Score run(phantom::Preset preset, phantom::Pose pose, bool landmarks) {
   }
   s.mean_dice = sum / s.bones_in_mask;
   std::printf("%s %s %s: named %d (correct %d), bones in mask %d, mean Dice %.3f, Dice >= 0.8: %d, %.2f s\n",
-              phantom::to_string(preset).c_str(), phantom::to_string(pose).c_str(), landmarks ? "landmarks" : "automatic",
-              s.named, s.correct, s.bones_in_mask, s.mean_dice, s.dice_08, r.seconds);
+              phantom::to_string(preset).c_str(), phantom::to_string(pose).c_str(),
+              landmarks ? "landmarks" : "automatic", s.named, s.correct, s.bones_in_mask, s.mean_dice, s.dice_08,
+              r.seconds);
   return s;
 }
 
@@ -94,7 +96,8 @@ Score run(phantom::Preset preset, phantom::Pose pose, bool landmarks) {
 // sample/spread 10 (9); with landmarks sample/tucked 35 (31), mean Dice 0.84 over the 34 bones in the mask.
 // The bounds leave a margin of a few bones so that unrelated changes of the phantom's noise pass.
 TEST(BoneSeparationPhantom, AutomaticNamesAreMostlyRight) {
-  for (auto [preset, pose] : {std::pair{phantom::Preset::tiny, phantom::Pose::tucked}, {phantom::Preset::sample, phantom::Pose::tucked},
+  for (auto [preset, pose] : {std::pair{phantom::Preset::tiny, phantom::Pose::tucked},
+                              {phantom::Preset::sample, phantom::Pose::tucked},
                               {phantom::Preset::sample, phantom::Pose::spread}}) {
     const Score s = run(preset, pose, false);
     EXPECT_GE(s.correct, 8);
