@@ -1,9 +1,11 @@
 // The one translation unit that includes CGAL (it compiles slowly; nothing else needs to).
 #include "surface/mesh_repair.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -260,7 +262,22 @@ RemovedComponents remove_small_components(Mesh& m, double min_volume) {
 struct SelfIntersectionFix {
   std::string method = "none";
   HoleCounts holes;
+  std::int64_t groups = 0;                   // groups of mutually intersecting components
+  std::int64_t groups_topology_changed = 0;  // local repair cut a handle or split a part off
+  std::int64_t components_in = 0, components_out = 0;
 };
+
+std::int64_t euler_characteristic(const Mesh& m) {
+  return static_cast<std::int64_t>(m.number_of_vertices()) - static_cast<std::int64_t>(m.number_of_edges()) +
+         static_cast<std::int64_t>(m.number_of_faces());
+}
+
+std::size_t component_count(Mesh& m) {
+  auto map = m.add_property_map<Mesh::Face_index, std::size_t>("f:ivorybill_count_cc", 0).first;
+  const std::size_t n = PMP::connected_components(m, map);
+  m.remove_property_map(map);
+  return n;
+}
 
 bool keeps_enough(Mesh& before, Mesh& after, double max_lost_fraction) {
   if (!CGAL::is_valid_polygon_mesh(after) || after.number_of_faces() == 0) return false;
@@ -306,8 +323,10 @@ SelfIntersectionFix fix_self_intersections(Mesh& m, const RepairOptions& options
     out.remove_property_map(out_cc);
     out.collect_garbage();
   }
+  fix.groups = static_cast<std::int64_t>(groups.size());
   for (const auto& entry : groups) {
     const std::vector<std::size_t>& members = entry.second;
+    fix.components_in += static_cast<std::int64_t>(members.size());
     Mesh group = m;
     auto group_cc = group.property_map<Mesh::Face_index, std::size_t>("f:ivorybill_si_cc").first;
     PMP::keep_connected_components(group, members, group_cc);
@@ -331,20 +350,45 @@ SelfIntersectionFix fix_self_intersections(Mesh& m, const RepairOptions& options
       }
     }
     if (self_intersection_pairs(group) > 0) {
-      Mesh local = group;
-      bool ok = true;
-      try {
-        PMP::experimental::remove_self_intersections(local);
-      } catch (const std::exception&) {
-        ok = false;
+      // CGAL's local method removes the faces around the intersections and fills the holes. Preserving the
+      // genus (its default) it gives up when the removed region is not a disk: a one-voxel bridge whose four
+      // sides cross after smoothing (a twisted tube closing a thin ring of bone, 20 face pairs on the sample
+      // skeleton) is an annulus, and no disk around it is free of intersections. Without the genus kept, the
+      // bridge is cut and both ends capped. Both are tried; the result with fewer remaining pairs, then the
+      // smaller change of |volume|, is kept (a genus-kept patch can also cost much more volume: 2 % of a ring).
+      struct Candidate {
+        Mesh mesh;
+        HoleCounts holes;
+        std::int64_t pairs = 0;
+        double volume_change = 0.0;
+        bool topology_changed = false;
+      };
+      const SurfaceMeasure group_measure = measure(group);
+      const std::int64_t group_euler = euler_characteristic(group);
+      std::optional<Candidate> best;
+      for (const bool preserve_genus : {true, false}) {
+        Candidate c{group, {}, 0, 0.0, false};
+        try {
+          PMP::experimental::remove_self_intersections(c.mesh, CGAL::parameters::preserve_genus(preserve_genus));
+        } catch (const std::exception&) {
+          continue;  // CGAL precondition failures: this variant gives nothing
+        }
+        c.holes = fill(c.mesh);
+        if (!keeps_enough(group, c.mesh, options.max_lost_fraction)) continue;
+        c.pairs = self_intersection_pairs(c.mesh);
+        c.volume_change = std::abs(measure(c.mesh).volume - group_measure.volume);
+        c.topology_changed = euler_characteristic(c.mesh) != group_euler;
+        if (!best || c.pairs < best->pairs || (c.pairs == best->pairs && c.volume_change < best->volume_change))
+          best = std::move(c);
       }
-      const HoleCounts h = ok ? fill(local) : HoleCounts{};
-      if (ok && keeps_enough(group, local, options.max_lost_fraction)) {
-        count(h);
-        group = std::move(local);
+      if (best) {
+        count(best->holes);
+        fix.groups_topology_changed += best->topology_changed;
+        group = std::move(best->mesh);
         used_local = true;
       }
     }
+    fix.components_out += static_cast<std::int64_t>(component_count(group));
     out += group;
   }
   m.remove_property_map(fcc);
@@ -399,6 +443,9 @@ nlohmann::json RepairReport::to_json() const {
           {"self_intersecting_pairs_before", self_intersecting_pairs_before},
           {"self_intersecting_pairs_after", self_intersecting_pairs_after},
           {"self_intersection_method", self_intersection_method},
+          {"self_intersecting_groups", self_intersecting_groups},
+          {"components_merged", components_merged},
+          {"groups_topology_changed", groups_topology_changed},
           {"components_reversed", components_reversed},
           {"closed", closed},
           {"manifold", manifold},
@@ -491,6 +538,9 @@ RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, cons
     r.self_intersection_method = fix.method;
     r.holes_filled += fix.holes.filled, r.hole_triangles_added += fix.holes.triangles;
     r.holes_left_open += fix.holes.left_open;
+    r.self_intersecting_groups = fix.groups;
+    r.groups_topology_changed = fix.groups_topology_changed;
+    r.components_merged = std::max<std::int64_t>(0, fix.components_in - fix.components_out);
     guard("remove self-intersections", m);
   }
   report_progress(progress, "mesh repair", 0.8);

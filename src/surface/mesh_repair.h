@@ -13,7 +13,9 @@
 //   5. remove self-intersections group by group (the components that intersect each other or themselves;
 //      the rest is not touched): autorefine and drop the inner patches (the union of two overlapping bones:
 //      experimental::autorefine_and_remove_self_intersections), then for what is left CGAL's local
-//      remove-and-fill (experimental::remove_self_intersections). A method's result is kept only if the
+//      remove-and-fill (experimental::remove_self_intersections), genus-preserving and, where that leaves
+//      intersections or costs more volume, not (a crossed thin bridge is cut and capped; counted in
+//      groups_topology_changed). A method's result is kept only if the
 //      group stays closed and keeps more than 1 - max_lost_fraction of its area and volume (autorefine can
 //      drop a whole body at a local fold);
 //   6. orient every component to bound a volume (outer shells outward, cavities inward).
@@ -69,6 +71,12 @@ struct RepairReport {
   std::int64_t self_intersecting_pairs_before = 0;  // after steps 1-4
   std::int64_t self_intersecting_pairs_after = 0;
   std::string self_intersection_method;  // "none", "autorefine", "remove_and_fill", "autorefine+remove_and_fill"
+  std::int64_t self_intersecting_groups = 0;  // groups of components intersecting each other or themselves
+  // Components joined into one solid by the union (autorefine): components entering the groups minus
+  // components leaving them (0 when no bones were merged).
+  std::int64_t components_merged = 0;
+  // Groups whose local repair did not keep the genus (a crossed one-voxel bridge cut, its ends capped).
+  std::int64_t groups_topology_changed = 0;
   std::int64_t components_reversed = 0;  // whole components flipped by orient_to_bound_a_volume
   bool closed = false;
   bool manifold = false;

@@ -139,6 +139,8 @@ TEST(MeshRepair, IntersectingSpheresBecomeTheirUnion) {
   const double lens = M_PI * (4 * R + d) * std::pow(2 * R - d, 2) / 12.0 * ball / (4.0 / 3.0 * M_PI * R * R * R);
   EXPECT_NEAR(mesh_signed_volume_mm3(r.mesh), 2 * ball - lens, 0.01 * (2 * ball - lens));
   EXPECT_EQ(compute_mesh_metrics(r.mesh).components, 1);
+  EXPECT_EQ(r.report.components_merged, 1);  // two balls, one solid
+  EXPECT_EQ(r.report.groups_topology_changed, 0);
 }
 
 // A large body with a local fold (one vertex pushed past its neighbour, as decimation leaves them) and small
@@ -172,6 +174,62 @@ TEST(MeshRepair, LocalFoldDoesNotLoseTheBody) {
   EXPECT_NEAR(r.report.volume_after_mm3, body_volume, 0.005 * body_volume);
   EXPECT_GT(static_cast<double>(r.mesh.vertex_count()), 0.95 * static_cast<double>(m.vertex_count()));
   EXPECT_NEAR(mesh_area_mm2(r.mesh), mesh_area_mm2(m), 0.02 * mesh_area_mm2(m));
+}
+
+// A ring of square cross-section (genus 1, R = 10 mm, half-width 2 mm, 48 segments) whose one short neck
+// segment (half-width 0.25 mm, 1.3 mm long) is twisted by a quarter turn and distorted, so that the four
+// sides of the neck cross each other: the one-voxel bridge closing a thin ring of bone on the sample
+// skeleton after smoothing (20 crossing face pairs there). CGAL's genus-preserving local repair cannot make
+// a disk around the annular neck that is free of intersections (on the sample it gave up; here it replaces a
+// large patch and loses 2.2 % of the volume); cutting the neck and capping its ends costs < 0.01 %.
+TriMesh ring_with_crossed_neck(bool crossed) {
+  const int n = 48;
+  const double R = 10.0, half_width = 2.0, neck = 0.25;
+  const double distortion[4] = {0.3, 0.9, -0.3, 0.5};  // radians added to the corner angles of ring 1
+  TriMesh m;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2.0 * M_PI * i / n;
+    const glm::dvec3 c(R * std::cos(t), R * std::sin(t), 0.0), er(std::cos(t), std::sin(t), 0.0), ez(0, 0, 1);
+    const double h = (i == 0 || i == 1) ? neck : half_width;
+    for (int k = 0; k < 4; ++k) {
+      const double p = M_PI / 4 + k * M_PI / 2 + (crossed && i == 1 ? distortion[k] : 0.0);
+      m.vertices.push_back(c + h * std::sqrt(2.0) * (std::cos(p) * er + std::sin(p) * ez));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    const int shift = (crossed && i == 0) ? 1 : 0;  // corner k of ring 0 joins corner k + 1 of ring 1
+    for (int k = 0; k < 4; ++k) {
+      const std::int32_t a0 = 4 * i + k, a1 = 4 * i + (k + 1) % 4;
+      const std::int32_t b0 = 4 * j + (k + shift) % 4, b1 = 4 * j + (k + 1 + shift) % 4;
+      m.triangles.push_back({a0, b1, a1});
+      m.triangles.push_back({a0, b0, b1});
+    }
+  }
+  if (mesh_signed_volume_mm3(m) < 0.0) m = testing::flipped(m);
+  return m;
+}
+
+TEST(MeshRepair, CrossedBridgeOfARingIsCutAndCapped) {
+  const TriMesh plain = ring_with_crossed_neck(false);
+  ASSERT_EQ(count_self_intersections(plain), 0);
+  ASSERT_EQ(compute_mesh_metrics(plain).euler_characteristic, 0);
+  const TriMesh m = ring_with_crossed_neck(true);
+  const MeshMetrics before = compute_mesh_metrics(m);
+  ASSERT_TRUE(before.closed && before.edge_manifold && before.consistently_oriented);
+  ASSERT_GT(count_self_intersections(m), 0);
+  const RepairResult r = repair_mesh(m);
+  expect_valid(r.report);
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+  EXPECT_EQ(r.report.self_intersecting_groups, 1);
+  EXPECT_EQ(r.report.groups_topology_changed, 1);
+  EXPECT_EQ(r.report.components_merged, 0);
+  // The neck holds 0.16 mm^3 of the ring's 956 mm^3; the genus-kept patch lost 21 mm^3.
+  EXPECT_NEAR(r.report.volume_after_mm3, before.enclosed_volume_mm3, 0.002 * before.enclosed_volume_mm3);
+  const MeshMetrics after = compute_mesh_metrics(r.mesh);
+  EXPECT_EQ(after.components, 1);
+  EXPECT_EQ(after.euler_characteristic, 2);  // the handle is cut: a C-shaped solid
+  EXPECT_NEAR(after.area_mm2, before.area_mm2, 0.01 * before.area_mm2);
 }
 
 TEST(MeshRepair, LossGuardNamesTheStep) {

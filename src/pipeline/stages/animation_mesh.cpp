@@ -112,6 +112,10 @@ StageDefinition animation_mesh_stage() {
       const double volume_after = m["output"]["volume_mm3"].get<double>();
       const double change = volume_before != 0.0 ? (volume_after - volume_before) / std::abs(volume_before) : 0.0;
       m["volume_relative_change"] = change;
+      // The same without the specks the repair drops on purpose (components under min_component_volume_mm3).
+      if (m.contains("repair") && volume_before != 0.0)
+        m["volume_relative_change_without_removed_components"] =
+            (volume_after - (volume_before - m["repair"]["removed_volume_mm3"].get<double>())) / std::abs(volume_before);
       if (std::abs(change) > c.options.number("volume_budget"))
         c.warnings.push_back(fmt::format("animation_mesh: {} volume changed by {:.3f} % (budget {:.3f} %)", w.stem,
                                          100.0 * change, 100.0 * c.options.number("volume_budget")));
