@@ -1,0 +1,135 @@
+#include "rig/joint_centres.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace ivorybill::rig {
+
+std::string to_string(JointKind kind) { return kind == JointKind::ball ? "ball" : "hinge"; }
+
+std::vector<JointSpec> default_joint_table() {
+  std::vector<JointSpec> t;
+  for (const std::string s : {"l_", "r_"}) {
+    t.push_back({s + "shoulder", JointKind::ball, {s + "humerus"}, {s + "coracoid", s + "scapula"}});
+    t.push_back({s + "elbow", JointKind::hinge, {s + "humerus"}, {s + "radius", s + "ulna"}});
+    t.push_back({s + "wrist", JointKind::hinge, {s + "radius", s + "ulna"}, {s + "carpometacarpus"}});
+  }
+  return t;
+}
+
+std::string JointCentreOptions::validate() const {
+  for (const auto& j : joints) {
+    if (j.joint.empty()) return "a joint of the table has no name";
+    if (j.bones.empty() || j.adjacent.empty()) return "joint " + j.joint + ": bones and adjacent must not be empty";
+  }
+  if (auto e = ball_patch.validate(); !e.empty()) return "ball_patch: " + e;
+  if (auto e = hinge_patch.validate(); !e.empty()) return "hinge_patch: " + e;
+  if (auto e = ellipsoid.validate(); !e.empty()) return "ellipsoid: " + e;
+  if (auto e = sphere.validate(); !e.empty()) return "sphere: " + e;
+  if (auto e = hinge.validate(); !e.empty()) return "hinge: " + e;
+  return "";
+}
+
+nlohmann::json JointCentreDetail::to_json() const {
+  return {{"joint", spec.joint},
+          {"kind", to_string(spec.kind)},
+          {"bones", patch.bones_used},
+          {"adjacent", patch.adjacent_used},
+          {"patch_points", patch.points.size()},
+          {"fit", fit},
+          {"estimate", estimate.to_json()}};
+}
+
+namespace {
+
+CentreEstimate unidentifiable(const JointSpec& spec, const std::string& method, const std::string& reason) {
+  CentreEstimate e;
+  e.joint = spec.joint;
+  e.method = method;
+  e.identifiable = false;
+  e.reason = reason;
+  e.covariance = glm::dmat3(unidentified_variance_mm2);
+  return e;
+}
+
+// Ball: ellipsoid, sphere when the ellipsoid is not identifiable and the fallback is on.
+CentreEstimate fit_ball(const JointSpec& spec, const std::vector<glm::dvec3>& pts, const JointCentreOptions& o,
+                        std::string& fit) {
+  EllipsoidFitOptions eo = o.ellipsoid;
+  eo.joint = spec.joint;
+  EllipsoidFitResult er = fit_ellipsoid(pts, eo);
+  fit = "ellipsoid";
+  er.estimate.joint = spec.joint;
+  if (er.estimate.identifiable || !o.sphere_fallback) return er.estimate;
+  SphereFitOptions so = o.sphere;
+  so.joint = spec.joint;
+  SphereFitResult sr = fit_sphere(pts, so);
+  sr.estimate.joint = spec.joint;
+  if (!sr.estimate.identifiable) {
+    sr.estimate.reason = "ellipsoid: " + er.estimate.reason + "; sphere: " + sr.estimate.reason;
+    return sr.estimate;
+  }
+  fit = "sphere";
+  sr.estimate.reason = "";
+  return sr.estimate;
+}
+
+// Hinge: cylinder axis; the centre is the axis point nearest the patch centroid, uniform along the axis
+// over the patch's axial extent.
+CentreEstimate fit_hinge_centre(const JointSpec& spec, const std::vector<glm::dvec3>& pts, const JointCentreOptions& o,
+                                std::string& fit) {
+  HingeFitOptions ho = o.hinge;
+  ho.joint = spec.joint;
+  ho.model = HingeModel::cylinder;
+  const HingeFitResult hr = fit_hinge(pts, ho);
+  fit = "cylinder";
+  CentreEstimate e;
+  e.joint = spec.joint;
+  e.method = "hinge_cylinder";
+  glm::dvec3 mean(0.0);
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  const glm::dvec3 d = glm::normalize(hr.axis);
+  e.centre = hr.point + glm::dot(mean - hr.point, d) * d;
+  const double along = hr.axial_extent_mm * hr.axial_extent_mm / 12.0;
+  e.covariance = hr.point_covariance + along * glm::outerProduct(d, d);
+  e.identifiable = hr.identifiable;
+  e.reason = hr.reason;
+  return e;
+}
+
+}  // namespace
+
+std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparationResult& separation,
+                                                              const JointCentreOptions& options) {
+  if (const std::string e = options.validate(); !e.empty()) throw ConfigError("joint centres: " + e);
+  std::vector<JointCentreDetail> out;
+  for (const JointSpec& spec : options.joints) {
+    JointCentreDetail d;
+    d.spec = spec;
+    const bool ball = spec.kind == JointKind::ball;
+    d.patch = articular_patch(separation, spec.bones, spec.adjacent, ball ? options.ball_patch : options.hinge_patch);
+    if (!d.patch.found()) {
+      d.estimate = unidentifiable(spec, ball ? "ellipsoid" : "hinge_cylinder", d.patch.reason);
+    } else if (ball) {
+      d.estimate = fit_ball(spec, d.patch.points, options, d.fit);
+    } else {
+      d.estimate = fit_hinge_centre(spec, d.patch.points, options, d.fit);
+    }
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+std::vector<CentreEstimate> geometric_joint_centres(const BoneSeparationResult& separation,
+                                                    const JointCentreOptions& options) {
+  std::vector<CentreEstimate> out;
+  for (auto& d : geometric_joint_centre_details(separation, options)) out.push_back(std::move(d.estimate));
+  return out;
+}
+
+}  // namespace ivorybill::rig

@@ -1,0 +1,69 @@
+// Geometric joint centres from separated bones: per joint of a table, the articular patch of the fitted
+// bone(s) facing the adjacent bone(s) (articular_patches.h), then a fit.
+//  - ball (shoulder): an ellipsoid on the humeral head's patch (the head is egg-shaped, thesis 2.3.3).
+//  - hinge (elbow, wrist): a cylinder on the distal condyles of the humerus / of radius + ulna. A cylinder
+//    gives an axis line, not a point: the centre is the axis point nearest the patch's centroid, and its
+//    variance along the axis is that of a uniform spread over the patch's axial extent (extent^2 / 12),
+//    the honest uncertainty of "somewhere across the condyles".
+// A joint whose bones are absent, whose patch is empty or whose fit is degenerate gives a CentreEstimate
+// with identifiable == false and the reason ("l_humerus not found in the bone mask"). Units: mm, LPS.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rig/articular_patches.h"
+#include "rig/bone_separation.h"
+#include "rig/centre_estimate.h"
+#include "rig/ellipsoid_fit.h"
+#include "rig/hinge_fit.h"
+#include "rig/sphere_fit.h"
+
+namespace ivorybill::rig {
+
+enum class JointKind { ball, hinge };
+std::string to_string(JointKind kind);
+
+struct JointSpec {
+  std::string joint;  // "l_shoulder", as the phantom's truth names joints
+  JointKind kind = JointKind::ball;
+  std::vector<std::string> bones;     // fitted: the patch lies on these bones' surfaces
+  std::vector<std::string> adjacent;  // the bones across the joint
+};
+
+// Shoulder, elbow and wrist of both wings: l_shoulder (ball: l_humerus vs l_coracoid + l_scapula),
+// l_elbow (hinge: l_humerus vs l_radius + l_ulna), l_wrist (hinge: l_radius + l_ulna vs
+// l_carpometacarpus), and the r_ ones.
+std::vector<JointSpec> default_joint_table();
+
+struct JointCentreOptions {
+  std::vector<JointSpec> joints = default_joint_table();
+  ArticularPatchOptions ball_patch{4.0, 3.0};  // contact within 4 mm, grown 3 mm over the head
+  ArticularPatchOptions hinge_patch{4.0, 0.0};
+  // Ball joints: the ellipsoid, and the sphere as the fallback when the ellipsoid is not identifiable
+  // (a small head at 1 mm voxels holds too few points for 9 parameters).
+  EllipsoidFitOptions ellipsoid{};
+  SphereFitOptions sphere{};
+  bool sphere_fallback = true;
+  HingeFitOptions hinge{};
+  std::string validate() const;  // "" or what is wrong
+};
+
+// Per joint of the table, in its order: the patch found and the fit made.
+struct JointCentreDetail {
+  JointSpec spec;
+  ArticularPatch patch;
+  CentreEstimate estimate;
+  std::string fit;  // "ellipsoid", "sphere", "cylinder", "" when no fit was made
+  nlohmann::json to_json() const;
+};
+
+std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparationResult& separation,
+                                                              const JointCentreOptions& options = {});
+
+// The estimates alone (estimate.joint = spec.joint), one per joint of the table. ConfigError for invalid
+// options; missing bones and degenerate patches are unidentifiable estimates, never exceptions.
+std::vector<CentreEstimate> geometric_joint_centres(const BoneSeparationResult& separation,
+                                                    const JointCentreOptions& options = {});
+
+}  // namespace ivorybill::rig

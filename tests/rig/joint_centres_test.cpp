@@ -1,0 +1,147 @@
+// Geometric joint centres on two-bone joints built in code with known answers: a ball (a head of known
+// centre in a cup) and a hinge (a condyle cylinder of known axis on a flat facet), plus the reasons given
+// when bones are missing or not in contact.
+#include <cmath>
+#include <cstdio>
+#include <functional>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "rig/articular_patches.h"
+#include "rig/joint_centres.h"
+
+namespace ivorybill::rig {
+namespace {
+
+using Inside = std::function<int(const glm::dvec3&)>;  // label (0 = none) of a point, mm LPS
+
+// A 0.5 mm grid of `n` voxels a side centred near the origin, labelled by `f`; bones named in label order.
+BoneSeparationResult make_separation(const Inside& f, const std::vector<std::string>& names, int n = 64,
+                                     double h = 0.5) {
+  BoneSeparationResult r;
+  ImageGeometry& g = r.labels.geometry;
+  g.dims = {n, n, n};
+  g.spacing = glm::dvec3(h);
+  g.origin = glm::dvec3(-0.5 * h * (n - 1));
+  r.labels.voxels.assign(static_cast<std::size_t>(g.voxel_count()), 0);
+  for (std::int64_t k = 0; k < n; ++k)
+    for (std::int64_t j = 0; j < n; ++j)
+      for (std::int64_t i = 0; i < n; ++i)
+        r.labels.at(i, j, k) = static_cast<std::uint8_t>(f(g.index_to_physical(glm::dvec3(i, j, k))));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    SeparatedBone b;
+    b.label = static_cast<std::uint8_t>(i + 1);
+    b.name = names[i];
+    r.bones.push_back(b);
+  }
+  return r;
+}
+
+// Ball: head of radius 5 mm at c (off the grid) with a shaft along +x; a cup (shell 6.5-8 mm) over the
+// directions within 65 deg of -x.
+const glm::dvec3 ball_centre(0.23, -0.41, 0.17);
+int ball_joint(const glm::dvec3& p) {
+  const glm::dvec3 q = p - ball_centre;
+  const double r = glm::length(q);
+  if (r <= 5.0) return 1;
+  if (q.x > 0.0 && q.y * q.y + q.z * q.z <= 3.0 * 3.0 && q.x < 14.0) return 1;  // shaft
+  if (r >= 6.5 && r <= 8.0 && -q.x / r >= std::cos(65.0 * M_PI / 180.0)) return 2;
+  return 0;
+}
+
+TEST(JointCentres, BallJointEllipsoidOnTheHeadFacingTheCup) {
+  const BoneSeparationResult sep = make_separation(ball_joint, {"l_humerus", "l_coracoid"});
+  JointCentreOptions o;
+  o.joints = {{"l_shoulder", JointKind::ball, {"l_humerus"}, {"l_coracoid", "l_scapula"}}};
+  const auto d = geometric_joint_centre_details(sep, o);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].patch.adjacent_used, std::vector<std::string>{"l_coracoid"});  // l_scapula absent: skipped
+  EXPECT_GT(d[0].patch.points.size(), 200u);
+  const CentreEstimate& e = d[0].estimate;
+  ASSERT_TRUE(e.identifiable) << e.reason;
+  EXPECT_EQ(e.joint, "l_shoulder");
+  EXPECT_EQ(d[0].fit, "ellipsoid");
+  std::printf("ball: error %.3f mm, sd %.3f mm, %zu patch points\n", glm::length(e.centre - ball_centre), e.sd_mm(),
+              d[0].patch.points.size());
+  EXPECT_LT(glm::length(e.centre - ball_centre), 0.3);
+  EXPECT_GT(e.sd_mm(), 0.0);
+  EXPECT_LT(e.sd_mm(), 0.5);
+}
+
+// Hinge: condyle cylinder of radius 3 mm along z (length 10 mm) through c, shaft up +y; a facet bone
+// (slab) 1.5 mm below it, as long as the condyle.
+const glm::dvec3 hinge_centre(0.31, 0.12, -0.27);
+int hinge_joint(const glm::dvec3& p) {
+  const glm::dvec3 q = p - hinge_centre;
+  if (std::abs(q.z) <= 5.0 && q.x * q.x + q.y * q.y <= 9.0) return 1;
+  if (q.y > 0.0 && q.y < 13.0 && q.x * q.x + q.z * q.z <= 2.0 * 2.0) return 1;  // shaft
+  if (q.y <= -4.5 && q.y >= -7.0 && std::abs(q.x) <= 6.0 && std::abs(q.z) <= 5.0) return 2;
+  return 0;
+}
+
+TEST(JointCentres, HingeAxisOnTheCondyleFacingTheFacet) {
+  const BoneSeparationResult sep = make_separation(hinge_joint, {"l_humerus", "l_radius"});
+  JointCentreOptions o;
+  o.joints = {{"l_elbow", JointKind::hinge, {"l_humerus"}, {"l_radius", "l_ulna"}}};
+  const auto d = geometric_joint_centre_details(sep, o);
+  ASSERT_EQ(d.size(), 1u);
+  const CentreEstimate& e = d[0].estimate;
+  ASSERT_TRUE(e.identifiable) << e.reason;
+  EXPECT_EQ(d[0].fit, "cylinder");
+  // Across the axis the centre is the fitted axis; along it, the middle of the facet (z = c.z).
+  std::printf("hinge: across-axis error %.3f mm, along %.3f mm, sd %.3f mm\n",
+              std::hypot(e.centre.x - hinge_centre.x, e.centre.y - hinge_centre.y), e.centre.z - hinge_centre.z,
+              e.sd_mm());
+  EXPECT_LT(std::hypot(e.centre.x - hinge_centre.x, e.centre.y - hinge_centre.y), 0.3);
+  EXPECT_LT(std::abs(e.centre.z - hinge_centre.z), 0.5);
+  // The along-axis sd is the facet's extent / sqrt(12) (~10 mm / 3.5), far above the across-axis sd.
+  EXPECT_GT(e.sd_mm(), 2.0);
+  EXPECT_LT(e.sd_mm(), 3.5);
+  EXPECT_LT(std::sqrt(e.covariance[0][0]), 0.5);
+}
+
+TEST(JointCentres, MissingBonesAndNoContactAreUnidentifiableWithReasons) {
+  const BoneSeparationResult sep = make_separation(ball_joint, {"l_coracoid", "l_ulna"}, 24);
+  const auto est = geometric_joint_centres(sep);  // default table: both wings
+  ASSERT_EQ(est.size(), 6u);
+  EXPECT_EQ(est[0].joint, "l_shoulder");
+  EXPECT_FALSE(est[0].identifiable);
+  EXPECT_EQ(est[0].reason, "l_humerus not found in the bone mask");
+  EXPECT_FALSE(est[2].identifiable);  // l_wrist: l_ulna (label 2, the cup) present, l_carpometacarpus absent
+  EXPECT_NE(est[2].reason.find("l_carpometacarpus (adjacent to"), std::string::npos) << est[2].reason;
+  EXPECT_FALSE(est[3].identifiable);
+  EXPECT_NE(est[3].reason.find("r_humerus not found"), std::string::npos) << est[3].reason;
+  EXPECT_GE(est[0].sd_mm(), 1e3);
+
+  // Two bones 10 mm apart: no contact within 4 mm.
+  const BoneSeparationResult far = make_separation(
+      [](const glm::dvec3& p) {
+        return glm::length(p - glm::dvec3(-6, 0, 0)) < 3 ? 1 : glm::length(p - glm::dvec3(6, 0, 0)) < 3 ? 2 : 0;
+      },
+      {"a", "b"}, 40);
+  const ArticularPatch patch = articular_patch(far, {"a"}, {"b"});
+  EXPECT_FALSE(patch.found());
+  EXPECT_EQ(patch.reason, "no surface point of a within 4 mm of b");
+}
+
+TEST(JointCentres, SurfacePointsAreFaceMidpointsAndOptionsAreChecked) {
+  // A single voxel has 6 faces, half a voxel from its centre.
+  LabelMap m;
+  m.geometry.dims = {3, 3, 3};
+  m.geometry.spacing = glm::dvec3(2.0);
+  m.voxels.assign(27, 0);
+  m.at(1, 1, 1) = 5;
+  const auto pts = bone_surface_points(m, 5);
+  ASSERT_EQ(pts.size(), 6u);
+  for (const auto& p : pts) EXPECT_NEAR(glm::length(p - glm::dvec3(2.0)), 1.0, 1e-12);
+  EXPECT_EQ(points_near(pts, {glm::dvec3(3.0, 2.0, 2.0)}, 0.01).size(), 1u);
+  EXPECT_THROW(points_near(pts, pts, 0.0), ConfigError);
+  JointCentreOptions o;
+  o.ball_patch.contact_mm = -1.0;
+  EXPECT_FALSE(o.validate().empty());
+  EXPECT_THROW(geometric_joint_centres(BoneSeparationResult{}, o), ConfigError);
+}
+
+}  // namespace
+}  // namespace ivorybill::rig
