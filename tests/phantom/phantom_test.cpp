@@ -368,7 +368,7 @@ TEST(PhantomTiny, HuStatisticsPerTissue) {
   }
 }
 
-TEST(PhantomTiny, UnderOneSecond) {
+TEST(PhantomTiny, QuickEnoughForTests) {
   cached(Preset::tiny, Pose::tucked);  // thread pools warmed up
   PhantomOptions o;
   o.preset = Preset::tiny;
