@@ -53,6 +53,8 @@ std::string ThinStructureOptions::validate(const ImageGeometry* grid) const {
     return fmt::format("min_attachment_mm2 is {} mm2; it must be >= 0 mm2 (0: off)", min_attachment_mm2);
   if (!(max_attached_fraction > 0 && max_attached_fraction <= 1))
     return fmt::format("max_attached_fraction is {}; it must lie in (0, 1]", max_attached_fraction);
+  if (!(gap_min_fill_fraction >= 0 && gap_min_fill_fraction < 1))
+    return fmt::format("gap_min_fill_fraction is {}; it must lie in [0, 1)", gap_min_fill_fraction);
   if (!(max_removed_fraction > 0 && max_removed_fraction <= 1))
     return fmt::format("max_removed_fraction is {}; it must lie in (0, 1]", max_removed_fraction);
   return "";
@@ -72,7 +74,7 @@ namespace {
 // `mask`, marks them in `removed`, returns the voxel count and counts the pieces in `pieces`.
 std::int64_t remove_loose_sheets(LabelMap& mask, const std::vector<std::uint8_t>& qmin, std::uint8_t q_sheet,
                                  double mm_per_code, const ThinStructureOptions& options, LabelMap& removed,
-                                 int& pieces) {
+                                 int& pieces, std::vector<std::uint8_t>& loose) {
   const auto& m = mask.geometry;
   const std::int64_t ni = m.dims[0], nj = m.dims[1], nk = m.dims[2];
   auto sheet = [&](std::size_t n) { return mask.voxels[n] != 0 && qmin[n] < q_sheet; };
@@ -90,7 +92,8 @@ std::int64_t remove_loose_sheets(LabelMap& mask, const std::vector<std::uint8_t>
   // A contact voxel touches the thick body; its share of the piece's voxels tells a surface layer (nearly
   // all contact) from a sheet reaching out; their face area (voxel volume^(2/3) each) is the attachment.
   const double face_mm2 = std::cbrt(m.voxel_volume_mm3()) * std::cbrt(m.voxel_volume_mm3());
-  std::vector<std::uint8_t> seen(mask.voxels.size(), 0);
+  std::vector<std::uint8_t>& seen = loose;  // 1 seen, 2 in a loose piece that stays
+  seen.assign(mask.voxels.size(), 0);
   std::vector<std::int64_t> piece, stack;
   std::vector<std::uint8_t> codes;
   std::int64_t taken = 0;
@@ -125,7 +128,10 @@ std::int64_t remove_loose_sheets(LabelMap& mask, const std::vector<std::uint8_t>
     const double median_mm = codes[codes.size() / 2] * mm_per_code;
     const bool stack_of_vanes = options.stack_min_thickness_mm > 0 && median_mm >= options.stack_min_thickness_mm;
     const bool hanging = static_cast<double>(contact) * face_mm2 < options.min_attachment_mm2;
-    if (!stack_of_vanes && !hanging) continue;
+    if (!stack_of_vanes && !hanging) {
+      for (const std::int64_t n : piece) seen[static_cast<std::size_t>(n)] = 2;
+      continue;
+    }
     ++pieces;
     for (const std::int64_t n : piece) {
       mask.voxels[static_cast<std::size_t>(n)] = 0;
@@ -345,32 +351,49 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
         static_cast<double>(before - kept) * voxel_mm3, static_cast<double>(before) * voxel_mm3,
         100 * options.max_removed_fraction));
   };
+  std::vector<std::uint8_t> loose;  // second pass: 2 on the loose sheet pieces that stay
   if (options.second_pass) {
     report_progress(progress, "thin-structure removal: sheets left", 0.85);
     r.sheet_pass_voxels = remove_loose_sheets(mask, qmin, quantise(options.sheet_max_thickness_mm), cap / 255.0, options,
-                                              r.removed, r.sheet_pieces);
+                                              r.removed, r.sheet_pieces, loose);
     r.thin_voxels += r.sheet_pass_voxels;
   }
-  if (options.fill_sheet_gaps) {
-    // Sheet voxels the threshold missed (a 1.2 mm sheet in 1.667 mm slices falls below it in places): a
-    // search-mask voxel the body front took that lies between two kept sheet voxels (opposite 26-neighbours).
+  if (options.fill_sheet_gaps && !loose.empty()) {
+    // Sheet voxels the threshold missed (a 1.2 mm sheet in 1.667 mm slices falls below it where it lies
+    // between two voxel centres): a search voxel the body front took, beside a loose sheet piece that
+    // stays, as thin as a sheet, above gap_min_fill_fraction and the HU maximum along its sheet normal (of
+    // the two voxels a sheet straddles, the one whose centre is nearer its mid-plane). Body-surface layers
+    // are not loose pieces, so their blur halo is not added.
     const std::uint8_t q_sheet = quantise(options.sheet_max_thickness_mm);
-    auto kept_sheet = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+    const auto directions = thickness_directions();
+    const IndexBox hu_box = box_in(hu.geometry, m);
+    auto hu_at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      const std::int64_t I = x + hu_box.lo[0], J = y + hu_box.lo[1], K = z + hu_box.lo[2];
+      if (I < 0 || J < 0 || K < 0 || I >= hu.geometry.dims[0] || J >= hu.geometry.dims[1] || K >= hu.geometry.dims[2])
+        return options.air_hu;
+      return static_cast<double>(hu.voxels[hu.geometry.linear_index(I, J, K)]);
+    };
+    auto loose_sheet = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
       if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) return false;
       const std::size_t q = m.linear_index(x, y, z);
-      return mask.voxels[q] != 0 && qmin[q] < q_sheet;
+      return mask.voxels[q] != 0 && loose[q] == 2;
     };
+    const double min_hu = options.air_hu + options.gap_min_fill_fraction * (options.tissue_hu - options.air_hu);
     std::vector<std::size_t> added;
-    for (std::int64_t k = 0; k < nk; ++k)
-      for (std::int64_t j = 0; j < nj; ++j)
-        for (std::int64_t i = 0; i < ni; ++i) {
-          const std::size_t n = m.linear_index(i, j, k);
-          if (mask.voxels[n] || front[n] != 1) continue;
-          bool between = false;
-          for (const auto& d : thickness_directions())
-            between = between || (kept_sheet(i + d[0], j + d[1], k + d[2]) && kept_sheet(i - d[0], j - d[1], k - d[2]));
-          if (between) added.push_back(n);
-        }
+    for (const auto& t : lt.samples) {  // search voxels near its boundary, with their sheet normal
+      const auto n = static_cast<std::size_t>(t.index);
+      if (mask.voxels[n] || front[n] != 1 || qmin[n] < q_min_thickness || qmin[n] >= q_sheet) continue;
+      const std::int64_t i = t.index % ni, j = (t.index / ni) % nj, k = t.index / (ni * nj);
+      bool touches = false;
+      for (int c = -1; c <= 1 && !touches; ++c)
+        for (int b = -1; b <= 1 && !touches; ++b)
+          for (int a = -1; a <= 1 && !touches; ++a) touches = (a || b || c) && loose_sheet(i + a, j + b, k + c);
+      if (!touches) continue;
+      const auto& d = directions[t.direction];
+      const double here = hu_at(i, j, k);
+      if (here >= min_hu && here >= hu_at(i + d[0], j + d[1], k + d[2]) && here >= hu_at(i - d[0], j - d[1], k - d[2]))
+        added.push_back(n);
+    }
     for (const std::size_t n : added) mask.voxels[n] = 1;
     r.added_voxels = static_cast<std::int64_t>(added.size());
   }

@@ -28,7 +28,10 @@
 //      stack_min_thickness_mm: the patagium, one 1.2 mm sheet, reads 1.21–1.35 mm) or hangs by a root
 //      (attached over less than min_attachment_mm2, the contact voxels' face area: a feather is attached by
 //      one end, the patagium along two arm edges, ~190 mm² per wing at the sample preset);
-//   6. remaining pieces below min_island_mm3 (feather fragments cut off) go too.
+//   6. the patagium voxels the threshold missed are added back (fill_sheet_gaps): search voxels the body
+//      front took, beside a loose piece that stays, sheet-thin, above gap_min_fill_fraction and the HU
+//      maximum along their sheet normal (sample tucked: patagium kept 93.2% -> 99.2%, 248 voxels added);
+//   7. remaining pieces below min_island_mm3 (feather fragments cut off) go too.
 // Units: mm, mm³, HU.
 #pragma once
 
@@ -56,8 +59,8 @@ struct ThinStructureOptions {
   double stack_min_thickness_mm = 1.45; // step 5: a loose piece this thick (median) is stacked vanes (0: off)
   double min_attachment_mm2 = 80;      // step 5: a loose piece attached over less than this hangs by a root (0: off)
   double max_attached_fraction = 0.5;  // step 5: pieces with this share of voxels touching the body are its surface
-  bool fill_sheet_gaps = false;        // search voxels between two kept sheet voxels join the mask (sample
-                                       // tucked: patagium 93.2 -> 94.3 %, but spread adds 77 non-patagium voxels)
+  bool fill_sheet_gaps = true;         // step 6: sheet voxels the threshold missed beside loose pieces join the mask
+  double gap_min_fill_fraction = 0.3;  // step 6: ... when above this fraction of the air–tissue contrast
   double min_island_mm3 = 50;          // remaining pieces smaller than this go, mm³ (0: keep all)
   double window_mm = 3.0;              // local-thickness window half-length, mm (volume/local_thickness.h)
   double air_hu = -1000;               // fill fraction 0, HU (the histogram's air peak)
@@ -81,7 +84,7 @@ struct ThinStructureResult {
   std::int64_t body_seed_voxels = 0; // deep body voxels (body front start)
   std::int64_t sheet_pass_voxels = 0; // removed by the second pass (included in thin_voxels)
   int sheet_pieces = 0;             // loose sheet pieces the second pass removed
-  std::int64_t added_voxels = 0;    // sheet gaps filled (not in the input mask; not in `removed`)
+  std::int64_t added_voxels = 0;    // sheet gaps filled (step 6: not in the input mask, not in `removed`)
   std::int64_t island_voxels = 0;   // removed as small islands afterwards
   int islands = 0;
   std::int64_t seed_voxels = 0;     // voxels below min_thickness_mm

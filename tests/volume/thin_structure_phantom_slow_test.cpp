@@ -92,21 +92,22 @@ Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample,
 
 // Targets of the issue: Dice >= 0.98, at most 2% of the truth feather voxels left, at least 95% of the
 // truth patagium kept. The skin threshold alone keeps only ~93% of the patagium (a 1.2 mm sheet in
-// 1.04 × 1.04 × 1.667 mm voxels falls below it in places), so removal can at best keep that; the bounds
-// below are what the method reaches (measured: see the printed line), so a regression fails.
+// 1.04 × 1.04 × 1.667 mm voxels falls below it in places); step 6 adds those voxels back. The bounds below
+// are regression bounds a little outside what the method reaches (measured: see the printed line).
 TEST(ThinStructurePhantom, SampleTucked) {
   const Scores s = run(phantom::Pose::tucked);
-  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9970 (0.9895 before)
+  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9966 (0.9895 before)
   EXPECT_GT(s.dice_after, s.dice_before);
   EXPECT_LE(s.feather_left, 0.015);        // measured 0.96% (from 60.0%; 37.5% before the second pass)
-  EXPECT_GE(s.patagium_kept, s.patagium_before - 0.002);  // measured 93.18%, all that the threshold kept
+  EXPECT_GE(s.patagium_kept, 0.98);        // measured 99.21% (the threshold kept 93.18%)
 }
 
 TEST(ThinStructurePhantom, SampleSpread) {
   const Scores s = run(phantom::Pose::spread);
-  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9963 (0.9949 before)
+  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9953 (0.9949 before; 0.9963 without step 6)
+  EXPECT_GT(s.dice_after, s.dice_before);
   EXPECT_LE(s.feather_left, 0.02);         // measured 1.56% (from 11.9%; 5.75% before the second pass)
-  EXPECT_GE(s.patagium_kept, s.patagium_before - 0.002);  // measured 92.64%, all that the threshold kept
+  EXPECT_GE(s.patagium_kept, 0.975);       // measured 98.65% (the threshold kept 92.64%)
 }
 
 }  // namespace
@@ -116,7 +117,7 @@ namespace ivorybill::volume {
 namespace {
 // The medium preset (512 × 512 × 258, half the thesis resolution): run by hand with
 // --gtest_also_run_disabled_tests (about 20 s). Measured with the second pass: tucked Dice 0.9882 -> 0.9986,
-// feathers in the mask 74.2% -> 0.40%, patagium kept 98.9%; spread Dice 0.9913 -> 0.9977, feathers
+// feathers in the mask 74.2% -> 0.40%, patagium kept 99.2%; spread Dice 0.9913 -> 0.9977, feathers
 // 44.5% -> 1.24%, patagium kept 98.5% (before it: tucked 0.9957, 22.1%; spread 0.9969, 6.8%).
 TEST(ThinStructurePhantom, DISABLED_MediumTuckedAndSpread) {
   for (auto pose : {phantom::Pose::tucked, phantom::Pose::spread}) {
@@ -132,7 +133,9 @@ TEST(ThinStructurePhantom, DISABLED_MediumTuckedAndSpread) {
 namespace ivorybill::volume {
 namespace {
 // The thesis preset (1024 × 1024 × 515): run by hand with --gtest_also_run_disabled_tests (~2 min, ~5 GB).
-// Measured: Dice 0.9861 -> 0.9971, feathers in the mask 92.1% -> 14.7%, patagium kept 99.6%, removal 40 s.
+// Measured: Dice 0.9861 -> 0.9975, feathers in the mask 92.1% -> 11.2%, patagium kept 99.6%, removal 27 s
+// (2 cores; before the second pass: 0.9971, 14.7%, 40 s). The second pass takes only 4 pieces here: at
+// 0.26 mm voxels single vanes are resolved, not read as stacks; what is left is not studied yet.
 TEST(ThinStructurePhantom, DISABLED_ThesisTucked) {
   const Scores s = run(phantom::Pose::tucked, phantom::Preset::thesis);
   EXPECT_GE(s.dice_after, 0.98);

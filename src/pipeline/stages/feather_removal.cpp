@@ -40,7 +40,9 @@ StageDefinition feather_removal_stage() {
       number_option("max_attached_fraction", d.max_attached_fraction, 0.001, 1, "",
                     "second pass: pieces with this share of voxels touching the body are its surface and stay"),
       boolean_option("fill_sheet_gaps", d.fill_sheet_gaps,
-                     "search-level voxels between two kept sheet voxels join the mask (patagium the threshold missed)"),
+                     "patagium voxels the threshold missed (sheet-thin, HU maximum along the sheet normal, beside a kept sheet) join the mask"),
+      number_option("gap_min_fill_fraction", d.gap_min_fill_fraction, 0, 0.99, "",
+                    "sheet voxels added back are above this fraction of the air-tissue contrast"),
       number_option("min_island_mm3", d.min_island_mm3, 0, 1e9, "mm3", "pieces left smaller than this go too"),
       number_option("max_removed_fraction", d.max_removed_fraction, 0.001, 1, "",
                     "removing more of the skin mask than this is an error (a limit as thick as the body)"),
@@ -67,6 +69,7 @@ StageDefinition feather_removal_stage() {
     o.min_attachment_mm2 = c.options.number("min_attachment_mm2");
     o.max_attached_fraction = c.options.number("max_attached_fraction");
     o.fill_sheet_gaps = c.options.boolean("fill_sheet_gaps");
+    o.gap_min_fill_fraction = c.options.number("gap_min_fill_fraction");
     o.min_island_mm3 = c.options.number("min_island_mm3");
     o.max_removed_fraction = c.options.number("max_removed_fraction");
     // Fill-fraction levels: the histogram's air and soft-tissue peaks.
