@@ -134,8 +134,8 @@ namespace ivorybill::volume {
 namespace {
 // The thesis preset (1024 × 1024 × 515): run by hand with --gtest_also_run_disabled_tests (~2 min, ~5 GB).
 // Measured: Dice 0.9861 -> 0.9975, feathers in the mask 92.1% -> 11.2%, patagium kept 99.6%, removal 27 s
-// (2 cores; before the second pass: 0.9971, 14.7%, 40 s). The second pass takes only 4 pieces here: at
-// 0.26 mm voxels single vanes are resolved, not read as stacks; what is left is not studied yet.
+// (2 cores; before the second pass: 0.9971, 14.7%, 40 s). The second pass takes only 4 pieces here; why
+// the remaining feathers are neither stacks nor hanging pieces at this resolution is not studied yet.
 TEST(ThinStructurePhantom, DISABLED_ThesisTucked) {
   const Scores s = run(phantom::Pose::tucked, phantom::Preset::thesis);
   EXPECT_GE(s.dice_after, 0.98);

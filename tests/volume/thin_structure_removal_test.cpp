@@ -176,6 +176,18 @@ TEST(ThinStructureRemoval, SecondPassTakesLooseSheetsThickerThanTheStackLimit) {
   const ThinStructureResult rk = remove_thin_structures(s.hu, kept, o);
   EXPECT_GE(static_cast<double>(count(kept, true)), 0.95 * static_cast<double>(count(before, true)));
   EXPECT_EQ(rk.sheet_pieces, 0);
+  // Step 6 adds voxels only to the sheet (outside the arm, on the patagium side), none elsewhere.
+  std::int64_t added_elsewhere = 0, added = 0;
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        if (!kept.at(i, j, k) || before.at(i, j, k)) continue;
+        ++added;
+        const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
+        added_elsewhere += !(p.x < -7 && std::abs(p.y) <= 16);
+      }
+  EXPECT_EQ(added, rk.added_voxels);
+  EXPECT_EQ(added_elsewhere, 0);
   o.stack_min_thickness_mm = 1.0;
   LabelMap taken = before;
   const ThinStructureResult rt = remove_thin_structures(s.hu, taken, o);
