@@ -70,6 +70,12 @@ std::vector<glm::dvec3> surface_of(const BoneSeparationResult& sep, const std::v
   return pts;
 }
 
+// The two ends of a bone along its main axis (mm LPS).
+std::array<glm::dvec3, 2> bone_ends(const SeparatedBone& b) {
+  const glm::dvec3 h = 0.5 * b.length_mm * b.main_axis;
+  return {b.centroid - h, b.centroid + h};
+}
+
 }  // namespace
 
 std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label) {
@@ -112,6 +118,8 @@ std::string ArticularPatchOptions::validate() const {
     return fmt::format("contact_mm is {}, must be a finite number > 0", contact_mm);
   if (!(grow_mm >= 0.0) || !std::isfinite(grow_mm))
     return fmt::format("grow_mm is {}, must be a finite number >= 0", grow_mm);
+  if (!(end_radius_mm >= 0.0) || !std::isfinite(end_radius_mm))
+    return fmt::format("end_radius_mm is {}, must be a finite number >= 0", end_radius_mm);
   return "";
 }
 
@@ -130,6 +138,21 @@ ArticularPatch articular_patch(const BoneSeparationResult& separation, const std
     return patch;
   }
   patch.points = points_near(own, other, options.contact_mm);
+  if (options.end_radius_mm > 0.0 && !patch.points.empty()) {
+    double best = 1e300;
+    for (const auto& a : patch.bones_used)
+      for (const auto& b : patch.adjacent_used)
+        for (const glm::dvec3& ea : bone_ends(*separation.find(a)))
+          for (const glm::dvec3& eb : bone_ends(*separation.find(b)))
+            if (glm::length(ea - eb) < best) best = glm::length(ea - eb), patch.joint_location = 0.5 * (ea + eb);
+    patch.points = points_near(patch.points, {patch.joint_location}, options.end_radius_mm);
+    if (patch.points.empty()) {
+      patch.reason =
+          fmt::format("no surface point of {} within {} mm of {} and within {} mm of the bones' ends",
+                      join(patch.bones_used), options.contact_mm, join(patch.adjacent_used), options.end_radius_mm);
+      return patch;
+    }
+  }
   if (patch.points.empty()) {
     patch.reason = fmt::format("no surface point of {} within {} mm of {}", join(patch.bones_used), options.contact_mm,
                                join(patch.adjacent_used));

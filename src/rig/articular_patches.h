@@ -32,6 +32,11 @@ struct ArticularPatchOptions {
   // head touches the glenoid only on a narrow cap, too small for an ellipsoid; the articular surface is
   // the head around it.
   double grow_mm = 0.0;
+  // Only contact points within this distance of the joint's location (0: no limit). The location is the
+  // midpoint of the closest pair of bone ends (centroid +- main_axis * length / 2) of a fitted and an
+  // adjacent bone: in a folded wing the forearm's shaft lies along the humerus's, and their side-by-side
+  // contact is no articular surface.
+  double end_radius_mm = 0.0;
   std::string validate() const;  // "" or what is wrong
 };
 
@@ -39,14 +44,15 @@ struct ArticularPatch {
   std::vector<glm::dvec3> points;       // mm LPS, on the surfaces of `bones`
   std::vector<std::string> bones_used;  // the fitted bones found in the separation
   std::vector<std::string> adjacent_used;
+  glm::dvec3 joint_location{0.0};  // mm LPS, when end_radius_mm > 0
   std::string reason;  // "" when points were found, else what was missing ("l_humerus not found in the bone mask")
   bool found() const { return reason.empty(); }
 };
 
 // The surface points of the bones named `bones` (their union) within contact_mm of the surfaces of the
-// bones named `adjacent`, grown by grow_mm. A bone name missing from `separation` is skipped when another
-// of its list is present; when none of a list is present, or no point is in contact, `reason` says so.
-// ConfigError for invalid options.
+// bones named `adjacent`, near the bones' closest ends (end_radius_mm), grown by grow_mm. A bone name missing from
+// `separation` is skipped when another of its list is present; when none of a list is present, or no point is in
+// contact, `reason` says so. ConfigError for invalid options.
 ArticularPatch articular_patch(const BoneSeparationResult& separation, const std::vector<std::string>& bones,
                                const std::vector<std::string>& adjacent, const ArticularPatchOptions& options = {});
 

@@ -41,6 +41,7 @@ nlohmann::json JointCentreDetail::to_json() const {
           {"adjacent", patch.adjacent_used},
           {"patch_points", patch.points.size()},
           {"fit", fit},
+          {"fit_report", fit_report},
           {"estimate", estimate.to_json()}};
 }
 
@@ -58,12 +59,13 @@ CentreEstimate unidentifiable(const JointSpec& spec, const std::string& method, 
 
 // Ball: ellipsoid, sphere when the ellipsoid is not identifiable and the fallback is on.
 CentreEstimate fit_ball(const JointSpec& spec, const std::vector<glm::dvec3>& pts, const JointCentreOptions& o,
-                        std::string& fit) {
+                        std::string& fit, nlohmann::json& report) {
   EllipsoidFitOptions eo = o.ellipsoid;
   eo.joint = spec.joint;
   EllipsoidFitResult er = fit_ellipsoid(pts, eo);
   fit = "ellipsoid";
   er.estimate.joint = spec.joint;
+  report = er.to_json();
   if (er.estimate.identifiable || !o.sphere_fallback) return er.estimate;
   SphereFitOptions so = o.sphere;
   so.joint = spec.joint;
@@ -74,19 +76,29 @@ CentreEstimate fit_ball(const JointSpec& spec, const std::vector<glm::dvec3>& pt
     return sr.estimate;
   }
   fit = "sphere";
+  report = sr.to_json();
   sr.estimate.reason = "";
   return sr.estimate;
 }
 
 // Hinge: cylinder axis; the centre is the axis point nearest the patch centroid, uniform along the axis
 // over the patch's axial extent.
-CentreEstimate fit_hinge_centre(const JointSpec& spec, const std::vector<glm::dvec3>& pts, const JointCentreOptions& o,
-                                std::string& fit) {
+CentreEstimate fit_hinge_centre(const BoneSeparationResult& sep, const JointCentreDetail& detail,
+                                const JointCentreOptions& o, std::string& fit, nlohmann::json& report) {
+  const JointSpec& spec = detail.spec;
+  const std::vector<glm::dvec3>& pts = detail.patch.points;
   HingeFitOptions ho = o.hinge;
   ho.joint = spec.joint;
+  if (glm::length(ho.axis_hint) == 0.0) {
+    // Flexion-plane normal from the first fitted and first adjacent bone found; sin(angle) > 0.2 (12 deg).
+    const glm::dvec3 n = glm::cross(sep.find(detail.patch.bones_used.front())->main_axis,
+                                    sep.find(detail.patch.adjacent_used.front())->main_axis);
+    if (glm::length(n) > 0.2) ho.axis_hint = glm::normalize(n);
+  }
   ho.model = HingeModel::cylinder;
   const HingeFitResult hr = fit_hinge(pts, ho);
   fit = "cylinder";
+  report = hr.to_json();
   CentreEstimate e;
   e.joint = spec.joint;
   e.method = "hinge_cylinder";
@@ -99,6 +111,8 @@ CentreEstimate fit_hinge_centre(const JointSpec& spec, const std::vector<glm::dv
   e.covariance = hr.point_covariance + along * glm::outerProduct(d, d);
   e.identifiable = hr.identifiable;
   e.reason = hr.reason;
+  // A failed fit's covariance may be zero (too few points to compute one): never pass that off as certainty.
+  if (!hr.identifiable) e.covariance = glm::dmat3(unidentified_variance_mm2);
   return e;
 }
 
@@ -116,9 +130,9 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     if (!d.patch.found()) {
       d.estimate = unidentifiable(spec, ball ? "ellipsoid" : "hinge_cylinder", d.patch.reason);
     } else if (ball) {
-      d.estimate = fit_ball(spec, d.patch.points, options, d.fit);
+      d.estimate = fit_ball(spec, d.patch.points, options, d.fit, d.fit_report);
     } else {
-      d.estimate = fit_hinge_centre(spec, d.patch.points, options, d.fit);
+      d.estimate = fit_hinge_centre(separation, d, options, d.fit, d.fit_report);
     }
     out.push_back(std::move(d));
   }

@@ -4,7 +4,9 @@
 //  - hinge (elbow, wrist): a cylinder on the distal condyles of the humerus / of radius + ulna. A cylinder
 //    gives an axis line, not a point: the centre is the axis point nearest the patch's centroid, and its
 //    variance along the axis is that of a uniform spread over the patch's axial extent (extent^2 / 12),
-//    the honest uncertainty of "somewhere across the condyles".
+//    the honest uncertainty of "somewhere across the condyles". The fit starts from the flexion plane's
+//    normal, main_axis(bone) x main_axis(adjacent), when the bones are not nearly parallel: the shaft
+//    next to the condyles is a cylinder too, along the bone, and a start along it would settle there.
 // A joint whose bones are absent, whose patch is empty or whose fit is degenerate gives a CentreEstimate
 // with identifiable == false and the reason ("l_humerus not found in the bone mask"). Units: mm, LPS.
 #pragma once
@@ -38,8 +40,10 @@ std::vector<JointSpec> default_joint_table();
 
 struct JointCentreOptions {
   std::vector<JointSpec> joints = default_joint_table();
-  ArticularPatchOptions ball_patch{4.0, 3.0};  // contact within 4 mm, grown 3 mm over the head
-  ArticularPatchOptions hinge_patch{4.0, 0.0};
+  // Contact within 4 mm, within 10 mm of the bones' closest ends (a humeral head or condyle is 3-5 mm in
+  // radius; the ends from centroid and extent are off by a few mm); the ball's patch grown 3 mm over the head.
+  ArticularPatchOptions ball_patch{4.0, 3.0, 10.0};
+  ArticularPatchOptions hinge_patch{4.0, 0.0, 10.0};
   // Ball joints: the ellipsoid, and the sphere as the fallback when the ellipsoid is not identifiable
   // (a small head at 1 mm voxels holds too few points for 9 parameters).
   EllipsoidFitOptions ellipsoid{};
@@ -54,7 +58,8 @@ struct JointCentreDetail {
   JointSpec spec;
   ArticularPatch patch;
   CentreEstimate estimate;
-  std::string fit;  // "ellipsoid", "sphere", "cylinder", "" when no fit was made
+  std::string fit;            // "ellipsoid", "sphere", "cylinder", "" when no fit was made
+  nlohmann::json fit_report;  // the fit's to_json() (radius, residuals, arc...), null when none was made
   nlohmann::json to_json() const;
 };
 
