@@ -1,6 +1,7 @@
 // Geometric joint centres on two-bone joints built in code with known answers: a ball (a head of known
 // centre in a cup) and a hinge (a condyle cylinder of known axis on a flat facet), plus the reasons given
 // when bones are missing or not in contact.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -123,6 +124,38 @@ TEST(JointCentres, MissingBonesAndNoContactAreUnidentifiableWithReasons) {
   const ArticularPatch patch = articular_patch(far, {"a"}, {"b"});
   EXPECT_FALSE(patch.found());
   EXPECT_EQ(patch.reason, "no surface point of a within 4 mm of b");
+}
+
+// Two rods side by side touching along their length (a folded wing's shafts): end_radius_mm keeps only
+// the contact near their closest ends.
+TEST(JointCentres, EndRadiusKeepsContactNearTheBoneEnds) {
+  BoneSeparationResult sep = make_separation(
+      [](const glm::dvec3& p) {
+        if (std::abs(p.x) > 12.0) return 0;
+        if (p.y * p.y + p.z * p.z <= 4.0) return 1;
+        if ((p.y - 5.0) * (p.y - 5.0) + p.z * p.z <= 4.0) return 2;
+        return 0;
+      },
+      {"a", "b"});
+  for (int i = 0; i < 2; ++i) {
+    sep.bones[i].centroid = {0.0, 5.0 * i, 0.0};
+    sep.bones[i].main_axis = {1.0, 0.0, 0.0};
+    sep.bones[i].length_mm = 24.0;
+  }
+  ArticularPatchOptions o;
+  const ArticularPatch all = articular_patch(sep, {"a"}, {"b"}, o);
+  ASSERT_TRUE(all.found()) << all.reason;
+  double max_x = -1e9;
+  for (const auto& p : all.points) max_x = std::max(max_x, p.x);
+  EXPECT_GT(max_x, 10.0);
+  o.end_radius_mm = 5.0;
+  const ArticularPatch end = articular_patch(sep, {"a"}, {"b"}, o);
+  ASSERT_TRUE(end.found()) << end.reason;
+  EXPECT_NEAR(std::abs(end.joint_location.x), 12.0, 1e-9);
+  EXPECT_NEAR(end.joint_location.y, 2.5, 1e-9);
+  EXPECT_GT(end.points.size(), 20u);
+  for (const auto& p : end.points) EXPECT_LT(glm::length(p - end.joint_location), 5.0 + 1e-9);
+  EXPECT_LT(end.points.size(), all.points.size() / 2);
 }
 
 TEST(JointCentres, SurfacePointsAreFaceMidpointsAndOptionsAreChecked) {
