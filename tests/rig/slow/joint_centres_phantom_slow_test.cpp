@@ -2,6 +2,7 @@
 // bone (the mask voxel nearest its truth centroid, as the bone separation slow test places them), measured
 // against the truth's joint centres: error and sd per joint. Slow (a phantom per case).
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -43,22 +44,30 @@ std::map<std::string, Measured> run(phantom::Preset preset, phantom::Pose pose, 
     const auto n = static_cast<std::int64_t>(v);
     return g.index_to_physical(glm::dvec3(n % g.dims[0], (n / g.dims[0]) % g.dims[1], n / (g.dims[0] * g.dims[1])));
   };
-  std::vector<BoneSeed> seeds;
-  for (const auto& b : ph.truth["bones"]) {
-    const int id = b["id"].get<int>();
-    glm::dvec3 c(0.0);
-    std::int64_t n = 0;
-    for (std::size_t v = 0; v < truth.voxels.size(); ++v)
-      if (truth.voxels[v] == id) c += point(v), ++n;
-    if (n == 0) continue;
-    c /= static_cast<double>(n);
-    double best = 1e300;
-    glm::dvec3 at = c;
-    for (std::size_t v = 0; v < truth.voxels.size(); ++v)
-      if (truth.voxels[v] == id && mask.voxels[v] && glm::length(point(v) - c) < best)
-        best = glm::length(point(v) - c), at = point(v);
-    seeds.push_back({b["name"].get<std::string>(), at});
+  // One landmark per bone: the bone's mask voxel nearest to the centroid of its truth voxels (two passes
+  // over the volume, so that the medium preset stays affordable).
+  std::map<int, std::pair<glm::dvec3, std::int64_t>> sum;
+  for (std::size_t v = 0; v < truth.voxels.size(); ++v)
+    if (truth.voxels[v]) {
+      auto& [c, n] = sum[truth.voxels[v]];
+      c += point(v), ++n;
+    }
+  std::map<int, std::pair<double, glm::dvec3>> nearest;
+  for (auto& [id, cn] : sum) {
+    cn.first /= static_cast<double>(cn.second);
+    nearest[id] = {1e300, cn.first};
   }
+  for (std::size_t v = 0; v < truth.voxels.size(); ++v)
+    if (truth.voxels[v] && mask.voxels[v]) {
+      auto& [best, at] = nearest[truth.voxels[v]];
+      const glm::dvec3 p = point(v);
+      const double dist = glm::length(p - sum[truth.voxels[v]].first);
+      if (dist < best) best = dist, at = p;
+    }
+  std::vector<BoneSeed> seeds;
+  for (const auto& b : ph.truth["bones"])
+    if (const auto it = nearest.find(b["id"].get<int>()); it != nearest.end())
+      seeds.push_back({b["name"].get<std::string>(), it->second.second});
   const BoneSeparationResult sep = separate_bones(mask, Plane{{1, 0, 0}, {0, 0, 0}}, seeds);
   std::map<std::string, glm::dvec3> truth_centre;
   for (const auto& j : ph.truth["joints"]) {
@@ -129,6 +138,13 @@ TEST(JointCentresPhantom, TinyAndSample) {
           }
     }
   }
+}
+
+// The medium preset (0.52 mm voxels), where the humerus is in the mask: run only on request
+// (IVORYBILL_RIG_MEDIUM=1), minutes and a few GB.
+TEST(JointCentresPhantom, MediumOnRequest) {
+  if (!std::getenv("IVORYBILL_RIG_MEDIUM")) GTEST_SKIP() << "set IVORYBILL_RIG_MEDIUM=1 to run";
+  for (bool thin : {false, true}) run(phantom::Preset::medium, phantom::Pose::tucked, thin);
 }
 
 }  // namespace
