@@ -116,6 +116,7 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
 
   nlohmann::json metrics = nlohmann::json::object();
   nlohmann::json stage_records = nlohmann::json::array();
+  nlohmann::json option_files = nlohmann::json::array();  // files named by options, with their sha256
   nlohmann::json all_warnings = nlohmann::json::array();
   ArtifactStore artifacts;
 
@@ -123,6 +124,7 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
     manifest["status"] = status;
     if (!error.empty()) manifest["error"] = error;
     manifest["stages"] = stage_records;
+    manifest["option_files"] = option_files;
     manifest["warnings"] = all_warnings;
     manifest["finished_utc"] = utc_now();
     manifest["wall_seconds"] = std::chrono::duration<double>(clock::now() - t0).count();
@@ -155,8 +157,22 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
     for (std::size_t i = 0; i < config.stages.size(); ++i) {
       const StageConfig& s = config.stages[i];
       const std::string name = s.definition->name;
+      // Files named by options (an edits file, a reference run's meshes are read later) are inputs too: their
+      // content joins the stage hash, so editing the file is a new stage, and the manifest lists them.
+      std::string files_digest;
+      for (const auto& spec : s.definition->options) {
+        if (spec.type != OptionType::input_path || s.options.text(spec.key).empty()) continue;
+        const std::filesystem::path file = s.options.text(spec.key);
+        if (!std::filesystem::is_regular_file(file)) continue;  // a folder (a reference run) is not hashed
+        const std::string h = sha256_file(file);
+        files_digest += spec.key + "=" + h + ";";
+        option_files.push_back({{"stage", name}, {"option", spec.key}, {"path", file.string()}, {"sha256", h},
+                                {"bytes", static_cast<std::uint64_t>(std::filesystem::file_size(file))}});
+      }
       // Linear pipelines: a stage's upstream is everything before it, so its hash chains all earlier hashes.
-      const std::string stage_hash = sha256_hex(fmt::format("{}|{}", stage_options_hash(s), upstream));
+      const std::string stage_hash =
+          sha256_hex(files_digest.empty() ? fmt::format("{}|{}", stage_options_hash(s), upstream)
+                                          : fmt::format("{}|{}|{}", stage_options_hash(s), files_digest, upstream));
       nlohmann::json& stage_metrics = metrics[name];
       stage_metrics = nlohmann::json::object();
       std::vector<std::string> warnings;

@@ -24,9 +24,19 @@ nlohmann::json json_of(const std::filesystem::path& file) { return nlohmann::jso
 
 TEST(AnimationMeshPipeline, BundledSampleGivesMeshesThatPassTetgen) {
   testing::ScratchDir dir;
-  auto r = run_command(ivb() + " run " + pipeline("animation_mesh.yaml") + " --out " + (dir / "run").string());
+  // A manual edit as a user would add one (an erase box in a corner of the field, where nothing is).
+  testing::write_text(dir / "edits.yaml",
+                      "edits:\n  - action: erase\n    label: corner\n    frame: voxel\n"
+                      "    box: {min: [0, 0, 0], max: [3, 3, 3]}\n");
+  auto r = run_command(ivb() + " run " + pipeline("animation_mesh.yaml") + " --set feather_removal.edits_file=" +
+                       (dir / "edits.yaml").string() + " --out " + (dir / "run").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto m = json_of(dir / "run/metrics.json");
+  // The edits file is an input of the run: listed in the manifest with its sha256.
+  const auto manifest = json_of(dir / "run/manifest.json");
+  ASSERT_EQ(manifest["option_files"].size(), 1u);
+  EXPECT_EQ(manifest["option_files"][0]["option"], "edits_file");
+  EXPECT_EQ(manifest["option_files"][0]["sha256"].get<std::string>().size(), 64u);
   // Smoothing within its volume budget at the default settings (target 0.5 %).
   for (const char* s : {"skin_surface", "skeleton_surface"})
     EXPECT_LE(std::abs(m[s]["smoothing"]["relative_change"].get<double>()), 0.005) << s;
