@@ -29,6 +29,26 @@ PrincipalAxes principal_axes(const std::vector<glm::dvec3>& points) {
   return pa;
 }
 
+std::string point_patch_problem(const std::vector<glm::dvec3>& points, int min_points, double min_thickness_fraction,
+                                bool needs_depth, const char* fit, PrincipalAxes& axes) {
+  for (const auto& p : points)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      return "a point is not finite (NaN or infinite coordinate)";
+  if (static_cast<int>(points.size()) < min_points)
+    return fmt::format("{} points, at least {} needed for a{} {} fit", points.size(), min_points,
+                       std::string("aeiou").find(fit[0]) != std::string::npos ? "n" : "", fit);
+  axes = principal_axes(points);
+  const Eigen::Vector3d sd = axes.variances.cwiseSqrt();
+  if (!(sd(2) > 0.0)) return "all points coincide";
+  if (sd(1) < min_thickness_fraction * sd(2))
+    return fmt::format("the points are collinear (principal sds {:.3g}, {:.3g}, {:.3g} mm)", sd(2), sd(1), sd(0));
+  if (needs_depth && sd(0) < min_thickness_fraction * sd(2))
+    return fmt::format(
+        "the points are coplanar (principal sds {:.3g}, {:.3g}, {:.3g} mm): a flat patch defines no centre", sd(2),
+        sd(1), sd(0));
+  return "";
+}
+
 ceres::LossFunction* make_loss(const RobustLoss& loss) {
   switch (loss.kind) {
     case LossKind::huber:

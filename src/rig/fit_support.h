@@ -43,6 +43,13 @@ struct PrincipalAxes {
 };
 PrincipalAxes principal_axes(const std::vector<glm::dvec3>& points);
 
+// Why a point patch cannot define a fit, or "" when it can: a point that is not finite, fewer than
+// min_points, all points coincident, collinear (the middle principal sd below min_thickness_fraction of the
+// largest) and, for surfaces that need depth (spheres, ellipsoids; not a hinge's cylinder), coplanar.
+// `fit` names the fit in the message ("sphere"); `axes` receives the principal axes of the patch.
+std::string point_patch_problem(const std::vector<glm::dvec3>& points, int min_points, double min_thickness_fraction,
+                                bool needs_depth, const char* fit, PrincipalAxes& axes);
+
 // A new loss object for Ceres (nullptr for LossKind::none); the caller's Problem takes ownership.
 ceres::LossFunction* make_loss(const RobustLoss& loss);
 // rho'(s) at s = r^2 for the loss: the weight of a residual in the normal equations.

@@ -179,16 +179,11 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     r.solve_ms = clock.ms();
     return r;
   };
-  for (const auto& p : points)
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      return fail("a point is not finite (NaN or infinite coordinate)");
-  if (r.points_used < options.min_points)
-    return fail(fmt::format("{} points, at least {} needed for a hinge fit", r.points_used, options.min_points));
-  const PrincipalAxes pa = principal_axes(points);
-  const Eigen::Vector3d sd = pa.variances.cwiseSqrt();
-  if (!(sd(2) > 0.0)) return fail("all points coincide");
-  if (sd(1) < options.min_thickness_fraction * sd(2))
-    return fail(fmt::format("the points are collinear (principal sds {:.3g}, {:.3g}, {:.3g} mm)", sd(2), sd(1), sd(0)));
+  PrincipalAxes pa;
+  if (std::string why = point_patch_problem(points, options.min_points, options.min_thickness_fraction, false,
+                                            "hinge", pa);
+      !why.empty())
+    return fail(std::move(why));
   const dvec3 mean = to_glm(pa.mean);
   std::vector<dvec3> local;  // centred, for conditioning
   local.reserve(points.size());

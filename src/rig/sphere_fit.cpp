@@ -113,22 +113,11 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
     r.solve_ms = clock.ms();
     return r;
   };
-  for (const auto& p : points)
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      return fail("a point is not finite (NaN or infinite coordinate)");
-  if (r.points_used < options.min_points)
-    return fail(fmt::format("{} points, at least {} needed for a sphere fit", r.points_used, options.min_points));
-
-  const PrincipalAxes pa = principal_axes(points);
-  const Eigen::Vector3d sd = pa.variances.cwiseSqrt();
-  if (!(sd(2) > 0.0)) return fail("all points coincide");
-  if (sd(1) < options.min_thickness_fraction * sd(2))
-    return fail(fmt::format("the points are collinear (principal sds {:.3g}, {:.3g}, {:.3g} mm)", sd(2), sd(1), sd(0)));
-  if (sd(0) < options.min_thickness_fraction * sd(2))
-    return fail(
-        fmt::format("the points are coplanar (principal sds {:.3g}, {:.3g}, {:.3g} mm): a flat patch defines no "
-                    "centre",
-                    sd(2), sd(1), sd(0)));
+  PrincipalAxes pa;
+  if (std::string why = point_patch_problem(points, options.min_points, options.min_thickness_fraction, true,
+                                            "sphere", pa);
+      !why.empty())
+    return fail(std::move(why));
 
   dvec3 c0;
   double r0 = 0.0;
