@@ -141,10 +141,24 @@ TEST(JointCentresPhantom, TinyAndSample) {
 }
 
 // The medium preset (0.52 mm voxels), where the humerus is in the mask: run only on request
-// (IVORYBILL_RIG_MEDIUM=1), minutes and a few GB.
+// (IVORYBILL_RIG_MEDIUM=1; ~7 s per mask). Measured 2026-12, tucked, both masks alike: shoulders by the
+// sphere fallback 3.15 / 4.87 mm off (sd 0.10 / 0.06 mm, radius 4.1 / 3.7 mm; the ellipsoid was not
+// identifiable); elbows 8.96 / 8.82 mm off (sd 1.6 mm; radius 4.2-4.6 mm: the cylinder settles on the shaft
+// next to the 2.6 mm condyles); wrists unidentifiable (axis point sd 6e3 mm; arc 35 deg).
 TEST(JointCentresPhantom, MediumOnRequest) {
   if (!std::getenv("IVORYBILL_RIG_MEDIUM")) GTEST_SKIP() << "set IVORYBILL_RIG_MEDIUM=1 to run";
-  for (bool thin : {false, true}) run(phantom::Preset::medium, phantom::Pose::tucked, thin);
+  for (bool thin : {false, true}) {
+    const auto r = run(phantom::Preset::medium, phantom::Pose::tucked, thin);
+    for (const std::string s : {"l_", "r_"}) {
+      const Measured& m = r.at(s + "shoulder");
+      ASSERT_TRUE(m.estimate.identifiable) << m.estimate.reason;
+      EXPECT_LT(m.error_mm, 6.0) << s << "shoulder";
+      const Measured& e = r.at(s + "elbow");
+      if (e.estimate.identifiable) {
+        EXPECT_LT(e.error_mm, 12.0) << s << "elbow";
+      }
+    }
+  }
 }
 
 }  // namespace
