@@ -13,8 +13,8 @@
 namespace ivorybill::rig {
 namespace {
 
-using glm::dvec3;
 using glm::dmat4;
+using glm::dvec3;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = 180.0 / kPi;
@@ -27,20 +27,27 @@ struct Spec {
   std::string name;
   std::vector<std::string> parents;  // first one present is used; empty for the root
   std::vector<std::string> centre_inputs;
-  std::string aim_joint;             // rig joint named as the aim (record only)
+  std::string aim_joint;  // rig joint named as the aim (record only)
   std::vector<std::string> aim_inputs;
-  bool optional = false;             // end sites and girdle landmarks: silently absent
+  bool optional = false;  // end sites and girdle landmarks: silently absent
   LimitKind limits = LimitKind::fixed;
   std::array<AngleRange, 3> generic{};  // for LimitKind::generic
   std::string generic_source;
   std::vector<std::string> needs;
-  std::string proximal_input;        // elbow/wrist/knee/ankle: the parent bone's proximal joint
+  std::string proximal_input;  // elbow/wrist/knee/ankle: the parent bone's proximal joint
 
   Spec(std::string n, std::vector<std::string> p, std::vector<std::string> c, std::string aj,
-       std::vector<std::string> ai, bool opt = false, LimitKind lk = LimitKind::fixed,
-       std::array<AngleRange, 3> g = {}, std::string gs = "")
-      : name(std::move(n)), parents(std::move(p)), centre_inputs(std::move(c)), aim_joint(std::move(aj)),
-        aim_inputs(std::move(ai)), optional(opt), limits(lk), generic(g), generic_source(std::move(gs)) {}
+       std::vector<std::string> ai, bool opt = false, LimitKind lk = LimitKind::fixed, std::array<AngleRange, 3> g = {},
+       std::string gs = "")
+      : name(std::move(n)),
+        parents(std::move(p)),
+        centre_inputs(std::move(c)),
+        aim_joint(std::move(aj)),
+        aim_inputs(std::move(ai)),
+        optional(opt),
+        limits(lk),
+        generic(g),
+        generic_source(std::move(gs)) {}
 };
 
 AngleRange sym(double a) { return {-a, a}; }
@@ -51,32 +58,84 @@ std::vector<Spec> rig_table() {
   t.push_back({"root", {}, {"root"}, "", {}, false, LimitKind::free_root});
   // The synsacrum is fused to the pelvis and the last thoracic vertebrae: no motion against the root.
   t.push_back({"sacrum", {"root"}, {"sacrum"}, "pygostyle", {"tail_base"}, false, LimitKind::fixed});
-  t.push_back({"pygostyle", {"sacrum"}, {"tail_base"}, "tail_tip", {"tail_tip"}, false, LimitKind::generic,
-               {sym(10), sym(30), sym(30)}, est});
+  t.push_back({"pygostyle",
+               {"sacrum"},
+               {"tail_base"},
+               "tail_tip",
+               {"tail_tip"},
+               false,
+               LimitKind::generic,
+               {sym(10), sym(30), sym(30)},
+               est});
   t.push_back({"tail_tip", {"pygostyle"}, {"tail_tip"}, "", {}, true});
   for (int i = 1; i <= 5; ++i) {
     const std::string n = "neck_" + std::to_string(i);
     const std::string next = i < 5 ? "neck_" + std::to_string(i + 1) : "head";
     // Five joints stand for 14-15 cervical vertebrae (thesis rig) [Q]; per-joint ranges [E].
-    t.push_back({n, {i == 1 ? "root" : "neck_" + std::to_string(i - 1)}, {n}, next, {next}, false,
-                 LimitKind::generic, {sym(20), sym(35), sym(35)}, est + ", 5 neck joints as in the thesis rig [Q]"});
+    t.push_back({n,
+                 {i == 1 ? "root" : "neck_" + std::to_string(i - 1)},
+                 {n},
+                 next,
+                 {next},
+                 false,
+                 LimitKind::generic,
+                 {sym(20), sym(35), sym(35)},
+                 est + ", 5 neck joints as in the thesis rig [Q]"});
   }
-  t.push_back({"head", {"neck_5"}, {"head"}, "bill_tip", {"bill_tip"}, false, LimitKind::generic,
-               {sym(20), sym(35), sym(35)}, est});
+  t.push_back({"head",
+               {"neck_5"},
+               {"head"},
+               "bill_tip",
+               {"bill_tip"},
+               false,
+               LimitKind::generic,
+               {sym(20), sym(35), sym(35)},
+               est});
   t.push_back({"bill_tip", {"head"}, {"bill_tip"}, "", {}, true});
   // Pectoral girdle: the furcula aims at the midpoint of the shoulders (its upper ends); its spring
   // (Jenkins, Dial & Goslow 1988: ends 11-12 mm apart at rest, 18-20 mm in downstroke, starling [Q]) is a
   // small rotation here [E].
-  t.push_back({"furcula", {"root"}, {"furcula_apex"}, "", {"l_shoulder", "r_shoulder"}, true, LimitKind::generic,
-               {sym(0), sym(5), sym(0)}, est + "; furcula spring, Jenkins, Dial & Goslow 1988 [Q]"});
+  t.push_back({"furcula",
+               {"root"},
+               {"furcula_apex"},
+               "",
+               {"l_shoulder", "r_shoulder"},
+               true,
+               LimitKind::generic,
+               {sym(0), sym(5), sym(0)},
+               est + "; furcula spring, Jenkins, Dial & Goslow 1988 [Q]"});
   for (const std::string s : {"l_", "r_"}) {
-    t.push_back({s + "coracoid", {"root"}, {s + "coracoid_foot"}, s + "shoulder", {s + "shoulder"}, true,
-                 LimitKind::generic, {sym(0), sym(5), sym(5)}, est});
-    t.push_back({s + "scapula", {"root"}, {s + "scapula_tip"}, s + "shoulder", {s + "shoulder"}, true,
-                 LimitKind::generic, {sym(0), sym(5), sym(5)}, est});
-    t.push_back({s + "shoulder", {s + "coracoid", "root"}, {s + "shoulder"}, s + "arm_turn", {s + "elbow"}, false,
+    t.push_back({s + "coracoid",
+                 {"root"},
+                 {s + "coracoid_foot"},
+                 s + "shoulder",
+                 {s + "shoulder"},
+                 true,
+                 LimitKind::generic,
+                 {sym(0), sym(5), sym(5)},
+                 est});
+    t.push_back({s + "scapula",
+                 {"root"},
+                 {s + "scapula_tip"},
+                 s + "shoulder",
+                 {s + "shoulder"},
+                 true,
+                 LimitKind::generic,
+                 {sym(0), sym(5), sym(5)},
+                 est});
+    t.push_back({s + "shoulder",
+                 {s + "coracoid", "root"},
+                 {s + "shoulder"},
+                 s + "arm_turn",
+                 {s + "elbow"},
+                 false,
                  LimitKind::shoulder});
-    t.push_back({s + "arm_turn", {s + "shoulder"}, {s + "shoulder", s + "elbow"}, s + "elbow", {s + "elbow"}, false,
+    t.push_back({s + "arm_turn",
+                 {s + "shoulder"},
+                 {s + "shoulder", s + "elbow"},
+                 s + "elbow",
+                 {s + "elbow"},
+                 false,
                  LimitKind::arm_turn});
     Spec elbow{s + "elbow", {s + "arm_turn"}, {s + "elbow"}, s + "wrist", {s + "wrist"}, false, LimitKind::elbow};
     elbow.proximal_input = s + "shoulder";
@@ -84,24 +143,57 @@ std::vector<Spec> rig_table() {
     // Radius and ulna as separate joints at the elbow centre: the radius slides along the ulna when the
     // elbow flexes (the "drawing parallels" linkage) - modelled as a small long-axis range [E].
     t.push_back({s + "ulna", {s + "elbow"}, {s + "elbow"}, s + "wrist", {s + "wrist"}, false, LimitKind::fixed});
-    t.push_back({s + "radius", {s + "elbow"}, {s + "elbow"}, s + "wrist", {s + "wrist"}, false, LimitKind::generic,
-                 {sym(10), sym(0), sym(0)}, est});
+    t.push_back({s + "radius",
+                 {s + "elbow"},
+                 {s + "elbow"},
+                 s + "wrist",
+                 {s + "wrist"},
+                 false,
+                 LimitKind::generic,
+                 {sym(10), sym(0), sym(0)},
+                 est});
     t.push_back({s + "olecranon", {s + "ulna"}, {s + "olecranon"}, "", {}, true});
     Spec wrist{s + "wrist", {s + "ulna"}, {s + "wrist"}, s + "carpometacarpus", {s + "digit"}, false, LimitKind::wrist};
     wrist.proximal_input = s + "elbow";
     t.push_back(wrist);
     // The carpometacarpus is one rigid bone: a fixed joint at its middle carries it for skinning.
-    t.push_back({s + "carpometacarpus", {s + "wrist"}, {s + "wrist", s + "digit"}, s + "major_digit", {s + "digit"},
-                 false, LimitKind::fixed});
-    t.push_back({s + "major_digit", {s + "carpometacarpus"}, {s + "digit"}, s + "wingtip", {s + "wingtip"}, false,
-                 LimitKind::generic, {sym(5), sym(10), sym(20)}, est});
+    t.push_back({s + "carpometacarpus",
+                 {s + "wrist"},
+                 {s + "wrist", s + "digit"},
+                 s + "major_digit",
+                 {s + "digit"},
+                 false,
+                 LimitKind::fixed});
+    t.push_back({s + "major_digit",
+                 {s + "carpometacarpus"},
+                 {s + "digit"},
+                 s + "wingtip",
+                 {s + "wingtip"},
+                 false,
+                 LimitKind::generic,
+                 {sym(5), sym(10), sym(20)},
+                 est});
     t.push_back({s + "wingtip", {s + "major_digit"}, {s + "wingtip"}, "", {}, true});
-    t.push_back({s + "alula", {s + "carpometacarpus"}, {s + "alula"}, s + "alula_tip", {s + "alula_tip"}, false,
-                 LimitKind::generic, {sym(10), sym(20), sym(40)}, est});
+    t.push_back({s + "alula",
+                 {s + "carpometacarpus"},
+                 {s + "alula"},
+                 s + "alula_tip",
+                 {s + "alula_tip"},
+                 false,
+                 LimitKind::generic,
+                 {sym(10), sym(20), sym(40)},
+                 est});
     t.push_back({s + "alula_tip", {s + "alula"}, {s + "alula_tip"}, "", {}, true});
     // Legs: hip (femur), knee (tibiotarsus), ankle (tarsometatarsus), foot (toes).
-    t.push_back({s + "hip", {"sacrum"}, {s + "hip"}, s + "knee", {s + "knee"}, false, LimitKind::generic,
-                 {sym(20), sym(60), sym(30)}, est});
+    t.push_back({s + "hip",
+                 {"sacrum"},
+                 {s + "hip"},
+                 s + "knee",
+                 {s + "knee"},
+                 false,
+                 LimitKind::generic,
+                 {sym(20), sym(60), sym(30)},
+                 est});
     Spec knee{s + "knee", {s + "hip"}, {s + "knee"}, s + "ankle", {s + "ankle"}, false, LimitKind::knee};
     knee.proximal_input = s + "hip";
     t.push_back(knee);
@@ -110,12 +202,26 @@ std::vector<Spec> rig_table() {
     t.push_back(ankle);
     // The foot aims between the three forward toes (Ivory-billed: three forward, hallux nearly lateral,
     // thesis 2.3.4 [Q]); toe_1 is the hallux.
-    t.push_back({s + "foot", {s + "ankle"}, {s + "foot"}, "", {s + "toe_2_tip", s + "toe_3_tip", s + "toe_4_tip"},
-                 false, LimitKind::generic, {sym(10), sym(30), sym(20)}, est});
+    t.push_back({s + "foot",
+                 {s + "ankle"},
+                 {s + "foot"},
+                 "",
+                 {s + "toe_2_tip", s + "toe_3_tip", s + "toe_4_tip"},
+                 false,
+                 LimitKind::generic,
+                 {sym(10), sym(30), sym(20)},
+                 est});
     for (int k = 1; k <= 4; ++k) {
       const std::string toe = s + "toe_" + std::to_string(k);
-      Spec ts{toe, {s + "foot"}, {s + "foot"}, toe + "_tip", {toe + "_tip"}, true, LimitKind::generic,
-              {sym(5), sym(60), sym(15)}, est};
+      Spec ts{toe,
+              {s + "foot"},
+              {s + "foot"},
+              toe + "_tip",
+              {toe + "_tip"},
+              true,
+              LimitKind::generic,
+              {sym(5), sym(60), sym(15)},
+              est};
       ts.needs = {toe + "_tip"};
       t.push_back(ts);
       t.push_back({toe + "_tip", {toe}, {toe + "_tip"}, "", {}, true});
@@ -237,7 +343,10 @@ Rig build_rig(const std::map<std::string, dvec3>& centres, const SpecimenAxes& a
               std::all_of(s.needs.begin(), s.needs.end(), have);
     std::string parent;
     for (const auto& p : s.parents)
-      if (built.count(p)) { parent = p; break; }
+      if (built.count(p)) {
+        parent = p;
+        break;
+      }
     if (ok && !s.parents.empty() && parent.empty()) {
       ok = false;
       if (!s.optional) rig.warnings.push_back(fmt::format("rig joint '{}' omitted: its parent is missing", s.name));
@@ -271,7 +380,8 @@ Rig build_rig(const std::map<std::string, dvec3>& centres, const SpecimenAxes& a
       x = axes.anterior;
     }
     j.rest_world = frame_from_x(x, axes, j.centre);
-    j.rest_local = parent.empty() ? j.rest_world : rigid_inverse(rig.joints[built.at(parent)].rest_world) * j.rest_world;
+    j.rest_local =
+        parent.empty() ? j.rest_world : rigid_inverse(rig.joints[built.at(parent)].rest_world) * j.rest_world;
 
     const bool right = side_joint(s.name, "r_");
     const dvec3 lateral = right ? -axes.left : axes.left;
@@ -299,8 +409,9 @@ Rig build_rig(const std::map<std::string, dvec3>& centres, const SpecimenAxes& a
         AngleRange z{-(kProtractionDeg - p0), kRetractionDeg + p0};
         if (right) z = {-z.max_deg, -z.min_deg};
         j.limits_deg[2] = z;
-        j.limits_source = "Y elevation <= 90, depression <= 35 deg [Q, thesis 2.3.3]; Z protraction 55, "
-                          "retraction 60 deg from lateral [Q, Dial, Goslow & Jenkins 1991]; from the rest pose";
+        j.limits_source =
+            "Y elevation <= 90, depression <= 35 deg [Q, thesis 2.3.3]; Z protraction 55, "
+            "retraction 60 deg from lateral [Q, Dial, Goslow & Jenkins 1991]; from the rest pose";
         break;
       }
       case LimitKind::arm_turn:
@@ -313,10 +424,10 @@ Rig build_rig(const std::map<std::string, dvec3>& centres, const SpecimenAxes& a
       case LimitKind::ankle: {
         // Included-angle ranges, deg. Elbow and wrist reach 120 and 160 deg extended and are <= 90 deg at
         // downstroke onset (Dial, Goslow & Jenkins 1991) [Q]; the folded-wing minima and the leg ranges [E].
-        constexpr double kElbowMinDeg = 30.0, kElbowMaxDeg = 120.0;   // min [E], max [Q Dial 1991]
-        constexpr double kWristMinDeg = 20.0, kWristMaxDeg = 160.0;   // min [E], max [Q Dial 1991]
-        constexpr double kKneeMinDeg = 30.0, kKneeMaxDeg = 170.0;     // [E]
-        constexpr double kAnkleMinDeg = 30.0, kAnkleMaxDeg = 175.0;   // [E]
+        constexpr double kElbowMinDeg = 30.0, kElbowMaxDeg = 120.0;  // min [E], max [Q Dial 1991]
+        constexpr double kWristMinDeg = 20.0, kWristMaxDeg = 160.0;  // min [E], max [Q Dial 1991]
+        constexpr double kKneeMinDeg = 30.0, kKneeMaxDeg = 170.0;    // [E]
+        constexpr double kAnkleMinDeg = 30.0, kAnkleMaxDeg = 175.0;  // [E]
         double tmin = kElbowMinDeg, tmax = kElbowMaxDeg;
         int axis = 2;  // wing flexion in the wing plane (about Z); legs in the sagittal plane (about Y)
         j.limits_source = "Z included angle 30 [E] to 120 deg [Q, Dial, Goslow & Jenkins 1991]; Y +-10 [E]";
@@ -344,8 +455,10 @@ Rig build_rig(const std::map<std::string, dvec3>& centres, const SpecimenAxes& a
     for (std::size_t a = 0; a < 3; ++a) {
       AngleRange& r = j.limits_deg[a];
       if (r.min_deg > 0.0 || r.max_deg < 0.0) {
-        rig.warnings.push_back(fmt::format("rig joint '{}': rest pose lies outside the {} range [{:.1f}, {:.1f}] deg; "
-                                           "range widened to contain it", s.name, "XYZ"[a], r.min_deg, r.max_deg));
+        rig.warnings.push_back(
+            fmt::format("rig joint '{}': rest pose lies outside the {} range [{:.1f}, {:.1f}] deg; "
+                        "range widened to contain it",
+                        s.name, "XYZ"[a], r.min_deg, r.max_deg));
         r.min_deg = std::min(r.min_deg, 0.0);
         r.max_deg = std::max(r.max_deg, 0.0);
       }
@@ -381,9 +494,13 @@ Rig mirror_rig_side(const Rig& rig, const Plane& mirror, Side from_side) {
     out.joints.push_back(std::move(m));
   }
   for (RigJoint& j : out.joints) {
-    if (j.parent.empty()) { j.rest_local = j.rest_world; continue; }
+    if (j.parent.empty()) {
+      j.rest_local = j.rest_world;
+      continue;
+    }
     const int p = out.index(j.parent);
-    if (p < 0) throw InvalidInputError(fmt::format("mirror_rig_side: parent '{}' of '{}' is missing", j.parent, j.name));
+    if (p < 0)
+      throw InvalidInputError(fmt::format("mirror_rig_side: parent '{}' of '{}' is missing", j.parent, j.name));
     j.rest_local = rigid_inverse(out.joints[static_cast<std::size_t>(p)].rest_world) * j.rest_world;
   }
   return out;
@@ -411,7 +528,8 @@ double num(const nlohmann::json& v, const std::string& where) {
 }
 
 dvec3 vec_from(const nlohmann::json& v, const std::string& where) {
-  if (!v.is_array() || v.size() != 3) throw InvalidInputError(fmt::format("rig.json: {} must be an array of 3 numbers", where));
+  if (!v.is_array() || v.size() != 3)
+    throw InvalidInputError(fmt::format("rig.json: {} must be an array of 3 numbers", where));
   return {num(v[0], where + "[0]"), num(v[1], where + "[1]"), num(v[2], where + "[2]")};
 }
 
@@ -420,7 +538,8 @@ dmat4 mat_from(const nlohmann::json& v, const std::string& where) {
     throw InvalidInputError(fmt::format("rig.json: {} must be an array of 16 numbers (4x4 row-major)", where));
   dmat4 m(1.0);
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) m[c][r] = num(v[static_cast<std::size_t>(4 * r + c)], fmt::format("{}[{}]", where, 4 * r + c));
+    for (int c = 0; c < 4; ++c)
+      m[c][r] = num(v[static_cast<std::size_t>(4 * r + c)], fmt::format("{}[{}]", where, 4 * r + c));
   return m;
 }
 
@@ -452,8 +571,10 @@ nlohmann::json rig_to_json(const Rig& rig) {
   return {{"schema", "ivorybill.rig/1"},
           {"units", "mm"},
           {"frame", "LPS"},
-          {"specimen_axes", {{"anterior", vec_json(rig.axes.anterior)}, {"left", vec_json(rig.axes.left)},
-                             {"dorsal", vec_json(rig.axes.dorsal)}}},
+          {"specimen_axes",
+           {{"anterior", vec_json(rig.axes.anterior)},
+            {"left", vec_json(rig.axes.left)},
+            {"dorsal", vec_json(rig.axes.dorsal)}}},
           {"joints", joints},
           {"warnings", rig.warnings}};
 }
@@ -478,11 +599,14 @@ Rig rig_from_json(const nlohmann::json& j) {
     const auto& jj = joints[i];
     RigJoint r;
     r.name = str_or_empty(field(jj, "name", w), w + "name");
-    if (r.name.empty() || seen.count(r.name)) throw InvalidInputError(fmt::format("rig.json: {}name is empty or repeated", w));
+    if (r.name.empty() || seen.count(r.name))
+      throw InvalidInputError(fmt::format("rig.json: {}name is empty or repeated", w));
     r.parent = str_or_empty(field(jj, "parent", w), w + "parent");
     if (!r.parent.empty() && !seen.count(r.parent))
-      throw InvalidInputError(fmt::format("rig.json: {}parent '{}' of '{}' is not an earlier joint", w, r.parent, r.name));
-    if (r.parent.empty() && i != 0) throw InvalidInputError(fmt::format("rig.json: {}parent is null but only joints[0] is the root", w));
+      throw InvalidInputError(
+          fmt::format("rig.json: {}parent '{}' of '{}' is not an earlier joint", w, r.parent, r.name));
+    if (r.parent.empty() && i != 0)
+      throw InvalidInputError(fmt::format("rig.json: {}parent is null but only joints[0] is the root", w));
     r.aim = str_or_empty(field(jj, "aim", w), w + "aim");
     r.centre = vec_from(field(jj, "centre", w), w + "centre");
     r.rest_local = mat_from(field(jj, "rest_local", w), w + "rest_local");
@@ -491,12 +615,15 @@ Rig rig_from_json(const nlohmann::json& j) {
     const glm::dmat3 e = glm::transpose(rot) * rot - glm::dmat3(1.0);
     double err = std::abs(glm::determinant(rot) - 1.0);
     for (int c = 0; c < 3; ++c) err = std::max(err, glm::length(e[c]));
-    if (err > 1e-6) throw InvalidInputError(fmt::format("rig.json: {}rest_world rotation is not orthonormal right-handed (error {})", w, err));
+    if (err > 1e-6)
+      throw InvalidInputError(
+          fmt::format("rig.json: {}rest_world rotation is not orthonormal right-handed (error {})", w, err));
     const auto& lim = field(jj, "limits_deg", w);
     for (std::size_t a = 0; a < 3; ++a) {
       const std::string k(1, "xyz"[a]);
       const auto& v = field(lim, k, w + "limits_deg.");
-      if (!v.is_array() || v.size() != 2) throw InvalidInputError(fmt::format("rig.json: {}limits_deg.{} must be [min, max]", w, k));
+      if (!v.is_array() || v.size() != 2)
+        throw InvalidInputError(fmt::format("rig.json: {}limits_deg.{} must be [min, max]", w, k));
       r.limits_deg[a] = {num(v[0], w + "limits_deg." + k), num(v[1], w + "limits_deg." + k)};
       if (r.limits_deg[a].min_deg > r.limits_deg[a].max_deg)
         throw InvalidInputError(fmt::format("rig.json: {}limits_deg.{} has min > max", w, k));

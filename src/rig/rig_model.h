@@ -42,9 +42,9 @@ struct RigJoint {
   glm::dmat4 rest_local{1.0};  // parent-relative rest transform
   glm::dmat4 rest_world{1.0};  // joint-local -> LPS mm
   std::array<AngleRange, 3> limits_deg{};  // about local X (long-axis twist), Y, Z
-  std::string source;          // how the centre was made from the input names, e.g. "l_elbow",
-                               // "midpoint(l_shoulder,l_elbow)"
-  std::string limits_source;   // citation of the limits ([Q] quoted source or [E] estimate)
+  std::string source;                      // how the centre was made from the input names, e.g. "l_elbow",
+                                           // "midpoint(l_shoulder,l_elbow)"
+  std::string limits_source;               // citation of the limits ([Q] quoted source or [E] estimate)
   glm::dvec3 x_axis() const { return glm::dvec3(rest_world[0]); }
   glm::dvec3 y_axis() const { return glm::dvec3(rest_world[1]); }
   glm::dvec3 z_axis() const { return glm::dvec3(rest_world[2]); }
@@ -52,10 +52,10 @@ struct RigJoint {
 };
 
 struct Rig {
-  std::vector<RigJoint> joints;       // parents before children
+  std::vector<RigJoint> joints;  // parents before children
   SpecimenAxes axes;
-  std::vector<std::string> warnings;  // joints omitted, limits widened to contain the rest pose
-  int index(const std::string& name) const;        // -1 if absent
+  std::vector<std::string> warnings;                     // joints omitted, limits widened to contain the rest pose
+  int index(const std::string& name) const;              // -1 if absent
   const RigJoint& joint(const std::string& name) const;  // throws InvalidInputError if absent
 };
 

@@ -94,13 +94,29 @@ TEST(RigModel, FramesOrthonormalRightHandedAimingAtChild) {
 TEST(RigModel, HierarchyAndCentres) {
   const auto c = bird();
   const Rig rig = build_rig(c, kAxes);
-  const std::map<std::string, std::string> parent_of = {
-      {"sacrum", "root"}, {"pygostyle", "sacrum"}, {"neck_1", "root"}, {"neck_5", "neck_4"}, {"head", "neck_5"},
-      {"furcula", "root"}, {"l_coracoid", "root"}, {"l_scapula", "root"}, {"l_shoulder", "l_coracoid"},
-      {"l_arm_turn", "l_shoulder"}, {"l_elbow", "l_arm_turn"}, {"l_ulna", "l_elbow"}, {"l_radius", "l_elbow"},
-      {"l_wrist", "l_ulna"}, {"l_carpometacarpus", "l_wrist"}, {"l_major_digit", "l_carpometacarpus"},
-      {"l_alula", "l_carpometacarpus"}, {"r_hip", "sacrum"}, {"r_knee", "r_hip"}, {"r_ankle", "r_knee"},
-      {"r_foot", "r_ankle"}, {"r_toe_1", "r_foot"}, {"r_toe_4", "r_foot"}};
+  const std::map<std::string, std::string> parent_of = {{"sacrum", "root"},
+                                                        {"pygostyle", "sacrum"},
+                                                        {"neck_1", "root"},
+                                                        {"neck_5", "neck_4"},
+                                                        {"head", "neck_5"},
+                                                        {"furcula", "root"},
+                                                        {"l_coracoid", "root"},
+                                                        {"l_scapula", "root"},
+                                                        {"l_shoulder", "l_coracoid"},
+                                                        {"l_arm_turn", "l_shoulder"},
+                                                        {"l_elbow", "l_arm_turn"},
+                                                        {"l_ulna", "l_elbow"},
+                                                        {"l_radius", "l_elbow"},
+                                                        {"l_wrist", "l_ulna"},
+                                                        {"l_carpometacarpus", "l_wrist"},
+                                                        {"l_major_digit", "l_carpometacarpus"},
+                                                        {"l_alula", "l_carpometacarpus"},
+                                                        {"r_hip", "sacrum"},
+                                                        {"r_knee", "r_hip"},
+                                                        {"r_ankle", "r_knee"},
+                                                        {"r_foot", "r_ankle"},
+                                                        {"r_toe_1", "r_foot"},
+                                                        {"r_toe_4", "r_foot"}};
   for (const auto& [n, p] : parent_of) EXPECT_EQ(rig.joint(n).parent, p) << n;
   EXPECT_EQ(rig.joints.front().name, "root");
   EXPECT_NEAR(glm::length(rig.joint("l_arm_turn").centre - 0.5 * (c.at("l_shoulder") + c.at("l_elbow"))), 0.0, 1e-12);
@@ -109,7 +125,8 @@ TEST(RigModel, HierarchyAndCentres) {
   // Toes: the hallux's X is nearly lateral, the other three point forward.
   EXPECT_GT(glm::dot(rig.joint("l_toe_1").x_axis(), kAxes.left), 0.9);
   EXPECT_GT(glm::dot(rig.joint("r_toe_1").x_axis(), -kAxes.left), 0.9);
-  for (int k = 2; k <= 4; ++k) EXPECT_GT(glm::dot(rig.joint("l_toe_" + std::to_string(k)).x_axis(), kAxes.anterior), 0.7);
+  for (int k = 2; k <= 4; ++k)
+    EXPECT_GT(glm::dot(rig.joint("l_toe_" + std::to_string(k)).x_axis(), kAxes.anterior), 0.7);
 }
 
 TEST(RigModel, Limits) {
@@ -196,7 +213,8 @@ TEST(RigModel, JsonRoundTripExact) {
   EXPECT_EQ(j["joints"][0]["rest_world"][3].get<double>(), rig.joints[0].centre.x);
   const Rig back = rig_from_json(nlohmann::json::parse(j.dump()));
   ASSERT_EQ(back.joints.size(), rig.joints.size());
-  for (std::size_t i = 0; i < rig.joints.size(); ++i) EXPECT_TRUE(back.joints[i] == rig.joints[i]) << rig.joints[i].name;
+  for (std::size_t i = 0; i < rig.joints.size(); ++i)
+    EXPECT_TRUE(back.joints[i] == rig.joints[i]) << rig.joints[i].name;
   EXPECT_EQ(back.warnings, rig.warnings);
   EXPECT_EQ(rig_to_json(back), j);
 }

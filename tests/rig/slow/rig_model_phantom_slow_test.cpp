@@ -44,11 +44,35 @@ TEST_P(RigModelPhantom, BuildsFromTruth) {
   const Rig& rig = p.rig;
   for (const auto& w : rig.warnings) std::printf("warning: %s\n", w.c_str());
   // Every joint of the table is present (all phantom names found, optional end sites included).
-  for (const std::string n : {"root", "sacrum", "pygostyle", "tail_tip", "neck_1", "neck_5", "head", "bill_tip",
-                              "furcula", "l_coracoid", "r_scapula", "l_shoulder", "l_arm_turn", "l_elbow", "l_ulna",
-                              "l_radius", "l_olecranon", "l_wrist", "l_carpometacarpus", "l_major_digit",
-                              "l_wingtip", "l_alula", "l_alula_tip", "r_hip", "r_knee", "r_ankle", "r_foot",
-                              "r_toe_1", "r_toe_4_tip"})
+  for (const std::string n : {"root",
+                              "sacrum",
+                              "pygostyle",
+                              "tail_tip",
+                              "neck_1",
+                              "neck_5",
+                              "head",
+                              "bill_tip",
+                              "furcula",
+                              "l_coracoid",
+                              "r_scapula",
+                              "l_shoulder",
+                              "l_arm_turn",
+                              "l_elbow",
+                              "l_ulna",
+                              "l_radius",
+                              "l_olecranon",
+                              "l_wrist",
+                              "l_carpometacarpus",
+                              "l_major_digit",
+                              "l_wingtip",
+                              "l_alula",
+                              "l_alula_tip",
+                              "r_hip",
+                              "r_knee",
+                              "r_ankle",
+                              "r_foot",
+                              "r_toe_1",
+                              "r_toe_4_tip"})
     EXPECT_GE(rig.index(n), 0) << n;
   EXPECT_EQ(rig.joint("l_shoulder").parent, "l_coracoid");
   for (const RigJoint& j : rig.joints) {
@@ -64,7 +88,8 @@ TEST_P(RigModelPhantom, BuildsFromTruth) {
   for (const std::string s : {"l_", "r_"}) {
     const dvec3 lateral = s == "l_" ? p.axes.left : -p.axes.left;
     EXPECT_GT(glm::dot(rig.joint(s + "toe_1").x_axis(), lateral), 0.8) << s;  // hallux nearly lateral
-    for (int k = 2; k <= 4; ++k) EXPECT_GT(glm::dot(rig.joint(s + "toe_" + std::to_string(k)).x_axis(), p.axes.anterior), 0.7);
+    for (int k = 2; k <= 4; ++k)
+      EXPECT_GT(glm::dot(rig.joint(s + "toe_" + std::to_string(k)).x_axis(), p.axes.anterior), 0.7);
   }
 
   // The phantom is left-right symmetric (body frame y -> -y): mirroring right onto left through the
@@ -88,7 +113,8 @@ TEST_P(RigModelPhantom, BuildsFromTruth) {
   const nlohmann::json js = rig_to_json(rig);
   const Rig back = rig_from_json(nlohmann::json::parse(js.dump()));
   ASSERT_EQ(back.joints.size(), rig.joints.size());
-  for (std::size_t i = 0; i < rig.joints.size(); ++i) EXPECT_TRUE(back.joints[i] == rig.joints[i]) << rig.joints[i].name;
+  for (std::size_t i = 0; i < rig.joints.size(); ++i)
+    EXPECT_TRUE(back.joints[i] == rig.joints[i]) << rig.joints[i].name;
 }
 
 INSTANTIATE_TEST_SUITE_P(Poses, RigModelPhantom, ::testing::Values(phantom::Pose::tucked, phantom::Pose::spread));
