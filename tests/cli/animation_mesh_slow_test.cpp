@@ -118,5 +118,23 @@ TEST(AnimationMeshPipeline, PelletLeavesTheSkeletonElsewhereUnchanged) {
   EXPECT_LE(worst, 0.5 * voxel);
 }
 
+// The thin-cortex bone mask (hysteresis) finds the wing bones whose sub-voxel shells the half-maximum
+// threshold misses at the sample's 1 mm voxels (measured: 41/41 bones found, skeleton volume -10.3 %
+// against 38/41 and -34 % with the threshold alone).
+TEST(AnimationMeshPipeline, ThinCortexBoneMaskFindsEveryBone) {
+  testing::ScratchDir dir;
+  auto r = run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
+                       " --set bone_mask.thin_cortex_low_hu=250 --set qa_images.enabled=false --out " + (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto metrics = json_of(dir / "run/metrics.json");
+  const auto& truth = metrics["surface_metrics"]["truth"]["skeleton"];
+  EXPECT_EQ(truth["bones_found"]["found"], 41);
+  EXPECT_LT(std::abs(truth["volume_error_percent"].get<double>()), 15.0);
+  auto bad = run_command(ivb() + " run " + pipeline("reconstruct.yaml") + " --set bone_mask.thin_cortex_low_hu=900 --out " +
+                         (dir / "bad").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_THAT(bad.output, ::testing::HasSubstr("thin_cortex_low_hu"));
+}
+
 }  // namespace
 }  // namespace ivorybill

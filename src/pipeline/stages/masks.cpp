@@ -9,6 +9,7 @@
 #include "volume/fill_holes.h"
 #include "volume/metal.h"
 #include "volume/morphology.h"
+#include "volume/thin_cortex_bone_mask.h"
 #include "volume/threshold_mask.h"
 
 namespace ivorybill::pipeline::stages {
@@ -35,6 +36,11 @@ StageDefinition mask_stage(const MaskKind& kind) {
       number_option("open_radius_mm", 0, 0, 50, "mm", "morphological opening radius (0: none); removes thin spurs"),
       number_option("close_radius_mm", 0, 0, 50, "mm", "morphological closing radius (0: none); bridges thin gaps"),
   };
+  if (std::string(kind.name) == "bone_mask")
+    s.options.push_back(optional_number_option(
+        "thin_cortex_low_hu", -1024, 3071, "HU",
+        "keep fainter bone connected to bone above the threshold (hysteresis, volume/thin_cortex_bone_mask.h): "
+        "sub-voxel cortical shells; empty: the threshold alone"));
   // Working: the full-size mask (1 byte per voxel) and its cropped copy; hole filling and labelling work
   // on row runs, which are few. Kept: the mask over the specimen's box, about half the field or less
   // (a quarter of it on the thesis-size phantom; measured peak of the whole pipeline there: 2.0 GB).
@@ -48,7 +54,20 @@ StageDefinition mask_stage(const MaskKind& kind) {
     const Volume& hu = c.artifacts.get<Volume>("volume");
     const auto& t = c.artifacts.get<Thresholds>("thresholds");
     const double threshold = is_skin ? t.air_tissue_hu : t.tissue_bone_hu;
-    LabelMap mask = volume::threshold_mask(hu, threshold, std::nullopt, c.progress);
+    LabelMap mask;
+    if (!is_skin && c.options.has("thin_cortex_low_hu")) {
+      volume::ThinCortexOptions tc;
+      tc.core_hu = threshold;
+      tc.low_hu = c.options.number("thin_cortex_low_hu");
+      if (tc.low_hu >= threshold)
+        throw ConfigError(fmt::format("bone_mask.thin_cortex_low_hu ({} HU) must lie below the bone threshold ({} HU)",
+                                      tc.low_hu, threshold));
+      volume::ThinCortexMask thin = volume::thin_cortex_bone_mask(hu, tc, c.progress);
+      c.metrics["thin_cortex"] = {{"low_hu", tc.low_hu}, {"added_voxels", thin.added_voxels}, {"halo_voxels", thin.halo_voxels}};
+      mask = std::move(thin.mask);
+    } else {
+      mask = volume::threshold_mask(hu, threshold, std::nullopt, c.progress);
+    }
     const double voxel_mm3 = hu.geometry.voxel_volume_mm3();
     // Embedded metal (stage `metal`): inside its halo and streaks the threshold is not trusted; those
     // voxels take the HU interpolated across the metal's slices, so the pellet stays out of the bone mask
