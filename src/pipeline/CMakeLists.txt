@@ -14,7 +14,7 @@ add_library(ivorybill_pipeline
 )
 target_include_directories(ivorybill_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ivorybill_pipeline
-  PUBLIC ivorybill_core ivorybill_io ivorybill_volume ivorybill_surface ivorybill_fem ivorybill_phantom ivorybill_qa yaml-cpp
+  PUBLIC ivorybill_core ivorybill_io ivorybill_volume ivorybill_surface ivorybill_fem ivorybill_rig ivorybill_phantom ivorybill_qa yaml-cpp
          nlohmann_json::nlohmann_json
   PRIVATE TBB::tbb meshoptimizer::meshoptimizer)
 # g++ 12 flags yaml-cpp 0.7's own node headers with a false -Wdangling-pointer positive.
