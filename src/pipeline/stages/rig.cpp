@@ -146,7 +146,21 @@ StageDefinition rig_stage() {
     } else {
       try {
         const rig::Rig r = rig::build_rig(centres, axes, ro);
-        if (r.joints.empty()) throw InvalidInputError("no rig joint could be placed from the identifiable centres");
+        if (r.joints.empty()) {
+          // Which inputs the rig lacks: the strict build names them (the root and spine come first).
+          std::string why = centres.count("root")
+                                ? "no rig joint could be placed from the identifiable centres"
+                                : "no rig joint could be placed: the rig hangs from 'root', whose centre "
+                                  "this stage does not estimate";
+          try {
+            rig::build_rig(centres, axes, rig::RigBuildOptions{false});
+          } catch (const InvalidInputError& strict) {
+            std::string what = strict.what();
+            if (what.size() > 300) what = what.substr(0, 300) + "...";
+            why += " (" + what + ")";
+          }
+          throw InvalidInputError(why);
+        }
         c.run_dir.write_output("rig.json", rig::rig_to_json(r).dump(2) + "\n");
         c.metrics["rig_built"] = true;
         c.metrics["rig_joints"] = r.joints.size();
