@@ -13,9 +13,6 @@
 #include "support/test_support.h"
 
 namespace ivorybill::pipeline {
-namespace stages {
-StageDefinition rig_stage();  // declared here too until stages.h lists it
-}  // namespace stages
 namespace {
 
 struct StageRun {
