@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "volume/crop.h"
 
@@ -136,11 +135,7 @@ MaskEdits parse_mask_edits(const std::string& text, const std::string& source) {
 }
 
 MaskEdits read_mask_edits(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError(fmt::format("mask edits: cannot read '{}'", path.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_mask_edits(ss.str(), path.string());
+  return parse_mask_edits(read_file(path), path.string());
 }
 
 nlohmann::json MaskEditReport::to_json() const {

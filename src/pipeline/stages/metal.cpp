@@ -3,8 +3,6 @@
 // crop of the volume's grid like the other masks: 1 metal, 2 halo/streaks). The skin_mask and bone_mask
 // stages, when this artifact exists, re-decide their voxels inside it from the clean slices around it
 // (volume/metal.h). Writes metal.json.
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -50,10 +48,7 @@ StageDefinition metal_stage() {
     c.metrics = det.to_json();
     c.metrics["metal_hu"] = o.metal_hu;
     if (!c.truth.empty()) {
-      std::ifstream in(c.truth);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      const auto truth = nlohmann::json::parse(ss.str(), nullptr, false);
+      const auto truth = nlohmann::json::parse(read_file(c.truth), nullptr, false);
       if (!truth.is_discarded() && truth.contains("metal") && truth["metal"].value("present", false) && !det.pieces.empty()) {
         const auto& tc = truth["metal"]["centre_mm"];
         const glm::dvec3 centre(tc[0].get<double>(), tc[1].get<double>(), tc[2].get<double>());
