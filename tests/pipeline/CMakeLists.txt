@@ -1,3 +1,7 @@
-ivorybill_add_tests(MODULE pipeline
-  SOURCES pipeline_config_test.cpp run_directory_test.cpp runner_test.cpp run_report_files_test.cpp rig_stage_test.cpp
-  LIBS ivorybill_pipeline)
+file(GLOB IVORYBILL_PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(FILTER IVORYBILL_PIPELINE_TESTS EXCLUDE REGEX "_slow_test\\.cpp$")
+ivorybill_add_tests(MODULE pipeline SOURCES ${IVORYBILL_PIPELINE_TESTS} LIBS ivorybill_pipeline)
+file(GLOB IVORYBILL_PIPELINE_SLOW_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_slow_test.cpp)
+if(IVORYBILL_PIPELINE_SLOW_TESTS)
+  ivorybill_add_tests(MODULE pipeline NAME pipeline_slow SLOW SOURCES ${IVORYBILL_PIPELINE_SLOW_TESTS} LIBS ivorybill_pipeline)
+endif()
