@@ -48,6 +48,7 @@ struct StageDefinition {
   int version = 1;   // bump when results change for the same options; part of the stage hash
   std::string summary;
   std::vector<std::string> consumes;
+  std::vector<std::string> optional_consumes;  // read when an earlier stage produced them (metal_mask, ...)
   std::vector<std::string> produces;
   std::vector<OptionSpec> options;
   std::function<MemoryEstimate(EstimateContext&)> estimate;

@@ -28,6 +28,7 @@ StageDefinition mask_stage(const MaskKind& kind) {
   s.name = kind.name;
   s.summary = kind.summary;
   s.consumes = {"volume", "thresholds"};
+  s.optional_consumes = {"metal_mask"};  // the metal stage's halo and streaks are re-decided when it ran
   s.produces = {kind.artifact};
   s.options = {
       boolean_option("fill_holes", kind.fill_holes_default, "fill cavities not connected to the outside"),

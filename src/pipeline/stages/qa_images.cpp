@@ -82,6 +82,7 @@ StageDefinition qa_images_stage() {
   s.name = "qa_images";
   s.summary = "renders from six anatomical views, HU histogram with window and thresholds, slices with outlines";
   s.consumes = {"volume", "hu_statistics", "thresholds", "skin_mask", "bone_mask", "skin_mesh", "skeleton_mesh"};
+  s.optional_consumes = {"feather_mask", "metal_mask", "symmetry_plane"};
   s.produces = {};
   s.options = {
       boolean_option("enabled", true, "make the pictures (false: the report has numbers only)"),

@@ -48,6 +48,7 @@ StageDefinition rig_stage() {
       "bones separated and named, geometric joint centres of the wings, skeleton rig -> bones.json, "
       "joints.json, joints.mrk.json, rig.json";
   s.consumes = {"bone_mask"};
+  s.optional_consumes = {"symmetry_plane"};
   s.produces = {};
   s.options = {
       input_path_option("landmarks",
