@@ -2,8 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <optional>
+#include <map>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -12,8 +16,10 @@
 #include "core/memory.h"
 #include <meshoptimizer.h>
 
+#include "core/atomic_file.h"
 #include "pipeline/build_info.h"
 #include "pipeline/run_report_files.h"
+#include "pipeline/stage_cache.h"
 
 namespace ivorybill::pipeline {
 namespace {
@@ -39,7 +45,61 @@ std::string host_name() {
   return buf;
 }
 
+
+// A stage's hash is built from what it declares it reads: reading anything else would let the stage cache
+// hand out results computed from other inputs, so it is an error in the stage, caught by every run.
+void check_declared_artifacts(const StageDefinition& d, const ArtifactStore& artifacts) {
+  auto declared = [](const std::vector<std::string>& list, const std::string& name) {
+    return std::find(list.begin(), list.end(), name) != list.end();
+  };
+  for (const auto& r : artifacts.read_since_tracking())
+    if (!declared(d.consumes, r) && !declared(d.optional_consumes, r) && !declared(d.produces, r))
+      throw Error(fmt::format("internal: stage {} read artifact '{}' without declaring it (consumes or optional_consumes)",
+                              d.name, r));
+  for (const auto& w : artifacts.written_since_tracking())
+    if (!declared(d.produces, w))
+      throw Error(fmt::format("internal: stage {} produced artifact '{}' without declaring it (produces)", d.name, w));
+}
+
+// Puts a cached stage's artifacts, metrics, warnings and output files into this run. False when an output
+// vanished meanwhile (another process evicted the entry): the caller computes the stage instead.
+bool replay_stage(const StageResult& cached, ArtifactStore& artifacts, RunDirectory& run_dir, nlohmann::json& metrics,
+                  std::vector<std::string>& warnings, nlohmann::json& record) {
+  try {
+    for (const auto& [relative, file] : cached.outputs) write_file_atomic(run_dir.output_path(relative), read_file(file));
+  } catch (const std::exception&) {
+    return false;
+  }
+  for (const auto& [relative, file] : cached.outputs) run_dir.record_output(relative);
+  for (const auto& [name, value] : cached.artifacts) artifacts.put_any(name, value);
+  metrics = cached.metrics;
+  warnings = cached.warnings;
+  record["cache"] = "hit";
+  record["computed_seconds"] = cached.computed_seconds;
+  return true;
+}
+
 }  // namespace
+
+std::vector<std::string> stage_hashes(const PipelineConfig& config, const std::string& input_identity,
+                                      const std::string& truth_identity,
+                                      const std::vector<std::string>& option_file_digests) {
+  std::map<std::string, std::string> producer;  // artifact -> hash of the last stage declaring it
+  std::vector<std::string> hashes;
+  for (std::size_t i = 0; i < config.stages.size(); ++i) {
+    const StageConfig& s = config.stages[i];
+    std::set<std::string> reads(s.definition->consumes.begin(), s.definition->consumes.end());
+    for (const auto& o : s.definition->optional_consumes)
+      if (producer.count(o)) reads.insert(o);
+    std::string text = fmt::format("{}|files:{}|input:{}|truth:{}", stage_options_hash(s),
+                                   i < option_file_digests.size() ? option_file_digests[i] : "", input_identity,
+                                   truth_identity);
+    for (const auto& r : reads) text += fmt::format("|{}={}", r, producer.count(r) ? producer[r] : "absent");
+    hashes.push_back(sha256_hex(text));
+    for (const auto& p : s.definition->produces) producer[p] = hashes.back();
+  }
+  return hashes;
+}
 
 nlohmann::json library_versions() {
   return {{"ivorybill", IVORYBILL_VERSION}, {"compiler", build_info::compiler}, {"vtk", build_info::vtk},
@@ -151,28 +211,35 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
         report_progress(progress, "hash input", static_cast<double>(i + 1) / files.size());
       }
     }
-    std::string upstream = input_identity.hex_digest();
-    manifest["input"] = {{"path", config.input.string()}, {"sha256", upstream}, {"files", input_files}};
+    const std::string input_hash = input_identity.hex_digest();
+    manifest["input"] = {{"path", config.input.string()}, {"sha256", input_hash}, {"files", input_files}};
+    const std::string truth_hash = std::filesystem::is_regular_file(config.truth) ? sha256_file(config.truth) : "";
+    if (!truth_hash.empty()) manifest["truth"] = {{"path", config.truth.string()}, {"sha256", truth_hash}};
+
+    // Files named by options (an edits file; a reference run's folder is read later and not hashed) are
+    // inputs too: their content joins the stage hash, so editing the file is a new stage, and the manifest
+    // lists them.
+    std::vector<std::string> files_digests;
+    for (const auto& s : config.stages) {
+      std::string digest;
+      for (const auto& spec : s.definition->options) {
+        if (spec.type != OptionType::input_path || s.options.text(spec.key).empty()) continue;
+        const std::filesystem::path file = s.options.text(spec.key);
+        if (!std::filesystem::is_regular_file(file)) continue;
+        const std::string h = sha256_file(file);
+        digest += spec.key + "=" + h + ";";
+        option_files.push_back({{"stage", s.definition->name}, {"option", spec.key}, {"path", file.string()}, {"sha256", h},
+                                {"bytes", static_cast<std::uint64_t>(std::filesystem::file_size(file))}});
+      }
+      files_digests.push_back(digest);
+    }
+    const std::vector<std::string> hashes = stage_hashes(config, input_hash, truth_hash, files_digests);
+    const std::string build = options.cache ? build_identity() : "";
 
     for (std::size_t i = 0; i < config.stages.size(); ++i) {
       const StageConfig& s = config.stages[i];
       const std::string name = s.definition->name;
-      // Files named by options (an edits file, a reference run's meshes are read later) are inputs too: their
-      // content joins the stage hash, so editing the file is a new stage, and the manifest lists them.
-      std::string files_digest;
-      for (const auto& spec : s.definition->options) {
-        if (spec.type != OptionType::input_path || s.options.text(spec.key).empty()) continue;
-        const std::filesystem::path file = s.options.text(spec.key);
-        if (!std::filesystem::is_regular_file(file)) continue;  // a folder (a reference run) is not hashed
-        const std::string h = sha256_file(file);
-        files_digest += spec.key + "=" + h + ";";
-        option_files.push_back({{"stage", name}, {"option", spec.key}, {"path", file.string()}, {"sha256", h},
-                                {"bytes", static_cast<std::uint64_t>(std::filesystem::file_size(file))}});
-      }
-      // Linear pipelines: a stage's upstream is everything before it, so its hash chains all earlier hashes.
-      const std::string stage_hash =
-          sha256_hex(files_digest.empty() ? fmt::format("{}|{}", stage_options_hash(s), upstream)
-                                          : fmt::format("{}|{}|{}", stage_options_hash(s), files_digest, upstream));
+      const std::string& stage_hash = hashes[i];
       nlohmann::json& stage_metrics = metrics[name];
       stage_metrics = nlohmann::json::object();
       std::vector<std::string> warnings;
@@ -183,23 +250,50 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
         };
       StageContext ctx{s.options, config.input, config.truth, artifacts, run_dir, stage_metrics, warnings, stage_progress};
       const auto ts = clock::now();
-      const std::string stage_started = utc_now();
       nlohmann::json record = {{"name", name}, {"version", s.definition->version}, {"hash", stage_hash},
-                               {"options_hash", stage_options_hash(s)}, {"started_utc", stage_started}};
-      try {
-        s.definition->run(ctx);
-      } catch (...) {
-        record["seconds"] = std::chrono::duration<double>(clock::now() - ts).count();
-        record["status"] = "failed";
-        stage_records.push_back(record);
-        throw;
+                               {"options_hash", stage_options_hash(s)}, {"started_utc", utc_now()}};
+
+      // One process computes a cache entry while others that need it wait, then reuse it.
+      std::optional<StageCache::KeyLock> key_lock;
+      const std::string key = sha256_hex(stage_hash + "|" + build);
+      bool replayed = false;
+      if (options.cache) {
+        key_lock.emplace(options.cache->lock(key));
+        CacheLookup found = options.cache->find(key);
+        if (!found.problem.empty()) all_warnings.push_back(fmt::format("{}: {}", name, found.problem));
+        if (found.result) replayed = replay_stage(*found.result, artifacts, run_dir, stage_metrics, warnings, record);
       }
+      if (!replayed) {
+        const std::size_t outputs_before = run_dir.outputs().size();
+        artifacts.start_tracking();
+        try {
+          s.definition->run(ctx);
+          check_declared_artifacts(*s.definition, artifacts);
+        } catch (...) {
+          record["seconds"] = std::chrono::duration<double>(clock::now() - ts).count();
+          record["status"] = "failed";
+          stage_records.push_back(record);
+          throw;
+        }
+        record["cache"] = options.cache ? "computed" : "off";
+        if (options.cache) {
+          StageResult result;
+          for (const auto& a : artifacts.written_since_tracking()) result.artifacts.emplace_back(a, artifacts.get_any(a));
+          result.metrics = stage_metrics;
+          result.warnings = warnings;
+          for (std::size_t o = outputs_before; o < run_dir.outputs().size(); ++o)
+            result.outputs.emplace_back(run_dir.outputs()[o].path, run_dir.path() / run_dir.outputs()[o].path);
+          result.computed_seconds = std::chrono::duration<double>(clock::now() - ts).count();
+          const std::string why = options.cache->store(key, name, result);
+          if (!why.empty()) record["cache"] = why;
+        }
+      }
+      key_lock.reset();
       record["seconds"] = std::chrono::duration<double>(clock::now() - ts).count();
       record["peak_rss_bytes"] = peak_rss_bytes();
       record["status"] = "complete";
       stage_records.push_back(record);
       for (const auto& w : warnings) all_warnings.push_back(fmt::format("{}: {}", name, w));
-      upstream = stage_hash;
     }
 
     run_dir.write_output("metrics.json", metrics.dump(2) + "\n");

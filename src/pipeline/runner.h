@@ -33,6 +33,17 @@ struct RunPlan {
 // Reads only headers. Throws what the header readers throw.
 RunPlan plan_pipeline(const PipelineConfig& config);
 
+// The content hash of each stage of `config`, in order: its name, version and options, the files its options
+// name (`option_file_digests[i]`, "" when none), the input and the truth, and the hashes of the stages whose
+// artifacts it reads — not of every earlier stage, so a skin smoothing setting does not change the
+// skeleton's hash and runs of a sweep share what they can. `input_identity` is the input's content hash in
+// a run; a planning caller may pass any stable name for it.
+std::vector<std::string> stage_hashes(const PipelineConfig& config, const std::string& input_identity,
+                                      const std::string& truth_identity,
+                                      const std::vector<std::string>& option_file_digests);
+
+class StageCache;
+
 struct RunOptions {
   std::filesystem::path out;  // the run directory
   bool force = false;         // run beyond the memory estimate; replace a finished run of another config
@@ -40,6 +51,8 @@ struct RunOptions {
   // Memory to plan against instead of what the machine reports (0: the machine's); for tests and for
   // schedulers that grant less than the node has.
   std::uint64_t available_bytes_override = 0;
+  // Reuse and store stage results here (stage_cache.h); null: compute every stage.
+  const StageCache* cache = nullptr;
 };
 
 struct RunOutcome {

@@ -41,7 +41,7 @@ StageDefinition symmetry_stage() {
   s.name = "symmetry";
   s.summary = "bilateral symmetry plane (PCA start, robust Ceres ICP), asymmetry; optionally mirror one side -> symmetry.json";
   s.consumes = {"volume", "skin_mesh", "skeleton_mesh"};
-  s.produces = {"symmetry_plane"};
+  s.produces = {"symmetry_plane", "skin_mesh", "skeleton_mesh"};  // the meshes are replaced only when mirroring
   s.options = {
       choice_option("meshes", "both", {"both", "skin", "skeleton"}, "which meshes the plane is fitted to"),
       integer_option("iterations", 40, 1, 1000, "", "ICP rounds at most (closest points found again each round)"),

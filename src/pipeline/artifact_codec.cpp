@@ -1,0 +1,254 @@
+#include "pipeline/artifact_codec.h"
+
+#include <cstring>
+#include <memory>
+#include <type_traits>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/image.h"
+#include "core/plane.h"
+#include "core/tri_mesh.h"
+#include "pipeline/stages/stages.h"
+#include "volume/hu_statistics.h"
+
+namespace ivorybill::pipeline {
+namespace {
+
+constexpr std::string_view kMagic = "ivorybill-artifact/1\n";
+
+class ByteWriter {
+ public:
+  explicit ByteWriter(const std::string& type) { out_.append(kMagic).append(type).push_back('\n'); }
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    out_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  template <class T>
+  void array(const std::vector<T>& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    pod(static_cast<std::uint64_t>(v.size()));
+    out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void text(const std::string& s) {
+    pod(static_cast<std::uint64_t>(s.size()));
+    out_.append(s);
+  }
+  std::string take() { return std::move(out_); }
+
+ private:
+  std::string out_;
+};
+
+class ByteReader {
+ public:
+  ByteReader(std::string_view bytes, const std::string& type, std::string what) : bytes_(bytes), what_(std::move(what)) {
+    const std::string head = std::string(kMagic) + type + "\n";
+    if (bytes_.substr(0, head.size()) != head)
+      throw InvalidInputError(fmt::format("{}: not a cached '{}' artifact (wrong header)", what_, type));
+    pos_ = head.size();
+  }
+  template <class T>
+  T pod() {
+    T v;
+    need(sizeof v);
+    std::memcpy(&v, bytes_.data() + pos_, sizeof v);
+    pos_ += sizeof v;
+    return v;
+  }
+  template <class T>
+  std::vector<T> array(std::uint64_t expected_max) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto n = pod<std::uint64_t>();
+    if (n > expected_max) fail(fmt::format("{} elements where at most {} fit", n, expected_max));
+    need(n * sizeof(T));
+    std::vector<T> v(n);
+    std::memcpy(v.data(), bytes_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return v;
+  }
+  std::string text() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string s(bytes_.substr(pos_, n));
+    pos_ += n;
+    return s;
+  }
+  void finish() const {
+    if (pos_ != bytes_.size()) fail(fmt::format("{} bytes left over", bytes_.size() - pos_));
+  }
+  std::uint64_t remaining() const { return bytes_.size() - pos_; }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (n > bytes_.size() - pos_) fail("truncated");
+  }
+  [[noreturn]] void fail(const std::string& why) const {
+    throw InvalidInputError(fmt::format("{}: cached artifact is damaged: {}", what_, why));
+  }
+  std::string_view bytes_;
+  std::size_t pos_ = 0;
+  std::string what_;
+};
+
+template <class T>
+const T* held(const std::any& a) {
+  const auto* p = std::any_cast<std::shared_ptr<const T>>(&a);
+  return p ? p->get() : nullptr;
+}
+
+template <class T>
+ArtifactCodec codec(std::string type, std::function<void(const T&, ByteWriter&)> write,
+                    std::function<T(ByteReader&)> read) {
+  ArtifactCodec c;
+  c.type = type;
+  c.holds = [](const std::any& a) { return held<T>(a) != nullptr; };
+  c.encode = [type, write](const std::any& a) {
+    ByteWriter w(type);
+    write(*held<T>(a), w);
+    return w.take();
+  };
+  c.decode = [type, read](std::string_view bytes, const std::string& what) {
+    ByteReader r(bytes, type, what);
+    T value = read(r);
+    r.finish();
+    return std::any(std::make_shared<const T>(std::move(value)));
+  };
+  return c;
+}
+
+void write_geometry(const ImageGeometry& g, ByteWriter& w) {
+  for (auto d : g.dims) w.pod(d);
+  w.pod(g.spacing);
+  w.pod(g.origin);
+  w.pod(g.direction);
+}
+ImageGeometry read_geometry(ByteReader& r) {
+  ImageGeometry g;
+  for (auto& d : g.dims) d = r.pod<std::int64_t>();
+  g.spacing = r.pod<glm::dvec3>();
+  g.origin = r.pod<glm::dvec3>();
+  g.direction = r.pod<glm::dmat3>();
+  return g;
+}
+
+template <class T>
+ArtifactCodec image_codec(std::string type) {
+  return codec<Image<T>>(
+      std::move(type),
+      [](const Image<T>& im, ByteWriter& w) {
+        write_geometry(im.geometry, w);
+        w.array(im.voxels);
+      },
+      [](ByteReader& r) {
+        Image<T> im;
+        im.geometry = read_geometry(r);
+        im.voxels = r.array<T>(r.remaining() / sizeof(T));
+        if (static_cast<std::int64_t>(im.voxels.size()) != im.geometry.voxel_count())
+          throw InvalidInputError("cached image: voxel count does not match its dimensions");
+        return im;
+      });
+}
+
+const std::vector<ArtifactCodec>& codecs() {
+  static const std::vector<ArtifactCodec> all = [] {
+    std::vector<ArtifactCodec> v;
+    v.push_back(image_codec<std::int16_t>("volume"));
+    v.push_back(image_codec<std::uint8_t>("label_map"));
+    v.push_back(codec<TriMesh>(
+        "tri_mesh",
+        [](const TriMesh& m, ByteWriter& w) {
+          w.array(m.vertices);
+          w.array(m.triangles);
+        },
+        [](ByteReader& r) {
+          TriMesh m;
+          m.vertices = r.array<glm::dvec3>(r.remaining() / sizeof(glm::dvec3));
+          m.triangles = r.array<std::array<std::int32_t, 3>>(r.remaining() / sizeof(std::array<std::int32_t, 3>));
+          for (const auto& t : m.triangles)
+            for (auto i : t)
+              if (i < 0 || static_cast<std::size_t>(i) >= m.vertices.size())
+                throw InvalidInputError("cached mesh: a triangle indexes a vertex that does not exist");
+          return m;
+        }));
+    v.push_back(codec<Plane>(
+        "plane",
+        [](const Plane& p, ByteWriter& w) {
+          w.pod(p.normal);
+          w.pod(p.point);
+        },
+        [](ByteReader& r) {
+          Plane p;
+          p.normal = r.pod<glm::dvec3>();
+          p.point = r.pod<glm::dvec3>();
+          return p;
+        }));
+    v.push_back(codec<stages::Thresholds>(
+        "thresholds", [](const stages::Thresholds& t, ByteWriter& w) { w.pod(t); },
+        [](ByteReader& r) { return r.pod<stages::Thresholds>(); }));
+    v.push_back(codec<volume::HuStatistics>(
+        "hu_statistics",
+        [](const volume::HuStatistics& s, ByteWriter& w) {
+          // The text parts as JSON; the numbers as they are, so a restored histogram is bit-identical.
+          nlohmann::json bands = nlohmann::json::array();
+          for (const auto& [name, f] : s.band_fractions) bands.push_back({name, f});
+          w.text(bands.dump());
+          w.pod(s.voxel_count);
+          w.pod(s.voxel_volume_mm3);
+          w.pod(s.min_hu);
+          w.pod(s.max_hu);
+          w.pod(s.mean_hu);
+          w.pod(s.std_hu);
+          std::vector<double> percent;
+          std::vector<int> hu;
+          for (const auto& [p, h] : s.percentiles) percent.push_back(p), hu.push_back(h);
+          w.array(percent);
+          w.array(hu);
+          w.pod(s.histogram_first_hu);
+          w.pod(s.bin_width_hu);
+          w.array(s.histogram);
+        },
+        [](ByteReader& r) {
+          volume::HuStatistics s;
+          const auto bands = nlohmann::json::parse(r.text(), nullptr, false);
+          if (!bands.is_array()) throw InvalidInputError("cached HU statistics: damaged band list");
+          for (const auto& b : bands) s.band_fractions.emplace_back(b.at(0).get<std::string>(), b.at(1).get<double>());
+          s.voxel_count = r.pod<std::int64_t>();
+          s.voxel_volume_mm3 = r.pod<double>();
+          s.min_hu = r.pod<int>();
+          s.max_hu = r.pod<int>();
+          s.mean_hu = r.pod<double>();
+          s.std_hu = r.pod<double>();
+          const auto percent = r.array<double>(r.remaining() / sizeof(double));
+          const auto hu = r.array<int>(r.remaining() / sizeof(int));
+          if (percent.size() != hu.size()) throw InvalidInputError("cached HU statistics: damaged percentiles");
+          for (std::size_t i = 0; i < hu.size(); ++i) s.percentiles.emplace_back(percent[i], hu[i]);
+          s.histogram_first_hu = r.pod<int>();
+          s.bin_width_hu = r.pod<int>();
+          s.histogram = r.array<std::int64_t>(r.remaining() / sizeof(std::int64_t));
+          return s;
+        }));
+    return v;
+  }();
+  return all;
+}
+
+}  // namespace
+
+const ArtifactCodec* codec_for(const std::any& value) {
+  for (const auto& c : codecs())
+    if (c.holds(value)) return &c;
+  return nullptr;
+}
+
+const ArtifactCodec* codec_named(const std::string& type) {
+  for (const auto& c : codecs())
+    if (c.type == type) return &c;
+  return nullptr;
+}
+
+}  // namespace ivorybill::pipeline

@@ -1,0 +1,234 @@
+#include "pipeline/stage_cache.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/plane.h"
+#include "core/tri_mesh.h"
+#include "io/nrrd_writer.h"
+#include "pipeline/artifact_codec.h"
+#include "pipeline/runner.h"
+#include "pipeline/stages/stages.h"
+#include "support/test_support.h"
+#include "volume/hu_statistics.h"
+
+namespace ivorybill::pipeline {
+namespace {
+
+using ::testing::HasSubstr;
+
+template <class T>
+std::any held(T v) {
+  return std::make_shared<const T>(std::move(v));
+}
+template <class T>
+const T& value(const std::any& a) {
+  return **std::any_cast<std::shared_ptr<const T>>(&a);
+}
+template <class T>
+T round_trip(const T& v) {
+  const std::any a = held(v);
+  const ArtifactCodec* c = codec_for(a);
+  EXPECT_NE(c, nullptr);
+  const std::string bytes = c->encode(a);
+  return value<T>(codec_named(c->type)->decode(bytes, "test"));
+}
+
+TEST(ArtifactCodec, EveryArtifactTypeComesBackBitIdentical) {
+  Volume v;
+  v.geometry.dims = {3, 2, 2};
+  v.geometry.spacing = {0.5, 0.7, 1.3};
+  v.geometry.origin = {-1.25, 2.5, 3};
+  v.geometry.direction = glm::dmat3(0, 1, 0, -1, 0, 0, 0, 0, 1);
+  v.voxels = {-1024, 0, 40, 3071, 7, -7, 1, 2, 3, 4, 5, 6};
+  const Volume v2 = round_trip(v);
+  EXPECT_TRUE(v2.geometry.same_grid(v.geometry));
+  EXPECT_EQ(v2.voxels, v.voxels);
+
+  LabelMap m;
+  m.geometry = v.geometry;
+  m.voxels = {0, 1, 1, 0, 255, 0, 1, 0, 0, 1, 1, 1};
+  EXPECT_EQ(round_trip(m).voxels, m.voxels);
+
+  TriMesh t;
+  t.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0.1234567890123}};
+  t.triangles = {{0, 1, 2}};
+  const TriMesh t2 = round_trip(t);
+  EXPECT_EQ(t2.vertices, t.vertices);
+  EXPECT_EQ(t2.triangles, t.triangles);
+
+  const Plane p2 = round_trip(Plane{{0, 0.6, 0.8}, {1, 2, 3}});
+  EXPECT_EQ(p2.normal, glm::dvec3(0, 0.6, 0.8));
+  EXPECT_EQ(p2.point, glm::dvec3(1, 2, 3));
+
+  const stages::Thresholds th2 = round_trip(stages::Thresholds{-400.5, 300, 40, 1000});
+  EXPECT_EQ(th2.air_tissue_hu, -400.5);
+  EXPECT_EQ(th2.window_width_hu, 1000);
+
+  volume::HuStatistics s;
+  s.voxel_count = 12;
+  s.voxel_volume_mm3 = 0.455;
+  s.min_hu = -1024;
+  s.max_hu = 3071;
+  s.mean_hu = 12.25;
+  s.std_hu = 800.5;
+  s.percentiles = {{1, -1000}, {50, 0}, {99, 2000}};
+  s.band_fractions = {{"air", 0.25}, {"bone", 0.75}};
+  s.histogram_first_hu = -1030;
+  s.bin_width_hu = 10;
+  s.histogram = {1, 0, 5, 6};
+  const volume::HuStatistics s2 = round_trip(s);
+  EXPECT_EQ(s2.to_json(true), s.to_json(true));
+}
+
+TEST(ArtifactCodec, DamagedBytesAreAnErrorNotAValue) {
+  TriMesh t;
+  t.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  t.triangles = {{0, 1, 2}};
+  const std::any a = held(t);
+  const ArtifactCodec* c = codec_for(a);
+  std::string bytes = c->encode(a);
+  EXPECT_THROW(c->decode(bytes.substr(0, bytes.size() - 5), "f.bin"), InvalidInputError);
+  EXPECT_THROW(c->decode(bytes + "x", "f.bin"), InvalidInputError);
+  EXPECT_THROW(codec_named("label_map")->decode(bytes, "f.bin"), InvalidInputError);
+  std::string bad_index = bytes;
+  bad_index[bad_index.size() - 1] = 0x7f;  // the last triangle index, now far past the vertices
+  EXPECT_THROW(c->decode(bad_index, "f.bin"), InvalidInputError);
+  EXPECT_EQ(codec_for(std::any(std::make_shared<const int>(3))), nullptr);
+}
+
+// A ball of soft tissue round a ball of bone: every reconstruction stage has real work to do.
+class CachedRunTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    Volume v;
+    v.geometry.dims = {32, 30, 28};
+    v.voxels.resize(32 * 30 * 28);
+    for (int k = 0; k < 28; ++k)
+      for (int j = 0; j < 30; ++j)
+        for (int i = 0; i < 32; ++i) {
+          const double r = std::hypot(i - 15.5, j - 14.5, k - 13.5);
+          v.at(i, j, k) = static_cast<std::int16_t>(r < 5 ? 700 : r < 11 ? 40 : -1000);
+        }
+    io::write_nrrd(dir_ / "scan.nrrd", v);
+    ivorybill::testing::write_text(dir_ / "p.yaml",
+                                   "pipeline: cached\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n"
+                                   "  thresholds: {air_tissue_hu: -480, tissue_bone_hu: 370}\n  skin_mask: {}\n"
+                                   "  bone_mask: {}\n  skin_surface: {}\n  skeleton_surface: {}\n");
+  }
+  RunOutcome run(const std::string& out, const std::vector<std::string>& sets, const StageCache* cache) {
+    ConfigOverrides o;
+    o.sets = sets;
+    RunOptions r;
+    r.out = dir_ / out;
+    r.command_line = "test";
+    r.cache = cache;
+    return run_pipeline(load_pipeline(dir_ / "p.yaml", o), r);
+  }
+  static std::map<std::string, std::string> cache_status(const RunOutcome& r) {
+    std::map<std::string, std::string> out;
+    for (const auto& s : r.manifest["stages"]) out[s["name"]] = s.value("cache", "");
+    return out;
+  }
+  static std::string output_sha(const RunOutcome& r, const std::string& path) {
+    for (const auto& o : r.manifest["outputs"])
+      if (o["path"] == path) return o["sha256"];
+    return "";
+  }
+  ivorybill::testing::ScratchDir dir_;
+};
+
+TEST_F(CachedRunTest, ASecondRunReusesOnlyTheStagesItShares) {
+  StageCache cache(dir_ / "cache", 0);
+  const RunOutcome a = run("a", {"skin_surface.smoothing_iterations=20"}, &cache);
+  for (const auto& [stage, status] : cache_status(a)) EXPECT_EQ(status, "computed") << stage;
+
+  const RunOutcome b = run("b", {"skin_surface.smoothing_iterations=5"}, &cache);
+  const auto status = cache_status(b);
+  for (const char* shared : {"load", "hu_statistics", "thresholds", "skin_mask", "bone_mask", "skeleton_surface"})
+    EXPECT_EQ(status.at(shared), "hit") << shared;
+  EXPECT_EQ(status.at("skin_surface"), "computed");
+
+  // What a hit leaves is what computing leaves: same files, same metrics.
+  EXPECT_EQ(output_sha(a, "skeleton.vtp"), output_sha(b, "skeleton.vtp"));
+  EXPECT_NE(output_sha(a, "skin.vtp"), output_sha(b, "skin.vtp"));
+  const auto ma = nlohmann::json::parse(read_file(a.run_dir / "metrics.json"));
+  const auto mb = nlohmann::json::parse(read_file(b.run_dir / "metrics.json"));
+  EXPECT_EQ(ma["skeleton_surface"], mb["skeleton_surface"]);
+  EXPECT_EQ(ma["bone_mask"], mb["bone_mask"]);
+  EXPECT_NE(ma["skin_surface"], mb["skin_surface"]);
+
+  const RunOutcome plain = run("plain", {"skin_surface.smoothing_iterations=5"}, nullptr);
+  EXPECT_EQ(output_sha(plain, "skin.vtp"), output_sha(b, "skin.vtp"));
+  EXPECT_EQ(output_sha(plain, "skeleton.vtp"), output_sha(b, "skeleton.vtp"));
+  EXPECT_EQ(cache_status(plain).at("load"), "off");
+}
+
+TEST_F(CachedRunTest, ADamagedEntryIsRecomputedNeverUsed) {
+  StageCache cache(dir_ / "cache", 0);
+  const RunOutcome a = run("a", {}, &cache);
+  // Flip one byte of every cached mesh artifact.
+  int damaged = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir_ / "cache" / "entries")) {
+    if (e.path().filename() != "skeleton_mesh.bin") continue;
+    std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(-3, std::ios::end);
+    f.put('\x5a');
+    ++damaged;
+  }
+  ASSERT_EQ(damaged, 1);
+  const RunOutcome b = run("b", {}, &cache);
+  EXPECT_EQ(cache_status(b).at("skeleton_surface"), "computed");
+  EXPECT_EQ(cache_status(b).at("skin_surface"), "hit");
+  EXPECT_EQ(output_sha(a, "skeleton.vtp"), output_sha(b, "skeleton.vtp"));
+  bool warned = false;
+  for (const auto& w : b.manifest["warnings"]) warned |= w.get<std::string>().find("damaged") != std::string::npos;
+  EXPECT_TRUE(warned);
+  // A partial entry (no entry.json: its writer died) is not an entry.
+  for (const auto& e : std::filesystem::directory_iterator(dir_ / "cache" / "entries"))
+    std::filesystem::remove(e.path() / "entry.json");
+  const RunOutcome c = run("c", {}, &cache);
+  for (const auto& [stage, status] : cache_status(c)) EXPECT_EQ(status, "computed") << stage;
+}
+
+TEST_F(CachedRunTest, TheCacheStaysWithinItsBoundDroppingTheLeastRecentlyUsed) {
+  StageCache unbounded(dir_ / "cache", 0);
+  run("a", {}, &unbounded);
+  const std::uint64_t full = unbounded.size_bytes();
+  ASSERT_GT(full, 100000u);  // the volume alone is 53 kB, masks and meshes more
+  StageCache bounded(dir_ / "cache", full / 2);
+  bounded.evict();
+  EXPECT_LE(bounded.size_bytes(), full / 2);
+  EXPECT_GT(bounded.size_bytes(), 0u);
+  const RunOutcome b = run("b", {}, &bounded);
+  EXPECT_LE(bounded.size_bytes(), full / 2);
+  EXPECT_EQ(b.manifest["status"], "complete");
+}
+
+TEST_F(CachedRunTest, StageHashesFollowWhatEachStageReads) {
+  auto hashes = [&](const std::vector<std::string>& sets) {
+    ConfigOverrides o;
+    o.sets = sets;
+    return stage_hashes(load_pipeline(dir_ / "p.yaml", o), "input", "", {});
+  };
+  const auto a = hashes({"skin_surface.smoothing_iterations=20"});
+  const auto b = hashes({"skin_surface.smoothing_iterations=5"});
+  const auto c = hashes({"thresholds.air_tissue_hu=-300"});
+  ASSERT_EQ(a.size(), 7u);
+  // load hu thresholds skin_mask bone_mask skin_surface skeleton_surface
+  EXPECT_EQ(a[4], b[4]);
+  EXPECT_NE(a[5], b[5]);
+  EXPECT_EQ(a[6], b[6]);
+  EXPECT_EQ(a[1], c[1]);
+  EXPECT_NE(a[2], c[2]);
+  EXPECT_NE(a[6], c[6]);  // the skeleton is thresholded too
+  EXPECT_NE(a[0], stage_hashes(load_pipeline(dir_ / "p.yaml"), "other input", "", {})[0]);
+}
+
+}  // namespace
+}  // namespace ivorybill::pipeline
