@@ -80,6 +80,36 @@ TEST(BoneSeparation, KeepsOnePieceWhenTheNeckIsNoConstriction) {
   EXPECT_EQ(separate_bones(rod).split_pieces, 1);
 }
 
+TEST(BoneSeparation, SplitsTwoParallelShaftsMergedByPartialVolume) {
+  // Radius and ulna of a folded wing at 1 mm voxels: two parallel shafts of radius 2 mm whose axes lie
+  // 4.3 mm apart, a 0.3 mm gap that the scanner's blur fills, modelled as the mask of a threshold 0.2 mm
+  // outside each surface (voxel centres within 2.2 mm of an axis): the two shafts form one piece joined
+  // by a ridge one voxel wide all along, and each cross-section holds two distance maxima.
+  const LabelMap m = make_mask({20, 14, 44}, dvec3(1.0), [](const dvec3& p) {
+    return std::abs(p.z) <= 20 && (std::hypot(p.x + 2.15, p.y) <= 2.2 || std::hypot(p.x - 2.15, p.y) <= 2.2);
+  });
+  const BoneSeparationResult r = separate_bones(m);
+  EXPECT_EQ(r.connected_pieces, 1);
+  ASSERT_EQ(r.split_pieces, 2);
+  // Each label holds one shaft: its voxels lie on one side of x = 0 (the ridge voxels, x = +-0.5, go to
+  // either), and the halves are equal within the ridge.
+  const auto& g = r.labels.geometry;
+  std::array<std::array<std::int64_t, 2>, 3> n{};
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        const int l = r.labels.at(i, j, k);
+        const double x = g.index_to_physical(dvec3(i, j, k)).x;
+        if (l > 0 && l <= 2 && std::abs(x) > 1.0) ++n[static_cast<std::size_t>(l)][x > 0];
+      }
+  for (int l = 1; l <= 2; ++l) {
+    const auto& c = n[static_cast<std::size_t>(l)];
+    EXPECT_EQ(std::min(c[0], c[1]), 0) << "label " << l << " holds voxels of both shafts";
+  }
+  EXPECT_NEAR(r.bones[0].volume_mm3 / (r.bones[0].volume_mm3 + r.bones[1].volume_mm3), 0.5, 0.05);
+  for (const auto& b : r.bones) EXPECT_GT(std::abs(b.main_axis.z), 0.95);  // each piece is a shaft along z
+}
+
 TEST(BoneSeparation, LandmarksSplitTouchingRodsMidwayAndNameThem) {
   // Two capsules of radius 2.5 mm, axes from z = -20 to -1 and 1 to 20: they touch without a constriction
   // (as the phantom's vertebrae do), so only landmarks can separate them.
