@@ -22,6 +22,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # headless rendering for QA images (VTK 9.1 on Debian is X11-only)
   xvfb xauth
+  # a real one-node Slurm for the Slurm executor's tests (scripts/slurm_local.sh starts it on loopback)
+  slurm-wlm munge
 )
 
 if [ "${1:-}" = "--bench" ]; then

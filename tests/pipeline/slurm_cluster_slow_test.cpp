@@ -1,0 +1,181 @@
+// The Slurm executor against a real one-node Slurm started by scripts/slurm_local.sh in a scratch folder
+// (root and Debian's slurm-wlm + munge needed; otherwise the test is skipped and says why). One test, so
+// ctest never runs two of these clusters at once; its ports are drawn from the pid to stay clear of a
+// cluster a developer left running on the script's default ports.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "core/error.h"
+#include "pipeline/slurm_executor.h"
+#include "pipeline/subprocess.h"
+#include "support/test_support.h"
+
+namespace ivorybill {
+namespace {
+
+using ::testing::HasSubstr;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Why this machine cannot run the local Slurm, or empty when it can.
+std::string missing_prerequisite() {
+  if (::geteuid() != 0) return "not root: slurm_local.sh starts munged, slurmctld and slurmd as root";
+  for (const char* p : {"munged", "slurmctld", "slurmd", "sbatch", "squeue", "sinfo", "scancel"}) {
+    if (!find_executable(p) && !find_executable(std::string("/usr/sbin/") + p))
+      return std::string(p) + " not installed (Debian packages slurm-wlm and munge: scripts/install_deps.sh)";
+  }
+  return {};
+}
+
+// Starts the cluster; stops it (and restores SLURM_CONF) when it goes out of scope, whatever the test did.
+class LocalSlurm {
+ public:
+  explicit LocalSlurm(std::filesystem::path state_dir) : state_dir_(std::move(state_dir)) {
+    port_ = 17000 + 2 * static_cast<int>(::getpid() % 4000);
+    const char* old = std::getenv("SLURM_CONF");
+    if (old) old_conf_ = old;
+    const auto t0 = std::chrono::steady_clock::now();
+    start_ = script("start", 120);
+    start_seconds_ = seconds_since(t0);
+    if (start_.ok()) ::setenv("SLURM_CONF", (state_dir_ / "slurm.conf").c_str(), 1);
+  }
+  ~LocalSlurm() {
+    stop();
+    if (old_conf_)
+      ::setenv("SLURM_CONF", old_conf_->c_str(), 1);
+    else
+      ::unsetenv("SLURM_CONF");
+  }
+  SubprocessResult start_again() { return script("start", 120); }
+  SubprocessResult stop() { return script("stop", 60); }
+  SubprocessResult status() { return script("status", 30); }
+  const SubprocessResult& start_result() const { return start_; }
+  double start_seconds() const { return start_seconds_; }
+
+ private:
+  SubprocessResult script(const std::string& action, double timeout) {
+    SubprocessOptions o;
+    o.argv = {"/bin/bash", (testing::source_dir() / "scripts/slurm_local.sh").string(), action, state_dir_.string()};
+    o.environment = {{"IVORYBILL_SLURM_PORT", std::to_string(port_)}};
+    o.timeout_seconds = timeout;
+    return run_subprocess(o);
+  }
+  std::filesystem::path state_dir_;
+  int port_ = 0;
+  std::optional<std::string> old_conf_;
+  SubprocessResult start_;
+  double start_seconds_ = 0;
+};
+
+TEST(SlurmCluster, ThrottledArrayRunsEveryTaskOnceAndFailuresAreCounted) {
+  if (auto why = missing_prerequisite(); !why.empty()) GTEST_SKIP() << "no local Slurm: " << why;
+  testing::ScratchDir dir;
+  LocalSlurm slurm(dir / "slurm-state");
+  ASSERT_TRUE(slurm.start_result().ok()) << "slurm_local.sh start " << slurm.start_result().describe() << "\n"
+                                         << slurm.start_result().stderr_text;
+  EXPECT_THAT(slurm.start_result().stdout_text,
+              HasSubstr("export SLURM_CONF=" + (dir / "slurm-state/slurm.conf").string()));
+  std::cout << "[ measure ] local Slurm start-up: " << slurm.start_seconds() << " s\n";
+  // Started twice: the second start finds it running and only prints the export line.
+  const auto again = std::chrono::steady_clock::now();
+  const SubprocessResult second = slurm.start_again();
+  EXPECT_TRUE(second.ok()) << second.stderr_text;
+  EXPECT_THAT(second.stderr_text, HasSubstr("already running"));
+  EXPECT_THAT(second.stdout_text, HasSubstr("export SLURM_CONF="));
+  EXPECT_LT(seconds_since(again), 10.0);
+  EXPECT_EQ(slurm.status().exit_code, 0);
+
+  // 6 tasks, at most 2 at once: each writes its index into task-<i>.txt and its start/end times.
+  const auto out = dir / "out";
+  std::filesystem::create_directories(out);
+  SlurmArrayRequest r;
+  r.job_name = "ivb-six";
+  r.task_count = 6;
+  r.throttle = 2;
+  r.work_dir = dir / "work";
+  r.time_limit = "00:05:00";
+  r.environment = {{"IVB_OUT", out.string()}};
+  r.task_command = {"/bin/sh", "-c",
+                    "s=$(date +%s.%N); sleep 1; printf '%s' \"$1\" > \"$IVB_OUT/task-$1.txt\"; "
+                    "echo \"$s $(date +%s.%N)\" > \"$IVB_OUT/time-$1.txt\"",
+                    "sh", "{index}"};
+  const auto t0 = std::chrono::steady_clock::now();
+  const SlurmSubmission s = submit_slurm_array(r);
+  ASSERT_EQ(s.job_ids.size(), 1u);
+  std::size_t reports = 0;
+  const SlurmWaitResult w = wait_for_slurm_jobs(s, 0.25, [&](std::string_view, double f) {
+    EXPECT_GE(f, 0.0);
+    EXPECT_LE(f, 1.0);
+    ++reports;
+    return true;
+  });
+  const double array_seconds = seconds_since(t0);
+  std::cout << "[ measure ] 6-task array, throttle 2, 1 s tasks, submit to all done: " << array_seconds << " s\n";
+  EXPECT_EQ(w.done, 6u);
+  EXPECT_EQ(w.failed, 0u);
+  EXPECT_EQ(w.unknown, 0u);
+  EXPECT_GE(reports, 2u);
+  std::vector<std::pair<double, double>> spans;
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(slurp(out / ("task-" + std::to_string(i) + ".txt")), std::to_string(i)) << "task " << i;
+    std::istringstream times(slurp(out / ("time-" + std::to_string(i) + ".txt")));
+    double a = 0, b = 0;
+    times >> a >> b;
+    spans.emplace_back(a, b);
+  }
+  EXPECT_FALSE(std::filesystem::exists(out / "task-6.txt"));
+  // The throttle: no moment has more than 2 tasks running (each task's start is checked).
+  for (const auto& [start, end] : spans) {
+    const auto overlapping =
+        std::count_if(spans.begin(), spans.end(), [&](const auto& o) { return o.first <= start && start < o.second; });
+    EXPECT_LE(overlapping, 2) << "more than 2 tasks ran at once";
+  }
+  // 6 one-second tasks two at a time take at least 3 s.
+  EXPECT_GE(array_seconds, 3.0);
+  // Logs went to work/slurm/<job>_<task>.out.
+  EXPECT_TRUE(std::filesystem::exists(r.work_dir / "slurm" / (s.job_ids[0] + "_5.out")));
+
+  // A failing task is counted as failed; the others as done.
+  SlurmArrayRequest f = r;
+  f.job_name = "ivb-fail";
+  f.task_count = 3;
+  f.throttle = 0;
+  f.task_command = {"/bin/sh", "-c", "test \"$1\" != 1", "sh", "{index}"};
+  const SlurmWaitResult fw = wait_for_slurm_jobs(submit_slurm_array(f), 0.25, {});
+  EXPECT_EQ(fw.done, 2u);
+  EXPECT_EQ(fw.failed, 1u);
+
+  // The real sbatch rejecting a partition: its message is quoted.
+  SlurmArrayRequest bad = r;
+  bad.partition = "nosuchpartition";
+  try {
+    submit_slurm_array(bad);
+    ADD_FAILURE() << "sbatch accepted an unknown partition";
+  } catch (const ResourceError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("invalid partition"));
+  }
+
+  EXPECT_EQ(slurm.stop().exit_code, 0);
+  EXPECT_NE(slurm.status().exit_code, 0) << "still running after stop";
+  EXPECT_EQ(slurm.stop().exit_code, 0) << "stop is not idempotent";
+}
+
+}  // namespace
+}  // namespace ivorybill
