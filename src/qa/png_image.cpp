@@ -41,7 +41,7 @@ void write_png(const RgbImage& image, const std::filesystem::path& png) {
   vtkNew<vtkPNGWriter> writer;
   writer->SetInputData(data);
   writer->WriteToMemoryOn();
-  writer->SetCompressionLevel(6);
+  writer->SetCompressionLevel(2);  // level 6: zlib 9.6 % of a sample run's CPU (2: 6 %) for ~9 % smaller files
   writer->Write();
   vtkUnsignedCharArray* bytes = writer->GetResult();
   if (writer->GetErrorCode() != 0 || !bytes || bytes->GetNumberOfValues() == 0)

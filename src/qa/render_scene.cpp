@@ -239,29 +239,67 @@ void add_orientation_and_scale(vtkRenderer* renderer, const RenderOptions& o, co
   }
 }
 
+namespace {
+
+// One offscreen window for every picture of the process: creating a window means a new OpenGL context,
+// whose shaders llvmpipe compiles again — most of a picture's time when each had its own window.
+struct SharedWindow {
+  vtkSmartPointer<vtkRenderWindow> window;
+  ~SharedWindow() {
+    if (window) window->Finalize();  // before the private X server goes (it was started earlier, ends later)
+  }
+};
+SharedWindow& shared() {
+  static SharedWindow w;
+  return w;
+}
+
+vtkRenderWindow* shared_window() {
+  SharedWindow& s = shared();
+  if (!s.window) {
+    s.window = vtkSmartPointer<vtkRenderWindow>::New();
+    s.window->SetDisplayId(shared_display_connection());
+    s.window->SetOffScreenRendering(true);
+    s.window->SetMultiSamples(0);       // MSAA is not deterministic across drivers and fights depth peeling
+    s.window->SetAlphaBitPlanes(true);  // depth peeling needs destination alpha
+  }
+  return s.window;
+}
+
+// After a failure the window may be in any state: the next picture starts with a new one.
+void release_shared_window() {
+  SharedWindow& s = shared();
+  if (s.window) s.window->Finalize();
+  s.window = nullptr;
+}
+
+}  // namespace
+
 RgbImage render_to_image(vtkRenderer* renderer, const RenderOptions& o, const std::string& what) {
   VtkErrors errors;
   vtkNew<vtkCallbackCommand> on_error;
   on_error->SetCallback(&VtkErrors::on_error);
   on_error->SetClientData(&errors);
 
-  vtkNew<vtkRenderWindow> window;
+  vtkRenderWindow* window = shared_window();
   window->AddObserver(vtkCommand::ErrorEvent, on_error);
   renderer->AddObserver(vtkCommand::ErrorEvent, on_error);
-  // The observer's client data lives on this stack frame: detach it on every way out.
+  // The observers' client data lives on this stack frame, and the renderer is this call's: detach both on
+  // every way out.
   struct Detach {
+    vtkSmartPointer<vtkRenderWindow> w;
     vtkRenderer* r;
-    ~Detach() { r->RemoveObservers(vtkCommand::ErrorEvent); }
-  } detach{renderer};
-  window->SetDisplayId(shared_display_connection());
-  window->SetOffScreenRendering(true);
+    ~Detach() {
+      r->RemoveObservers(vtkCommand::ErrorEvent);
+      w->RemoveObservers(vtkCommand::ErrorEvent);
+      w->RemoveRenderer(r);
+    }
+  } detach{window, renderer};
   window->SetSize(o.width, o.height);
-  window->SetMultiSamples(0);       // MSAA is not deterministic across drivers and fights depth peeling
-  window->SetAlphaBitPlanes(true);  // depth peeling needs destination alpha
   window->AddRenderer(renderer);
   window->Render();
   if (!errors.first.empty()) {
-    window->Finalize();
+    release_shared_window();
     throw ResourceError(fmt::format("render {}: OpenGL rendering failed: {}", what, errors.first));
   }
 
@@ -275,7 +313,7 @@ RgbImage render_to_image(vtkRenderer* renderer, const RenderOptions& o, const st
   int dims[3];
   pixels->GetDimensions(dims);
   if (dims[0] != o.width || dims[1] != o.height || pixels->GetNumberOfScalarComponents() != 3) {
-    window->Finalize();
+    release_shared_window();
     throw ResourceError(fmt::format("render {}: the window gave {}x{} pixels, {}x{} were asked for", what, dims[0],
                                     dims[1], o.width, o.height));
   }
@@ -284,7 +322,6 @@ RgbImage render_to_image(vtkRenderer* renderer, const RenderOptions& o, const st
   const std::size_t row = static_cast<std::size_t>(o.width) * 3;
   for (int y = 0; y < o.height; ++y)
     std::memcpy(image.rgb.data() + y * row, src + static_cast<std::size_t>(o.height - 1 - y) * row, row);
-  window->Finalize();  // release the GL context and X window now, not at some later destruction
   return image;
 }
 
