@@ -97,6 +97,8 @@ std::string EllipsoidFitOptions::validate() const {
   if (!(max_sd_mm > 0.0)) return fmt::format("max_sd_mm {} must be > 0", max_sd_mm);
   if (!(max_axis_ratio > 1.0)) return fmt::format("max_axis_ratio {} must be > 1", max_axis_ratio);
   if (max_iterations < 1) return fmt::format("max_iterations {} must be >= 1", max_iterations);
+  if (!(correlation_length_mm >= 0.0) || !std::isfinite(correlation_length_mm))
+    return fmt::format("correlation_length_mm {} must be a finite number >= 0", correlation_length_mm);
   return "";
 }
 
@@ -111,6 +113,8 @@ nlohmann::json EllipsoidFitResult::to_json() const {
           {"rms_residual_mm", rms_residual_mm},
           {"rms_residual_all_mm", rms_residual_all_mm},
           {"residual_sd_mm", residual_sd_mm},
+          {"correlation_inflation", correlation_inflation},
+          {"clusters", clusters},
           {"cap_half_angle_deg", cap_half_angle_deg},
           {"algebraic_start", algebraic_start},
           {"points_used", points_used},
@@ -187,8 +191,11 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   const Eigen::Quaterniond rot = Eigen::Quaterniond(quat[3], quat[0], quat[1], quat[2]).normalized();
   r.estimate.centre = to_glm(centre);
   double sum2 = 0.0, in2 = 0.0, wsum = 0.0, wr2 = 0.0;
+  std::vector<double> res, wts;
+  res.reserve(points.size()), wts.reserve(points.size());
   for (const auto& p : points) {
     const double e = residual_of(p, centre, axes_len, rot);
+    res.push_back(e), wts.push_back(loss_weight(options.loss, e));
     sum2 += e * e;
     if (options.loss.kind == LossKind::none || std::abs(e) <= 3.0 * options.loss.scale_mm) in2 += e * e, ++r.inliers;
     const double w = loss_weight(options.loss, e);
@@ -196,8 +203,9 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   }
   r.rms_residual_all_mm = std::sqrt(sum2 / static_cast<double>(points.size()));
   r.rms_residual_mm = r.inliers ? std::sqrt(in2 / r.inliers) : 0.0;
-  const double variance = wsum > 9.0 ? wr2 / (wsum - 9.0) : 0.0;
-  r.residual_sd_mm = std::sqrt(variance);
+  r.residual_sd_mm = std::sqrt(wsum > 9.0 ? wr2 / (wsum - 9.0) : 0.0);
+  r.correlation_inflation = correlation_inflation(points, res, wts, options.correlation_length_mm);
+  const double variance = r.residual_sd_mm * r.residual_sd_mm * r.correlation_inflation;
   r.cap_half_angle_deg = cap_half_angle(points, r.estimate.centre);
 
   // Canonical order: semi-axes descending, right-handed axes.
@@ -224,6 +232,9 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   covariance.GetCovarianceBlock(c, c, ccov);
   covariance.GetCovarianceBlock(a, a, acov);
   r.estimate.covariance = variance * from_row_major(ccov);
+  if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {c, a, quat}, points, 1, options.correlation_length_mm,
+                                                   kMinClusters, 0, 3, v, r.clusters))
+    r.estimate.covariance = to_glm_mat(Eigen::Matrix3d(covariance_max(to_eigen(r.estimate.covariance), v)));
   for (int k = 0; k < 3; ++k) r.semi_axes_sd_mm[k] = std::sqrt(std::max(0.0, variance * acov[4 * order[k]]));
   // Rotation determined when each pair of semi-axes differs by more than 3 combined sds.
   r.rotation_identifiable = true;

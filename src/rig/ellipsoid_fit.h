@@ -37,6 +37,10 @@ struct EllipsoidFitOptions {
   double max_sd_mm = 5.0;                // centre sd (sd_mm) above this: not identifiable
   double max_axis_ratio = 4.0;           // largest / smallest semi-axis above this: runaway, not identifiable
   int max_iterations = 100;
+  // Residuals of points closer than this are taken as correlated and the covariance is inflated by their
+  // design effect (fit_support.h: correlation_inflation); 0: points independent. Voxel-mask surfaces: about
+  // two voxels (the PSF and the threshold's staircase); joint_centres sets it from the mask's voxel size.
+  double correlation_length_mm = 0.0;
 
   std::string validate() const;  // "" or what is wrong
 };
@@ -50,6 +54,8 @@ struct EllipsoidFitResult {
   double rms_residual_mm = 0.0;        // over points within 3 loss scales
   double rms_residual_all_mm = 0.0;
   double residual_sd_mm = 0.0;      // sqrt(sum w r^2 / (sum w - 9)), scales the covariance
+  double correlation_inflation = 1.0;  // factor applied to the covariance (1: points independent)
+  int clusters = 0;  // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
   double cap_half_angle_deg = 0.0;  // angular extent of the patch seen from the centre
   bool algebraic_start = false;     // the start was the algebraic ellipsoid (else the sphere fit)
   int points_used = 0;

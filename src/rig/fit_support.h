@@ -61,6 +61,39 @@ glm::dmat3 from_row_major(const double* a);
 // Symmetric 3x3: eigenvalues ascending.
 Eigen::Vector3d eigenvalues(const glm::dmat3& m);
 
+// Kish's design effect of spatially correlated residuals: the factor by which the variance of a least-squares
+// estimate exceeds the one computed as if the residuals were independent. Surface points from a voxel mask are
+// not independent samples: the scanner's blur (PSF sigma ~0.5 voxel, support ~ +-1.5 voxels) and the threshold's
+// staircase move the points of one voxel neighbourhood together (a voxel's in/out decision shifts up to six face
+// points at once). With u_i = sqrt(w_i) r_i (residual r_i, robust weight w_i), the variance of sum_i u_i x_i is
+// sum_i sum_j u_i u_j x_i x_j; taking the covariance of u_i and u_j as their product for pairs closer than
+// `radius_mm` and zero beyond gives k = sum_i sum_{|p_i - p_j| <= radius} u_i u_j / sum_i u_i^2 (i = j included),
+// clamped to [1, n]. radius_mm <= 0 or fewer than two points: 1 (independent points). The fit's residuals are
+// orthogonal to its Jacobian, which removes part of the correlation at the scale of the whole patch; k is thus
+// a lower bound of the inflation, exact for correlation lengths well below the patch size.
+double correlation_inflation(const std::vector<glm::dvec3>& points, const std::vector<double>& residuals,
+                             const std::vector<double>& weights, double radius_mm);
+
+// Cluster-robust ("sandwich") covariance of a least-squares fit whose residual blocks are one per point, in
+// the order of `points` (rows_per_point rows each): the points are grouped in cubic cells of cluster_mm, and
+//   V = A^+ (sum_g s_g s_g^T) A^+ * G/(G-1) * (N-1)/(N-p),   A = J^T J,  s_g = sum_{rows of cell g} J_i^T r_i,
+// with J and r as Ceres evaluates them (robust loss applied), G cells, N rows, p tangent parameters. Unlike
+// sigma^2 A^-1 it assumes neither independent points nor a model that fits: errors shared by the points of a
+// cell and a misfit that varies over the patch (a mask's staircase, a bone that is no exact sphere) show up
+// in the spread of the cells' scores. Returns false (and leaves `out` alone) when fewer than min_clusters
+// cells hold points or the evaluation fails. `out` receives the block of columns [first, first + size).
+bool cluster_robust_covariance(ceres::Problem& problem, const std::vector<double*>& parameter_blocks,
+                               const std::vector<glm::dvec3>& points, int rows_per_point, double cluster_mm,
+                               int min_clusters, int first, int size, Eigen::MatrixXd& out, int& clusters);
+
+// Fewer cells than this make the cluster-robust covariance too noisy to use (it has G - 1 degrees of freedom).
+inline constexpr int kMinClusters = 6;
+
+// The per-direction maximum of two covariances (symmetric positive semi-definite, `a` positive definite):
+// a^(1/2) max(I, a^(-1/2) b a^(-1/2)) a^(1/2), never smaller than either in any direction.
+
+Eigen::MatrixXd covariance_max(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
+
 class Stopwatch {
  public:
   double ms() const {

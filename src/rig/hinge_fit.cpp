@@ -118,6 +118,8 @@ std::string HingeFitOptions::validate() const {
     return fmt::format("min_axial_extent_fraction {} must be >= 0", min_axial_extent_fraction);
   if (!std::isfinite(axis_hint.x + axis_hint.y + axis_hint.z)) return "axis_hint is not finite";
   if (max_iterations < 1) return fmt::format("max_iterations {} must be >= 1", max_iterations);
+  if (!(correlation_length_mm >= 0.0) || !std::isfinite(correlation_length_mm))
+    return fmt::format("correlation_length_mm {} must be a finite number >= 0", correlation_length_mm);
   return "";
 }
 
@@ -156,6 +158,8 @@ nlohmann::json HingeFitResult::to_json() const {
                       {"rms_residual_mm", rms_residual_mm},
                       {"rms_residual_all_mm", rms_residual_all_mm},
                       {"residual_sd_mm", residual_sd_mm},
+          {"correlation_inflation", correlation_inflation},
+          {"clusters", clusters},
                       {"arc_deg", arc_deg},
                       {"axial_extent_mm", axial_extent_mm},
                       {"points_used", points_used},
@@ -269,6 +273,7 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     // Residual statistics (the covariance's scale).
     double sum2 = 0.0, in2 = 0.0, wsum = 0.0, wr2 = 0.0;
     int inliers = 0, count = 0;
+    std::vector<double> res1, wts1;  // the cylinder's residual per point (the circle's radial one)
     for (const auto& p : local) {
       const dvec3 v = p - x0;
       double res[2];
@@ -279,6 +284,7 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
         const double h = glm::dot(v, axis);
         res[0] = h, res[1] = glm::length(v - h * axis) - rad[0], m = 2;
       }
+      res1.push_back(res[m - 1]), wts1.push_back(loss_weight(options.loss, res[m - 1]));
       for (int k = 0; k < m; ++k) {
         const double e = res[k];
         sum2 += e * e, ++count;
@@ -302,6 +308,8 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     r.iterations = static_cast<int>(summary.iterations.size());
     variance = wsum > n_params ? wr2 / (wsum - n_params) : 0.0;
     r.residual_sd_mm = std::sqrt(variance);
+    r.correlation_inflation = correlation_inflation(local, res1, wts1, options.correlation_length_mm);
+    variance *= r.correlation_inflation;
     r.rms_residual_all_mm = std::sqrt(sum2 / count);
     r.rms_residual_mm = inliers ? std::sqrt(in2 / inliers) : 0.0;
     r.inliers = options.model == HingeModel::cylinder ? inliers : inliers / 2;
@@ -317,11 +325,27 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
       const dvec3 basis[2] = {e1, e2};
       for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b) pc += uvcov[2 * a + b] * glm::outerProduct(basis[a], basis[b]);
-      r.point_covariance = variance * pc;
+      // Never below the cluster-robust covariance of the axis point (fit_support.h), in the (e1, e2) plane.
+      Eigen::Matrix2d model;
+      model << uvcov[0], uvcov[1], uvcov[2], uvcov[3];
+      model *= variance;
+      if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {d, uv, rad}, local, 1, options.correlation_length_mm,
+                                                       kMinClusters, 2, 2, v, r.clusters)) {
+        const Eigen::MatrixXd m2 = covariance_max(model, v);
+        pc = glm::dmat3(0.0);
+        for (int a = 0; a < 2; ++a)
+          for (int b = 0; b < 2; ++b) pc += m2(a, b) * glm::outerProduct(basis[a], basis[b]);
+        r.point_covariance = pc;
+      } else {
+        r.point_covariance = variance * pc;
+      }
     } else {
       double ccov[9];
       covariance.GetCovarianceBlock(c, c, ccov);
       r.point_covariance = variance * from_row_major(ccov);
+      if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {c, d, rad}, local, 2, options.correlation_length_mm,
+                                                       kMinClusters, 0, 3, v, r.clusters))
+        r.point_covariance = to_glm_mat(Eigen::Matrix3d(covariance_max(to_eigen(r.point_covariance), v)));
     }
     r.axis = canonical_sign(axis);
     r.point = x0 + mean;

@@ -46,6 +46,10 @@ struct HingeFitOptions {
   double max_point_sd_mm = 5.0;            // axis point (circle centre) sd above this: not identifiable
   double min_thickness_fraction = 0.01;    // collinear below (second / largest principal sd)
   int max_iterations = 100;
+  // Residuals of points closer than this are taken as correlated and the covariance is inflated by their
+  // design effect (fit_support.h: correlation_inflation); 0: points independent. Voxel-mask surfaces: about
+  // two voxels (the PSF and the threshold's staircase); joint_centres sets it from the mask's voxel size.
+  double correlation_length_mm = 0.0;
 
   std::string validate() const;  // "" or what is wrong
 };
@@ -68,6 +72,8 @@ struct HingeFitResult {
   double rms_residual_mm = 0.0;      // over points within 3 loss scales
   double rms_residual_all_mm = 0.0;
   double residual_sd_mm = 0.0;   // scales the covariances
+  double correlation_inflation = 1.0;  // factor applied to the covariance (1: points independent)
+  int clusters = 0;  // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
   double arc_deg = 0.0;          // angular span of the points around the axis (360 - largest gap)
   double axial_extent_mm = 0.0;  // 5th-95th percentile extent of the points along the axis
   int points_used = 0;

@@ -31,6 +31,8 @@ std::string JointCentreOptions::validate() const {
   if (auto e = ellipsoid.validate(); !e.empty()) return "ellipsoid: " + e;
   if (auto e = sphere.validate(); !e.empty()) return "sphere: " + e;
   if (auto e = hinge.validate(); !e.empty()) return "hinge: " + e;
+  if (!(correlation_length_voxels >= 0.0) || !std::isfinite(correlation_length_voxels))
+    return fmt::format("correlation_length_voxels {} must be a finite number >= 0", correlation_length_voxels);
   return "";
 }
 
@@ -121,6 +123,11 @@ CentreEstimate fit_hinge_centre(const BoneSeparationResult& sep, const JointCent
 std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparationResult& separation,
                                                               const JointCentreOptions& options) {
   if (const std::string e = options.validate(); !e.empty()) throw ConfigError("joint centres: " + e);
+  JointCentreOptions o = options;
+  const glm::dvec3 sp = separation.labels.geometry.spacing;
+  const double corr_mm = o.correlation_length_voxels * (sp.x + sp.y + sp.z) / 3.0;
+  for (double* len : {&o.ellipsoid.correlation_length_mm, &o.sphere.correlation_length_mm, &o.hinge.correlation_length_mm})
+    if (*len == 0.0) *len = corr_mm;
   std::vector<JointCentreDetail> out;
   for (const JointSpec& spec : options.joints) {
     JointCentreDetail d;
@@ -130,9 +137,9 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     if (!d.patch.found()) {
       d.estimate = unidentifiable(spec, ball ? "ellipsoid" : "hinge_cylinder", d.patch.reason);
     } else if (ball) {
-      d.estimate = fit_ball(spec, d.patch.points, options, d.fit, d.fit_report);
+      d.estimate = fit_ball(spec, d.patch.points, o, d.fit, d.fit_report);
     } else {
-      d.estimate = fit_hinge_centre(separation, d, options, d.fit, d.fit_report);
+      d.estimate = fit_hinge_centre(separation, d, o, d.fit, d.fit_report);
     }
     out.push_back(std::move(d));
   }

@@ -50,6 +50,12 @@ struct JointCentreOptions {
   SphereFitOptions sphere{};
   bool sphere_fallback = true;
   HingeFitOptions hinge{};
+  // Surface points closer than this many voxels (mean spacing of the separation's label map) have correlated
+  // errors: each fit whose own correlation_length_mm is 0 gets this length, and its covariance is inflated by
+  // the residuals' design effect (fit_support.h). Two voxels: the scanner's blur (PSF sigma ~0.5 voxel, so
+  // +-1.5 voxels of support) and the mask's staircase, which shifts the six face points of a voxel together.
+  // 0: points independent.
+  double correlation_length_voxels = 2.0;
   std::string validate() const;  // "" or what is wrong
 };
 

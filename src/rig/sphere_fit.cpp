@@ -61,6 +61,8 @@ std::string SphereFitOptions::validate() const {
     return fmt::format("min_thickness_fraction {} must be in [0, 1)", min_thickness_fraction);
   if (!(max_sd_mm > 0.0)) return fmt::format("max_sd_mm {} must be > 0", max_sd_mm);
   if (max_iterations < 1) return fmt::format("max_iterations {} must be >= 1", max_iterations);
+  if (!(correlation_length_mm >= 0.0) || !std::isfinite(correlation_length_mm))
+    return fmt::format("correlation_length_mm {} must be a finite number >= 0", correlation_length_mm);
   return "";
 }
 
@@ -71,6 +73,8 @@ nlohmann::json SphereFitResult::to_json() const {
           {"rms_residual_mm", rms_residual_mm},
           {"rms_residual_all_mm", rms_residual_all_mm},
           {"residual_sd_mm", residual_sd_mm},
+          {"correlation_inflation", correlation_inflation},
+          {"clusters", clusters},
           {"cap_half_angle_deg", cap_half_angle_deg},
           {"points_used", points_used},
           {"inliers", inliers},
@@ -145,8 +149,11 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
   r.estimate.centre = centre;
   r.radius_mm = rad[0];
   double sum2 = 0.0, in2 = 0.0, wsum = 0.0, wr2 = 0.0;
+  std::vector<double> res, wts;
+  res.reserve(points.size()), wts.reserve(points.size());
   for (const auto& p : points) {
     const double e = glm::length(p - centre) - r.radius_mm;
+    res.push_back(e), wts.push_back(loss_weight(options.loss, e));
     sum2 += e * e;
     if (options.loss.kind == LossKind::none || std::abs(e) <= 3.0 * options.loss.scale_mm) in2 += e * e, ++r.inliers;
     const double w = loss_weight(options.loss, e);
@@ -154,8 +161,9 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
   }
   r.rms_residual_all_mm = std::sqrt(sum2 / static_cast<double>(points.size()));
   r.rms_residual_mm = r.inliers ? std::sqrt(in2 / r.inliers) : 0.0;
-  const double variance = wsum > 4.0 ? wr2 / (wsum - 4.0) : 0.0;
-  r.residual_sd_mm = std::sqrt(variance);
+  r.residual_sd_mm = std::sqrt(wsum > 4.0 ? wr2 / (wsum - 4.0) : 0.0);
+  r.correlation_inflation = correlation_inflation(points, res, wts, options.correlation_length_mm);
+  const double variance = r.residual_sd_mm * r.residual_sd_mm * r.correlation_inflation;
   r.cap_half_angle_deg = cap_half_angle_deg(points, centre);
 
   // Covariance of the centre: (J^T J)^-1 of the robustified problem (Ceres applies the loss), scaled by
@@ -171,6 +179,11 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
   covariance.GetCovarianceBlock(c, c, cc);
   covariance.GetCovarianceBlock(rad, rad, rr);
   r.estimate.covariance = variance * from_row_major(cc);
+  // The covariance is never below the cluster-robust one in any direction (fit_support.h): the points of a
+  // voxel mask share errors over a few voxels, and a head is no exact sphere.
+  if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {c, rad}, points, 1, options.correlation_length_mm,
+                                                   kMinClusters, 0, 3, v, r.clusters))
+    r.estimate.covariance = to_glm_mat(Eigen::Matrix3d(covariance_max(to_eigen(r.estimate.covariance), v)));
   r.radius_sd_mm = std::sqrt(std::max(0.0, variance * rr[0]));
   r.solve_ms = clock.ms();
 

@@ -31,6 +31,10 @@ struct SphereFitOptions {
   double min_thickness_fraction = 0.01;  // smallest / largest principal sd of the points (coplanar below)
   double max_sd_mm = 5.0;                // centre sd (sd_mm) above this: not identifiable
   int max_iterations = 50;               // Ceres iterations
+  // Residuals of points closer than this are taken as correlated and the covariance is inflated by their
+  // design effect (fit_support.h: correlation_inflation); 0: points independent. Voxel-mask surfaces: about
+  // two voxels (the PSF and the threshold's staircase); joint_centres sets it from the mask's voxel size.
+  double correlation_length_mm = 0.0;
 
   std::string validate() const;  // "" or what is wrong
 };
@@ -45,6 +49,8 @@ struct SphereFitResult {
   // Residual variance used to scale the covariance: sum of w_i r_i^2 / (sum w_i - 4), with w_i the robust
   // loss weight rho'(r_i^2) (1 for least squares).
   double residual_sd_mm = 0.0;
+  double correlation_inflation = 1.0;  // factor applied to the covariance (1: points independent)
+  int clusters = 0;  // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
   double cap_half_angle_deg = 0.0;  // angular extent of the patch seen from the centre
   int points_used = 0;              // points given (all enter the robust fit)
   int inliers = 0;                  // within 3 loss scales

@@ -3,7 +3,9 @@
 #include "rig/sphere_fit.h"
 
 #include <chrono>
+#include <array>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -81,6 +83,46 @@ TEST(SphereFit, ReportedSdMatchesTheErrorOverSeeds) {
   EXPECT_LT(maha / seeds, 5.0);
   std::printf("sphere sd check: rms error / rms sd = %.2f, mean Mahalanobis^2 = %.2f (3 expected)\n", ratio,
               maha / seeds);
+}
+
+TEST(SphereFit, CorrelatedNoiseInflatesTheSdToTheError) {
+  // The error of a voxel-mask surface is shared by the points of a few voxels: here the cap is cut into cells
+  // of 1 mm and all points of a cell move along the normal by the same N(0, 0.2) offset. As if independent,
+  // the fit's sd is sqrt(points per cell) too small; with correlation_length_mm = the cell size, the
+  // cluster-robust covariance sees the shared errors.
+  const dvec3 c(0.0, 10.0, -5.0);
+  const double cell = 1.0;
+  double err2 = 0.0, sd2_plain = 0.0, sd2_corr = 0.0;
+  const int seeds = 40;
+  for (int s = 0; s < seeds; ++s) {
+    auto pts = cap_points(c, 5.0, dvec3(0, 0, 1), 60.0, 1500, 0.02, 300 + s);
+    std::mt19937 rng(900 + s);
+    std::normal_distribution<double> g(0.0, 0.2);
+    std::map<std::array<long, 3>, double> offset;
+    for (auto& p : pts) {
+      const std::array<long, 3> k = {std::lround(std::floor(p.x / cell)), std::lround(std::floor(p.y / cell)),
+                                     std::lround(std::floor(p.z / cell))};
+      if (!offset.count(k)) offset[k] = g(rng);
+      p += offset[k] * glm::normalize(p - c);
+    }
+    SphereFitOptions o;
+    o.loss.kind = LossKind::none;
+    const SphereFitResult plain = fit_sphere(pts, o);
+    o.correlation_length_mm = cell;
+    const SphereFitResult corr = fit_sphere(pts, o);
+    ASSERT_TRUE(plain.identifiable() && corr.identifiable()) << corr.estimate.reason;
+    EXPECT_EQ(corr.centre(), plain.centre());  // the covariance changes, not the fit
+    EXPECT_GT(corr.clusters, 20);
+    err2 += glm::dot(corr.centre() - c, corr.centre() - c);
+    sd2_plain += plain.estimate.sd_mm() * plain.estimate.sd_mm();
+    sd2_corr += corr.estimate.sd_mm() * corr.estimate.sd_mm();
+  }
+  const double ratio_plain = std::sqrt(err2 / sd2_plain), ratio_corr = std::sqrt(err2 / sd2_corr);
+  EXPECT_GT(ratio_plain, 3.0);  // independent points: the sd understates the error
+  EXPECT_GT(ratio_corr, 0.3);
+  EXPECT_LT(ratio_corr, 2.0);
+  std::printf("sphere correlated noise: rms error / rms sd = %.2f as independent, %.2f with clusters\n", ratio_plain,
+              ratio_corr);
 }
 
 TEST(SphereFit, RobustLossIgnoresStrayPoints) {
