@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -20,6 +21,17 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string number_cell(double v) { return fmt::format("{}", v); }
+
+// A parameter as people read it: a quoted YAML string without its quotes ("\"/data/ref\"" -> /data/ref).
+std::string display_value(const std::string& text) {
+  if (text.empty() || text.front() != '"') return text;
+  try {
+    const YAML::Node n = YAML::Load(text);
+    if (n.IsScalar()) return n.Scalar();
+  } catch (const YAML::Exception&) {
+  }
+  return text;
+}
 
 std::string json_number_cell(const nlohmann::json& j) {
   if (j.is_number_integer()) return j.dump();
@@ -46,7 +58,7 @@ std::string file_stem(const std::string& s) {
 std::string parameters_text(const SweepRun& run, bool with_input, const fs::path& base) {
   std::string out;
   if (with_input) out = run.input.lexically_relative(base).string();
-  for (const auto& [p, v] : run.parameters) out += fmt::format("{}{}={}", out.empty() ? "" : ", ", p, v);
+  for (const auto& [p, v] : run.parameters) out += fmt::format("{}{}={}", out.empty() ? "" : ", ", p, display_value(v));
   return out;
 }
 
@@ -225,7 +237,7 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
     const SweepRun& run = sweep.runs[i];
     const SweepRunResult& r = results[i];
     std::vector<std::string> cells = {run.id, r.status, r.error, run.input.string()};
-    for (const auto& p : sweep.parameter_paths) cells.push_back(run.parameter(p));
+    for (const auto& p : sweep.parameter_paths) cells.push_back(display_value(run.parameter(p)));
     const nlohmann::json& m = r.manifest;
     const bool has = m.is_object();
     cells.push_back(has && m.contains("wall_seconds") ? json_number_cell(m["wall_seconds"]) : "");
@@ -301,7 +313,8 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
         double x;
         if (y == results[i].metrics.end() || !parse_number(run.parameter(p), x)) continue;
         std::string key = several_inputs ? run.input.lexically_relative(base).string() : "";
-        for (const auto& q : others) key += fmt::format("{}{}={}", key.empty() ? "" : ", ", q, run.parameter(q));
+        for (const auto& q : others)
+          key += fmt::format("{}{}={}", key.empty() ? "" : ", ", q, display_value(run.parameter(q)));
         if (!series.count(key)) {
           series_keys.push_back(key);
           series[key].name = key.empty() ? metric : key;
@@ -382,7 +395,7 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
             fmt::format("</td><td class='{0}'>{0}</td>", html_escape(r.status));
     if (several_inputs) html += fmt::format("<td>{}</td>", html_escape(run.input.lexically_relative(base).string()));
     for (const auto& p : sweep.parameter_paths)
-      html += fmt::format("<td class='num'>{}</td>", html_escape(run.parameter(p)));
+      html += fmt::format("<td class='num'>{}</td>", html_escape(display_value(run.parameter(p))));
     for (std::size_t k = 0; k < key_metric_count; ++k) {
       auto it = r.metrics.find(metrics[k]);
       html += fmt::format("<td class='num'>{}</td>", it == r.metrics.end() ? "" : fmt::format("{:.4g}", it->second));

@@ -245,5 +245,17 @@ TEST_F(SweepResultsTest, NoCompleteRunStillWritesTheTableAndReport) {
   EXPECT_THAT(read_file(out_ / "report/index.html"), HasSubstr("No plots"));
 }
 
+TEST_F(SweepResultsTest, QuotedTextParametersAreShownWithoutQuotes) {
+  write_text(dir_ / "sweep2.yaml",
+             "sweep: methods\npipeline: base.yaml\ngrid:\n  skin_surface.method: [\"flying_edges\", openvdb]\n");
+  const SweepConfig s = load_sweep(dir_ / "sweep2.yaml");
+  ASSERT_EQ(s.runs.size(), 2u);
+  EXPECT_EQ(s.runs[0].parameters[0].second, "\"flying_edges\"");  // as given, so --set reads it the same way
+  write_sweep_results(s, out_);
+  auto rows = csv();
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][4], "flying_edges");
+  EXPECT_EQ(rows[2][4], "openvdb");
+}
 }  // namespace
 }  // namespace ivorybill::pipeline
