@@ -66,7 +66,8 @@ stop_daemon() {
   rm -f "$file"
 }
 
-node_state() { timeout 10 sinfo -h -N -n "$node" -o '%t' 2>/dev/null | head -n1 | tr -d ' *~#'; }
+# "idle" only when slurmd has registered: sinfo marks a node that does not respond "idle*".
+node_state() { timeout 10 sinfo -h -N -n "$node" -o '%t' 2>/dev/null | head -n1 | tr -d ' '; }
 
 all_running() {
   live_pid "$munge_dir/munged.pid" munged >/dev/null &&
@@ -194,7 +195,8 @@ do_start() {
   require
   node="$(hostname -s)"
   local current=""
-  if all_running && current="$(node_state)" && [ -n "$current" ]; then
+  # Running with the node up (idle, or busy with jobs): leave it be. Anything else is restarted.
+  if all_running && current="$(node_state)" && [[ "$current" =~ ^(idle|mix|alloc|comp)$ ]]; then
     say "already running in $state_dir (node $node: $current)"
     echo "export SLURM_CONF=$conf"
     return 0

@@ -142,6 +142,19 @@ SqueueReading read_squeue(const std::filesystem::path& squeue, const std::vector
   return reading;
 }
 
+// "123_4" (job 123, array task 4) -> the chunk's first index + 4; nullopt for a job not submitted here or
+// an unexpanded "123_[5-9]".
+std::optional<std::size_t> global_index(const SlurmSubmission& submission, const std::string& task) {
+  const auto bar = task.find('_');
+  if (bar == std::string::npos) return std::nullopt;
+  const std::string job = task.substr(0, bar), id = task.substr(bar + 1);
+  if (!is_digits(id) || id.size() > 9) return std::nullopt;
+  for (std::size_t k = 0; k < submission.job_ids.size() && k < submission.ranges.size(); ++k) {
+    if (submission.job_ids[k] == job) return submission.ranges[k].first + std::stoul(id);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 void validate(const SlurmArrayRequest& r) {
@@ -354,11 +367,14 @@ SlurmWaitResult wait_for_slurm_jobs(const SlurmSubmission& submission, double po
       }
       result = {};
       for (const auto& [task, state] : last_state) {
-        if (state == "COMPLETED")
+        if (state == "COMPLETED") {
           ++result.done;
-        else if (!is_active_state(state))
+        } else if (!is_active_state(state)) {
           ++result.failed;
+          if (auto index = global_index(submission, task)) result.failed_tasks.emplace_back(*index, state);
+        }
       }
+      std::sort(result.failed_tasks.begin(), result.failed_tasks.end());
       const std::size_t active = running + pending;
       const double fraction =
           total > 0 ? static_cast<double>(std::min(total, result.done + result.failed)) / static_cast<double>(total)

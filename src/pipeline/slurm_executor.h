@@ -63,6 +63,9 @@ struct SlurmWaitResult {
   std::size_t done = 0;     // tasks squeue last saw COMPLETED
   std::size_t failed = 0;   // tasks squeue last saw FAILED, CANCELLED, TIMEOUT, OUT_OF_MEMORY, NODE_FAIL, ...
   std::size_t unknown = 0;  // tasks that left squeue unseen (purged after MinJobAge): ask their outputs
+  // The failed tasks' global indices and Slurm states ("FAILED", "TIMEOUT", "OUT_OF_MEMORY", ...), sorted by
+  // index: why a task that died before writing anything failed.
+  std::vector<std::pair<std::size_t, std::string>> failed_tasks;
 };
 
 // Polls `squeue -j ids` every poll_seconds until no task of the submission is pending or running, reporting

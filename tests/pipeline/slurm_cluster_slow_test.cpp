@@ -4,6 +4,7 @@
 // cluster a developer left running on the script's default ports.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -117,6 +118,7 @@ TEST(SlurmCluster, ThrottledArrayRunsEveryTaskOnceAndFailuresAreCounted) {
                     "echo \"$s $(date +%s.%N)\" > \"$IVB_OUT/time-$1.txt\"",
                     "sh", "{index}"};
   const auto t0 = std::chrono::steady_clock::now();
+  const auto wall0 = std::chrono::system_clock::now();
   const SlurmSubmission s = submit_slurm_array(r);
   ASSERT_EQ(s.job_ids.size(), 1u);
   std::size_t reports = 0;
@@ -141,6 +143,12 @@ TEST(SlurmCluster, ThrottledArrayRunsEveryTaskOnceAndFailuresAreCounted) {
     spans.emplace_back(a, b);
   }
   EXPECT_FALSE(std::filesystem::exists(out / "task-6.txt"));
+  {
+    const double submitted = std::chrono::duration<double>(wall0.time_since_epoch()).count();
+    std::string starts;
+    for (const auto& sp : spans) starts += fmt::format(" {:.2f}", sp.first - submitted);
+    std::cout << "[ measure ] task starts after submission (s):" << starts << "\n";
+  }
   // The throttle: no moment has more than 2 tasks running (each task's start is checked).
   for (const auto& [start, end] : spans) {
     const auto overlapping =
@@ -152,15 +160,26 @@ TEST(SlurmCluster, ThrottledArrayRunsEveryTaskOnceAndFailuresAreCounted) {
   // Logs went to work/slurm/<job>_<task>.out.
   EXPECT_TRUE(std::filesystem::exists(r.work_dir / "slurm" / (s.job_ids[0] + "_5.out")));
 
-  // A failing task is counted as failed; the others as done.
+  // Split into two arrays (MaxArraySize 2 for this request), in a folder with a space: the task of global
+  // index 2 (task 0 of the second array, so the offset counts) fails and is named; the others are done.
   SlurmArrayRequest f = r;
   f.job_name = "ivb-fail";
   f.task_count = 3;
   f.throttle = 0;
-  f.task_command = {"/bin/sh", "-c", "test \"$1\" != 1", "sh", "{index}"};
-  const SlurmWaitResult fw = wait_for_slurm_jobs(submit_slurm_array(f), 0.25, {});
+  f.max_array_size = 2;
+  f.work_dir = dir / "work with space";
+  f.task_command = {"/bin/sh", "-c", "pwd > \"$IVB_OUT/pwd-$1.txt\"; test \"$1\" != 2", "sh", "{index}"};
+  const SlurmSubmission fs = submit_slurm_array(f);
+  ASSERT_EQ(fs.job_ids.size(), 2u);
+  const SlurmWaitResult fw = wait_for_slurm_jobs(fs, 0.25, {});
   EXPECT_EQ(fw.done, 2u);
   EXPECT_EQ(fw.failed, 1u);
+  using Failed = std::vector<std::pair<std::size_t, std::string>>;
+  EXPECT_EQ(fw.failed_tasks, (Failed{{2, "FAILED"}}));
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(slurp(out / ("pwd-" + std::to_string(i) + ".txt")), f.work_dir.string() + "\n") << "task " << i;
+  }
+  EXPECT_TRUE(std::filesystem::exists(f.work_dir / "slurm" / (fs.job_ids[1] + "_0.err")));
 
   // The real sbatch rejecting a partition: its message is quoted.
   SlurmArrayRequest bad = r;

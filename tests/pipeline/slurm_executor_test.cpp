@@ -338,9 +338,23 @@ TEST(SlurmExecutor, WaitCountsDoneAndFailedTasksAsSqueueReportsThem) {
   EXPECT_EQ(result.done, 1u);
   EXPECT_EQ(result.failed, 1u);
   EXPECT_EQ(result.unknown, 0u);
+  using Failed = std::vector<std::pair<std::size_t, std::string>>;
+  EXPECT_EQ(result.failed_tasks, (Failed{{1, "FAILED"}}));
   ASSERT_EQ(reports.size(), 2u);
   EXPECT_EQ(reports[0], "slurm: 0 done, 0 failed, 1 running, 1 pending of 2");
   EXPECT_EQ(reports[1], "slurm: 1 done, 1 failed, 0 running, 0 pending of 2");
+}
+
+TEST(SlurmExecutor, FailedTasksAreNamedByTheirGlobalIndex) {
+  FakeSlurm fake;
+  fake.command("squeue", "printf '5_3|COMPLETED\\n6_2|TIMEOUT\\n6_0|OUT_OF_MEMORY\\n5_1|CANCELLED by 0\\n'");
+  SlurmSubmission s{{"5", "6"}, {{0, 999}, {1000, 1499}}, {}};
+  auto result = wait_for_slurm_jobs(s, 0.01, {});
+  EXPECT_EQ(result.done, 1u);
+  EXPECT_EQ(result.failed, 3u);
+  EXPECT_EQ(result.unknown, 1496u);
+  using Failed = std::vector<std::pair<std::size_t, std::string>>;
+  EXPECT_EQ(result.failed_tasks, (Failed{{1, "CANCELLED"}, {1000, "OUT_OF_MEMORY"}, {1002, "TIMEOUT"}}));
 }
 
 TEST(SlurmExecutor, WaitTreatsAPurgedJobAsFinished) {
