@@ -12,6 +12,8 @@
 # that + 1 (slurmd), so that a site's own Slurm on the default 6817/6818 is left alone. Job state is cleared
 # on every start (slurmctld -c): this cluster is for tests, a restart must not rerun a crashed test's jobs.
 set -euo pipefail
+# The daemons live in /usr/sbin, which a non-login environment (CI) may leave off PATH.
+export PATH="$PATH:/usr/sbin:/sbin"
 
 action="${1:-}"
 state_dir="${2:-/tmp/ivorybill-slurm}"
@@ -103,7 +105,7 @@ do_stop() {
 require() {
   local missing=() p
   for p in munged slurmctld slurmd sinfo sbatch; do
-    command -v "$p" >/dev/null 2>&1 || [ -x "/usr/sbin/$p" ] || missing+=("$p")
+    command -v "$p" >/dev/null 2>&1 || missing+=("$p")
   done
   if [ ${#missing[@]} -gt 0 ]; then
     say "missing programs: ${missing[*]} (install the Debian packages slurm-wlm and munge: scripts/install_deps.sh)"
