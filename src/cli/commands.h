@@ -16,5 +16,6 @@ Command add_pipeline_commands(CLI::App& app, const std::string& command_line);
 Command add_phantom_command(CLI::App& app);
 Command add_view_command(CLI::App& app);
 Command add_report_command(CLI::App& app);
+Command add_sweep_command(CLI::App& app, const std::string& command_line);
 
 }  // namespace ivorybill::cli

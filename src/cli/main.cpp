@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   cli::Command phantom_command = cli::add_phantom_command(app);
   cli::Command view_command = cli::add_view_command(app);
   cli::Command report_command = cli::add_report_command(app);
+  cli::Command sweep_command = cli::add_sweep_command(app, command_line);
 
   try {
     app.parse(argc, argv);
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("phantom")) return phantom_command();
     if (app.got_subcommand("view")) return view_command();
     if (app.got_subcommand("report")) return report_command();
+    if (app.got_subcommand("sweep")) return sweep_command();
     return pipeline_command();
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "\nivorybill: %s\n", e.what());

@@ -1,0 +1,293 @@
+#include "pipeline/sweep_runner.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/memory.h"
+#include "pipeline/runner.h"
+#include "pipeline/slurm_executor.h"
+#include "pipeline/stage_cache.h"
+#include "pipeline/subprocess.h"
+#include "pipeline/sweep_results.h"
+#include "qa/headless_display.h"
+
+namespace ivorybill::pipeline {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kSweepFile = "sweep.json";
+
+fs::path run_dir(const fs::path& out, const SweepRun& run) { return out / "runs" / run.id; }
+
+fs::path cache_dir(const SweepConfig& sweep, const fs::path& out) {
+  return sweep.cache_dir.empty() ? out / "cache" : sweep.cache_dir;
+}
+
+// The sweep folder's lock: flock, so the kernel releases it when the sweep dies however it dies.
+class SweepLock {
+ public:
+  SweepLock(const fs::path& out, const std::string& command_line) {
+    fs::create_directories(out);
+    const fs::path file = out / "sweep.lock";
+    fd_ = ::open(file.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw IOError(fmt::format("cannot open {}", file.string()));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      std::string holder = read_file(file);
+      ::close(fd_);
+      while (!holder.empty() && holder.back() == '\n') holder.pop_back();
+      throw ConfigError(fmt::format("sweep folder {} is in use by another sweep ({}); wait for it or choose another --out",
+                                    out.string(), holder.empty() ? "holder unknown" : holder));
+    }
+    const std::string me = fmt::format("pid {}: {}\n", ::getpid(), command_line);
+    if (::ftruncate(fd_, 0) == 0) {
+      ssize_t ignored = ::write(fd_, me.data(), me.size());
+      (void)ignored;
+    }
+  }
+  ~SweepLock() { ::close(fd_); }
+  SweepLock(const SweepLock&) = delete;
+  SweepLock& operator=(const SweepLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// Starts the sweep's sweep.json, or checks that the one there is this sweep's.
+void claim_sweep_folder(const SweepConfig& sweep, const SweepOptions& o) {
+  const fs::path file = o.out / kSweepFile;
+  if (fs::exists(file)) {
+    std::string there;
+    try {
+      there = nlohmann::json::parse(read_file(file)).value("hash", "");
+    } catch (const std::exception&) {
+    }
+    if (!o.resume)
+      throw ConfigError(fmt::format("{} already holds a sweep; pass --resume to continue it, or choose another --out",
+                                    o.out.string()));
+    if (there != sweep.hash())
+      throw ConfigError(fmt::format(
+          "{} holds a different sweep (hash {} there, {} now): the base pipeline, the inputs, the fixed options or the "
+          "axes changed since it started; choose another --out",
+          o.out.string(), there.substr(0, 12), sweep.hash().substr(0, 12)));
+  }
+  write_file_atomic(file, sweep.to_json().dump(2) + "\n");
+}
+
+std::vector<std::string> task_argv(const SweepConfig& sweep, const SweepOptions& o, const std::string& index, int threads) {
+  return {o.self.string(), "sweep", sweep.file.string(), "--out", fs::absolute(o.out).string(), "--only-run", index,
+          "--threads", std::to_string(threads)};
+}
+
+int local_threads(int jobs) {
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, jobs));
+}
+
+}  // namespace
+
+bool run_verifies(const fs::path& dir, const std::string& config_hash) {
+  const nlohmann::json m = read_finished_manifest(dir);
+  if (m.is_null() || m.value("status", "") != "complete" || m.value("config_hash", "") != config_hash) return false;
+  try {
+    for (const auto& o : m.at("outputs")) {
+      const fs::path f = dir / o.at("path").get<std::string>();
+      if (!fs::is_regular_file(f) || fs::file_size(f) != o.at("bytes").get<std::uint64_t>() ||
+          sha256_file(f) != o.at("sha256").get<std::string>())
+        return false;
+    }
+  } catch (const std::exception&) {
+    return false;
+  }
+  return true;
+}
+
+std::string sweep_dry_run_text(const SweepConfig& sweep, const SweepOptions& o) {
+  std::string t = fmt::format("sweep {} ({})\n{} runs of pipeline {}\n", sweep.name, sweep.file.string(),
+                              sweep.runs.size(), sweep.pipeline.string());
+  t += fmt::format("inputs: {}\n", sweep.inputs.size());
+  for (const auto& p : sweep.parameter_paths) {
+    std::set<std::string> values;
+    for (const auto& r : sweep.runs) values.insert(r.parameter(p));
+    t += fmt::format("swept:  {} ({} values)\n", p, values.size());
+  }
+  for (const auto& s : sweep.fixed_sets) t += fmt::format("fixed:  {}\n", s);
+
+  // Which stage computations the runs share: hashes from options and declarations alone (the input by
+  // its path here; the real run hashes its content).
+  std::vector<std::string> stage_names;
+  std::map<std::string, std::set<std::string>> distinct;  // stage -> hashes
+  std::uint64_t largest = 0;
+  std::size_t total = 0;
+  for (const auto& run : sweep.runs) {
+    const PipelineConfig c = load_run_config(sweep, run);
+    const auto hashes = stage_hashes(c, "path:" + c.input.string(), "path:" + c.truth.string(), {});
+    for (std::size_t i = 0; i < c.stages.size(); ++i) {
+      const std::string& name = c.stages[i].definition->name;
+      if (std::find(stage_names.begin(), stage_names.end(), name) == stage_names.end()) stage_names.push_back(name);
+      distinct[name].insert(hashes[i]);
+      ++total;
+    }
+    largest = std::max(largest, plan_pipeline(c).peak_bytes);
+  }
+  std::size_t shared_total = 0;
+  for (const auto& [name, set] : distinct) shared_total += set.size();
+  t += fmt::format("\nstage computations: {} without the cache, {} with it\n", total, shared_total);
+  for (const auto& name : stage_names)
+    t += fmt::format("  {:<18} {:>5} distinct{}\n", name, distinct[name].size(),
+                     distinct[name].size() < sweep.runs.size()
+                         ? fmt::format("  (shared: {:.1f} runs each)", double(sweep.runs.size()) / distinct[name].size())
+                         : "");
+  const std::uint64_t available = available_memory_bytes();
+  t += fmt::format("\nmemory: about {} per run (the largest estimate); {} available\n", format_bytes(largest),
+                   format_bytes(available));
+  if (o.executor == "slurm") {
+    const auto& s = sweep.slurm;
+    t += fmt::format("executor: slurm, one job array{}; partition {}, time {}, {} CPUs, memory {} per task\n",
+                     s.throttle ? fmt::format(" with at most {} tasks at once", s.throttle) : "",
+                     s.partition.empty() ? "(default)" : s.partition, s.time, s.cpus,
+                     s.mem_mb ? fmt::format("{} MB", s.mem_mb) : format_bytes(largest) + " (estimate)");
+  } else {
+    const std::uint64_t budget = o.memory_budget_bytes ? o.memory_budget_bytes : available;
+    const std::size_t fit = largest ? std::max<std::uint64_t>(1, budget / largest) : o.jobs;
+    t += fmt::format("executor: local, {} runs at once{}\n", o.jobs,
+                     fit < static_cast<std::size_t>(o.jobs) ? fmt::format(" (memory allows {})", fit) : "");
+  }
+  t += fmt::format("output: {}\ncache:  {} (at most {})\n", fs::absolute(o.out).string(),
+                   cache_dir(sweep, o.out).string(), format_bytes(sweep.cache_max_bytes));
+  return t;
+}
+
+int run_sweep_task(const SweepConfig& sweep, const fs::path& out, std::size_t index, const std::string& command_line) {
+  if (index >= sweep.runs.size())
+    throw ConfigError(fmt::format("--only-run {}: the sweep has runs 0 to {}", index, sweep.runs.size() - 1));
+  die_with_local_executor();
+  const SweepRun& run = sweep.runs[index];
+  const fs::path dir = run_dir(out, run);
+  fs::create_directories(dir);
+  std::error_code ec;
+  fs::remove(dir / kSweepFailureFile, ec);
+  try {
+    const PipelineConfig config = load_run_config(sweep, run);
+    const StageCache cache(cache_dir(sweep, out), sweep.cache_max_bytes);
+    RunOptions r;
+    r.out = dir;
+    r.command_line = command_line;
+    r.cache = &cache;
+    run_pipeline(config, r);
+    return 0;
+  } catch (const std::exception& e) {
+    // A run that failed inside the runner has a manifest saying so; one that failed before (its config, the
+    // memory check, a locked folder) says so here, for results.csv.
+    const nlohmann::json m = [&] {
+      try {
+        return nlohmann::json::parse(read_file(dir / kManifestFile));
+      } catch (const std::exception&) {
+        return nlohmann::json();
+      }
+    }();
+    if (m.is_null() || m.value("status", "") == "complete")
+      write_file_atomic(dir / kSweepFailureFile, nlohmann::json{{"error", e.what()}}.dump(2) + "\n");
+    std::fprintf(stderr, "ivorybill sweep: %s failed: %s\n", run.id.c_str(), e.what());
+    return 1;
+  }
+}
+
+SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
+  if (o.executor != "local" && o.executor != "slurm")
+    throw ConfigError(fmt::format("--executor {}: allowed are local and slurm", o.executor));
+  SweepLock lock(o.out, o.command_line);
+  claim_sweep_folder(sweep, o);
+
+  SweepOutcome outcome;
+  outcome.runs = sweep.runs.size();
+  std::vector<std::size_t> todo;
+  std::uint64_t largest = 0;
+  std::vector<std::uint64_t> memory(sweep.runs.size());
+  for (const auto& run : sweep.runs) {
+    const PipelineConfig c = load_run_config(sweep, run);
+    if (run_verifies(run_dir(o.out, run), c.hash())) {
+      ++outcome.skipped;
+      continue;
+    }
+    memory[run.index] = plan_pipeline(c).peak_bytes;
+    largest = std::max(largest, memory[run.index]);
+    todo.push_back(run.index);
+  }
+
+  if (!todo.empty() && o.executor == "local") {
+    // One X server for every run's pictures, inherited through DISPLAY, instead of one Xvfb per run.
+    try {
+      qa::ensure_display();
+    } catch (const std::exception&) {
+      // The runs report the missing pictures themselves.
+    }
+    std::vector<LocalTask> tasks;
+    for (std::size_t i : todo)
+      tasks.push_back({task_argv(sweep, o, std::to_string(i), local_threads(o.jobs)), memory[i],
+                       o.out / "logs" / (sweep.runs[i].id + ".log")});
+    LocalExecutorOptions eo;
+    eo.jobs = o.jobs;
+    eo.memory_budget_bytes = o.memory_budget_bytes ? o.memory_budget_bytes : available_memory_bytes();
+    eo.on_status = o.on_status;
+    run_local_tasks(tasks, eo);
+  } else if (!todo.empty()) {
+    // Slurm: one array over the runs still to do; task k runs todo[k] (a resumed sweep skips the others).
+    SlurmArrayRequest r;
+    std::string name = "ivorybill-" + sweep.name;
+    std::replace_if(name.begin(), name.end(), [](char ch) { return !std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.'; }, '_');
+    r.job_name = name;
+    r.task_count = todo.size();
+    std::string index_map;
+    for (std::size_t k = 0; k < todo.size(); ++k) index_map += (k ? " " : "") + std::to_string(todo[k]);
+    write_file_atomic(o.out / "slurm" / "task_runs.txt", index_map + "\n");
+    r.task_command = task_argv(sweep, o, "{index}", sweep.slurm.cpus);
+    if (todo.size() != sweep.runs.size()) {
+      // A resumed sweep: array task k runs todo[k], looked up in the list written above.
+      std::string command;
+      for (const auto& a : task_argv(sweep, o, "RUN", sweep.slurm.cpus))
+        command += (command.empty() ? "" : " ") + (a == "RUN" ? std::string("\"$1\"") : shell_quote(a));
+      r.task_command = {"/bin/sh", "-c",
+                        "set -- $(cat " + shell_quote((o.out / "slurm" / "task_runs.txt").string()) +
+                            "); shift \"$IVORYBILL_TASK_INDEX\"; exec " + command};
+    }
+    r.work_dir = fs::absolute(o.out);
+    r.partition = sweep.slurm.partition;
+    r.time_limit = sweep.slurm.time;
+    r.mem_mb = sweep.slurm.mem_mb ? sweep.slurm.mem_mb : (largest * 5 / 4 >> 20) + 1;
+    r.cpus_per_task = sweep.slurm.cpus;
+    r.throttle = sweep.slurm.throttle;
+    const SlurmSubmission submission = submit_slurm_array(r);
+    outcome.slurm_job_ids = submission.job_ids;
+    if (o.wait) {
+      ProgressCallback progress;
+      if (o.on_status)
+        progress = [&](std::string_view, double fraction) {
+          LocalExecutorStatus s;
+          s.total = todo.size();
+          s.done = static_cast<std::size_t>(fraction * todo.size() + 0.5);
+          return o.on_status(s);
+        };
+      wait_for_slurm_jobs(submission, 2.0, progress);
+    }
+  }
+
+  const SweepResultsSummary summary = write_sweep_results(sweep, o.out);
+  outcome.complete = summary.complete;
+  outcome.failed = summary.failed + summary.cancelled;
+  outcome.pending = summary.pending + summary.running;
+  outcome.results_csv = summary.csv;
+  outcome.report = summary.report;
+  return outcome;
+}
+
+}  // namespace ivorybill::pipeline
