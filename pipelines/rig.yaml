@@ -1,10 +1,16 @@
 # Reconstruction, then the skeleton split into named bones and joint centres fitted to their articular
-# contact (Ceres sphere/ellipsoid and hinge fits), with joints.json, joints.mrk.json (3D Slicer), bones.json
-# and, when the centres allow it, rig.json. Landmarks (one Slicer markup point per bone, named as the bones:
-# l_humerus, r_ulna, ...) seed the bone separation:
+# contact (Ceres sphere/ellipsoid and hinge fits), with joints.json, joints.mrk.json (3D Slicer), bones.json,
+# rig.json (root at the sternum's centroid) and report/rig_joints.png. Landmarks (one Slicer markup point per
+# bone, named as the bones: l_humerus, r_ulna, ...) seed the bone separation:
 #   ivorybill run pipelines/rig.yaml --set rig.landmarks=bones.mrk.json
-# The second pose (--set rig.second_pose=SPREAD.nrrd) is recorded; functional fits across poses are not
-# implemented yet (the run says so). On coarse scans the wing bones' thin shells need the hysteresis mask.
+# A second scan of the specimen in another pose adds functional fits: each wing bone is registered between
+# the poses (point-to-plane ICP), SCoRE (shoulder) and SARA (elbow, wrist) give the rotation axis of each
+# joint, combined with the geometric centre by their covariances ("centre" in joints.json; the geometric and
+# functional estimates beside it):
+#   ivorybill run pipelines/rig.yaml --input TUCKED.nrrd --set rig.second_pose=SPREAD.nrrd
+# With one scan only the geometric fits run. The second scan's bone mask is made as bone_mask's with the
+# rig stage's second_pose_* options, set below to bone_mask's values: change them together.
+# On coarse scans the wing bones' thin shells need the hysteresis mask.
 pipeline: rig
 description: CT to skin and skeleton surfaces, named bones and geometric joint centres
 input: ../data_samples/phantom_sample/tucked/ct.nrrd   # truth.json beside it is found and used
@@ -35,7 +41,12 @@ stages:
   symmetry: {}                # the midsagittal plane tells left from right
   rig:
     landmarks: ""             # 3D Slicer markups (.mrk.json or .fcsv), one point per bone; empty: automatic naming
-    second_pose: ""           # the other pose's scan (recorded; functional fits not implemented yet)
+    second_pose: ""           # the other pose's scan: functional fits (SCoRE/SARA) combined with the geometric ones
+    second_pose_landmarks: "" # landmarks placed in the second scan; empty: its bones named automatically
+    second_pose_min_island_mm3: 5         # as bone_mask.min_island_mm3
+    second_pose_thin_cortex_low_hu: 250   # as bone_mask.thin_cortex_low_hu
+    mirror: none              # left_from_right: the rig's left side mirrored from the right (the real left wing held lead)
+    picture: true             # report/rig_joints.png: bones coloured per bone, joint centres as spheres of radius sd
   surface_metrics:
     compare_with_truth: true  # distances and volume errors against truth.json when there is one
   qa_images:

@@ -51,6 +51,8 @@ std::string RigidRegistrationOptions::validate() const {
   if (!(convergence_rotation_deg >= 0.0) || !(convergence_translation_mm >= 0.0))
     return "convergence tolerances must be >= 0";
   if (!(max_correspondence_mm > 0.0)) return fmt::format("max_correspondence_mm {} must be > 0", max_correspondence_mm);
+  if (!(convergence_displacement_mm >= 0.0)) return "convergence_displacement_mm must be >= 0";
+  if (starts_kept < 1 || starts_kept > 5) return fmt::format("starts_kept {} must be in [1, 5]", starts_kept);
   if (max_points < 10) return fmt::format("max_points {} must be >= 10", max_points);
   if (!(max_rms_mm > 0.0)) return fmt::format("max_rms_mm {} must be > 0", max_rms_mm);
   if (!(min_overlap_fraction > 0.0 && min_overlap_fraction <= 1.0))
@@ -182,6 +184,19 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
     return st;
   };
   auto turned_deg = [](const State& a, const State& b) { return deg(a.rot.angularDistance(b.rot)); };
+  // A round that moves the pose less than the tolerances, or that returns it to where it was two rounds
+  // before (the matches flipping between two sets of a staircase surface), has converged.
+  // Or, with convergence_displacement_mm, that moves the points by less than that (RMS): the spin of a bone
+  // that is nearly a body of revolution wanders by a degree per round without moving its surface.
+  auto settled = [&](const State& a, const State& b) {
+    if (turned_deg(a, b) <= options.convergence_rotation_deg && (b.t - a.t).norm() <= options.convergence_translation_mm)
+      return true;
+    if (options.convergence_displacement_mm <= 0.0) return false;
+    const Eigen::Matrix3d ra = a.rot.toRotationMatrix(), rb = b.rot.toRotationMatrix();
+    double s2 = 0.0;
+    for (const auto& l : local) s2 += ((rb - ra) * to_eigen(l) + (b.t - a.t)).squaredNorm();
+    return std::sqrt(s2 / static_cast<double>(local.size())) <= options.convergence_displacement_mm;
+  };
 
   // Starts.
   std::vector<State> starts;
@@ -210,7 +225,8 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
   }
   // Keep the two starts whose matches are closest before any solve (the principal-axes candidates differ
   // by half turns, which the truncated match distance tells apart on any bone that is not symmetric).
-  if (starts.size() > 2) {
+  const std::size_t keep = static_cast<std::size_t>(options.starts_kept);
+  if (starts.size() > keep) {
     std::vector<std::pair<double, std::size_t>> pre;
     for (std::size_t k = 0; k < starts.size(); ++k) {
       find_matches(starts[k]);
@@ -219,8 +235,81 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
       pre.emplace_back(trunc, k);
     }
     std::sort(pre.begin(), pre.end());
-    starts = {starts[pre[0].second], starts[pre[1].second]};
-    start_ids = {static_cast<int>(pre[0].second), static_cast<int>(pre[1].second)};
+    std::vector<State> kept;
+    std::vector<int> kept_ids;
+    for (std::size_t k = 0; k < keep; ++k)
+      kept.push_back(starts[pre[k].second]), kept_ids.push_back(static_cast<int>(pre[k].second));
+    starts = kept;
+    start_ids = kept_ids;
+  }
+  // Every kept start run to the end; the lowest truncated score of the converged ones wins (a bone that is
+  // nearly a body of revolution has several local minima a few rounds cannot tell apart).
+  if (options.converge_every_start && starts.size() > 1) {
+    int best_k = -1;
+    bool best_converged = false;
+    double best_final = std::numeric_limits<double>::infinity();
+    State best_state;
+    int best_iterations = 0;
+    std::string message;
+    for (std::size_t k = 0; k < starts.size(); ++k) {
+      State s = starts[k];
+      bool converged = false, ok = true;
+      int it = 0;
+      State older = s;
+      for (; it < options.max_iterations; ++it) {
+        const State old = s;
+        const RoundStats st = round(s, false);
+        if (!st.ok) {
+          ok = false, message = st.message;
+          break;
+        }
+        if (settled(old, s) || (it > 0 && settled(older, s))) {
+          converged = true, ++it;
+          break;
+        }
+        older = old;
+      }
+      if (!ok) continue;
+      find_matches(s);
+      double trunc = 0.0;
+      for (std::size_t i = 0; i < n; ++i) trunc += std::pow(std::min(dist[i], options.max_correspondence_mm), 2);
+      trunc /= static_cast<double>(n);
+      if ((converged && !best_converged) || (converged == best_converged && trunc < best_final))
+        best_k = static_cast<int>(k), best_converged = converged, best_final = trunc, best_state = s,
+        best_iterations = it;
+    }
+    if (best_k < 0) throw SolverError(fmt::format("{} did not converge from any start: {}", who, message));
+    starts = {best_state};
+    start_ids = {start_ids[static_cast<std::size_t>(best_k)]};
+    if (best_converged) {
+      RigidRegistrationResult r;
+      r.bone = options.bone;
+      r.start = start_ids[0];
+      r.points_used = static_cast<int>(n);
+      r.converged = true;
+      r.iterations = best_iterations;
+      const RoundStats st = round(best_state, true);
+      if (!st.ok) throw SolverError(fmt::format("{} failed in the final round: {}", who, st.message));
+      r.rms_mm = st.rms;
+      r.overlap_fraction = st.overlap;
+      r.rotation_sd_deg = st.rotation_sd_deg;
+      r.translation_sd_mm = st.translation_sd_mm;
+      const Eigen::Matrix3d rm = best_state.rot.toRotationMatrix();
+      r.transform.rotation = to_glm_mat(rm);
+      r.transform.translation = to_glm(Eigen::Vector3d(to_eigen(m) + best_state.t - rm * to_eigen(m)));
+      r.rotation_deg = rotation_angle_deg(r.transform.rotation);
+      r.solve_ms = clock.ms();
+      if (r.overlap_fraction < options.min_overlap_fraction)
+        throw SolverError(fmt::format(
+            "{} converged to a poor fit: only {:.0f} % of the points lie within {:.3g} mm of the "
+            "target surface, at least {:.0f} % needed",
+            who, 100.0 * r.overlap_fraction, options.max_correspondence_mm, 100.0 * options.min_overlap_fraction));
+      if (r.rms_mm > options.max_rms_mm)
+        throw SolverError(fmt::format(
+            "{} converged to a poor fit: RMS point-to-plane distance {:.3g} mm above the limit {:.3g} mm", who,
+            r.rms_mm, options.max_rms_mm));
+      return r;
+    }
   }
   const int pre_rounds = starts.size() > 1 ? std::min(options.start_rounds, options.max_iterations) : 0;
   int best = -1;
@@ -248,16 +337,17 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
   State s = starts[static_cast<std::size_t>(best)];
   RoundStats st;
   int it = pre_rounds;
+  State older = s;
   for (; it < options.max_iterations; ++it) {
     const State old = s;
     st = round(s, false);
     if (!st.ok) throw SolverError(fmt::format("{} failed in round {}: {}", who, it + 1, st.message));
-    const double moved = (s.t - old.t).norm();
-    if (turned_deg(old, s) <= options.convergence_rotation_deg && moved <= options.convergence_translation_mm) {
+    if (settled(old, s) || (it > pre_rounds && settled(older, s))) {
       r.converged = true;
       ++it;
       break;
     }
+    older = old;
   }
   r.iterations = it;
   st = round(s, true);  // covariance at the final pairs

@@ -9,8 +9,9 @@
 // converges in a few rounds. Pairs farther apart than max_correspondence_mm are left out (the bone's
 // part that one scan cut off or fused with a neighbour); the robust loss handles the rest.
 // Start: the caller's initial transform, else the identity and the four proper alignments of the
-// source's and target's principal axes (a long bone's axes are distinct; their signs are not): the two
-// whose matches lie closest are run for start_rounds rounds, the better one is continued.
+// source's and target's principal axes (a long bone's axes are distinct; their signs are not): the
+// starts_kept (2) whose matches lie closest are run for start_rounds rounds, the best one is continued
+// (converge_every_start: each is run to convergence, the best final fit is kept).
 //
 // Failure: SolverError naming the bone when the rounds do not converge, too few pairs overlap, or the
 // final RMS is above max_rms_mm; InvalidInputError for empty or non-finite input; ConfigError for bad
@@ -36,12 +37,23 @@ struct RigidRegistrationOptions {
   int max_iterations = 60;                   // ICP rounds
   int start_rounds = 3;                      // rounds run from each principal-axes start before choosing one
   double convergence_rotation_deg = 1e-4;    // stop when a round turns less than this ...
+                                             // (or returns the pose to within these of two rounds before)
   double convergence_translation_mm = 1e-4;  // ... and moves the source centroid less than this
+  // > 0: also converged when a round moves the source points by less than this (RMS, mm), whatever it turns
+  // them: a bone that is nearly a body of revolution spins about its axis by a degree a round without
+  // moving its surface, and would never meet the rotation tolerance.
+  double convergence_displacement_mm = 0.0;
   double max_correspondence_mm = 5.0;        // pairs farther apart are not used
   int max_points = 4000;                     // source points used (evenly strided)
   double max_rms_mm = 1.0;                   // final RMS point-to-plane distance of the used pairs above this: failure
   double min_overlap_fraction = 0.5;         // fraction of source points with a pair within max_correspondence_mm
   bool try_principal_axes_starts = true;     // without an initial transform
+  // Of the starts (the initial or identity one and four principal-axes ones), the starts_kept whose matches
+  // lie closest are run for start_rounds rounds; the best is continued (1-5).
+  int starts_kept = 2;
+  // true: each kept start is run to convergence instead and the lowest final truncated mean squared
+  // distance wins (costs up to starts_kept times the rounds).
+  bool converge_every_start = false;
 
   std::string validate() const;  // "" or what is wrong
 };

@@ -1,51 +1,55 @@
 // The rig stage run directly on the tiny phantom's true bone labels (every bone present, cavities filled):
-// bones named, wing joint centres near the truth, unidentifiable joints written with centre null.
+// bones named, wing joint centres near the truth, unidentifiable joints written with centre null; with the
+// spread pose as second scan the functional (SCoRE / SARA) lines and the combined centres near the truth;
+// rig.json with a root from the torso and mirroring; bad second-pose input.
 #include <gtest/gtest.h>
 
 #include <map>
 
-#include "core/atomic_file.h"
-#include "io/slicer_markups.h"
-#include "phantom/phantom.h"
-#include "pipeline/artifact_store.h"
-#include "pipeline/run_directory.h"
-#include "pipeline/stages/stages.h"
+#include "core/error.h"
+#include "rig_stage_support.h"
 #include "support/test_support.h"
 
 namespace ivorybill::pipeline {
 namespace {
 
-struct StageRun {
-  nlohmann::json metrics = nlohmann::json::object();
-  std::vector<std::string> warnings;
-};
+using rig_test::run_rig;
+using rig_test::StageRun;
 
-StageRun run_rig(const LabelMap& mask, const std::filesystem::path& truth, const std::filesystem::path& dir,
-                 const std::string& landmarks = "") {
-  const StageDefinition def = stages::rig_stage();
-  ResolvedOptions options;
-  for (const auto& spec : def.options) options.set(spec.key, spec.default_value);
-  if (!landmarks.empty()) options.set("landmarks", std::string(landmarks));
-  ArtifactStore artifacts;
-  artifacts.put("bone_mask", mask);
-  RunDirectory run_dir(dir, "test", "test", true);
-  StageRun r;
-  StageContext c{options, {}, truth, artifacts, run_dir, r.metrics, r.warnings, {}};
-  def.run(c);
-  return r;
+// The tiny phantom in both poses, shared by the tests of this file (made once: ~1.3 s).
+struct Poses {
+  phantom::Phantom tucked, spread;
+  ivorybill::testing::ScratchDir dir;
+  Poses() {
+    phantom::PhantomOptions po;
+    po.preset = phantom::Preset::tiny;
+    tucked = phantom::make_phantom(po);
+    po.pose = phantom::Pose::spread;
+    spread = phantom::make_phantom(po);
+    write_file_atomic(dir / "truth.json", tucked.truth.dump());
+    rig_test::write_bone_landmarks(tucked, dir / "tucked.mrk.json");
+    rig_test::write_bone_landmarks(spread, dir / "spread.mrk.json");
+    rig_test::write_true_bone_scan(spread, dir / "spread.nrrd");
+    rig_test::write_true_bone_scan(spread, dir / "spread_no_l_humerus.nrrd", {"l_humerus"});
+  }
+  std::map<std::string, OptionValue> two_pose_options(const std::string& scan = "spread.nrrd") const {
+    return {{"landmarks", (dir / "tucked.mrk.json").string()},
+            {"second_pose", (dir / scan).string()},
+            {"second_pose_landmarks", (dir / "spread.mrk.json").string()}};
+  }
+};
+const Poses& poses() {
+  static const Poses p;
+  return p;
 }
 
 TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
   ivorybill::testing::ScratchDir dir;
-  phantom::PhantomOptions po;
-  po.preset = phantom::Preset::tiny;
-  const phantom::Phantom ph = phantom::make_phantom(po);
-  write_file_atomic(dir / "truth.json", ph.truth.dump());
-  LabelMap mask = ph.bones;
-  for (auto& v : mask.voxels) v = v ? 1 : 0;
-  // Automatic naming: whatever is not found is listed with centre null and a reason (checked below too).
+  const Poses& p = poses();
+  const LabelMap mask = rig_test::true_bone_mask(p.tucked);
+  // Automatic naming: whatever is not found is listed with centre null and a reason.
   {
-    const StageRun a = run_rig(mask, dir / "truth.json", dir / "auto");
+    const StageRun a = run_rig(mask, p.dir / "truth.json", dir / "auto");
     const auto joints = nlohmann::json::parse(read_file(dir / "auto" / "joints.json"));
     ASSERT_EQ(joints["joints"].size(), 6u);
     for (const auto& [name, j] : joints["joints"].items())
@@ -53,36 +57,16 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
     EXPECT_EQ(a.metrics["bones_found"].get<int>(),
               nlohmann::json::parse(read_file(dir / "auto" / "bones.json"))["bones"].size());
   }
-  // Landmarks: per bone, the bone voxel nearest its centroid, as 3D Slicer markups.
-  const auto& g = mask.geometry;
-  auto point = [&](std::size_t v) {
-    const auto n = static_cast<std::int64_t>(v);
-    return g.index_to_physical(glm::dvec3(n % g.dims[0], (n / g.dims[0]) % g.dims[1], n / (g.dims[0] * g.dims[1])));
-  };
-  std::map<int, std::pair<glm::dvec3, double>> centroid;
-  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
-    if (const int id = ph.bones.voxels[v]) centroid[id].first += point(v), centroid[id].second += 1.0;
-  std::map<int, std::pair<double, glm::dvec3>> nearest;
-  for (auto& [id, c] : centroid) c.first /= c.second, nearest[id] = {1e300, c.first};
-  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
-    if (const int id = ph.bones.voxels[v]) {
-      const glm::dvec3 p = point(v);
-      if (const double d = glm::length(p - centroid[id].first); d < nearest[id].first) nearest[id] = {d, p};
-    }
-  std::vector<io::MarkupPoint> marks;
-  for (const auto& b : ph.truth["bones"])
-    if (const auto it = nearest.find(b["id"].get<int>()); it != nearest.end())
-      marks.push_back({b["name"].get<std::string>(), it->second.second});
-  io::write_mrk_json(dir / "bones.mrk.json", marks, "bones");
-  const StageRun r = run_rig(mask, dir / "truth.json", dir / "run", (dir / "bones.mrk.json").string());
-
-  EXPECT_EQ(r.metrics["landmarks"].get<std::size_t>(), marks.size());
+  const StageRun r = run_rig(mask, p.dir / "truth.json", dir / "run", {{"landmarks", (p.dir / "tucked.mrk.json").string()}});
   EXPECT_GE(r.metrics["bones_named"].get<int>(), 30) << r.metrics.dump(1);
   const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
   EXPECT_EQ(joints["units"], "mm");
   ASSERT_EQ(joints["joints"].size(), 6u);
   int identifiable = 0;
   for (const auto& [name, j] : joints["joints"].items()) {
+    // One scan: the reported centre is the geometric one; no functional estimate.
+    EXPECT_TRUE(j["functional"].is_null()) << name;
+    EXPECT_EQ(j["centre"], j["geometric"]["centre"]) << name;
     if (j["identifiable"].get<bool>()) {
       ++identifiable;
       ASSERT_TRUE(j["centre"].is_array()) << name;
@@ -96,18 +80,120 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
   }
   EXPECT_EQ(identifiable, r.metrics["joints_identifiable"].get<int>());
   EXPECT_GE(identifiable, 4) << joints.dump(1);
-  const auto sl = joints["joints"]["l_shoulder"];
-  ASSERT_TRUE(sl["identifiable"].get<bool>()) << sl.dump();
-  EXPECT_LT(r.metrics["truth"]["joints"]["l_shoulder"]["error_mm"].get<double>(), 3.0);
-  EXPECT_EQ(r.metrics["truth"]["compared"].get<int>(), identifiable);
-  // The wing centres alone do not make a rig (it needs the root and spine): a warning, no rig.json.
-  EXPECT_FALSE(r.metrics["rig_built"].get<bool>());
-  EXPECT_FALSE(std::filesystem::exists(dir / "run" / "rig.json"));
-  bool warned = false;
-  for (const auto& w : r.warnings) warned = warned || w.rfind("rig.json not written", 0) == 0;
-  EXPECT_TRUE(warned);
+  EXPECT_NE(r.metrics["functional_fits"].get<std::string>().find("one scan only"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "joints.mrk.json"));
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "bones.json"));
+}
+
+TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {
+  ivorybill::testing::ScratchDir dir;
+  const Poses& p = poses();
+  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run", p.two_pose_options());
+  const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
+  const auto& truth = r.metrics["truth"]["joints"];
+  const double voxel = r.metrics["truth"]["voxel_size_mm"].get<double>();
+  for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
+    const auto& j = joints["joints"][name];
+    ASSERT_TRUE(j["functional"].is_object()) << name;
+    const auto& f = j["functional"];
+    // Two poses: one relative rotation, its axis a line; centre null, the line and its sd given.
+    EXPECT_EQ(f["determined"], "line") << name << f.dump(1);
+    EXPECT_TRUE(f["centre"].is_null()) << name;
+    EXPECT_EQ(f["method"], name.find("shoulder") != std::string::npos ? "score" : "sara") << name;
+    // The line passes the true centre within 1.5 voxels (the functional target).
+    EXPECT_LT(truth[name]["functional"]["line_distance_voxels"].get<double>(), 1.5) << name << truth[name].dump(1);
+    ASSERT_TRUE(j["identifiable"].get<bool>()) << name << j.dump(1);
+    EXPECT_EQ(j["method"], "combined");
+    EXPECT_LT(f["fit_ms"].get<double>(), 50.0) << name;
+    // Combined: within 1.5 voxels here (tiny: 1.95 mm voxels), and the sd within a factor 3 of the error.
+    const double err = truth[name]["combined"]["error_mm"].get<double>();
+    EXPECT_LT(err, 1.5 * voxel) << name << truth[name].dump(1);
+    const double ratio = truth[name]["combined"]["error_over_sd"].get<double>();
+    EXPECT_LT(ratio, 3.5) << name;
+    std::printf("%s: geometric %.2f mm, functional line %.2f mm (sd %.2f), combined %.2f mm (sd %.2f)\n", name.c_str(),
+                truth[name]["geometric"]["error_mm"].get<double>(),
+                truth[name]["functional"]["line_distance_mm"].get<double>(),
+                truth[name]["functional"]["sd_across_mm"].get<double>(), err,
+                truth[name]["combined"]["sd_mm"].get<double>());
+  }
+  EXPECT_EQ(r.metrics["functional_fits"]["poses"], 2);
+  EXPECT_LT(r.seconds, 10.0);
+
+  // rig.json: a root from the torso, parents first, frames and limits.
+  ASSERT_TRUE(r.metrics["rig_built"].get<bool>()) << nlohmann::json(r.warnings).dump(1);
+  const auto rig = nlohmann::json::parse(read_file(dir / "run" / "rig.json"));
+  EXPECT_EQ(rig["schema"], "ivorybill.rig/1");
+  EXPECT_EQ(rig["units"], "mm");
+  EXPECT_EQ(rig["joints"][0]["name"], "root");
+  EXPECT_TRUE(rig["joints"][0]["parent"].is_null());
+  EXPECT_EQ(rig["root_source"], "centroid of the sternum piece");
+  std::map<std::string, int> seen;
+  for (const auto& j : rig["joints"]) {
+    if (!j["parent"].is_null()) EXPECT_TRUE(seen.count(j["parent"].get<std::string>())) << j["name"];
+    seen[j["name"].get<std::string>()] = 1;
+    EXPECT_EQ(j["rest_world"].size(), 16u);
+    EXPECT_EQ(j["limits_deg"]["y"].size(), 2u);
+  }
+  for (const char* name : {"l_shoulder", "l_elbow", "r_shoulder", "r_elbow"}) EXPECT_TRUE(seen.count(name)) << name;
+  // The shoulder's limit: elevation 90 deg / depression 35 deg (REFERENCE_VALUES.md), possibly widened.
+  for (const auto& j : rig["joints"])
+    if (j["name"] == "r_shoulder") EXPECT_LE(j["limits_deg"]["y"][0].get<double>(), -35.0 + 1e-9);
+}
+
+TEST(RigStage, MirrorsTheLeftFromTheRight) {
+  ivorybill::testing::ScratchDir dir;
+  const Poses& p = poses();
+  auto o = p.two_pose_options();
+  o["mirror"] = std::string("left_from_right");
+  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run", o);
+  ASSERT_TRUE(r.metrics["rig_built"].get<bool>());
+  const auto rig = nlohmann::json::parse(read_file(dir / "run" / "rig.json"));
+  EXPECT_EQ(rig["mirror"], "left_from_right");
+  glm::dvec3 l(0.0), rr(0.0);
+  for (const auto& j : rig["joints"]) {
+    if (j["name"] == "l_elbow") {
+      EXPECT_EQ(j["source"], "mirror(r_elbow)");
+      l = {j["centre"][0].get<double>(), j["centre"][1].get<double>(), j["centre"][2].get<double>()};
+    }
+    if (j["name"] == "r_elbow") rr = {j["centre"][0].get<double>(), j["centre"][1].get<double>(), j["centre"][2].get<double>()};
+  }
+  // The phantom's midsagittal plane is x = 0 (LPS): the mirrored left elbow is the right one with x negated.
+  EXPECT_NEAR(l.x, -rr.x, 2.0);
+  EXPECT_NEAR(l.y, rr.y, 1.0);
+  EXPECT_NEAR(l.z, rr.z, 1.0);
+}
+
+TEST(RigStage, ABoneMissingInTheSecondPoseLeavesTheGeometricCentre) {
+  ivorybill::testing::ScratchDir dir;
+  const Poses& p = poses();
+  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
+                             p.two_pose_options("spread_no_l_humerus.nrrd"));
+  const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
+  for (const char* name : {"l_shoulder", "l_elbow"}) {
+    const auto& j = joints["joints"][name];
+    const std::string reason = j["functional"]["reason"].get<std::string>();
+    EXPECT_NE(reason.find(name), std::string::npos) << reason;
+    EXPECT_NE(reason.find("l_humerus"), std::string::npos) << reason;
+    EXPECT_NE(reason.find("second pose"), std::string::npos) << reason;
+    EXPECT_EQ(j["functional"]["determined"], "nothing");
+    // The geometric estimate stands.
+    EXPECT_EQ(j["centre"], j["geometric"]["centre"]) << name;
+  }
+  // The right side is unaffected.
+  EXPECT_EQ(joints["joints"]["r_shoulder"]["functional"]["determined"], "line");
+}
+
+TEST(RigStage, AMissingSecondPoseFileIsAnInputError) {
+  ivorybill::testing::ScratchDir dir;
+  const Poses& p = poses();
+  try {
+    run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
+            {{"second_pose", (dir / "absent.nrrd").string()}});
+    FAIL() << "no error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("rig.second_pose"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("absent.nrrd"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

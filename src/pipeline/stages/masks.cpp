@@ -3,6 +3,7 @@
 // When a `metal` stage ran before, its region is re-decided from the slices around the metal first.
 #include <fmt/format.h>
 
+#include "pipeline/stages/masks.h"
 #include "pipeline/stages/stages.h"
 #include "volume/connected_components.h"
 #include "volume/crop.h"
@@ -13,6 +14,57 @@
 #include "volume/threshold_mask.h"
 
 namespace ivorybill::pipeline::stages {
+
+LabelMap compute_mask(const Volume& hu, const MaskSettings& settings, const LabelMap* metal_mask,
+                      nlohmann::json& metrics, const ProgressCallback& progress) {
+  const double threshold = settings.threshold_hu;
+  const std::string artifact = settings.artifact;
+  LabelMap mask;
+  if (settings.thin_cortex_low_hu) {
+    volume::ThinCortexOptions tc;
+    tc.core_hu = threshold;
+    tc.low_hu = *settings.thin_cortex_low_hu;
+    if (tc.low_hu >= threshold)
+      throw ConfigError(fmt::format("{}.thin_cortex_low_hu ({} HU) must lie below the bone threshold ({} HU)", artifact,
+                                    tc.low_hu, threshold));
+    volume::ThinCortexMask thin = volume::thin_cortex_bone_mask(hu, tc, progress);
+    metrics["thin_cortex"] = {{"low_hu", tc.low_hu}, {"added_voxels", thin.added_voxels}, {"halo_voxels", thin.halo_voxels}};
+    mask = std::move(thin.mask);
+  } else {
+    mask = volume::threshold_mask(hu, threshold, std::nullopt, progress);
+  }
+  const double voxel_mm3 = hu.geometry.voxel_volume_mm3();
+  // Embedded metal (stage `metal`): inside its halo and streaks the threshold is not trusted; those
+  // voxels take the HU interpolated across the metal's slices, so the pellet stays out of the bone mask
+  // and its streaks neither punch holes in nor add specks to the skin.
+  if (metal_mask) {
+    const std::int64_t changed = volume::rethreshold_across_region(mask, hu, threshold, *metal_mask);
+    metrics["metal_region_changed_voxels"] = changed;
+  }
+  auto count = [](const LabelMap& m) {
+    std::int64_t n = 0;
+    for (auto v : m.voxels) n += v != 0;
+    return n;
+  };
+  metrics["threshold_hu"] = threshold;
+  metrics["thresholded_mm3"] = static_cast<double>(count(mask)) * voxel_mm3;
+  if (settings.close_radius_mm > 0) mask = volume::close_mask(mask, settings.close_radius_mm, progress);
+  if (settings.open_radius_mm > 0) mask = volume::open_mask(mask, settings.open_radius_mm, progress);
+  if (settings.fill_holes) metrics["holes_filled_mm3"] = static_cast<double>(volume::fill_holes(mask, progress)) * voxel_mm3;
+  volume::IslandRemoval islands = volume::remove_small_components(mask, settings.min_island_mm3, progress);
+  metrics["islands"] = islands.to_json();
+  const std::int64_t kept = count(mask);
+  if (kept == 0)
+    throw InvalidInputError(fmt::format("{}: nothing is left after dropping islands below {} mm3 (threshold {} HU)",
+                                        artifact, settings.min_island_mm3, threshold));
+  metrics["mask_mm3"] = static_cast<double>(kept) * voxel_mm3;
+  // Kept over the specimen's bounding box only; two voxels of margin hold the blurred edge that the
+  // isosurface interpolates.
+  const volume::IndexBox box = *volume::nonzero_bounds(mask, 2);
+  metrics["bounding_box_voxels"] = {{"first", box.lo}, {"end", box.hi}};
+  return volume::crop(mask, box);
+}
+
 namespace {
 
 struct MaskKind {
@@ -54,55 +106,16 @@ StageDefinition mask_stage(const MaskKind& kind) {
   s.run = [artifact, is_skin](StageContext& c) {
     const Volume& hu = c.artifacts.get<Volume>("volume");
     const auto& t = c.artifacts.get<Thresholds>("thresholds");
-    const double threshold = is_skin ? t.air_tissue_hu : t.tissue_bone_hu;
-    LabelMap mask;
-    if (!is_skin && c.options.has("thin_cortex_low_hu")) {
-      volume::ThinCortexOptions tc;
-      tc.core_hu = threshold;
-      tc.low_hu = c.options.number("thin_cortex_low_hu");
-      if (tc.low_hu >= threshold)
-        throw ConfigError(fmt::format("bone_mask.thin_cortex_low_hu ({} HU) must lie below the bone threshold ({} HU)",
-                                      tc.low_hu, threshold));
-      volume::ThinCortexMask thin = volume::thin_cortex_bone_mask(hu, tc, c.progress);
-      c.metrics["thin_cortex"] = {{"low_hu", tc.low_hu}, {"added_voxels", thin.added_voxels}, {"halo_voxels", thin.halo_voxels}};
-      mask = std::move(thin.mask);
-    } else {
-      mask = volume::threshold_mask(hu, threshold, std::nullopt, c.progress);
-    }
-    const double voxel_mm3 = hu.geometry.voxel_volume_mm3();
-    // Embedded metal (stage `metal`): inside its halo and streaks the threshold is not trusted; those
-    // voxels take the HU interpolated across the metal's slices, so the pellet stays out of the bone mask
-    // and its streaks neither punch holes in nor add specks to the skin.
-    if (c.artifacts.has("metal_mask")) {
-      const std::int64_t changed =
-          volume::rethreshold_across_region(mask, hu, threshold, c.artifacts.get<LabelMap>("metal_mask"));
-      c.metrics["metal_region_changed_voxels"] = changed;
-    }
-    auto count = [](const LabelMap& m) {
-      std::int64_t n = 0;
-      for (auto v : m.voxels) n += v != 0;
-      return n;
-    };
-    c.metrics["threshold_hu"] = threshold;
-    c.metrics["thresholded_mm3"] = static_cast<double>(count(mask)) * voxel_mm3;
-    if (c.options.number("close_radius_mm") > 0)
-      mask = volume::close_mask(mask, c.options.number("close_radius_mm"), c.progress);
-    if (c.options.number("open_radius_mm") > 0)
-      mask = volume::open_mask(mask, c.options.number("open_radius_mm"), c.progress);
-    if (c.options.boolean("fill_holes"))
-      c.metrics["holes_filled_mm3"] = static_cast<double>(volume::fill_holes(mask, c.progress)) * voxel_mm3;
-    volume::IslandRemoval islands = volume::remove_small_components(mask, c.options.number("min_island_mm3"), c.progress);
-    c.metrics["islands"] = islands.to_json();
-    const std::int64_t kept = count(mask);
-    if (kept == 0)
-      throw InvalidInputError(fmt::format("{}: nothing is left after dropping islands below {} mm3 (threshold {} HU)",
-                                          artifact, c.options.number("min_island_mm3"), threshold));
-    c.metrics["mask_mm3"] = static_cast<double>(kept) * voxel_mm3;
-    // Kept over the specimen's bounding box only; two voxels of margin hold the blurred edge that the
-    // isosurface interpolates.
-    const volume::IndexBox box = *volume::nonzero_bounds(mask, 2);
-    c.metrics["bounding_box_voxels"] = {{"first", box.lo}, {"end", box.hi}};
-    c.artifacts.put(artifact, volume::crop(mask, box));
+    MaskSettings m;
+    m.threshold_hu = is_skin ? t.air_tissue_hu : t.tissue_bone_hu;
+    m.fill_holes = c.options.boolean("fill_holes");
+    m.min_island_mm3 = c.options.number("min_island_mm3");
+    m.open_radius_mm = c.options.number("open_radius_mm");
+    m.close_radius_mm = c.options.number("close_radius_mm");
+    if (!is_skin && c.options.has("thin_cortex_low_hu")) m.thin_cortex_low_hu = c.options.number("thin_cortex_low_hu");
+    m.artifact = is_skin ? "skin_mask" : "bone_mask";
+    const LabelMap* metal = c.artifacts.has("metal_mask") ? &c.artifacts.get<LabelMap>("metal_mask") : nullptr;
+    c.artifacts.put(artifact, compute_mask(hu, m, metal, c.metrics, c.progress));
   };
   return s;
 }

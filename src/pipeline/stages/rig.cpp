@@ -1,10 +1,24 @@
 // Stage `rig`: the bone mask split into named bones (rig/bone_separation.h), the geometric joint centres
-// of the wings (rig/joint_centres.h) and, when those centres suffice, the skeleton rig (rig/rig_model.h).
+// of the wings (rig/joint_centres.h), with a second scan in another pose the functional estimates
+// (each wing bone rigidly registered between the poses, rig/rigid_registration.h; SCoRE for the shoulder,
+// SARA for the elbow and wrist, rig/functional_joints.h) combined with the geometric ones by their
+// covariances (rig/centre_estimate.h), and the skeleton rig (rig/rig_model.h).
 // Outputs: bones.json (the separation: names, volumes, missing bones), joints.json (every joint of the
-// table; an unidentifiable one has centre null and its reason, never a number), joints.mrk.json (the
-// identifiable centres as 3D Slicer markups) and rig.json when the rig can be built.
+// table with its geometric, functional and combined estimates; "centre" is the combined one; an
+// unidentifiable estimate has centre null and its reason, never a number), joints.mrk.json (the
+// identifiable centres as 3D Slicer markups), rig.json when the rig can be built, and report/rig_joints.png
+// (bones coloured per bone, joint centres as spheres of radius sd, dorsal view).
+// The rig's root: no fit gives it; it is the centroid of the sternum piece (the thoracic spine's when the
+// sternum is not found), the torso's centre of the bone mass, documented in docs/rig.md.
+// Second pose: its scan is read, its bone mask made as the bone_mask stage makes it (masks.h, the same
+// threshold from "thresholds"; the mask options are this stage's second_pose_* options, which must be set
+// as bone_mask's), and its bones separated with the same functions (its own midsagittal plane estimated from
+// its mask; second_pose_landmarks as seeds when given). Two poses give one relative rotation per joint, which
+// fixes only its axis: the functional estimate is a line (reported with centre null, the line's point
+// nearest the geometric centre and its direction), which the combination uses across the axis.
 // Uses the "symmetry_plane" artifact as the midsagittal plane when a symmetry stage ran before.
-// Units: mm, LPS.
+// Units: mm, LPS (the first scan's frame).
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -16,14 +30,25 @@
 #include "core/error.h"
 #include "core/plane.h"
 #include "io/slicer_markups.h"
+#include "io/volume_reader.h"
+#include "pipeline/stages/masks.h"
 #include "pipeline/stages/stages.h"
+#include "qa/headless_display.h"
+#include "qa/joint_render.h"
+#include "rig/articular_patches.h"
 #include "rig/bone_separation.h"
+#include "rig/functional_joints.h"
 #include "rig/joint_centres.h"
 #include "rig/rig_model.h"
+#include "rig/rigid_registration.h"
+#include "surface/isosurface.h"
 #include "surface/surface_distance.h"
 
 namespace ivorybill::pipeline::stages {
 namespace {
+
+using clock_type = std::chrono::steady_clock;
+double ms_since(clock_type::time_point t) { return std::chrono::duration<double, std::milli>(clock_type::now() - t).count(); }
 
 nlohmann::json vec_json(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 
@@ -39,91 +64,539 @@ std::map<std::string, glm::dvec3> truth_joints(const nlohmann::json& truth) {
   return out;
 }
 
+std::vector<rig::BoneSeed> read_seeds(const std::string& file) {
+  std::vector<rig::BoneSeed> seeds;
+  if (!file.empty())
+    for (const auto& p : io::read_slicer_markups(file)) seeds.push_back({p.label, p.position});
+  return seeds;
+}
+
+// Bones' surface as one mesh: their 0/1 mask over the union of their boxes (grown by 2 voxels) scaled to
+// 0/100 and cut at 50, which puts the vertices at the voxel face midpoints, where bone_surface_points puts
+// the points.
+TriMesh bones_mesh(const rig::BoneSeparationResult& sep, const std::vector<const rig::SeparatedBone*>& bones) {
+  const ImageGeometry& g = sep.labels.geometry;
+  std::array<std::int64_t, 3> lo = g.dims, hi{-1, -1, -1};
+  for (const auto* b : bones)
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], std::max<std::int64_t>(0, b->bbox_min[a] - 2)),
+      hi[a] = std::max(hi[a], std::min<std::int64_t>(g.dims[a] - 1, b->bbox_max[a] + 2));
+  Volume v;
+  v.geometry = g;
+  for (int a = 0; a < 3; ++a) v.geometry.dims[a] = hi[a] - lo[a] + 1;
+  v.geometry.origin = g.index_to_physical(glm::dvec3(lo[0], lo[1], lo[2]));
+  v.voxels.assign(static_cast<std::size_t>(v.geometry.voxel_count()), 0);
+  std::array<bool, 256> in{};
+  for (const auto* b : bones) in[b->label] = true;
+  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
+        if (in[sep.labels.voxels[g.linear_index(i, j, k)]])
+          v.voxels[v.geometry.linear_index(i - lo[0], j - lo[1], k - lo[2])] = 100;
+  surface::IsosurfaceOptions io;
+  io.isovalue_hu = 50.0;
+  return surface::extract_isosurface(v, io);
+}
+TriMesh bone_mesh(const rig::BoneSeparationResult& sep, std::uint8_t label) {
+  return bones_mesh(sep, {&sep.bones[label - 1]});
+}
+
+// "a+b" names the union of bones a and b (moved as one body: the radius and ulna of a forearm, whose split
+// between them differs between two scans more than their union does).
+std::vector<std::string> split_plus(const std::string& name) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t p; (p = name.find('+', start)) != std::string::npos; start = p + 1) out.push_back(name.substr(start, p - start));
+  out.push_back(name.substr(start));
+  return out;
+}
+
+// The functional half of a joint: which bones move relative to which.
+struct FunctionalSpec {
+  std::vector<std::string> parent;  // first present in both poses is used
+  std::vector<std::string> child;
+};
+FunctionalSpec functional_spec(const rig::JointSpec& spec) {
+  const std::string side = spec.joint.substr(0, 2);  // "l_" / "r_"
+  const std::string what = spec.joint.substr(2);
+  // The shoulder's parent: the torso. The coracoid, which carries the glenoid, is braced against the sternum
+  // (nearly rigid, thesis 2.3.3), and the sternum's plate and keel register without the spin ambiguity of
+  // the rod-like coracoid; the coracoid and scapula stand in when the sternum is missing.
+  if (what == "shoulder") return {{"sternum", "thoracic_spine", side + "coracoid", side + "scapula"}, {side + "humerus"}};
+  // Elbow and wrist: the radius and ulna as one body (they move together in the fold; their union is
+  // separated alike in both scans, where the split between them is not), each alone as the fallback.
+  const std::string forearm = side + "radius+" + side + "ulna";
+  if (what == "elbow") return {{side + "humerus"}, {forearm, side + "ulna", side + "radius"}};
+  if (what == "wrist") return {{forearm, side + "ulna", side + "radius"}, {side + "carpometacarpus"}};
+  // Any other joint of the table: the fitted bones move against the adjacent ones.
+  return {spec.adjacent, spec.bones};
+}
+
+// A bone's motion from the first pose to the second, registered once and shared by the joints.
+struct BoneMotion {
+  bool ok = false;
+  std::string reason;  // why not (bone missing in a pose, registration failed)
+  rig::RigidRegistrationResult registration;
+  glm::dvec3 centroid{0.0};  // first pose, mm
+};
+
+struct SecondPose {
+  std::string file;
+  rig::BoneSeparationResult sep;
+  std::map<std::string, BoneMotion> motions;
+  double seconds_read = 0, seconds_mask = 0, seconds_separate = 0;
+  double registration_ms_total = 0, registration_ms_max = 0;
+  nlohmann::json mask_metrics = nlohmann::json::object();
+};
+
+const BoneMotion& motion_of(SecondPose& pose, const rig::BoneSeparationResult& first, const std::string& bone,
+                            const rig::RigidRegistrationOptions& base, double max_volume_change) {
+  auto it = pose.motions.find(bone);
+  if (it != pose.motions.end()) return it->second;
+  BoneMotion m;
+  std::vector<const rig::SeparatedBone*> in_first, in_second;
+  std::string absent;
+  for (const auto& part : split_plus(bone)) {
+    const rig::SeparatedBone* a = first.find(part);
+    const rig::SeparatedBone* b = pose.sep.find(part);
+    if (!a || !b) {
+      absent = fmt::format("{} not found in the {} pose ({})", part, a ? "second" : "first", a ? pose.file : "the input scan");
+      break;
+    }
+    in_first.push_back(a), in_second.push_back(b);
+  }
+  double va = 0.0, vb = 0.0;
+  glm::dvec3 centroid(0.0);
+  for (const auto* a : in_first) va += a->volume_mm3, centroid += a->volume_mm3 * a->centroid;
+  for (const auto* b : in_second) vb += b->volume_mm3;
+  if (!absent.empty()) {
+    m.reason = absent;
+  } else if (std::abs(vb - va) > max_volume_change * std::max(va, vb)) {
+    // A rigid bone keeps its volume: pieces that differ this much are not the same bone (a fragment, or
+    // two bones fused in one scan).
+    m.reason = fmt::format("{} has {:.0f} mm3 in the first pose and {:.0f} mm3 in the second (more than {:.0f} % apart): "
+                           "not the same piece",
+                           bone, va, vb, 100.0 * max_volume_change);
+  } else {
+    m.centroid = centroid / va;
+    const auto t = clock_type::now();
+    try {
+      std::vector<glm::dvec3> source;
+      for (const auto* a : in_first) {
+        const auto p = rig::bone_surface_points(first.labels, a->label);
+        source.insert(source.end(), p.begin(), p.end());
+      }
+      const TriMesh target = bones_mesh(pose.sep, in_second);
+      rig::RigidRegistrationOptions o = base;
+      o.bone = bone;
+      // The torso: where it was (the specimen usually lies alike in both scans); from the principal axes
+      // when that fails.
+      const bool torso = bone == "sternum" || bone == "thoracic_spine";
+      if (torso) {
+        try {
+          m.registration = rig::register_rigid(source, target, o, rig::RigidTransform{});
+        } catch (const SolverError&) {
+          m.registration = rig::register_rigid(source, target, o);
+        }
+      } else {
+        m.registration = rig::register_rigid(source, target, o);
+      }
+      m.ok = true;
+    } catch (const Error& e) {
+      m.reason = fmt::format("registration of {} between the poses failed: {}", bone, e.what());
+    }
+    const double ms = ms_since(t);
+    pose.registration_ms_total += ms;
+    pose.registration_ms_max = std::max(pose.registration_ms_max, ms);
+  }
+  return pose.motions.emplace(bone, std::move(m)).first->second;
+}
+
+// sd (mm) of a registered bone's transform at point p: translation sd of its centroid and its rotation sd
+// times the lever arm.
+double pose_sd_at(const BoneMotion& m, const glm::dvec3& p) {
+  const double lever = glm::length(p - m.centroid);
+  const double rot = m.registration.rotation_sd_deg * 3.14159265358979323846 / 180.0;
+  return std::sqrt(m.registration.translation_sd_mm * m.registration.translation_sd_mm + rot * rot * lever * lever);
+}
+
+struct JointResult {
+  std::string joint;
+  rig::CentreEstimate geometric;
+  // Functional: the line (two poses) or point estimate; `functional_ran` false when it could not run.
+  bool functional_ran = false;
+  rig::CentreEstimate functional;
+  std::optional<glm::dvec3> line_direction;  // when the functional estimate is a line
+  double functional_sd_across_mm = 0.0;      // sd across the line (or sd of the point)
+  nlohmann::json functional_report;          // SCoRE / SARA report, bones and registrations
+  double fit_ms = 0.0;
+  rig::CentreEstimate combined;
+  nlohmann::json combination;  // chi2, consistency
+};
+
+nlohmann::json estimate_json(const rig::CentreEstimate& e, const std::string& method) {
+  nlohmann::json j;
+  j["method"] = e.method.empty() ? method : e.method;
+  j["identifiable"] = e.identifiable;
+  if (e.identifiable) {
+    j["centre"] = vec_json(e.centre);
+    j["sd_mm"] = e.sd_mm();
+    j["reason"] = "";
+  } else {
+    j["centre"] = nullptr;
+    j["sd_mm"] = nullptr;
+    j["reason"] = e.reason.empty() ? "not identifiable" : e.reason;
+  }
+  return j;
+}
+
+// Largest sd across a line of direction d (mm): the covariance projected onto the plane normal to d.
+double sd_across(const glm::dmat3& cov, const glm::dvec3& d) {
+  const glm::dmat3 p = glm::dmat3(1.0) - glm::outerProduct(d, d);
+  const glm::dmat3 c = p * cov * p;
+  // Largest eigenvalue of a symmetric PSD 3x3 by power iteration (enough for a report number).
+  glm::dvec3 v = glm::normalize(glm::cross(d, std::abs(d.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
+  double lambda = 0.0;
+  for (int i = 0; i < 50; ++i) {
+    const glm::dvec3 w = c * v;
+    lambda = glm::length(w);
+    if (lambda <= 0.0) return 0.0;
+    v = w / lambda;
+  }
+  return std::sqrt(lambda);
+}
+
+// The estimate with every determined direction's sd raised to at least floor_mm (eigenvalues of the
+// covariance clamped from below; undetermined directions keep their variance).
+rig::CentreEstimate with_sd_floor(rig::CentreEstimate e, double floor_mm) {
+  if (floor_mm <= 0.0) return e;
+  const glm::dmat3& c = e.covariance;
+  // Jacobi eigen-decomposition of the symmetric 3x3 covariance.
+  double a[3][3], v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) a[i][j] = c[j][i];
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    double off = std::abs(a[0][1]) + std::abs(a[0][2]) + std::abs(a[1][2]);
+    if (off < 1e-14 * (std::abs(a[0][0]) + std::abs(a[1][1]) + std::abs(a[2][2]) + 1e-300)) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (a[p][q] == 0.0) continue;
+        const double theta = 0.5 * (a[q][q] - a[p][p]) / a[p][q];
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
+        const double cs = 1.0 / std::sqrt(t * t + 1.0), sn = t * cs;
+        for (int k = 0; k < 3; ++k) {  // A <- A J (columns p, q)
+          const double akp = a[k][p], akq = a[k][q];
+          a[k][p] = cs * akp - sn * akq, a[k][q] = sn * akp + cs * akq;
+        }
+        for (int k = 0; k < 3; ++k) {  // A <- J^T A (rows p, q)
+          const double apk = a[p][k], aqk = a[q][k];
+          a[p][k] = cs * apk - sn * aqk, a[q][k] = sn * apk + cs * aqk;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const double vkp = v[k][p], vkq = v[k][q];
+          v[k][p] = cs * vkp - sn * vkq, v[k][q] = sn * vkp + cs * vkq;
+        }
+      }
+  }
+  glm::dmat3 out(0.0);
+  for (int i = 0; i < 3; ++i) {
+    const double lambda = std::max(a[i][i], floor_mm * floor_mm);
+    const glm::dvec3 u(v[0][i], v[1][i], v[2][i]);
+    out += lambda * glm::outerProduct(u, u);
+  }
+  e.covariance = out;
+  return e;
+}
+
 }  // namespace
 
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
+  s.version = 2;
   s.summary =
-      "bones separated and named, geometric joint centres of the wings, skeleton rig -> bones.json, "
-      "joints.json, joints.mrk.json, rig.json";
-  s.consumes = {"bone_mask"};
-  s.optional_consumes = {"symmetry_plane"};
+      "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
+      "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
+  s.consumes = {"bone_mask", "thresholds"};
+  s.optional_consumes = {"symmetry_plane"};  // the midsagittal plane when a symmetry stage ran
   s.produces = {};
   s.options = {
       input_path_option("landmarks",
                         "3D Slicer markups (.mrk.json or .fcsv), one point inside each bone named as the "
                         "bone (l_humerus, ...); empty: bones named automatically"),
       input_path_option("second_pose",
-                        "a scan of the specimen in another pose for functional joint fits "
-                        "(recorded only: functional fits are not implemented in this stage yet)"),
+                        "a scan of the specimen in another pose (same formats as the input): each wing bone is "
+                        "registered between the poses and SCoRE/SARA estimates are combined with the geometric "
+                        "ones; empty: geometric fits only"),
+      input_path_option("second_pose_landmarks",
+                        "landmarks for the second pose's bones (as `landmarks`, placed in the second scan); "
+                        "empty: its bones named automatically"),
+      number_option("second_pose_min_island_mm3", 5.0, 0, 1e9, "mm3",
+                    "the second pose's bone mask: as bone_mask.min_island_mm3 (set it the same)"),
+      optional_number_option("second_pose_thin_cortex_low_hu", -1024, 3071, "HU",
+                             "the second pose's bone mask: as bone_mask.thin_cortex_low_hu (set it the same)"),
+      number_option("registration_max_rms_mm", 1.0, 0.01, 20.0, "mm",
+                    "a bone registration whose final RMS point-to-plane distance exceeds this has failed"),
+      number_option("registration_sd_floor_mm", 0.25, 0.0, 10.0, "mm",
+                    "smallest sd of a registered bone's position at the joint (the voxel quantisation of both "
+                    "scans' masks, which the registration's own covariance does not see)"),
+      number_option("max_bone_volume_change", 0.3, 0.0, 1.0, "",
+                    "a bone whose volume differs between the poses by more than this fraction of the larger is "
+                    "not the same piece (a fragment or fused bones): not registered"),
+      number_option("combine_sd_floor_mm", 0.6, 0.0, 10.0, "mm",
+                    "in the combination, no determined direction of an estimate has an sd below this (half a "
+                    "voxel of the sample scan: fits to voxel-face points are not more certain than the grid)"),
       number_option("contact_mm", 4.0, 0.1, 50.0, "mm",
                     "a bone surface point within this distance of the adjacent bone faces the joint"),
       number_option("end_radius_mm", 10.0, 0.0, 200.0, "mm",
                     "only contact within this distance of the bones' closest ends (0: no limit)"),
       boolean_option("omit_missing_joints", true,
                      "build the rig without the joints whose centres are missing (false: a missing joint is an error)"),
+      choice_option("mirror", "none", {"none", "left_from_right", "right_from_left"},
+                    "replace one side of the rig by the mirror image of the other across the midsagittal plane "
+                    "(the real left wing held lead and damage: left_from_right)"),
+      boolean_option("picture", true, "render report/rig_joints.png (needs a display; skipped with a warning without)"),
   };
-  s.estimate = [](EstimateContext&) { return MemoryEstimate{256ull << 20, 64ull << 20}; };
+  s.estimate = [](EstimateContext& c) {
+    // The second scan: its int16 volume and masks while its bones are separated.
+    std::uint64_t second = 0;
+    if (c.header && !c.options.text("second_pose").empty())
+      second = static_cast<std::uint64_t>(c.header->geometry.voxel_count()) * 5;
+    return MemoryEstimate{(256ull << 20) + second, 64ull << 20};
+  };
   s.run = [](StageContext& c) {
-    using clock = std::chrono::steady_clock;
-    const auto t0 = clock::now();
+    const auto t0 = clock_type::now();
     const LabelMap& mask = c.artifacts.get<LabelMap>("bone_mask");
     std::optional<Plane> plane;
     if (c.artifacts.has("symmetry_plane")) plane = c.artifacts.get<Plane>("symmetry_plane");
-
-    // Landmarks.
-    std::vector<rig::BoneSeed> seeds;
-    const std::string landmarks = c.options.text("landmarks");
-    if (!landmarks.empty())
-      for (const auto& p : io::read_slicer_markups(landmarks)) seeds.push_back({p.label, p.position});
+    const double voxel = surface::distance_voxel_size_mm(mask.geometry);
 
     // Bones.
+    const std::string landmarks = c.options.text("landmarks");
+    const std::vector<rig::BoneSeed> seeds = read_seeds(landmarks);
     const rig::BoneSeparationResult sep =
-        rig::separate_bones(mask, plane, seeds, rig::BoneSeparationOptions{}, sub_progress(c.progress, 0.0, 0.6));
+        rig::separate_bones(mask, plane, seeds, rig::BoneSeparationOptions{}, sub_progress(c.progress, 0.0, 0.4));
     c.run_dir.write_output("bones.json", sep.to_json().dump(2) + "\n");
     for (const auto& w : sep.warnings) c.warnings.push_back(w);
 
-    // Joint centres.
+    // Geometric joint centres.
     rig::JointCentreOptions jo;
     jo.ball_patch.contact_mm = jo.hinge_patch.contact_mm = c.options.number("contact_mm");
     jo.ball_patch.end_radius_mm = jo.hinge_patch.end_radius_mm = c.options.number("end_radius_mm");
     if (const std::string problem = jo.validate(); !problem.empty())
       throw ConfigError("rig.contact_mm / end_radius_mm: " + problem);
+    const auto tg = clock_type::now();
     const auto details = rig::geometric_joint_centre_details(sep, jo);
-    report_progress(c.progress, "joint centres", 0.9);
+    const double geometric_ms = ms_since(tg);
+    report_progress(c.progress, "geometric joint centres", 0.45);
 
+    std::vector<JointResult> results;
+    for (const auto& d : details) {
+      JointResult r;
+      r.joint = d.spec.joint;
+      r.geometric = d.estimate;
+      r.geometric.joint = d.spec.joint;
+      if (r.geometric.method.empty()) r.geometric.method = d.fit.empty() ? "geometric" : d.fit;
+      results.push_back(std::move(r));
+    }
+
+    // Second pose: functional estimates.
+    const std::string second_file = c.options.text("second_pose");
+    std::optional<SecondPose> pose;
+    if (!second_file.empty()) {
+      if (!std::filesystem::exists(second_file))
+        throw InvalidInputError(fmt::format("rig.second_pose: {} does not exist", second_file));
+      pose.emplace();
+      pose->file = second_file;
+      auto t = clock_type::now();
+      io::ReadResult scan = io::read_volume(second_file, {}, sub_progress(c.progress, 0.45, 0.55));
+      for (const auto& w : scan.warnings) c.warnings.push_back("second_pose: " + w);
+      pose->seconds_read = ms_since(t) / 1e3;
+      t = clock_type::now();
+      MaskSettings ms;
+      ms.threshold_hu = c.artifacts.get<Thresholds>("thresholds").tissue_bone_hu;
+      ms.min_island_mm3 = c.options.number("second_pose_min_island_mm3");
+      if (c.options.has("second_pose_thin_cortex_low_hu"))
+        ms.thin_cortex_low_hu = c.options.number("second_pose_thin_cortex_low_hu");
+      ms.artifact = "rig.second_pose bone mask";
+      const LabelMap mask2 = compute_mask(scan.volume, ms, nullptr, pose->mask_metrics, {});
+      scan.volume = Volume{};
+      pose->seconds_mask = ms_since(t) / 1e3;
+      t = clock_type::now();
+      pose->sep = rig::separate_bones(mask2, std::nullopt, read_seeds(c.options.text("second_pose_landmarks")),
+                                      rig::BoneSeparationOptions{}, sub_progress(c.progress, 0.55, 0.75));
+      pose->seconds_separate = ms_since(t) / 1e3;
+      c.run_dir.write_output("second_pose_bones.json", pose->sep.to_json().dump(2) + "\n");
+      for (const auto& w : pose->sep.warnings) c.warnings.push_back("second_pose: " + w);
+
+      rig::RigidRegistrationOptions ro;
+      ro.max_rms_mm = c.options.number("registration_max_rms_mm");
+      // Converged when a round changes the bone's pose by less than a hundredth of a voxel, or moves its
+      // points by less than a twentieth of one (RMS): staircase surfaces of two grids keep point-to-plane
+      // ICP creeping below that, along the shaft and about the axis of a long bone.
+      ro.convergence_rotation_deg = 0.01;
+      ro.convergence_translation_mm = 0.01 * voxel;
+      ro.convergence_displacement_mm = 0.05 * voxel;
+      ro.max_iterations = 100;
+      // Wing bones are nearly bodies of revolution: every start gets 10 rounds to settle its spin before
+      // the best is continued.
+      ro.starts_kept = 5;
+      ro.start_rounds = 10;
+      const double floor_mm = c.options.number("registration_sd_floor_mm");
+      const double max_volume_change = c.options.number("max_bone_volume_change");
+      for (JointResult& r : results) {
+        const rig::JointSpec& spec = details[&r - results.data()].spec;
+        const FunctionalSpec fs = functional_spec(spec);
+        nlohmann::json report = nlohmann::json::object();
+        // The first bone of each list that both poses hold and that registers.
+        auto pick = [&](const std::vector<std::string>& names, std::string& why) -> const BoneMotion* {
+          std::vector<std::string> reasons;
+          for (const auto& n : names) {
+            const BoneMotion& m = motion_of(*pose, sep, n, ro, max_volume_change);
+            if (m.ok) {
+              report[&names == &fs.parent ? "parent_bone" : "child_bone"] = n;
+              return &m;
+            }
+            reasons.push_back(m.reason);
+          }
+          why = fmt::format("{}", fmt::join(reasons, "; "));
+          return nullptr;
+        };
+        std::string why_parent, why_child;
+        const BoneMotion* parent = pick(fs.parent, why_parent);
+        const BoneMotion* child = pick(fs.child, why_child);
+        r.functional.joint = r.joint;
+        r.functional.method = spec.kind == rig::JointKind::ball ? "score" : "sara";
+        if (!parent || !child) {
+          r.functional.reason =
+              fmt::format("{}: functional {} not possible: {}", r.joint, r.functional.method,
+                          !parent ? "parent bone: " + why_parent : "child bone: " + why_child);
+          r.functional_report = report;
+          continue;
+        }
+        report["parent_registration"] = parent->registration.to_json();
+        report["child_registration"] = child->registration.to_json();
+        // Prior: the geometric centre (picks the point on a two-pose line), else the parent's end nearest
+        // the child (the articular patch's joint location would need a patch).
+        rig::FunctionalJointOptions fo;
+        fo.joint = r.joint;
+        glm::dvec3 prior = r.geometric.identifiable ? r.geometric.centre : 0.5 * (parent->centroid + child->centroid);
+        fo.prior = prior;
+        const double sd_p = std::max(pose_sd_at(*parent, prior), floor_mm);
+        const double sd_c = std::max(pose_sd_at(*child, prior), floor_mm);
+        fo.pose_sd_mm = std::sqrt(sd_p * sd_p + sd_c * sd_c);
+        report["pose_sd_mm"] = fo.pose_sd_mm;
+        report["prior"] = r.geometric.identifiable ? "geometric centre" : "midpoint of the two bones' centroids";
+        const std::vector<rig::RigidTransform> pa = {rig::RigidTransform{}, parent->registration.transform};
+        const std::vector<rig::RigidTransform> pb = {rig::RigidTransform{}, child->registration.transform};
+        const auto tf = clock_type::now();
+        try {
+          if (spec.kind == rig::JointKind::ball) {
+            const rig::ScoreResult sc = rig::score_centre(pa, pb, fo);
+            r.fit_ms = ms_since(tf);
+            r.functional = sc.estimate;
+            if (sc.line_only) r.line_direction = sc.line_direction;
+            report["score"] = sc.to_json();
+          } else {
+            const rig::SaraResult sa = rig::sara_axis(pa, pb, fo);
+            r.fit_ms = ms_since(tf);
+            if (sa.identifiable) {
+              r.functional = sa.line_estimate();
+              r.functional.identifiable = false;  // a line, not a point
+              r.functional.reason = fmt::format("{}: SARA gives the hinge axis (a line); the point on it nearest the "
+                                                "{} is reported",
+                                                r.joint, report["prior"].get<std::string>());
+              r.line_direction = sa.axis;
+            } else {
+              r.functional.identifiable = false;
+              r.functional.reason = sa.reason;
+              r.functional.covariance = glm::dmat3(rig::unidentified_variance_mm2);
+            }
+            report["sara"] = sa.to_json();
+          }
+          r.functional.joint = r.joint;
+          r.functional.method = spec.kind == rig::JointKind::ball ? "score" : "sara";
+          r.functional_ran = true;
+        } catch (const Error& e) {
+          r.fit_ms = ms_since(tf);
+          r.functional.identifiable = false;
+          r.functional.reason = fmt::format("{}: functional {} failed: {}", r.joint, r.functional.method, e.what());
+        }
+        if (r.line_direction)
+          r.functional_sd_across_mm = sd_across(r.functional.covariance, *r.line_direction);
+        else if (r.functional.identifiable)
+          r.functional_sd_across_mm = r.functional.sd_mm();
+        r.functional_report = report;
+      }
+    }
+    report_progress(c.progress, "functional joint centres", 0.85);
+
+    const double sd_floor = c.options.number("combine_sd_floor_mm");
+    // Combination: inverse-covariance weighting of the geometric and the functional estimate (over the
+    // directions each determines).
+    for (JointResult& r : results) {
+      if (!r.functional_ran) {
+        r.combined = r.geometric;
+        r.combination = {{"inputs", {"geometric"}}};
+        continue;
+      }
+      const rig::CombinedEstimate ce =
+          rig::combine_estimates({with_sd_floor(r.geometric, sd_floor), with_sd_floor(r.functional, sd_floor)}, r.joint);
+      r.combined = ce.estimate;
+      r.combined.method = "combined";
+      if (!r.combined.identifiable && r.combined.reason.empty())
+        r.combined.reason = "neither estimate determines every direction";
+      if (!r.combined.identifiable && r.combined.reason.rfind(r.joint, 0) != 0)
+        r.combined.reason = r.joint + ": " + r.combined.reason;
+      r.combination = ce.to_json();
+      r.combination["inputs"] = {"geometric", r.functional.method};
+      if (!ce.consistent)
+        c.warnings.push_back(fmt::format("{}: geometric and functional estimates disagree (chi2 {:.1f} over {} dof)",
+                                         r.joint, ce.chi2, ce.dof));
+    }
+
+    // joints.json.
     nlohmann::json joints = nlohmann::json::object();
     std::vector<io::MarkupPoint> points;
     std::map<std::string, glm::dvec3> centres;
     nlohmann::json fits = nlohmann::json::object();
-    for (const auto& d : details) {
-      const rig::CentreEstimate& e = d.estimate;
-      const std::string name = d.spec.joint;
-      nlohmann::json j;
-      j["method"] = e.method.empty() ? d.fit : e.method;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const JointResult& r = results[i];
+      const auto& d = details[i];
+      nlohmann::json j = estimate_json(r.combined, r.combined.method);
       j["kind"] = rig::to_string(d.spec.kind);
-      j["identifiable"] = e.identifiable;
-      if (e.identifiable) {
-        j["centre"] = vec_json(e.centre);
-        j["sd_mm"] = e.sd_mm();
-        j["reason"] = "";
-        points.push_back({name, e.centre});
-        centres[name] = e.centre;
+      j["geometric"] = estimate_json(r.geometric, r.geometric.method);
+      if (!pose) {
+        j["functional"] = nullptr;
       } else {
-        j["centre"] = nullptr;
-        j["sd_mm"] = nullptr;
-        j["reason"] = e.reason.empty() ? "not identifiable" : e.reason;
+        nlohmann::json f = estimate_json(r.functional, r.functional.method);
+        if (r.line_direction) {
+          f["determined"] = "line";
+          f["line_point"] = vec_json(r.functional.centre);
+          f["line_direction"] = vec_json(*r.line_direction);
+          f["sd_across_mm"] = r.functional_sd_across_mm;
+        } else {
+          f["determined"] = r.functional.identifiable ? "point" : "nothing";
+        }
+        f["fit_ms"] = r.fit_ms;
+        f["details"] = r.functional_report;
+        j["functional"] = f;
       }
-      joints[name] = j;
-      fits[name] = d.to_json();
+      j["combination"] = r.combination;
+      if (r.combined.identifiable) {
+        points.push_back({r.joint, r.combined.centre});
+        centres[r.joint] = r.combined.centre;
+      }
+      joints[r.joint] = j;
+      fits[r.joint] = d.to_json();
     }
     nlohmann::json doc = {{"format", "ivorybill.joints"},
-                          {"version", 1},
+                          {"version", 2},
                           {"units", "mm"},
                           {"frame", "LPS"},
                           {"midsagittal_plane", plane ? "symmetry_plane" : "estimated from the bone mask"},
                           {"landmarks", landmarks},
+                          {"second_pose", second_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(second_file)},
                           {"joints", joints},
                           {"fits", fits}};
     c.run_dir.write_output("joints.json", doc.dump(2) + "\n");
@@ -134,84 +607,181 @@ StageDefinition rig_stage() {
       c.warnings.push_back("no joint centre is identifiable; joints.mrk.json not written");
     }
 
-    // Rig.
+    // Rig: the root from the torso's centroid (no fit gives it).
     rig::SpecimenAxes axes{sep.axes.anterior, sep.axes.left, sep.axes.dorsal};
-    rig::RigBuildOptions ro;
-    ro.omit_missing = c.options.boolean("omit_missing_joints");
+    rig::RigBuildOptions rbo;
+    rbo.omit_missing = c.options.boolean("omit_missing_joints");
     std::vector<std::string> unidentified;
-    for (const auto& d : details)
-      if (!d.estimate.identifiable) unidentified.push_back(d.spec.joint);
+    for (const auto& r : results)
+      if (!r.combined.identifiable) unidentified.push_back(r.joint);
+    std::string root_source;
+    for (const char* torso : {"sternum", "thoracic_spine"})
+      if (const rig::SeparatedBone* b = sep.find(torso)) {
+        centres["root"] = b->centroid;
+        root_source = fmt::format("centroid of the {} piece", torso);
+        break;
+      }
+    c.metrics["rig_root"] = root_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(root_source);
     c.metrics["rig_built"] = false;
-    if (centres.empty()) {
+    const std::string mirror = c.options.text("mirror");
+    const Plane mid = plane ? *plane : sep.axes.midsagittal;
+    std::optional<rig::Rig> built;
+    if (!centres.count("root")) {
+      c.warnings.push_back("rig.json not written: neither the sternum nor the thoracic spine was found, so the rig has no root");
+    } else if (centres.size() == 1) {
       c.warnings.push_back("rig.json not written: no joint centre is identifiable");
     } else {
       try {
-        const rig::Rig r = rig::build_rig(centres, axes, ro);
-        if (r.joints.empty()) {
-          // Which inputs the rig lacks: the strict build names them (the root and spine come first).
-          std::string why = centres.count("root")
-                                ? "no rig joint could be placed from the identifiable centres"
-                                : "no rig joint could be placed: the rig hangs from 'root', whose centre "
-                                  "this stage does not estimate";
-          try {
-            rig::build_rig(centres, axes, rig::RigBuildOptions{false});
-          } catch (const InvalidInputError& strict) {
-            std::string what = strict.what();
-            if (what.size() > 300) what = what.substr(0, 300) + "...";
-            why += " (" + what + ")";
-          }
-          throw InvalidInputError(why);
-        }
-        c.run_dir.write_output("rig.json", rig::rig_to_json(r).dump(2) + "\n");
+        rig::Rig r = rig::build_rig(centres, axes, rbo);
+        if (mirror == "left_from_right") r = rig::mirror_rig_side(r, mid, rig::Side::right);
+        if (mirror == "right_from_left") r = rig::mirror_rig_side(r, mid, rig::Side::left);
+        nlohmann::json rj = rig::rig_to_json(r);
+        rj["root_source"] = root_source;
+        rj["mirror"] = mirror;
+        nlohmann::json omitted = nlohmann::json::object();
+        for (std::size_t i = 0; i < results.size(); ++i)
+          if (!results[i].combined.identifiable) omitted[results[i].joint] = results[i].combined.reason;
+        rj["omitted_inputs"] = omitted;
+        c.run_dir.write_output("rig.json", rj.dump(2) + "\n");
         c.metrics["rig_built"] = true;
         c.metrics["rig_joints"] = r.joints.size();
         c.metrics["rig_warnings"] = r.warnings.size();
+        c.metrics["rig_mirror"] = mirror;
+        built = std::move(r);
       } catch (const InvalidInputError& err) {
-        c.warnings.push_back(
-            fmt::format("rig.json not written: {} (unidentifiable joints: {}; the geometric fits "
-                        "give only shoulders, elbows and wrists)",
-                        err.what(), unidentified.empty() ? "none" : fmt::format("{}", fmt::join(unidentified, ", "))));
+        c.warnings.push_back(fmt::format("rig.json not written: {} (unidentifiable joints: {})", err.what(),
+                                         unidentified.empty() ? "none" : fmt::format("{}", fmt::join(unidentified, ", "))));
       }
     }
 
-    // Second pose: recorded, not used.
-    const std::string second = c.options.text("second_pose");
-    c.metrics["second_pose"] = second.empty() ? nlohmann::json(nullptr) : nlohmann::json(second);
-    if (!second.empty())
-      c.warnings.push_back("second_pose " + second +
-                           " was given but functional joint fits (SCoRE/SARA) are not implemented in this stage yet; "
-                           "only the geometric centres are reported");
-    c.metrics["functional_fits"] = "not implemented";
+    // QA picture: bones coloured per bone, joint centres as spheres of radius sd, dorsal view.
+    nlohmann::json images = nlohmann::json::array();
+    if (c.options.boolean("picture")) {
+      const auto tp = clock_type::now();
+      std::vector<TriMesh> meshes;
+      std::vector<std::string> names;
+      meshes.reserve(sep.bones.size());
+      for (const auto& b : sep.bones) {
+        try {
+          meshes.push_back(bone_mesh(sep, b.label));
+          names.push_back(b.name.empty() ? "unnamed" : b.name);
+        } catch (const InvalidInputError&) {
+        }
+      }
+      std::vector<qa::MeshLayer> layers;
+      for (std::size_t i = 0; i < meshes.size(); ++i)
+        layers.push_back({&meshes[i], names[i] == "unnamed" ? glm::dvec3(0.75) : qa::categorical_colour(i), 1.0, names[i]});
+      std::vector<qa::JointGlyph> glyphs;
+      for (const auto& r : results)
+        if (r.combined.identifiable) glyphs.push_back({r.joint, r.combined.centre, r.combined.sd_mm(), {0.85, 0.1, 0.1}});
+      if (centres.count("root")) glyphs.push_back({"root", centres.at("root"), 2.0, {0.2, 0.2, 0.2}});
+      qa::JointRenderOptions jr;
+      jr.render.view = qa::View::dorsal;
+      jr.render.anterior = sep.axes.anterior, jr.render.left = sep.axes.left, jr.render.dorsal = sep.axes.dorsal;
+      jr.render.title = "dorsal view: separated bones and joint centres";
+      jr.legend = fmt::format("{} bones ({} named, unnamed grey); red spheres: {} joint centres, radius = sd", layers.size(),
+                              sep.named_count(), glyphs.size() - (centres.count("root") ? 1 : 0));
+      const std::string caption = fmt::format(
+          "dorsal view: bones coloured per bone, {} joint centres ({}) as spheres of radius sd (clamped to 1.5-6 mm)",
+          glyphs.size() - (centres.count("root") ? 1 : 0), pose ? "geometric and functional combined" : "geometric");
+      try {
+        qa::render_joints_png(layers, glyphs, jr, c.run_dir.output_path("report/rig_joints.png"));
+        c.run_dir.record_output("report/rig_joints.png");
+        images.push_back({{"file", "rig_joints.png"}, {"caption", caption}});
+      } catch (const qa::DisplayUnavailableError& e) {
+        c.warnings.push_back(std::string("rig_joints.png not rendered: ") + e.what());
+      } catch (const qa::NothingToRenderError& e) {
+        c.warnings.push_back(std::string("rig_joints.png not rendered: ") + e.what());
+      }
+      c.metrics["picture_seconds"] = ms_since(tp) / 1e3;
+    }
+    c.metrics["images"] = images;
 
     // Metrics.
+    c.metrics["second_pose"] = second_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(second_file);
+    if (!pose) {
+      c.metrics["functional_fits"] = "not run: one scan only (rig.second_pose empty); geometric fits only";
+    } else {
+      int lines = 0, failed = 0;
+      double fit_max = 0.0;
+      for (const auto& r : results) {
+        lines += r.line_direction.has_value();
+        failed += !r.functional_ran;
+        fit_max = std::max(fit_max, r.fit_ms);
+      }
+      nlohmann::json registrations = nlohmann::json::object();
+      for (const auto& [bone, m] : pose->motions)
+        registrations[bone] = m.ok ? nlohmann::json{{"rms_mm", m.registration.rms_mm},
+                                                    {"rotation_deg", m.registration.rotation_deg},
+                                                    {"iterations", m.registration.iterations},
+                                                    {"solve_ms", m.registration.solve_ms}}
+                                   : nlohmann::json{{"failed", m.reason}};
+      c.metrics["functional_fits"] = {{"poses", 2},
+                                      {"joints_with_line", lines},
+                                      {"joints_not_run", failed},
+                                      {"max_fit_ms", fit_max},
+                                      {"registration_ms_total", pose->registration_ms_total},
+                                      {"registration_ms_max", pose->registration_ms_max},
+                                      {"registrations", registrations},
+                                      {"second_pose_bones_named", pose->sep.named_count()},
+                                      {"second_pose_bones_missing", pose->sep.missing},
+                                      {"second_pose_mask", pose->mask_metrics},
+                                      {"seconds_read", pose->seconds_read},
+                                      {"seconds_mask", pose->seconds_mask},
+                                      {"seconds_separate", pose->seconds_separate}};
+    }
+    c.metrics["geometric_ms"] = geometric_ms;
     c.metrics["bones_found"] = sep.bones.size();
     c.metrics["bones_named"] = sep.named_count();
     c.metrics["bones_missing"] = sep.missing;
     c.metrics["connected_pieces"] = sep.connected_pieces;
     c.metrics["landmarks"] = seeds.size();
     c.metrics["joints_total"] = details.size();
-    c.metrics["joints_identifiable"] = centres.size();
+    c.metrics["joints_identifiable"] = centres.size() - centres.count("root");
     c.metrics["joints_unidentifiable"] = unidentified;
     c.metrics["midsagittal_plane"] = plane ? "symmetry_plane" : "estimated";
     c.metrics["truth"] = nullptr;
     if (!c.truth.empty()) {
       const auto truth = truth_joints(nlohmann::json::parse(read_file(c.truth)));
-      const double voxel = surface::distance_voxel_size_mm(mask.geometry);
       nlohmann::json errors = nlohmann::json::object();
       double sum = 0.0, worst = 0.0;
       int n = 0;
-      for (const auto& d : details) {
-        if (!d.estimate.identifiable) continue;
-        const auto it = truth.find(d.spec.joint);
+      auto entry = [&](const rig::CentreEstimate& e, const glm::dvec3& t) {
+        const double err = glm::length(e.centre - t);
+        const double sd = e.sd_mm();
+        return nlohmann::json{{"error_mm", err},
+                              {"error_voxels", err / voxel},
+                              {"sd_mm", sd},
+                              {"error_over_sd", sd > 0.0 ? nlohmann::json(err / sd) : nlohmann::json(nullptr)}};
+      };
+      for (const auto& r : results) {
+        const auto it = truth.find(r.joint);
         if (it == truth.end()) continue;
-        const double err = glm::length(d.estimate.centre - it->second);
-        const double sd = d.estimate.sd_mm();
-        errors[d.spec.joint] = {{"error_mm", err},
-                                {"error_voxels", err / voxel},
-                                {"sd_mm", sd},
-                                {"error_over_sd", sd > 0.0 ? nlohmann::json(err / sd) : nlohmann::json(nullptr)}};
-        sum += err, worst = std::max(worst, err), ++n;
+        nlohmann::json j = nlohmann::json::object();
+        if (r.combined.identifiable) {
+          j = entry(r.combined, it->second);  // the reported centre
+          sum += j["error_mm"].get<double>(), worst = std::max(worst, j["error_mm"].get<double>()), ++n;
+        }
+        if (r.geometric.identifiable) j["geometric"] = entry(r.geometric, it->second);
+        if (pose && r.functional_ran) {
+          nlohmann::json f;
+          f["point_error_mm"] = glm::length(r.functional.centre - it->second);
+          if (r.line_direction) {
+            const glm::dvec3 q = it->second - r.functional.centre;
+            const double across = glm::length(q - glm::dot(q, *r.line_direction) * *r.line_direction);
+            f["line_distance_mm"] = across;
+            f["line_distance_voxels"] = across / voxel;
+            f["sd_across_mm"] = r.functional_sd_across_mm;
+            f["line_distance_over_sd"] =
+                r.functional_sd_across_mm > 0 ? nlohmann::json(across / r.functional_sd_across_mm) : nlohmann::json(nullptr);
+          }
+          j["functional"] = f;
+        }
+        if (r.combined.identifiable && pose) j["combined"] = entry(r.combined, it->second);
+        if (!j.empty()) errors[r.joint] = j;
       }
+      if (centres.count("root") && truth.count("root"))
+        c.metrics["root_offset_mm"] = glm::length(centres.at("root") - truth.at("root"));
       c.metrics["truth"] = {{"file", c.truth.string()},
                             {"voxel_size_mm", voxel},
                             {"joints", errors},
@@ -219,7 +789,7 @@ StageDefinition rig_stage() {
                             {"mean_error_mm", n ? nlohmann::json(sum / n) : nlohmann::json(nullptr)},
                             {"max_error_mm", n ? nlohmann::json(worst) : nlohmann::json(nullptr)}};
     }
-    c.metrics["seconds"] = std::chrono::duration<double>(clock::now() - t0).count();
+    c.metrics["seconds"] = std::chrono::duration<double>(clock_type::now() - t0).count();
   };
   return s;
 }

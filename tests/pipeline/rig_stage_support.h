@@ -1,0 +1,98 @@
+// Shared by the rig stage tests: the phantom in both poses, landmark files from its true bone labels,
+// the spread pose written as a scan file, and the stage run directly on artifacts.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "io/nrrd_writer.h"
+#include "io/slicer_markups.h"
+#include "phantom/phantom.h"
+#include "pipeline/artifact_store.h"
+#include "pipeline/run_directory.h"
+#include "pipeline/stages/stages.h"
+
+namespace ivorybill::pipeline::rig_test {
+
+struct StageRun {
+  nlohmann::json metrics = nlohmann::json::object();
+  std::vector<std::string> warnings;
+  double seconds = 0.0;
+};
+
+// Runs the rig stage on `mask` with default options overridden by `set` (numbers or text).
+inline StageRun run_rig(const LabelMap& mask, const std::filesystem::path& truth, const std::filesystem::path& dir,
+                        const std::map<std::string, OptionValue>& set = {}, double bone_threshold_hu = 500.0) {
+  const StageDefinition def = stages::rig_stage();
+  ResolvedOptions options;
+  for (const auto& spec : def.options) options.set(spec.key, spec.default_value);
+  for (const auto& [k, v] : set) options.set(k, v);
+  ArtifactStore artifacts;
+  artifacts.put("bone_mask", mask);
+  artifacts.put("thresholds", stages::Thresholds{-470.0, bone_threshold_hu, 40.0, 1000.0});
+  RunDirectory run_dir(dir, "test", "test", true);
+  StageRun r;
+  StageContext c{options, {}, truth, artifacts, run_dir, r.metrics, r.warnings, {}};
+  const auto t0 = std::chrono::steady_clock::now();
+  def.run(c);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+// The true bone labels as a 0/1 mask (every bone present, cavities filled).
+inline LabelMap true_bone_mask(const phantom::Phantom& ph) {
+  LabelMap m = ph.bones;
+  for (auto& v : m.voxels) v = v ? 1 : 0;
+  return m;
+}
+
+// The true bone labels as a scan (bone 1000 HU, the rest 0 HU), without the bones named in `drop`: the
+// second pose read from a file, with exactly the true bones.
+inline void write_true_bone_scan(const phantom::Phantom& ph, const std::filesystem::path& file,
+                                 const std::vector<std::string>& drop = {}) {
+  std::vector<int> dropped;
+  for (const auto& b : ph.truth["bones"])
+    for (const auto& d : drop)
+      if (b["name"] == d) dropped.push_back(b["id"].get<int>());
+  Volume v;
+  v.geometry = ph.bones.geometry;
+  v.voxels.resize(ph.bones.voxels.size());
+  for (std::size_t i = 0; i < v.voxels.size(); ++i) {
+    const int id = ph.bones.voxels[i];
+    v.voxels[i] = id && std::find(dropped.begin(), dropped.end(), id) == dropped.end() ? 1000 : 0;
+  }
+  io::write_nrrd(file, v);
+}
+
+// Per bone of the truth, the voxel of the bone (above min_hu in the CT, when given) nearest its centroid,
+// written as 3D Slicer markups named as the bones.
+inline void write_bone_landmarks(const phantom::Phantom& ph, const std::filesystem::path& file,
+                                 double min_hu = -1e9) {
+  const auto& g = ph.bones.geometry;
+  auto point = [&](std::size_t v) {
+    const auto n = static_cast<std::int64_t>(v);
+    return g.index_to_physical(glm::dvec3(n % g.dims[0], (n / g.dims[0]) % g.dims[1], n / (g.dims[0] * g.dims[1])));
+  };
+  std::map<int, std::pair<glm::dvec3, double>> centroid;
+  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
+    if (const int id = ph.bones.voxels[v]) centroid[id].first += point(v), centroid[id].second += 1.0;
+  std::map<int, std::pair<double, glm::dvec3>> nearest;
+  for (auto& [id, c] : centroid) c.first /= c.second, nearest[id] = {1e300, c.first};
+  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
+    if (const int id = ph.bones.voxels[v]; id && ph.ct.voxels[v] >= min_hu) {
+      const glm::dvec3 p = point(v);
+      if (const double d = glm::length(p - centroid[id].first); d < nearest[id].first) nearest[id] = {d, p};
+    }
+  std::vector<io::MarkupPoint> marks;
+  for (const auto& b : ph.truth["bones"])
+    if (const auto it = nearest.find(b["id"].get<int>()); it != nearest.end() && it->second.first < 1e300)
+      marks.push_back({b["name"].get<std::string>(), it->second.second});
+  io::write_mrk_json(file, marks, "bones");
+}
+
+}  // namespace ivorybill::pipeline::rig_test
