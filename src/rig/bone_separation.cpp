@@ -153,6 +153,11 @@ std::string BoneSeparationOptions::validate() const {
     return fmt::format("constriction_ratio = {} is outside [0, 1]", constriction_ratio);
   if (bad(min_split_depth_voxels, 0, 100))
     return fmt::format("min_split_depth_voxels = {} is outside [0, 100]", min_split_depth_voxels);
+  if (bad(thickness_jump_ratio, 0, 1))
+    return fmt::format("thickness_jump_ratio = {} is outside [0, 1]", thickness_jump_ratio);
+  if (bad(min_jump_voxels, 0, 100)) return fmt::format("min_jump_voxels = {} is outside [0, 100]", min_jump_voxels);
+  if (bad(min_jump_piece_voxels, 0, 1e9))
+    return fmt::format("min_jump_piece_voxels = {} is outside [0, 1e9]", min_jump_piece_voxels);
   if (bad(min_split_piece_mm3, 0, 1e6))
     return fmt::format("min_split_piece_mm3 = {} is outside [0, 1e6] mm3", min_split_piece_mm3);
   if (bad(midline_fraction, 0, 0.5)) return fmt::format("midline_fraction = {} is outside [0, 0.5]", midline_fraction);
@@ -284,6 +289,46 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   for (std::size_t v = 0; v < kept.voxels.size(); ++v)
     kept.voxels[v] = (mask.voxels[v] && comp_kept[static_cast<std::size_t>(comp[v])]) ? 1 : 0;
   const std::vector<float> dt = distance_to_background(kept);
+  // Local thickness (Hildebrand & Rueegsegger 1997): per voxel, the radius of the largest inscribed ball
+  // (centred anywhere) that covers it. Unlike the distance itself it does not fall toward a bone's surface, so
+  // it is a property of the bone: where a thin bone meets a thick one (a scapula's blade at the humeral head,
+  // a radius along the humerus of a folded wing) it jumps, while it varies smoothly along a tapering shaft.
+  std::vector<float> thick(mask.voxels.size(), 0.0f);
+  if (o.thickness_jump_ratio > 0.0) {
+    std::vector<std::size_t> centres;
+    for (std::size_t v = 0; v < kept.voxels.size(); ++v)
+      if (kept.voxels[v]) centres.push_back(v);
+    std::stable_sort(centres.begin(), centres.end(), [&](std::size_t x, std::size_t y) { return dt[x] > dt[y]; });
+    for (const std::size_t v : centres) {
+      const float r = dt[v];
+      if (thick[v] >= r) continue;  // covered by a ball at least as large (painted first): nothing new here
+      const auto at = grid.ijk(v);
+      // r is the distance to the nearest background voxel centre; the surface lies half a voxel nearer, and a
+      // ball of radius r leaves out outermost voxels that the discrete surface's bumps put beyond r. Half a
+      // voxel more covers them (it may reach one voxel into a touching thinner bone, which moves the jump by
+      // that voxel; background voxels painted are never read).
+      const float cover = r + static_cast<float>(0.5 * min_spacing);
+      std::array<std::int64_t, 3> reach{};
+      for (int a = 0; a < 3; ++a) reach[a] = static_cast<std::int64_t>(std::floor(cover / g.spacing[a]));
+      for (std::int64_t dk = -reach[2]; dk <= reach[2]; ++dk)
+        for (std::int64_t dj = -reach[1]; dj <= reach[1]; ++dj)
+          for (std::int64_t di = -reach[0]; di <= reach[0]; ++di) {
+            const std::int64_t i = at[0] + di, j = at[1] + dj, k = at[2] + dk;
+            if (i < 0 || j < 0 || k < 0 || i >= grid.ni || j >= grid.nj || k >= grid.nk) continue;
+            const double d = glm::length(dvec3(di, dj, dk) * g.spacing);
+            if (d >= cover) continue;
+            float& t = thick[g.linear_index(i, j, k)];
+            t = std::max(t, r);
+          }
+    }
+  }
+  // Neighbours across a jump of local thickness are no neighbours for the merge tree below.
+  const double jump_abs = o.min_jump_voxels * min_spacing;
+  auto jump = [&](std::size_t a, std::size_t b) {
+    if (o.thickness_jump_ratio <= 0.0) return false;
+    const float lo = std::min(thick[a], thick[b]), hi = std::max(thick[a], thick[b]);
+    return lo < o.thickness_jump_ratio * hi && hi - lo >= jump_abs;
+  };
   report_progress(progress, "bone separation", 0.25);
 
   // 2a. Landmarks: nearest kept voxel of each, within max_seed_distance_mm.
@@ -392,6 +437,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     UnionFind uf;
     std::vector<float> peak;
     std::vector<float> sep;  // per basin: the highest saddle at which it was kept apart from a neighbour
+    std::vector<char> jump_born;  // per basin: started beside another basin across a jump of local thickness
     std::vector<int> basin(mask.voxels.size(), -1);
     const double depth = o.min_split_depth_voxels * min_spacing;
     std::vector<int> roots;
@@ -399,10 +445,15 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
       if (piece[v] >= 0) continue;  // seeded
       const auto at = grid.ijk(v);
       roots.clear();
+      bool cut = false;  // a neighbour in a basin lies across a jump of local thickness
       for (int n = 0; n < 26; ++n) {
         if (!grid.inside(at, nb.off[n])) continue;
         const auto w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + nb.step[n]);
-        if (basin[w] >= 0) roots.push_back(uf.find(basin[w]));
+        if (basin[w] < 0) continue;
+        if (jump(v, w))
+          cut = true;
+        else
+          roots.push_back(uf.find(basin[w]));
       }
       std::sort(roots.begin(), roots.end());
       roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
@@ -410,6 +461,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
         basin[v] = uf.make();
         peak.push_back(dt[v]);
         sep.push_back(0.0f);
+        jump_born.push_back(cut ? 1 : 0);
         continue;
       }
       std::sort(roots.begin(), roots.end(),
@@ -428,6 +480,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
               std::max(peak[static_cast<std::size_t>(main)], peak[static_cast<std::size_t>(other)]);
           sep[static_cast<std::size_t>(main)] =
               std::max(sep[static_cast<std::size_t>(main)], sep[static_cast<std::size_t>(other)]);
+          jump_born[static_cast<std::size_t>(main)] |= jump_born[static_cast<std::size_t>(other)];
         } else {
           sep[static_cast<std::size_t>(main)] =
               std::max<float>(sep[static_cast<std::size_t>(main)], static_cast<float>(saddle));
@@ -444,6 +497,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     // boundary between them runs (the tree alone hands a whole neck to whichever side reached it first).
     std::map<int, int> basin_piece;
     const int first_auto = piece_count;
+    std::vector<char> piece_jump(static_cast<std::size_t>(first_auto), 0);  // per piece: from a jump-born basin
     std::vector<std::size_t> cores;
     std::vector<int> part(mask.voxels.size(), -1);
     for (std::size_t v : order) {
@@ -453,6 +507,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
       if (it == basin_piece.end()) {
         it = basin_piece.emplace(root, piece_count++).first;
         piece_seed.push_back(-1);
+        piece_jump.push_back(jump_born[static_cast<std::size_t>(root)]);
       }
       if (dt[v] > sep[static_cast<std::size_t>(root)] || sep[static_cast<std::size_t>(root)] == 0.0f) {
         part[v] = it->second;
@@ -468,9 +523,12 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
       std::map<std::pair<int, int>, std::int64_t> contact;
       for (std::size_t v : order) {
         const int p = piece[v];
-        if (p < first_auto ||
-            static_cast<double>(size[static_cast<std::size_t>(p)]) * voxel_mm3 >= o.min_split_piece_mm3)
-          continue;
+        // A part split off by a thickness jump alone must be a bone, not the ragged edge of one (a flat end's
+        // rim, patches of a thin-cortex mask on a thick bone): at least min_jump_piece_voxels voxels.
+        const double least = piece_jump[static_cast<std::size_t>(p)]
+                                 ? std::max(o.min_split_piece_mm3, o.min_jump_piece_voxels * voxel_mm3)
+                                 : o.min_split_piece_mm3;
+        if (p < first_auto || static_cast<double>(size[static_cast<std::size_t>(p)]) * voxel_mm3 >= least) continue;
         const auto at = grid.ijk(v);
         for (int n = 0; n < 26; ++n) {
           if (!grid.inside(at, nb.off[n])) continue;
@@ -624,19 +682,47 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     const double lo = along[along.size() / 100], hi = along[along.size() - 1 - along.size() / 100];
     ax.body_length_mm = std::max(hi - lo, min_spacing);
     // Head or tail: the skull, the end piece of the head, outweighs the pygostyle, the end piece of the
-    // tail. Compared: the sizeable (0.5 % of the skeleton) midline pieces at the two ends of the axis.
+    // tail. Compared: sizeable (0.2 % of the skeleton) midline connected pieces at the two ends of the axis,
+    // taken before any splitting, so that a skull split at a thickness jump (thin braincase, thick bill) does
+    // not turn the comparison around.
+    const std::size_t ncomp = comp_size.size();
+    std::vector<dvec3> comp_centroid(ncomp, dvec3(0.0));
+    std::vector<double> comp_mm3(ncomp, 0.0);
+    for (std::size_t v : order) {
+      const auto c = static_cast<std::size_t>(comp[v]);
+      comp_centroid[c] += grid.point(v);
+      comp_mm3[c] += voxel_mm3;
+    }
     double total = 0;
-    for (const auto& b : r.bones) total += b.volume_mm3;
+    for (const double v : comp_mm3) total += v;
     int front = -1, back = -1;
     double t_front = -1e300, t_back = 1e300;
-    for (std::size_t i = 0; i < r.bones.size(); ++i) {
-      const auto& b = r.bones[i];
-      if (b.volume_mm3 < 0.005 * total ||
-          std::abs(plane.signed_distance(b.centroid)) > o.midline_fraction * ax.body_length_mm)
+    for (std::size_t i = 0; i < ncomp; ++i) {
+      if (comp_mm3[i] <= 0.0) continue;
+      const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
+      if (comp_mm3[i] < 0.002 * total ||
+          std::abs(plane.signed_distance(centroid)) > o.midline_fraction * ax.body_length_mm)
         continue;
-      const double t = glm::dot(b.centroid - ax.origin, ax.anterior);
+      const double t = glm::dot(centroid - ax.origin, ax.anterior);
       if (t > t_front) t_front = t, front = static_cast<int>(i);
       if (t < t_back) t_back = t, back = static_cast<int>(i);
+    }
+    // The extreme piece itself can be a fragment of the end bone (a bill tip cut off by the threshold, a few mm
+    // beyond the skull): compare, at each end, the largest midline piece within 4 % of the body length of the
+    // extreme one (8 mm on the phantom; the next bone inward, a sternum behind a short tail, lies farther).
+    double head_mm3 = 0.0, tail_mm3 = 0.0;
+    if (front >= 0 && front != back) {
+      const double window = 0.04 * ax.body_length_mm;
+      for (std::size_t i = 0; i < ncomp; ++i) {
+        if (comp_mm3[i] <= 0.0) continue;
+        const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
+        if (comp_mm3[i] < 0.002 * total ||
+            std::abs(plane.signed_distance(centroid)) > o.midline_fraction * ax.body_length_mm)
+          continue;
+        const double t = glm::dot(centroid - ax.origin, ax.anterior);
+        if (t >= t_front - window) head_mm3 = std::max(head_mm3, comp_mm3[i]);
+        if (t <= t_back + window) tail_mm3 = std::max(tail_mm3, comp_mm3[i]);
+      }
     }
     if (front < 0 || front == back) {
       r.warnings.push_back(
@@ -644,10 +730,9 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
           "axis)");
       ax.evidence = "no two sizeable midline end pieces";
     } else {
-      const double vf = r.bones[static_cast<std::size_t>(front)].volume_mm3,
-                   vb = r.bones[static_cast<std::size_t>(back)].volume_mm3;
+      const double vf = head_mm3, vb = tail_mm3;
       if (vb > vf) ax.anterior = -ax.anterior;
-      ax.evidence = fmt::format("midline end pieces: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)", std::max(vf, vb),
+      ax.evidence = fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)", std::max(vf, vb),
                                 std::min(vf, vb));
       if (std::max(vf, vb) < 2.0 * std::min(vf, vb))
         r.warnings.push_back("the midline end pieces differ little in volume (" + ax.evidence +

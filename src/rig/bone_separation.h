@@ -51,6 +51,16 @@ struct BoneSeparationOptions {
   double min_split_depth_voxels = 0.9;  // the thinner maximum exceeds the saddle by this many voxel sizes
                                         // (smallest spacing): distance values are quantised by the grid
   double min_split_piece_mm3 = 8.0;     // a split-off part smaller than this goes back to its neighbour
+  // Thin bone against thick bone: neighbouring voxels whose local thickness (radius of the largest inscribed
+  // ball covering each) differs by more than this ratio and by at least min_jump_voxels voxel sizes lie in
+  // different bones, constriction or not (a scapula's blade at the humeral head; a folded forearm along the
+  // humerus, which joins it without a neck). A tapering shaft changes thickness gradually. 0 (default): off —
+  // on the sample phantom 0.7 separates humerus, forearm and scapula once the pneumatic cavities are filled
+  // (pneumatic_cavities.h), but it also splits the skull (braincase vs bill) and the flat ends of test rods.
+  double thickness_jump_ratio = 0.0;
+  double min_jump_voxels = 0.8;
+  // A part split off by a jump alone and smaller than this (voxels) goes back to its neighbour.
+  double min_jump_piece_voxels = 150.0;
   double midline_fraction = 0.05;       // a piece whose centroid is within this fraction of the body length
                                         // of the midsagittal plane is a midline (axial) bone
   double max_joint_gap_mm = 8.0;        // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)

@@ -18,6 +18,7 @@ std::string PneumaticCavityOptions::validate() const {
   if (bad(min_cavity_mm3, 0, 1e9)) return fmt::format("min_cavity_mm3 = {} is outside [0, 1e9] mm3", min_cavity_mm3);
   if (bad(max_cavity_mm3, min_cavity_mm3, 1e12))
     return fmt::format("max_cavity_mm3 = {} is outside [min_cavity_mm3 = {}, 1e12] mm3", max_cavity_mm3, min_cavity_mm3);
+  if (wall_voxels < 1 || wall_voxels > 5) return fmt::format("wall_voxels = {} is outside [1, 5]", wall_voxels);
   if (wall_search_voxels < 0 || wall_search_voxels > 10)
     return fmt::format("wall_search_voxels = {} is outside [0, 10]", wall_search_voxels);
   return "";
@@ -47,7 +48,7 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
   r.mask = bone_mask;
   const std::size_t n = hu.voxels.size();
   std::vector<int> comp(n, -1);
-  std::vector<std::size_t> queue, shell;
+  std::vector<std::size_t> queue, shell, outer;
   std::vector<std::uint8_t> mark(n, 0);  // 1: in the current shell
   std::vector<std::int16_t> wall;
   int next = 0;
@@ -80,7 +81,8 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
     shell.clear();
     wall.clear();
     bool bone_near = false;
-    const int reach = std::max(1, o.wall_search_voxels);
+    const int reach = std::max({1, o.wall_search_voxels, o.wall_voxels});
+    outer.clear();
     for (const std::size_t v : queue) {
       const auto s = static_cast<std::int64_t>(v);
       const std::int64_t i = s % ni, j = (s / ni) % nj, k = s / (ni * nj);
@@ -93,13 +95,21 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
             if (comp[w] == c) continue;
             if (bone_mask.voxels[w] && std::max({std::abs(di), std::abs(dj), std::abs(dk)}) <= o.wall_search_voxels)
               bone_near = true;
-            if (std::max({std::abs(di), std::abs(dj), std::abs(dk)}) > 1 || mark[w]) continue;
+            const std::int64_t cheb = std::max({std::abs(di), std::abs(dj), std::abs(dk)});
+            if (cheb > 1) {
+              // Beyond the first layer, only wall-bright voxels up to wall_voxels out (the cortex's blurred
+              // outer half, which the thin-cortex mask keeps in patches).
+              if (!mark[w] && cheb <= o.wall_voxels && hu.voxels[w] > o.wall_hu) mark[w] = 2, outer.push_back(w);
+              continue;
+            }
+            if (mark[w] == 1) continue;
             mark[w] = 1;
             shell.push_back(w);
             wall.push_back(hu.voxels[w]);
           }
     }
     for (const std::size_t w : shell) mark[w] = 0;
+    for (const std::size_t w : outer) mark[w] = 0;
     std::nth_element(wall.begin(), wall.begin() + static_cast<std::ptrdiff_t>(wall.size() / 2), wall.end());
     const double median = wall.empty() ? -1e9 : wall[wall.size() / 2];
     if (!bone_near || !(median > o.wall_hu)) {
@@ -110,6 +120,8 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
     for (const std::size_t v : queue)
       if (!r.mask.voxels[v]) r.mask.voxels[v] = 1, ++r.added_voxels;
     for (const std::size_t w : shell)
+      if (!r.mask.voxels[w]) r.mask.voxels[w] = 1, ++r.added_voxels;
+    for (const std::size_t w : outer)
       if (!r.mask.voxels[w]) r.mask.voxels[w] = 1, ++r.added_voxels;
   }
   r.added_mm3 = static_cast<double>(r.added_voxels) * voxel_mm3;

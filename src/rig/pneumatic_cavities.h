@@ -30,6 +30,9 @@ struct PneumaticCavityOptions {
   double min_cavity_mm3 = 2.0;     // smaller interior air (noise, a partial-volume speck) is ignored
   double max_cavity_mm3 = 5000.0;  // larger interior air is an air sac or lung, not a bone cavity
   int wall_search_voxels = 2;      // a bone-mask voxel within this many voxels of the cavity ties it to bone
+  // The wall added: the cavity's 26-neighbours, and beyond them out to this many voxels the ones brighter than
+  // wall_hu (a cortex straddling two voxels; without them the bone's outer layer stays a ragged patchwork).
+  int wall_voxels = 1;
   std::string validate() const;    // "" or what is wrong
 };
 

@@ -110,6 +110,40 @@ TEST(BoneSeparation, SplitsTwoParallelShaftsMergedByPartialVolume) {
   for (const auto& b : r.bones) EXPECT_GT(std::abs(b.main_axis.z), 0.95);  // each piece is a shaft along z
 }
 
+TEST(BoneSeparation, ThicknessJumpSplitsAThinBladeFromAThickBall) {
+  // A scapula's blade against a humeral head: a ball of radius 5 mm with a plate 1.5 mm thick, 8 mm wide and
+  // 16 mm long growing out of its side, 0.5 mm voxels. No constriction: the distance transform
+  // rises monotonically from the blade into the ball, so the merge tree keeps one piece; the local thickness
+  // jumps from ~0.75 to ~5 mm where the blade enters the ball.
+  const LabelMap m = make_mask({40, 64, 30}, dvec3(0.5), [](const dvec3& p) {
+    return glm::length(p - dvec3(0, -6, 0)) <= 5 ||
+           (std::abs(p.x) <= 0.75 && std::abs(p.z) <= 4 && p.y >= -6 && p.y <= 10);
+  });
+  EXPECT_EQ(separate_bones(m).split_pieces, 1);  // default: off
+  BoneSeparationOptions o;
+  o.thickness_jump_ratio = 0.7;
+  const BoneSeparationResult r = separate_bones(m, std::nullopt, {}, o);
+  ASSERT_EQ(r.split_pieces, 2);
+  // The blade beyond the ball (y >= 1 mm) is one label, the ball's inside (within 4 mm of its centre) the
+  // other; the boundary runs within a voxel or two of where the blade enters the ball's surface.
+  const auto& g = r.labels.geometry;
+  std::array<std::array<std::int64_t, 3>, 2> n{};  // [blade, ball core] x label 0..2
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        const int l = r.labels.at(i, j, k);
+        const dvec3 p = g.index_to_physical(dvec3(i, j, k));
+        if (l > 0 && p.y >= 1.0) ++n[0][static_cast<std::size_t>(l)];
+        if (l > 0 && glm::length(p - dvec3(0, -6, 0)) <= 4.0) ++n[1][static_cast<std::size_t>(l)];
+      }
+  const int blade_label = n[0][1] > n[0][2] ? 1 : 2, ball_label = 3 - blade_label;
+  EXPECT_EQ(n[0][static_cast<std::size_t>(ball_label)], 0);  // no blade voxel beyond the ball in the ball
+  EXPECT_EQ(n[1][static_cast<std::size_t>(blade_label)], 0);  // no ball core voxel in the blade
+  EXPECT_GT(n[0][static_cast<std::size_t>(blade_label)], 0);
+  // The ball's piece holds at least 85 % of the ball (523.6 mm3).
+  EXPECT_GT(r.bones[static_cast<std::size_t>(ball_label - 1)].volume_mm3, 0.85 * 523.6);
+}
+
 TEST(BoneSeparation, LandmarksSplitTouchingRodsMidwayAndNameThem) {
   // Two capsules of radius 2.5 mm, axes from z = -20 to -1 and 1 to 20: they touch without a constriction
   // (as the phantom's vertebrae do), so only landmarks can separate them.
