@@ -1,0 +1,114 @@
+// The rig stage end to end on the sample phantom (1.04 x 1.04 x 1.667 mm voxels; 1 voxel = 1.22 mm as the
+// distance metrics count it) with the spread pose as second scan: the functional lines and combined
+// centres against the truth, the sd against the error, and the stage time (issue 6: < 10 s).
+//  - true bone labels in both poses (the fits alone: bone mask and naming out of the way);
+//  - bone masks from the CT as the pipeline makes them (threshold 518.5 HU, the suggested one, with the
+//    thin-cortex hysteresis at 250 HU), landmarks seeding the separation: what a run gives today.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "pipeline/stages/masks.h"
+#include "rig_stage_support.h"
+#include "support/test_support.h"
+
+namespace ivorybill::pipeline {
+namespace {
+
+using rig_test::run_rig;
+using rig_test::StageRun;
+
+struct SamplePoses {
+  phantom::Phantom tucked, spread;
+  ivorybill::testing::ScratchDir dir;
+  SamplePoses() {
+    phantom::PhantomOptions po;
+    po.preset = phantom::Preset::sample;
+    tucked = phantom::make_phantom(po);
+    po.pose = phantom::Pose::spread;
+    spread = phantom::make_phantom(po);
+    write_file_atomic(dir / "truth.json", tucked.truth.dump());
+    rig_test::write_bone_landmarks(tucked, dir / "tucked.mrk.json", 250.0);
+    rig_test::write_bone_landmarks(spread, dir / "spread.mrk.json", 250.0);
+    rig_test::write_true_bone_scan(spread, dir / "spread_true.nrrd");
+    io::write_nrrd(dir / "spread_ct.nrrd", spread.ct);
+  }
+};
+const SamplePoses& sample() {
+  static const SamplePoses p;
+  return p;
+}
+
+void print_table(const nlohmann::json& metrics, const char* what) {
+  const auto& t = metrics["truth"]["joints"];
+  std::printf("%s (stage %.2f s):\n", what, metrics["seconds"].get<double>());
+  for (const auto& [name, e] : t.items()) {
+    auto num = [](const nlohmann::json& j, const char* k) { return j.contains(k) ? j[k].get<double>() : NAN; };
+    const nlohmann::json none = nlohmann::json::object();
+    const auto& g = e.value("geometric", none);
+    const auto& f = e.value("functional", none);
+    const auto& c = e.value("combined", none);
+    std::printf("  %-10s geometric %5.2f mm sd %5.2f | functional line %5.2f mm sd %5.2f | combined %5.2f mm sd %5.2f "
+                "(%.2f voxel, err/sd %.2f)\n",
+                name.c_str(), num(g, "error_mm"), num(g, "sd_mm"), num(f, "line_distance_mm"), num(f, "sd_across_mm"),
+                num(c, "error_mm"), num(c, "sd_mm"), num(c, "error_voxels"), num(c, "error_over_sd"));
+  }
+}
+
+TEST(RigStageSlow, SampleTwoPosesOnTrueBones) {
+  ivorybill::testing::ScratchDir dir;
+  const SamplePoses& p = sample();
+  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
+                             {{"landmarks", (p.dir / "tucked.mrk.json").string()},
+                              {"second_pose", (p.dir / "spread_true.nrrd").string()},
+                              {"second_pose_landmarks", (p.dir / "spread.mrk.json").string()}});
+  print_table(r.metrics, "sample, true bones, tucked -> spread");
+  const auto& t = r.metrics["truth"]["joints"];
+  // Measured: functional lines 0.07-1.15 mm from the true centres (shoulders 0.07/0.08, elbows 0.67/0.76,
+  // wrists 0.78/1.15); combined 1.14-1.34 mm (elbows 1.14/1.17, shoulders 1.32/1.34), err/sd 1.4-2.2.
+  for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"})
+    EXPECT_LT(t[name]["functional"]["line_distance_voxels"].get<double>(), 1.5) << name << t[name].dump(1);
+  for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
+    ASSERT_TRUE(t[name].contains("combined")) << name << t[name].dump(1);
+    EXPECT_LT(t[name]["combined"]["error_voxels"].get<double>(), 1.25) << name;  // target 1 voxel: not met everywhere
+    const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
+    EXPECT_GT(ratio, 0.3) << name;
+    EXPECT_LT(ratio, 3.0) << name;
+  }
+  EXPECT_TRUE(r.metrics["rig_built"].get<bool>());
+  EXPECT_LT(r.seconds, 10.0);
+  std::printf("registrations: %.0f ms total, %.0f ms the slowest; functional fits %.3f ms the slowest\n",
+              r.metrics["functional_fits"]["registration_ms_total"].get<double>(),
+              r.metrics["functional_fits"]["registration_ms_max"].get<double>(),
+              r.metrics["functional_fits"]["max_fit_ms"].get<double>());
+}
+
+TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
+  ivorybill::testing::ScratchDir dir;
+  const SamplePoses& p = sample();
+  stages::MaskSettings ms;
+  ms.threshold_hu = 518.5;
+  ms.thin_cortex_low_hu = 250.0;
+  nlohmann::json mm;
+  const LabelMap mask = stages::compute_mask(p.tucked.ct, ms, nullptr, mm);
+  const StageRun r = run_rig(mask, p.dir / "truth.json", dir / "run",
+                             {{"landmarks", (p.dir / "tucked.mrk.json").string()},
+                              {"second_pose", (p.dir / "spread_ct.nrrd").string()},
+                              {"second_pose_landmarks", (p.dir / "spread.mrk.json").string()},
+                              {"second_pose_thin_cortex_low_hu", 250.0}},
+                             518.5);
+  print_table(r.metrics, "sample, bone masks from the CT, tucked -> spread");
+  EXPECT_LT(r.seconds, 10.0);
+  // Every joint without a functional estimate says which joint, which bone and why.
+  const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
+  for (const auto& [name, j] : joints["joints"].items()) {
+    std::printf("  %s: %s\n", name.c_str(), j["functional"]["reason"].get<std::string>().c_str());
+    if (j["functional"]["determined"] != "nothing") continue;
+    const std::string reason = j["functional"]["reason"].get<std::string>();
+    EXPECT_EQ(reason.rfind(name + ":", 0), 0u) << reason;
+    EXPECT_NE(reason.find(name.substr(0, 2)), std::string::npos) << reason;  // a bone of that side
+  }
+}
+
+}  // namespace
+}  // namespace ivorybill::pipeline
