@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 #include <vtkActor.h>
+#include <vtkCamera.h>
 #include <vtkNew.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
@@ -83,7 +84,14 @@ JointRenderResult render_joints_png(const std::vector<MeshLayer>& bones, const s
   ensure_display();
   std::lock_guard lock(render_mutex());
   vtkSmartPointer<vtkRenderer> renderer = make_renderer(o.render, framing);
-  auto add_mesh = [&](const TriMesh& mesh, const std::string& name, const glm::dvec3& rgb, double specular) {
+  // Glyphs are drawn in front of every bone (a joint centre lies inside the bone ends, where its sphere
+  // would be hidden): the near clipping plane is moved toward the camera to make room for them.
+  vtkCamera* camera = renderer->GetActiveCamera();
+  double near_far[2];
+  camera->GetClippingRange(near_far);
+  camera->SetClippingRange(std::max(1e-3, near_far[0] - 2.0 * o.max_radius_mm - 2.0), near_far[1]);
+  auto add_mesh = [&](const TriMesh& mesh, const std::string& name, const glm::dvec3& rgb, double specular,
+                      double ambient = 0.25) {
     vtkNew<vtkPolyDataMapper> mapper;
     mapper->SetInputData(with_normals(to_polydata(mesh, name)));
     mapper->ScalarVisibilityOff();
@@ -91,8 +99,8 @@ JointRenderResult render_joints_png(const std::vector<MeshLayer>& bones, const s
     actor->SetMapper(mapper);
     vtkProperty* p = actor->GetProperty();
     p->SetColor(rgb.r, rgb.g, rgb.b);
-    p->SetAmbient(0.25);
-    p->SetDiffuse(0.75);
+    p->SetAmbient(ambient);
+    p->SetDiffuse(1.0 - ambient);
     p->SetSpecular(specular);
     p->SetSpecularPower(30.0);
     p->SetInterpolationToGouraud();
@@ -100,14 +108,15 @@ JointRenderResult render_joints_png(const std::vector<MeshLayer>& bones, const s
   };
   for (const MeshLayer* l : drawn) add_mesh(*l->mesh, l->name, l->rgb, 0.2), ++result.bones_drawn;
   // Glyphs drawn over the bones: the joint sits inside the bone ends, so its sphere would be hidden.
-  // Each sphere is moved along the line of sight to just in front of the bones (inside the clipping range):
-  // orthographic, so its place and size in the picture do not change.
+  // Each sphere is moved along the line of sight to just in front of the bones (inside the widened clipping
+  // range): orthographic, so its place and size in the picture do not change.
   for (const auto& j : joints) {
     if (!std::isfinite(j.centre.x + j.centre.y + j.centre.z)) continue;
     const double r = glyph_radius(j);
     const glm::dvec3 d = j.centre - framing.centre;
     const double depth = glm::dot(d, framing.toward_eye);
-    add_mesh(sphere_mesh(j.centre + framing.toward_eye * (framing.half.z - r - depth), r, 10), j.label, j.rgb, 0.4);
+    add_mesh(sphere_mesh(j.centre + framing.toward_eye * (framing.half.z + r + 0.5 - depth), r, 10), j.label, j.rgb, 0.3,
+             0.55);
     ++result.joints_drawn;
     // Label beside the glyph: screen position from the orthographic framing (origin bottom-left).
     const double x = 0.5 * o.render.width + glm::dot(d, framing.right) / framing.mm_per_px;

@@ -121,5 +121,57 @@ TEST(RigidRegistration, FailuresNameTheBone) {
   EXPECT_THROW(register_rigid(ball, TriMesh{}, o), InvalidInputError);
 }
 
+// A body of revolution (an ellipsoid with equal minor axes, no bump): its spin about the long axis is free,
+// so the rotation tolerance may never be met; the displacement tolerance settles it, and the axis and the
+// ends are recovered whatever the spin.
+TEST(RigidRegistration, ABodyOfRevolutionConvergesOnTheDisplacementTolerance) {
+  auto rod = [](int nlat, int nlon) {
+    TriMesh m = bone_mesh(nlat, nlon);
+    // Re-make the vertices on a spheroid of semi-axes (20, 4, 4) along x.
+    for (auto& v : m.vertices) {
+      const dvec3 d = glm::normalize(v / dvec3(20.0, 5.0, 3.5));
+      v = d * dvec3(20.0, 4.0, 4.0);
+    }
+    return m;
+  };
+  const TriMesh target = moved(rod(60, 90), truth);
+  const auto source = noisy_vertices(rod(41, 67), 0.05, 5);
+  RigidRegistrationOptions o;
+  o.bone = "radius_left";
+  o.convergence_displacement_mm = 0.01;
+  const RigidRegistrationResult r = register_rigid(source, target, o);
+  EXPECT_TRUE(r.converged);
+  // The ends (on the axis) land where they belong, up to the end-for-end flip a spheroid cannot tell.
+  const dvec3 a(20.0, 0.0, 0.0), b(-20.0, 0.0, 0.0);
+  const double direct = std::max(glm::length(r.transform.apply(a) - truth.apply(a)), glm::length(r.transform.apply(b) - truth.apply(b)));
+  const double flipped = std::max(glm::length(r.transform.apply(a) - truth.apply(b)), glm::length(r.transform.apply(b) - truth.apply(a)));
+  EXPECT_LT(std::min(direct, flipped), 0.2);
+  EXPECT_LT(r.rms_mm, 0.1);
+  std::printf("spheroid: %d rounds, end error %.3f mm, spin sd %.2f deg\n", r.iterations, std::min(direct, flipped),
+              r.rotation_sd_deg);
+}
+
+// Every start run to convergence: the same answer as the default two-start search on an asymmetric bone,
+// and the start kept is a principal-axes one.
+TEST(RigidRegistration, ConvergingEveryStartKeepsTheBestFit) {
+  const TriMesh target = moved(bone_mesh(60, 90), truth);
+  const auto source = noisy_vertices(bone_mesh(41, 67), 0.05, 6);
+  RigidRegistrationOptions o;
+  o.converge_every_start = true;
+  o.starts_kept = 5;
+  const RigidRegistrationResult r = register_rigid(source, target, o);
+  EXPECT_TRUE(r.converged);
+  EXPECT_GT(r.start, 0);
+  EXPECT_LT(rotation_angle_deg(glm::transpose(truth.rotation) * r.transform.rotation), 0.1);
+  const dvec3 probe(20.0, 0.0, 0.0);
+  EXPECT_LT(glm::length(r.transform.apply(probe) - truth.apply(probe)), 0.05);
+  RigidRegistrationOptions bad;
+  bad.starts_kept = 0;
+  EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
+  bad.starts_kept = 2;
+  bad.convergence_displacement_mm = -1.0;
+  EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
+}
+
 }  // namespace
 }  // namespace ivorybill::rig
