@@ -110,5 +110,38 @@ TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
   }
 }
 
+// The command of issue 6: `ivorybill run pipelines/rig.yaml --input TUCKED --set rig.second_pose=SPREAD`,
+// on the tiny phantom (automatic naming, masks from the CT): it runs, and joints.json carries the
+// geometric, functional and combined entries, each functional one with a line or a reason.
+TEST(RigStageSlow, CommandLineWithASecondPose) {
+  ivorybill::testing::ScratchDir dir;
+  const std::string ivb = ivorybill::testing::ivorybill_bin().string();
+  for (const char* pose : {"tucked", "spread"}) {
+    const auto r = ivorybill::testing::run_command(ivb + " phantom --preset tiny --pose " + pose + " --out " +
+                                                  (dir / pose).string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const auto r = ivorybill::testing::run_command(
+      ivb + " run " + (ivorybill::testing::source_dir() / "pipelines/rig.yaml").string() + " --input " +
+      (dir / "tucked/ct.nrrd").string() + " --set rig.second_pose=" + (dir / "spread/ct.nrrd").string() + " --out " +
+      (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
+  EXPECT_EQ(joints["second_pose"], (dir / "spread/ct.nrrd").string());
+  for (const auto& [name, j] : joints["joints"].items()) {
+    ASSERT_TRUE(j["functional"].is_object()) << name;
+    EXPECT_TRUE(j.contains("geometric")) << name;
+    const auto& f = j["functional"];
+    if (f["determined"] == "line")
+      EXPECT_EQ(f["line_direction"].size(), 3u) << name;
+    else
+      EXPECT_EQ(f["reason"].get<std::string>().rfind(name + ":", 0), 0u) << f.dump();
+  }
+  const auto metrics = nlohmann::json::parse(read_file(dir / "run/metrics.json"));
+  EXPECT_EQ(metrics["rig"]["functional_fits"]["poses"], 2);
+  std::printf("tiny, CLI, tucked -> spread: rig stage %.2f s, %d joints with a functional line\n",
+              metrics["rig"]["seconds"].get<double>(), metrics["rig"]["functional_fits"]["joints_with_line"].get<int>());
+}
+
 }  // namespace
 }  // namespace ivorybill::pipeline
