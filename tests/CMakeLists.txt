@@ -2,9 +2,10 @@
 # and with "quick" or "slow", so `ctest -L quick` is the fast subset.
 include(GoogleTest)
 
-# ivorybill_add_tests(MODULE name SOURCES a_test.cpp ... LIBS targets... [SLOW])
+# ivorybill_add_tests(MODULE name SOURCES a_test.cpp ... LIBS targets... [SLOW] [RESOURCE_LOCK name])
+# RESOURCE_LOCK: tests of executables naming the same lock never run at once (a local Slurm cluster).
 function(ivorybill_add_tests)
-  cmake_parse_arguments(T "SLOW" "MODULE;NAME" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SLOW" "MODULE;NAME;RESOURCE_LOCK" "SOURCES;LIBS" ${ARGN})
   if(NOT T_NAME)
     set(T_NAME ${T_MODULE})
   endif()
@@ -30,6 +31,10 @@ function(ivorybill_add_tests)
   set(labels_script ${CMAKE_CURRENT_BINARY_DIR}/${exe}_labels.cmake)
   file(WRITE ${labels_script}
     "if(${exe}_TESTS)\n  set_tests_properties(\${${exe}_TESTS} PROPERTIES LABELS \"${T_MODULE};${speed}\")\nendif()\n")
+  if(T_RESOURCE_LOCK)
+    file(APPEND ${labels_script}
+      "if(${exe}_TESTS)\n  set_tests_properties(\${${exe}_TESTS} PROPERTIES RESOURCE_LOCK ${T_RESOURCE_LOCK})\nendif()\n")
+  endif()
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_script})
 endfunction()
 

@@ -49,7 +49,7 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
   sub->add_flag("--no-wait", f->no_wait, "slurm: submit and return; `--resume` later gathers the results");
   sub->add_option("--only-run", f->only_run, "run one run of the sweep (what each worker and Slurm task does)")
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--threads", f->threads, "worker threads per run (default: all cores / --jobs)")->check(CLI::Range(1, 1024));
+  sub->add_option("--threads", f->threads, "worker threads per run (default: all cores / --jobs; Slurm: the sweep's cpus)")->check(CLI::Range(1, 1024));
 
   return [=]() -> int {
     const pipeline::SweepConfig sweep = pipeline::load_sweep(f->sweep, f->force);
@@ -64,6 +64,7 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
     o.out = out;
     o.executor = f->executor;
     o.jobs = f->jobs;
+    o.threads_per_run = f->threads;
     o.memory_budget_bytes = static_cast<std::uint64_t>(f->memory_gb * 1e9);
     o.resume = f->resume;
     o.wait = !f->no_wait;

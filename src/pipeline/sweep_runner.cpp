@@ -233,7 +233,7 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
     }
     std::vector<LocalTask> tasks;
     for (std::size_t i : todo)
-      tasks.push_back({task_argv(sweep, o, std::to_string(i), local_threads(o.jobs)), memory[i],
+      tasks.push_back({task_argv(sweep, o, std::to_string(i), o.threads_per_run ? o.threads_per_run : local_threads(o.jobs)), memory[i],
                        o.out / "logs" / (sweep.runs[i].id + ".log")});
     LocalExecutorOptions eo;
     eo.jobs = o.jobs;
@@ -249,12 +249,14 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
     r.task_count = todo.size();
     std::string index_map;
     for (std::size_t k = 0; k < todo.size(); ++k) index_map += (k ? " " : "") + std::to_string(todo[k]);
+    fs::create_directories(o.out / "slurm");
     write_file_atomic(o.out / "slurm" / "task_runs.txt", index_map + "\n");
-    r.task_command = task_argv(sweep, o, "{index}", sweep.slurm.cpus);
+    const int threads = o.threads_per_run ? o.threads_per_run : sweep.slurm.cpus;
+    r.task_command = task_argv(sweep, o, "{index}", threads);
     if (todo.size() != sweep.runs.size()) {
       // A resumed sweep: array task k runs todo[k], looked up in the list written above.
       std::string command;
-      for (const auto& a : task_argv(sweep, o, "RUN", sweep.slurm.cpus))
+      for (const auto& a : task_argv(sweep, o, "RUN", threads))
         command += (command.empty() ? "" : " ") + (a == "RUN" ? std::string("\"$1\"") : shell_quote(a));
       r.task_command = {"/bin/sh", "-c",
                         "set -- $(cat " + shell_quote((o.out / "slurm" / "task_runs.txt").string()) +

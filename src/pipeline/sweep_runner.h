@@ -27,6 +27,7 @@ struct SweepOptions {
   std::filesystem::path out;         // the sweep folder
   std::string executor = "local";    // local | slurm
   int jobs = 1;                      // local: runs at once
+  int threads_per_run = 0;           // 0: local all cores / jobs, Slurm the sweep's cpus
   std::uint64_t memory_budget_bytes = 0;  // local: 0 = the memory available now
   bool resume = false;               // continue a sweep already in `out`
   bool wait = true;                  // slurm: wait for the array and gather the results
