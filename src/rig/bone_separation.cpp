@@ -153,6 +153,7 @@ std::string BoneSeparationOptions::validate() const {
     return fmt::format("constriction_ratio = {} is outside [0, 1]", constriction_ratio);
   if (bad(min_split_depth_voxels, 0, 100))
     return fmt::format("min_split_depth_voxels = {} is outside [0, 100]", min_split_depth_voxels);
+  if (bad(max_hole_mm3, 0, 1e9)) return fmt::format("max_hole_mm3 = {} is outside [0, 1e9] mm3", max_hole_mm3);
   if (bad(thickness_jump_ratio, 0, 1))
     return fmt::format("thickness_jump_ratio = {} is outside [0, 1]", thickness_jump_ratio);
   if (bad(min_jump_voxels, 0, 100)) return fmt::format("min_jump_voxels = {} is outside [0, 100]", min_jump_voxels);
@@ -207,6 +208,7 @@ nlohmann::json BoneSeparationResult::to_json() const {
                       {"split_pieces", split_pieces},
                       {"named", named_count()},
                       {"dropped_mm3", dropped_mm3},
+                      {"filled_holes_mm3", filled_holes_mm3},
                       {"seconds", seconds},
                       {"axes", axes.to_json()},
                       {"missing", missing},
@@ -288,6 +290,40 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   LabelMap kept = mask;
   for (std::size_t v = 0; v < kept.voxels.size(); ++v)
     kept.voxels[v] = (mask.voxels[v] && comp_kept[static_cast<std::size_t>(comp[v])]) ? 1 : 0;
+  // Holes: background enclosed by bone (6-connected, not reaching the volume's border) is the marrow or
+  // air inside a cortex whose wall the threshold kept; up to max_hole_mm3 it is bone, of the piece around it.
+  if (o.max_hole_mm3 > 0.0) {
+    std::vector<char> seen(kept.voxels.size(), 0);
+    std::vector<std::size_t> hole;
+    for (std::size_t v0 = 0; v0 < kept.voxels.size(); ++v0) {
+      if (kept.voxels[v0] || seen[v0]) continue;
+      hole.assign(1, v0);
+      seen[v0] = 1;
+      bool border = false;
+      int around = -1;
+      for (std::size_t q = 0; q < hole.size(); ++q) {
+        const auto at = grid.ijk(hole[q]);
+        for (int a = 0; a < 3; ++a)
+          for (const int d : {-1, 1}) {
+            std::array<int, 3> off{0, 0, 0};
+            off[a] = d;
+            if (!grid.inside(at, off)) {
+              border = true;
+              continue;
+            }
+            const std::size_t w = g.linear_index(at[0] + off[0], at[1] + off[1], at[2] + off[2]);
+            if (kept.voxels[w]) {
+              around = comp[w];
+              continue;
+            }
+            if (!seen[w]) seen[w] = 1, hole.push_back(w);
+          }
+      }
+      if (border || around < 0 || static_cast<double>(hole.size()) * voxel_mm3 > o.max_hole_mm3) continue;
+      for (const std::size_t v : hole) kept.voxels[v] = 1, comp[v] = around;
+      r.filled_holes_mm3 += static_cast<double>(hole.size()) * voxel_mm3;
+    }
+  }
   const std::vector<float> dt = distance_to_background(kept);
   // Local thickness (Hildebrand & Rueegsegger 1997): per voxel, the radius of the largest inscribed ball
   // (centred anywhere) that covers it. Unlike the distance itself it does not fall toward a bone's surface, so
@@ -436,7 +472,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   {
     UnionFind uf;
     std::vector<float> peak;
-    std::vector<float> sep;  // per basin: the highest saddle at which it was kept apart from a neighbour
+    std::vector<float> sep;       // per basin: the highest saddle at which it was kept apart from a neighbour
     std::vector<char> jump_born;  // per basin: started beside another basin across a jump of local thickness
     std::vector<int> basin(mask.voxels.size(), -1);
     const double depth = o.min_split_depth_voxels * min_spacing;
@@ -732,8 +768,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     } else {
       const double vf = head_mm3, vb = tail_mm3;
       if (vb > vf) ax.anterior = -ax.anterior;
-      ax.evidence = fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)", std::max(vf, vb),
-                                std::min(vf, vb));
+      ax.evidence = fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)",
+                                std::max(vf, vb), std::min(vf, vb));
       if (std::max(vf, vb) < 2.0 * std::min(vf, vb))
         r.warnings.push_back("the midline end pieces differ little in volume (" + ax.evidence +
                              "): anterior may be reversed; pass landmarks (skull, pygostyle) to be sure");

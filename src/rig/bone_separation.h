@@ -45,6 +45,9 @@ struct BoneSeed {
 
 struct BoneSeparationOptions {
   double min_piece_mm3 = 3.0;  // connected pieces smaller than this are specks, left unlabelled
+  // Background enclosed by the mask (6-connected, away from the volume's border) up to this volume is bone:
+  // the marrow or air inside a cortex the threshold kept as a closed wall. 0: off.
+  double max_hole_mm3 = 0.0;
   // A saddle narrower than this fraction of the thinner bone's half-width is a joint. 0.75: the phantom's
   // neck joints narrow to about half the vertebra's radius; a tapering long bone never forms a saddle.
   double constriction_ratio = 0.75;
@@ -61,14 +64,14 @@ struct BoneSeparationOptions {
   double min_jump_voxels = 0.8;
   // A part split off by a jump alone and smaller than this (voxels) goes back to its neighbour.
   double min_jump_piece_voxels = 150.0;
-  double midline_fraction = 0.05;       // a piece whose centroid is within this fraction of the body length
-                                        // of the midsagittal plane is a midline (axial) bone
-  double max_joint_gap_mm = 8.0;        // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)
-                                        // are at most this far apart (closest voxel centres)
-  int cervical_count = 5;               // neck vertebrae named cervical_1 (posterior) ... cervical_N
-  double max_seed_distance_mm = 5.0;    // a landmark farther than this from the mask marks a missing bone
-  bool strict_seeds = false;            // true: such a landmark is an error instead of a `missing` entry
-  std::string validate() const;         // "" or what is wrong
+  double midline_fraction = 0.05;     // a piece whose centroid is within this fraction of the body length
+                                      // of the midsagittal plane is a midline (axial) bone
+  double max_joint_gap_mm = 8.0;      // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)
+                                      // are at most this far apart (closest voxel centres)
+  int cervical_count = 5;             // neck vertebrae named cervical_1 (posterior) ... cervical_N
+  double max_seed_distance_mm = 5.0;  // a landmark farther than this from the mask marks a missing bone
+  bool strict_seeds = false;          // true: such a landmark is an error instead of a `missing` entry
+  std::string validate() const;       // "" or what is wrong
 };
 
 // The bird's axes in the scan (unit vectors, LPS) and where they were found.
@@ -111,6 +114,7 @@ struct BoneSeparationResult {
   int connected_pieces = 0;           // 26-connected pieces >= min_piece_mm3, before splitting
   int split_pieces = 0;               // pieces after splitting at constrictions
   double dropped_mm3 = 0.0;           // volume of the specks below min_piece_mm3
+  double filled_holes_mm3 = 0.0;      // volume of the enclosed holes filled (max_hole_mm3)
   double seconds = 0.0;
 
   const SeparatedBone* find(const std::string& name) const;  // nullptr when no bone has that name

@@ -137,8 +137,8 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
     return r;
   };
   PrincipalAxes pa;
-  if (std::string why = point_patch_problem(points, options.min_points, options.min_thickness_fraction, true,
-                                            "ellipsoid", pa);
+  if (std::string why =
+          point_patch_problem(points, options.min_points, options.min_thickness_fraction, true, "ellipsoid", pa);
       !why.empty())
     return fail(std::move(why));
   const Eigen::Vector3d sd = pa.variances.cwiseSqrt();

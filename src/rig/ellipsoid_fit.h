@@ -53,11 +53,11 @@ struct EllipsoidFitResult {
   bool rotation_identifiable = false;  // false when two semi-axes agree within their sds
   double rms_residual_mm = 0.0;        // over points within 3 loss scales
   double rms_residual_all_mm = 0.0;
-  double residual_sd_mm = 0.0;      // sqrt(sum w r^2 / (sum w - 9)), scales the covariance
+  double residual_sd_mm = 0.0;         // sqrt(sum w r^2 / (sum w - 9)), scales the covariance
   double correlation_inflation = 1.0;  // factor applied to the covariance (1: points independent)
-  int clusters = 0;  // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
-  double cap_half_angle_deg = 0.0;  // angular extent of the patch seen from the centre
-  bool algebraic_start = false;     // the start was the algebraic ellipsoid (else the sphere fit)
+  int clusters = 0;                    // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
+  double cap_half_angle_deg = 0.0;     // angular extent of the patch seen from the centre
+  bool algebraic_start = false;        // the start was the algebraic ellipsoid (else the sphere fit)
   int points_used = 0;
   int inliers = 0;
   int iterations = 0;

@@ -85,7 +85,9 @@ bool cluster_robust_covariance(ceres::Problem& problem, const std::vector<double
   clusters = static_cast<int>(cell_index.size());
   if (clusters < std::max(2, min_clusters)) return false;
   Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(p, clusters);
-  for (int r = 0; r < n; ++r) scores.col(cell_of[static_cast<std::size_t>(r / rows_per_point)]) += j.row(r).transpose() * res[static_cast<std::size_t>(r)];
+  for (int r = 0; r < n; ++r)
+    scores.col(cell_of[static_cast<std::size_t>(r / rows_per_point)]) +=
+        j.row(r).transpose() * res[static_cast<std::size_t>(r)];
   const Eigen::MatrixXd a = j.transpose() * j;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a);
   const Eigen::VectorXd ev = eig.eigenvalues();
@@ -104,7 +106,8 @@ Eigen::MatrixXd covariance_max(const Eigen::MatrixXd& a, const Eigen::MatrixXd& 
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ea(a);
   const Eigen::VectorXd la = ea.eigenvalues().cwiseMax(1e-300);
   const Eigen::MatrixXd half = ea.eigenvectors() * la.cwiseSqrt().asDiagonal() * ea.eigenvectors().transpose();
-  const Eigen::MatrixXd ihalf = ea.eigenvectors() * la.cwiseSqrt().cwiseInverse().asDiagonal() * ea.eigenvectors().transpose();
+  const Eigen::MatrixXd ihalf =
+      ea.eigenvectors() * la.cwiseSqrt().cwiseInverse().asDiagonal() * ea.eigenvectors().transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> em(ihalf * b * ihalf);
   const Eigen::MatrixXd m =
       em.eigenvectors() * em.eigenvalues().cwiseMax(1.0).asDiagonal() * em.eigenvectors().transpose();

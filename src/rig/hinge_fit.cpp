@@ -158,8 +158,8 @@ nlohmann::json HingeFitResult::to_json() const {
                       {"rms_residual_mm", rms_residual_mm},
                       {"rms_residual_all_mm", rms_residual_all_mm},
                       {"residual_sd_mm", residual_sd_mm},
-          {"correlation_inflation", correlation_inflation},
-          {"clusters", clusters},
+                      {"correlation_inflation", correlation_inflation},
+                      {"clusters", clusters},
                       {"arc_deg", arc_deg},
                       {"axial_extent_mm", axial_extent_mm},
                       {"points_used", points_used},
@@ -184,8 +184,8 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
     return r;
   };
   PrincipalAxes pa;
-  if (std::string why = point_patch_problem(points, options.min_points, options.min_thickness_fraction, false,
-                                            "hinge", pa);
+  if (std::string why =
+          point_patch_problem(points, options.min_points, options.min_thickness_fraction, false, "hinge", pa);
       !why.empty())
     return fail(std::move(why));
   const dvec3 mean = to_glm(pa.mean);

@@ -71,11 +71,11 @@ struct HingeFitResult {
   double point_sd_mm = 0.0;          // sqrt of the largest eigenvalue of point_covariance
   double rms_residual_mm = 0.0;      // over points within 3 loss scales
   double rms_residual_all_mm = 0.0;
-  double residual_sd_mm = 0.0;   // scales the covariances
+  double residual_sd_mm = 0.0;         // scales the covariances
   double correlation_inflation = 1.0;  // factor applied to the covariance (1: points independent)
-  int clusters = 0;  // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
-  double arc_deg = 0.0;          // angular span of the points around the axis (360 - largest gap)
-  double axial_extent_mm = 0.0;  // 5th-95th percentile extent of the points along the axis
+  int clusters = 0;                    // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
+  double arc_deg = 0.0;                // angular span of the points around the axis (360 - largest gap)
+  double axial_extent_mm = 0.0;        // 5th-95th percentile extent of the points along the axis
   int points_used = 0;
   int inliers = 0;
   int iterations = 0;

@@ -126,7 +126,8 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
   JointCentreOptions o = options;
   const glm::dvec3 sp = separation.labels.geometry.spacing;
   const double corr_mm = o.correlation_length_voxels * (sp.x + sp.y + sp.z) / 3.0;
-  for (double* len : {&o.ellipsoid.correlation_length_mm, &o.sphere.correlation_length_mm, &o.hinge.correlation_length_mm})
+  for (double* len :
+       {&o.ellipsoid.correlation_length_mm, &o.sphere.correlation_length_mm, &o.hinge.correlation_length_mm})
     if (*len == 0.0) *len = corr_mm;
   std::vector<JointCentreDetail> out;
   for (const JointSpec& spec : options.joints) {
@@ -141,6 +142,8 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     } else {
       d.estimate = fit_hinge_centre(separation, d, o, d.fit, d.fit_report);
     }
+    if (o.voxel_quantisation && d.estimate.identifiable)
+      for (int a = 0; a < 3; ++a) d.estimate.covariance[a][a] += sp[a] * sp[a] / 12.0;
     out.push_back(std::move(d));
   }
   return out;

@@ -56,6 +56,11 @@ struct JointCentreOptions {
   // +-1.5 voxels of support) and the mask's staircase, which shifts the six face points of a voxel together.
   // 0: points independent.
   double correlation_length_voxels = 2.0;
+  // Added to every identifiable centre's covariance: diag(spacing^2 / 12), the variance of a position uniform
+  // over a voxel. A mask puts each surface on voxel faces; over a patch a few voxels across (a 4 mm humeral
+  // head at 1 mm voxels) that quantisation error is coherent — the whole patch sits up to half a voxel off
+  // together — so no residual statistic can see it, yet it moves the centre as much. false: not added.
+  bool voxel_quantisation = true;
   std::string validate() const;  // "" or what is wrong
 };
 

@@ -17,7 +17,8 @@ std::string PneumaticCavityOptions::validate() const {
   if (wall_hu <= air_hu) return fmt::format("wall_hu = {} HU must lie above air_hu = {} HU", wall_hu, air_hu);
   if (bad(min_cavity_mm3, 0, 1e9)) return fmt::format("min_cavity_mm3 = {} is outside [0, 1e9] mm3", min_cavity_mm3);
   if (bad(max_cavity_mm3, min_cavity_mm3, 1e12))
-    return fmt::format("max_cavity_mm3 = {} is outside [min_cavity_mm3 = {}, 1e12] mm3", max_cavity_mm3, min_cavity_mm3);
+    return fmt::format("max_cavity_mm3 = {} is outside [min_cavity_mm3 = {}, 1e12] mm3", max_cavity_mm3,
+                       min_cavity_mm3);
   if (wall_voxels < 1 || wall_voxels > 5) return fmt::format("wall_voxels = {} is outside [1, 5]", wall_voxels);
   if (wall_search_voxels < 0 || wall_search_voxels > 10)
     return fmt::format("wall_search_voxels = {} is outside [0, 10]", wall_search_voxels);
@@ -38,10 +39,10 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
   const ImageGeometry& g = hu.geometry;
   if (bone_mask.geometry.dims != g.dims || bone_mask.voxels.size() != hu.voxels.size() ||
       hu.voxels.size() != static_cast<std::size_t>(g.voxel_count()))
-    throw InvalidInputError(fmt::format(
-        "pneumatic cavities: the bone mask ({}x{}x{}) and the HU volume ({}x{}x{}) differ in size",
-        bone_mask.geometry.dims[0], bone_mask.geometry.dims[1], bone_mask.geometry.dims[2], g.dims[0], g.dims[1],
-        g.dims[2]));
+    throw InvalidInputError(
+        fmt::format("pneumatic cavities: the bone mask ({}x{}x{}) and the HU volume ({}x{}x{}) differ in size",
+                    bone_mask.geometry.dims[0], bone_mask.geometry.dims[1], bone_mask.geometry.dims[2], g.dims[0],
+                    g.dims[1], g.dims[2]));
   const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
   const double voxel_mm3 = g.voxel_volume_mm3();
   PneumaticCavityResult r;

@@ -33,7 +33,7 @@ struct PneumaticCavityOptions {
   // The wall added: the cavity's 26-neighbours, and beyond them out to this many voxels the ones brighter than
   // wall_hu (a cortex straddling two voxels; without them the bone's outer layer stays a ragged patchwork).
   int wall_voxels = 1;
-  std::string validate() const;    // "" or what is wrong
+  std::string validate() const;  // "" or what is wrong
 };
 
 struct PneumaticCavityResult {

@@ -118,8 +118,8 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
     return r;
   };
   PrincipalAxes pa;
-  if (std::string why = point_patch_problem(points, options.min_points, options.min_thickness_fraction, true,
-                                            "sphere", pa);
+  if (std::string why =
+          point_patch_problem(points, options.min_points, options.min_thickness_fraction, true, "sphere", pa);
       !why.empty())
     return fail(std::move(why));
 

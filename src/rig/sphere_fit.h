@@ -50,10 +50,10 @@ struct SphereFitResult {
   // loss weight rho'(r_i^2) (1 for least squares).
   double residual_sd_mm = 0.0;
   double correlation_inflation = 1.0;  // factor applied to the covariance (1: points independent)
-  int clusters = 0;  // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
-  double cap_half_angle_deg = 0.0;  // angular extent of the patch seen from the centre
-  int points_used = 0;              // points given (all enter the robust fit)
-  int inliers = 0;                  // within 3 loss scales
+  int clusters = 0;                    // cells of correlation_length_mm in the cluster-robust covariance (0: not used)
+  double cap_half_angle_deg = 0.0;     // angular extent of the patch seen from the centre
+  int points_used = 0;                 // points given (all enter the robust fit)
+  int inliers = 0;                     // within 3 loss scales
   int iterations = 0;
   double solve_ms = 0.0;  // wall time of the whole fit (start, solve, covariance)
 

@@ -137,7 +137,7 @@ TEST(BoneSeparation, ThicknessJumpSplitsAThinBladeFromAThickBall) {
         if (l > 0 && glm::length(p - dvec3(0, -6, 0)) <= 4.0) ++n[1][static_cast<std::size_t>(l)];
       }
   const int blade_label = n[0][1] > n[0][2] ? 1 : 2, ball_label = 3 - blade_label;
-  EXPECT_EQ(n[0][static_cast<std::size_t>(ball_label)], 0);  // no blade voxel beyond the ball in the ball
+  EXPECT_EQ(n[0][static_cast<std::size_t>(ball_label)], 0);   // no blade voxel beyond the ball in the ball
   EXPECT_EQ(n[1][static_cast<std::size_t>(blade_label)], 0);  // no ball core voxel in the blade
   EXPECT_GT(n[0][static_cast<std::size_t>(blade_label)], 0);
   // The ball's piece holds at least 85 % of the ball (523.6 mm3).

@@ -61,13 +61,15 @@ TEST(PneumaticCavities, FillsTheAirInsideAFaintBoneWallOnly) {
         const dvec3 p = g.index_to_physical(dvec3(i, j, k));
         const bool set = r.mask.at(i, j, k) != 0;
         const double zc = std::clamp(p.z, -15.0, 15.0);
-        if (glm::length(p - dvec3(-8, 0, zc)) <= 3.4) tube++, tube_set += set;
-        else if (glm::length(p - dvec3(-8, 0, zc)) > 4.8) outside_set += set;
+        if (glm::length(p - dvec3(-8, 0, zc)) <= 3.4)
+          tube++, tube_set += set;
+        else if (glm::length(p - dvec3(-8, 0, zc)) > 4.8)
+          outside_set += set;
         if (glm::length(p - dvec3(9, 0, 0)) <= 4.0) pocket_set += set;
       }
-  EXPECT_EQ(tube_set, tube);       // the whole bone, wall and cavity
-  EXPECT_EQ(pocket_set, 0);        // the air sac is no bone
-  EXPECT_EQ(outside_set, 0);       // nothing farther than a voxel beyond the wall
+  EXPECT_EQ(tube_set, tube);  // the whole bone, wall and cavity
+  EXPECT_EQ(pocket_set, 0);   // the air sac is no bone
+  EXPECT_EQ(outside_set, 0);  // nothing farther than a voxel beyond the wall
   // Added: the tube less the wall voxels already in the mask, plus at most the flesh voxels diagonal to the
   // cavity through the wall's gaps (the shell is the cavity's 26-neighbourhood).
   std::int64_t masked = 0;

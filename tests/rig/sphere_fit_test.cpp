@@ -2,8 +2,8 @@
 // against the actual error over seeds, robustness to stray points, and rejection of degenerate patches.
 #include "rig/sphere_fit.h"
 
-#include <chrono>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <random>
