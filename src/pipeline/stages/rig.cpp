@@ -147,6 +147,7 @@ struct SecondPose {
   double seconds_read = 0, seconds_mask = 0, seconds_separate = 0;
   double registration_ms_total = 0, registration_ms_max = 0;
   nlohmann::json mask_metrics = nlohmann::json::object();
+  std::string midsagittal;  // where the second pose's midsagittal plane came from
 };
 
 const BoneMotion& motion_of(SecondPose& pose, const rig::BoneSeparationResult& first, const std::string& bone,
@@ -423,11 +424,6 @@ StageDefinition rig_stage() {
       scan.volume = Volume{};
       pose->seconds_mask = ms_since(t) / 1e3;
       t = clock_type::now();
-      pose->sep = rig::separate_bones(mask2, std::nullopt, read_seeds(c.options.text("second_pose_landmarks")),
-                                      rig::BoneSeparationOptions{}, sub_progress(c.progress, 0.55, 0.75));
-      pose->seconds_separate = ms_since(t) / 1e3;
-      c.run_dir.write_output("second_pose_bones.json", pose->sep.to_json().dump(2) + "\n");
-      for (const auto& w : pose->sep.warnings) c.warnings.push_back("second_pose: " + w);
 
       rig::RigidRegistrationOptions ro;
       ro.max_rms_mm = c.options.number("registration_max_rms_mm");
@@ -444,6 +440,31 @@ StageDefinition rig_stage() {
       ro.start_rounds = 10;
       const double floor_mm = c.options.number("registration_sd_floor_mm");
       const double max_volume_change = c.options.number("max_bone_volume_change");
+
+      // The second pose's bones. Its midsagittal plane: the first pose's (the symmetry plane, or the one
+      // estimated from the first mask) carried over by the torso's registration, the torso being one rigid
+      // body in both scans; estimated from the second mask only when the torso does not register.
+      const std::vector<rig::BoneSeed> seeds2 = read_seeds(c.options.text("second_pose_landmarks"));
+      pose->sep = rig::separate_bones(mask2, std::nullopt, seeds2, rig::BoneSeparationOptions{},
+                                      sub_progress(c.progress, 0.55, 0.65));
+      std::string plane2 = "estimated from the second pose's bone mask";
+      for (const char* torso : {"sternum", "thoracic_spine"}) {
+        const BoneMotion& m = motion_of(*pose, sep, torso, ro, max_volume_change);
+        if (!m.ok) continue;
+        const Plane first_plane = plane ? *plane : sep.axes.midsagittal;
+        const Plane carried{glm::normalize(m.registration.transform.apply_vector(first_plane.normal)),
+                            m.registration.transform.apply(first_plane.point)};
+        pose->sep = rig::separate_bones(mask2, carried, seeds2, rig::BoneSeparationOptions{},
+                                        sub_progress(c.progress, 0.65, 0.75));
+        pose->motions.clear();  // the second pose's labels changed
+        plane2 = fmt::format("the first pose's {} carried over by the {} registration",
+                             plane ? "symmetry plane" : "estimated midsagittal plane", torso);
+        break;
+      }
+      pose->seconds_separate = ms_since(t) / 1e3;
+      pose->midsagittal = plane2;
+      c.run_dir.write_output("second_pose_bones.json", pose->sep.to_json().dump(2) + "\n");
+      for (const auto& w : pose->sep.warnings) c.warnings.push_back("second_pose: " + w);
       for (JointResult& r : results) {
         const rig::JointSpec& spec = details[&r - results.data()].spec;
         const FunctionalSpec fs = functional_spec(spec);
@@ -724,6 +745,7 @@ StageDefinition rig_stage() {
                                       {"registration_ms_max", pose->registration_ms_max},
                                       {"registrations", registrations},
                                       {"second_pose_bones_named", pose->sep.named_count()},
+                                      {"second_pose_midsagittal_plane", pose->midsagittal},
                                       {"second_pose_bones_missing", pose->sep.missing},
                                       {"second_pose_mask", pose->mask_metrics},
                                       {"seconds_read", pose->seconds_read},
