@@ -141,9 +141,10 @@ int main(int argc, char** argv) {
     if (w.find("is not named") == std::string::npos) std::printf("warning: %s\n", w.c_str());
   const auto joints = nlohmann::json::parse(read_file(out / "run/joints.json"));
   for (const auto& [name, j] : joints["joints"].items()) {
-    if (!j["identifiable"].get<bool>()) std::printf("%s: %s\n", name.c_str(), j["reason"].get<std::string>().c_str());
+    // Reasons name their joint.
+    if (!j["identifiable"].get<bool>()) std::printf("%s\n", j["reason"].get<std::string>().c_str());
     if (j["functional"].is_object() && j["functional"]["determined"] == "nothing")
-      std::printf("%s: %s\n", name.c_str(), j["functional"]["reason"].get<std::string>().c_str());
+      std::printf("%s\n", j["functional"]["reason"].get<std::string>().c_str());
   }
   std::printf("combined within 1 voxel: %d of %d; joints.json, rig.json and report/rig_joints.png in %s\n",
               combined_within_voxel, compared, (out / "run").string().c_str());
