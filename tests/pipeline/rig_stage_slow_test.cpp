@@ -65,12 +65,21 @@ TEST(RigStageSlow, SampleTwoPosesOnTrueBones) {
   print_table(r.metrics, "sample, true bones, tucked -> spread");
   const auto& t = r.metrics["truth"]["joints"];
   // Measured: functional lines 0.07-1.15 mm from the true centres (shoulders 0.07/0.08, elbows 0.67/0.76,
-  // wrists 0.78/1.15); combined 1.14-1.34 mm (elbows 1.14/1.17, shoulders 1.32/1.34), err/sd 1.4-2.2.
+  // wrists 0.78/1.15); combined 1.19-1.34 mm (elbows 1.19/1.24, shoulders 1.32/1.34), err/sd 1.4-2.2; the
+  // wrists (no geometric fit: their centre along the SARA axis from the bone-end prior, sd 3 mm) 1.95/2.24 mm,
+  // err/sd 0.65/0.75.
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"})
     EXPECT_LT(t[name]["functional"]["line_distance_voxels"].get<double>(), 1.5) << name << t[name].dump(1);
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
     ASSERT_TRUE(t[name].contains("combined")) << name << t[name].dump(1);
     EXPECT_LT(t[name]["combined"]["error_voxels"].get<double>(), 1.25) << name;  // target 1 voxel: not met everywhere
+    const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
+    EXPECT_GT(ratio, 0.3) << name;
+    EXPECT_LT(ratio, 3.0) << name;
+  }
+  for (const std::string name : {"l_wrist", "r_wrist"}) {
+    ASSERT_TRUE(t[name].contains("combined")) << name << t[name].dump(1);
+    EXPECT_LT(t[name]["combined"]["error_voxels"].get<double>(), 2.5) << name;
     const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
     EXPECT_GT(ratio, 0.3) << name;
     EXPECT_LT(ratio, 3.0) << name;

@@ -347,6 +347,10 @@ StageDefinition rig_stage() {
       number_option("combine_sd_floor_mm", 0.6, 0.0, 10.0, "mm",
                     "in the combination, no determined direction of an estimate has an sd below this (half a "
                     "voxel of the sample scan: fits to voxel-face points are not more certain than the grid)"),
+      number_option("hinge_prior_sd_mm", 3.0, 0.0, 50.0, "mm",
+                    "a hinge whose geometric fit found no condyles: its centre along the functional axis from the "
+                    "midpoint of the bones' closest ends, with this sd (about the half-width of a condyle pair [E]; "
+                    "0: no centre for such a hinge)"),
       number_option("contact_mm", 4.0, 0.1, 50.0, "mm",
                     "a bone surface point within this distance of the adjacent bone faces the joint"),
       number_option("end_radius_mm", 10.0, 0.0, 200.0, "mm",
@@ -561,16 +565,56 @@ StageDefinition rig_stage() {
         r.combination = {{"inputs", {"geometric"}}};
         continue;
       }
-      const rig::CombinedEstimate ce =
+      rig::CombinedEstimate ce =
           rig::combine_estimates({with_sd_floor(r.geometric, sd_floor), with_sd_floor(r.functional, sd_floor)}, r.joint);
+      std::vector<std::string> inputs = {"geometric", r.functional.method};
+      // A hinge whose geometric fit found no condyles: the functional axis leaves the centre's place along
+      // it open; the midpoint of the two bones' closest ends, projected on the axis, stands in with an sd
+      // of hinge_prior_sd_mm along the axis (and nothing across it), so the joint gets a centre that says
+      // how uncertain it is along the axis.
+      const double prior_sd = c.options.number("hinge_prior_sd_mm");
+      if (!ce.estimate.identifiable && r.line_direction && prior_sd > 0.0 && r.functional_report.contains("parent_bone") &&
+          r.functional_report.contains("child_bone")) {
+        auto ends = [&](const std::string& name) {
+          std::vector<glm::dvec3> out;
+          for (const auto& part : split_plus(name))
+            if (const rig::SeparatedBone* b = sep.find(part))
+              for (double sgn : {-0.5, 0.5}) out.push_back(b->centroid + sgn * b->length_mm * b->main_axis);
+          return out;
+        };
+        const auto pe = ends(r.functional_report["parent_bone"].get<std::string>());
+        const auto ce_ = ends(r.functional_report["child_bone"].get<std::string>());
+        double best = 1e300;
+        glm::dvec3 mid(0.0);
+        for (const auto& a : pe)
+          for (const auto& b : ce_)
+            if (const double d = glm::length(a - b); d < best) best = d, mid = 0.5 * (a + b);
+        if (best < 1e300) {
+          const glm::dvec3 d = *r.line_direction;
+          rig::CentreEstimate prior;
+          prior.joint = r.joint;
+          prior.method = "bone-end prior";
+          prior.centre = mid;
+          prior.covariance = prior_sd * prior_sd * glm::outerProduct(d, d) +
+                             rig::unidentified_variance_mm2 * (glm::dmat3(1.0) - glm::outerProduct(d, d));
+          prior.reason = "along the hinge axis only";
+          const rig::CombinedEstimate with_prior = rig::combine_estimates(
+              {with_sd_floor(r.geometric, sd_floor), with_sd_floor(r.functional, sd_floor), prior}, r.joint);
+          if (with_prior.estimate.identifiable) {
+            ce = with_prior;
+            inputs.push_back("bone-end prior along the axis");
+            r.functional_report["bone_end_prior"] = {{"point", vec_json(mid)}, {"sd_along_axis_mm", prior_sd}};
+          }
+        }
+      }
       r.combined = ce.estimate;
-      r.combined.method = "combined";
+      r.combined.method = inputs.size() > 2 ? "combined (functional axis, bone-end prior along it)" : "combined";
       if (!r.combined.identifiable && r.combined.reason.empty())
         r.combined.reason = "neither estimate determines every direction";
       if (!r.combined.identifiable && r.combined.reason.rfind(r.joint, 0) != 0)
         r.combined.reason = r.joint + ": " + r.combined.reason;
       r.combination = ce.to_json();
-      r.combination["inputs"] = {"geometric", r.functional.method};
+      r.combination["inputs"] = inputs;
       if (!ce.consistent)
         c.warnings.push_back(fmt::format("{}: geometric and functional estimates disagree (chi2 {:.1f} over {} dof)",
                                          r.joint, ce.chi2, ce.dof));
