@@ -631,6 +631,7 @@ StageDefinition rig_stage() {
       nlohmann::json j = estimate_json(r.combined, r.combined.method);
       j["kind"] = rig::to_string(d.spec.kind);
       j["geometric"] = estimate_json(r.geometric, r.geometric.method);
+      j["combined"] = estimate_json(r.combined, r.combined.method);  // the same as the top-level centre
       if (!pose) {
         j["functional"] = nullptr;
       } else {
