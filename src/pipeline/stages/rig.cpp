@@ -18,6 +18,7 @@
 // nearest the geometric centre and its direction), which the combination uses across the axis.
 // Uses the "symmetry_plane" artifact as the midsagittal plane when a symmetry stage ran before.
 // Units: mm, LPS (the first scan's frame).
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -482,7 +483,7 @@ StageDefinition rig_stage() {
               report[&names == &fs.parent ? "parent_bone" : "child_bone"] = n;
               return &m;
             }
-            reasons.push_back(m.reason);
+            if (std::find(reasons.begin(), reasons.end(), m.reason) == reasons.end()) reasons.push_back(m.reason);
           }
           why = fmt::format("{}", fmt::join(reasons, "; "));
           return nullptr;
