@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.h"
 
@@ -14,9 +15,10 @@ std::string to_string(JointKind kind) { return kind == JointKind::ball ? "ball" 
 std::vector<JointSpec> default_joint_table() {
   std::vector<JointSpec> t;
   for (const std::string s : {"l_", "r_"}) {
-    t.push_back({s + "shoulder", JointKind::ball, {s + "humerus"}, {s + "coracoid", s + "scapula"}});
-    t.push_back({s + "elbow", JointKind::hinge, {s + "humerus"}, {s + "radius", s + "ulna"}});
-    t.push_back({s + "wrist", JointKind::hinge, {s + "radius", s + "ulna"}, {s + "carpometacarpus"}});
+    t.push_back({s + "shoulder", JointKind::ball, {s + "humerus"}, {s + "coracoid", s + "scapula"}, {}});
+    t.push_back(
+        {s + "elbow", JointKind::hinge, {s + "humerus"}, {s + "radius", s + "ulna"}, {s + "coracoid", s + "scapula"}});
+    t.push_back({s + "wrist", JointKind::hinge, {s + "radius", s + "ulna"}, {s + "carpometacarpus"}, {}});
   }
   return t;
 }
@@ -31,6 +33,8 @@ std::string JointCentreOptions::validate() const {
   if (auto e = ellipsoid.validate(); !e.empty()) return "ellipsoid: " + e;
   if (auto e = sphere.validate(); !e.empty()) return "sphere: " + e;
   if (auto e = hinge.validate(); !e.empty()) return "hinge: " + e;
+  if (!(hinge_end_cap_fraction >= 0.0 && hinge_end_cap_fraction <= 1.0))
+    return fmt::format("hinge_end_cap_fraction {} must be in [0, 1]", hinge_end_cap_fraction);
   if (!(correlation_length_voxels >= 0.0) || !std::isfinite(correlation_length_voxels))
     return fmt::format("correlation_length_voxels {} must be a finite number >= 0", correlation_length_voxels);
   return "";
@@ -118,6 +122,51 @@ CentreEstimate fit_hinge_centre(const BoneSeparationResult& sep, const JointCent
   return e;
 }
 
+// The end cap of the one fitted bone (see JointCentreOptions::hinge_end_cap_fraction); sets patch.reason when it
+// cannot be taken.
+void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, double fraction, ArticularPatch& patch) {
+  patch = ArticularPatch{};
+  const SeparatedBone* b = spec.bones.size() == 1 ? sep.find(spec.bones[0]) : nullptr;
+  if (!b) {
+    patch.reason =
+        spec.bones.size() == 1 ? spec.bones[0] + " not found in the bone mask" : "an end cap needs one fitted bone";
+    return;
+  }
+  patch.bones_used = {b->name};
+  for (const auto& n : spec.adjacent)
+    if (sep.find(n)) patch.adjacent_used.push_back(n);
+  if (patch.adjacent_used.empty()) {
+    patch.reason =
+        fmt::format("{} (adjacent to {}) not found in the bone mask", fmt::join(spec.adjacent, "/"), b->name);
+    return;
+  }
+  const double cap_mm = fraction * b->length_mm;
+  const std::vector<glm::dvec3> own = bone_surface_points(sep.labels, b->label);
+  // Which end: away from far_from's bones, else toward the adjacent bones' centroid.
+  glm::dvec3 ref(0.0);
+  double w = 0.0;
+  const std::vector<std::string>& refs = spec.far_from.empty() ? spec.adjacent : spec.far_from;
+  for (const auto& n : refs)
+    if (const SeparatedBone* r = sep.find(n))
+      ref += std::max(1.0, r->volume_mm3) * r->centroid, w += std::max(1.0, r->volume_mm3);
+  if (!(w > 0.0)) {
+    patch.reason =
+        "no bone of " + fmt::format("{}", fmt::join(refs, "/")) + " found to tell the joint's end of " + b->name;
+    return;
+  }
+  ref /= w;
+  const glm::dvec3 axis = glm::normalize(b->main_axis);
+  const bool toward = spec.far_from.empty();
+  const double ref_t = glm::dot(ref - b->centroid, axis);
+  const double sign = (ref_t >= 0.0) == toward ? 1.0 : -1.0;  // the cap's end is at +sign along the axis
+  double extreme = -1e300;
+  for (const auto& p : own) extreme = std::max(extreme, sign * glm::dot(p - b->centroid, axis));
+  for (const auto& p : own)
+    if (sign * glm::dot(p - b->centroid, axis) >= extreme - cap_mm) patch.points.push_back(p);
+  patch.joint_location = b->centroid + sign * extreme * axis;
+  if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + b->name;
+}
+
 }  // namespace
 
 std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparationResult& separation,
@@ -134,9 +183,23 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     JointCentreDetail d;
     d.spec = spec;
     const bool ball = spec.kind == JointKind::ball;
-    d.patch = articular_patch(separation, spec.bones, spec.adjacent, ball ? options.ball_patch : options.hinge_patch);
+    const bool end_cap = !ball && o.hinge_end_cap_fraction > 0.0 && spec.bones.size() == 1;
+    if (end_cap)
+      end_cap_patch(separation, spec, o.hinge_end_cap_fraction, d.patch);
+    else
+      d.patch = articular_patch(separation, spec.bones, spec.adjacent, ball ? options.ball_patch : options.hinge_patch);
     if (!d.patch.found()) {
       d.estimate = unidentifiable(spec, ball ? "ellipsoid" : "hinge_cylinder", d.patch.reason);
+    } else if (end_cap) {
+      SphereFitOptions so = o.sphere;
+      so.joint = spec.joint;
+      SphereFitResult sr = fit_sphere(d.patch.points, so);
+      sr.estimate.joint = spec.joint;
+      sr.estimate.method = "end_cap_sphere";
+      d.fit = "end_cap_sphere";
+      d.fit_report = sr.to_json();
+      d.estimate = sr.estimate;
+      if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);
     } else if (ball) {
       d.estimate = fit_ball(spec, d.patch.points, o, d.fit, d.fit_report);
     } else {

@@ -31,6 +31,10 @@ struct JointSpec {
   JointKind kind = JointKind::ball;
   std::vector<std::string> bones;     // fitted: the patch lies on these bones' surfaces
   std::vector<std::string> adjacent;  // the bones across the joint
+  // End-cap hinge centre (JointCentreOptions::hinge_end_cap_mm): the cap is taken at the end of the (single)
+  // fitted bone farther from these bones (the humerus's distal end is the one away from the girdle); empty:
+  // the end nearer the adjacent bones' centroid.
+  std::vector<std::string> far_from{};
 };
 
 // Shoulder, elbow and wrist of both wings: l_shoulder (ball: l_humerus vs l_coracoid + l_scapula),
@@ -61,6 +65,13 @@ struct JointCentreOptions {
   // head at 1 mm voxels) that quantisation error is coherent — the whole patch sits up to half a voxel off
   // together — so no residual statistic can see it, yet it moves the centre as much. false: not added.
   bool voxel_quantisation = true;
+  // Hinge joints of one fitted bone (the elbow): > 0 replaces the contact patch and cylinder by a sphere fitted
+  // to the bone's surface within this fraction of its length (along its main axis) of its extreme at the
+  // joint's end — the condyles, whose centre is the hinge's. In a folded wing the forearm lies along the
+  // humerus and touches its shaft, so the contact patch holds shaft, which a cylinder fit follows (sample
+  // phantom: elbows 4.2 and 67 mm off); the end cap does not (1.0 mm). Needs an adjacent bone in the
+  // separation. 0.12: a 66 mm humerus's last 8 mm, its condyles (radius ~2.6 mm) and the shaft's end; 0: off.
+  double hinge_end_cap_fraction = 0.12;
   std::string validate() const;  // "" or what is wrong
 };
 

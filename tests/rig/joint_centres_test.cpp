@@ -54,7 +54,7 @@ int ball_joint(const glm::dvec3& p) {
 TEST(JointCentres, BallJointEllipsoidOnTheHeadFacingTheCup) {
   const BoneSeparationResult sep = make_separation(ball_joint, {"l_humerus", "l_coracoid"});
   JointCentreOptions o;
-  o.joints = {{"l_shoulder", JointKind::ball, {"l_humerus"}, {"l_coracoid", "l_scapula"}}};
+  o.joints = {{"l_shoulder", JointKind::ball, {"l_humerus"}, {"l_coracoid", "l_scapula"}, {}}};
   const auto d = geometric_joint_centre_details(sep, o);
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].patch.adjacent_used, std::vector<std::string>{"l_coracoid"});  // l_scapula absent: skipped
@@ -84,7 +84,8 @@ int hinge_joint(const glm::dvec3& p) {
 TEST(JointCentres, HingeAxisOnTheCondyleFacingTheFacet) {
   const BoneSeparationResult sep = make_separation(hinge_joint, {"l_humerus", "l_radius"});
   JointCentreOptions o;
-  o.joints = {{"l_elbow", JointKind::hinge, {"l_humerus"}, {"l_radius", "l_ulna"}}};
+  o.joints = {{"l_elbow", JointKind::hinge, {"l_humerus"}, {"l_radius", "l_ulna"}, {}}};
+  o.hinge_end_cap_fraction = 0.0;  // the contact patch and cylinder
   const auto d = geometric_joint_centre_details(sep, o);
   ASSERT_EQ(d.size(), 1u);
   const CentreEstimate& e = d[0].estimate;
@@ -100,6 +101,84 @@ TEST(JointCentres, HingeAxisOnTheCondyleFacingTheFacet) {
   EXPECT_GT(e.sd_mm(), 2.0);
   EXPECT_LT(e.sd_mm(), 3.5);
   EXPECT_LT(std::sqrt(e.covariance[0][0]), 0.5);
+}
+
+// Centroid, main axis and extent of each bone from its voxels, as separate_bones gives them.
+void add_bone_features(BoneSeparationResult& r) {
+  const auto& g = r.labels.geometry;
+  for (auto& b : r.bones) {
+    std::vector<glm::dvec3> pts;
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i)
+          if (r.labels.at(i, j, k) == b.label) pts.push_back(g.index_to_physical(glm::dvec3(i, j, k)));
+    glm::dvec3 c(0.0);
+    for (const auto& p : pts) c += p;
+    c /= static_cast<double>(pts.size());
+    glm::dmat3 m(0.0);
+    for (const auto& p : pts) m += glm::outerProduct(p - c, p - c);
+    m /= static_cast<double>(pts.size());
+    glm::dvec3 v(1.0, 0.3, 0.2);  // power iteration: the largest principal axis
+    for (int it = 0; it < 200; ++it) v = glm::normalize(m * v);
+    b.centroid = c;
+    b.main_axis = v;
+    b.length_mm = std::sqrt(12.0 * glm::dot(v, m * v));
+    b.volume_mm3 = static_cast<double>(pts.size()) * g.voxel_volume_mm3();
+    b.voxel_count = static_cast<std::int64_t>(pts.size());
+  }
+}
+
+// A folded elbow: a humerus (shaft of radius 2.5 mm along x, 60 mm, ending in a condyle capsule of radius 2.6 mm
+// along z centred at c) and a forearm rod of radius 1.8 mm folded back along the shaft, touching it over its
+// length.
+// The contact patch is mostly shaft; the end cap of the humerus away from the girdle is the condyle.
+const glm::dvec3 elbow_centre(0.21, -0.13, 0.08);
+int folded_elbow(const glm::dvec3& p) {
+  const glm::dvec3 q = p - elbow_centre;
+  if (q.x * q.x + q.y * q.y <= 2.6 * 2.6 && std::abs(q.z) <= 2.3) return 1;                        // condyle
+  if (glm::length(glm::dvec3(q.x, q.y, std::max(0.0, std::abs(q.z) - 2.3))) <= 2.6) return 1;      // its caps
+  if (q.x <= -3.0 && q.x >= -60.0 && q.y * q.y + q.z * q.z <= 2.5 * 2.5) return 1;                 // shaft
+  if (q.x >= -55.0 && q.x <= 1.5 && (q.y - 4.7) * (q.y - 4.7) + q.z * q.z <= 1.8 * 1.8) return 2;  // forearm
+  if (q.x <= -62.0 && q.x >= -66.0 && q.y * q.y + q.z * q.z <= 4.0 * 4.0) return 3;                // girdle
+  return 0;
+}
+
+TEST(JointCentres, HingeEndCapFindsTheCondylesOfAFoldedElbow) {
+  // 1 mm voxels, as the sample phantom's; the grid spans x from -70 to +10 mm.
+  BoneSeparationResult sep = make_separation(folded_elbow, {"l_humerus", "l_ulna", "l_coracoid"}, 80, 1.0);
+  sep.labels.geometry.origin.x -= 30.0;
+  for (std::int64_t k = 0; k < 80; ++k)
+    for (std::int64_t j = 0; j < 80; ++j)
+      for (std::int64_t i = 0; i < 80; ++i)
+        sep.labels.at(i, j, k) =
+            static_cast<std::uint8_t>(folded_elbow(sep.labels.geometry.index_to_physical(glm::dvec3(i, j, k))));
+  add_bone_features(sep);
+  JointCentreOptions o;
+  o.joints = {{"l_elbow", JointKind::hinge, {"l_humerus"}, {"l_radius", "l_ulna"}, {"l_coracoid", "l_scapula"}}};
+  const auto cap = geometric_joint_centre_details(sep, o);  // default: the end cap (0.12 of the length)
+  ASSERT_EQ(cap.size(), 1u);
+  const CentreEstimate& e = cap[0].estimate;
+  ASSERT_TRUE(e.identifiable) << e.reason;
+  EXPECT_EQ(cap[0].fit, "end_cap_sphere");
+  const double err = glm::length(e.centre - elbow_centre);
+  std::printf("folded elbow: end cap error %.3f mm, sd %.3f mm, %zu points\n", err, e.sd_mm(),
+              cap[0].patch.points.size());
+  EXPECT_LT(err, 1.0);  // a voxel
+  EXPECT_LT(err, 3.0 * e.sd_mm());
+  // The joint's end is the one away from the girdle: the cap (0.12 of ~67 mm) lies at x > -6 mm.
+  for (const auto& p : cap[0].patch.points) EXPECT_GT(p.x, elbow_centre.x - 6.5);
+  o.hinge_end_cap_fraction = 0.0;
+  const auto contact = geometric_joint_centre_details(sep, o);
+  const double contact_err = glm::length(contact[0].estimate.centre - elbow_centre);
+  std::printf("folded elbow: contact patch + cylinder error %.3f mm (%s)\n", contact_err,
+              contact[0].estimate.identifiable ? "identifiable" : contact[0].estimate.reason.c_str());
+  EXPECT_TRUE(!contact[0].estimate.identifiable || contact_err > 3.0 * err);
+  // No adjacent bone: unidentifiable with the reason, even with an end cap.
+  o.hinge_end_cap_fraction = 0.12;
+  o.joints[0].adjacent = {"l_radius"};
+  const auto none = geometric_joint_centre_details(sep, o);
+  EXPECT_FALSE(none[0].estimate.identifiable);
+  EXPECT_NE(none[0].estimate.reason.find("l_radius"), std::string::npos) << none[0].estimate.reason;
 }
 
 TEST(JointCentres, MissingBonesAndNoContactAreUnidentifiableWithReasons) {

@@ -141,9 +141,11 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
 
 // Measured 2026-12-15. Experimental configuration, tucked: the humeri hold 98-100 % of their truth voxels
 // and under 15 % of the forearm's; the left radius and ulna are separate pieces (their distal ends, merged at
-// the wrist, form a third piece that the chain then takes for the carpometacarpus); shoulders l 1.62 mm
-// (ellipsoid, sd 0.25, error/sd 6.5), r 1.41 mm (sphere, sd 0.41, error/sd 3.5); elbows and wrists not within
-// target (l elbow 4.2 mm but unidentifiable, r elbow 67 mm on a misnamed piece). Spread: r shoulder 3.01 mm.
+// the wrist, form a third piece that the chain then takes for the carpometacarpus). Error / sd / error÷sd:
+// l shoulder 1.62 / 0.53 / 3.07 (ellipsoid), r shoulder 1.41 / 0.55 / 2.58 (sphere), l elbow 1.03 / 0.51 /
+// 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
+// (truth 66.00, -0.8 %); wrists wrong or unidentifiable. Spread: r shoulder 3.01 mm, r elbow 7.2 mm (the
+// humerus's distal end went to the forearm's piece), the left wing misnamed.
 TEST(WingJointsAutomatic, ExperimentalConfiguration) {
   const Measured t = run(phantom::Pose::tucked, true);
   for (const std::string s : {"l_", "r_"}) {
@@ -153,6 +155,16 @@ TEST(WingJointsAutomatic, ExperimentalConfiguration) {
     ASSERT_TRUE(m.estimate.identifiable) << s << "shoulder: " << m.estimate.reason;
     EXPECT_LT(m.error_mm, 2.0) << s << "shoulder";
     EXPECT_LT(m.fit_ms, 50.0);
+    const JointMeasure& e = t.joints.at(s + "elbow");
+    ASSERT_TRUE(e.estimate.identifiable) << s << "elbow: " << e.estimate.reason;
+    EXPECT_LT(e.error_mm, kVoxelMm) << s << "elbow";
+    EXPECT_LT(e.fit_ms, 50.0);
+    for (const JointMeasure* j : {&m, &e}) {
+      EXPECT_GT(j->error_mm / j->estimate.sd_mm(), 0.3) << s;
+      EXPECT_LT(j->error_mm / j->estimate.sd_mm(), 3.5) << s;
+    }
+    const double humerus = glm::length(m.estimate.centre - e.estimate.centre);
+    EXPECT_NEAR(humerus, 66.0, 0.02 * 66.0) << s << "humerus length";  // truth: |shoulder - elbow| = 66 mm
   }
   EXPECT_GT(share(t, "l_radius", "l_radius"), 0.25);
   EXPECT_GT(share(t, "l_ulna", "l_ulna"), 0.4);
