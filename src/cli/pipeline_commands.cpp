@@ -10,6 +10,7 @@
 #include "cli/progress_display.h"
 #include "pipeline/pipeline_config.h"
 #include "pipeline/runner.h"
+#include "pipeline/stage_cache.h"
 
 namespace ivorybill::cli {
 namespace {
@@ -22,6 +23,8 @@ struct PipelineFlags {
   std::vector<std::string> sets;
   int threads = 0;
   bool force = false;
+  std::string cache;
+  double cache_max_gb = 20;
 };
 
 void add_shared_flags(CLI::App* sub, PipelineFlags& f, bool with_run_flags) {
@@ -32,6 +35,11 @@ void add_shared_flags(CLI::App* sub, PipelineFlags& f, bool with_run_flags) {
   if (with_run_flags) {
     sub->add_option("--out", f.out, "run directory (default runs/<pipeline name>)");
     sub->add_option("--threads", f.threads, "worker threads (default: all cores)")->check(CLI::Range(1, 1024));
+    sub->add_option("--cache", f.cache,
+                    "stage cache folder: reuse the stages an earlier run with the same options and upstream computed, "
+                    "and store this run's");
+    sub->add_option("--cache-max-gb", f.cache_max_gb, "bound of the stage cache; least recently used entries go first")
+        ->check(CLI::Range(0.001, 1e6));
     sub->add_flag("--force", f.force,
                   "run even when the memory estimate exceeds what is available, and replace a finished run of "
                   "another configuration in --out");
@@ -75,6 +83,11 @@ Command add_pipeline_commands(CLI::App& app, const std::string& command_line) {
     options.out = flags->out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(flags->out);
     options.force = flags->force;
     options.command_line = command_line;
+    std::unique_ptr<pipeline::StageCache> cache;
+    if (!flags->cache.empty()) {
+      cache = std::make_unique<pipeline::StageCache>(flags->cache, static_cast<std::uint64_t>(flags->cache_max_gb * 1e9));
+      options.cache = cache.get();
+    }
     pipeline::RunOutcome outcome;
     {
       ProgressDisplay display;

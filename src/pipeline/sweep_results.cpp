@@ -12,7 +12,10 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text.h"
+#include "io/mesh_writer.h"
 #include "qa/chart.h"
+#include "qa/headless_display.h"
+#include "qa/mesh_render.h"
 #include "qa/run_report.h"
 
 namespace ivorybill::pipeline {
@@ -182,6 +185,61 @@ std::vector<std::string> default_plot_metrics(const std::vector<SweepRunResult>&
   if (varying.size() > limit) varying.resize(limit);
   return varying;
 }
+
+namespace {
+
+// A dorsal thumbnail of a complete run made from its skin.vtp and skeleton.vtp, for runs whose own report has
+// no views (a sweep that turns per-run pictures off): OUT/report/thumbnails/<id>.png, rendered once. Returns
+// the picture relative to OUT/report, or "" with `why` set.
+std::string run_thumbnail(const fs::path& out, const SweepRun& run, const SweepRunResult& r, std::string& why) {
+  const fs::path dir = out / "runs" / run.id;
+  if (fs::is_regular_file(dir / "report" / "view_dorsal.png")) return fmt::format("../runs/{}/report/view_dorsal.png", run.id);
+  if (r.status != "complete") {
+    why = "run " + r.status;
+    return "";
+  }
+  const fs::path png = out / "report" / "thumbnails" / (run.id + ".png");
+  const std::string relative = "thumbnails/" + run.id + ".png";
+  std::error_code ec;
+  if (fs::exists(png) && fs::last_write_time(png, ec) >= fs::last_write_time(dir / "manifest.json", ec)) return relative;
+  std::vector<TriMesh> meshes;
+  std::vector<qa::MeshLayer> layers;
+  for (const auto& [name, colour, opacity] : {std::tuple{"skeleton", qa::kBoneColour, 1.0},
+                                              std::tuple{"skin", qa::kSkinColour, qa::kSkinOpacity}})
+    if (fs::is_regular_file(dir / (std::string(name) + ".vtp"))) {
+      meshes.push_back(io::read_mesh(dir / (std::string(name) + ".vtp")));
+      layers.push_back({nullptr, colour, opacity, name});
+    }
+  for (std::size_t i = 0; i < layers.size(); ++i) layers[i].mesh = &meshes[i];
+  if (layers.empty()) {
+    why = "no skin.vtp or skeleton.vtp in the run";
+    return "";
+  }
+  qa::RenderOptions o;
+  o.width = 320;
+  o.height = 240;
+  o.title = run.id;
+  if (r.manifest.contains("truth")) {  // the specimen's axes, as the run's own pictures use them
+    try {
+      const auto axes = nlohmann::json::parse(read_file(r.manifest["truth"]["path"].get<std::string>())).at("axes");
+      auto vec = [&](const char* k) { return glm::dvec3(axes[k][0], axes[k][1], axes[k][2]); };
+      o.anterior = vec("anterior");
+      o.left = vec("left");
+      o.dorsal = vec("dorsal");
+    } catch (const std::exception&) {
+    }
+  }
+  try {
+    fs::create_directories(png.parent_path());
+    qa::render_meshes_png(layers, o, png);
+  } catch (const std::exception& e) {
+    why = e.what();
+    return "";
+  }
+  return relative;
+}
+
+}  // namespace
 
 SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path& out,
                                         const std::set<std::size_t>& running) {
@@ -425,13 +483,12 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
     const SweepRun& run = sweep.runs[i];
     const std::string caption =
         fmt::format("{} ({}): {}", run.id, results[i].status, parameters_text(run, several_inputs, base));
-    const std::string picture = fmt::format("../runs/{}/report/view_dorsal.png", run.id);
-    if (fs::is_regular_file(out / "runs" / run.id / "report" / "view_dorsal.png")) {
+    std::string why;
+    const std::string picture = run_thumbnail(out, run, results[i], why);
+    if (!picture.empty()) {
       html += fmt::format("<figure><a href='{0}'><img src='{0}' alt='{1}'></a><figcaption>{1}</figcaption></figure>\n",
                           html_escape(picture), html_escape(caption));
     } else {
-      const std::string why = results[i].status == "complete" ? "no view_dorsal.png in the run's report"
-                                                              : fmt::format("run {}", results[i].status);
       html += fmt::format("<figure><div class='missing'>missing: {}</div><figcaption>{}</figcaption></figure>\n",
                           html_escape(why), html_escape(caption));
     }

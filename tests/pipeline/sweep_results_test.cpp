@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/atomic_file.h"
+#include "io/mesh_writer.h"
 #include "support/test_support.h"
 
 namespace ivorybill::pipeline {
@@ -215,7 +216,7 @@ TEST_F(SweepResultsTest, PlotsEachVaryingMetricAgainstEachNumericParameter) {
   EXPECT_THAT(html, HasSubstr("<tr><th>pending</th><td>1</td></tr>"));
   EXPECT_THAT(html, HasSubstr("<a href='../runs/run-0000/report/index.html'>run-0000</a>"));
   EXPECT_THAT(html, HasSubstr("<img src='../runs/run-0000/report/view_dorsal.png'"));
-  EXPECT_THAT(html, HasSubstr("missing: no view_dorsal.png in the run&#39;s report"));
+  EXPECT_THAT(html, HasSubstr("missing: no skin.vtp or skeleton.vtp in the run"));
   EXPECT_THAT(html, HasSubstr("missing: run pending"));
   EXPECT_THAT(html, HasSubstr("<img src='plots/surface_metrics.skin.area_mm2_vs_thresholds.air_tissue_hu.png'"));
   EXPECT_THAT(html,
@@ -257,5 +258,20 @@ TEST_F(SweepResultsTest, QuotedTextParametersAreShownWithoutQuotes) {
   EXPECT_EQ(rows[1][4], "flying_edges");
   EXPECT_EQ(rows[2][4], "openvdb");
 }
+
+TEST_F(SweepResultsTest, ARunWithoutViewsGetsAThumbnailFromItsSurfaces) {
+  complete_run("run-0000", 1000.0, 0.25, false);
+  // A closed tetrahedron as the run's skin.
+  TriMesh tet;
+  tet.vertices = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}};
+  tet.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  io::write_mesh(out_ / "runs/run-0000/skin.vtp", tet, io::MeshFormat::vtp);
+  write_sweep_results(sweep_, out_);
+  const auto png = out_ / "report/thumbnails/run-0000.png";
+  ASSERT_TRUE(std::filesystem::is_regular_file(png));
+  EXPECT_GT(std::filesystem::file_size(png), 500u);
+  EXPECT_THAT(read_file(out_ / "report/index.html"), HasSubstr("<img src='thumbnails/run-0000.png'"));
+}
+
 }  // namespace
 }  // namespace ivorybill::pipeline
