@@ -1,6 +1,7 @@
 #include "io/mesh_writer.h"
 
 #include <fcntl.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include <vtkCellArrayIterator.h>
 #include <vtkCommand.h>
 #include <vtkDoubleArray.h>
+#include <vtkErrorCode.h>
 #include <vtkExecutive.h>
 #include <vtkFieldData.h>
 #include <vtkFloatArray.h>
@@ -47,8 +49,15 @@ struct VtkMessages {
   explicit VtkMessages(vtkAlgorithm* algorithm) {
     callback->SetClientData(this);
     callback->SetCallback([](vtkObject*, unsigned long event, void* client, void* data) {
-      if (event == vtkCommand::ErrorEvent)
-        static_cast<VtkMessages*>(client)->errors.emplace_back(data ? static_cast<const char*>(data) : "unknown error");
+      if (event != vtkCommand::ErrorEvent) return;
+      // "ERROR: In file, line N\nvtkClass (0x...): what went wrong\n" and, from the executive, the whole
+      // pipeline request after it: keep the first two lines.
+      std::string text = data ? static_cast<const char*>(data) : "unknown error";
+      const std::size_t first = text.find('\n');
+      const std::size_t second = first == std::string::npos ? first : text.find('\n', first + 1);
+      text = text.substr(0, second);
+      std::replace(text.begin(), text.end(), '\n', ' ');
+      static_cast<VtkMessages*>(client)->errors.push_back(text);
     });
     algorithm->AddObserver(vtkCommand::ErrorEvent, callback);
     algorithm->AddObserver(vtkCommand::WarningEvent, callback);
@@ -322,8 +331,14 @@ void write_vtp(const std::filesystem::path& path, const TriMesh& mesh, const Mes
     std::filesystem::remove(temporary, ignored);
     throw IOError(fmt::format("{}: {}", path.string(), what));
   };
-  if (!ok || writer->GetErrorCode() != 0 || !messages.errors.empty())
-    fail("VTK could not write the PolyData: " + messages.joined());
+  // VTK does not always say that the disk filled up (its pipeline reports a failed request): look.
+  struct statvfs fs {};
+  const bool full = ::statvfs(path.parent_path().c_str(), &fs) == 0 &&
+                    static_cast<std::uint64_t>(fs.f_bavail) * fs.f_frsize < (1u << 20);
+  const bool failed = !ok || writer->GetErrorCode() != 0 || !messages.errors.empty();
+  if (failed && (writer->GetErrorCode() == vtkErrorCode::OutOfDiskSpaceError || full))
+    fail("No space left on device (nothing of the file is kept)");
+  if (failed) fail("VTK could not write the PolyData: " + messages.joined());
   const int fd = ::open(temporary.c_str(), O_RDONLY);
   if (fd < 0 || ::fsync(fd) != 0) {
     if (fd >= 0) ::close(fd);
