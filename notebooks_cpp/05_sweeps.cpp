@@ -30,13 +30,13 @@ int main(int argc, char** argv) {
   fs::remove_all(out / "sweep");
   fs::create_directories(out);
 
-  // 1. The sweep: two skin thresholds around the suggested -471 HU, against three smoothing settings. Each
-  //    run's pictures are cut to the dorsal and lateral views (the sweep report's thumbnails) and one slice
-  //    per axis, to keep the notebook quick.
+  // 1. The sweep: two skin thresholds around the suggested -471 HU, against three smoothing settings. The
+  //    runs make no pictures of their own (most of a run's time); the sweep report renders one small dorsal
+  //    view per run from its surfaces instead.
   const fs::path file = out / "sweep.yaml";
   write_file_atomic(file, "sweep: notebook_thresholds\n"
                           "pipeline: " + (root / "pipelines/reconstruct.yaml").string() + "\n"
-                          "set: {qa_images.all_views: false, qa_images.slices_per_axis: 1, qa_images.distance_maps: false}\n"
+                          "set: {qa_images.enabled: false}\n"
                           "grid:\n"
                           "  thresholds.air_tissue_hu: [-525, -425]\n"
                           "  skin_surface.smoothing_iterations: [0, 10, 30]\n"
