@@ -72,6 +72,13 @@ std::string render_report_from_run_dir(const std::filesystem::path& dir, const n
   if (images.is_array())
     for (const auto& i : images)
       report.images.push_back({i.value("file", ""), i.value("caption", ""), i.value("missing", ""), i.value("incomplete", false)});
+  // Pictures other stages made (the rig's joints): listed in their metrics as "images": [{file, caption}].
+  if (metrics.is_object())
+    for (const auto& [stage, m] : metrics.items())
+      if (m.is_object() && m.contains("images") && m["images"].is_array())
+        for (const auto& i : m["images"])
+          if (i.is_object() && std::filesystem::exists(dir / "report" / i.value("file", "")))
+            report.images.push_back({i.value("file", ""), i.value("caption", ""), "", false});
   // The charts are drawn from the same manifest and metrics as the page, so the PNG files show what the
   // inline SVG shows.
   for (const auto& file : qa::write_report_charts(qa::report_charts(manifest, report.metrics), dir / "report"))
