@@ -246,8 +246,21 @@ class Namer {
       for (const char* b : {"radius", "ulna"})
         if (at(s + b) >= 0) forearm.push_back(at(s + b));
       int cmc = at(s + "carpometacarpus");
+      if (o_.touch_mm > 0.0 && !forearm.empty()) {
+        // Unnamed pieces touching the radius or ulna (split from their connected piece, no joint gap between:
+        // their distal ends merged at the wrist) are parts of the forearm: the hand lies beyond them.
+        for (bool grew = true; grew;) {
+          grew = false;
+          for (int i = 0; i < static_cast<int>(p_.size()); ++i)
+            if (free(i) && lateral(i) && std::find(forearm.begin(), forearm.end(), i) == forearm.end() &&
+                gap_to(i, forearm) < o_.touch_mm)
+              forearm.push_back(i), grew = true;
+        }
+      }
       if (cmc < 0 && !forearm.empty()) {
-        cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g; },
+        // A piece touching the radius or ulna (split from their connected piece, no joint gap between) is a
+        // part of the forearm — their distal ends merged at the wrist — not the hand.
+        cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g && gap_to(i, forearm) >= o_.touch_mm; },
                    [&](int i) { return gap_to(i, forearm); });
         if (cmc >= 0) give(cmc, s + "carpometacarpus", "piece nearest to the wrist (radius, ulna)");
         cmc = at(s + "carpometacarpus");

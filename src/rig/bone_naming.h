@@ -41,6 +41,9 @@ struct BoneNamingOptions {
   double max_joint_gap_mm = 8.0;
   int cervical_count = 5;
   std::vector<std::string> reserved;  // names no rule may give (e.g. a landmark's bone absent from the mask)
+  // Pieces closer than this (mm) touch: parts of one connected piece split apart, with no joint gap between.
+  // The carpometacarpus is never a piece touching the forearm. 0: off.
+  double touch_mm = 0.0;
 };
 
 struct BoneNaming {

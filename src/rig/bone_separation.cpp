@@ -831,7 +831,9 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     features[i].length_mm = b.length_mm;
     if (bone_seed[i] >= 0) features[i].fixed_name = placed_seeds[static_cast<std::size_t>(bone_seed[i])].name;
   }
-  BoneNamingOptions naming_options{o.midline_fraction, o.max_joint_gap_mm, o.cervical_count, unplaced_seeds};
+  // Separate 26-connected pieces lie at least two voxel steps apart; split parts of one piece one step.
+  BoneNamingOptions naming_options{o.midline_fraction, o.max_joint_gap_mm, o.cervical_count, unplaced_seeds,
+                                   1.9 * min_spacing};
   const BoneNaming naming = name_bone_pieces(features, gap, ax.body_length_mm, naming_options);
   for (std::size_t i = 0; i < nbones; ++i) {
     r.bones[i].name = naming.names[i];

@@ -167,6 +167,75 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
   if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + b->name;
 }
 
+// A line through the mean centroid of `names` along their mean main axis (signs aligned with the largest
+// bone's). False when none is in the separation.
+bool bones_line(const BoneSeparationResult& sep, const std::vector<std::string>& names, glm::dvec3& point,
+                glm::dvec3& dir, std::vector<const SeparatedBone*>& used) {
+  used.clear();
+  for (const auto& n : names)
+    if (const SeparatedBone* b = sep.find(n)) used.push_back(b);
+  if (used.empty()) return false;
+  std::sort(used.begin(), used.end(),
+            [](const SeparatedBone* a, const SeparatedBone* b) { return a->volume_mm3 > b->volume_mm3; });
+  point = glm::dvec3(0.0), dir = glm::dvec3(0.0);
+  double w = 0.0;
+  // Equal weights: a joint between two parallel bones (radius and ulna) lies between them, not nearer the larger.
+  for (const SeparatedBone* b : used) {
+    point += b->centroid, w += 1.0;
+    dir += glm::dot(b->main_axis, used[0]->main_axis) >= 0.0 ? b->main_axis : -b->main_axis;
+  }
+  point /= w;
+  if (!(glm::length(dir) > 0.0)) return false;
+  dir = glm::normalize(dir);
+  return true;
+}
+
+double line_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& d) {
+  return glm::length(glm::cross(p - a, d));
+}
+
+// The crossing of the fitted and adjacent bones' long axes (JointCentreOptions::hinge_axes_fallback).
+CentreEstimate axes_crossing(const BoneSeparationResult& sep, const JointSpec& spec, const std::string& why_not) {
+  CentreEstimate e;
+  e.joint = spec.joint;
+  e.method = "hinge_axes_crossing";
+  e.covariance = glm::dmat3(unidentified_variance_mm2);
+  glm::dvec3 p1, d1, p2, d2;
+  std::vector<const SeparatedBone*> own, adj;
+  if (!bones_line(sep, spec.bones, p1, d1, own) || !bones_line(sep, spec.adjacent, p2, d2, adj)) {
+    e.reason = why_not;
+    return e;
+  }
+  const glm::dvec3 n = glm::cross(d1, d2);
+  const double s = glm::length(n);
+  if (s < std::sin(15.0 * 3.14159265358979323846 / 180.0)) {
+    e.reason = why_not + fmt::format("; the bones' long axes are within 15 deg of parallel ({:.1f} deg): no crossing",
+                                     std::asin(std::min(1.0, s)) * 180.0 / 3.14159265358979323846);
+    return e;
+  }
+  // Closest points p1 + t1 d1 and p2 + t2 d2.
+  const glm::dvec3 r = p2 - p1;
+  const double b = glm::dot(d1, d2), det = 1.0 - b * b;
+  const double t1 = (glm::dot(r, d1) - b * glm::dot(r, d2)) / det, t2 = (b * glm::dot(r, d1) - glm::dot(r, d2)) / det;
+  const glm::dvec3 q1 = p1 + t1 * d1, q2 = p2 + t2 * d2;
+  e.centre = 0.5 * (q1 + q2);
+  const double gap = glm::length(q1 - q2);
+  // The crossing must lie near the bones' ends, not far along an extrapolated axis.
+  double reach = 0.0;
+  for (const SeparatedBone* x : own) reach = std::max(reach, x->length_mm);
+  if (std::abs(t1) > reach + gap) {
+    e.reason = why_not +
+               fmt::format("; the long axes cross {:.1f} mm from the bones' centre, beyond their ends", std::abs(t1));
+    return e;
+  }
+  double spread2 = 0.0;
+  for (const SeparatedBone* x : own) spread2 += std::pow(line_distance(e.centre, x->centroid, x->main_axis), 2);
+  spread2 /= static_cast<double>(own.size() * own.size());
+  e.covariance = glm::dmat3(0.25 * gap * gap + spread2);
+  e.identifiable = true;
+  return e;
+}
+
 }  // namespace
 
 std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparationResult& separation,
@@ -204,6 +273,16 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
       d.estimate = fit_ball(spec, d.patch.points, o, d.fit, d.fit_report);
     } else {
       d.estimate = fit_hinge_centre(separation, d, o, d.fit, d.fit_report);
+    }
+    if (!ball && !end_cap && o.hinge_axes_fallback && !d.estimate.identifiable) {
+      CentreEstimate x = axes_crossing(separation, spec, d.estimate.reason);
+      if (x.identifiable) {
+        d.fit = "axes_crossing";
+        d.fit_report = {{"contact_fit_reason", d.estimate.reason}};
+        d.estimate = x;
+      } else {
+        d.estimate.reason = x.reason;
+      }
     }
     if (o.voxel_quantisation && d.estimate.identifiable)
       for (int a = 0; a < 3; ++a) d.estimate.covariance[a][a] += sp[a] * sp[a] / 12.0;

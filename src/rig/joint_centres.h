@@ -72,6 +72,12 @@ struct JointCentreOptions {
   // phantom: elbows 4.2 and 67 mm off); the end cap does not (1.0 mm). Needs an adjacent bone in the
   // separation. 0.12: a 66 mm humerus's last 8 mm, its condyles (radius ~2.6 mm) and the shaft's end; 0: off.
   double hinge_end_cap_fraction = 0.12;
+  // Hinge joints whose contact patch gives no centre (no contact within contact_mm — a wrist whose carpal bones
+  // are below the scan's resolution — or a degenerate cylinder): the centre is where the long axes of the
+  // fitted bones (their mean line) and of the adjacent bones cross (midpoint of their closest approach),
+  // when they meet at more than 15 deg. Its sd: half the lines' closest distance (they should meet) in
+  // quadrature with the spread of the single fitted bones' axes about the point. false: off.
+  bool hinge_axes_fallback = true;
   std::string validate() const;  // "" or what is wrong
 };
 

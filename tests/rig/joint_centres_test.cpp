@@ -181,6 +181,46 @@ TEST(JointCentres, HingeEndCapFindsTheCondylesOfAFoldedElbow) {
   EXPECT_NE(none[0].estimate.reason.find("l_radius"), std::string::npos) << none[0].estimate.reason;
 }
 
+// A wrist whose carpal bones are below the resolution: the forearm (two parallel rods) ends 2.5 mm short of the
+// joint and the hand (a rod at 145 deg to it) starts 2 mm beyond it, with no contact between them. The
+// centre is where the long axes cross.
+const glm::dvec3 wrist_centre(0.17, 0.26, -0.11);
+int gapped_wrist(const glm::dvec3& p) {
+  const glm::dvec3 q = p - wrist_centre;
+  if (q.x >= -24.0 && q.x <= -2.5 && (q.y - 2.0) * (q.y - 2.0) + q.z * q.z <= 1.5 * 1.5) return 1;  // radius
+  if (q.x >= -26.0 && q.x <= -2.5 && (q.y + 2.0) * (q.y + 2.0) + q.z * q.z <= 1.8 * 1.8) return 2;  // ulna
+  const double a = 145.0 * M_PI / 180.0;
+  const glm::dvec3 d(std::cos(a), std::sin(a), 0.0);  // the hand folds back over the forearm
+  const double t = glm::dot(q, d);
+  if (t >= 2.0 && t <= 20.0 && glm::length(q - t * d) <= 1.6) return 3;
+  return 0;
+}
+
+TEST(JointCentres, HingeWithoutContactFromTheCrossingOfTheLongAxes) {
+  BoneSeparationResult sep = make_separation(gapped_wrist, {"l_radius", "l_ulna", "l_carpometacarpus"}, 64, 0.5);
+  sep.labels.geometry.origin.x -= 6.0;  // x from -22 to +10 mm
+  for (std::int64_t k = 0; k < 64; ++k)
+    for (std::int64_t j = 0; j < 64; ++j)
+      for (std::int64_t i = 0; i < 64; ++i)
+        sep.labels.at(i, j, k) =
+            static_cast<std::uint8_t>(gapped_wrist(sep.labels.geometry.index_to_physical(glm::dvec3(i, j, k))));
+  add_bone_features(sep);
+  JointCentreOptions o;
+  o.joints = {{"l_wrist", JointKind::hinge, {"l_radius", "l_ulna"}, {"l_carpometacarpus"}, {}}};
+  o.hinge_patch.contact_mm = 2.0;  // the bones are 4.5 mm apart: no contact
+  const auto d = geometric_joint_centre_details(sep, o);
+  const CentreEstimate& e = d[0].estimate;
+  ASSERT_TRUE(e.identifiable) << e.reason;
+  EXPECT_EQ(d[0].fit, "axes_crossing");
+  const double err = glm::length(e.centre - wrist_centre);
+  std::printf("gapped wrist: axes crossing error %.3f mm, sd %.3f mm\n", err, e.sd_mm());
+  EXPECT_LT(err, 1.0);  // two voxels: the bones' principal axes of a 0.5 mm voxelisation
+  EXPECT_LT(err, 3.0 * e.sd_mm());
+  EXPECT_GT(err, 0.3 * e.sd_mm());  // the sd (the rods' spread about the point) is not inflated past use
+  o.hinge_axes_fallback = false;
+  EXPECT_FALSE(geometric_joint_centre_details(sep, o)[0].estimate.identifiable);
+}
+
 TEST(JointCentres, MissingBonesAndNoContactAreUnidentifiableWithReasons) {
   const BoneSeparationResult sep = make_separation(ball_joint, {"l_coracoid", "l_ulna"}, 24);
   const auto est = geometric_joint_centres(sep);  // default table: both wings

@@ -144,8 +144,9 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
 // the wrist, form a third piece that the chain then takes for the carpometacarpus). Error / sd / error÷sd:
 // l shoulder 1.62 / 0.53 / 3.07 (ellipsoid), r shoulder 1.41 / 0.55 / 2.58 (sphere), l elbow 1.03 / 0.51 /
 // 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
-// (truth 66.00, -0.8 %); wrists wrong or unidentifiable. Spread: r shoulder 3.01 mm, r elbow 7.2 mm (the
-// humerus's distal end went to the forearm's piece), the left wing misnamed.
+// (truth 66.00, -0.8 %); l wrist 3.20 / 1.23 / 2.6 (crossing of the forearm's and the carpometacarpus's
+// long axes: no contact at the wrist), r wrist 22.8 mm (sd 26: the right "radius" is a coracoid part). Spread: r
+// shoulder 3.01 mm, r elbow 7.2 mm (the humerus's distal end went to the forearm's piece), the left wing misnamed.
 TEST(WingJointsAutomatic, ExperimentalConfiguration) {
   const Measured t = run(phantom::Pose::tucked, true);
   for (const std::string s : {"l_", "r_"}) {
@@ -166,6 +167,11 @@ TEST(WingJointsAutomatic, ExperimentalConfiguration) {
     const double humerus = glm::length(m.estimate.centre - e.estimate.centre);
     EXPECT_NEAR(humerus, 66.0, 0.02 * 66.0) << s << "humerus length";  // truth: |shoulder - elbow| = 66 mm
   }
+  const JointMeasure& lw = t.joints.at("l_wrist");
+  ASSERT_TRUE(lw.estimate.identifiable) << lw.estimate.reason;
+  EXPECT_LT(lw.error_mm, 4.5);
+  EXPECT_LT(lw.error_mm / lw.estimate.sd_mm(), 3.5);
+  EXPECT_GT(share(t, "l_carpometacarpus", "l_carpometacarpus"), 0.5);
   EXPECT_GT(share(t, "l_radius", "l_radius"), 0.25);
   EXPECT_GT(share(t, "l_ulna", "l_ulna"), 0.4);
   const Measured sp = run(phantom::Pose::spread, true);
