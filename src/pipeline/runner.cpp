@@ -256,10 +256,11 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
       // One process computes a cache entry while others that need it wait, then reuse it.
       std::optional<StageCache::KeyLock> key_lock;
       const std::string key = sha256_hex(stage_hash + "|" + build);
+      const StageCache* cache = s.definition->cacheable ? options.cache : nullptr;
       bool replayed = false;
-      if (options.cache) {
-        key_lock.emplace(options.cache->lock(key));
-        CacheLookup found = options.cache->find(key);
+      if (cache) {
+        key_lock.emplace(cache->lock(key));
+        CacheLookup found = cache->find(key);
         if (!found.problem.empty()) all_warnings.push_back(fmt::format("{}: {}", name, found.problem));
         if (found.result) replayed = replay_stage(*found.result, artifacts, run_dir, stage_metrics, warnings, record);
       }
@@ -275,8 +276,8 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
           stage_records.push_back(record);
           throw;
         }
-        record["cache"] = options.cache ? "computed" : "off";
-        if (options.cache) {
+        record["cache"] = cache ? "computed" : options.cache ? "not cacheable" : "off";
+        if (cache) {
           StageResult result;
           for (const auto& a : artifacts.written_since_tracking()) result.artifacts.emplace_back(a, artifacts.get_any(a));
           result.metrics = stage_metrics;
@@ -284,7 +285,7 @@ RunOutcome run_pipeline(const PipelineConfig& config, const RunOptions& options,
           for (std::size_t o = outputs_before; o < run_dir.outputs().size(); ++o)
             result.outputs.emplace_back(run_dir.outputs()[o].path, run_dir.path() / run_dir.outputs()[o].path);
           result.computed_seconds = std::chrono::duration<double>(clock::now() - ts).count();
-          const std::string why = options.cache->store(key, name, result);
+          const std::string why = cache->store(key, name, result);
           if (!why.empty()) record["cache"] = why;
         }
       }

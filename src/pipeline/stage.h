@@ -51,6 +51,8 @@ struct StageDefinition {
   std::vector<std::string> optional_consumes;  // read when an earlier stage produced them (metal_mask, ...)
   std::vector<std::string> produces;
   std::vector<OptionSpec> options;
+  // False for a stage that is as quick to run again as to restore from the stage cache (reading the input).
+  bool cacheable = true;
   std::function<MemoryEstimate(EstimateContext&)> estimate;
   std::function<void(StageContext&)> run;
 

@@ -126,6 +126,7 @@ std::string sweep_dry_run_text(const SweepConfig& sweep, const SweepOptions& o) 
   // its path here; the real run hashes its content).
   std::vector<std::string> stage_names;
   std::map<std::string, std::set<std::string>> distinct;  // stage -> hashes
+  std::set<std::string> uncached;                        // stages every run does again (reading the input)
   std::uint64_t largest = 0;
   std::size_t total = 0;
   for (const auto& run : sweep.runs) {
@@ -135,16 +136,18 @@ std::string sweep_dry_run_text(const SweepConfig& sweep, const SweepOptions& o) 
       const std::string& name = c.stages[i].definition->name;
       if (std::find(stage_names.begin(), stage_names.end(), name) == stage_names.end()) stage_names.push_back(name);
       distinct[name].insert(hashes[i]);
+      if (!c.stages[i].definition->cacheable) uncached.insert(name);
       ++total;
     }
     largest = std::max(largest, plan_pipeline(c).peak_bytes);
   }
   std::size_t shared_total = 0;
-  for (const auto& [name, set] : distinct) shared_total += set.size();
+  for (const auto& [name, set] : distinct) shared_total += uncached.count(name) ? sweep.runs.size() : set.size();
   t += fmt::format("\nstage computations: {} without the cache, {} with it\n", total, shared_total);
   for (const auto& name : stage_names)
     t += fmt::format("  {:<18} {:>5} distinct{}\n", name, distinct[name].size(),
-                     distinct[name].size() < sweep.runs.size()
+                     uncached.count(name) ? "  (not cached: every run does it again, as quick as a cache entry)"
+                     : distinct[name].size() < sweep.runs.size()
                          ? fmt::format("  (shared: {:.1f} runs each)", double(sweep.runs.size()) / distinct[name].size())
                          : "");
   const std::uint64_t available = available_memory_bytes();

@@ -97,7 +97,7 @@ TEST_F(SweepCommand, ParallelRunsShareTheCacheAndMatchSeparateRuns) {
   const auto dry = testing::run_command(sweep("--dry-run"));
   ASSERT_EQ(dry.exit_code, 0) << dry.output;
   EXPECT_THAT(dry.output, HasSubstr("6 runs"));
-  EXPECT_THAT(dry.output, HasSubstr("48 without the cache, 22 with it"));
+  EXPECT_THAT(dry.output, HasSubstr("48 without the cache, 27 with it"));
 
   const auto r = testing::run_command(sweep("--jobs 2"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -112,7 +112,7 @@ TEST_F(SweepCommand, ParallelRunsShareTheCacheAndMatchSeparateRuns) {
   }
   EXPECT_EQ(rows[0].at("thresholds.air_tissue_hu"), "-600");
   EXPECT_EQ(rows[5].at("skin_surface.smoothing_iterations"), "20");
-  EXPECT_EQ(computed["load"], 1);
+  EXPECT_EQ(computed["load"], 0);  // not cached: every run reads the scan
   EXPECT_EQ(computed["hu_statistics"], 1);
   EXPECT_EQ(computed["skeleton_surface"], 2);  // one per threshold
   EXPECT_EQ(computed["skin_surface"], 6);

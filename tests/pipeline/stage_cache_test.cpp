@@ -146,11 +146,13 @@ class CachedRunTest : public ::testing::Test {
 TEST_F(CachedRunTest, ASecondRunReusesOnlyTheStagesItShares) {
   StageCache cache(dir_ / "cache", 0);
   const RunOutcome a = run("a", {"skin_surface.smoothing_iterations=20"}, &cache);
-  for (const auto& [stage, status] : cache_status(a)) EXPECT_EQ(status, "computed") << stage;
+  for (const auto& [stage, status] : cache_status(a))
+    EXPECT_EQ(status, stage == "load" ? "not cacheable" : "computed") << stage;
 
   const RunOutcome b = run("b", {"skin_surface.smoothing_iterations=5"}, &cache);
   const auto status = cache_status(b);
-  for (const char* shared : {"load", "hu_statistics", "thresholds", "skin_mask", "bone_mask", "skeleton_surface"})
+  EXPECT_EQ(status.at("load"), "not cacheable");  // reading the scan again is as quick
+  for (const char* shared : {"hu_statistics", "thresholds", "skin_mask", "bone_mask", "skeleton_surface"})
     EXPECT_EQ(status.at(shared), "hit") << shared;
   EXPECT_EQ(status.at("skin_surface"), "computed");
 
@@ -193,7 +195,8 @@ TEST_F(CachedRunTest, ADamagedEntryIsRecomputedNeverUsed) {
   for (const auto& e : std::filesystem::directory_iterator(dir_ / "cache" / "entries"))
     std::filesystem::remove(e.path() / "entry.json");
   const RunOutcome c = run("c", {}, &cache);
-  for (const auto& [stage, status] : cache_status(c)) EXPECT_EQ(status, "computed") << stage;
+  for (const auto& [stage, status] : cache_status(c))
+    EXPECT_EQ(status, stage == "load" ? "not cacheable" : "computed") << stage;
 }
 
 TEST_F(CachedRunTest, TheCacheStaysWithinItsBoundDroppingTheLeastRecentlyUsed) {

@@ -33,6 +33,9 @@ StageDefinition load_stage() {
   s.name = "load";
   s.summary = "read the CT volume (NRRD, MetaImage, NIfTI, VTI, DICOM series, TIFF stack, raw+JSON) in HU";
   s.produces = {"volume"};
+  // Reading the scan again is quicker than a cache entry of it, which is hashed on every use: on the medium
+  // phantom (135 MB) a cache hit took 0.9 s and reading the raw NRRD 0.09 s.
+  s.cacheable = false;
   s.options = {
       choice_option("format", "auto", {"auto", "nrrd", "metaimage", "nifti", "vti", "dicom", "tiff", "raw"},
                     "file format; auto decides from the extension or the folder's contents"),
