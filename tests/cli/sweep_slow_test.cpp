@@ -210,5 +210,14 @@ TEST_F(SweepCommand, OneSweepAtATimeInAFolder) {
   EXPECT_FALSE(fs::exists(dir_ / "out/runs"));
 }
 
+TEST_F(SweepCommand, SlurmWithoutSbatchSaysSoAndRunsNothing) {
+  write_sweep("  skin_surface.smoothing_iterations: [0, 10]\n");
+  const auto r = testing::run_command("env PATH=/nonexistent " + sweep("--executor slurm"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("sbatch"));
+  EXPECT_THAT(r.output, HasSubstr("--executor local"));
+  EXPECT_FALSE(fs::exists(dir_ / "out/runs/run-0000/manifest.json"));
+}
+
 }  // namespace
 }  // namespace ivorybill
