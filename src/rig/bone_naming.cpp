@@ -208,7 +208,8 @@ class Namer {
       const double min_d = coracoid >= 0 ? d(coracoid) : -kInf;
       const int c = best(
           [&](int i) {
-            return lateral(i) && d(i) > min_d && std::abs(f(i).axis_body.x) >= 0.7 &&
+            // A blade along the body axis: long (a tenth of the body), not a fragment that happens to point so.
+            return lateral(i) && d(i) > min_d && std::abs(f(i).axis_body.x) >= 0.7 && f(i).length_mm >= 0.1 * L_ &&
                    gap(i, column_) <= 2 * o_.max_joint_gap_mm;
           },
           [&](int i) { return gap(i, column_); });

@@ -115,8 +115,9 @@ double share(const Measured& r, const std::string& n, const std::string& t) {
 // Measured 2026-12-15. Pipeline configuration, tucked: 55 pieces, the pneumatic humerus is ~13 % in the
 // mask (157 of 1243 truth voxels) and falls apart; the shoulders come from the sphere fallback on a 10-16 mm3
 // fragment of the head: l 2.40 mm (sd 1.97, error/sd 1.22), r 2.76 mm (sd 0.62, error/sd 4.5); elbows and
-// wrists unidentifiable (one piece holds the distal humerus, radius and ulna). Spread: the left shoulder's
-// "humerus" is a femur fragment (64.6 mm off, identifiable: the separation's naming is wrong, the fit is not).
+// wrists unidentifiable (one piece holds the distal humerus, radius and ulna). Spread: every wing joint
+// unidentifiable (before the scapula had to be a tenth of the body long, a femur fragment was named scapula and
+// the left shoulder came out 64.6 mm off as "identifiable").
 TEST(WingJointsAutomatic, PipelineConfiguration) {
   const Measured t = run(phantom::Pose::tucked, false);
   for (const std::string s : {"l_", "r_"}) {
@@ -135,6 +136,8 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
   for (const auto& [name, m] : sp.joints) {
     if (!m.estimate.identifiable) {
       EXPECT_FALSE(m.estimate.reason.empty()) << name;
+    } else {
+      EXPECT_LT(m.error_mm, 5.0) << name;  // no confident answer on a misnamed bone
     }
   }
 }
@@ -146,7 +149,8 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
 // 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
 // (truth 66.00, -0.8 %); l wrist 3.20 / 1.23 / 2.6 (crossing of the forearm's and the carpometacarpus's
 // long axes: no contact at the wrist), r wrist 22.8 mm (sd 26: the right "radius" is a coracoid part). Spread: r
-// shoulder 3.01 mm, r elbow 7.2 mm (the humerus's distal end went to the forearm's piece), the left wing misnamed.
+// shoulder 3.01 mm, r elbow 7.2 mm (the humerus's distal end went to the forearm's piece), the left humerus not found
+// (the left coracoid merged with the furcula).
 TEST(WingJointsAutomatic, ExperimentalConfiguration) {
   const Measured t = run(phantom::Pose::tucked, true);
   for (const std::string s : {"l_", "r_"}) {
