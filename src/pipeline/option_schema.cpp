@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "core/text.h"
+#include "pipeline/config_reading.h"
 
 namespace ivorybill::pipeline {
 namespace {
@@ -27,22 +28,6 @@ std::string range_text(const OptionSpec& s) {
 bool is_yaml11_boolean_word(const std::string& s) {
   static const std::regex words("^(y|Y|yes|Yes|YES|n|N|no|No|NO|on|On|ON|off|Off|OFF|True|TRUE|False|FALSE)$");
   return std::regex_match(s, words);
-}
-
-bool parse_plain_double(const std::string& s, double& out) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(out);
-}
-
-bool parse_plain_integer(const std::string& s, std::int64_t& out) {
-  static const std::regex integer("^[-+]?[0-9]+$");
-  if (!std::regex_match(s, integer)) return false;
-  errno = 0;
-  out = std::strtoll(s.c_str(), nullptr, 10);
-  return errno == 0;
 }
 
 std::string describe(const YAML::Node& node) {

@@ -9,73 +9,15 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/text.h"
+#include "pipeline/config_reading.h"
 
 namespace ivorybill::pipeline {
 namespace {
 
 const std::vector<std::string> kTopLevelKeys = {"pipeline", "description", "input", "truth", "stages"};
 
-class Problems {
- public:
-  explicit Problems(std::string file) : file_(std::move(file)) {}
-  void add(const SourceLocation& where, const std::string& key_path, const std::string& what) {
-    items_.push_back(fmt::format("{}: {}: {}", where.text(), key_path, what));
-  }
-  void add_at(const YAML::Node& node, const std::string& key_path, const std::string& what) {
-    add(at(node), key_path, what);
-  }
-  SourceLocation at(const YAML::Node& node) const {
-    return {file_, node.Mark().is_null() ? 0 : node.Mark().line + 1};
-  }
-  void throw_if_any() const {
-    if (items_.empty()) return;
-    std::string msg = fmt::format("{} problem{} in the pipeline configuration:", items_.size(), items_.size() == 1 ? "" : "s");
-    for (const auto& i : items_) msg += "\n  " + i;
-    throw ConfigError(msg);
-  }
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-  std::vector<std::string> items_;
-};
-
-// yaml-cpp keeps the last of duplicate keys silently; we treat a duplicate as the mistake it usually is.
-void find_duplicate_keys(const YAML::Node& node, const std::string& path, Problems& problems) {
-  if (node.IsMap()) {
-    std::map<std::string, int> first_line;
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
-      std::string child = path.empty() ? key : path + "." + key;
-      int line = it->first.Mark().line + 1;
-      auto [pos, inserted] = first_line.emplace(key, line);
-      if (!inserted)
-        problems.add_at(it->first, child, fmt::format("duplicate key (first given on line {}); keep one", pos->second));
-      find_duplicate_keys(it->second, child, problems);
-    }
-  } else if (node.IsSequence()) {
-    for (std::size_t i = 0; i < node.size(); ++i) find_duplicate_keys(node[i], fmt::format("{}[{}]", path, i), problems);
-  }
-}
-
-std::string unknown_key_message(const std::string& key, const std::vector<std::string>& allowed, const char* what) {
-  std::string near = nearest_word(key, allowed);
-  return fmt::format("unknown {} '{}'{}; known: {}", what, key, near.empty() ? "" : fmt::format(" (did you mean {}?)", near),
-                     join_alternatives(allowed, ", "));
-}
-
-std::filesystem::path resolve_relative(const std::filesystem::path& p, const std::filesystem::path& base) {
-  return (p.is_absolute() ? p : base / p).lexically_normal();
-}
-
-// A TIFF stack may be named by a printf pattern; then its folder must exist.
-bool input_exists(const std::filesystem::path& p) {
-  if (p.string().find('%') != std::string::npos) return std::filesystem::is_directory(p.parent_path());
-  return std::filesystem::exists(p);
-}
-
 void apply_option(StageConfig& stage, const std::string& key, const YAML::Node& value, const SourceLocation& where,
-                  Problems& problems, const std::filesystem::path& base) {
+                  ConfigProblems& problems, const std::filesystem::path& base) {
   const StageDefinition& def = *stage.definition;
   const std::string path = fmt::format("stages.{}.{}", def.name, key);
   const OptionSpec* spec = def.find_option(key);
@@ -102,7 +44,7 @@ void apply_option(StageConfig& stage, const std::string& key, const YAML::Node& 
   stage.set_at[key] = where;
 }
 
-void apply_set(PipelineConfig& config, const std::string& assignment, Problems& problems) {
+void apply_set(PipelineConfig& config, const std::string& assignment, ConfigProblems& problems) {
   SourceLocation where{"--set " + assignment, 0};
   auto eq = assignment.find('=');
   auto dot = assignment.find('.');
@@ -166,7 +108,7 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
   PipelineConfig config;
   config.file = std::filesystem::absolute(file).lexically_normal();
   const std::filesystem::path base = config.file.parent_path();
-  Problems problems(file.string());
+  ConfigProblems problems(file.string(), "pipeline configuration");
 
   YAML::Node root;
   try {

@@ -19,6 +19,7 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/text.h"
+#include "pipeline/config_reading.h"
 
 namespace ivorybill::pipeline {
 namespace {
@@ -27,63 +28,6 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopLevelKeys = {"sweep", "description", "pipeline", "inputs", "set",  "grid",
                                                 "zip",   "max_runs",    "results",  "slurm",  "cache"};
-
-class Problems {
- public:
-  explicit Problems(std::string file) : file_(std::move(file)) {}
-  void add(int line, const std::string& key_path, const std::string& what) {
-    items_.push_back(fmt::format("{}:{}: {}: {}", file_, line, key_path, what));
-  }
-  void add_at(const YAML::Node& node, const std::string& key_path, const std::string& what) {
-    add(line_of(node), key_path, what);
-  }
-  static int line_of(const YAML::Node& node) { return node.Mark().is_null() ? 0 : node.Mark().line + 1; }
-  bool empty() const { return items_.empty(); }
-  void throw_if_any() const {
-    if (items_.empty()) return;
-    std::string msg = fmt::format("{} problem{} in the sweep file:", items_.size(), items_.size() == 1 ? "" : "s");
-    for (const auto& i : items_) msg += "\n  " + i;
-    throw ConfigError(msg);
-  }
-
- private:
-  std::string file_;
-  std::vector<std::string> items_;
-};
-
-// yaml-cpp keeps the last of duplicate keys silently; a duplicate axis would silently drop values.
-void find_duplicate_keys(const YAML::Node& node, const std::string& path, Problems& problems) {
-  if (node.IsMap()) {
-    std::map<std::string, int> first_line;
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
-      const std::string child = path.empty() ? key : path + "." + key;
-      auto [pos, inserted] = first_line.emplace(key, Problems::line_of(it->first));
-      if (!inserted)
-        problems.add_at(it->first, child, fmt::format("given twice (first on line {}); keep one", pos->second));
-      find_duplicate_keys(it->second, child, problems);
-    }
-  } else if (node.IsSequence()) {
-    for (std::size_t i = 0; i < node.size(); ++i)
-      find_duplicate_keys(node[i], fmt::format("{}[{}]", path, i), problems);
-  }
-}
-
-std::string unknown_key_message(const std::string& key, const std::vector<std::string>& allowed, const char* what) {
-  const std::string near = nearest_word(key, allowed);
-  return fmt::format("unknown {} '{}'{}; known: {}", what, key,
-                     near.empty() ? "" : fmt::format(" (did you mean {}?)", near), join_alternatives(allowed, ", "));
-}
-
-fs::path resolve_relative(const fs::path& p, const fs::path& base) {
-  return (p.is_absolute() ? p : base / p).lexically_normal();
-}
-
-// As the pipeline reads its input: a TIFF stack may be named by a printf pattern, then its folder must exist.
-bool input_exists(const fs::path& p) {
-  if (p.string().find('%') != std::string::npos) return fs::is_directory(p.parent_path());
-  return fs::exists(p);
-}
 
 bool has_glob(const std::string& s) { return s.find_first_of("*?[") != std::string::npos; }
 
@@ -128,22 +72,6 @@ std::vector<fs::path> expand_input(const std::string& given, const fs::path& bas
   }
   if (current.empty()) problem = fmt::format("'{}' matches nothing (looked in {})", given, prefix.string());
   return current;
-}
-
-bool parse_plain_integer(const std::string& s, std::int64_t& out) {
-  static const std::regex integer("^[-+]?[0-9]+$");
-  if (!std::regex_match(s, integer)) return false;
-  errno = 0;
-  out = std::strtoll(s.c_str(), nullptr, 10);
-  return errno == 0;
-}
-
-bool parse_plain_double(const std::string& s, double& out) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(out);
 }
 
 bool is_quoted(const YAML::Node& n) { return n.Tag() == "!"; }
@@ -249,7 +177,7 @@ std::string number_text(double v) {
 }
 
 // {from, to, step} or {from, to, count}, inclusive. Appends to axis.texts; false (problem reported) when invalid.
-bool expand_range(const YAML::Node& node, const std::string& key_path, Axis& axis, Problems& problems) {
+bool expand_range(const YAML::Node& node, const std::string& key_path, Axis& axis, ConfigProblems& problems) {
   static const std::vector<std::string> keys = {"from", "to", "step", "count"};
   bool ok = true;
   for (auto it = node.begin(); it != node.end(); ++it)
@@ -341,7 +269,7 @@ bool expand_range(const YAML::Node& node, const std::string& key_path, Axis& axi
 // relative to the sweep file) or nullopt when the value is not allowed.
 std::optional<std::string> checked_value(const YAML::Node& value, const std::string& text,
                                          const std::vector<Target>& targets, const fs::path& base,
-                                         const std::string& key_path, int line, Problems& problems) {
+                                         const std::string& key_path, int line, ConfigProblems& problems) {
   std::string out = text;
   for (const Target& t : targets) {
     std::string problem;
@@ -447,7 +375,7 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
   SweepConfig sweep;
   sweep.file = fs::absolute(file).lexically_normal();
   const fs::path base = sweep.file.parent_path();
-  Problems problems(file.string());
+  ConfigProblems problems(file.string(), "sweep file");
 
   YAML::Node root;
   try {
@@ -619,7 +547,7 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
     bool ok = true;
     for (const Target& t : targets) {
       auto [pos, inserted] = set_by.emplace(std::make_pair(t.stage->definition->name, t.spec->key),
-                                            std::make_pair(key_path, Problems::line_of(where)));
+                                            std::make_pair(key_path, ConfigProblems::line_of(where)));
       if (!inserted) {
         problems.add_at(where, key_path,
                         fmt::format("sets {}.{}, which {} (line {}) sets already; give each option once",
@@ -646,7 +574,7 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
         problems.add_at(it->second, key_path, "a mapping is no option's value");
         continue;
       }
-      if (auto v = checked_value(it->second, *text, targets, base, key_path, Problems::line_of(it->second), problems))
+      if (auto v = checked_value(it->second, *text, targets, base, key_path, ConfigProblems::line_of(it->second), problems))
         sweep.fixed_sets.push_back(path + "=" + *v);
     }
   }
@@ -707,7 +635,7 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
           continue;
         }
         const YAML::Node value = axis.nodes.empty() ? YAML::Load(axis.texts[i]) : axis.nodes[i];
-        const int line = Problems::line_of(axis.nodes.empty() ? values : axis.nodes[i]);
+        const int line = ConfigProblems::line_of(axis.nodes.empty() ? values : axis.nodes[i]);
         auto checked =
             checked_value(value, axis.texts[i], axis.targets, base, fmt::format("{}[{}]", key_path, i), line, problems);
         if (!checked)

@@ -236,7 +236,7 @@ TEST_F(SweepConfigTest, BadAxesAreClearErrors) {
 TEST_F(SweepConfigTest, APathGivenTwiceIsAnError) {
   // the same key twice in the YAML
   EXPECT_THAT(error_of("grid:\n  skin_surface.method: [openvdb]\n  skin_surface.method: [flying_edges]\n"),
-              HasSubstr("sweep.yaml:5: grid.skin_surface.method: given twice (first on line 4)"));
+              HasSubstr("sweep.yaml:5: grid.skin_surface.method: duplicate key (first given on line 4)"));
   // fixed and swept
   EXPECT_THAT(
       error_of("set: {skin_surface.method: openvdb}\ngrid:\n  skin_surface.method: [flying_edges]\n"),

@@ -1,0 +1,74 @@
+#include "pipeline/config_reading.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <regex>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/text.h"
+
+namespace ivorybill::pipeline {
+
+void ConfigProblems::add(const SourceLocation& where, const std::string& key_path, const std::string& problem) {
+  items_.push_back(fmt::format("{}: {}: {}", where.text(), key_path, problem));
+}
+
+void ConfigProblems::throw_if_any() const {
+  if (items_.empty()) return;
+  std::string msg = fmt::format("{} problem{} in the {}:", items_.size(), items_.size() == 1 ? "" : "s", what_);
+  for (const auto& i : items_) msg += "\n  " + i;
+  throw ConfigError(msg);
+}
+
+void find_duplicate_keys(const YAML::Node& node, const std::string& path, ConfigProblems& problems) {
+  if (node.IsMap()) {
+    std::map<std::string, int> first_line;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
+      const std::string child = path.empty() ? key : path + "." + key;
+      auto [pos, inserted] = first_line.emplace(key, ConfigProblems::line_of(it->first));
+      if (!inserted)
+        problems.add_at(it->first, child, fmt::format("duplicate key (first given on line {}); keep one", pos->second));
+      find_duplicate_keys(it->second, child, problems);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) find_duplicate_keys(node[i], fmt::format("{}[{}]", path, i), problems);
+  }
+}
+
+std::string unknown_key_message(const std::string& key, const std::vector<std::string>& allowed, const char* what) {
+  const std::string near = nearest_word(key, allowed);
+  return fmt::format("unknown {} '{}'{}; known: {}", what, key, near.empty() ? "" : fmt::format(" (did you mean {}?)", near),
+                     join_alternatives(allowed, ", "));
+}
+
+std::filesystem::path resolve_relative(const std::filesystem::path& p, const std::filesystem::path& base) {
+  return (p.is_absolute() ? p : base / p).lexically_normal();
+}
+
+bool input_exists(const std::filesystem::path& p) {
+  if (p.string().find('%') != std::string::npos) return std::filesystem::is_directory(p.parent_path());
+  return std::filesystem::exists(p);
+}
+
+bool parse_plain_integer(const std::string& s, std::int64_t& out) {
+  static const std::regex integer("^[-+]?[0-9]+$");
+  if (!std::regex_match(s, integer)) return false;
+  errno = 0;
+  out = std::strtoll(s.c_str(), nullptr, 10);
+  return errno == 0;
+}
+
+bool parse_plain_double(const std::string& s, double& out) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  out = std::strtod(s.c_str(), &end);
+  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(out);
+}
+
+}  // namespace ivorybill::pipeline
