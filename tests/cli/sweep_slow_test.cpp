@@ -22,6 +22,7 @@
 #include "core/hash.h"
 #include "core/image.h"
 #include "io/nrrd_writer.h"
+#include "support/ball_scan.h"
 #include "support/test_support.h"
 
 namespace ivorybill {
@@ -34,20 +35,8 @@ namespace fs = std::filesystem;
 class SweepCommand : public ::testing::Test {
  protected:
   void SetUp() override {
-    Volume v;
-    v.geometry.dims = {40, 38, 36};
-    v.voxels.resize(40 * 38 * 36);
-    for (int k = 0; k < 36; ++k)
-      for (int j = 0; j < 38; ++j)
-        for (int i = 0; i < 40; ++i) {
-          const double r = std::hypot(i - 19.5, j - 18.5, k - 17.5);
-          v.at(i, j, k) = static_cast<std::int16_t>(r < 6 ? 700 : r < 14 ? 40 : -1000);
-        }
-    io::write_nrrd(dir_ / "scan.nrrd", v);
-    testing::write_text(dir_ / "p.yaml",
-                        "pipeline: ball\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n"
-                        "  thresholds: {air_tissue_hu: -480, tissue_bone_hu: 370}\n  skin_mask: {}\n  bone_mask: {}\n"
-                        "  skin_surface: {}\n  skeleton_surface: {}\n  surface_metrics: {}\n");
+    testing::write_ball_scan(dir_ / "scan.nrrd");
+    testing::write_text(dir_ / "p.yaml", testing::ball_pipeline());
   }
   void write_sweep(const std::string& grid) {
     testing::write_text(dir_ / "s.yaml", "sweep: ball\npipeline: p.yaml\ngrid:\n" + grid);

@@ -10,6 +10,7 @@
 #include "core/atomic_file.h"
 #include "core/image.h"
 #include "io/nrrd_writer.h"
+#include "support/ball_scan.h"
 #include "support/local_slurm.h"
 #include "support/test_support.h"
 
@@ -39,20 +40,8 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& file) {
 TEST(SweepSlurm, SlurmAndLocalExecutorsGiveTheSameResults) {
   if (auto why = testing::missing_slurm_prerequisite(); !why.empty()) GTEST_SKIP() << "no local Slurm: " << why;
   testing::ScratchDir dir;
-  Volume v;
-  v.geometry.dims = {40, 38, 36};
-  v.voxels.resize(40 * 38 * 36);
-  for (int k = 0; k < 36; ++k)
-    for (int j = 0; j < 38; ++j)
-      for (int i = 0; i < 40; ++i) {
-        const double r = std::hypot(i - 19.5, j - 18.5, k - 17.5);
-        v.at(i, j, k) = static_cast<std::int16_t>(r < 6 ? 700 : r < 14 ? 40 : -1000);
-      }
-  io::write_nrrd(dir / "scan.nrrd", v);
-  testing::write_text(dir / "p.yaml",
-                      "pipeline: ball\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n"
-                      "  thresholds: {air_tissue_hu: -480, tissue_bone_hu: 370}\n  skin_mask: {}\n  bone_mask: {}\n"
-                      "  skin_surface: {}\n  skeleton_surface: {}\n  surface_metrics: {}\n");
+  testing::write_ball_scan(dir / "scan.nrrd");
+  testing::write_text(dir / "p.yaml", testing::ball_pipeline());
   testing::write_text(dir / "s.yaml",
                       "sweep: ball\npipeline: p.yaml\ngrid:\n  thresholds.air_tissue_hu: [-600, -480]\n"
                       "  skin_surface.smoothing_iterations: [0, 10]\nslurm: {cpus: 1, throttle: 2, time: \"00:10:00\"}\n");

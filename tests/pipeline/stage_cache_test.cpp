@@ -14,6 +14,7 @@
 #include "pipeline/artifact_codec.h"
 #include "pipeline/runner.h"
 #include "pipeline/stages/stages.h"
+#include "support/ball_scan.h"
 #include "support/test_support.h"
 #include "volume/hu_statistics.h"
 
@@ -106,20 +107,8 @@ TEST(ArtifactCodec, DamagedBytesAreAnErrorNotAValue) {
 class CachedRunTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    Volume v;
-    v.geometry.dims = {32, 30, 28};
-    v.voxels.resize(32 * 30 * 28);
-    for (int k = 0; k < 28; ++k)
-      for (int j = 0; j < 30; ++j)
-        for (int i = 0; i < 32; ++i) {
-          const double r = std::hypot(i - 15.5, j - 14.5, k - 13.5);
-          v.at(i, j, k) = static_cast<std::int16_t>(r < 5 ? 700 : r < 11 ? 40 : -1000);
-        }
-    io::write_nrrd(dir_ / "scan.nrrd", v);
-    ivorybill::testing::write_text(dir_ / "p.yaml",
-                                   "pipeline: cached\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n"
-                                   "  thresholds: {air_tissue_hu: -480, tissue_bone_hu: 370}\n  skin_mask: {}\n"
-                                   "  bone_mask: {}\n  skin_surface: {}\n  skeleton_surface: {}\n");
+    testing::write_ball_scan(dir_ / "scan.nrrd");
+    testing::write_text(dir_ / "p.yaml", testing::ball_pipeline("{}", false));
   }
   RunOutcome run(const std::string& out, const std::vector<std::string>& sets, const StageCache* cache) {
     ConfigOverrides o;
