@@ -33,6 +33,10 @@ std::string JointCentreOptions::validate() const {
   if (auto e = ellipsoid.validate(); !e.empty()) return "ellipsoid: " + e;
   if (auto e = sphere.validate(); !e.empty()) return "sphere: " + e;
   if (auto e = hinge.validate(); !e.empty()) return "hinge: " + e;
+  if (!(end_cap_min_half_angle_deg >= 0.0 && end_cap_min_half_angle_deg <= 180.0))
+    return fmt::format("end_cap_min_half_angle_deg {} must be in [0, 180]", end_cap_min_half_angle_deg);
+  if (!(end_cap_min_coverage >= 0.0 && end_cap_min_coverage <= 10.0))
+    return fmt::format("end_cap_min_coverage {} must be in [0, 10]", end_cap_min_coverage);
   if (!(hinge_end_cap_fraction >= 0.0 && hinge_end_cap_fraction <= 1.0))
     return fmt::format("hinge_end_cap_fraction {} must be in [0, 1]", hinge_end_cap_fraction);
   if (!(correlation_length_voxels >= 0.0) || !std::isfinite(correlation_length_voxels))
@@ -268,6 +272,27 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
       d.fit = "end_cap_sphere";
       d.fit_report = sr.to_json();
       d.estimate = sr.estimate;
+      // A complete bone end, not the last fragment of a bone the mask holds in patches: the cap wraps the end
+      // (half-angle >= end_cap_min_half_angle_deg) and holds at least end_cap_min_coverage of the face points a
+      // closed end of the fitted radius would give (a hemisphere and the cylinder behind it up to the cap's
+      // length; face points per mm^2 of a surface of random orientation: 0.5 sum_a 1 / (s_b s_c)).
+      if (d.estimate.identifiable) {
+        const SeparatedBone* b = separation.find(spec.bones[0]);
+        const double r = sr.radius_mm, cap = o.hinge_end_cap_fraction * b->length_mm;
+        const double area = 2.0 * 3.14159265358979323846 * r * (r + std::max(0.0, cap - r));
+        const double density = 0.5 * (1.0 / (sp.y * sp.z) + 1.0 / (sp.x * sp.z) + 1.0 / (sp.x * sp.y));
+        const double coverage = static_cast<double>(d.patch.points.size()) / (area * density);
+        d.fit_report["end_cap_coverage"] = coverage;
+        if (sr.cap_half_angle_deg < o.end_cap_min_half_angle_deg || coverage < o.end_cap_min_coverage) {
+          d.estimate.identifiable = false;
+          d.estimate.reason = fmt::format(
+              "the end cap of {} is no complete bone end: it spans {:.0f} deg (at least {:.0f} needed) and holds "
+              "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the bone's "
+              "end is missing from the mask",
+              b->name, sr.cap_half_angle_deg, o.end_cap_min_half_angle_deg, 100.0 * coverage, r,
+              100.0 * o.end_cap_min_coverage);
+        }
+      }
       if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);
     } else if (ball) {
       d.estimate = fit_ball(spec, d.patch.points, o, d.fit, d.fit_report);

@@ -72,6 +72,15 @@ struct JointCentreOptions {
   // phantom: elbows 4.2 and 67 mm off); the end cap does not (1.0 mm). Needs an adjacent bone in the
   // separation. 0.12: a 66 mm humerus's last 8 mm, its condyles (radius ~2.6 mm) and the shaft's end; 0: off.
   double hinge_end_cap_fraction = 0.12;
+  // An end cap is a complete bone end: a half-angle of at least this seen from the sphere's centre (a closed
+  // end wraps well past 90 deg; sample phantom: 146 and 152 deg on the filled humeri, where the centre is right,
+  // 51-138 deg on humeri the mask holds in patches and 128 deg on one whose distal end went to another piece,
+  // all 4-18 mm off) ...
+  double end_cap_min_half_angle_deg = 140.0;
+  // ... and at least this fraction of the face points a closed end of the fitted radius would give (0.91 and
+  // 1.04 on the filled humeri; 0.45-0.78 on fragments). The margins are a few degrees and percent: measured on
+  // one phantom, not a law.
+  double end_cap_min_coverage = 0.85;
   // Hinge joints whose contact patch gives no centre (no contact within contact_mm — a wrist whose carpal bones
   // are below the scan's resolution — or a degenerate cylinder): the centre is where the long axes of the
   // fitted bones (their mean line) and of the adjacent bones cross (midpoint of their closest approach),

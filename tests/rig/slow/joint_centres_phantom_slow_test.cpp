@@ -96,8 +96,9 @@ std::map<std::string, Measured> run(phantom::Preset preset, phantom::Pose pose, 
                   glm::length(d.patch.joint_location - truth_centre[d.spec.joint]));
     }
     if (!d.fit_report.is_null() && d.fit_report.contains("radius_mm"))
-      std::printf("    radius %.2f mm, rms %.2f mm, axis %s\n", d.fit_report["radius_mm"].get<double>(),
-                  d.fit_report["rms_residual_mm"].get<double>(),
+      std::printf("    radius %.2f mm, rms %.2f mm, cap %.0f deg, coverage %.2f, axis %s\n",
+                  d.fit_report["radius_mm"].get<double>(), d.fit_report["rms_residual_mm"].get<double>(),
+                  d.fit_report.value("cap_half_angle_deg", 0.0), d.fit_report.value("end_cap_coverage", 0.0),
                   d.fit_report.value("axis", nlohmann::json()).dump().c_str());
     out[d.spec.joint] = r;
   }

@@ -149,8 +149,8 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
 // 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
 // (truth 66.00, -0.8 %); l wrist 3.20 / 1.23 / 2.6 (crossing of the forearm's and the carpometacarpus's
 // long axes: no contact at the wrist), r wrist 22.8 mm (sd 26: the right "radius" is a coracoid part). Spread: r
-// shoulder 3.01 mm, r elbow 7.2 mm (the humerus's distal end went to the forearm's piece), the left humerus not found
-// (the left coracoid merged with the furcula).
+// shoulder 3.01 mm, r elbow unidentifiable (the humerus's distal end went to the forearm's piece: the end cap spans
+// 128 deg, 140 needed), the left humerus not found (the left coracoid merged with the furcula).
 TEST(WingJointsAutomatic, ExperimentalConfiguration) {
   const Measured t = run(phantom::Pose::tucked, true);
   for (const std::string s : {"l_", "r_"}) {
