@@ -242,7 +242,14 @@ class Namer {
     if (humerus < 0) {
       for (const char* b : wing_beyond) miss(s + b, "the wing chain stops before it: no humerus");
     } else {
-      chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)");
+      // The forearm lies beyond the humerus, farther from the shoulder girdle than the humerus's centre: a
+      // fragment of the coracoid or scapula at the humeral head is near the humerus too.
+      glm::dvec3 girdle(0.0);
+      for (int i : shoulder) girdle += f(i).body;
+      girdle /= static_cast<double>(shoulder.size());
+      const double humerus_reach = glm::length(f(humerus).body - girdle);
+      chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)", false,
+                 [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
       std::vector<int> forearm;
       for (const char* b : {"radius", "ulna"})
         if (at(s + b) >= 0) forearm.push_back(at(s + b));
@@ -343,12 +350,13 @@ class Namer {
   // pieces. One piece alone is the larger bone only when `single_is_larger` (a digit whose small neighbour
   // is below the resolution); otherwise both are reported missing (not told apart).
   void chain_pair(int side, const std::vector<int>& from, const char* smaller, const char* larger, const char* where,
-                  bool single_is_larger = false) {
+                  bool single_is_larger = false, const std::function<bool(int)>& also = {}) {
     const std::string s = side > 0 ? "l_" : "r_";
     const double g = o_.max_joint_gap_mm;
     if (taken(s + smaller) && taken(s + larger)) return;
     std::vector<int> near =
-        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g; }, [&](int i) { return gap_to(i, from); });
+        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g && (!also || also(i)); },
+               [&](int i) { return gap_to(i, from); });
     const int want = !taken(s + smaller) + !taken(s + larger);
     if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));
     if (near.empty()) {

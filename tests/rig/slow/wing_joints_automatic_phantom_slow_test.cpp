@@ -148,9 +148,10 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
 // l shoulder 1.62 / 0.53 / 3.07 (ellipsoid), r shoulder 1.41 / 0.55 / 2.58 (sphere), l elbow 1.03 / 0.51 /
 // 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
 // (truth 66.00, -0.8 %); l wrist 3.20 / 1.23 / 2.6 (crossing of the forearm's and the carpometacarpus's
-// long axes: no contact at the wrist), r wrist 22.8 mm (sd 26: the right "radius" is a coracoid part). Spread: r
-// shoulder 3.01 mm, r elbow unidentifiable (the humerus's distal end went to the forearm's piece: the end cap spans
-// 128 deg, 140 needed), the left humerus not found (the left coracoid merged with the furcula).
+// long axes: no contact at the wrist), r wrist 6.01 / 2.18 / 2.8 (22.8 mm before the forearm had to lie beyond the
+// humerus from the girdle: a coracoid part was named radius). Spread: r shoulder 3.01 mm, r elbow unidentifiable (the
+// humerus's distal end went to the forearm's piece: the end cap spans 128 deg, 140 needed), the left humerus not found
+// (the left coracoid merged with the furcula).
 TEST(WingJointsAutomatic, ExperimentalConfiguration) {
   const Measured t = run(phantom::Pose::tucked, true);
   for (const std::string s : {"l_", "r_"}) {
