@@ -299,7 +299,27 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     } else {
       d.estimate = fit_hinge_centre(separation, d, o, d.fit, d.fit_report);
     }
-    if (!ball && !end_cap && o.hinge_axes_fallback && !d.estimate.identifiable) {
+    // An end cap that is no complete bone end (or cannot be taken): the contact patch and cylinder, as without it.
+    if (end_cap && !d.estimate.identifiable) {
+      JointCentreDetail c;
+      c.spec = spec;
+      c.patch = articular_patch(separation, spec.bones, spec.adjacent, options.hinge_patch);
+      if (c.patch.found()) {
+        c.estimate = fit_hinge_centre(separation, c, o, c.fit, c.fit_report);
+        if (c.estimate.identifiable) {
+          c.fit_report["end_cap_reason"] = d.estimate.reason;
+          d.patch = std::move(c.patch);
+          d.estimate = std::move(c.estimate);
+          d.fit = c.fit;
+          d.fit_report = std::move(c.fit_report);
+        } else {
+          d.estimate.reason += "; contact cylinder: " + c.estimate.reason;
+        }
+      } else if (c.patch.reason != d.estimate.reason) {
+        d.estimate.reason += "; contact patch: " + c.patch.reason;
+      }
+    }
+    if (!ball && o.hinge_axes_fallback && !d.estimate.identifiable) {
       CentreEstimate x = axes_crossing(separation, spec, d.estimate.reason);
       if (x.identifiable) {
         d.fit = "axes_crossing";

@@ -115,7 +115,9 @@ std::map<std::string, Measured> run(phantom::Preset preset, phantom::Pose pose, 
 // within 20 mm of the joint (the patch is near the right bone end).
 // 2026-12-15 (hinge_axes_fallback, hinge_end_cap_fraction): with the thin-cortex mask and landmarks the wrists
 // come from the crossing of the forearm's and the carpometacarpus's long axes: sample tucked 2.10 / 2.07 mm
-// (sd 0.98 / 0.95), spread 2.45 / 2.78 mm (sd 0.66 / 0.79); the bounds below still hold.
+// (sd 0.98 / 0.95), spread 2.45 / 2.78 mm (sd 0.66 / 0.79); the elbows (the humerus's end cap incomplete in
+// this mask) from the crossing too, tucked 1.43 / 1.93 mm (sd 1.06 / 0.59), spread l 3.74 mm, r 14.6 mm
+// (contact cylinder). The bounds below still hold.
 TEST(JointCentresPhantom, TinyAndSample) {
   for (auto [preset, pose] : {std::pair{phantom::Preset::tiny, phantom::Pose::tucked},
                               {phantom::Preset::sample, phantom::Pose::tucked},
