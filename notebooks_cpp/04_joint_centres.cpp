@@ -106,8 +106,10 @@ int main(int argc, char** argv) {
   options.set("second_pose", (out / "spread/ct.nrrd").string());
   options.set("second_pose_landmarks", (out / "spread_bones.mrk.json").string());
   if (!true_bones) options.set("second_pose_thin_cortex_low_hu", thin_cortex_hu);
+  options.set("pneumatic_cavities", !true_bones);  // true bone labels are whole; a CT mask needs its cavities filled
   pipeline::ArtifactStore artifacts;
   artifacts.put("bone_mask", mask);
+  artifacts.put("volume", tucked.ct);
   artifacts.put("thresholds", pipeline::stages::Thresholds{-471.0, threshold_hu, 40.0, 1000.0});
   pipeline::RunDirectory run_dir(out / "run", "notebook04", "notebook 04", true);
   nlohmann::json metrics = nlohmann::json::object();

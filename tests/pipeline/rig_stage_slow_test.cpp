@@ -105,7 +105,7 @@ TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
                               {"second_pose", (p.dir / "spread_ct.nrrd").string()},
                               {"second_pose_landmarks", (p.dir / "spread.mrk.json").string()},
                               {"second_pose_thin_cortex_low_hu", 250.0}},
-                             518.5);
+                             518.5, &p.tucked.ct);
   print_table(r.metrics, "sample, bone masks from the CT, tucked -> spread");
   EXPECT_LT(r.seconds, 10.0);
   // Every joint without a functional estimate says which joint, which bone and why.

@@ -25,15 +25,19 @@ struct StageRun {
   double seconds = 0.0;
 };
 
-// Runs the rig stage on `mask` with default options overridden by `set` (numbers or text).
+// Runs the rig stage on `mask` with default options overridden by `set` (numbers or text). Pneumatic
+// cavities are filled only when `ct` is given (a mask made from that CT); true bone labels need none.
 inline StageRun run_rig(const LabelMap& mask, const std::filesystem::path& truth, const std::filesystem::path& dir,
-                        const std::map<std::string, OptionValue>& set = {}, double bone_threshold_hu = 500.0) {
+                        const std::map<std::string, OptionValue>& set = {}, double bone_threshold_hu = 500.0,
+                        const Volume* ct = nullptr) {
   const StageDefinition def = stages::rig_stage();
   ResolvedOptions options;
   for (const auto& spec : def.options) options.set(spec.key, spec.default_value);
+  options.set("pneumatic_cavities", ct != nullptr);
   for (const auto& [k, v] : set) options.set(k, v);
   ArtifactStore artifacts;
   artifacts.put("bone_mask", mask);
+  if (ct) artifacts.put("volume", *ct);
   artifacts.put("thresholds", stages::Thresholds{-470.0, bone_threshold_hu, 40.0, 1000.0});
   RunDirectory run_dir(dir, "test", "test", true);
   StageRun r;

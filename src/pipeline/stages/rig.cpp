@@ -38,12 +38,14 @@
 #include "qa/joint_render.h"
 #include "rig/articular_patches.h"
 #include "rig/bone_separation.h"
+#include "rig/pneumatic_cavities.h"
 #include "rig/functional_joints.h"
 #include "rig/joint_centres.h"
 #include "rig/rig_model.h"
 #include "rig/rigid_registration.h"
 #include "surface/isosurface.h"
 #include "surface/surface_distance.h"
+#include "volume/crop.h"
 
 namespace ivorybill::pipeline::stages {
 namespace {
@@ -310,16 +312,36 @@ rig::CentreEstimate with_sd_floor(rig::CentreEstimate e, double floor_mm) {
   return e;
 }
 
+// The separation options the stage exposes (rig/bone_separation.h has the rest at their defaults).
+rig::BoneSeparationOptions separation_options(const ResolvedOptions& o) {
+  rig::BoneSeparationOptions s;
+  s.max_hole_mm3 = o.number("max_hole_mm3");
+  s.thickness_jump_ratio = o.number("thickness_jump_ratio");
+  s.min_split_depth_voxels = o.number("min_split_depth_voxels");
+  return s;
+}
+
+// The bone mask with its pneumatic cavities filled (rig/pneumatic_cavities.h), over the mask's own (cropped) grid.
+LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, bool fill, nlohmann::json& metrics) {
+  if (!fill) return mask;
+  const Volume part = hu.geometry.same_grid(mask.geometry) ? hu : volume::crop(hu, volume::box_in(hu.geometry, mask.geometry));
+  rig::PneumaticCavityOptions o;
+  o.wall_voxels = 3;  // the cortex straddles voxels; measured on the sample phantom (docs/rig.md)
+  rig::PneumaticCavityResult r = rig::fill_pneumatic_cavities(part, mask, o);
+  metrics = r.to_json();
+  return std::move(r.mask);
+}
+
 }  // namespace
 
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 2;
+  s.version = 3;  // 3: pneumatic cavities filled, holes and thickness jumps in the separation
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
-  s.consumes = {"bone_mask", "thresholds"};
+  s.consumes = {"bone_mask", "thresholds", "volume"};
   s.optional_consumes = {"symmetry_plane"};  // the midsagittal plane when a symmetry stage ran
   s.produces = {};
   s.options = {
@@ -352,6 +374,17 @@ StageDefinition rig_stage() {
                     "a hinge whose geometric fit found no condyles: its centre along the functional axis from the "
                     "midpoint of the bones' closest ends, with this sd (about the half-width of a condyle pair [E]; "
                     "0: no centre for such a hinge)"),
+      boolean_option("pneumatic_cavities", true,
+                     "fill enclosed air walled brighter than flesh and tied to bone into the bone mask (a pneumatized "
+                     "humerus's 0.6 mm cortex is 150-300 HU at 1 mm voxels; without it the bone falls apart)"),
+      number_option("max_hole_mm3", 100.0, 0.0, 1e6, "mm3",
+                    "bone separation: enclosed holes of the bone mask up to this size are bone (0: none filled)"),
+      number_option("thickness_jump_ratio", 0.7, 0.0, 0.99, "",
+                    "bone separation: split where the local thickness drops below this fraction of the thicker "
+                    "side's (a thin blade or a folded forearm against the humerus; 0: no such split)"),
+      number_option("min_split_depth_voxels", 0.6, 0.0, 10.0, "voxels",
+                    "bone separation: a constriction splits when the thinner side's thickness exceeds the saddle's "
+                    "by this many voxel sizes"),
       number_option("contact_mm", 4.0, 0.1, 50.0, "mm",
                     "a bone surface point within this distance of the adjacent bone faces the joint"),
       number_option("end_radius_mm", 10.0, 0.0, 200.0, "mm",
@@ -372,7 +405,10 @@ StageDefinition rig_stage() {
   };
   s.run = [](StageContext& c) {
     const auto t0 = clock_type::now();
-    const LabelMap& mask = c.artifacts.get<LabelMap>("bone_mask");
+    const LabelMap mask = c.options.boolean("pneumatic_cavities")
+                              ? with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), c.artifacts.get<LabelMap>("bone_mask"),
+                                                        true, c.metrics["pneumatic_cavities"])
+                              : c.artifacts.get<LabelMap>("bone_mask");
     std::optional<Plane> plane;
     if (c.artifacts.has("symmetry_plane")) plane = c.artifacts.get<Plane>("symmetry_plane");
     const double voxel = surface::distance_voxel_size_mm(mask.geometry);
@@ -381,7 +417,7 @@ StageDefinition rig_stage() {
     const std::string landmarks = c.options.text("landmarks");
     const std::vector<rig::BoneSeed> seeds = read_seeds(landmarks);
     const rig::BoneSeparationResult sep =
-        rig::separate_bones(mask, plane, seeds, rig::BoneSeparationOptions{}, sub_progress(c.progress, 0.0, 0.4));
+        rig::separate_bones(mask, plane, seeds, separation_options(c.options), sub_progress(c.progress, 0.0, 0.4));
     c.run_dir.write_output("bones.json", sep.to_json().dump(2) + "\n");
     for (const auto& w : sep.warnings) c.warnings.push_back(w);
 
@@ -425,7 +461,10 @@ StageDefinition rig_stage() {
       if (c.options.has("second_pose_thin_cortex_low_hu"))
         ms.thin_cortex_low_hu = c.options.number("second_pose_thin_cortex_low_hu");
       ms.artifact = "rig.second_pose bone mask";
-      const LabelMap mask2 = compute_mask(scan.volume, ms, nullptr, pose->mask_metrics, {});
+      nlohmann::json cavities2;
+      const LabelMap mask2 = with_pneumatic_cavities(scan.volume, compute_mask(scan.volume, ms, nullptr, pose->mask_metrics, {}),
+                                                     c.options.boolean("pneumatic_cavities"), cavities2);
+      pose->mask_metrics["pneumatic_cavities"] = cavities2;
       scan.volume = Volume{};
       pose->seconds_mask = ms_since(t) / 1e3;
       t = clock_type::now();
@@ -450,7 +489,7 @@ StageDefinition rig_stage() {
       // estimated from the first mask) carried over by the torso's registration, the torso being one rigid
       // body in both scans; estimated from the second mask only when the torso does not register.
       const std::vector<rig::BoneSeed> seeds2 = read_seeds(c.options.text("second_pose_landmarks"));
-      pose->sep = rig::separate_bones(mask2, std::nullopt, seeds2, rig::BoneSeparationOptions{},
+      pose->sep = rig::separate_bones(mask2, std::nullopt, seeds2, separation_options(c.options),
                                       sub_progress(c.progress, 0.55, 0.65));
       std::string plane2 = "estimated from the second pose's bone mask";
       for (const char* torso : {"sternum", "thoracic_spine"}) {
@@ -459,7 +498,7 @@ StageDefinition rig_stage() {
         const Plane first_plane = plane ? *plane : sep.axes.midsagittal;
         const Plane carried{glm::normalize(m.registration.transform.apply_vector(first_plane.normal)),
                             m.registration.transform.apply(first_plane.point)};
-        pose->sep = rig::separate_bones(mask2, carried, seeds2, rig::BoneSeparationOptions{},
+        pose->sep = rig::separate_bones(mask2, carried, seeds2, separation_options(c.options),
                                         sub_progress(c.progress, 0.65, 0.75));
         pose->motions.clear();  // the second pose's labels changed
         plane2 = fmt::format("the first pose's {} carried over by the {} registration",
