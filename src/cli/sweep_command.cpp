@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -23,6 +24,10 @@ struct SweepFlags {
   bool resume = false, dry_run = false, force = false, no_wait = false;
   long long only_run = -1;
   int threads = 0;
+  // Slurm settings that replace the sweep file's `slurm:` ones when given.
+  std::optional<std::string> partition, time;
+  std::optional<std::uint64_t> mem_mb;
+  std::optional<int> cpus, throttle;
 };
 
 std::string clock_text(double seconds) {
@@ -49,10 +54,21 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
   sub->add_flag("--no-wait", f->no_wait, "slurm: submit and return; `--resume` later gathers the results");
   sub->add_option("--only-run", f->only_run, "run one run of the sweep (what each worker and Slurm task does)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--partition", f->partition, "slurm: partition (default: the sweep file's, else the cluster's)");
+  sub->add_option("--time", f->time, "slurm: time limit per run, as sbatch --time takes (default: the sweep file's)");
+  sub->add_option("--mem-mb", f->mem_mb, "slurm: memory per run in MB (default: the sweep file's, else the plan's estimate)");
+  sub->add_option("--cpus", f->cpus, "slurm: CPUs per run (default: the sweep file's)")->check(CLI::Range(1, 1024));
+  sub->add_option("--throttle", f->throttle, "slurm: most runs at once, 0 no limit (default: the sweep file's)")
+      ->check(CLI::Range(0, 1000000));
   sub->add_option("--threads", f->threads, "worker threads per run (default: all cores / --jobs; Slurm: the sweep's cpus)")->check(CLI::Range(1, 1024));
 
   return [=]() -> int {
-    const pipeline::SweepConfig sweep = pipeline::load_sweep(f->sweep, f->force);
+    pipeline::SweepConfig sweep = pipeline::load_sweep(f->sweep, f->force);
+    if (f->partition) sweep.slurm.partition = *f->partition;
+    if (f->time) sweep.slurm.time = *f->time;
+    if (f->mem_mb) sweep.slurm.mem_mb = *f->mem_mb;
+    if (f->cpus) sweep.slurm.cpus = *f->cpus;
+    if (f->throttle) sweep.slurm.throttle = *f->throttle;
     const std::filesystem::path out = f->out.empty() ? std::filesystem::path("sweeps") / sweep.name : std::filesystem::path(f->out);
     std::unique_ptr<tbb::global_control> threads;
     if (f->threads > 0)

@@ -87,6 +87,8 @@ TEST_F(SweepCommand, ParallelRunsShareTheCacheAndMatchSeparateRuns) {
   ASSERT_EQ(dry.exit_code, 0) << dry.output;
   EXPECT_THAT(dry.output, HasSubstr("6 runs"));
   EXPECT_THAT(dry.output, HasSubstr("48 without the cache, 27 with it"));
+  const auto slurm_dry = testing::run_command(sweep("--dry-run --executor slurm --partition long --cpus 3 --throttle 4"));
+  EXPECT_THAT(slurm_dry.output, HasSubstr("at most 4 tasks at once; partition long, time 01:00:00, 3 CPUs"));
 
   const auto r = testing::run_command(sweep("--jobs 2"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
