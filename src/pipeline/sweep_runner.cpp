@@ -180,6 +180,15 @@ int run_sweep_task(const SweepConfig& sweep, const fs::path& out, std::size_t in
   std::error_code ec;
   fs::remove(dir / kSweepFailureFile, ec);
   try {
+    // The run numbers are the sweep's as it started (sweep.json): a sweep file edited since, or an input glob
+    // that matches other files now, would give run i another meaning.
+    if (fs::exists(out / kSweepFile)) {
+      const std::string started = nlohmann::json::parse(read_file(out / kSweepFile)).value("hash", "");
+      if (started != sweep.hash())
+        throw ConfigError(fmt::format("{} no longer expands to the sweep in {} (hash {} there, {} now): the file, its "
+                                      "base pipeline or the inputs its globs match changed since the sweep started",
+                                      sweep.file.string(), out.string(), started.substr(0, 12), sweep.hash().substr(0, 12)));
+    }
     const PipelineConfig config = load_run_config(sweep, run);
     const StageCache cache(cache_dir(sweep, out), sweep.cache_max_bytes);
     RunOptions r;

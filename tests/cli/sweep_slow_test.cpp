@@ -125,6 +125,12 @@ TEST_F(SweepCommand, ParallelRunsShareTheCacheAndMatchSeparateRuns) {
   const auto resumed = testing::run_command(sweep("--resume"));
   EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_THAT(resumed.output, HasSubstr("6 complete (6 kept from before)"));
+
+  // A worker of this sweep started after the file changed refuses: its run number would mean another run.
+  write_sweep("  thresholds.air_tissue_hu: [-600, -480]\n  skin_surface.smoothing_iterations: [0, 10, 30]\n");
+  const auto stale = testing::run_command(sweep("--only-run 5"));
+  EXPECT_EQ(stale.exit_code, 1) << stale.output;
+  EXPECT_THAT(read_file(dir_ / "out/runs/run-0005/sweep_failure.json"), HasSubstr("no longer expands to the sweep"));
 }
 
 TEST_F(SweepCommand, AFailingRunIsARowAndTheSweepGoesOn) {
@@ -146,7 +152,7 @@ TEST_F(SweepCommand, ResumeAfterSigkillKeepsFinishedRunsAndCompletesTheRest) {
   ASSERT_GE(child, 0);
   if (child == 0) {
     ::setpgid(0, 0);
-    ::execl("/bin/sh", "sh", "-c", ("exec " + sweep("--jobs 1") + " >/dev/null").c_str(), static_cast<char*>(nullptr));
+    ::execl("/bin/sh", "sh", "-c", ("exec " + sweep("--jobs 1") + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   // Kill the sweep (driver and its runs: the whole process group) once three runs have finished.

@@ -136,8 +136,11 @@ TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {
   }
   for (const char* name : {"l_shoulder", "l_elbow", "r_shoulder", "r_elbow"}) EXPECT_TRUE(seen.count(name)) << name;
   // The shoulder's limit: elevation 90 deg / depression 35 deg (REFERENCE_VALUES.md), possibly widened.
-  for (const auto& j : rig["joints"])
-    if (j["name"] == "r_shoulder") EXPECT_LE(j["limits_deg"]["y"][0].get<double>(), -35.0 + 1e-9);
+  for (const auto& j : rig["joints"]) {
+    if (j["name"] == "r_shoulder") {
+      EXPECT_LE(j["limits_deg"]["y"][0].get<double>(), -35.0 + 1e-9);
+    }
+  }
 }
 
 TEST(RigStage, MirrorsTheLeftFromTheRight) {
