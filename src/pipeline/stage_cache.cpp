@@ -157,16 +157,20 @@ std::string StageCache::store(const std::string& key, const std::string& stage, 
     e["metrics"] = put("metrics.json", result.metrics.dump());
     e["bytes"] = total;
     write_file_atomic(tmp / kEntryFile, e.dump(1) + "\n");
+    if (!known_bytes_) known_bytes_ = size_bytes();
     std::error_code ec;
     fs::rename(tmp, entry_dir(key), ec);  // fails when another process stored the same key first: keep theirs
-    if (ec) fs::remove_all(tmp, ec);
+    if (ec)
+      fs::remove_all(tmp, ec);
+    else
+      *known_bytes_ += total;
     sync_folder(dir_ / "entries");
   } catch (const std::exception& ex) {
     std::error_code ec;
     fs::remove_all(tmp, ec);
     return fmt::format("not cached: {}", ex.what());
   }
-  evict();
+  if (max_bytes_ && *known_bytes_ > max_bytes_) evict();
   return "";
 }
 
@@ -212,9 +216,13 @@ std::size_t StageCache::evict() const {
   for (const auto& e : entries) {
     if (total <= max_bytes_) break;
     remove_entry(e.dir, dir_ / "tmp");
+    // A process holding this lock still computes alone; one arriving later may compute the same entry
+    // again, and the second store is dropped (the rename into place fails): wasted work, never a mix.
+    fs::remove(dir_ / "locks" / (e.dir.filename().string() + ".lock"), ec);
     total -= e.bytes;
     ++removed;
   }
+  known_bytes_ = total;
   return removed;
 }
 

@@ -70,8 +70,9 @@ class StageCache {
   // failed — a full disk): the cache is an optimisation, so a failed store never fails the run.
   std::string store(const std::string& key, const std::string& stage, const StageResult& result) const;
 
-  // Removes least recently used entries until the cache holds at most max_bytes, and leftovers of
-  // writers that died (tmp/ older than an hour). Returns the number of entries removed.
+  // Removes least recently used entries (and their lock files) until the cache holds at most max_bytes, and
+  // leftovers of writers that died (tmp/ older than an hour). Returns the number of entries removed. A store
+  // calls it when this process's count of the cache's size passes the bound.
   std::size_t evict() const;
 
   std::uint64_t size_bytes() const;
@@ -80,6 +81,10 @@ class StageCache {
   std::filesystem::path entry_dir(const std::string& key) const;
   std::filesystem::path dir_;
   std::uint64_t max_bytes_;
+  // What this process believes the cache holds: counted once, then kept up to date with its own stores, so
+  // that a store scans the entries only when the bound may be exceeded (a scan reads every entry.json).
+  // Other processes' stores make it low; the scan that eviction does corrects it.
+  mutable std::optional<std::uint64_t> known_bytes_;
 };
 
 // An identity of the running executable (version, size, modification time): a rebuilt ivorybill never

@@ -3,7 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
+
+#include <fmt/format.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -101,6 +104,28 @@ TEST(ArtifactCodec, DamagedBytesAreAnErrorNotAValue) {
   bad_index[bad_index.size() - 1] = 0x7f;  // the last triangle index, now far past the vertices
   EXPECT_THROW(c->decode(bad_index, "f.bin"), InvalidInputError);
   EXPECT_EQ(codec_for(std::any(std::make_shared<const int>(3))), nullptr);
+}
+
+TEST(StageCache, ManyStoresStayWithinTheBoundNewestKept) {
+  ivorybill::testing::ScratchDir dir;
+  StageCache cache(dir / "cache", 50'000);
+  LabelMap m;
+  m.geometry.dims = {10, 10, 100};
+  m.voxels.assign(10'000, 1);  // a 10 kB artifact per entry
+  for (int i = 0; i < 20; ++i) {
+    const std::string key = fmt::format("{:064d}", i);
+    auto lock = cache.lock(key);
+    StageResult r;
+    r.artifacts.emplace_back("mask", std::make_shared<const LabelMap>(m));
+    ASSERT_EQ(cache.store(key, "test", r), "");
+    std::filesystem::last_write_time(dir / "cache/entries" / key / "entry.json",
+                                     std::filesystem::file_time_type::clock::now() - std::chrono::seconds(100 - i));  // stored in order
+  }
+  EXPECT_LE(cache.size_bytes(), 50'000u);
+  EXPECT_GE(cache.size_bytes(), 30'000u);
+  EXPECT_TRUE(cache.find(fmt::format("{:064d}", 19)).result.has_value());
+  EXPECT_FALSE(cache.find(fmt::format("{:064d}", 0)).result.has_value());
+  EXPECT_FALSE(std::filesystem::exists(dir / "cache/locks" / (fmt::format("{:064d}", 0) + ".lock")));
 }
 
 // A ball of soft tissue round a ball of bone: every reconstruction stage has real work to do.
