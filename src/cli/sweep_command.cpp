@@ -32,15 +32,17 @@ struct SweepFlags {
 
 std::string clock_text(double seconds) {
   const long s = static_cast<long>(seconds + 0.5);
-  return s >= 3600 ? fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60) : fmt::format("{}:{:02}", s / 60, s % 60);
+  return s >= 3600 ? fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+                   : fmt::format("{}:{:02}", s / 60, s % 60);
 }
 
 }  // namespace
 
 Command add_sweep_command(CLI::App& app, const std::string& command_line) {
   auto f = std::make_shared<SweepFlags>();
-  CLI::App* sub = app.add_subcommand("sweep", "run a parameter sweep (configs/sweep_*.yaml): many runs sharing a stage cache, "
-                                              "locally in parallel or as a Slurm job array; results.csv and a report");
+  CLI::App* sub = app.add_subcommand("sweep",
+                                     "run a parameter sweep (configs/sweep_*.yaml): many runs sharing a stage cache, "
+                                     "locally in parallel or as a Slurm job array; results.csv and a report");
   sub->add_option("SWEEP", f->sweep, "sweep file (YAML), e.g. configs/sweep_thresholds.yaml")->required();
   sub->add_option("--out", f->out, "sweep folder (default sweeps/<sweep name>)");
   sub->add_option("--executor", f->executor, "local (processes on this machine) or slurm (one job array)")
@@ -48,7 +50,8 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
   sub->add_option("--jobs", f->jobs, "local: runs at once (default 1)")->check(CLI::Range(1, 256));
   sub->add_option("--memory-gb", f->memory_gb, "local: memory budget for the runs at once (default: what is available)")
       ->check(CLI::Range(0.01, 1e6));
-  sub->add_flag("--resume", f->resume, "continue the sweep in --out: keep the runs whose outputs verify, redo the rest");
+  sub->add_flag("--resume", f->resume,
+                "continue the sweep in --out: keep the runs whose outputs verify, redo the rest");
   sub->add_flag("--dry-run", f->dry_run, "print the runs, the shared stages and the memory estimate; run nothing");
   sub->add_flag("--force", f->force, "expand a sweep with more runs than its max_runs");
   sub->add_flag("--no-wait", f->no_wait, "slurm: submit and return; `--resume` later gathers the results");
@@ -56,11 +59,14 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--partition", f->partition, "slurm: partition (default: the sweep file's, else the cluster's)");
   sub->add_option("--time", f->time, "slurm: time limit per run, as sbatch --time takes (default: the sweep file's)");
-  sub->add_option("--mem-mb", f->mem_mb, "slurm: memory per run in MB (default: the sweep file's, else the plan's estimate)");
+  sub->add_option("--mem-mb", f->mem_mb,
+                  "slurm: memory per run in MB (default: the sweep file's, else the plan's estimate)");
   sub->add_option("--cpus", f->cpus, "slurm: CPUs per run (default: the sweep file's)")->check(CLI::Range(1, 1024));
   sub->add_option("--throttle", f->throttle, "slurm: most runs at once, 0 no limit (default: the sweep file's)")
       ->check(CLI::Range(0, 1000000));
-  sub->add_option("--threads", f->threads, "worker threads per run (default: all cores / --jobs; Slurm: the sweep's cpus)")->check(CLI::Range(1, 1024));
+  sub->add_option("--threads", f->threads,
+                  "worker threads per run (default: all cores / --jobs; Slurm: the sweep's cpus)")
+      ->check(CLI::Range(1, 1024));
 
   return [=]() -> int {
     pipeline::SweepConfig sweep = pipeline::load_sweep(f->sweep, f->force);
@@ -69,7 +75,8 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
     if (f->mem_mb) sweep.slurm.mem_mb = *f->mem_mb;
     if (f->cpus) sweep.slurm.cpus = *f->cpus;
     if (f->throttle) sweep.slurm.throttle = *f->throttle;
-    const std::filesystem::path out = f->out.empty() ? std::filesystem::path("sweeps") / sweep.name : std::filesystem::path(f->out);
+    const std::filesystem::path out =
+        f->out.empty() ? std::filesystem::path("sweeps") / sweep.name : std::filesystem::path(f->out);
     std::unique_ptr<tbb::global_control> threads;
     if (f->threads > 0)
       threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
@@ -93,10 +100,9 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
     const bool terminal = ::isatty(2);
     std::size_t last_finished = static_cast<std::size_t>(-1);
     o.on_status = [&](const pipeline::LocalExecutorStatus& s) {
-      const std::string line =
-          fmt::format("sweep {}: {}/{} runs done, {} failed, {} running, {} elapsed{}", sweep.name, s.done, s.total,
-                      s.failed, s.running, clock_text(s.elapsed_seconds),
-                      s.eta_seconds >= 0 ? ", about " + clock_text(s.eta_seconds) + " left" : "");
+      const std::string line = fmt::format("sweep {}: {}/{} runs done, {} failed, {} running, {} elapsed{}", sweep.name,
+                                           s.done, s.total, s.failed, s.running, clock_text(s.elapsed_seconds),
+                                           s.eta_seconds >= 0 ? ", about " + clock_text(s.eta_seconds) + " left" : "");
       if (terminal)
         std::fprintf(stderr, "\r%-100s", line.c_str());
       else if (s.done + s.failed != last_finished)
@@ -106,8 +112,8 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
     };
     const pipeline::SweepOutcome r = pipeline::run_sweep(sweep, o);
     if (terminal) std::fprintf(stderr, "\n");
-    std::printf("sweep %s: %zu runs, %zu complete (%zu kept from before), %zu failed, %zu pending\n", sweep.name.c_str(),
-                r.runs, r.complete, r.skipped, r.failed, r.pending);
+    std::printf("sweep %s: %zu runs, %zu complete (%zu kept from before), %zu failed, %zu pending\n",
+                sweep.name.c_str(), r.runs, r.complete, r.skipped, r.failed, r.pending);
     if (!r.slurm_job_ids.empty())
       std::printf("slurm jobs:   %s\n", fmt::format("{}", fmt::join(r.slurm_job_ids, " ")).c_str());
     std::printf("results:      %s\nreport:       %s\n", r.results_csv.string().c_str(), r.report.string().c_str());

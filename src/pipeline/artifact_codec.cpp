@@ -46,7 +46,8 @@ class ByteWriter {
 
 class ByteReader {
  public:
-  ByteReader(std::string_view bytes, const std::string& type, std::string what) : bytes_(bytes), what_(std::move(what)) {
+  ByteReader(std::string_view bytes, const std::string& type, std::string what)
+      : bytes_(bytes), what_(std::move(what)) {
     const std::string head = std::string(kMagic) + type + "\n";
     if (bytes_.substr(0, head.size()) != head)
       throw InvalidInputError(fmt::format("{}: not a cached '{}' artifact (wrong header)", what_, type));

@@ -36,14 +36,15 @@ void find_duplicate_keys(const YAML::Node& node, const std::string& path, Config
       find_duplicate_keys(it->second, child, problems);
     }
   } else if (node.IsSequence()) {
-    for (std::size_t i = 0; i < node.size(); ++i) find_duplicate_keys(node[i], fmt::format("{}[{}]", path, i), problems);
+    for (std::size_t i = 0; i < node.size(); ++i)
+      find_duplicate_keys(node[i], fmt::format("{}[{}]", path, i), problems);
   }
 }
 
 std::string unknown_key_message(const std::string& key, const std::vector<std::string>& allowed, const char* what) {
   const std::string near = nearest_word(key, allowed);
-  return fmt::format("unknown {} '{}'{}; known: {}", what, key, near.empty() ? "" : fmt::format(" (did you mean {}?)", near),
-                     join_alternatives(allowed, ", "));
+  return fmt::format("unknown {} '{}'{}; known: {}", what, key,
+                     near.empty() ? "" : fmt::format(" (did you mean {}?)", near), join_alternatives(allowed, ", "));
 }
 
 std::filesystem::path resolve_relative(const std::filesystem::path& p, const std::filesystem::path& base) {

@@ -32,14 +32,16 @@ void die_with_local_executor() {
   if (std::to_string(::getppid()) != parent) ::_exit(1);  // the executor died before the request took effect
 }
 
-std::vector<LocalTaskOutcome> run_local_tasks(const std::vector<LocalTask>& tasks, const LocalExecutorOptions& options) {
+std::vector<LocalTaskOutcome> run_local_tasks(const std::vector<LocalTask>& tasks,
+                                              const LocalExecutorOptions& options) {
   const std::uint64_t budget = options.memory_budget_bytes;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     if (tasks[i].argv.empty()) throw Error(fmt::format("internal: task {} has no command", i));
     if (budget && tasks[i].memory_bytes > budget)
-      throw ConfigError(fmt::format("task {} needs about {} of memory, more than the budget of {}; lower --jobs does "
-                                    "not help: give more memory or reduce the run",
-                                    i, format_bytes(tasks[i].memory_bytes), format_bytes(budget)));
+      throw ConfigError(
+          fmt::format("task {} needs about {} of memory, more than the budget of {}; lower --jobs does "
+                      "not help: give more memory or reduce the run",
+                      i, format_bytes(tasks[i].memory_bytes), format_bytes(budget)));
   }
   const int jobs = std::max(1, options.jobs);
   std::vector<LocalTaskOutcome> out(tasks.size());

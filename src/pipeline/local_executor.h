@@ -1,8 +1,8 @@
 // Runs independent tasks as child processes on this machine: at most `jobs` at once, and never more at
 // once than the memory budget holds by the tasks' own estimates (a task waits while starting it would
-// exceed the budget). Each child writes its output to its own log files and runs in its own process group. Children are separate
-// processes, not threads, so a crash, an abort or an out-of-memory kill of one run is that run's failure
-// and the sweep goes on.
+// exceed the budget). Each child writes its output to its own log files and runs in its own process group. Children are
+// separate processes, not threads, so a crash, an abort or an out-of-memory kill of one run is that run's failure and
+// the sweep goes on.
 #pragma once
 
 #include <cstdint>
@@ -14,14 +14,14 @@
 namespace ivorybill::pipeline {
 
 struct LocalTask {
-  std::vector<std::string> argv;  // argv[0] is the program (a path)
-  std::uint64_t memory_bytes = 0; // estimated peak
-  std::filesystem::path log;      // stderr; stdout goes beside it with the extension .out
+  std::vector<std::string> argv;   // argv[0] is the program (a path)
+  std::uint64_t memory_bytes = 0;  // estimated peak
+  std::filesystem::path log;       // stderr; stdout goes beside it with the extension .out
 };
 
 struct LocalTaskOutcome {
-  int exit_code = -1;   // -1 when killed by a signal or not started
-  int signal = 0;       // the signal that ended it, 0 if none
+  int exit_code = -1;  // -1 when killed by a signal or not started
+  int signal = 0;      // the signal that ended it, 0 if none
   double seconds = 0;
   bool started = false;
 };

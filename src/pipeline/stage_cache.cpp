@@ -103,7 +103,8 @@ CacheLookup StageCache::find(const std::string& key) const {
       const ArtifactCodec* codec = codec_named(a.at("type").get<std::string>());
       if (!codec) throw InvalidInputError(fmt::format("unknown artifact type '{}'", a.at("type").get<std::string>()));
       const std::string bytes = verified(a);
-      r.artifacts.emplace_back(a.at("name").get<std::string>(), codec->decode(bytes, (entry / a.at("file").get<std::string>()).string()));
+      r.artifacts.emplace_back(a.at("name").get<std::string>(),
+                               codec->decode(bytes, (entry / a.at("file").get<std::string>()).string()));
     }
     for (const auto& o : e.at("outputs")) {
       verified(o);
@@ -117,7 +118,8 @@ CacheLookup StageCache::find(const std::string& key) const {
     return {std::move(r), ""};
   } catch (const std::exception& ex) {
     remove_entry(entry, dir_ / "tmp");
-    return {std::nullopt, fmt::format("cache entry {} was damaged and is recomputed: {}", key.substr(0, 12), ex.what())};
+    return {std::nullopt,
+            fmt::format("cache entry {} was damaged and is recomputed: {}", key.substr(0, 12), ex.what())};
   }
 }
 
@@ -130,8 +132,12 @@ std::string StageCache::store(const std::string& key, const std::string& stage, 
   }
   const fs::path tmp = dir_ / "tmp" / temporary_name(key);
   try {
-    nlohmann::json e = {{"format", kEntryFormat}, {"key", key}, {"stage", stage}, {"created_utc", utc_now()},
-                        {"computed_seconds", result.computed_seconds}, {"warnings", result.warnings}};
+    nlohmann::json e = {{"format", kEntryFormat},
+                        {"key", key},
+                        {"stage", stage},
+                        {"created_utc", utc_now()},
+                        {"computed_seconds", result.computed_seconds},
+                        {"warnings", result.warnings}};
     std::uint64_t total = 0;
     auto put = [&](const std::string& relative, std::string_view bytes) {
       const fs::path file = tmp / relative;

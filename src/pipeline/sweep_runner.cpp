@@ -46,8 +46,9 @@ class SweepLock {
       std::string holder = read_file(file);
       ::close(fd_);
       while (!holder.empty() && holder.back() == '\n') holder.pop_back();
-      throw ConfigError(fmt::format("sweep folder {} is in use by another sweep ({}); wait for it or choose another --out",
-                                    out.string(), holder.empty() ? "holder unknown" : holder));
+      throw ConfigError(
+          fmt::format("sweep folder {} is in use by another sweep ({}); wait for it or choose another --out",
+                      out.string(), holder.empty() ? "holder unknown" : holder));
     }
     const std::string me = fmt::format("pid {}: {}\n", ::getpid(), command_line);
     if (::ftruncate(fd_, 0) == 0) {
@@ -84,13 +85,81 @@ void claim_sweep_folder(const SweepConfig& sweep, const SweepOptions& o) {
   write_file_atomic(file, sweep.to_json().dump(2) + "\n");
 }
 
-std::vector<std::string> task_argv(const SweepConfig& sweep, const SweepOptions& o, const std::string& index, int threads) {
-  return {o.self.string(), "sweep", sweep.file.string(), "--out", fs::absolute(o.out).string(), "--only-run", index,
-          "--threads", std::to_string(threads)};
+std::vector<std::string> task_argv(const SweepConfig& sweep, const SweepOptions& o, const std::string& index,
+                                   int threads) {
+  return {o.self.string(), "sweep",     sweep.file.string(),    "--out", fs::absolute(o.out).string(), "--only-run",
+          index,           "--threads", std::to_string(threads)};
 }
 
 int local_threads(int jobs) {
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, jobs));
+}
+
+// The runs still to do as child processes here, --jobs at once within the memory budget.
+void run_locally(const SweepConfig& sweep, const SweepOptions& o, const std::vector<std::size_t>& todo,
+                 const std::vector<std::uint64_t>& memory) {
+  // One X server for every run's pictures, inherited through DISPLAY, instead of one Xvfb per run.
+  try {
+    qa::ensure_display();
+  } catch (const std::exception&) {
+    // The runs report the missing pictures themselves.
+  }
+  const int threads = o.threads_per_run ? o.threads_per_run : local_threads(o.jobs);
+  std::vector<LocalTask> tasks;
+  for (std::size_t i : todo)
+    tasks.push_back(
+        {task_argv(sweep, o, std::to_string(i), threads), memory[i], o.out / "logs" / (sweep.runs[i].id + ".log")});
+  LocalExecutorOptions eo;
+  eo.jobs = o.jobs;
+  eo.memory_budget_bytes = o.memory_budget_bytes ? o.memory_budget_bytes : available_memory_bytes();
+  eo.on_status = o.on_status;
+  run_local_tasks(tasks, eo);
+}
+
+// The runs still to do as one Slurm job array (task k runs todo[k]); waits unless --no-wait. Returns the job ids.
+std::vector<std::string> run_on_slurm(const SweepConfig& sweep, const SweepOptions& o,
+                                      const std::vector<std::size_t>& todo, std::uint64_t largest_memory) {
+  SlurmArrayRequest r;
+  r.job_name = "ivorybill-" + sweep.name;
+  std::replace_if(
+      r.job_name.begin(), r.job_name.end(),
+      [](char ch) { return !std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.'; },
+      '_');
+  r.task_count = todo.size();
+  const int threads = o.threads_per_run ? o.threads_per_run : sweep.slurm.cpus;
+  r.task_command = task_argv(sweep, o, "{index}", threads);
+  if (todo.size() != sweep.runs.size()) {
+    // A resumed sweep: array task k runs todo[k], looked up in a list beside the job scripts.
+    const fs::path list = o.out / "slurm" / "task_runs.txt";
+    std::string runs, command;
+    for (std::size_t k = 0; k < todo.size(); ++k) runs += (k ? " " : "") + std::to_string(todo[k]);
+    fs::create_directories(list.parent_path());
+    write_file_atomic(list, runs + "\n");
+    for (const auto& a : task_argv(sweep, o, "RUN", threads))
+      command += (command.empty() ? "" : " ") + (a == "RUN" ? std::string("\"$1\"") : shell_quote(a));
+    r.task_command = {
+        "/bin/sh", "-c",
+        "set -- $(cat " + shell_quote(list.string()) + "); shift \"$IVORYBILL_TASK_INDEX\"; exec " + command};
+  }
+  r.work_dir = fs::absolute(o.out);
+  r.partition = sweep.slurm.partition;
+  r.time_limit = sweep.slurm.time;
+  r.mem_mb = sweep.slurm.mem_mb ? sweep.slurm.mem_mb : (largest_memory * 5 / 4 >> 20) + 1;  // the estimate + 25 %
+  r.cpus_per_task = sweep.slurm.cpus;
+  r.throttle = sweep.slurm.throttle;
+  const SlurmSubmission submission = submit_slurm_array(r);
+  if (o.wait) {
+    ProgressCallback progress;
+    if (o.on_status)
+      progress = [&](std::string_view, double fraction) {
+        LocalExecutorStatus s;
+        s.total = todo.size();
+        s.done = static_cast<std::size_t>(fraction * todo.size() + 0.5);
+        return o.on_status(s);
+      };
+    wait_for_slurm_jobs(submission, 2.0, progress);
+  }
+  return submission.job_ids;
 }
 
 }  // namespace
@@ -126,7 +195,7 @@ std::string sweep_dry_run_text(const SweepConfig& sweep, const SweepOptions& o) 
   // its path here; the real run hashes its content).
   std::vector<std::string> stage_names;
   std::map<std::string, std::set<std::string>> distinct;  // stage -> hashes
-  std::set<std::string> uncached;                        // stages every run does again (reading the input)
+  std::set<std::string> uncached;                         // stages every run does again (reading the input)
   std::uint64_t largest = 0;
   std::size_t total = 0;
   for (const auto& run : sweep.runs) {
@@ -145,11 +214,12 @@ std::string sweep_dry_run_text(const SweepConfig& sweep, const SweepOptions& o) 
   for (const auto& [name, set] : distinct) shared_total += uncached.count(name) ? sweep.runs.size() : set.size();
   t += fmt::format("\nstage computations: {} without the cache, {} with it\n", total, shared_total);
   for (const auto& name : stage_names)
-    t += fmt::format("  {:<18} {:>5} distinct{}\n", name, distinct[name].size(),
-                     uncached.count(name) ? "  (not cached: every run does it again, as quick as a cache entry)"
-                     : distinct[name].size() < sweep.runs.size()
-                         ? fmt::format("  (shared: {:.1f} runs each)", double(sweep.runs.size()) / distinct[name].size())
-                         : "");
+    t +=
+        fmt::format("  {:<18} {:>5} distinct{}\n", name, distinct[name].size(),
+                    uncached.count(name) ? "  (not cached: every run does it again, as quick as a cache entry)"
+                    : distinct[name].size() < sweep.runs.size()
+                        ? fmt::format("  (shared: {:.1f} runs each)", double(sweep.runs.size()) / distinct[name].size())
+                        : "");
   const std::uint64_t available = available_memory_bytes();
   t += fmt::format("\nmemory: about {} per run (the largest estimate); {} available\n", format_bytes(largest),
                    format_bytes(available));
@@ -185,9 +255,10 @@ int run_sweep_task(const SweepConfig& sweep, const fs::path& out, std::size_t in
     if (fs::exists(out / kSweepFile)) {
       const std::string started = nlohmann::json::parse(read_file(out / kSweepFile)).value("hash", "");
       if (started != sweep.hash())
-        throw ConfigError(fmt::format("{} no longer expands to the sweep in {} (hash {} there, {} now): the file, its "
-                                      "base pipeline or the inputs its globs match changed since the sweep started",
-                                      sweep.file.string(), out.string(), started.substr(0, 12), sweep.hash().substr(0, 12)));
+        throw ConfigError(
+            fmt::format("{} no longer expands to the sweep in {} (hash {} there, {} now): the file, its "
+                        "base pipeline or the inputs its globs match changed since the sweep started",
+                        sweep.file.string(), out.string(), started.substr(0, 12), sweep.hash().substr(0, 12)));
     }
     const PipelineConfig config = load_run_config(sweep, run);
     const StageCache cache(cache_dir(sweep, out), sweep.cache_max_bytes);
@@ -236,64 +307,8 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
     todo.push_back(run.index);
   }
 
-  if (!todo.empty() && o.executor == "local") {
-    // One X server for every run's pictures, inherited through DISPLAY, instead of one Xvfb per run.
-    try {
-      qa::ensure_display();
-    } catch (const std::exception&) {
-      // The runs report the missing pictures themselves.
-    }
-    std::vector<LocalTask> tasks;
-    for (std::size_t i : todo)
-      tasks.push_back({task_argv(sweep, o, std::to_string(i), o.threads_per_run ? o.threads_per_run : local_threads(o.jobs)), memory[i],
-                       o.out / "logs" / (sweep.runs[i].id + ".log")});
-    LocalExecutorOptions eo;
-    eo.jobs = o.jobs;
-    eo.memory_budget_bytes = o.memory_budget_bytes ? o.memory_budget_bytes : available_memory_bytes();
-    eo.on_status = o.on_status;
-    run_local_tasks(tasks, eo);
-  } else if (!todo.empty()) {
-    // Slurm: one array over the runs still to do; task k runs todo[k] (a resumed sweep skips the others).
-    SlurmArrayRequest r;
-    std::string name = "ivorybill-" + sweep.name;
-    std::replace_if(name.begin(), name.end(), [](char ch) { return !std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.'; }, '_');
-    r.job_name = name;
-    r.task_count = todo.size();
-    std::string index_map;
-    for (std::size_t k = 0; k < todo.size(); ++k) index_map += (k ? " " : "") + std::to_string(todo[k]);
-    fs::create_directories(o.out / "slurm");
-    write_file_atomic(o.out / "slurm" / "task_runs.txt", index_map + "\n");
-    const int threads = o.threads_per_run ? o.threads_per_run : sweep.slurm.cpus;
-    r.task_command = task_argv(sweep, o, "{index}", threads);
-    if (todo.size() != sweep.runs.size()) {
-      // A resumed sweep: array task k runs todo[k], looked up in the list written above.
-      std::string command;
-      for (const auto& a : task_argv(sweep, o, "RUN", threads))
-        command += (command.empty() ? "" : " ") + (a == "RUN" ? std::string("\"$1\"") : shell_quote(a));
-      r.task_command = {"/bin/sh", "-c",
-                        "set -- $(cat " + shell_quote((o.out / "slurm" / "task_runs.txt").string()) +
-                            "); shift \"$IVORYBILL_TASK_INDEX\"; exec " + command};
-    }
-    r.work_dir = fs::absolute(o.out);
-    r.partition = sweep.slurm.partition;
-    r.time_limit = sweep.slurm.time;
-    r.mem_mb = sweep.slurm.mem_mb ? sweep.slurm.mem_mb : (largest * 5 / 4 >> 20) + 1;
-    r.cpus_per_task = sweep.slurm.cpus;
-    r.throttle = sweep.slurm.throttle;
-    const SlurmSubmission submission = submit_slurm_array(r);
-    outcome.slurm_job_ids = submission.job_ids;
-    if (o.wait) {
-      ProgressCallback progress;
-      if (o.on_status)
-        progress = [&](std::string_view, double fraction) {
-          LocalExecutorStatus s;
-          s.total = todo.size();
-          s.done = static_cast<std::size_t>(fraction * todo.size() + 0.5);
-          return o.on_status(s);
-        };
-      wait_for_slurm_jobs(submission, 2.0, progress);
-    }
-  }
+  if (!todo.empty() && o.executor == "local") run_locally(sweep, o, todo, memory);
+  if (!todo.empty() && o.executor == "slurm") outcome.slurm_job_ids = run_on_slurm(sweep, o, todo, largest);
 
   const SweepResultsSummary summary = write_sweep_results(sweep, o.out);
   outcome.complete = summary.complete;

@@ -24,15 +24,15 @@
 namespace ivorybill::pipeline {
 
 struct SweepOptions {
-  std::filesystem::path out;         // the sweep folder
-  std::string executor = "local";    // local | slurm
-  int jobs = 1;                      // local: runs at once
-  int threads_per_run = 0;           // 0: local all cores / jobs, Slurm the sweep's cpus
-  std::uint64_t memory_budget_bytes = 0;  // local: 0 = the memory available now
-  bool resume = false;               // continue a sweep already in `out`
-  bool wait = true;                  // slurm: wait for the array and gather the results
-  std::filesystem::path self;        // the ivorybill executable the runs are started with
-  std::string command_line;          // recorded in the lock
+  std::filesystem::path out;                                  // the sweep folder
+  std::string executor = "local";                             // local | slurm
+  int jobs = 1;                                               // local: runs at once
+  int threads_per_run = 0;                                    // 0: local all cores / jobs, Slurm the sweep's cpus
+  std::uint64_t memory_budget_bytes = 0;                      // local: 0 = the memory available now
+  bool resume = false;                                        // continue a sweep already in `out`
+  bool wait = true;                                           // slurm: wait for the array and gather the results
+  std::filesystem::path self;                                 // the ivorybill executable the runs are started with
+  std::string command_line;                                   // recorded in the lock
   std::function<bool(const LocalExecutorStatus&)> on_status;  // progress; false stops the sweep
 };
 
