@@ -275,12 +275,18 @@ std::string render_run_report(const RunReportInput& in) {
   if (m.contains("stages")) {
     // Where a run spends its time and memory at a glance, then the numbers.
     html += "<h2>Stages</h2>\n" + figures("stages");
-    html += "<table><tr><th>stage</th><th>seconds</th><th>peak RSS</th><th>hash</th></tr>\n";
-    for (const auto& s : m["stages"])
+    html += "<table><tr><th>stage</th><th>seconds</th><th>peak RSS</th><th>hash</th><th>stage cache</th></tr>\n";
+    for (const auto& s : m["stages"]) {
+      // "hit": the stage's results came from the stage cache (computed earlier in that many seconds).
+      std::string cache = s.value("cache", "");
+      if (cache == "hit" && s.contains("computed_seconds"))
+        cache = fmt::format("hit (computed in {:.3f} s)", s["computed_seconds"].get<double>());
       html += fmt::format(
-          "<tr><td>{}</td><td class='num'>{:.3f}</td><td class='num'>{:.1f} MB</td><td><code>{}</code></td></tr>\n",
+          "<tr><td>{}</td><td class='num'>{:.3f}</td><td class='num'>{:.1f} MB</td><td><code>{}</code></td>"
+          "<td>{}</td></tr>\n",
           html_escape(s.value("name", "")), s.value("seconds", 0.0), s.value("peak_rss_bytes", 0.0) / 1e6,
-          s.value("hash", "").substr(0, 16));
+          s.value("hash", "").substr(0, 16), html_escape(cache));
+    }
     html += "</table>\n";
   }
 
