@@ -337,7 +337,7 @@ LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, bool fi
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 3;  // 3: pneumatic cavities filled, holes and thickness jumps in the separation
+  s.version = 4;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
@@ -386,7 +386,12 @@ StageDefinition rig_stage() {
                     "bone separation: a constriction splits when the thinner side's thickness exceeds the saddle's "
                     "by this many voxel sizes"),
       number_option("contact_mm", 4.0, 0.1, 50.0, "mm",
-                    "a bone surface point within this distance of the adjacent bone faces the joint"),
+                    "hinges: a bone surface point within this distance of the adjacent bone faces the joint"),
+      number_option("ball_contact_mm", 6.0, 0.1, 50.0, "mm",
+                    "ball joints (shoulder): the humeral head's patch, points within this distance of the girdle "
+                    "bones; wide enough to take most of the head (sample phantom, shoulders from the truth: 4 mm "
+                    "1.62/1.41 mm, 6 mm 1.00/1.12, 8 mm 0.87/0.65; on the coarser tiny preset 7 mm already reaches "
+                    "past the head, l_shoulder 5.4 mm)"),
       number_option("end_radius_mm", 10.0, 0.0, 200.0, "mm",
                     "only contact within this distance of the bones' closest ends (0: no limit)"),
       boolean_option("omit_missing_joints", true,
@@ -423,10 +428,11 @@ StageDefinition rig_stage() {
 
     // Geometric joint centres.
     rig::JointCentreOptions jo;
-    jo.ball_patch.contact_mm = jo.hinge_patch.contact_mm = c.options.number("contact_mm");
+    jo.hinge_patch.contact_mm = c.options.number("contact_mm");
+    jo.ball_patch.contact_mm = c.options.number("ball_contact_mm");
     jo.ball_patch.end_radius_mm = jo.hinge_patch.end_radius_mm = c.options.number("end_radius_mm");
     if (const std::string problem = jo.validate(); !problem.empty())
-      throw ConfigError("rig.contact_mm / end_radius_mm: " + problem);
+      throw ConfigError("rig.contact_mm / ball_contact_mm / end_radius_mm: " + problem);
     const auto tg = clock_type::now();
     const auto details = rig::geometric_joint_centre_details(sep, jo);
     const double geometric_ms = ms_since(tg);
