@@ -70,21 +70,6 @@ bool algebraic_ellipsoid(const std::vector<dvec3>& points, const Eigen::Vector3d
   return semi_axes.allFinite();
 }
 
-double cap_half_angle(const std::vector<dvec3>& points, const dvec3& centre) {
-  dvec3 sum(0.0);
-  std::vector<dvec3> u;
-  for (const auto& p : points)
-    if (const double l = glm::length(p - centre); l > 0.0) u.push_back((p - centre) / l), sum += u.back();
-  if (u.empty()) return 0.0;
-  if (glm::length(sum) < 0.05 * static_cast<double>(u.size())) return 180.0;
-  const dvec3 m = glm::normalize(sum);
-  std::vector<double> a;
-  for (const auto& d : u) a.push_back(std::acos(std::clamp(glm::dot(d, m), -1.0, 1.0)));
-  const std::size_t k = std::min(a.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(a.size())));
-  std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(k), a.end());
-  return deg(a[k]);
-}
-
 }  // namespace
 
 std::string EllipsoidFitOptions::validate() const {
@@ -206,7 +191,7 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   r.residual_sd_mm = std::sqrt(wsum > 9.0 ? wr2 / (wsum - 9.0) : 0.0);
   r.correlation_inflation = correlation_inflation(points, res, wts, options.correlation_length_mm);
   const double variance = r.residual_sd_mm * r.residual_sd_mm * r.correlation_inflation;
-  r.cap_half_angle_deg = cap_half_angle(points, r.estimate.centre);
+  r.cap_half_angle_deg = cap_half_angle_deg(points, r.estimate.centre);
 
   // Canonical order: semi-axes descending, right-handed axes.
   const Eigen::Matrix3d rm = rot.toRotationMatrix();

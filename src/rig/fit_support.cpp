@@ -115,4 +115,23 @@ Eigen::MatrixXd covariance_max(const Eigen::MatrixXd& a, const Eigen::MatrixXd& 
   return 0.5 * (out + out.transpose());
 }
 
+double cap_half_angle_deg(const std::vector<glm::dvec3>& points, const glm::dvec3& centre) {
+  glm::dvec3 sum(0.0);
+  std::vector<glm::dvec3> u;
+  u.reserve(points.size());
+  for (const auto& p : points) {
+    const double l = glm::length(p - centre);
+    if (l > 0.0) u.push_back((p - centre) / l), sum += u.back();
+  }
+  if (u.empty()) return 0.0;
+  if (glm::length(sum) < 0.05 * static_cast<double>(u.size())) return 180.0;
+  const glm::dvec3 m = glm::normalize(sum);
+  std::vector<double> a;
+  a.reserve(u.size());
+  for (const auto& d : u) a.push_back(std::acos(std::clamp(glm::dot(d, m), -1.0, 1.0)));
+  const std::size_t k = std::min(a.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(a.size())));
+  std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(k), a.end());
+  return deg(a[k]);
+}
+
 }  // namespace ivorybill::rig::detail

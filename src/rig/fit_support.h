@@ -50,6 +50,10 @@ PrincipalAxes principal_axes(const std::vector<glm::dvec3>& points);
 std::string point_patch_problem(const std::vector<glm::dvec3>& points, int min_points, double min_thickness_fraction,
                                 bool needs_depth, const char* fit, PrincipalAxes& axes);
 
+// Angular extent of the points seen from the centre: the 95th percentile of the angle between each
+// point's direction and their mean direction (180 deg when the directions cancel: a closed surface). Degrees.
+double cap_half_angle_deg(const std::vector<glm::dvec3>& points, const glm::dvec3& centre);
+
 // A new loss object for Ceres (nullptr for LossKind::none); the caller's Problem takes ownership.
 ceres::LossFunction* make_loss(const RobustLoss& loss);
 // rho'(s) at s = r^2 for the loss: the weight of a residual in the normal equations.

@@ -29,27 +29,6 @@ struct SphereResidual {
   }
 };
 
-// Angular extent of the points seen from the centre: the 95th percentile of the angle between each
-// point's direction and their mean direction (180 deg when the directions cancel: a closed sphere).
-double cap_half_angle_deg(const std::vector<dvec3>& points, const dvec3& centre) {
-  dvec3 sum(0.0);
-  std::vector<dvec3> u;
-  u.reserve(points.size());
-  for (const auto& p : points) {
-    const double l = glm::length(p - centre);
-    if (l > 0.0) u.push_back((p - centre) / l), sum += u.back();
-  }
-  if (u.empty()) return 0.0;
-  if (glm::length(sum) < 0.05 * static_cast<double>(u.size())) return 180.0;
-  const dvec3 m = glm::normalize(sum);
-  std::vector<double> a;
-  a.reserve(u.size());
-  for (const auto& d : u) a.push_back(std::acos(std::clamp(glm::dot(d, m), -1.0, 1.0)));
-  const std::size_t k = std::min(a.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(a.size())));
-  std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(k), a.end());
-  return deg(a[k]);
-}
-
 }  // namespace
 
 std::string SphereFitOptions::validate() const {
