@@ -198,6 +198,43 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
     return std::sqrt(s2 / static_cast<double>(local.size())) <= options.convergence_displacement_mm;
   };
 
+  // The result of a final state: a last round for the covariance at its pairs, the transform, and the
+  // checks that it is a fit at all (converged, enough overlap, RMS within the limit).
+  auto finish = [&](State s, int start, int iterations, bool converged) {
+    RigidRegistrationResult r;
+    r.bone = options.bone;
+    r.start = start;
+    r.points_used = static_cast<int>(n);
+    r.converged = converged;
+    r.iterations = iterations;
+    const RoundStats st = round(s, true);
+    if (!st.ok) throw SolverError(fmt::format("{} failed in the final round: {}", who, st.message));
+    r.rms_mm = st.rms;
+    r.overlap_fraction = st.overlap;
+    r.rotation_sd_deg = st.rotation_sd_deg;
+    r.translation_sd_mm = st.translation_sd_mm;
+    const Eigen::Matrix3d rm = s.rot.toRotationMatrix();
+    r.transform.rotation = to_glm_mat(rm);
+    r.transform.translation = to_glm(Eigen::Vector3d(to_eigen(m) + s.t - rm * to_eigen(m)));
+    r.rotation_deg = rotation_angle_deg(r.transform.rotation);
+    r.solve_ms = clock.ms();
+    if (!r.converged)
+      throw SolverError(
+          fmt::format("{} did not converge in {} rounds (last round still moved; RMS {:.3g} mm, overlap "
+                      "{:.0f} %)",
+                      who, options.max_iterations, r.rms_mm, 100.0 * r.overlap_fraction));
+    if (r.overlap_fraction < options.min_overlap_fraction)
+      throw SolverError(fmt::format(
+          "{} converged to a poor fit: only {:.0f} % of the points lie within {:.3g} mm of the "
+          "target surface, at least {:.0f} % needed",
+          who, 100.0 * r.overlap_fraction, options.max_correspondence_mm, 100.0 * options.min_overlap_fraction));
+    if (r.rms_mm > options.max_rms_mm)
+      throw SolverError(fmt::format(
+          "{} converged to a poor fit: RMS point-to-plane distance {:.3g} mm above the limit {:.3g} mm", who,
+          r.rms_mm, options.max_rms_mm));
+    return r;
+  };
+
   // Starts.
   std::vector<State> starts;
   std::vector<int> start_ids = {0, 1, 2, 3, 4};
@@ -281,35 +318,7 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
     if (best_k < 0) throw SolverError(fmt::format("{} did not converge from any start: {}", who, message));
     starts = {best_state};
     start_ids = {start_ids[static_cast<std::size_t>(best_k)]};
-    if (best_converged) {
-      RigidRegistrationResult r;
-      r.bone = options.bone;
-      r.start = start_ids[0];
-      r.points_used = static_cast<int>(n);
-      r.converged = true;
-      r.iterations = best_iterations;
-      const RoundStats st = round(best_state, true);
-      if (!st.ok) throw SolverError(fmt::format("{} failed in the final round: {}", who, st.message));
-      r.rms_mm = st.rms;
-      r.overlap_fraction = st.overlap;
-      r.rotation_sd_deg = st.rotation_sd_deg;
-      r.translation_sd_mm = st.translation_sd_mm;
-      const Eigen::Matrix3d rm = best_state.rot.toRotationMatrix();
-      r.transform.rotation = to_glm_mat(rm);
-      r.transform.translation = to_glm(Eigen::Vector3d(to_eigen(m) + best_state.t - rm * to_eigen(m)));
-      r.rotation_deg = rotation_angle_deg(r.transform.rotation);
-      r.solve_ms = clock.ms();
-      if (r.overlap_fraction < options.min_overlap_fraction)
-        throw SolverError(fmt::format(
-            "{} converged to a poor fit: only {:.0f} % of the points lie within {:.3g} mm of the "
-            "target surface, at least {:.0f} % needed",
-            who, 100.0 * r.overlap_fraction, options.max_correspondence_mm, 100.0 * options.min_overlap_fraction));
-      if (r.rms_mm > options.max_rms_mm)
-        throw SolverError(fmt::format(
-            "{} converged to a poor fit: RMS point-to-plane distance {:.3g} mm above the limit {:.3g} mm", who,
-            r.rms_mm, options.max_rms_mm));
-      return r;
-    }
+    if (best_converged) return finish(best_state, start_ids[0], best_iterations, true);
   }
   const int pre_rounds = starts.size() > 1 ? std::min(options.start_rounds, options.max_iterations) : 0;
   int best = -1;
@@ -330,53 +339,22 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
   if (pre_rounds == 0) best = 0;
   if (best < 0) throw SolverError(fmt::format("{} did not converge from any start: {}", who, last_message));
 
-  RigidRegistrationResult r;
-  r.bone = options.bone;
-  r.start = start_ids[static_cast<std::size_t>(best)];
-  r.points_used = static_cast<int>(n);
   State s = starts[static_cast<std::size_t>(best)];
-  RoundStats st;
+  bool converged = false;
   int it = pre_rounds;
   State older = s;
   for (; it < options.max_iterations; ++it) {
     const State old = s;
-    st = round(s, false);
+    const RoundStats st = round(s, false);
     if (!st.ok) throw SolverError(fmt::format("{} failed in round {}: {}", who, it + 1, st.message));
     if (settled(old, s) || (it > pre_rounds && settled(older, s))) {
-      r.converged = true;
+      converged = true;
       ++it;
       break;
     }
     older = old;
   }
-  r.iterations = it;
-  st = round(s, true);  // covariance at the final pairs
-  if (!st.ok) throw SolverError(fmt::format("{} failed in the final round: {}", who, st.message));
-  r.rms_mm = st.rms;
-  r.overlap_fraction = st.overlap;
-  r.rotation_sd_deg = st.rotation_sd_deg;
-  r.translation_sd_mm = st.translation_sd_mm;
-  const Eigen::Matrix3d rm = s.rot.toRotationMatrix();
-  r.transform.rotation = to_glm_mat(rm);
-  r.transform.translation = to_glm(Eigen::Vector3d(to_eigen(m) + s.t - rm * to_eigen(m)));
-  r.rotation_deg = rotation_angle_deg(r.transform.rotation);
-  r.solve_ms = clock.ms();
-  if (!r.converged)
-    throw SolverError(
-        fmt::format("{} did not converge in {} rounds (last round still moved; RMS {:.3g} mm, overlap "
-                    "{:.0f} %)",
-                    who, options.max_iterations, r.rms_mm, 100.0 * r.overlap_fraction));
-  if (r.overlap_fraction < options.min_overlap_fraction)
-    throw SolverError(fmt::format(
-        "{} converged to a poor fit: only {:.0f} % of the points lie within {:.3g} mm of the "
-        "target surface, at least {:.0f} % needed",
-        who, 100.0 * r.overlap_fraction, options.max_correspondence_mm, 100.0 * options.min_overlap_fraction));
-  if (r.rms_mm > options.max_rms_mm)
-    throw SolverError(
-        fmt::format("{} converged to a poor fit: RMS point-to-plane distance {:.3g} mm above the limit "
-                    "{:.3g} mm",
-                    who, r.rms_mm, options.max_rms_mm));
-  return r;
+  return finish(s, start_ids[static_cast<std::size_t>(best)], it, converged);
 }
 
 }  // namespace ivorybill::rig
