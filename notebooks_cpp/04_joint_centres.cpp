@@ -24,6 +24,7 @@
 #include "core/atomic_file.h"
 #include "io/nrrd_writer.h"
 #include "io/slicer_markups.h"
+#include "phantom/bone_landmarks.h"
 #include "phantom/phantom.h"
 #include "pipeline/artifact_store.h"
 #include "pipeline/run_directory.h"
@@ -32,29 +33,12 @@
 
 using namespace ivorybill;
 
-// Per bone of the truth, the voxel above `threshold_hu` (the thin-cortex low threshold: the humerus's
-// 0.6 mm shell stays below the bone threshold at 1 mm voxels) nearest to the bone's centroid: a landmark
-// inside the bone's cortex.
-static std::vector<io::MarkupPoint> bone_landmarks(const phantom::Phantom& ph, double threshold_hu) {
-  const auto& g = ph.bones.geometry;
-  std::map<int, std::pair<glm::dvec3, double>> centroid;
-  auto point = [&](std::size_t v) {
-    const auto n = static_cast<std::int64_t>(v);
-    return g.index_to_physical(glm::dvec3(n % g.dims[0], (n / g.dims[0]) % g.dims[1], n / (g.dims[0] * g.dims[1])));
-  };
-  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
-    if (const int id = ph.bones.voxels[v]) centroid[id].first += point(v), centroid[id].second += 1.0;
-  std::map<int, std::pair<double, glm::dvec3>> nearest;
-  for (auto& [id, c] : centroid) c.first /= c.second, nearest[id] = {1e300, c.first};
-  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
-    if (const int id = ph.bones.voxels[v]; id && ph.ct.voxels[v] >= threshold_hu) {
-      const glm::dvec3 p = point(v);
-      if (const double d = glm::length(p - centroid[id].first); d < nearest[id].first) nearest[id] = {d, p};
-    }
+// Landmarks inside each bone's cortex (phantom/bone_landmarks.h: the voxel brighter than threshold_hu —
+// the thin-cortex low threshold, as the humerus's 0.6 mm shell stays below the bone threshold at 1 mm
+// voxels — nearest the bone's centroid), as 3D Slicer markups.
+static std::vector<io::MarkupPoint> landmark_markups(const phantom::Phantom& ph, double threshold_hu) {
   std::vector<io::MarkupPoint> marks;
-  for (const auto& b : ph.truth["bones"])
-    if (const auto it = nearest.find(b["id"].get<int>()); it != nearest.end() && it->second.first < 1e300)
-      marks.push_back({b["name"].get<std::string>(), it->second.second});
+  for (const auto& [name, p] : phantom::bone_landmarks(ph, threshold_hu)) marks.push_back({name, p});
   return marks;
 }
 
@@ -84,8 +68,8 @@ int main(int argc, char** argv) {
     io::write_nrrd(out / "spread/ct.nrrd", spread.ct);
   }
   write_file_atomic(out / "truth.json", tucked.truth.dump());
-  io::write_mrk_json(out / "tucked_bones.mrk.json", bone_landmarks(tucked, thin_cortex_hu), "bones");
-  io::write_mrk_json(out / "spread_bones.mrk.json", bone_landmarks(spread, thin_cortex_hu), "bones");
+  io::write_mrk_json(out / "tucked_bones.mrk.json", landmark_markups(tucked, thin_cortex_hu), "bones");
+  io::write_mrk_json(out / "spread_bones.mrk.json", landmark_markups(spread, thin_cortex_hu), "bones");
 
   // 2. The first pose's bone mask, as the bone_mask stage makes it.
   pipeline::stages::MaskSettings ms;

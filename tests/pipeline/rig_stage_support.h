@@ -12,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "io/nrrd_writer.h"
 #include "io/slicer_markups.h"
+#include "phantom/bone_landmarks.h"
 #include "phantom/phantom.h"
 #include "pipeline/artifact_store.h"
 #include "pipeline/run_directory.h"
@@ -73,29 +74,11 @@ inline void write_true_bone_scan(const phantom::Phantom& ph, const std::filesyst
   io::write_nrrd(file, v);
 }
 
-// Per bone of the truth, the voxel of the bone (above min_hu in the CT, when given) nearest its centroid,
-// written as 3D Slicer markups named as the bones.
+// The phantom's bone landmarks (phantom/bone_landmarks.h) written as 3D Slicer markups named as the bones.
 inline void write_bone_landmarks(const phantom::Phantom& ph, const std::filesystem::path& file,
                                  double min_hu = -1e9) {
-  const auto& g = ph.bones.geometry;
-  auto point = [&](std::size_t v) {
-    const auto n = static_cast<std::int64_t>(v);
-    return g.index_to_physical(glm::dvec3(n % g.dims[0], (n / g.dims[0]) % g.dims[1], n / (g.dims[0] * g.dims[1])));
-  };
-  std::map<int, std::pair<glm::dvec3, double>> centroid;
-  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
-    if (const int id = ph.bones.voxels[v]) centroid[id].first += point(v), centroid[id].second += 1.0;
-  std::map<int, std::pair<double, glm::dvec3>> nearest;
-  for (auto& [id, c] : centroid) c.first /= c.second, nearest[id] = {1e300, c.first};
-  for (std::size_t v = 0; v < ph.bones.voxels.size(); ++v)
-    if (const int id = ph.bones.voxels[v]; id && ph.ct.voxels[v] >= min_hu) {
-      const glm::dvec3 p = point(v);
-      if (const double d = glm::length(p - centroid[id].first); d < nearest[id].first) nearest[id] = {d, p};
-    }
   std::vector<io::MarkupPoint> marks;
-  for (const auto& b : ph.truth["bones"])
-    if (const auto it = nearest.find(b["id"].get<int>()); it != nearest.end() && it->second.first < 1e300)
-      marks.push_back({b["name"].get<std::string>(), it->second.second});
+  for (const auto& [name, p] : phantom::bone_landmarks(ph, min_hu)) marks.push_back({name, p});
   io::write_mrk_json(file, marks, "bones");
 }
 
