@@ -8,7 +8,7 @@
 #   scripts/slurm_local.sh stop   [STATE_DIR]   cancel its jobs, stop what start started (idempotent)
 #   scripts/slurm_local.sh status [STATE_DIR]   exit 0 when all three daemons run and the node answers
 #
-# STATE_DIR defaults to /tmp/ivorybill-slurm. Ports: IVORYBILL_SLURM_PORT (slurmctld, default 16817) and
+# STATE_DIR defaults to $TMPDIR/ivorybill-slurm ($TMPDIR: /tmp when unset). Ports: IVORYBILL_SLURM_PORT (slurmctld, default 16817) and
 # that + 1 (slurmd), so that a site's own Slurm on the default 6817/6818 is left alone. Job state is cleared
 # on every start (slurmctld -c): this cluster is for tests, a restart must not rerun a crashed test's jobs.
 set -euo pipefail
@@ -16,7 +16,7 @@ set -euo pipefail
 export PATH="$PATH:/usr/sbin:/sbin"
 
 action="${1:-}"
-state_dir="${2:-/tmp/ivorybill-slurm}"
+state_dir="${2:-${TMPDIR:-/tmp}/ivorybill-slurm}"
 ctld_port="${IVORYBILL_SLURM_PORT:-16817}"
 slurmd_port=$((ctld_port + 1))
 start_timeout=60

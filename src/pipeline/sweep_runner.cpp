@@ -96,7 +96,7 @@ int local_threads(int jobs) {
 }
 
 // The runs still to do as child processes here, --jobs at once within the memory budget.
-void run_locally(const SweepConfig& sweep, const SweepOptions& o, const std::vector<std::size_t>& todo,
+void run_locally(const SweepConfig& sweep, const SweepOptions& o, const std::vector<std::size_t>& pending,
                  const std::vector<std::uint64_t>& memory) {
   // One X server for every run's pictures, inherited through DISPLAY, instead of one Xvfb per run.
   try {
@@ -106,7 +106,7 @@ void run_locally(const SweepConfig& sweep, const SweepOptions& o, const std::vec
   }
   const int threads = o.threads_per_run ? o.threads_per_run : local_threads(o.jobs);
   std::vector<LocalTask> tasks;
-  for (std::size_t i : todo)
+  for (std::size_t i : pending)
     tasks.push_back(
         {task_argv(sweep, o, std::to_string(i), threads), memory[i], o.out / "logs" / (sweep.runs[i].id + ".log")});
   LocalExecutorOptions eo;
@@ -116,23 +116,23 @@ void run_locally(const SweepConfig& sweep, const SweepOptions& o, const std::vec
   run_local_tasks(tasks, eo);
 }
 
-// The runs still to do as one Slurm job array (task k runs todo[k]); waits unless --no-wait. Returns the job ids.
+// The runs still to do as one Slurm job array (task k runs pending[k]); waits unless --no-wait. Returns the job ids.
 std::vector<std::string> run_on_slurm(const SweepConfig& sweep, const SweepOptions& o,
-                                      const std::vector<std::size_t>& todo, std::uint64_t largest_memory) {
+                                      const std::vector<std::size_t>& pending, std::uint64_t largest_memory) {
   SlurmArrayRequest r;
   r.job_name = "ivorybill-" + sweep.name;
   std::replace_if(
       r.job_name.begin(), r.job_name.end(),
       [](char ch) { return !std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.'; },
       '_');
-  r.task_count = todo.size();
+  r.task_count = pending.size();
   const int threads = o.threads_per_run ? o.threads_per_run : sweep.slurm.cpus;
   r.task_command = task_argv(sweep, o, "{index}", threads);
-  if (todo.size() != sweep.runs.size()) {
-    // A resumed sweep: array task k runs todo[k], looked up in a list beside the job scripts.
+  if (pending.size() != sweep.runs.size()) {
+    // A resumed sweep: array task k runs pending[k], looked up in a list beside the job scripts.
     const fs::path list = o.out / "slurm" / "task_runs.txt";
     std::string runs, command;
-    for (std::size_t k = 0; k < todo.size(); ++k) runs += (k ? " " : "") + std::to_string(todo[k]);
+    for (std::size_t k = 0; k < pending.size(); ++k) runs += (k ? " " : "") + std::to_string(pending[k]);
     fs::create_directories(list.parent_path());
     write_file_atomic(list, runs + "\n");
     for (const auto& a : task_argv(sweep, o, "RUN", threads))
@@ -153,8 +153,8 @@ std::vector<std::string> run_on_slurm(const SweepConfig& sweep, const SweepOptio
     if (o.on_status)
       progress = [&](std::string_view, double fraction) {
         LocalExecutorStatus s;
-        s.total = todo.size();
-        s.done = static_cast<std::size_t>(fraction * todo.size() + 0.5);
+        s.total = pending.size();
+        s.done = static_cast<std::size_t>(fraction * pending.size() + 0.5);
         return o.on_status(s);
       };
     wait_for_slurm_jobs(submission, 2.0, progress);
@@ -293,7 +293,7 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
 
   SweepOutcome outcome;
   outcome.runs = sweep.runs.size();
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> pending;
   std::uint64_t largest = 0;
   std::vector<std::uint64_t> memory(sweep.runs.size());
   for (const auto& run : sweep.runs) {
@@ -304,11 +304,11 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
     }
     memory[run.index] = plan_pipeline(c).peak_bytes;
     largest = std::max(largest, memory[run.index]);
-    todo.push_back(run.index);
+    pending.push_back(run.index);
   }
 
-  if (!todo.empty() && o.executor == "local") run_locally(sweep, o, todo, memory);
-  if (!todo.empty() && o.executor == "slurm") outcome.slurm_job_ids = run_on_slurm(sweep, o, todo, largest);
+  if (!pending.empty() && o.executor == "local") run_locally(sweep, o, pending, memory);
+  if (!pending.empty() && o.executor == "slurm") outcome.slurm_job_ids = run_on_slurm(sweep, o, pending, largest);
 
   const SweepResultsSummary summary = write_sweep_results(sweep, o.out);
   outcome.complete = summary.complete;
