@@ -1,6 +1,7 @@
 #include "core/text.h"
 
 #include <algorithm>
+#include <ctime>
 #include <numeric>
 
 namespace ivorybill {
@@ -44,6 +45,15 @@ std::string join_alternatives(const std::vector<std::string>& words, std::string
     out += words[i];
   }
   return out;
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&t, &utc);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return buf;
 }
 
 }  // namespace ivorybill

@@ -1,4 +1,4 @@
-// Small text helpers shared by config validation and messages.
+// Small text helpers shared by config validation, messages and manifests.
 #pragma once
 
 #include <string>
@@ -13,5 +13,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b);
 std::string nearest_word(std::string_view word, const std::vector<std::string>& candidates);
 // "a, b or c"
 std::string join_alternatives(const std::vector<std::string>& words, std::string_view last = " or ");
+// The current time in UTC as manifests and cache entries record it: "2026-12-15T05:43:37Z".
+std::string utc_now();
 
 }  // namespace ivorybill

@@ -13,19 +13,13 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/text.h"
 #include "pipeline/option_schema.h"
 
 namespace ivorybill::pipeline {
 namespace {
 
 constexpr const char* kLockFile = ".lock";
-
-std::string utc_now() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 }  // namespace
 

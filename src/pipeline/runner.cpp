@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/text.h"
 #include "core/memory.h"
 #include <meshoptimizer.h>
 
@@ -27,13 +28,6 @@ namespace {
 // The process itself (libraries, allocator slack) before any voxel is read; measured peak RSS of
 // `ivorybill plan` here is about 40 MB, so 64 MB is a safe floor.
 constexpr std::uint64_t kBaselineBytes = 64ull << 20;
-
-std::string utc_now() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 std::string stage_options_hash(const StageConfig& s) {
   return sha256_hex(fmt::format("{}@{}:{}", s.definition->name, s.definition->version, s.options.to_json().dump()));

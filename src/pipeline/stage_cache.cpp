@@ -16,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/text.h"
 #include "pipeline/artifact_codec.h"
 
 namespace ivorybill::pipeline {
@@ -24,13 +25,6 @@ namespace {
 
 constexpr const char* kEntryFile = "entry.json";
 constexpr const char* kEntryFormat = "ivorybill-cache-entry/1";
-
-std::string utc_now() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 // A unique folder name under tmp/ for this process and call.
 std::string temporary_name(const std::string& key) {
