@@ -2,3 +2,6 @@
 add_executable(stock_vtk_reconstruct stock_vtk_reconstruct.cpp)
 target_link_libraries(stock_vtk_reconstruct PRIVATE VTK::IOImage VTK::FiltersCore VTK::IOXML VTK::CommonDataModel)
 set_target_properties(stock_vtk_reconstruct PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_executable(rig_registration_bench rig_registration_bench.cpp)
+target_link_libraries(rig_registration_bench PRIVATE ivorybill_rig ivorybill_phantom ivorybill_surface Eigen3::Eigen TBB::tbb fmt::fmt)
+set_target_properties(rig_registration_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -143,8 +143,10 @@ TEST(RigidRegistration, ABodyOfRevolutionConvergesOnTheDisplacementTolerance) {
   EXPECT_TRUE(r.converged);
   // The ends (on the axis) land where they belong, up to the end-for-end flip a spheroid cannot tell.
   const dvec3 a(20.0, 0.0, 0.0), b(-20.0, 0.0, 0.0);
-  const double direct = std::max(glm::length(r.transform.apply(a) - truth.apply(a)), glm::length(r.transform.apply(b) - truth.apply(b)));
-  const double flipped = std::max(glm::length(r.transform.apply(a) - truth.apply(b)), glm::length(r.transform.apply(b) - truth.apply(a)));
+  const double direct =
+      std::max(glm::length(r.transform.apply(a) - truth.apply(a)), glm::length(r.transform.apply(b) - truth.apply(b)));
+  const double flipped =
+      std::max(glm::length(r.transform.apply(a) - truth.apply(b)), glm::length(r.transform.apply(b) - truth.apply(a)));
   EXPECT_LT(std::min(direct, flipped), 0.2);
   EXPECT_LT(r.rms_mm, 0.1);
   std::printf("spheroid: %d rounds, end error %.3f mm, spin sd %.2f deg\n", r.iterations, std::min(direct, flipped),
@@ -170,6 +172,82 @@ TEST(RigidRegistration, ConvergingEveryStartKeepsTheBestFit) {
   EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
   bad.starts_kept = 2;
   bad.convergence_displacement_mm = -1.0;
+  EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
+}
+
+// The linearised rounds (Gauss-Newton/IRLS on the 6x6 normal equations) reach the same minimum as a Ceres
+// solve in every round: on a noisy bone (0.15 mm noise, 5 % of the points pushed 1.5-3 mm off the
+// surface for the robust loss to discount), both run from the principal-axes starts agree within 0.03 deg
+// (a third of the rotation sd, 0.1 deg: measured 0.011 deg, about the long axis) and 0.005 mm at the
+// bone's ends (measured 0.0003 mm), and both recover the truth.
+TEST(RigidRegistration, LinearisedRoundsConvergeToTheCeresTransform) {
+  const TriMesh target = moved(bone_mesh(60, 90), truth);
+  auto source = noisy_vertices(bone_mesh(41, 67), 0.15, 7);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(1.5, 3.0);
+  for (std::size_t i = 0; i < source.size(); i += 20) source[i] *= 1.0 + u(rng) / glm::length(source[i]);
+  RigidRegistrationOptions o;
+  RigidRegistrationOptions c = o;
+  c.linearised_rounds = false;
+  c.coarse_points = 0;
+  c.prune_start_ratio = 0.0;
+  const RigidRegistrationResult a = register_rigid(source, target, o);
+  const RigidRegistrationResult b = register_rigid(source, target, c);
+  EXPECT_EQ(a.start, b.start);
+  const double dr = rotation_angle_deg(glm::transpose(a.transform.rotation) * b.transform.rotation);
+  double dend = 0.0, err = 0.0;
+  for (const dvec3 probe : {dvec3(20.0, 0.0, 0.0), dvec3(-20.0, 0.0, 0.0)}) {
+    dend = std::max(dend, glm::length(a.transform.apply(probe) - b.transform.apply(probe)));
+    err = std::max(err, glm::length(a.transform.apply(probe) - truth.apply(probe)));
+  }
+  EXPECT_LT(dr, 0.03);
+  EXPECT_LT(dr, 0.35 * b.rotation_sd_deg);
+  EXPECT_LT(dend, 0.005);
+  EXPECT_LT(err, 0.1);
+  EXPECT_NEAR(a.rms_mm, b.rms_mm, 1e-3);
+  EXPECT_NEAR(a.rotation_sd_deg, b.rotation_sd_deg, 0.05 * b.rotation_sd_deg);
+  std::printf(
+      "linearised vs Ceres rounds: %.2g deg (sd %.3g), %.2g mm at the ends apart; %d vs %d rounds in all; "
+      "error %.3f mm; %.1f vs %.1f ms\n",
+      dr, b.rotation_sd_deg, dend, a.rounds_total, b.rounds_total, err, a.solve_ms, b.solve_ms);
+}
+
+// The start-pruning rule, and what it does: on the asymmetric bone the principal-axes starts a half turn
+// off match far worse than the right one after a round and are dropped, and the answer is the one every
+// start run to start_rounds gives.
+TEST(RigidRegistration, HopelessStartsArePruned) {
+  RigidRegistrationOptions o;  // ratio 4, Cauchy 0.5 mm: floor 0.25 mm^2
+  EXPECT_TRUE(start_is_hopeless(4.1, 1.0, o));
+  EXPECT_FALSE(start_is_hopeless(3.9, 1.0, o));
+  EXPECT_FALSE(start_is_hopeless(0.2, 0.01, o));  // below the loss scale squared: every start matches well
+  EXPECT_TRUE(start_is_hopeless(0.3, 0.01, o));
+  RigidRegistrationOptions off = o;
+  off.prune_start_ratio = 0.0;
+  EXPECT_FALSE(start_is_hopeless(100.0, 0.01, off));
+
+  const TriMesh target = moved(bone_mesh(60, 90), truth);
+  const auto source = noisy_vertices(bone_mesh(41, 67), 0.05, 9);
+  o.starts_kept = 5;
+  o.start_rounds = 10;
+  off.starts_kept = 5;
+  off.start_rounds = 10;
+  o.loss.scale_mm = off.loss.scale_mm = 0.1;  // floor 0.01 mm^2: the half-turn starts match within 0.25 mm
+  const RigidRegistrationResult a = register_rigid(source, target, o);
+  const RigidRegistrationResult b = register_rigid(source, target, off);
+  // Of the five, the three half-turn alternatives (the identity, 30 mm away, has no pairs and drops out).
+  EXPECT_EQ(a.starts_pruned, 3);
+  EXPECT_EQ(b.starts_pruned, 0);
+  EXPECT_LT(a.rounds_total, b.rounds_total);
+  EXPECT_EQ(a.start, b.start);
+  EXPECT_LT(rotation_angle_deg(glm::transpose(a.transform.rotation) * b.transform.rotation), 0.01);
+  EXPECT_LT(glm::length(a.transform.translation - b.transform.translation), 0.01);
+  std::printf("pruning: %d of 5 starts dropped, %d rounds in all (%d without)\n", a.starts_pruned, a.rounds_total,
+              b.rounds_total);
+  RigidRegistrationOptions bad;
+  bad.prune_start_ratio = 0.5;
+  EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
+  bad.prune_start_ratio = 4.0;
+  bad.coarse_points = 5;
   EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
 }
 
