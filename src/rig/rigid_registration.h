@@ -5,8 +5,11 @@
 // to its closest point on the target mesh (surface::MeshDistanceField, a BVH) and solves for the transform
 // minimising the robust sum of rho(n.(T p - q)^2) over the pairs, the rotation about the source centroid
 // (conditioning). The rounds solve it linearised (linearised_rounds): Gauss-Newton steps on the 6x6
-// normal equations in a rotation vector and a translation, weighted by the loss's rho' (IRLS), until the
-// step vanishes; that is the same minimum of the same pairs as a Ceres solve, at a fraction of the cost.
+// normal equations in a rotation vector and a translation, weighted by the loss's rho' (IRLS), until a
+// step gains less than 1e-6 of the cost (Ceres's function tolerance; such a step is not taken, so a pose
+// at rest stays put): the same minimum of the same pairs as a Ceres solve, at a fraction of the cost.
+// (Measured on the sample phantom's wing bones, tests/bench/rig_registration_bench: 15-21 ms a bone on
+// one thread against 71-291 ms with a Ceres solve per round, the same accuracy.)
 // The final round is a Ceres solve with the rotation as a unit quaternion on ceres::EigenQuaternionManifold
 // over all points, which refines the converged pose and gives the covariance. Point-to-plane lets points
 // slide along the surface, which two different tessellations of the same bone need, and converges in a
@@ -14,9 +17,9 @@
 // cut off or fused with a neighbour); the robust loss handles the rest.
 // Start: the caller's initial transform, else the identity and the four proper alignments of the
 // source's and target's principal axes (a long bone's axes are distinct; their signs are not): the
-// starts_kept (2) whose matches lie closest are run for up to start_rounds rounds each (fewer when one
-// settles) on an evenly strided subset of coarse_points points; after every round a start whose
-// truncated mean squared match distance is prune_start_ratio times the best one's is dropped
+// starts_kept (2) whose matches lie closest are run for up to start_rounds rounds each (fewer when a round
+// moves one less than the pose tolerances) on an evenly strided subset of coarse_points points; after every round a
+// start whose truncated mean squared match distance is prune_start_ratio times the best one's is dropped
 // (start_is_hopeless); the best one is continued on all points to convergence (converge_every_start:
 // each is run to convergence on all points, the best final fit is kept). A single start also settles on
 // the subset first when there is one.

@@ -27,6 +27,7 @@
 // registration's own rotation / translation sd.
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -203,6 +204,7 @@ int main(int argc, char** argv) {
   std::printf("%-18s %6s %6s | %-7s %8s %6s %7s %9s %9s %8s %6s %6s %6s %7s %6s\n", "bone", "points", "kabsch",
               "variant", "ms", "rounds", "rms mm", "rot deg", "centr mm", "ends mm", "start", "total", "pruned",
               "rot sd", "t sd");
+  std::vector<std::array<double, 2>> input_ms;
   for (const std::string& bone : bones) {
     std::vector<int> ids;
     std::vector<dvec3> ends;
@@ -215,6 +217,8 @@ int main(int argc, char** argv) {
     double kabsch_rms = 0.0;
     const rig::RigidTransform truth =
         kabsch(primitive_points(tucked.truth, ids), primitive_points(spread.truth, ids), kabsch_rms);
+    // The inputs' cost as the rig stage pays it (its registration_ms counts them with the solve).
+    auto t0 = std::chrono::steady_clock::now();
     std::vector<dvec3> source;
     for (int id : ids) {
       const auto p = rig::bone_surface_points(tucked.bones, static_cast<std::uint8_t>(id));
@@ -223,7 +227,11 @@ int main(int argc, char** argv) {
     dvec3 centroid(0.0);
     for (const auto& p : source) centroid += p;
     centroid /= static_cast<double>(source.size());
+    auto t1 = std::chrono::steady_clock::now();
     const TriMesh target = bones_mesh(spread.bones, ids);
+    auto t2 = std::chrono::steady_clock::now();
+    input_ms.push_back({std::chrono::duration<double, std::milli>(t1 - t0).count(),
+                        std::chrono::duration<double, std::milli>(t2 - t1).count()});
     for (const auto& [name, options] : variants) {
       rig::RigidRegistrationOptions o = options;
       o.bone = bone;
@@ -268,5 +276,9 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
+  std::printf("inputs (ms): bone_surface_points / target isosurface per bone:");
+  for (std::size_t i = 0; i < bones.size(); ++i)
+    std::printf(" %s %.0f/%.0f", bones[i].c_str(), input_ms[i][0], input_ms[i][1]);
+  std::printf("\n");
   return 0;
 }
