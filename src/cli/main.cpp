@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <glog/logging.h>
 
 #include "cli/commands.h"
 #include "cli/progress_display.h"
@@ -36,6 +37,10 @@ void reexec_with_huge_pages(char** argv) {
 int main(int argc, char** argv) {
   using namespace ivorybill;
   reexec_with_huge_pages(argv);
+  // Ceres logs through glog; every failure it logs (a rank-deficient covariance, a solve that did not
+  // converge) is also returned to the fitting code, which reports it in the run's own words (the joint, the
+  // bone and the reason in joints.json). Only fatal messages go to the terminal.
+  FLAGS_minloglevel = google::GLOG_FATAL;
   std::string command_line;
   for (int i = 0; i < argc; ++i) command_line += (i ? " " : "") + std::string(argv[i]);
 

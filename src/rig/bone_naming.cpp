@@ -20,6 +20,7 @@ class Namer {
       : p_(p), gap_(gap), L_(length), o_(o) {
     out_.names.assign(p.size(), "");
     out_.reasons.assign(p.size(), "");
+    out_.part_of.assign(p.size(), "");
     for (const auto& n : o.reserved) where_[n] = -1;
     for (std::size_t i = 0; i < p.size(); ++i) {
       total_mm3_ += p[i].volume_mm3;
@@ -45,7 +46,9 @@ class Namer {
   double l(int i) const { return f(i).body.y; }
   double d(int i) const { return f(i).body.z; }
   double vol(int i) const { return f(i).volume_mm3; }
-  bool free(int i) const { return out_.names[static_cast<std::size_t>(i)].empty(); }
+  bool free(int i) const {
+    return out_.names[static_cast<std::size_t>(i)].empty() && out_.part_of[static_cast<std::size_t>(i)].empty();
+  }
   bool midline(int i) const { return std::abs(l(i)) <= o_.midline_fraction * L_; }
   bool on_side(int i, int side) const { return side * l(i) > o_.midline_fraction * L_; }
   int at(const std::string& name) const {  // -1: no piece (not named, or reserved)
@@ -250,24 +253,34 @@ class Namer {
       const double humerus_reach = glm::length(f(humerus).body - girdle);
       chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)", false,
                  [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
-      std::vector<int> forearm;
+      // Fragments: unnamed pieces touching the radius or ulna (split from their connected piece, no joint
+      // gap between: the thin shafts narrow and their distal ends merge at the wrist) are joined to the bone
+      // they touch (the nearer of the two; a tie goes to the bone whose long axis passes closer), so the
+      // hand is looked for beyond them.
+      std::map<std::string, std::vector<int>> parts;
       for (const char* b : {"radius", "ulna"})
-        if (at(s + b) >= 0) forearm.push_back(at(s + b));
-      int cmc = at(s + "carpometacarpus");
+        if (at(s + b) >= 0) parts[s + b].push_back(at(s + b));
+      std::vector<int> forearm;
+      for (const auto& [name, set] : parts) forearm.insert(forearm.end(), set.begin(), set.end());
       if (o_.touch_mm > 0.0 && !forearm.empty()) {
-        // Unnamed pieces touching the radius or ulna (split from their connected piece, no joint gap between:
-        // their distal ends merged at the wrist) are parts of the forearm: the hand lies beyond them.
         for (bool grew = true; grew;) {
           grew = false;
-          for (int i = 0; i < static_cast<int>(p_.size()); ++i)
-            if (free(i) && lateral(i) && std::find(forearm.begin(), forearm.end(), i) == forearm.end() &&
-                gap_to(i, forearm) < o_.touch_mm)
-              forearm.push_back(i), grew = true;
+          for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
+            if (!free(i) || !lateral(i) || gap_to(i, forearm) >= o_.touch_mm) continue;
+            std::string to;
+            double best_gap = kInf, best_line = kInf;
+            for (const auto& [name, set] : parts) {
+              const double gp = gap_to(i, set), ln = axis_distance(i, at(name));
+              if (gp < best_gap - 1e-6 || (gp < best_gap + 1e-6 && ln < best_line)) to = name, best_gap = gp, best_line = ln;
+            }
+            out_.part_of[static_cast<std::size_t>(i)] = to;
+            out_.reasons[static_cast<std::size_t>(i)] = "fragment of " + to + " (touches it beyond the elbow)";
+            parts[to].push_back(i), forearm.push_back(i), grew = true;
+          }
         }
       }
+      int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
-        // A piece touching the radius or ulna (split from their connected piece, no joint gap between) is a
-        // part of the forearm — their distal ends merged at the wrist — not the hand.
         cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g && gap_to(i, forearm) >= o_.touch_mm; },
                    [&](int i) { return gap_to(i, forearm); });
         if (cmc >= 0) give(cmc, s + "carpometacarpus", "piece nearest to the wrist (radius, ulna)");
@@ -279,7 +292,7 @@ class Namer {
         miss(s + "major_digit", "the wing chain stops before it: no carpometacarpus");
         miss(s + "alular_digit", "the wing chain stops before it: no carpometacarpus");
       } else {
-        chain_pair(side, {cmc}, "alular_digit", "major_digit", "the hand (carpometacarpus)", true);
+        digits(side, cmc, forearm);
       }
     }
     // Leg: femur, tibiotarsus, tarsometatarsus, toes outward from the synsacrum.
@@ -344,6 +357,55 @@ class Namer {
     std::size_t r = 0;
     for (int t = 1; t < 4; ++t)
       if (!taken(toes[t])) give(rest[r++], toes[t], "forward toe, medial to lateral");
+  }
+
+  // Distance (mm) from piece i's centroid to piece j's long axis (the line through j's centroid).
+  double axis_distance(int i, int j) const {
+    const glm::dvec3 q = f(i).body - f(j).body;
+    return glm::length(q - glm::dot(q, f(j).axis_body) * f(j).axis_body);
+  }
+
+  // The digits at the hand: the major digit continues the carpometacarpus beyond its distal end (the end away
+  // from the wrist), the alular digit sits at its wrist end. A piece is placed by where its centroid falls
+  // along the hand's axis, t from -1/2 (wrist end) to +1/2 (distal end) of the hand's length: the major digit
+  // beyond 1/4, the alular digit before -1/4 with its axis within 25 deg of the hand's (it lies along the hand's
+  // leading edge; a fragment of the forearm's distal end there is a blob at random orientation: 28 deg on the
+  // sample phantom, the alula 6-20 deg — a margin measured on the phantoms, not a law). Fragments of the
+  // hand's minor metacarpal lie between, and are no digit.
+  void digits(int side, int cmc, const std::vector<int>& forearm) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const double g = o_.max_joint_gap_mm;
+    // The wrist end: of the hand's two ends (centroid +- half its length along its axis), the one nearer to an
+    // end of a forearm piece. Not the end nearer the forearm's centre, which a folded hand points back toward.
+    glm::dvec3 axis = f(cmc).axis_body;
+    double near_plus = kInf, near_minus = kInf;
+    for (int i : forearm)
+      for (double e : {-0.5, 0.5}) {
+        const glm::dvec3 q = f(i).body + e * f(i).length_mm * f(i).axis_body;
+        near_plus = std::min(near_plus, glm::length(f(cmc).body + 0.5 * f(cmc).length_mm * axis - q));
+        near_minus = std::min(near_minus, glm::length(f(cmc).body - 0.5 * f(cmc).length_mm * axis - q));
+      }
+    if (near_plus < near_minus) axis = -axis;  // +axis: away from the wrist
+    const double len = std::max(f(cmc).length_mm, 1e-9);
+    const auto t = [&](int i) { return glm::dot(f(i).body - f(cmc).body, axis) / len; };
+    const auto near = [&](int i) { return on_side(i, side) && gap(i, cmc) <= g; };
+    if (!taken(s + "major_digit")) {
+      const int m = best([&](int i) { return near(i) && t(i) > 0.25; }, [&](int i) { return gap(i, cmc); });
+      if (m >= 0)
+        give(m, s + "major_digit", "piece beyond the distal end of the hand (carpometacarpus)");
+      else
+        miss(s + "major_digit", fmt::format("no piece within {} mm of the hand's distal end", g));
+    }
+    if (!taken(s + "alular_digit")) {
+      const double cos_max = std::cos(25.0 * 3.14159265358979323846 / 180.0);
+      const int m = best([&](int i) { return near(i) && t(i) < -0.25 && std::abs(glm::dot(f(i).axis_body, axis)) >= cos_max; },
+                         [&](int i) { return gap(i, cmc); });
+      if (m >= 0)
+        give(m, s + "alular_digit", "piece at the wrist end of the hand (carpometacarpus), along it");
+      else
+        miss(s + "alular_digit", fmt::format("no piece within {} mm of the hand's wrist end lying along the hand (below "
+                                             "the resolution, or merged)", g));
+    }
   }
 
   // The two bones that follow `from` in a chain: the smaller and the larger of the (up to two) nearest

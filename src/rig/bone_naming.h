@@ -14,7 +14,8 @@
 //    closest to the sternum; the scapula the piece along the anterior axis closest to the column and
 //    dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the
 //    smallest gaps: humerus, then the forearm (the larger of two pieces the ulna, the smaller the radius),
-//    the carpometacarpus, the digits (major the larger, alular the smaller); the leg a chain from the
+//    the carpometacarpus, the digits (the major digit beyond the hand's distal end, the alular digit at its
+//    wrist end); the leg a chain from the
 //    synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4
 //    from medial to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
@@ -42,12 +43,18 @@ struct BoneNamingOptions {
   int cervical_count = 5;
   std::vector<std::string> reserved;  // names no rule may give (e.g. a landmark's bone absent from the mask)
   // Pieces closer than this (mm) touch: parts of one connected piece split apart, with no joint gap between.
-  // The carpometacarpus is never a piece touching the forearm. 0: off.
+  // A piece touching the radius or ulna is a fragment of it (BoneNaming::part_of); the carpometacarpus is
+  // never a piece touching the forearm. So a hand or alula the mask fuses to the forearm's end is taken for
+  // forearm, and the hand reported missing beyond it. 0: off.
   double touch_mm = 0.0;
 };
 
 struct BoneNaming {
   std::vector<std::string> names;    // per piece, "" when unnamed
+  // Per piece: the named bone it is a fragment of ("" for none): a piece touching the radius or ulna beyond
+  // the elbow (their distal ends, split off where the thin shafts narrow) belongs to that bone, so the
+  // separation merges it into its label.
+  std::vector<std::string> part_of;
   std::vector<std::string> reasons;  // per piece: the rule, or why no rule applied
   std::vector<std::string> missing;  // "name: reason" for expected bones left without a piece
 };

@@ -60,6 +60,51 @@ struct Grid {
   }
 };
 
+// Each bone's voxel count, volume, centroid, bounding box, main axis and length from r.labels, over the
+// mask's voxels `order` (r.bones sized to the labels; bones[i].label == i + 1).
+void gather_bone_statistics(const Grid& grid, const std::vector<std::size_t>& order, BoneSeparationResult& r) {
+  const ImageGeometry& g = grid.g;
+  const double voxel_mm3 = g.voxel_volume_mm3();
+  const double min_spacing = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  for (std::size_t i = 0; i < r.bones.size(); ++i) {
+    auto& b = r.bones[i];
+    b.label = static_cast<std::uint8_t>(i + 1);
+    b.voxel_count = 0;
+    b.centroid = dvec3(0.0);
+    b.bbox_min = {g.dims[0], g.dims[1], g.dims[2]};
+    b.bbox_max = {-1, -1, -1};
+  }
+  for (std::size_t v : order) {
+    auto& b = r.bones[static_cast<std::size_t>(r.labels.voxels[v] - 1)];
+    ++b.voxel_count;
+    b.centroid += grid.point(v);
+    const auto at = grid.ijk(v);
+    for (int a = 0; a < 3; ++a) {
+      b.bbox_min[a] = std::min(b.bbox_min[a], at[a]);
+      b.bbox_max[a] = std::max(b.bbox_max[a], at[a]);
+    }
+  }
+  for (auto& b : r.bones) {
+    b.volume_mm3 = static_cast<double>(b.voxel_count) * voxel_mm3;
+    b.centroid /= static_cast<double>(b.voxel_count);
+  }
+  std::vector<Eigen::Matrix3d> second(r.bones.size(), Eigen::Matrix3d::Zero());
+  for (std::size_t v : order) {
+    const int lab = r.labels.voxels[v];
+    const dvec3 q = grid.point(v) - r.bones[static_cast<std::size_t>(lab - 1)].centroid;
+    const Eigen::Vector3d e(q.x, q.y, q.z);
+    second[static_cast<std::size_t>(lab - 1)] += e * e.transpose();
+  }
+  for (std::size_t i = 0; i < r.bones.size(); ++i) {
+    auto& b = r.bones[i];
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(second[i] / static_cast<double>(b.voxel_count));
+    const Eigen::Vector3d ax = eig.eigenvectors().col(2);
+    b.main_axis = glm::normalize(dvec3(ax.x(), ax.y(), ax.z()));
+    // Extent of a uniform rod from its variance (length^2 / 12), never less than a voxel.
+    b.length_mm = std::max(min_spacing, std::sqrt(12.0 * std::max(0.0, eig.eigenvalues()(2))));
+  }
+}
+
 // 1-D squared distance transform with sites at f == 0 (and virtual background sites just outside both
 // ends, so the box border counts as background); Felzenszwalb & Huttenlocher 2012, alg. 1.
 void edt_line(const std::vector<float>& f, std::int64_t n, double step, std::vector<double>& buf_z,
@@ -616,44 +661,8 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     if (label_of[static_cast<std::size_t>(p)] > 0)
       bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] =
           piece_seed[static_cast<std::size_t>(p)];
-  std::vector<Eigen::Matrix3d> second(static_cast<std::size_t>(labels), Eigen::Matrix3d::Zero());
-  for (auto& b : r.bones) {
-    b.bbox_min = {g.dims[0], g.dims[1], g.dims[2]};
-    b.bbox_max = {-1, -1, -1};
-  }
-  for (std::size_t v : order) {
-    const int lab = label_of[static_cast<std::size_t>(piece[v])];
-    r.labels.voxels[v] = static_cast<std::uint8_t>(lab);
-    auto& b = r.bones[static_cast<std::size_t>(lab - 1)];
-    const dvec3 p = grid.point(v);
-    ++b.voxel_count;
-    b.centroid += p;
-    const auto at = grid.ijk(v);
-    for (int a = 0; a < 3; ++a) {
-      b.bbox_min[a] = std::min(b.bbox_min[a], at[a]);
-      b.bbox_max[a] = std::max(b.bbox_max[a], at[a]);
-    }
-  }
-  for (std::size_t i = 0; i < r.bones.size(); ++i) {
-    auto& b = r.bones[i];
-    b.label = static_cast<std::uint8_t>(i + 1);
-    b.volume_mm3 = static_cast<double>(b.voxel_count) * voxel_mm3;
-    b.centroid /= static_cast<double>(b.voxel_count);
-  }
-  for (std::size_t v : order) {
-    const int lab = r.labels.voxels[v];
-    const dvec3 q = grid.point(v) - r.bones[static_cast<std::size_t>(lab - 1)].centroid;
-    const Eigen::Vector3d e(q.x, q.y, q.z);
-    second[static_cast<std::size_t>(lab - 1)] += e * e.transpose();
-  }
-  for (std::size_t i = 0; i < r.bones.size(); ++i) {
-    auto& b = r.bones[i];
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(second[i] / static_cast<double>(b.voxel_count));
-    const Eigen::Vector3d ax = eig.eigenvectors().col(2);
-    b.main_axis = glm::normalize(dvec3(ax.x(), ax.y(), ax.z()));
-    // Extent of a uniform rod from its variance (length^2 / 12), never less than a voxel.
-    b.length_mm = std::max(min_spacing, std::sqrt(12.0 * std::max(0.0, eig.eigenvalues()(2))));
-  }
+  for (std::size_t v : order) r.labels.voxels[v] = static_cast<std::uint8_t>(label_of[static_cast<std::size_t>(piece[v])]);
+  gather_bone_statistics(grid, order, r);
   report_progress(progress, "bone separation", 0.6);
 
   // 3. Body axes.
@@ -839,11 +848,41 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     r.bones[i].name = naming.names[i];
     r.bones[i].reason = naming.reasons[i];
     r.bones[i].from_seed = bone_seed[i] >= 0;
-    if (r.bones[i].name.empty())
-      r.warnings.push_back(fmt::format("piece {} ({:.0f} mm3 at {}) is not named: {}", r.bones[i].label,
-                                       r.bones[i].volume_mm3, fmt_point(r.bones[i].centroid), r.bones[i].reason));
   }
   r.missing.insert(r.missing.end(), naming.missing.begin(), naming.missing.end());
+
+  // 6. Fragments merged into the bone they belong to; labels renumbered without gaps.
+  if (std::any_of(naming.part_of.begin(), naming.part_of.end(), [](const std::string& n) { return !n.empty(); })) {
+    std::map<std::string, std::uint8_t> label_of_name;
+    for (const auto& b : r.bones)
+      if (!b.name.empty()) label_of_name[b.name] = b.label;
+    std::vector<std::uint8_t> into(nbones + 1, 0);
+    std::vector<std::string> merged_reason(nbones + 1);
+    for (std::size_t i = 0; i < nbones; ++i) {
+      into[i + 1] = static_cast<std::uint8_t>(i + 1);
+      if (const auto it = label_of_name.find(naming.part_of[i]); it != label_of_name.end()) {
+        into[i + 1] = it->second;
+        merged_reason[it->second] += fmt::format("{}piece {} ({:.0f} mm3)", merged_reason[it->second].empty() ? "" : ", ",
+                                                 i + 1, r.bones[i].volume_mm3);
+      }
+    }
+    std::vector<std::uint8_t> renumber(nbones + 1, 0);
+    std::vector<SeparatedBone> kept;
+    for (std::size_t l = 1; l <= nbones; ++l)
+      if (into[l] == l) {
+        renumber[l] = static_cast<std::uint8_t>(kept.size() + 1);
+        kept.push_back(r.bones[l - 1]);
+        if (!merged_reason[l].empty()) kept.back().reason += "; joined by its fragments " + merged_reason[l];
+      }
+    for (std::size_t v : order) r.labels.voxels[v] = renumber[into[r.labels.voxels[v]]];
+    r.bones = std::move(kept);
+    gather_bone_statistics(grid, order, r);
+    for (auto& b : r.bones) b.body = ax.to_body(b.centroid);
+  }
+  for (const auto& b : r.bones)
+    if (b.name.empty())
+      r.warnings.push_back(fmt::format("piece {} ({:.0f} mm3 at {}) is not named: {}", b.label, b.volume_mm3,
+                                       fmt_point(b.centroid), b.reason));
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report_progress(progress, "bone separation", 1.0);
   return r;

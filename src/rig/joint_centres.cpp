@@ -18,7 +18,7 @@ std::vector<JointSpec> default_joint_table() {
     t.push_back({s + "shoulder", JointKind::ball, {s + "humerus"}, {s + "coracoid", s + "scapula"}, {}});
     t.push_back(
         {s + "elbow", JointKind::hinge, {s + "humerus"}, {s + "radius", s + "ulna"}, {s + "coracoid", s + "scapula"}});
-    t.push_back({s + "wrist", JointKind::hinge, {s + "radius", s + "ulna"}, {s + "carpometacarpus"}, {}});
+    t.push_back({s + "wrist", JointKind::hinge, {s + "carpometacarpus"}, {s + "radius", s + "ulna"}, {}});
   }
   return t;
 }
@@ -126,49 +126,79 @@ CentreEstimate fit_hinge_centre(const BoneSeparationResult& sep, const JointCent
   return e;
 }
 
-// The end cap of the one fitted bone (see JointCentreOptions::hinge_end_cap_fraction); sets patch.reason when it
-// cannot be taken.
+// The end cap of the fitted bones (one bone, or several ending together: the radius and ulna at the wrist) as one
+// body (see JointCentreOptions::hinge_end_cap_fraction); sets patch.reason when it cannot be taken.
 void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, double fraction, ArticularPatch& patch) {
   patch = ArticularPatch{};
-  const SeparatedBone* b = spec.bones.size() == 1 ? sep.find(spec.bones[0]) : nullptr;
-  if (!b) {
-    patch.reason =
-        spec.bones.size() == 1 ? spec.bones[0] + " not found in the bone mask" : "an end cap needs one fitted bone";
+  std::vector<const SeparatedBone*> own_bones;
+  for (const auto& n : spec.bones)
+    if (const SeparatedBone* b = sep.find(n)) own_bones.push_back(b), patch.bones_used.push_back(n);
+  if (own_bones.empty()) {
+    patch.reason = fmt::format("{} not found in the bone mask", fmt::join(spec.bones, "/"));
     return;
   }
-  patch.bones_used = {b->name};
+  std::vector<glm::dvec3> adjacent_points;
   for (const auto& n : spec.adjacent)
-    if (sep.find(n)) patch.adjacent_used.push_back(n);
+    if (const SeparatedBone* a = sep.find(n)) {
+      patch.adjacent_used.push_back(n);
+      const auto p = bone_surface_points(sep.labels, a->label);
+      adjacent_points.insert(adjacent_points.end(), p.begin(), p.end());
+    }
+  const std::string names = fmt::format("{}", fmt::join(patch.bones_used, "+"));
   if (patch.adjacent_used.empty()) {
-    patch.reason =
-        fmt::format("{} (adjacent to {}) not found in the bone mask", fmt::join(spec.adjacent, "/"), b->name);
+    patch.reason = fmt::format("{} (adjacent to {}) not found in the bone mask", fmt::join(spec.adjacent, "/"), names);
     return;
   }
-  const double cap_mm = fraction * b->length_mm;
-  const std::vector<glm::dvec3> own = bone_surface_points(sep.labels, b->label);
-  // Which end: away from far_from's bones, else toward the adjacent bones' centroid.
-  glm::dvec3 ref(0.0);
-  double w = 0.0;
-  const std::vector<std::string>& refs = spec.far_from.empty() ? spec.adjacent : spec.far_from;
-  for (const auto& n : refs)
-    if (const SeparatedBone* r = sep.find(n))
-      ref += std::max(1.0, r->volume_mm3) * r->centroid, w += std::max(1.0, r->volume_mm3);
-  if (!(w > 0.0)) {
-    patch.reason =
-        "no bone of " + fmt::format("{}", fmt::join(refs, "/")) + " found to tell the joint's end of " + b->name;
-    return;
+  // The body: volume-weighted centroid, the largest bone's axis, the longest bone's length.
+  glm::dvec3 centroid(0.0);
+  double volume = 0.0, length = 0.0;
+  const SeparatedBone* largest = own_bones.front();
+  std::vector<glm::dvec3> own;
+  for (const SeparatedBone* b : own_bones) {
+    centroid += b->volume_mm3 * b->centroid, volume += b->volume_mm3;
+    length = std::max(length, b->length_mm);
+    if (b->volume_mm3 > largest->volume_mm3) largest = b;
+    const auto p = bone_surface_points(sep.labels, b->label);
+    own.insert(own.end(), p.begin(), p.end());
   }
-  ref /= w;
-  const glm::dvec3 axis = glm::normalize(b->main_axis);
-  const bool toward = spec.far_from.empty();
-  const double ref_t = glm::dot(ref - b->centroid, axis);
-  const double sign = (ref_t >= 0.0) == toward ? 1.0 : -1.0;  // the cap's end is at +sign along the axis
-  double extreme = -1e300;
-  for (const auto& p : own) extreme = std::max(extreme, sign * glm::dot(p - b->centroid, axis));
+  centroid /= volume;
+  const glm::dvec3 axis = glm::normalize(largest->main_axis);
+  const double cap_mm = fraction * length;
+  double hi = -1e300, lo = 1e300;
+  for (const auto& p : own) hi = std::max(hi, glm::dot(p - centroid, axis)), lo = std::min(lo, glm::dot(p - centroid, axis));
+  // Which end (+1: along the axis). With far_from: the end away from those bones' centroid. Otherwise the end
+  // whose cap comes closest to the adjacent bones' surface: the joint's contact (a bone's centroid can mislead:
+  // a folded hand points its far end back toward the forearm's middle).
+  double sign = 1.0;
+  if (!spec.far_from.empty()) {
+    glm::dvec3 ref(0.0);
+    double w = 0.0;
+    for (const auto& n : spec.far_from)
+      if (const SeparatedBone* r = sep.find(n))
+        ref += std::max(1.0, r->volume_mm3) * r->centroid, w += std::max(1.0, r->volume_mm3);
+    if (!(w > 0.0)) {
+      patch.reason = fmt::format("no bone of {} found to tell the joint's end of {}", fmt::join(spec.far_from, "/"), names);
+      return;
+    }
+    sign = glm::dot(ref / w - centroid, axis) >= 0.0 ? -1.0 : 1.0;
+  } else {
+    double near_hi = 1e300, near_lo = 1e300;
+    for (const auto& p : own) {
+      const double t = glm::dot(p - centroid, axis);
+      const bool in_hi = t >= hi - cap_mm, in_lo = t <= lo + cap_mm;
+      if (!in_hi && !in_lo) continue;
+      double d2 = 1e300;
+      for (const auto& q : adjacent_points) d2 = std::min(d2, glm::dot(p - q, p - q));
+      if (in_hi) near_hi = std::min(near_hi, d2);
+      if (in_lo) near_lo = std::min(near_lo, d2);
+    }
+    sign = near_hi <= near_lo ? 1.0 : -1.0;
+  }
+  const double extreme = sign > 0 ? hi : -lo;
   for (const auto& p : own)
-    if (sign * glm::dot(p - b->centroid, axis) >= extreme - cap_mm) patch.points.push_back(p);
-  patch.joint_location = b->centroid + sign * extreme * axis;
-  if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + b->name;
+    if (sign * glm::dot(p - centroid, axis) >= extreme - cap_mm) patch.points.push_back(p);
+  patch.joint_location = centroid + sign * extreme * axis;
+  if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + names;
 }
 
 // A line through the mean centroid of `names` along their mean main axis (signs aligned with the largest
@@ -256,7 +286,7 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     JointCentreDetail d;
     d.spec = spec;
     const bool ball = spec.kind == JointKind::ball;
-    const bool end_cap = !ball && o.hinge_end_cap_fraction > 0.0 && spec.bones.size() == 1;
+    const bool end_cap = !ball && o.hinge_end_cap_fraction > 0.0;
     if (end_cap)
       end_cap_patch(separation, spec, o.hinge_end_cap_fraction, d.patch);
     else
@@ -277,8 +307,10 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
       // closed end of the fitted radius would give (a hemisphere and the cylinder behind it up to the cap's
       // length; face points per mm^2 of a surface of random orientation: 0.5 sum_a 1 / (s_b s_c)).
       if (d.estimate.identifiable) {
-        const SeparatedBone* b = separation.find(spec.bones[0]);
-        const double r = sr.radius_mm, cap = o.hinge_end_cap_fraction * b->length_mm;
+        double length = 0.0;
+        for (const auto& n : d.patch.bones_used) length = std::max(length, separation.find(n)->length_mm);
+        const std::string names = fmt::format("{}", fmt::join(d.patch.bones_used, "+"));
+        const double r = sr.radius_mm, cap = o.hinge_end_cap_fraction * length;
         const double area = 2.0 * 3.14159265358979323846 * r * (r + std::max(0.0, cap - r));
         const double density = 0.5 * (1.0 / (sp.y * sp.z) + 1.0 / (sp.x * sp.z) + 1.0 / (sp.x * sp.y));
         const double coverage = static_cast<double>(d.patch.points.size()) / (area * density);
@@ -289,7 +321,7 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
               "the end cap of {} is no complete bone end: it spans {:.0f} deg (at least {:.0f} needed) and holds "
               "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the bone's "
               "end is missing from the mask",
-              b->name, sr.cap_half_angle_deg, o.end_cap_min_half_angle_deg, 100.0 * coverage, r,
+              names, sr.cap_half_angle_deg, o.end_cap_min_half_angle_deg, 100.0 * coverage, r,
               100.0 * o.end_cap_min_coverage);
         }
       }

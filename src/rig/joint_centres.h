@@ -1,7 +1,9 @@
 // Geometric joint centres from separated bones: per joint of a table, the articular patch of the fitted
 // bone(s) facing the adjacent bone(s) (articular_patches.h), then a fit.
 //  - ball (shoulder): an ellipsoid on the humeral head's patch (the head is egg-shaped, thesis 2.3.3).
-//  - hinge (elbow, wrist): a cylinder on the distal condyles of the humerus / of radius + ulna. A cylinder
+//  - hinge (elbow, wrist): a sphere on the fitted bone's end cap at the joint (the humerus's distal condyles,
+//    the carpometacarpus's proximal end), when that end is complete in the mask; else a cylinder on the
+//    contact patch; else where the long axes cross (hinge_axes_fallback). A cylinder
 //    gives an axis line, not a point: the centre is the axis point nearest the patch's centroid, and its
 //    variance along the axis is that of a uniform spread over the patch's axial extent (extent^2 / 12),
 //    the honest uncertainty of "somewhere across the condyles". The fit starts from the flexion plane's
@@ -31,15 +33,16 @@ struct JointSpec {
   JointKind kind = JointKind::ball;
   std::vector<std::string> bones;     // fitted: the patch lies on these bones' surfaces
   std::vector<std::string> adjacent;  // the bones across the joint
-  // End-cap hinge centre (JointCentreOptions::hinge_end_cap_mm): the cap is taken at the end of the (single)
-  // fitted bone farther from these bones (the humerus's distal end is the one away from the girdle); empty:
-  // the end nearer the adjacent bones' centroid.
+  // End-cap hinge centre (JointCentreOptions::hinge_end_cap_fraction): the cap is taken at the end of the
+  // fitted bones farther from these bones (the humerus's distal end is the one away from the girdle); empty:
+  // the end whose cap comes closest to the adjacent bones' surface.
   std::vector<std::string> far_from{};
 };
 
 // Shoulder, elbow and wrist of both wings: l_shoulder (ball: l_humerus vs l_coracoid + l_scapula),
-// l_elbow (hinge: l_humerus vs l_radius + l_ulna), l_wrist (hinge: l_radius + l_ulna vs
-// l_carpometacarpus), and the r_ ones.
+// l_elbow (hinge: l_humerus vs l_radius + l_ulna), l_wrist (hinge: l_carpometacarpus vs l_radius + l_ulna:
+// the hand's proximal end is one bone's end, where the forearm's two distal ends are often split and merged),
+// and the r_ ones.
 std::vector<JointSpec> default_joint_table();
 
 struct JointCentreOptions {
@@ -65,9 +68,10 @@ struct JointCentreOptions {
   // head at 1 mm voxels) that quantisation error is coherent — the whole patch sits up to half a voxel off
   // together — so no residual statistic can see it, yet it moves the centre as much. false: not added.
   bool voxel_quantisation = true;
-  // Hinge joints of one fitted bone (the elbow): > 0 replaces the contact patch and cylinder by a sphere fitted
-  // to the bone's surface within this fraction of its length (along its main axis) of its extreme at the
-  // joint's end — the condyles, whose centre is the hinge's. In a folded wing the forearm lies along the
+  // Hinge joints: > 0 replaces the contact patch and cylinder by a sphere fitted to the fitted bones' surface
+  // (one body: the radius and ulna end together at the wrist) within this fraction of the longest one's length
+  // (along the largest one's main axis) of their extreme at the joint's end — the condyles, whose centre is
+  // the hinge's. In a folded wing the forearm lies along the
   // humerus and touches its shaft, so the contact patch holds shaft, which a cylinder fit follows (sample
   // phantom: elbows 4.2 and 67 mm off); the end cap does not (1.0 mm). Needs an adjacent bone in the
   // separation. 0.12: a 66 mm humerus's last 8 mm, its condyles (radius ~2.6 mm) and the shaft's end; 0: off.

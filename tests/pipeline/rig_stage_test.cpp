@@ -7,6 +7,9 @@
 #include <map>
 
 #include "core/error.h"
+#include "io/mesh_writer.h"
+#include "io/nrrd.h"
+#include "surface/mesh_metrics.h"
 #include "rig_stage_support.h"
 #include "support/test_support.h"
 
@@ -83,6 +86,21 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
   EXPECT_NE(r.metrics["functional_fits"].get<std::string>().find("one scan only"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "joints.mrk.json"));
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "bones.json"));
+  // The label map as a Slicer segmentation, and each bone's surface: its enclosed volume that of its voxels.
+  const auto bones = nlohmann::json::parse(read_file(dir / "run" / "bones.json"));
+  std::map<std::string, std::string> kv;
+  for (const auto& [k, v] : io::parse_nrrd_header(dir / "run" / "bones.seg.nrrd").key_values) kv[k] = v;
+  for (const auto& b : bones["bones"]) {
+    if (b["name"] != "l_humerus") continue;
+    const std::string label = std::to_string(b["label"].get<int>());
+    bool listed = false;
+    for (int i = 0; kv.count("Segment" + std::to_string(i) + "_Name"); ++i)
+      listed |= kv["Segment" + std::to_string(i) + "_Name"] == "l_humerus" &&
+                kv["Segment" + std::to_string(i) + "_LabelValue"] == label;
+    EXPECT_TRUE(listed) << "l_humerus is no segment of bones.seg.nrrd with label " << label;
+    const TriMesh mesh = io::read_mesh(dir / "run" / "bones" / "l_humerus.vtp");
+    EXPECT_NEAR(surface::mesh_signed_volume_mm3(mesh), b["volume_mm3"].get<double>(), 0.25 * b["volume_mm3"].get<double>());
+  }
 }
 
 TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {

@@ -64,7 +64,8 @@ double segment_gap(const Rod& x, const Rod& y, double rx, double ry) {
   return std::max(0.0, best - rx - ry);
 }
 
-BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, std::string>& fixed = {}) {
+BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, std::string>& fixed = {},
+                     const BoneNamingOptions& options = {}) {
   std::vector<PieceFeatures> f(rods.size());
   std::vector<double> radius(rods.size());
   for (std::size_t i = 0; i < rods.size(); ++i) {
@@ -80,7 +81,7 @@ BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, s
   for (std::size_t i = 0; i < rods.size(); ++i)
     for (std::size_t j = i + 1; j < rods.size(); ++j)
       gap[i][j] = gap[j][i] = segment_gap(rods[i], rods[j], radius[i], radius[j]);
-  return name_bone_pieces(f, gap, 190.0);
+  return name_bone_pieces(f, gap, 190.0, options);
 }
 
 TEST(BoneNaming, NamesEveryBoneOfACompleteSkeleton) {
@@ -151,6 +152,38 @@ TEST(BoneNaming, LandmarkNamesAreKeptAndTakenOutOfTheRules) {
       EXPECT_EQ(n.names[i], "l_carpometacarpus");
     }
   }
+}
+
+// The thin shafts of the forearm break where they narrow: the ulna's distal third is a piece of its own,
+// touching the rest (no joint gap). It is joined to the ulna, and the hand is still found beyond it — before,
+// the chain took such a piece for the carpometacarpus, and the real hand's neighbours for the digits.
+TEST(BoneNaming, ForearmFragmentsAreJoinedToTheirBoneAndTheHandLiesBeyond) {
+  auto rods = skeleton();
+  auto ulna = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_ulna"; });
+  const dvec3 cut = glm::mix(ulna->a, ulna->b, 0.65);
+  Rod distal{"l_ulna (distal fragment)", cut, ulna->b, 0.35 * ulna->volume};
+  ulna->b = cut;
+  ulna->volume *= 0.65;
+  rods.push_back(distal);
+  // The rods' folded hand lies against the ulna's shaft and their alula against the radius's end (gap 0);
+  // the sample phantom's hand is a voxel clear of the forearm (its alula, 7 voxels, below the resolution).
+  // Here likewise: the hands are moved 3 mm forward and 5 mm outward, and the left alula is left out.
+  rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_alular_digit"; }));
+  for (auto& r : rods)
+    if (r.name.find("carpometacarpus") != std::string::npos || r.name.find("digit") != std::string::npos) {
+      const dvec3 shift(3.0, r.name[0] == 'l' ? 5.0 : -5.0, 0.0);
+      r.a += shift, r.b += shift;
+    }
+  BoneNamingOptions o;
+  o.touch_mm = 0.3;  // the split parts touch (gap 0); every joint of the skeleton leaves a wider gap
+  const BoneNaming n = name_rods(rods, {}, o);
+  for (std::size_t i = 0; i + 1 < rods.size(); ++i) EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+  EXPECT_EQ(n.names.back(), "");
+  EXPECT_EQ(n.part_of.back(), "l_ulna") << n.reasons.back();
+  EXPECT_NE(n.reasons.back().find("fragment of l_ulna"), std::string::npos) << n.reasons.back();
+  ASSERT_EQ(n.missing.size(), 1u);
+  EXPECT_EQ(n.missing[0].rfind("l_alular_digit: no piece", 0), 0u) << n.missing[0];
+  for (std::size_t i = 0; i + 1 < rods.size(); ++i) EXPECT_EQ(n.part_of[i], "") << rods[i].name;
 }
 
 }  // namespace

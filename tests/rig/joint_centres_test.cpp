@@ -228,8 +228,8 @@ TEST(JointCentres, MissingBonesAndNoContactAreUnidentifiableWithReasons) {
   EXPECT_EQ(est[0].joint, "l_shoulder");
   EXPECT_FALSE(est[0].identifiable);
   EXPECT_EQ(est[0].reason, "l_humerus not found in the bone mask");
-  EXPECT_FALSE(est[2].identifiable);  // l_wrist: l_ulna (label 2, the cup) present, l_carpometacarpus absent
-  EXPECT_NE(est[2].reason.find("l_carpometacarpus (adjacent to"), std::string::npos) << est[2].reason;
+  EXPECT_FALSE(est[2].identifiable);  // l_wrist: l_ulna (label 2, the cup) present, l_carpometacarpus (fitted) absent
+  EXPECT_NE(est[2].reason.find("l_carpometacarpus not found in the bone mask"), std::string::npos) << est[2].reason;
   EXPECT_FALSE(est[3].identifiable);
   EXPECT_NE(est[3].reason.find("r_humerus not found"), std::string::npos) << est[3].reason;
   EXPECT_GE(est[0].sd_mm(), 1e3);

@@ -30,7 +30,9 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/plane.h"
+#include "io/mesh_writer.h"
 #include "io/slicer_markups.h"
+#include "io/slicer_segmentation.h"
 #include "io/volume_reader.h"
 #include "pipeline/stages/masks.h"
 #include "pipeline/stages/stages.h"
@@ -44,6 +46,7 @@
 #include "rig/rig_model.h"
 #include "rig/rigid_registration.h"
 #include "surface/isosurface.h"
+#include "surface/smoothing.h"
 #include "surface/surface_distance.h"
 #include "volume/crop.h"
 
@@ -102,6 +105,50 @@ TriMesh bones_mesh(const rig::BoneSeparationResult& sep, const std::vector<const
 }
 TriMesh bone_mesh(const rig::BoneSeparationResult& sep, std::uint8_t label) {
   return bones_mesh(sep, {&sep.bones[label - 1]});
+}
+
+// Each separated bone's surface (voxel faces, then lightly smoothed with its volume kept) with the name and colour
+// it has in the picture and in bones.seg.nrrd: named bones a categorical colour each, unnamed pieces grey.
+struct NamedBoneMesh {
+  std::uint8_t label = 0;
+  std::string name;  // the bone's name, or "unnamed_<label>"
+  glm::dvec3 colour{0.75};
+  TriMesh mesh;
+};
+std::vector<NamedBoneMesh> named_bone_meshes(const rig::BoneSeparationResult& sep) {
+  std::vector<NamedBoneMesh> out;
+  surface::SmoothingOptions so;
+  so.iterations = 20;
+  for (const auto& b : sep.bones) {
+    NamedBoneMesh m;
+    m.label = b.label;
+    m.name = b.name.empty() ? fmt::format("unnamed_{}", b.label) : b.name;
+    m.colour = b.name.empty() ? glm::dvec3(0.75) : qa::categorical_colour(out.size());
+    try {
+      m.mesh = surface::smooth_mesh(bone_mesh(sep, b.label), so);
+    } catch (const InvalidInputError&) {
+      continue;  // a piece too small to give a surface
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+// bones.seg.nrrd (the label map as a 3D Slicer segmentation, one named segment per bone) and bones/<name>.<format>.
+void write_bone_outputs(StageContext& c, const rig::BoneSeparationResult& sep, const std::vector<NamedBoneMesh>& meshes) {
+  std::vector<io::Segment> segments;
+  for (const auto& m : meshes) segments.push_back({m.name, m.label, m.colour});
+  io::write_segmentation_nrrd(c.run_dir.output_path("bones.seg.nrrd"), sep.labels, segments);
+  c.run_dir.record_output("bones.seg.nrrd");
+  const std::string format = c.options.text("bone_mesh_format");
+  if (format == "none") return;
+  const io::MeshFormat f = io::parse_mesh_format(format);
+  for (const auto& m : meshes) {
+    const std::string name = "bones/" + m.name + "." + format;
+    io::write_mesh(c.run_dir.output_path(name), m.mesh, f,
+                   {{"units", "mm"}, {"frame", "LPS"}, {"bone", m.name}, {"label", std::to_string(m.label)}});
+    c.run_dir.record_output(name);
+  }
 }
 
 // "a+b" names the union of bones a and b (moved as one body: the radius and ulna of a forearm, whose split
@@ -337,7 +384,8 @@ LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, bool fi
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 4;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm
+  s.version = 5;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
+                  // 5: bones.seg.nrrd and per-bone meshes
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
@@ -399,6 +447,8 @@ StageDefinition rig_stage() {
       choice_option("mirror", "none", {"none", "left_from_right", "right_from_left"},
                     "replace one side of the rig by the mirror image of the other across the midsagittal plane "
                     "(the real left wing held lead and damage: left_from_right)"),
+      choice_option("bone_mesh_format", "vtp", {"vtp", "stl", "ply", "obj", "off", "none"},
+                    "each bone's surface written as bones/<name>.<format> (mm, LPS); none: only bones.seg.nrrd"),
       boolean_option("picture", true, "render report/rig_joints.png (needs a display; skipped with a warning without)"),
   };
   s.estimate = [](EstimateContext& c) {
@@ -425,6 +475,8 @@ StageDefinition rig_stage() {
         rig::separate_bones(mask, plane, seeds, separation_options(c.options), sub_progress(c.progress, 0.0, 0.4));
     c.run_dir.write_output("bones.json", sep.to_json().dump(2) + "\n");
     for (const auto& w : sep.warnings) c.warnings.push_back(w);
+    const std::vector<NamedBoneMesh> bone_meshes = named_bone_meshes(sep);
+    write_bone_outputs(c, sep, bone_meshes);
 
     // Geometric joint centres.
     rig::JointCentreOptions jo;
@@ -770,19 +822,8 @@ StageDefinition rig_stage() {
     nlohmann::json images = nlohmann::json::array();
     if (c.options.boolean("picture")) {
       const auto tp = clock_type::now();
-      std::vector<TriMesh> meshes;
-      std::vector<std::string> names;
-      meshes.reserve(sep.bones.size());
-      for (const auto& b : sep.bones) {
-        try {
-          meshes.push_back(bone_mesh(sep, b.label));
-          names.push_back(b.name.empty() ? "unnamed" : b.name);
-        } catch (const InvalidInputError&) {
-        }
-      }
       std::vector<qa::MeshLayer> layers;
-      for (std::size_t i = 0; i < meshes.size(); ++i)
-        layers.push_back({&meshes[i], names[i] == "unnamed" ? glm::dvec3(0.75) : qa::categorical_colour(i), 1.0, names[i]});
+      for (const NamedBoneMesh& b : bone_meshes) layers.push_back({&b.mesh, b.colour, 1.0, b.name});
       std::vector<qa::JointGlyph> glyphs;
       for (const auto& r : results)
         if (r.combined.identifiable) glyphs.push_back({r.joint, r.combined.centre, r.combined.sd_mm(), {0.85, 0.1, 0.1}});

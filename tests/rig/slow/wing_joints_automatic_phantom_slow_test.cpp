@@ -144,12 +144,13 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
 
 // Measured 2026-12-15. Experimental configuration, tucked: the humeri hold 98-100 % of their truth voxels
 // and under 15 % of the forearm's; the left radius and ulna are separate pieces (their distal ends, merged at
-// the wrist, form a third piece that the chain then takes for the carpometacarpus). Error / sd / error÷sd:
+// the wrist, form a third piece, joined to the ulna as its fragment). Error / sd / error÷sd:
 // l shoulder 1.62 / 0.53 / 3.07 (ellipsoid), r shoulder 1.41 / 0.55 / 2.58 (sphere), l elbow 1.03 / 0.51 /
 // 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
-// (truth 66.00, -0.8 %); l wrist 3.20 / 1.23 / 2.6 (crossing of the forearm's and the carpometacarpus's
-// long axes: no contact at the wrist), r wrist 6.01 / 2.18 / 2.8 (22.8 mm before the forearm had to lie beyond the
-// humerus from the girdle: a coracoid part was named radius). Spread: r shoulder 3.01 mm, r elbow unidentifiable (the
+// (truth 66.00, -0.8 %); wrists l 2.24 / 1.15 / 1.95, r 2.00 / 1.38 / 1.45 (crossing of the carpometacarpus's and
+// the forearm's long axes: the hand's proximal end is not complete in the mask for an end-cap sphere; 3.20 and
+// 6.01 mm before the forearm's distal fragments were joined to the radius and ulna — the chain took them for the
+// carpometacarpus and the hand for a digit). Spread: r shoulder 3.01 mm, r elbow unidentifiable (the
 // humerus's distal end went to the forearm's piece: the end cap spans 128 deg, 140 needed), the left humerus not found
 // (the left coracoid merged with the furcula).
 TEST(WingJointsAutomatic, ExperimentalConfiguration) {
@@ -172,10 +173,16 @@ TEST(WingJointsAutomatic, ExperimentalConfiguration) {
     const double humerus = glm::length(m.estimate.centre - e.estimate.centre);
     EXPECT_NEAR(humerus, 66.0, 0.02 * 66.0) << s << "humerus length";  // truth: |shoulder - elbow| = 66 mm
   }
-  const JointMeasure& lw = t.joints.at("l_wrist");
-  ASSERT_TRUE(lw.estimate.identifiable) << lw.estimate.reason;
-  EXPECT_LT(lw.error_mm, 4.5);
-  EXPECT_LT(lw.error_mm / lw.estimate.sd_mm(), 3.5);
+  for (const std::string s : {"l_", "r_"}) {
+    const JointMeasure& w = t.joints.at(s + "wrist");
+    ASSERT_TRUE(w.estimate.identifiable) << s << "wrist: " << w.estimate.reason;
+    EXPECT_LT(w.error_mm, 3.0) << s << "wrist";
+    EXPECT_LT(w.error_mm / w.estimate.sd_mm(), 3.0) << s << "wrist";
+    EXPECT_GT(w.error_mm / w.estimate.sd_mm(), 0.3) << s << "wrist";
+    // Radius length (elbow to wrist, truth 70 mm): measured 68.1 / 68.3 mm, -2.7 / -2.4 %.
+    const double radius = glm::length(t.joints.at(s + "elbow").estimate.centre - w.estimate.centre);
+    EXPECT_NEAR(radius, 70.0, 0.04 * 70.0) << s << "radius length";
+  }
   EXPECT_GT(share(t, "l_carpometacarpus", "l_carpometacarpus"), 0.3);  // 72 of 201: half is not in the mask
   EXPECT_GT(share(t, "l_radius", "l_radius"), 0.25);
   EXPECT_GT(share(t, "l_ulna", "l_ulna"), 0.4);
