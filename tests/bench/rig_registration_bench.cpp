@@ -22,9 +22,9 @@
 //       [--displacement VOXELS] (convergence_displacement_mm in voxels instead of the stage's 0.05)
 //       [--coarse N] [--prune RATIO] [--start-rounds N] (the linear variant's coarse_points,
 //       prune_start_ratio, start_rounds)
-// Columns: ms (median), rounds of the chosen start, RMS point-to-plane (mm), rotation error (deg),
-// centroid and bone-end errors (mm), start chosen, rounds over all starts, starts pruned, and the
-// registration's own rotation / translation sd.
+// Columns: the truth's fit residual (mm) and rotation angle (deg); ms (median), rounds of the chosen start, RMS
+// point-to-plane (mm), rotation error (deg), centroid and bone-end errors (mm), start chosen, rounds over all starts,
+// starts pruned, and the registration's own rotation / translation sd.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -201,8 +201,8 @@ int main(int argc, char** argv) {
                                           "r_humerus", "r_radius+r_ulna", "r_carpometacarpus"};
   std::printf("sample phantom, tucked -> spread, true bone labels, one thread, median of %d; voxel %.3f mm\n", repeats,
               voxel);
-  std::printf("%-18s %6s %6s | %-7s %8s %6s %7s %9s %9s %8s %6s %6s %6s %7s %6s\n", "bone", "points", "kabsch",
-              "variant", "ms", "rounds", "rms mm", "rot deg", "centr mm", "ends mm", "start", "total", "pruned",
+  std::printf("%-18s %6s %6s %6s | %-7s %8s %6s %7s %9s %9s %8s %6s %6s %6s %7s %6s\n", "bone", "points", "kabsch",
+              "turn", "variant", "ms", "rounds", "rms mm", "rot deg", "centr mm", "ends mm", "start", "total", "pruned",
               "rot sd", "t sd");
   std::vector<std::array<double, 2>> input_ms;
   for (const std::string& bone : bones) {
@@ -219,6 +219,7 @@ int main(int argc, char** argv) {
         kabsch(primitive_points(tucked.truth, ids), primitive_points(spread.truth, ids), kabsch_rms);
     // The inputs' cost as the rig stage pays it (its registration_ms counts them with the solve).
     auto t0 = std::chrono::steady_clock::now();
+    const double truth_deg = rig::rotation_angle_deg(truth.rotation);
     std::vector<dvec3> source;
     for (int id : ids) {
       const auto p = rig::bone_surface_points(tucked.bones, static_cast<std::uint8_t>(id));
@@ -264,15 +265,15 @@ int main(int argc, char** argv) {
           row.end_err = std::max(row.end_err, glm::length(r.transform.apply(e) - truth.apply(e)));
       }
       if (!row.error.empty()) {
-        std::printf("%-18s %6zu %6.0e | %-7s failed: %s\n", bone.c_str(), source.size(), kabsch_rms, name.c_str(),
-                    row.error.c_str());
+        std::printf("%-18s %6zu %6.0e %6.1f | %-7s failed: %s\n", bone.c_str(), source.size(), kabsch_rms, truth_deg,
+                    name.c_str(), row.error.c_str());
         continue;
       }
       std::sort(ms.begin(), ms.end());
       row.ms = ms[ms.size() / 2];
-      std::printf("%-18s %6zu %6.0e | %-7s %8.1f %6d %7.3f %9.3f %9.3f %8.3f %6d %6d %6d %7.3f %6.3f\n", bone.c_str(),
-                  source.size(), kabsch_rms, name.c_str(), row.ms, row.rounds, row.rms, row.rot_err, row.centroid_err,
-                  row.end_err, row.start, row.total, row.pruned, row.rot_sd, row.t_sd);
+      std::printf("%-18s %6zu %6.0e %6.1f | %-7s %8.1f %6d %7.3f %9.3f %9.3f %8.3f %6d %6d %6d %7.3f %6.3f\n",
+                  bone.c_str(), source.size(), kabsch_rms, truth_deg, name.c_str(), row.ms, row.rounds, row.rms,
+                  row.rot_err, row.centroid_err, row.end_err, row.start, row.total, row.pruned, row.rot_sd, row.t_sd);
       std::fflush(stdout);
     }
   }
