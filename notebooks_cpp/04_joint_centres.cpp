@@ -4,15 +4,16 @@
 //
 // Input:  none — the sample phantom is made in code in both poses (wings tucked, wings spread).
 // Output: in the folder given as second argument (default: notebook_04_out/): the spread scan
-//         (spread/ct.nrrd, the stage reads the second pose from a file), one landmark file per pose
+//         (spread/ct.nrrd, the stage reads the second pose from a file), a landmark file for the first pose
 //         (a point inside each bone, as a researcher would place in 3D Slicer), and the rig stage's outputs:
 //         joints.json, rig.json, bones.json, report/rig_joints.png; a printed table of the errors.
 // Run: build/notebooks/notebook_04_joint_centres <repository root> [output folder] [ct]
 //
 // The stage runs here as the pipeline runs it (pipelines/rig.yaml: ... bone_mask, rig), on the true bone
 // labels of both poses (or, with "ct", on bone masks made by the bone_mask stage's function,
-// pipeline/stages/masks.h), with landmarks seeding the bone separation in each pose, so that the numbers
-// are those of the joint fits, not of the bone mask or the automatic naming.
+// pipeline/stages/masks.h), with landmarks seeding the first pose's bone separation, so that the numbers
+// are those of the joint fits, not of the bone mask or the automatic naming. The second pose is not separated:
+// each wing bone is found in its whole bone surface (rig/pose_tracking.h).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -69,7 +70,6 @@ int main(int argc, char** argv) {
   }
   write_file_atomic(out / "truth.json", tucked.truth.dump());
   io::write_mrk_json(out / "tucked_bones.mrk.json", landmark_markups(tucked, thin_cortex_hu), "bones");
-  io::write_mrk_json(out / "spread_bones.mrk.json", landmark_markups(spread, thin_cortex_hu), "bones");
 
   // 2. The first pose's bone mask, as the bone_mask stage makes it.
   pipeline::stages::MaskSettings ms;
@@ -88,7 +88,6 @@ int main(int argc, char** argv) {
   for (const auto& spec : def.options) options.set(spec.key, spec.default_value);
   options.set("landmarks", (out / "tucked_bones.mrk.json").string());
   options.set("second_pose", (out / "spread/ct.nrrd").string());
-  options.set("second_pose_landmarks", (out / "spread_bones.mrk.json").string());
   if (!true_bones) options.set("second_pose_thin_cortex_low_hu", thin_cortex_hu);
   options.set("pneumatic_cavities", !true_bones);  // true bone labels are whole; a CT mask needs its cavities filled
   pipeline::ArtifactStore artifacts;

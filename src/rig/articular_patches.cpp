@@ -78,16 +78,19 @@ std::array<glm::dvec3, 2> bone_ends(const SeparatedBone& b) {
 
 }  // namespace
 
-std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label) {
+namespace {
+
+std::vector<glm::dvec3> surface_points_in_box(const LabelMap& labels, std::uint8_t label,
+                                              const std::array<std::int64_t, 3>& lo, const std::array<std::int64_t, 3>& hi) {
   const ImageGeometry& g = labels.geometry;
   std::vector<glm::dvec3> out;
   if (label == 0) return out;
   const std::array<std::int64_t, 3> n = g.dims;
   static constexpr std::array<std::array<int, 3>, 6> faces{
       {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
-  for (std::int64_t k = 0; k < n[2]; ++k)
-    for (std::int64_t j = 0; j < n[1]; ++j)
-      for (std::int64_t i = 0; i < n[0]; ++i) {
+  for (std::int64_t k = std::max<std::int64_t>(0, lo[2]); k <= std::min(n[2] - 1, hi[2]); ++k)
+    for (std::int64_t j = std::max<std::int64_t>(0, lo[1]); j <= std::min(n[1] - 1, hi[1]); ++j)
+      for (std::int64_t i = std::max<std::int64_t>(0, lo[0]); i <= std::min(n[0] - 1, hi[0]); ++i) {
         if (labels.at(i, j, k) != label) continue;
         for (const auto& f : faces) {
           const std::int64_t a = i + f[0], b = j + f[1], c = k + f[2];
@@ -99,6 +102,17 @@ std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t
         }
       }
   return out;
+}
+
+}  // namespace
+
+std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label) {
+  return surface_points_in_box(labels, label, {0, 0, 0}, {labels.geometry.dims[0] - 1, labels.geometry.dims[1] - 1,
+                                                          labels.geometry.dims[2] - 1});
+}
+
+std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, const SeparatedBone& bone) {
+  return surface_points_in_box(labels, bone.label, bone.bbox_min, bone.bbox_max);
 }
 
 std::vector<glm::dvec3> points_near(const std::vector<glm::dvec3>& points, const std::vector<glm::dvec3>& others,

@@ -21,6 +21,8 @@ namespace ivorybill::rig {
 // Face-midpoint surface points (mm LPS) of the voxels labelled `label` in `labels`; faces on the image
 // border count as surface. Empty when no voxel has the label.
 std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label);
+// The same for a separated bone, scanning only its bounding box.
+std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, const SeparatedBone& bone);
 
 // The points of `points` within `max_distance_mm` (> 0) of at least one point of `others`, in their order.
 std::vector<glm::dvec3> points_near(const std::vector<glm::dvec3>& points, const std::vector<glm::dvec3>& others,

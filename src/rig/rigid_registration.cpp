@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <numeric>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -99,18 +100,21 @@ bool start_is_hopeless(double score_mm2, double best_score_mm2, const RigidRegis
   return score_mm2 > floor && score_mm2 > options.prune_start_ratio * best_score_mm2;
 }
 
-RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const TriMesh& target,
-                                       const RigidRegistrationOptions& options,
-                                       const std::optional<RigidTransform>& initial) {
+namespace {
+
+// The registration from the given starts (source -> target), or, when there are none, from the identity and the
+// principal-axes alignments with target_vertices.
+RigidRegistrationResult register_from_starts(const std::vector<dvec3>& source, const surface::MeshDistanceField& field,
+                                             const std::vector<dvec3>& target_vertices,
+                                             const RigidRegistrationOptions& options,
+                                             const std::vector<RigidTransform>& given_starts) {
   if (const std::string e = options.validate(); !e.empty()) throw ConfigError("rigid registration: " + e);
   const std::string who = options.bone + ": rigid registration";
   if (source.size() < 10)
     throw InvalidInputError(fmt::format("{}: {} source points, at least 10 needed", who, source.size()));
-  if (target.empty()) throw InvalidInputError(who + ": the target mesh has no triangles");
   for (const auto& p : source)
     if (!std::isfinite(p.x + p.y + p.z)) throw InvalidInputError(who + ": a source point is not finite");
   const Stopwatch clock;
-  const surface::MeshDistanceField field(target);
 
   const std::size_t stride = std::max<std::size_t>(1, source.size() / static_cast<std::size_t>(options.max_points));
   std::vector<dvec3> pts;
@@ -369,17 +373,17 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
 
   // Starts.
   std::vector<State> starts;
-  std::vector<int> start_ids = {0, 1, 2, 3, 4};
-  if (initial) {
-    State s;
-    const Eigen::Matrix3d r = to_eigen(initial->rotation);
-    s.rot = Eigen::Quaterniond(r).normalized();
-    s.t = to_eigen(initial->apply(m) - m);
-    starts.push_back(s);
+  if (!given_starts.empty()) {
+    for (const RigidTransform& g : given_starts) {
+      State s;
+      s.rot = Eigen::Quaterniond(to_eigen(g.rotation)).normalized();
+      s.t = to_eigen(g.apply(m) - m);
+      starts.push_back(s);
+    }
   } else {
     starts.emplace_back();
     if (options.try_principal_axes_starts) {
-      const PrincipalAxes tpa = principal_axes(target.vertices);
+      const PrincipalAxes tpa = principal_axes(target_vertices);
       Eigen::Matrix3d fs = spa.axes, ft = tpa.axes;
       if (fs.determinant() < 0) fs.col(0) = -fs.col(0);
       if (ft.determinant() < 0) ft.col(0) = -ft.col(0);
@@ -392,6 +396,8 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
       }
     }
   }
+  std::vector<int> start_ids(starts.size());
+  std::iota(start_ids.begin(), start_ids.end(), 0);
   // Keep the starts_kept starts whose matches are closest before any solve (the principal-axes candidates
   // differ by half turns, which the truncated match distance tells apart on any bone that is not
   // symmetric).
@@ -517,6 +523,23 @@ RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const T
     older = old;
   }
   return finish(s, start_ids[static_cast<std::size_t>(best)], it, converged);
+}
+
+}  // namespace
+
+RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const TriMesh& target,
+                                       const RigidRegistrationOptions& options,
+                                       const std::optional<RigidTransform>& initial) {
+  if (target.empty()) throw InvalidInputError(options.bone + ": rigid registration: the target mesh has no triangles");
+  const surface::MeshDistanceField field(target);
+  return register_from_starts(source, field, target.vertices, options,
+                              initial ? std::vector<RigidTransform>{*initial} : std::vector<RigidTransform>{});
+}
+
+RigidRegistrationResult register_rigid(const std::vector<dvec3>& source, const surface::MeshDistanceField& target,
+                                       const RigidRegistrationOptions& options, const std::vector<RigidTransform>& starts) {
+  if (starts.empty()) throw ConfigError(options.bone + ": rigid registration: no start transform given");
+  return register_from_starts(source, target, {}, options, starts);
 }
 
 }  // namespace ivorybill::rig

@@ -40,6 +40,10 @@
 #include "rig/centre_estimate.h"
 #include "rig/rigid_transform.h"
 
+namespace ivorybill::surface {
+class MeshDistanceField;
+}
+
 namespace ivorybill::rig {
 
 struct RigidRegistrationOptions {
@@ -109,5 +113,10 @@ bool start_is_hopeless(double score_mm2, double best_score_mm2, const RigidRegis
 RigidRegistrationResult register_rigid(const std::vector<glm::dvec3>& source, const TriMesh& target,
                                        const RigidRegistrationOptions& options = {},
                                        const std::optional<RigidTransform>& initial = std::nullopt);
+
+// The same against a distance field built once (a whole skeleton's surface that many bones are registered
+// to), from the given starts (at least one; the starts_kept closest are run as above). ConfigError without a start.
+RigidRegistrationResult register_rigid(const std::vector<glm::dvec3>& source, const surface::MeshDistanceField& target,
+                                       const RigidRegistrationOptions& options, const std::vector<RigidTransform>& starts);
 
 }  // namespace ivorybill::rig

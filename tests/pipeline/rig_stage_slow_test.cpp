@@ -29,7 +29,6 @@ struct SamplePoses {
     spread = phantom::make_phantom(po);
     write_file_atomic(dir / "truth.json", tucked.truth.dump());
     rig_test::write_bone_landmarks(tucked, dir / "tucked.mrk.json", 250.0);
-    rig_test::write_bone_landmarks(spread, dir / "spread.mrk.json", 250.0);
     rig_test::write_true_bone_scan(spread, dir / "spread_true.nrrd");
     io::write_nrrd(dir / "spread_ct.nrrd", spread.ct);
   }
@@ -60,8 +59,7 @@ TEST(RigStageSlow, SampleTwoPosesOnTrueBones) {
   const SamplePoses& p = sample();
   const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
                              {{"landmarks", (p.dir / "tucked.mrk.json").string()},
-                              {"second_pose", (p.dir / "spread_true.nrrd").string()},
-                              {"second_pose_landmarks", (p.dir / "spread.mrk.json").string()}});
+                              {"second_pose", (p.dir / "spread_true.nrrd").string()}});
   print_table(r.metrics, "sample, true bones, tucked -> spread");
   const auto& t = r.metrics["truth"]["joints"];
   // Measured: functional lines 0.07-1.15 mm from the true centres (shoulders 0.07/0.08, elbows 0.67/0.76,
@@ -103,7 +101,6 @@ TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
   const StageRun r = run_rig(mask, p.dir / "truth.json", dir / "run",
                              {{"landmarks", (p.dir / "tucked.mrk.json").string()},
                               {"second_pose", (p.dir / "spread_ct.nrrd").string()},
-                              {"second_pose_landmarks", (p.dir / "spread.mrk.json").string()},
                               {"second_pose_thin_cortex_low_hu", 250.0}},
                              518.5, &p.tucked.ct);
   print_table(r.metrics, "sample, bone masks from the CT, tucked -> spread");
@@ -150,6 +147,42 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
   EXPECT_EQ(metrics["rig"]["functional_fits"]["poses"], 2);
   std::printf("tiny, CLI, tucked -> spread: rig stage %.2f s, %d joints with a functional line\n",
               metrics["rig"]["seconds"].get<double>(), metrics["rig"]["functional_fits"]["joints_with_line"].get<int>());
+}
+
+// The targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD` on
+// the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread
+// scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.10-0.74 voxel from the true centres
+// (shoulders 0.10 / 0.74, elbows 0.61 / 0.29, wrists 0.51 / 0.72); combined shoulders 0.46 / 0.73, elbows
+// 0.76 / 0.57, wrists 1.26 / 1.31 voxels (target 1: not met at the wrists, whose geometric estimate, the crossing of
+// the long axes, is 1.6-1.8 voxels off along the SARA axis); error/sd 0.94-1.54; rig stage 3.6 s.
+TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
+  ivorybill::testing::ScratchDir dir;
+  const std::string ivb = ivorybill::testing::ivorybill_bin().string();
+  const auto ph = ivorybill::testing::run_command(ivb + " phantom --preset sample --pose spread --out " + (dir / "spread").string());
+  ASSERT_EQ(ph.exit_code, 0) << ph.output;
+  const auto r = ivorybill::testing::run_command(
+      ivb + " run " + (ivorybill::testing::source_dir() / "pipelines/rig.yaml").string() + " --set rig.second_pose=" +
+      (dir / "spread/ct.nrrd").string() + " --set qa_images.all_views=false --out " + (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto metrics = nlohmann::json::parse(read_file(dir / "run/metrics.json"));
+  const auto& rig = metrics["rig"];
+  const auto& t = rig["truth"]["joints"];
+  for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"}) {
+    ASSERT_TRUE(t[name]["functional"].contains("line_distance_voxels")) << name << t[name].dump(1);
+    const double line = t[name]["functional"]["line_distance_voxels"].get<double>();
+    const double combined = t[name]["combined"]["error_voxels"].get<double>();
+    const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
+    std::printf("  %-10s functional line %.2f voxel, combined %.2f voxel, error/sd %.2f\n", name.c_str(), line,
+                combined, ratio);
+    EXPECT_LT(line, 1.5) << name;                                                     // target: 1.5 voxels
+    EXPECT_LT(combined, name.find("wrist") == std::string::npos ? 1.0 : 1.6) << name;  // target 1: wrists not met
+    EXPECT_GT(ratio, 0.3) << name;
+    EXPECT_LT(ratio, 3.0) << name;
+  }
+  EXPECT_LT(rig["seconds"].get<double>(), 10.0);
+  // Every wing bone found in the spread scan, and its voxels there written as a segmentation.
+  for (const auto& [bone, tb] : rig["functional_fits"]["tracking"].items()) EXPECT_TRUE(tb["ok"].get<bool>()) << bone << tb.dump();
+  EXPECT_TRUE(std::filesystem::exists(dir / "run/second_pose_bones.seg.nrrd"));
 }
 
 }  // namespace

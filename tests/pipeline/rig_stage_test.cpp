@@ -31,14 +31,11 @@ struct Poses {
     spread = phantom::make_phantom(po);
     write_file_atomic(dir / "truth.json", tucked.truth.dump());
     rig_test::write_bone_landmarks(tucked, dir / "tucked.mrk.json");
-    rig_test::write_bone_landmarks(spread, dir / "spread.mrk.json");
     rig_test::write_true_bone_scan(spread, dir / "spread.nrrd");
     rig_test::write_true_bone_scan(spread, dir / "spread_no_l_humerus.nrrd", {"l_humerus"});
   }
   std::map<std::string, OptionValue> two_pose_options(const std::string& scan = "spread.nrrd") const {
-    return {{"landmarks", (dir / "tucked.mrk.json").string()},
-            {"second_pose", (dir / scan).string()},
-            {"second_pose_landmarks", (dir / "spread.mrk.json").string()}};
+    return {{"landmarks", (dir / "tucked.mrk.json").string()}, {"second_pose", (dir / scan).string()}};
   }
 };
 const Poses& poses() {

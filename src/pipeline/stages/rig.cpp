@@ -12,8 +12,9 @@
 // sternum is not found), the torso's centre of the bone mass, documented in docs/rig.md.
 // Second pose: its scan is read, its bone mask made as the bone_mask stage makes it (masks.h, the same
 // threshold from "thresholds"; the mask options are this stage's second_pose_* options, which must be set
-// as bone_mask's), and its bones separated with the same functions (its own midsagittal plane estimated from
-// its mask; second_pose_landmarks as seeds when given). Two poses give one relative rotation per joint, which
+// as bone_mask's), and each wing bone of the first scan is found in it by registration against its whole bone
+// surface, down the chain from the sternum (rig/pose_tracking.h; the second scan is not separated into
+// bones: its opened joints leave no gaps at 1 mm voxels). Two poses give one relative rotation per joint, which
 // fixes only its axis: the functional estimate is a line (reported with centre null, the line's point
 // nearest the geometric centre and its direction), which the combination uses across the axis.
 // Uses the "symmetry_plane" artifact as the midsagittal plane when a symmetry stage ran before.
@@ -41,6 +42,7 @@
 #include "rig/articular_patches.h"
 #include "rig/bone_separation.h"
 #include "rig/pneumatic_cavities.h"
+#include "rig/pose_tracking.h"
 #include "rig/functional_joints.h"
 #include "rig/joint_centres.h"
 #include "rig/rig_model.h"
@@ -134,12 +136,28 @@ std::vector<NamedBoneMesh> named_bone_meshes(const rig::BoneSeparationResult& se
   return out;
 }
 
-// bones.seg.nrrd (the label map as a 3D Slicer segmentation, one named segment per bone) and bones/<name>.<format>.
-void write_bone_outputs(StageContext& c, const rig::BoneSeparationResult& sep, const std::vector<NamedBoneMesh>& meshes) {
+// `file`: `labels` (the separation's labels) as a 3D Slicer segmentation, one segment per bone present, coloured
+// as the bone of that name in `meshes` (grey when it has none there).
+void write_bone_segmentation(StageContext& c, const LabelMap& labels, const rig::BoneSeparationResult& sep,
+                             const std::vector<NamedBoneMesh>& meshes, const std::string& file) {
+  std::map<std::string, glm::dvec3> colour;
+  for (const auto& m : meshes) colour[m.name] = m.colour;
+  std::array<bool, 256> present{};
+  for (const std::uint8_t v : labels.voxels) present[v] = true;
   std::vector<io::Segment> segments;
-  for (const auto& m : meshes) segments.push_back({m.name, m.label, m.colour});
-  io::write_segmentation_nrrd(c.run_dir.output_path("bones.seg.nrrd"), sep.labels, segments);
-  c.run_dir.record_output("bones.seg.nrrd");
+  for (const auto& b : sep.bones) {
+    if (!present[b.label]) continue;
+    const std::string name = b.name.empty() ? fmt::format("unnamed_{}", b.label) : b.name;
+    const auto it = colour.find(name);
+    segments.push_back({name, b.label, it == colour.end() ? glm::dvec3(0.75) : it->second});
+  }
+  io::write_segmentation_nrrd(c.run_dir.output_path(file), labels, segments);
+  c.run_dir.record_output(file);
+}
+
+// bones.seg.nrrd and bones/<name>.<format>.
+void write_bone_outputs(StageContext& c, const rig::BoneSeparationResult& sep, const std::vector<NamedBoneMesh>& meshes) {
+  write_bone_segmentation(c, sep.labels, sep, meshes, "bones.seg.nrrd");
   const std::string format = c.options.text("bone_mesh_format");
   if (format == "none") return;
   const io::MeshFormat f = io::parse_mesh_format(format);
@@ -192,74 +210,20 @@ struct BoneMotion {
 
 struct SecondPose {
   std::string file;
-  rig::BoneSeparationResult sep;
-  std::map<std::string, BoneMotion> motions;
-  double seconds_read = 0, seconds_mask = 0, seconds_separate = 0;
+  std::map<std::string, BoneMotion> motions;  // by tracking link name
+  nlohmann::json tracking = nlohmann::json::object();
+  double seconds_read = 0, seconds_mask = 0, seconds_track = 0;
   double registration_ms_total = 0, registration_ms_max = 0;
   nlohmann::json mask_metrics = nlohmann::json::object();
-  std::string midsagittal;  // where the second pose's midsagittal plane came from
 };
 
-const BoneMotion& motion_of(SecondPose& pose, const rig::BoneSeparationResult& first, const std::string& bone,
-                            const rig::RigidRegistrationOptions& base, double max_volume_change) {
+// The motion of a link of the tracking chain ("l_humerus", "l_radius+l_ulna"); not ok, with the reason, for a
+// bone the chain does not hold.
+const BoneMotion& motion_of(SecondPose& pose, const std::string& bone) {
   auto it = pose.motions.find(bone);
   if (it != pose.motions.end()) return it->second;
   BoneMotion m;
-  std::vector<const rig::SeparatedBone*> in_first, in_second;
-  std::string absent;
-  for (const auto& part : split_plus(bone)) {
-    const rig::SeparatedBone* a = first.find(part);
-    const rig::SeparatedBone* b = pose.sep.find(part);
-    if (!a || !b) {
-      absent = fmt::format("{} not found in the {} pose ({})", part, a ? "second" : "first", a ? pose.file : "the input scan");
-      break;
-    }
-    in_first.push_back(a), in_second.push_back(b);
-  }
-  double va = 0.0, vb = 0.0;
-  glm::dvec3 centroid(0.0);
-  for (const auto* a : in_first) va += a->volume_mm3, centroid += a->volume_mm3 * a->centroid;
-  for (const auto* b : in_second) vb += b->volume_mm3;
-  if (!absent.empty()) {
-    m.reason = absent;
-  } else if (std::abs(vb - va) > max_volume_change * std::max(va, vb)) {
-    // A rigid bone keeps its volume: pieces that differ this much are not the same bone (a fragment, or
-    // two bones fused in one scan).
-    m.reason = fmt::format("{} has {:.0f} mm3 in the first pose and {:.0f} mm3 in the second (more than {:.0f} % apart): "
-                           "not the same piece",
-                           bone, va, vb, 100.0 * max_volume_change);
-  } else {
-    m.centroid = centroid / va;
-    const auto t = clock_type::now();
-    try {
-      std::vector<glm::dvec3> source;
-      for (const auto* a : in_first) {
-        const auto p = rig::bone_surface_points(first.labels, a->label);
-        source.insert(source.end(), p.begin(), p.end());
-      }
-      const TriMesh target = bones_mesh(pose.sep, in_second);
-      rig::RigidRegistrationOptions o = base;
-      o.bone = bone;
-      // The torso: where it was (the specimen usually lies alike in both scans); from the principal axes
-      // when that fails.
-      const bool torso = bone == "sternum" || bone == "thoracic_spine";
-      if (torso) {
-        try {
-          m.registration = rig::register_rigid(source, target, o, rig::RigidTransform{});
-        } catch (const SolverError&) {
-          m.registration = rig::register_rigid(source, target, o);
-        }
-      } else {
-        m.registration = rig::register_rigid(source, target, o);
-      }
-      m.ok = true;
-    } catch (const Error& e) {
-      m.reason = fmt::format("registration of {} between the poses failed: {}", bone, e.what());
-    }
-    const double ms = ms_since(t);
-    pose.registration_ms_total += ms;
-    pose.registration_ms_max = std::max(pose.registration_ms_max, ms);
-  }
+  m.reason = bone + " is not tracked between the scans (the chain holds the sternum and the wing bones)";
   return pose.motions.emplace(bone, std::move(m)).first->second;
 }
 
@@ -400,9 +364,6 @@ StageDefinition rig_stage() {
                         "a scan of the specimen in another pose (same formats as the input): each wing bone is "
                         "registered between the poses and SCoRE/SARA estimates are combined with the geometric "
                         "ones; empty: geometric fits only"),
-      input_path_option("second_pose_landmarks",
-                        "landmarks for the second pose's bones (as `landmarks`, placed in the second scan); "
-                        "empty: its bones named automatically"),
       number_option("second_pose_min_island_mm3", 5.0, 0, 1e9, "mm3",
                     "the second pose's bone mask: as bone_mask.min_island_mm3 (set it the same)"),
       optional_number_option("second_pose_thin_cortex_low_hu", -1024, 3071, "HU",
@@ -412,9 +373,6 @@ StageDefinition rig_stage() {
       number_option("registration_sd_floor_mm", 0.25, 0.0, 10.0, "mm",
                     "smallest sd of a registered bone's position at the joint (the voxel quantisation of both "
                     "scans' masks, which the registration's own covariance does not see)"),
-      number_option("max_bone_volume_change", 0.3, 0.0, 1.0, "",
-                    "a bone whose volume differs between the poses by more than this fraction of the larger is "
-                    "not the same piece (a fragment or fused bones): not registered"),
       number_option("combine_sd_floor_mm", 0.6, 0.0, 10.0, "mm",
                     "in the combination, no determined direction of an estimate has an sd below this (half a "
                     "voxel of the sample scan: fits to voxel-face points are not more certain than the grid)"),
@@ -530,43 +488,41 @@ StageDefinition rig_stage() {
       rig::RigidRegistrationOptions ro;
       ro.max_rms_mm = c.options.number("registration_max_rms_mm");
       // Converged when a round changes the bone's pose by less than a hundredth of a voxel, or moves its
-      // points by less than a twentieth of one (RMS): staircase surfaces of two grids keep point-to-plane
+      // points by less than a hundredth of one (RMS): staircase surfaces of two grids keep point-to-plane
       // ICP creeping below that, along the shaft and about the axis of a long bone.
       ro.convergence_rotation_deg = 0.01;
       ro.convergence_translation_mm = 0.01 * voxel;
-      ro.convergence_displacement_mm = 0.05 * voxel;
+      ro.convergence_displacement_mm = 0.01 * voxel;
       ro.max_iterations = 100;
       // Wing bones are nearly bodies of revolution: every start gets 10 rounds to settle its spin before
       // the best is continued.
       ro.starts_kept = 5;
       ro.start_rounds = 10;
       const double floor_mm = c.options.number("registration_sd_floor_mm");
-      const double max_volume_change = c.options.number("max_bone_volume_change");
 
-      // The second pose's bones. Its midsagittal plane: the first pose's (the symmetry plane, or the one
-      // estimated from the first mask) carried over by the torso's registration, the torso being one rigid
-      // body in both scans; estimated from the second mask only when the torso does not register.
-      const std::vector<rig::BoneSeed> seeds2 = read_seeds(c.options.text("second_pose_landmarks"));
-      pose->sep = rig::separate_bones(mask2, std::nullopt, seeds2, separation_options(c.options),
-                                      sub_progress(c.progress, 0.55, 0.65));
-      std::string plane2 = "estimated from the second pose's bone mask";
-      for (const char* torso : {"sternum", "thoracic_spine"}) {
-        const BoneMotion& m = motion_of(*pose, sep, torso, ro, max_volume_change);
-        if (!m.ok) continue;
-        const Plane first_plane = plane ? *plane : sep.axes.midsagittal;
-        const Plane carried{glm::normalize(m.registration.transform.apply_vector(first_plane.normal)),
-                            m.registration.transform.apply(first_plane.point)};
-        pose->sep = rig::separate_bones(mask2, carried, seeds2, separation_options(c.options),
-                                        sub_progress(c.progress, 0.65, 0.75));
-        pose->motions.clear();  // the second pose's labels changed
-        plane2 = fmt::format("the first pose's {} carried over by the {} registration",
-                             plane ? "symmetry plane" : "estimated midsagittal plane", torso);
-        break;
+      // Each wing bone found in the second scan's whole bone surface, from starts about its joint's geometric
+      // centre carried by its parent's motion (the bone's end nearest to the parent when the centre is not
+      // identifiable).
+      std::map<std::string, glm::dvec3> pivots;
+      for (const JointResult& r : results)
+        if (r.geometric.identifiable) pivots[r.joint] = r.geometric.centre;
+      rig::PoseTrackingOptions to;
+      to.registration = ro;
+      const rig::PoseTrackingResult tracked =
+          rig::track_bones(sep, mask2, rig::default_wing_chain(), pivots, rig::default_rigid_with_torso(), to);
+      write_bone_segmentation(c, tracked.labels, sep, bone_meshes, "second_pose_bones.seg.nrrd");
+      for (const auto& [name, tb] : tracked.bones) {
+        BoneMotion m;
+        m.ok = tb.ok;
+        m.reason = tb.ok ? "" : fmt::format("{} not found in the second pose ({}): {}", name, pose->file, tb.reason);
+        m.registration = tb.registration;
+        m.centroid = tb.centroid;
+        pose->motions[name] = m;
+        pose->tracking[name] = tb.to_json();
+        pose->registration_ms_total += 1e3 * tb.seconds;
+        pose->registration_ms_max = std::max(pose->registration_ms_max, tb.ok ? tb.registration.solve_ms : 0.0);
       }
-      pose->seconds_separate = ms_since(t) / 1e3;
-      pose->midsagittal = plane2;
-      c.run_dir.write_output("second_pose_bones.json", pose->sep.to_json().dump(2) + "\n");
-      for (const auto& w : pose->sep.warnings) c.warnings.push_back("second_pose: " + w);
+      pose->seconds_track = ms_since(t) / 1e3;
       for (JointResult& r : results) {
         const rig::JointSpec& spec = details[&r - results.data()].spec;
         const FunctionalSpec fs = functional_spec(spec);
@@ -575,7 +531,7 @@ StageDefinition rig_stage() {
         auto pick = [&](const std::vector<std::string>& names, std::string& why) -> const BoneMotion* {
           std::vector<std::string> reasons;
           for (const auto& n : names) {
-            const BoneMotion& m = motion_of(*pose, sep, n, ro, max_volume_change);
+            const BoneMotion& m = motion_of(*pose, n);
             if (m.ok) {
               report[&names == &fs.parent ? "parent_bone" : "child_bone"] = n;
               return &m;
@@ -876,13 +832,11 @@ StageDefinition rig_stage() {
                                       {"registration_ms_total", pose->registration_ms_total},
                                       {"registration_ms_max", pose->registration_ms_max},
                                       {"registrations", registrations},
-                                      {"second_pose_bones_named", pose->sep.named_count()},
-                                      {"second_pose_midsagittal_plane", pose->midsagittal},
-                                      {"second_pose_bones_missing", pose->sep.missing},
+                                      {"tracking", pose->tracking},
                                       {"second_pose_mask", pose->mask_metrics},
                                       {"seconds_read", pose->seconds_read},
                                       {"seconds_mask", pose->seconds_mask},
-                                      {"seconds_separate", pose->seconds_separate}};
+                                      {"seconds_track", pose->seconds_track}};
     }
     c.metrics["geometric_ms"] = geometric_ms;
     c.metrics["bones_found"] = sep.bones.size();

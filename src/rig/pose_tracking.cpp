@@ -1,0 +1,315 @@
+#include "rig/pose_tracking.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "core/error.h"
+#include "rig/articular_patches.h"
+#include "surface/isosurface.h"
+#include "surface/mesh_distance.h"
+
+namespace ivorybill::rig {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The rotation turning unit a onto unit b (the shortest arc; a half turn about any normal when opposite).
+glm::dmat3 align(const glm::dvec3& a, const glm::dvec3& b) {
+  const glm::dvec3 n = glm::cross(a, b);
+  const double s = glm::length(n), c = glm::dot(a, b);
+  if (s < 1e-12) {
+    if (c > 0) return glm::dmat3(1.0);
+    const glm::dvec3 any = std::abs(a.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    return axis_angle_rotation(glm::normalize(glm::cross(a, any)), kPi);
+  }
+  return axis_angle_rotation(n / s, std::atan2(s, c));
+}
+
+// n directions spread evenly over the sphere (Fibonacci lattice).
+std::vector<glm::dvec3> sphere_directions(int n) {
+  std::vector<glm::dvec3> out;
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n, r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    out.push_back({r * std::cos(golden * i), r * std::sin(golden * i), z});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string TrackingLink::name() const { return fmt::format("{}", fmt::join(bones, "+")); }
+
+std::vector<TrackingLink> default_wing_chain() {
+  std::vector<TrackingLink> c = {{{"sternum"}, "", ""}};
+  for (const std::string s : {"l_", "r_"}) {
+    c.push_back({{s + "humerus"}, "sternum", s + "shoulder"});
+    c.push_back({{s + "radius", s + "ulna"}, s + "humerus", s + "elbow"});
+    c.push_back({{s + "carpometacarpus"}, s + "radius+" + s + "ulna", s + "wrist"});
+  }
+  return c;
+}
+
+std::string PoseTrackingOptions::validate() const {
+  if (directions < 1 || directions > 10000) return fmt::format("directions {} must be in [1, 10000]", directions);
+  if (spins < 1 || spins > 360) return fmt::format("spins {} must be in [1, 360]", spins);
+  if (score_points < 10) return fmt::format("score_points {} must be at least 10", score_points);
+  if (starts_refined < 1) return fmt::format("starts_refined {} must be at least 1", starts_refined);
+  if (!(max_dislocation_mm > 0.0)) return fmt::format("max_dislocation_mm {} must be > 0", max_dislocation_mm);
+  return registration.validate();
+}
+
+nlohmann::json TrackedBone::to_json() const {
+  nlohmann::json j = {{"bone", bone}, {"ok", ok}, {"starts_scored", starts}, {"seconds", seconds}};
+  if (ok)
+    j["registration"] = registration.to_json();
+  else
+    j["reason"] = reason;
+  return j;
+}
+
+std::vector<std::string> default_rigid_with_torso() {
+  return {"thoracic_spine", "furcula", "l_coracoid", "r_coracoid", "l_scapula", "r_scapula"};
+}
+
+namespace {
+
+// The second scan's voxels a moved first-scan bone covers: each bone voxel of the second scan within the moved
+// bone's box is carried back by the inverse motion; landing on one of the bone's voxels it is explained (taken out
+// of the next bones' targets) and labelled the bone's in `labels` where still 0 (bones found earlier keep their
+// voxels); landing next to one (26 neighbours), on the partial-volume rim the two grids cut differently, it is
+// labelled but left in the targets: a grown bone would eat the articular ends of its neighbours (on true bone
+// labels the forearm, robbed of its proximal end, slid along its axis and the elbow's line moved 3 mm).
+void explain(const BoneSeparationResult& first, const SeparatedBone& bone, const RigidTransform& motion,
+             const LabelMap& second_mask, std::vector<std::uint8_t>& explained, LabelMap& labels, std::uint8_t label) {
+  const ImageGeometry& g1 = first.labels.geometry;
+  const ImageGeometry& g2 = second_mask.geometry;
+  std::array<std::int64_t, 3> lo{g2.dims[0], g2.dims[1], g2.dims[2]}, hi{-1, -1, -1};
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::dvec3 c(corner & 1 ? bone.bbox_max[0] + 1 : bone.bbox_min[0] - 1,
+                       corner & 2 ? bone.bbox_max[1] + 1 : bone.bbox_min[1] - 1,
+                       corner & 4 ? bone.bbox_max[2] + 1 : bone.bbox_min[2] - 1);
+    const glm::dvec3 q = g2.physical_to_index(motion.apply(g1.index_to_physical(c)));
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], static_cast<std::int64_t>(std::floor(q[a]))),
+      hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(q[a])));
+  }
+  for (int a = 0; a < 3; ++a) lo[a] = std::max<std::int64_t>(0, lo[a]), hi[a] = std::min(g2.dims[a] - 1, hi[a]);
+  const RigidTransform back = motion.inverse();
+  auto is_bone = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return i >= 0 && j >= 0 && k >= 0 && i < g1.dims[0] && j < g1.dims[1] && k < g1.dims[2] &&
+           first.labels.at(i, j, k) == bone.label;
+  };
+  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+        const std::size_t v = g2.linear_index(i, j, k);
+        if (!second_mask.voxels[v]) continue;
+        const glm::dvec3 q = g1.physical_to_index(back.apply(g2.index_to_physical(glm::dvec3(i, j, k))));
+        const std::int64_t a = std::llround(q.x), b = std::llround(q.y), c = std::llround(q.z);
+        if (is_bone(a, b, c)) {
+          explained[v] = 1;
+          if (labels.voxels[v] == 0) labels.voxels[v] = label;
+          continue;
+        }
+        if (labels.voxels[v] != 0) continue;
+        for (int n = 0; n < 27; ++n)
+          if (is_bone(a + n % 3 - 1, b + (n / 3) % 3 - 1, c + n / 9 - 1)) {
+            labels.voxels[v] = label;
+            break;
+          }
+      }
+}
+
+// The surface of the second scan's bone not yet explained, within `radius` mm of `centre` (the mask as 0/100
+// cut at 50: vertices on voxel-face midpoints, as the first scan's points). Empty when nothing is left there.
+TriMesh unexplained_surface(const LabelMap& second_mask, const std::vector<std::uint8_t>& explained,
+                            const glm::dvec3& centre, double radius) {
+  const ImageGeometry& g = second_mask.geometry;
+  std::array<std::int64_t, 3> lo{}, hi{};
+  for (int a = 0; a < 3; ++a) lo[a] = g.dims[a], hi[a] = -1;
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::dvec3 p = centre + radius * glm::dvec3(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1);
+    const glm::dvec3 q = g.physical_to_index(p);
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], static_cast<std::int64_t>(std::floor(q[a])) - 1);
+      hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(q[a])) + 1);
+    }
+  }
+  for (int a = 0; a < 3; ++a) lo[a] = std::max<std::int64_t>(0, lo[a]), hi[a] = std::min(g.dims[a] - 1, hi[a]);
+  if (hi[0] < lo[0] || hi[1] < lo[1] || hi[2] < lo[2]) return {};
+  Volume v;
+  v.geometry = g;
+  for (int a = 0; a < 3; ++a) v.geometry.dims[a] = hi[a] - lo[a] + 1;
+  v.geometry.origin = g.index_to_physical(glm::dvec3(lo[0], lo[1], lo[2]));
+  v.voxels.assign(static_cast<std::size_t>(v.geometry.voxel_count()), 0);
+  bool any = false;
+  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+        const std::size_t w = g.linear_index(i, j, k);
+        if (second_mask.voxels[w] && !explained[w] &&
+            glm::length(g.index_to_physical(glm::dvec3(i, j, k)) - centre) <= radius)
+          v.voxels[v.geometry.linear_index(i - lo[0], j - lo[1], k - lo[2])] = 100, any = true;
+      }
+  if (!any) return {};
+  surface::IsosurfaceOptions io;
+  io.isovalue_hu = 50.0;
+  return surface::extract_isosurface(v, io);
+}
+
+}  // namespace
+
+PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap& second_mask,
+                               const std::vector<TrackingLink>& chain, const std::map<std::string, glm::dvec3>& pivots,
+                               const std::vector<std::string>& rigid_with_torso, const PoseTrackingOptions& options) {
+  if (const std::string e = options.validate(); !e.empty()) throw ConfigError("pose tracking: " + e);
+  if (second_mask.voxels.size() != static_cast<std::size_t>(second_mask.geometry.voxel_count()))
+    throw InvalidInputError("pose tracking: the second scan's bone mask does not match its geometry");
+  PoseTrackingResult result;
+  result.labels.geometry = second_mask.geometry;
+  result.labels.voxels.assign(second_mask.voxels.size(), 0);
+  std::vector<std::uint8_t> explained(second_mask.voxels.size(), 0);
+  auto& out = result.bones;
+  std::map<std::string, std::vector<glm::dvec3>> points_of;  // first-scan surface points per link
+  const double cap = options.registration.max_correspondence_mm;
+  for (const TrackingLink& link : chain) {
+    const auto t0 = std::chrono::steady_clock::now();
+    TrackedBone t;
+    t.bone = link.name();
+    auto done = [&](TrackedBone&& tb) {
+      tb.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      out[link.name()] = std::move(tb);
+    };
+    if (!link.parent.empty() && !out.count(link.parent)) {
+      const bool listed = std::any_of(chain.begin(), chain.end(), [&](const TrackingLink& l) { return l.name() == link.parent; });
+      throw InvalidInputError(fmt::format("pose tracking: {} hangs from {}, which {}", t.bone, link.parent,
+                                          listed ? "comes later in the chain" : "is not in the chain"));
+    }
+    std::vector<const SeparatedBone*> parts;
+    std::vector<glm::dvec3> source;
+    std::string absent;
+    double volume = 0.0;
+    for (const auto& b : link.bones) {
+      const SeparatedBone* sb = first.find(b);
+      if (!sb) {
+        absent = b;
+        break;
+      }
+      parts.push_back(sb);
+      const auto p = bone_surface_points(first.labels, *sb);
+      source.insert(source.end(), p.begin(), p.end());
+      t.centroid += sb->volume_mm3 * sb->centroid, volume += sb->volume_mm3;
+    }
+    if (!absent.empty()) {
+      t.reason = absent + " not found in the first scan";
+      done(std::move(t));
+      continue;
+    }
+    // The torso moves as one body with its rigid companions (those found): a sternum alone is a plate that slides
+    // in its own plane onto the coracoids it touches (2.5 mm on the tiny phantom).
+    if (link.parent.empty())
+      for (const auto& name : rigid_with_torso)
+        if (const SeparatedBone* sb = first.find(name)) {
+          parts.push_back(sb);
+          const auto p = bone_surface_points(first.labels, *sb);
+          source.insert(source.end(), p.begin(), p.end());
+          t.centroid += sb->volume_mm3 * sb->centroid, volume += sb->volume_mm3;
+        }
+    t.centroid /= volume;
+    points_of[t.bone] = source;
+
+    std::vector<RigidTransform> candidates;
+    glm::dvec3 pivot = t.centroid;  // the joint it hangs at, first scan
+    glm::dvec3 reach_centre = t.centroid;
+    double reach = 0.0;
+    if (link.parent.empty()) {
+      candidates.push_back(RigidTransform{});
+      for (const auto& p : source) reach = std::max(reach, glm::length(p - t.centroid));
+    } else {
+      const TrackedBone& parent = out.at(link.parent);
+      if (!parent.ok) {
+        t.reason = fmt::format("its parent {} was not found in the second scan", link.parent);
+        done(std::move(t));
+        continue;
+      }
+      // The pivot: the joint's centre, else the bone's surface point nearest to the parent's surface.
+      if (const auto it = pivots.find(link.joint); it != pivots.end()) {
+        pivot = it->second;
+      } else {
+        double best = std::numeric_limits<double>::infinity();
+        const auto& pp = points_of.at(link.parent);
+        for (std::size_t i = 0; i < source.size(); i += 4)
+          for (std::size_t k = 0; k < pp.size(); k += 4)
+            if (const double d = glm::dot(source[i] - pp[k], source[i] - pp[k]); d < best) best = d, pivot = source[i];
+      }
+      const RigidTransform& P = parent.registration.transform;
+      const glm::dvec3 moved_pivot = P.apply(pivot);
+      reach_centre = moved_pivot;
+      for (const auto& p : source) reach = std::max(reach, glm::length(p - pivot));
+      candidates.push_back(P);
+      glm::dvec3 a = t.centroid - pivot;
+      a = glm::length(a) > 1e-9 ? glm::normalize(a) : glm::dvec3(1, 0, 0);
+      for (const glm::dvec3& u : sphere_directions(options.directions))
+        for (int k = 0; k < options.spins; ++k) {
+          const glm::dmat3 r = axis_angle_rotation(u, 2.0 * kPi * k / options.spins) * align(a, u);
+          candidates.push_back({r, moved_pivot - r * pivot});
+        }
+    }
+    const TriMesh target = unexplained_surface(second_mask, explained, reach_centre, reach + 10.0);
+    if (target.empty()) {
+      t.reason = fmt::format("no bone of the second scan is left within {:.0f} mm of where it should be", reach + 10.0);
+      done(std::move(t));
+      continue;
+    }
+    const surface::MeshDistanceField field(target);
+    // Rank the starts on a strided subset: truncated mean squared distance to the surface.
+    const std::size_t stride = std::max<std::size_t>(1, source.size() / static_cast<std::size_t>(options.score_points));
+    std::vector<std::pair<double, std::size_t>> score;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      double s = 0.0;
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < source.size(); i += stride, ++n)
+        s += std::min(cap * cap, std::pow(field.unsigned_distance(candidates[c].apply(source[i])), 2));
+      score.emplace_back(s / static_cast<double>(std::max<std::size_t>(1, n)), c);
+    }
+    std::sort(score.begin(), score.end());
+    t.starts = static_cast<int>(candidates.size());
+    std::vector<RigidTransform> kept;
+    for (std::size_t k = 0; k < score.size() && k < static_cast<std::size_t>(options.starts_refined); ++k)
+      kept.push_back(candidates[score[k].second]);
+    RigidRegistrationOptions ro = options.registration;
+    ro.bone = t.bone;
+    ro.try_principal_axes_starts = false;
+    try {
+      t.registration = register_rigid(source, field, ro, kept);
+      t.ok = true;
+    } catch (const Error& e) {
+      t.reason = fmt::format("registration between the scans failed: {}", e.what());
+    }
+    // A joint does not come apart: the pivot carried by the bone's motion stays where its parent carries it.
+    if (t.ok && !link.parent.empty()) {
+      const double gap = glm::length(t.registration.transform.apply(pivot) - reach_centre);
+      if (gap > options.max_dislocation_mm) {
+        t.ok = false;
+        t.reason = fmt::format("the registration that fits best ({:.2f} mm RMS) takes it {:.1f} mm away from {} (at most "
+                               "{:.1f} mm): a wrong match, not the bone",
+                               t.registration.rms_mm, gap, link.joint.empty() ? link.parent : link.joint,
+                               options.max_dislocation_mm);
+      }
+    }
+    if (t.ok)
+      for (const SeparatedBone* sb : parts)
+        explain(first, *sb, t.registration.transform, second_mask, explained, result.labels, sb->label);
+    done(std::move(t));
+  }
+  return result;
+}
+
+}  // namespace ivorybill::rig

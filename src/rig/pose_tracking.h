@@ -1,0 +1,97 @@
+// Finding the bones of one scan in a second scan of the specimen in another pose (wings tucked -> spread),
+// without separating the second scan's skeleton: each bone's surface points from the first scan are
+// registered to the second scan's whole bone surface, down the limb chain from the torso.
+//
+// Why not separate the second scan too: at 1 mm voxels an opened joint leaves no gap between its bones (the
+// spread sample phantom's left coracoid merges with the furcula, the forearms with the distal humeri), so its
+// pieces and names differ from the first scan's and a bone-to-bone registration has no target. The whole
+// surface is the same in both scans but for the pose.
+//
+// The torso is registered as one body with the bones rigid with it (the pectoral girdle and the thoracic spine:
+// `rigid_with_torso`, those the first scan holds): a sternum alone is a plate that slides in its plane.
+// Target: the second scan's bone mask minus what the bones found so far explain: once found, each bone is
+// carried into the second scan by its motion and its voxels are taken out, so the humeral head is not drawn to
+// the coracoid it touches, nor the forearm to the humerus's condyles. Each
+// bone's target is the surface of what is left within its reach (the farthest of its points from its pivot,
+// plus 10 mm), as one mesh.
+//
+// Starts: a bone hangs from its parent at a joint. With the parent's motion P found and the joint's centre
+// J in the first scan (a geometric estimate), the bone's pose in the second scan is P(J) plus a rotation about
+// it: the rotations that turn the bone's direction from J (towards its centroid) onto `directions` directions
+// spread over the sphere (Fibonacci lattice), each with `spins` turns about that direction, and P itself (the
+// joint unmoved). Every start is scored on `score_points` of the bone's points (truncated mean squared
+// distance to the surface); the `starts_refined` best go to the registration (rigid_registration.h: its
+// starts_kept best of them are run, the best continued). The torso (no parent) starts where it was: the
+// specimen lies alike in both scans.
+//
+// A failure (a bone missing from the first scan, its parent not found, a registration that does not converge,
+// fits poorly or pulls the bone off its joint) is reported per bone with the reason; its children are then not
+// tracked either.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/image.h"
+#include "rig/bone_separation.h"
+#include "rig/rigid_registration.h"
+
+namespace ivorybill::rig {
+
+struct TrackingLink {
+  std::vector<std::string> bones;  // moved as one body (the radius and ulna of a forearm)
+  std::string parent;              // the link it hangs from ("" for the torso)
+  std::string joint;               // the joint it hangs at (a key of the pivots map)
+  std::string name() const;        // the bones joined by '+': "l_radius+l_ulna"
+};
+
+// The torso (sternum), and per wing humerus (shoulder), radius+ulna (elbow), carpometacarpus (wrist).
+std::vector<TrackingLink> default_wing_chain();
+// Bones carried with the torso: thoracic spine, furcula, coracoids and scapulae.
+std::vector<std::string> default_rigid_with_torso();
+
+struct PoseTrackingOptions {
+  RigidRegistrationOptions registration{};
+  int directions = 256;    // start directions over the sphere
+  int spins = 8;           // turns about each direction
+  int score_points = 100;  // bone points used to rank the starts
+  int starts_refined = 8;  // starts handed to the registration
+  // A bone whose registration carries its pivot farther than this from where its parent carries it is not found
+  // (a joint does not come apart; the pivot, a geometric estimate 1-2 mm off the true centre, moves up to about
+  // twice that under a large joint rotation).
+  double max_dislocation_mm = 5.0;
+  std::string validate() const;
+};
+
+struct TrackedBone {
+  std::string bone;  // TrackingLink::name()
+  bool ok = false;
+  std::string reason;  // why not
+  RigidRegistrationResult registration;  // first scan -> second scan
+  glm::dvec3 centroid{0.0};              // first scan, mm
+  int starts = 0;                        // starts scored
+  double seconds = 0.0;
+  nlohmann::json to_json() const;
+};
+
+struct PoseTrackingResult {
+  std::map<std::string, TrackedBone> bones;  // one per link, by TrackingLink::name()
+  // The second scan's voxels each found bone explains, labelled as in the first scan's separation (the torso's
+  // rigid companions too); 0 elsewhere. The second scan's geometry.
+  LabelMap labels;
+};
+
+// first: the first scan's separated bones; second_mask: the second scan's bone mask (non-zero: bone);
+// pivots: joint centres in the first scan, mm LPS, by joint name; rigid_with_torso: bones carried by the
+// chain's first link (the torso). Links whose parent comes later, or is not in `chain`, are an
+// InvalidInputError naming them.
+PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap& second_mask,
+                               const std::vector<TrackingLink>& chain, const std::map<std::string, glm::dvec3>& pivots,
+                               const std::vector<std::string>& rigid_with_torso = default_rigid_with_torso(),
+                               const PoseTrackingOptions& options = {});
+
+}  // namespace ivorybill::rig
