@@ -3,7 +3,9 @@
 // (each wing bone rigidly registered between the poses, rig/rigid_registration.h; SCoRE for the shoulder,
 // SARA for the elbow and wrist, rig/functional_joints.h) combined with the geometric ones by their
 // covariances (rig/centre_estimate.h), and the skeleton rig (rig/rig_model.h).
-// Outputs: bones.json (the separation: names, volumes, missing bones), joints.json (every joint of the
+// Outputs: bones.json (the separation: names, volumes, missing bones), bones.seg.nrrd (its label map as a 3D
+// Slicer segmentation), bones/<name>.vtp (each bone's surface), second_pose_bones.seg.nrrd (the second scan's
+// voxels each found bone explains), joints.json (every joint of the
 // table with its geometric, functional and combined estimates; "centre" is the combined one; an
 // unidentifiable estimate has centre null and its reason, never a number), joints.mrk.json (the
 // identifiable centres as 3D Slicer markups), rig.json when the rig can be built, and report/rig_joints.png
@@ -348,8 +350,8 @@ LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, bool fi
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 5;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
-                  // 5: bones.seg.nrrd and per-bone meshes
+  s.version = 6;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
+                  // 5: bones.seg.nrrd and per-bone meshes; 6: the second pose's bones found by pose tracking
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";

@@ -27,7 +27,7 @@ StageDefinition skin_surface_stage();   // "volume", "thresholds", "skin_mask" -
 StageDefinition skeleton_surface_stage();  // "volume", "thresholds", "bone_mask" -> "skeleton_mesh", skeleton.vtp
 StageDefinition symmetry_stage();          // "volume", "skin_mesh", "skeleton_mesh" -> "symmetry_plane", symmetry.json (+ mirrored meshes)
 StageDefinition rig_stage();               // "bone_mask", "thresholds" (+ "symmetry_plane"; second pose's scan) -> bones.json,
-                                           // joints.json, joints.mrk.json, rig.json, second_pose_bones.json, report/rig_joints.png
+                                           // joints.json, joints.mrk.json, rig.json, bones.seg.nrrd, bones/, second_pose_bones.seg.nrrd, report/rig_joints.png
 StageDefinition animation_mesh_stage();     // "skin_mesh", "skeleton_mesh" -> decimated, repaired, TetGen-checked; *_animation.vtp/.off
 StageDefinition surface_metrics_stage();   // meshes (+ truth) -> metrics
 StageDefinition qa_images_stage();         // everything -> PNG renders, slice overlay, histogram; report images
