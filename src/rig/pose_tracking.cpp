@@ -56,6 +56,18 @@ std::vector<TrackingLink> default_wing_chain() {
   return c;
 }
 
+RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_rms_mm) {
+  RigidRegistrationOptions ro;
+  ro.max_rms_mm = max_rms_mm;
+  ro.convergence_rotation_deg = 0.01;
+  ro.convergence_translation_mm = 0.01 * voxel_mm;
+  ro.convergence_displacement_mm = 0.01 * voxel_mm;
+  ro.max_iterations = 100;
+  ro.starts_kept = 5;
+  ro.start_rounds = 10;
+  return ro;
+}
+
 std::string PoseTrackingOptions::validate() const {
   if (directions < 1 || directions > 10000) return fmt::format("directions {} must be in [1, 10000]", directions);
   if (spins < 1 || spins > 360) return fmt::format("spins {} must be in [1, 360]", spins);

@@ -54,6 +54,13 @@ std::vector<TrackingLink> default_wing_chain();
 // Bones carried with the torso: thoracic spine, furcula, coracoids and scapulae.
 std::vector<std::string> default_rigid_with_torso();
 
+// The registration settings for bones at `voxel_mm` (mean voxel size): converged when a round turns the bone
+// less than 0.01 deg and moves its centroid less than a hundredth of a voxel, or moves its points less than a
+// hundredth of one (RMS) — staircase surfaces of two grids keep point-to-plane ICP creeping below that, along
+// the shaft and about the axis of a long bone; up to 100 rounds; the 5 closest starts get 10 rounds each to
+// settle a nearly round bone's spin before the best is continued. A fit above max_rms_mm fails.
+RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_rms_mm);
+
 struct PoseTrackingOptions {
   RigidRegistrationOptions registration{};
   int directions = 256;    // start directions over the sphere

@@ -19,7 +19,7 @@
 // early); "linear" the defaults (rigid_registration.h).
 //
 //   build/bench/rig_registration_bench [--repeats N] [--variant ceres|linear|both]
-//       [--displacement VOXELS] (convergence_displacement_mm in voxels instead of the stage's 0.05)
+//       [--displacement VOXELS] (convergence_displacement_mm in voxels instead of the stage's 0.01)
 //       [--coarse N] [--prune RATIO] [--start-rounds N] (the linear variant's coarse_points,
 //       prune_start_ratio, start_rounds)
 // Columns: the truth's fit residual (mm) and rotation angle (deg); ms (median), rounds of the chosen start, RMS
@@ -41,6 +41,7 @@
 #include "core/error.h"
 #include "phantom/phantom.h"
 #include "rig/articular_patches.h"
+#include "rig/pose_tracking.h"
 #include "rig/rigid_registration.h"
 #include "surface/isosurface.h"
 #include "surface/surface_distance.h"
@@ -173,14 +174,7 @@ int main(int argc, char** argv) {
   const double voxel = surface::distance_voxel_size_mm(tucked.bones.geometry);
 
   // The rig stage's options (src/pipeline/stages/rig.cpp, second pose).
-  rig::RigidRegistrationOptions ro;
-  ro.max_rms_mm = 1.0;
-  ro.convergence_rotation_deg = 0.01;
-  ro.convergence_translation_mm = 0.01 * voxel;
-  ro.convergence_displacement_mm = 0.05 * voxel;
-  ro.max_iterations = 100;
-  ro.starts_kept = 5;
-  ro.start_rounds = 10;
+  rig::RigidRegistrationOptions ro = rig::bone_registration_options(voxel, 1.0);
   if (displacement >= 0.0) ro.convergence_displacement_mm = displacement * voxel;
 
   std::vector<std::pair<std::string, rig::RigidRegistrationOptions>> variants;

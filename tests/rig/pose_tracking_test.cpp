@@ -76,14 +76,11 @@ RigidTransform arm_motion() {
 
 std::vector<TrackingLink> chain() { return {{{"sternum"}, "", ""}, {{"l_humerus"}, "sternum", "l_shoulder"}}; }
 
-// As the rig stage sets them: a rod spins about its axis without moving its surface, so a round that moves the
-// points less than a hundredth of a voxel has converged.
+// As the rig stage sets them (1 mm voxels): a rod spins about its axis without moving its surface, so a round
+// that moves the points less than a hundredth of a voxel has converged.
 PoseTrackingOptions options() {
   PoseTrackingOptions o;
-  o.registration.convergence_displacement_mm = 0.01;
-  o.registration.convergence_rotation_deg = 0.01;
-  o.registration.convergence_translation_mm = 0.01;
-  o.registration.max_iterations = 100;
+  o.registration = bone_registration_options(1.0, 1.0);
   return o;
 }
 

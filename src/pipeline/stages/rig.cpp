@@ -487,19 +487,8 @@ StageDefinition rig_stage() {
       pose->seconds_mask = ms_since(t) / 1e3;
       t = clock_type::now();
 
-      rig::RigidRegistrationOptions ro;
-      ro.max_rms_mm = c.options.number("registration_max_rms_mm");
-      // Converged when a round changes the bone's pose by less than a hundredth of a voxel, or moves its
-      // points by less than a hundredth of one (RMS): staircase surfaces of two grids keep point-to-plane
-      // ICP creeping below that, along the shaft and about the axis of a long bone.
-      ro.convergence_rotation_deg = 0.01;
-      ro.convergence_translation_mm = 0.01 * voxel;
-      ro.convergence_displacement_mm = 0.01 * voxel;
-      ro.max_iterations = 100;
-      // Wing bones are nearly bodies of revolution: every start gets 10 rounds to settle its spin before
-      // the best is continued.
-      ro.starts_kept = 5;
-      ro.start_rounds = 10;
+      const rig::RigidRegistrationOptions ro =
+          rig::bone_registration_options(voxel, c.options.number("registration_max_rms_mm"));
       const double floor_mm = c.options.number("registration_sd_floor_mm");
 
       // Each wing bone found in the second scan's whole bone surface, from starts about its joint's geometric
