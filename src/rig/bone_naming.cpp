@@ -139,10 +139,14 @@ class Namer {
     const double mid_d = sternum >= 0 ? 0.5 * (d(column) + sternum_d) : d(column) - 0.1 * L_;
     if (!taken("furcula")) {
       const int fu =
-          best([&](int i) { return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)); },
+          best([&](int i) {
+                 return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)) &&
+                        (sternum < 0 || skull < 0 || dist(i, sternum) < dist(i, skull));
+               },
                [&](int i) { return -vol(i); });
       if (fu >= 0)
-        give(fu, "furcula", "midline piece anterior of the sternum, ventral of the column");
+        give(fu, "furcula", "midline piece anterior of the sternum, ventral of the column, nearer to the sternum than to "
+                            "the skull");
       else
         miss("furcula", "no midline piece anterior of the sternum and ventral of the column");
     }

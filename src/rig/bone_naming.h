@@ -5,8 +5,8 @@
 // Coordinates are body coordinates (anterior, left, dorsal) in mm relative to a point on the midsagittal
 // plane. The rules follow a bird's skeleton (thesis 2.3; the phantom, src/phantom/specimen.cpp):
 //  - midline pieces (centroid within midline_fraction x body length of the plane): the skull is the most
-//    anterior sizeable one, the pygostyle the most posterior; the sternum the most ventral of the large
-//    ones; the furcula the one anterior of the sternum and ventral of the vertebral column; of the two
+//    anterior sizeable one, the pygostyle the most posterior; the sternum the most ventral of the large ones; the furcula the
+//    one anterior of the sternum, ventral of the vertebral column and nearer to the sternum than to the skull; of the two
 //    largest dorsal ones the posterior is the synsacrum and the anterior the thoracic spine; the pieces
 //    between the thoracic spine and the skull are the cervical vertebrae, named 1 (posterior) to N only
 //    when there are exactly N of them.

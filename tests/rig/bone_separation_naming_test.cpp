@@ -186,5 +186,27 @@ TEST(BoneNaming, ForearmFragmentsAreJoinedToTheirBoneAndTheHandLiesBeyond) {
   for (std::size_t i = 0; i + 1 < rods.size(); ++i) EXPECT_EQ(n.part_of[i], "") << rods[i].name;
 }
 
+// A thin braincase split from a thick bill at the thickness jump between them: the bill is the most anterior
+// sizeable piece and names the skull; the braincase is left unnamed. Before, the furcula rule took it (the largest
+// midline piece anterior of the sternum and ventral of the column, which a head held low is); the furcula is
+// nearer to the sternum.
+TEST(BoneNaming, ABraincaseSplitFromTheBillIsNotTakenForTheFurcula) {
+  auto rods = skeleton();
+  auto skull = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "skull"; });
+  // The head held low (below the column's level, as the sample phantom's body axes put its braincase).
+  skull->a.z -= 65.0, skull->b.z -= 65.0;
+  const dvec3 cut = glm::mix(skull->a, skull->b, 0.3);
+  Rod braincase{"skull (braincase)", skull->a + 0.35 * (cut - skull->a), cut, 600};
+  skull->a = cut;
+  skull->volume = 1400;
+  rods.push_back(braincase);
+  const BoneNaming n = name_rods(rods);
+  EXPECT_EQ(n.names.back(), "") << n.reasons.back();
+  for (std::size_t i = 0; i + 1 < rods.size(); ++i)
+    if (rods[i].name == "skull" || rods[i].name == "furcula" || rods[i].name.rfind("cervical_", 0) == 0) {
+      EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+    }
+}
+
 }  // namespace
 }  // namespace ivorybill::rig
