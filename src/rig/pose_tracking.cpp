@@ -61,7 +61,7 @@ RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_r
   ro.max_rms_mm = max_rms_mm;
   ro.convergence_rotation_deg = 0.01;
   ro.convergence_translation_mm = 0.01 * voxel_mm;
-  ro.convergence_displacement_mm = 0.01 * voxel_mm;
+  ro.convergence_displacement_mm = 0.05 * voxel_mm;
   ro.max_iterations = 100;
   ro.starts_kept = 5;
   ro.start_rounds = 10;

@@ -19,7 +19,7 @@
 // early); "linear" the defaults (rigid_registration.h).
 //
 //   build/bench/rig_registration_bench [--repeats N] [--variant ceres|linear|both]
-//       [--displacement VOXELS] (convergence_displacement_mm in voxels instead of the stage's 0.01)
+//       [--displacement VOXELS] (convergence_displacement_mm in voxels instead of the stage's 0.05)
 //       [--coarse N] [--prune RATIO] [--start-rounds N] (the linear variant's coarse_points,
 //       prune_start_ratio, start_rounds)
 // Columns: the truth's fit residual (mm) and rotation angle (deg); ms (median), rounds of the chosen start, RMS

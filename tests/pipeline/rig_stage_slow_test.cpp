@@ -62,10 +62,9 @@ TEST(RigStageSlow, SampleTwoPosesOnTrueBones) {
                               {"second_pose", (p.dir / "spread_true.nrrd").string()}});
   print_table(r.metrics, "sample, true bones, tucked -> spread");
   const auto& t = r.metrics["truth"]["joints"];
-  // Measured: functional lines 0.07-1.15 mm from the true centres (shoulders 0.07/0.08, elbows 0.67/0.76,
-  // wrists 0.78/1.15); combined 1.19-1.34 mm (elbows 1.19/1.24, shoulders 1.32/1.34), err/sd 1.4-2.2; the
-  // wrists (no geometric fit: their centre along the SARA axis from the bone-end prior, sd 3 mm) 1.95/2.24 mm,
-  // err/sd 0.65/0.75.
+  // Measured 2026-12-15 (the second pose's bones found by pose tracking): functional lines 0.04-1.64 mm from the
+  // true centres (shoulders 0.04 / 0.05, elbows 0.51 / 0.31, wrists 1.64 / 1.50); combined shoulders 0.96 / 1.02,
+  // elbows 0.80 / 0.79, wrists 1.71 / 1.58 mm (geometric: the crossing of the long axes), err/sd 1.3-2.9.
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"})
     EXPECT_LT(t[name]["functional"]["line_distance_voxels"].get<double>(), 1.5) << name << t[name].dump(1);
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
@@ -151,11 +150,11 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
 
 // The targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD` on
 // the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread
-// scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.05-0.46 voxel from the true centres
-// (shoulders 0.05 / 0.07, elbows 0.41 / 0.16, wrists 0.46 / 0.13); combined shoulders 0.44 / 0.49, elbows
-// 0.75 / 0.47, wrists 1.19 / 1.60 voxels (target 1: not met at the wrists, whose geometric estimate, the crossing of
-// the long axes, lies 1.4-1.5 mm off along the SARA axis, which the line cannot correct); error/sd 0.89-1.51;
-// rig stage 3.9 s.
+// scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.05-0.69 voxel from the true centres
+// (shoulders 0.08 / 0.42, elbows 0.05 / 0.66, wrists 0.28 / 0.69); combined shoulders 0.44 / 0.64, elbows
+// 0.73 / 0.77, wrists 1.12 / 1.16 voxels (target 1: not met at the wrists, whose geometric estimate, the crossing of
+// the long axes, lies 1.4-1.5 mm off along the SARA axis, which the line cannot correct); error/sd 0.89-1.56;
+// rig stage 3.7 s.
 TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   ivorybill::testing::ScratchDir dir;
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
@@ -176,7 +175,7 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
     std::printf("  %-10s functional line %.2f voxel, combined %.2f voxel, error/sd %.2f\n", name.c_str(), line,
                 combined, ratio);
     EXPECT_LT(line, 1.5) << name;                                                     // target: 1.5 voxels
-    EXPECT_LT(combined, name.find("wrist") == std::string::npos ? 1.0 : 1.8) << name;  // target 1: wrists not met
+    EXPECT_LT(combined, name.find("wrist") == std::string::npos ? 1.0 : 1.5) << name;  // target 1: wrists not met
     EXPECT_GT(ratio, 0.3) << name;
     EXPECT_LT(ratio, 3.0) << name;
   }
