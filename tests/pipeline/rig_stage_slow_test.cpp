@@ -183,6 +183,15 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   // Every wing bone found in the spread scan, and its voxels there written as a segmentation.
   for (const auto& [bone, tb] : rig["functional_fits"]["tracking"].items()) EXPECT_TRUE(tb["ok"].get<bool>()) << bone << tb.dump();
   EXPECT_TRUE(std::filesystem::exists(dir / "run/second_pose_bones.seg.nrrd"));
+  // Its picture: the bones where they were found, or the reason it could not be drawn.
+  const bool drawn = std::filesystem::exists(dir / "run/report/rig_second_pose.png");
+  const std::string warnings = read_file(dir / "run/manifest.json");
+  EXPECT_TRUE(drawn || warnings.find("rig_second_pose.png not rendered") != std::string::npos);
+  if (drawn) {
+    bool listed = false;
+    for (const auto& im : rig["images"]) listed |= im["file"] == "rig_second_pose.png";
+    EXPECT_TRUE(listed);
+  }
 }
 
 }  // namespace

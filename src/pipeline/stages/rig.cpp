@@ -5,7 +5,7 @@
 // covariances (rig/centre_estimate.h), and the skeleton rig (rig/rig_model.h).
 // Outputs: bones.json (the separation: names, volumes, missing bones), bones.seg.nrrd (its label map as a 3D
 // Slicer segmentation), bones/<name>.vtp (each bone's surface), second_pose_bones.seg.nrrd (the second scan's
-// voxels each found bone explains), joints.json (every joint of the
+// voxels each found bone explains), report/rig_second_pose.png (them, drawn), joints.json (every joint of the
 // table with its geometric, functional and combined estimates; "centre" is the combined one; an
 // unidentifiable estimate has centre null and its reason, never a number), joints.mrk.json (the
 // identifiable centres as 3D Slicer markups), rig.json when the rig can be built, and report/rig_joints.png
@@ -81,34 +81,28 @@ std::vector<rig::BoneSeed> read_seeds(const std::string& file) {
   return seeds;
 }
 
-// Bones' surface as one mesh: their 0/1 mask over the union of their boxes (grown by 2 voxels) scaled to
-// 0/100 and cut at 50, which puts the vertices at the voxel face midpoints, where bone_surface_points puts
-// the points.
-TriMesh bones_mesh(const rig::BoneSeparationResult& sep, const std::vector<const rig::SeparatedBone*>& bones) {
-  const ImageGeometry& g = sep.labels.geometry;
-  std::array<std::int64_t, 3> lo = g.dims, hi{-1, -1, -1};
-  for (const auto* b : bones)
-    for (int a = 0; a < 3; ++a)
-      lo[a] = std::min(lo[a], std::max<std::int64_t>(0, b->bbox_min[a] - 2)),
-      hi[a] = std::max(hi[a], std::min<std::int64_t>(g.dims[a] - 1, b->bbox_max[a] + 2));
+// The surface of the voxels labelled `label` within the box [lo, hi] (voxel indices, grown by 2 voxels): their 0/1
+// mask scaled to 0/100 and cut at 50, which puts the vertices at the voxel face midpoints, where
+// bone_surface_points puts the points.
+TriMesh label_mesh(const LabelMap& labels, std::uint8_t label, const std::array<std::int64_t, 3>& lo_in,
+                   const std::array<std::int64_t, 3>& hi_in) {
+  const ImageGeometry& g = labels.geometry;
+  std::array<std::int64_t, 3> lo{}, hi{};
+  for (int a = 0; a < 3; ++a)
+    lo[a] = std::max<std::int64_t>(0, lo_in[a] - 2), hi[a] = std::min<std::int64_t>(g.dims[a] - 1, hi_in[a] + 2);
   Volume v;
   v.geometry = g;
   for (int a = 0; a < 3; ++a) v.geometry.dims[a] = hi[a] - lo[a] + 1;
   v.geometry.origin = g.index_to_physical(glm::dvec3(lo[0], lo[1], lo[2]));
   v.voxels.assign(static_cast<std::size_t>(v.geometry.voxel_count()), 0);
-  std::array<bool, 256> in{};
-  for (const auto* b : bones) in[b->label] = true;
   for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
       for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
-        if (in[sep.labels.voxels[g.linear_index(i, j, k)]])
+        if (labels.voxels[g.linear_index(i, j, k)] == label)
           v.voxels[v.geometry.linear_index(i - lo[0], j - lo[1], k - lo[2])] = 100;
   surface::IsosurfaceOptions io;
   io.isovalue_hu = 50.0;
   return surface::extract_isosurface(v, io);
-}
-TriMesh bone_mesh(const rig::BoneSeparationResult& sep, std::uint8_t label) {
-  return bones_mesh(sep, {&sep.bones[label - 1]});
 }
 
 // Each separated bone's surface (voxel faces, then lightly smoothed with its volume kept) with the name and colour
@@ -129,9 +123,38 @@ std::vector<NamedBoneMesh> named_bone_meshes(const rig::BoneSeparationResult& se
     m.name = b.name.empty() ? fmt::format("unnamed_{}", b.label) : b.name;
     m.colour = b.name.empty() ? glm::dvec3(0.75) : qa::categorical_colour(out.size());
     try {
-      m.mesh = surface::smooth_mesh(bone_mesh(sep, b.label), so);
+      m.mesh = surface::smooth_mesh(label_mesh(sep.labels, b.label, b.bbox_min, b.bbox_max), so);
     } catch (const InvalidInputError&) {
       continue;  // a piece too small to give a surface
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+// The same for the second scan's labels from pose tracking (the first scan's label numbers), each bone in the colour
+// it has in `first`.
+std::vector<NamedBoneMesh> tracked_bone_meshes(const LabelMap& labels, const std::vector<NamedBoneMesh>& first) {
+  const auto& g = labels.geometry;
+  std::array<std::array<std::int64_t, 3>, 256> lo, hi;
+  for (auto& a : lo) a = g.dims;
+  for (auto& a : hi) a = {-1, -1, -1};
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i, ++n)
+        if (const std::uint8_t l = labels.voxels[n]) {
+          const std::int64_t at[3] = {i, j, k};
+          for (int a = 0; a < 3; ++a) lo[l][a] = std::min(lo[l][a], at[a]), hi[l][a] = std::max(hi[l][a], at[a]);
+        }
+  std::vector<NamedBoneMesh> out;
+  for (const NamedBoneMesh& f : first) {
+    if (hi[f.label][0] < 0) continue;
+    NamedBoneMesh m{f.label, f.name, f.colour, {}};
+    try {
+      m.mesh = label_mesh(labels, f.label, lo[f.label], hi[f.label]);
+    } catch (const InvalidInputError&) {
+      continue;
     }
     out.push_back(std::move(m));
   }
@@ -214,6 +237,7 @@ struct SecondPose {
   std::string file;
   std::map<std::string, BoneMotion> motions;  // by tracking link name
   nlohmann::json tracking = nlohmann::json::object();
+  LabelMap labels;  // the second scan's voxels each found bone explains (the first scan's label numbers)
   double seconds_read = 0, seconds_mask = 0, seconds_track = 0;
   double registration_ms_total = 0, registration_ms_max = 0;
   nlohmann::json mask_metrics = nlohmann::json::object();
@@ -502,6 +526,7 @@ StageDefinition rig_stage() {
       const rig::PoseTrackingResult tracked =
           rig::track_bones(sep, mask2, rig::default_wing_chain(), pivots, rig::default_rigid_with_torso(), to);
       write_bone_segmentation(c, tracked.labels, sep, bone_meshes, "second_pose_bones.seg.nrrd");
+      pose->labels = tracked.labels;
       for (const auto& [name, tb] : tracked.bones) {
         BoneMotion m;
         m.ok = tb.ok;
@@ -792,6 +817,36 @@ StageDefinition rig_stage() {
         c.warnings.push_back(std::string("rig_joints.png not rendered: ") + e.what());
       } catch (const qa::NothingToRenderError& e) {
         c.warnings.push_back(std::string("rig_joints.png not rendered: ") + e.what());
+      }
+      // The second scan: its bones as pose tracking found them, each joint centre carried there by its parent
+      // bone's motion — where a wrong match would show at once.
+      if (pose && !pose->labels.voxels.empty()) {
+        const std::vector<NamedBoneMesh> second = tracked_bone_meshes(pose->labels, bone_meshes);
+        std::vector<qa::MeshLayer> layers2;
+        for (const NamedBoneMesh& b : second) layers2.push_back({&b.mesh, b.colour, 1.0, b.name});
+        std::vector<qa::JointGlyph> glyphs2;
+        for (std::size_t i = 0; i < results.size(); ++i) {
+          const JointResult& r = results[i];
+          if (!r.combined.identifiable) continue;
+          const BoneMotion& m = motion_of(*pose, functional_spec(details[i].spec).parent.front());
+          if (m.ok) glyphs2.push_back({r.joint, m.registration.transform.apply(r.combined.centre), r.combined.sd_mm(),
+                                       {0.85, 0.1, 0.1}});
+        }
+        qa::JointRenderOptions jr2 = jr;
+        jr2.render.title = "second pose, dorsal view: the bones found by registration";
+        jr2.legend = fmt::format("{} bones found in {}; red spheres: {} joint centres carried by their parent bone",
+                                 second.size(), std::filesystem::path(pose->file).filename().string(), glyphs2.size());
+        try {
+          qa::render_joints_png(layers2, glyphs2, jr2, c.run_dir.output_path("report/rig_second_pose.png"));
+          c.run_dir.record_output("report/rig_second_pose.png");
+          images.push_back({{"file", "rig_second_pose.png"},
+                            {"caption", "second pose (dorsal view): each bone of the first scan where pose tracking "
+                                        "found it in the second, joint centres carried by their parent bone's motion"}});
+        } catch (const qa::DisplayUnavailableError& e) {
+          c.warnings.push_back(std::string("rig_second_pose.png not rendered: ") + e.what());
+        } catch (const qa::NothingToRenderError& e) {
+          c.warnings.push_back(std::string("rig_second_pose.png not rendered: ") + e.what());
+        }
       }
       c.metrics["picture_seconds"] = ms_since(tp) / 1e3;
     }
