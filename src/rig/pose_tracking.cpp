@@ -176,6 +176,44 @@ TriMesh unexplained_surface(const LabelMap& second_mask, const std::vector<std::
   return surface::extract_isosurface(v, io);
 }
 
+// The starts of a bone hanging from a parent moved by P at `pivot` (first scan): P itself (the joint unmoved), and
+// the rotations about P(pivot) that turn the bone's direction from the pivot (towards its centroid) onto each of
+// `directions` directions, each with `spins` turns about that direction.
+std::vector<RigidTransform> joint_starts(const RigidTransform& P, const glm::dvec3& pivot, const glm::dvec3& centroid,
+                                         const PoseTrackingOptions& options) {
+  std::vector<RigidTransform> out = {P};
+  const glm::dvec3 moved_pivot = P.apply(pivot);
+  glm::dvec3 a = centroid - pivot;
+  a = glm::length(a) > 1e-9 ? glm::normalize(a) : glm::dvec3(1, 0, 0);
+  for (const glm::dvec3& u : sphere_directions(options.directions))
+    for (int k = 0; k < options.spins; ++k) {
+      const glm::dmat3 r = axis_angle_rotation(u, 2.0 * kPi * k / options.spins) * align(a, u);
+      out.push_back({r, moved_pivot - r * pivot});
+    }
+  return out;
+}
+
+// The starts_refined starts whose moved points (score_points of them, strided) lie closest to the surface:
+// truncated mean squared distance, truncated at the registration's max_correspondence_mm.
+std::vector<RigidTransform> closest_starts(const std::vector<RigidTransform>& starts, const std::vector<glm::dvec3>& points,
+                                           const surface::MeshDistanceField& field, const PoseTrackingOptions& options) {
+  const double cap = options.registration.max_correspondence_mm;
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / static_cast<std::size_t>(options.score_points));
+  std::vector<std::pair<double, std::size_t>> score;
+  for (std::size_t c = 0; c < starts.size(); ++c) {
+    double s = 0.0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < points.size(); i += stride, ++n)
+      s += std::min(cap * cap, std::pow(field.unsigned_distance(starts[c].apply(points[i])), 2));
+    score.emplace_back(s / static_cast<double>(std::max<std::size_t>(1, n)), c);
+  }
+  std::sort(score.begin(), score.end());
+  std::vector<RigidTransform> kept;
+  for (std::size_t k = 0; k < score.size() && k < static_cast<std::size_t>(options.starts_refined); ++k)
+    kept.push_back(starts[score[k].second]);
+  return kept;
+}
+
 }  // namespace
 
 PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap& second_mask,
@@ -190,7 +228,6 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
   std::vector<std::uint8_t> explained(second_mask.voxels.size(), 0);
   auto& out = result.bones;
   std::map<std::string, std::vector<glm::dvec3>> points_of;  // first-scan surface points per link
-  const double cap = options.registration.max_correspondence_mm;
   for (const TrackingLink& link : chain) {
     const auto t0 = std::chrono::steady_clock::now();
     TrackedBone t;
@@ -262,17 +299,9 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
             if (const double d = glm::dot(source[i] - pp[k], source[i] - pp[k]); d < best) best = d, pivot = source[i];
       }
       const RigidTransform& P = parent.registration.transform;
-      const glm::dvec3 moved_pivot = P.apply(pivot);
-      reach_centre = moved_pivot;
+      reach_centre = P.apply(pivot);
       for (const auto& p : source) reach = std::max(reach, glm::length(p - pivot));
-      candidates.push_back(P);
-      glm::dvec3 a = t.centroid - pivot;
-      a = glm::length(a) > 1e-9 ? glm::normalize(a) : glm::dvec3(1, 0, 0);
-      for (const glm::dvec3& u : sphere_directions(options.directions))
-        for (int k = 0; k < options.spins; ++k) {
-          const glm::dmat3 r = axis_angle_rotation(u, 2.0 * kPi * k / options.spins) * align(a, u);
-          candidates.push_back({r, moved_pivot - r * pivot});
-        }
+      candidates = joint_starts(P, pivot, t.centroid, options);
     }
     const TriMesh target = unexplained_surface(second_mask, explained, reach_centre, reach + 10.0);
     if (target.empty()) {
@@ -281,21 +310,8 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
       continue;
     }
     const surface::MeshDistanceField field(target);
-    // Rank the starts on a strided subset: truncated mean squared distance to the surface.
-    const std::size_t stride = std::max<std::size_t>(1, source.size() / static_cast<std::size_t>(options.score_points));
-    std::vector<std::pair<double, std::size_t>> score;
-    for (std::size_t c = 0; c < candidates.size(); ++c) {
-      double s = 0.0;
-      std::size_t n = 0;
-      for (std::size_t i = 0; i < source.size(); i += stride, ++n)
-        s += std::min(cap * cap, std::pow(field.unsigned_distance(candidates[c].apply(source[i])), 2));
-      score.emplace_back(s / static_cast<double>(std::max<std::size_t>(1, n)), c);
-    }
-    std::sort(score.begin(), score.end());
     t.starts = static_cast<int>(candidates.size());
-    std::vector<RigidTransform> kept;
-    for (std::size_t k = 0; k < score.size() && k < static_cast<std::size_t>(options.starts_refined); ++k)
-      kept.push_back(candidates[score[k].second]);
+    const std::vector<RigidTransform> kept = closest_starts(candidates, source, field, options);
     RigidRegistrationOptions ro = options.registration;
     ro.bone = t.bone;
     ro.try_principal_axes_starts = false;
