@@ -180,13 +180,14 @@ void write_bone_segmentation(StageContext& c, const LabelMap& labels, const rig:
   c.run_dir.record_output(file);
 }
 
-// bones.seg.nrrd and bones/<name>.<format>.
+// bones.seg.nrrd and bones/<name>.<format> for the named bones.
 void write_bone_outputs(StageContext& c, const rig::BoneSeparationResult& sep, const std::vector<NamedBoneMesh>& meshes) {
   write_bone_segmentation(c, sep.labels, sep, meshes, "bones.seg.nrrd");
   const std::string format = c.options.text("bone_mesh_format");
   if (format == "none") return;
   const io::MeshFormat f = io::parse_mesh_format(format);
   for (const auto& m : meshes) {
+    if (sep.bones[m.label - 1].name.empty()) continue;  // unnamed fragments: in bones.seg.nrrd only
     const std::string name = "bones/" + m.name + "." + format;
     io::write_mesh(c.run_dir.output_path(name), m.mesh, f,
                    {{"units", "mm"}, {"frame", "LPS"}, {"bone", m.name}, {"label", std::to_string(m.label)}});
@@ -432,7 +433,7 @@ StageDefinition rig_stage() {
                     "replace one side of the rig by the mirror image of the other across the midsagittal plane "
                     "(the real left wing held lead and damage: left_from_right)"),
       choice_option("bone_mesh_format", "vtp", {"vtp", "stl", "ply", "obj", "off", "none"},
-                    "each bone's surface written as bones/<name>.<format> (mm, LPS); none: only bones.seg.nrrd"),
+                    "each named bone's surface written as bones/<name>.<format> (mm, LPS); none: only bones.seg.nrrd"),
       boolean_option("picture", true, "render report/rig_joints.png (needs a display; skipped with a warning without)"),
   };
   s.estimate = [](EstimateContext& c) {
@@ -833,7 +834,7 @@ StageDefinition rig_stage() {
                                        {0.85, 0.1, 0.1}});
         }
         qa::JointRenderOptions jr2 = jr;
-        jr2.render.title = "second pose, dorsal view: the bones found by registration";
+        jr2.render.title = "second pose: bones found by registration";
         jr2.legend = fmt::format("{} bones found in {}; red spheres: {} joint centres carried by their parent bone",
                                  second.size(), std::filesystem::path(pose->file).filename().string(), glyphs2.size());
         try {
