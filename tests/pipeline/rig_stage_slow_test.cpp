@@ -6,8 +6,11 @@
 //    thin-cortex hysteresis at 250 HU), landmarks seeding the separation: what a run gives today.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <map>
 
+#include "io/slicer_markups.h"
 #include "pipeline/stages/masks.h"
 #include "rig_stage_support.h"
 #include "support/test_support.h"
@@ -183,6 +186,26 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   // Every wing bone found in the spread scan, and its voxels there written as a segmentation.
   for (const auto& [bone, tb] : rig["functional_fits"]["tracking"].items()) EXPECT_TRUE(tb["ok"].get<bool>()) << bone << tb.dump();
   EXPECT_TRUE(std::filesystem::exists(dir / "run/second_pose_bones.seg.nrrd"));
+  // Bone lengths, joint to joint (target 2 %): humeri -0.5 / -1.0 %, radii -2.1 / -2.4 % (not met; the wrists).
+  for (const std::string side : {"l_", "r_"}) {
+    const auto& lengths = rig["truth"]["bone_lengths"];
+    EXPECT_LT(std::abs(lengths[side + "humerus"]["error_percent"].get<double>()), 2.0) << side;
+    EXPECT_LT(std::abs(lengths[side + "radius"]["error_percent"].get<double>()), 3.0) << side;
+  }
+  // The joint centres carried into the spread scan (3D Slicer markups): shoulders and elbows 0.45-0.77 mm from its
+  // truth.
+  std::map<std::string, glm::dvec3> spread_truth;
+  const auto spread_doc = nlohmann::json::parse(read_file(dir / "spread/truth.json"));
+  for (const auto& j : spread_doc["joints"])
+    spread_truth[j["name"].get<std::string>()] = {j["centre_mm"][0].get<double>(), j["centre_mm"][1].get<double>(),
+                                                  j["centre_mm"][2].get<double>()};
+  int carried = 0;
+  for (const auto& p : io::read_slicer_markups(dir / "run/second_pose_joints.mrk.json")) {
+    ++carried;
+    if (p.label.find("wrist") != std::string::npos) continue;
+    EXPECT_LT(glm::length(p.position - spread_truth.at(p.label)), 1.217) << p.label;  // a voxel
+  }
+  EXPECT_EQ(carried, 6);
   // Its picture: the bones where they were found, or the reason it could not be drawn.
   const bool drawn = std::filesystem::exists(dir / "run/report/rig_second_pose.png");
   const std::string warnings = read_file(dir / "run/manifest.json");

@@ -5,7 +5,8 @@
 // covariances (rig/centre_estimate.h), and the skeleton rig (rig/rig_model.h).
 // Outputs: bones.json (the separation: names, volumes, missing bones), bones.seg.nrrd (its label map as a 3D
 // Slicer segmentation), bones/<name>.vtp (each bone's surface), second_pose_bones.seg.nrrd (the second scan's
-// voxels each found bone explains), report/rig_second_pose.png (them, drawn), joints.json (every joint of the
+// voxels each found bone explains), report/rig_second_pose.png (them, drawn), second_pose_joints.mrk.json (the
+// joint centres carried into the second scan by their parent bones), joints.json (every joint of the
 // table with its geometric, functional and combined estimates; "centre" is the combined one; an
 // unidentifiable estimate has centre null and its reason, never a number), joints.mrk.json (the
 // identifiable centres as 3D Slicer markups), rig.json when the rig can be built, and report/rig_joints.png
@@ -370,6 +371,34 @@ LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, bool fi
   return std::move(r.mask);
 }
 
+// Bone lengths between fitted joint centres: the humerus (shoulder to elbow) and radius (elbow to wrist) of each
+// wing, as the phantom's truth and Gatesy & Middleton's tables measure them [REFERENCE_VALUES.md]. The sd is the
+// two centres' uncertainty along the bone: sqrt(d^T (C_a + C_b) d).
+struct BoneSpan {
+  std::string bone, from, to;
+};
+std::vector<BoneSpan> bone_spans() {
+  std::vector<BoneSpan> out;
+  for (const std::string s : {"l_", "r_"}) {
+    out.push_back({s + "humerus", s + "shoulder", s + "elbow"});
+    out.push_back({s + "radius", s + "elbow", s + "wrist"});
+  }
+  return out;
+}
+nlohmann::json bone_lengths_json(const std::map<std::string, rig::CentreEstimate>& centre_of) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const BoneSpan& b : bone_spans()) {
+    const auto a = centre_of.find(b.from), z = centre_of.find(b.to);
+    if (a == centre_of.end() || z == centre_of.end() || !a->second.identifiable || !z->second.identifiable) continue;
+    const glm::dvec3 v = z->second.centre - a->second.centre;
+    const double length = glm::length(v);
+    const glm::dvec3 d = length > 0.0 ? v / length : glm::dvec3(0.0);
+    const double var = glm::dot(d, (a->second.covariance + z->second.covariance) * d);
+    out[b.bone] = {{"length_mm", length}, {"sd_mm", std::sqrt(std::max(0.0, var))}, {"from", b.from}, {"to", b.to}};
+  }
+  return out;
+}
+
 }  // namespace
 
 StageDefinition rig_stage() {
@@ -727,6 +756,9 @@ StageDefinition rig_stage() {
       joints[r.joint] = j;
       fits[r.joint] = d.to_json();
     }
+    std::map<std::string, rig::CentreEstimate> combined_of;
+    for (const JointResult& r : results) combined_of[r.joint] = r.combined;
+    const nlohmann::json bone_lengths = bone_lengths_json(combined_of);
     nlohmann::json doc = {{"format", "ivorybill.joints"},
                           {"version", 2},
                           {"units", "mm"},
@@ -735,6 +767,7 @@ StageDefinition rig_stage() {
                           {"landmarks", landmarks},
                           {"second_pose", second_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(second_file)},
                           {"joints", joints},
+                          {"bone_lengths", bone_lengths},
                           {"fits", fits}};
     c.run_dir.write_output("joints.json", doc.dump(2) + "\n");
     if (!points.empty()) {
@@ -791,6 +824,25 @@ StageDefinition rig_stage() {
       }
     }
 
+    // The joint centres in the second scan: each carried there by its parent bone's motion (the shoulder by the
+    // torso's), as 3D Slicer markups to check on that scan.
+    std::vector<io::MarkupPoint> second_points;
+    std::map<std::string, double> sd_of;
+    if (pose) {
+      for (std::size_t i = 0; i < results.size(); ++i) {
+        const JointResult& r = results[i];
+        if (!r.combined.identifiable) continue;
+        const BoneMotion& m = motion_of(*pose, functional_spec(details[i].spec).parent.front());
+        if (!m.ok) continue;
+        second_points.push_back({r.joint, m.registration.transform.apply(r.combined.centre)});
+        sd_of[r.joint] = r.combined.sd_mm();
+      }
+      if (!second_points.empty()) {
+        io::write_mrk_json(c.run_dir.output_path("second_pose_joints.mrk.json"), second_points, "joint_centres_second_pose");
+        c.run_dir.record_output("second_pose_joints.mrk.json");
+      }
+    }
+
     // QA picture: bones coloured per bone, joint centres as spheres of radius sd, dorsal view.
     nlohmann::json images = nlohmann::json::array();
     if (c.options.boolean("picture")) {
@@ -826,13 +878,8 @@ StageDefinition rig_stage() {
         std::vector<qa::MeshLayer> layers2;
         for (const NamedBoneMesh& b : second) layers2.push_back({&b.mesh, b.colour, 1.0, b.name});
         std::vector<qa::JointGlyph> glyphs2;
-        for (std::size_t i = 0; i < results.size(); ++i) {
-          const JointResult& r = results[i];
-          if (!r.combined.identifiable) continue;
-          const BoneMotion& m = motion_of(*pose, functional_spec(details[i].spec).parent.front());
-          if (m.ok) glyphs2.push_back({r.joint, m.registration.transform.apply(r.combined.centre), r.combined.sd_mm(),
-                                       {0.85, 0.1, 0.1}});
-        }
+        for (const io::MarkupPoint& p : second_points)
+          glyphs2.push_back({p.label, p.position, sd_of.at(p.label), {0.85, 0.1, 0.1}});
         qa::JointRenderOptions jr2 = jr;
         jr2.render.title = "second pose: bones found by registration";
         jr2.legend = fmt::format("{} bones found in {}; red spheres: {} joint centres carried by their parent bone",
@@ -937,9 +984,18 @@ StageDefinition rig_stage() {
       }
       if (centres.count("root") && truth.count("root"))
         c.metrics["root_offset_mm"] = glm::length(centres.at("root") - truth.at("root"));
+      // Bone lengths against the truth's joint-to-joint distances.
+      nlohmann::json lengths = nlohmann::json::object();
+      for (const BoneSpan& b : bone_spans()) {
+        if (!bone_lengths.contains(b.bone) || !truth.count(b.from) || !truth.count(b.to)) continue;
+        const double t = glm::length(truth.at(b.to) - truth.at(b.from));
+        const double l = bone_lengths[b.bone]["length_mm"].get<double>();
+        lengths[b.bone] = {{"length_mm", l}, {"truth_mm", t}, {"error_percent", 100.0 * (l - t) / t}};
+      }
       c.metrics["truth"] = {{"file", c.truth.string()},
                             {"voxel_size_mm", voxel},
                             {"joints", errors},
+                            {"bone_lengths", lengths},
                             {"compared", n},
                             {"mean_error_mm", n ? nlohmann::json(sum / n) : nlohmann::json(nullptr)},
                             {"max_error_mm", n ? nlohmann::json(worst) : nlohmann::json(nullptr)}};
