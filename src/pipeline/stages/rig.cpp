@@ -4,7 +4,7 @@
 // SARA for the elbow and wrist, rig/functional_joints.h) combined with the geometric ones by their
 // covariances (rig/centre_estimate.h), and the skeleton rig (rig/rig_model.h).
 // Outputs: bones.json (the separation: names, volumes, missing bones), bones.seg.nrrd (its label map as a 3D
-// Slicer segmentation), bones/<name>.vtp (each bone's surface), second_pose_bones.seg.nrrd (the second scan's
+// Slicer segmentation), bones/<name>.vtp (each named bone's surface), second_pose_bones.seg.nrrd (the second scan's
 // voxels each found bone explains), report/rig_second_pose.png (them, drawn), second_pose_joints.mrk.json (the
 // joint centres carried into the second scan by their parent bones), joints.json (every joint of the
 // table with its geometric, functional and combined estimates; "centre" is the combined one; an
