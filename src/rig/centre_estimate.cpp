@@ -144,6 +144,7 @@ nlohmann::json CombinedEstimate::to_json() const {
           {"chi2", chi2},
           {"dof", dof},
           {"consistent", consistent},
+          {"covariance_scale", covariance_scale},
           {"mahalanobis", mahalanobis}};
 }
 
@@ -219,6 +220,13 @@ CombinedEstimate combine_estimates(const std::vector<CentreEstimate>& estimates,
   }
   out.dof = dof;
   out.consistent = worst <= 9.0;
+  // Inconsistent inputs: at least one of them is off by more than its covariance says, and which one cannot be
+  // told. The combined covariance is scaled by chi2 / dof (the Birge ratio squared, as the Particle Data Group
+  // scales discrepant measurements), so the reported sd covers the disagreement instead of hiding it.
+  if (!out.consistent && dof > 0 && out.chi2 > dof) {
+    out.covariance_scale = out.chi2 / dof;
+    out.estimate.covariance *= out.covariance_scale;
+  }
   return out;
 }
 

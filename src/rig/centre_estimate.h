@@ -59,12 +59,15 @@ inline constexpr double unidentified_variance_mm2 = 1e8;
 // a partly determined covariance (that line) are used for the directions they determine. The result is
 // identifiable when the information matrix has full rank. `chi2` (in the result's reason when
 // inconsistent) is the sum of the Mahalanobis distances^2 of the inputs to the combined centre over
-// their determined directions; `max_chi2_per_dof` above 9 (3 sigma) marks the inputs inconsistent.
+// their determined directions; `max_chi2_per_dof` above 9 (3 sigma) marks the inputs inconsistent, and then
+// the combined covariance is scaled by chi2 / dof (`covariance_scale`, the Birge ratio squared): the inputs
+// disagree beyond their covariances and the sd says so.
 struct CombinedEstimate {
   CentreEstimate estimate;
   double chi2 = 0.0;
   int dof = 0;  // determined directions summed over the inputs, minus 3
   bool consistent = true;
+  double covariance_scale = 1.0;  // > 1 when the inputs were inconsistent
   std::vector<double> mahalanobis;  // per input: distance of its centre to the combined one, in its sigmas
   nlohmann::json to_json() const;
 };

@@ -172,9 +172,15 @@ TEST(CombineEstimates, WeighsByInformationAndUsesALineAcrossItsAxis) {
   EXPECT_TRUE(c.consistent);
   EXPECT_EQ(c.dof, 2);
   EXPECT_EQ(c.estimate.joint, "shoulder_left");
-  // Far apart: inconsistent.
+  EXPECT_DOUBLE_EQ(c.covariance_scale, 1.0);
+  // Far apart: inconsistent, and the combined covariance says so: scaled by chi2 / dof (Birge).
   geo.centre = dvec3(2.0, 0.0, 0.0);
-  EXPECT_FALSE(combine_estimates({geo, line}).consistent);
+  const CombinedEstimate far = combine_estimates({geo, line});
+  EXPECT_FALSE(far.consistent);
+  EXPECT_NEAR(far.covariance_scale, far.chi2 / far.dof, 1e-12);
+  EXPECT_GT(far.covariance_scale, 100.0);  // x: 2 mm between them, sd 0.1 and 0.01 mm
+  EXPECT_NEAR(far.estimate.covariance[2][2], 0.01 * far.covariance_scale, 1e-9);
+  EXPECT_NEAR(far.estimate.covariance[0][0], far.covariance_scale / 10100.0, 1e-9);
   // Two lines along the same axis determine no point.
   const CombinedEstimate two = combine_estimates({line, line});
   EXPECT_FALSE(two.estimate.identifiable);
