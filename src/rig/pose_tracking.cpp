@@ -65,6 +65,7 @@ RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_r
   ro.max_iterations = 100;
   ro.starts_kept = 5;
   ro.start_rounds = 10;
+  ro.max_points = 1500;
   return ro;
 }
 

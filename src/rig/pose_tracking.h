@@ -58,7 +58,8 @@ std::vector<std::string> default_rigid_with_torso();
 // less than 0.01 deg and moves its centroid less than a hundredth of a voxel, or moves its points less than a
 // twentieth of one (RMS) — staircase surfaces of two grids keep point-to-plane ICP creeping below that, along
 // the shaft and about the axis of a long bone (a hundredth: 25-80 ms per bone from the sample's CT masks against
-// 18-53 ms, and no more accurate there); up to 100 rounds; the 5 closest starts get 10 rounds each to
+// 18-53 ms, and no more accurate there); 1500 of the bone's points (strided; 4000: up to 53 ms a bone, 1500: up to
+// 41 ms, the lines as close); up to 100 rounds; the 5 closest starts get 10 rounds each to
 // settle a nearly round bone's spin before the best is continued. A fit above max_rms_mm fails.
 RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_rms_mm);
 
