@@ -192,7 +192,7 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
     EXPECT_LT(std::abs(lengths[side + "humerus"]["error_percent"].get<double>()), 2.0) << side;
     EXPECT_LT(std::abs(lengths[side + "radius"]["error_percent"].get<double>()), 3.0) << side;
   }
-  // The joint centres carried into the spread scan (3D Slicer markups): shoulders and elbows 0.45-0.77 mm from its
+  // The joint centres carried into the spread scan (3D Slicer markups): shoulders and elbows 0.46-0.51 mm from its
   // truth.
   std::map<std::string, glm::dvec3> spread_truth;
   const auto spread_doc = nlohmann::json::parse(read_file(dir / "spread/truth.json"));
