@@ -11,9 +11,8 @@
 // `rigid_with_torso`, those the first scan holds): a sternum alone is a plate that slides in its plane.
 // Target: the second scan's bone mask minus what the bones found so far explain: once found, each bone is
 // carried into the second scan by its motion and its voxels are taken out, so the humeral head is not drawn to
-// the coracoid it touches, nor the forearm to the humerus's condyles. Each
-// bone's target is the surface of what is left within its reach (the farthest of its points from its pivot,
-// plus 10 mm), as one mesh.
+// the coracoid it touches, nor the forearm to the humerus's condyles. Each bone's target is the surface of what
+// is left within its reach (the farthest of its points from its pivot, plus 10 mm), as one mesh.
 //
 // Starts: a bone hangs from its parent at a joint. With the parent's motion P found and the joint's centre
 // J in the first scan (a geometric estimate), the bone's pose in the second scan is P(J) plus a rotation about
