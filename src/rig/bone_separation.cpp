@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <queue>
 #include <set>
 
@@ -740,17 +741,20 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     }
     double total = 0;
     for (const double v : comp_mm3) total += v;
+    // Where a sizeable midline piece lies along the anterior axis; nullopt for any other piece.
+    auto midline_position = [&](std::size_t i) -> std::optional<double> {
+      if (comp_mm3[i] <= 0.0 || comp_mm3[i] < 0.002 * total) return std::nullopt;
+      const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
+      if (std::abs(plane.signed_distance(centroid)) > o.midline_fraction * ax.body_length_mm) return std::nullopt;
+      return glm::dot(centroid - ax.origin, ax.anterior);
+    };
     int front = -1, back = -1;
     double t_front = -1e300, t_back = 1e300;
     for (std::size_t i = 0; i < ncomp; ++i) {
-      if (comp_mm3[i] <= 0.0) continue;
-      const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
-      if (comp_mm3[i] < 0.002 * total ||
-          std::abs(plane.signed_distance(centroid)) > o.midline_fraction * ax.body_length_mm)
-        continue;
-      const double t = glm::dot(centroid - ax.origin, ax.anterior);
-      if (t > t_front) t_front = t, front = static_cast<int>(i);
-      if (t < t_back) t_back = t, back = static_cast<int>(i);
+      const std::optional<double> t = midline_position(i);
+      if (!t) continue;
+      if (*t > t_front) t_front = *t, front = static_cast<int>(i);
+      if (*t < t_back) t_back = *t, back = static_cast<int>(i);
     }
     // The extreme piece itself can be a fragment of the end bone (a bill tip cut off by the threshold, a few mm
     // beyond the skull): compare, at each end, the largest midline piece within 4 % of the body length of the
@@ -759,14 +763,10 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     if (front >= 0 && front != back) {
       const double window = 0.04 * ax.body_length_mm;
       for (std::size_t i = 0; i < ncomp; ++i) {
-        if (comp_mm3[i] <= 0.0) continue;
-        const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
-        if (comp_mm3[i] < 0.002 * total ||
-            std::abs(plane.signed_distance(centroid)) > o.midline_fraction * ax.body_length_mm)
-          continue;
-        const double t = glm::dot(centroid - ax.origin, ax.anterior);
-        if (t >= t_front - window) head_mm3 = std::max(head_mm3, comp_mm3[i]);
-        if (t <= t_back + window) tail_mm3 = std::max(tail_mm3, comp_mm3[i]);
+        const std::optional<double> t = midline_position(i);
+        if (!t) continue;
+        if (*t >= t_front - window) head_mm3 = std::max(head_mm3, comp_mm3[i]);
+        if (*t <= t_back + window) tail_mm3 = std::max(tail_mm3, comp_mm3[i]);
       }
     }
     if (front < 0 || front == back) {

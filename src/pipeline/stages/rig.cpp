@@ -206,25 +206,18 @@ std::vector<std::string> split_plus(const std::string& name) {
   return out;
 }
 
-// The functional half of a joint: which bones move relative to which.
+// The functional half of a joint: the tracked bones that move relative to each other there — the chain's link
+// hanging at the joint (child) and the link it hangs from (parent). The shoulder's parent is the torso: the
+// coracoid, which carries the glenoid, is braced against the sternum (nearly rigid, thesis 2.3.3); the elbow's
+// child and the wrist's parent the radius and ulna as one body. Empty names for a joint the chain does not hold.
 struct FunctionalSpec {
-  std::vector<std::string> parent;  // first present in both poses is used
-  std::vector<std::string> child;
+  std::string parent;
+  std::string child;
 };
-FunctionalSpec functional_spec(const rig::JointSpec& spec) {
-  const std::string side = spec.joint.substr(0, 2);  // "l_" / "r_"
-  const std::string what = spec.joint.substr(2);
-  // The shoulder's parent: the torso. The coracoid, which carries the glenoid, is braced against the sternum
-  // (nearly rigid, thesis 2.3.3), and the sternum's plate and keel register without the spin ambiguity of
-  // the rod-like coracoid; the coracoid and scapula stand in when the sternum is missing.
-  if (what == "shoulder") return {{"sternum", "thoracic_spine", side + "coracoid", side + "scapula"}, {side + "humerus"}};
-  // Elbow and wrist: the radius and ulna as one body (they move together in the fold; their union is
-  // separated alike in both scans, where the split between them is not), each alone as the fallback.
-  const std::string forearm = side + "radius+" + side + "ulna";
-  if (what == "elbow") return {{side + "humerus"}, {forearm, side + "ulna", side + "radius"}};
-  if (what == "wrist") return {{forearm, side + "ulna", side + "radius"}, {side + "carpometacarpus"}};
-  // Any other joint of the table: the fitted bones move against the adjacent ones.
-  return {spec.adjacent, spec.bones};
+FunctionalSpec functional_spec(const std::vector<rig::TrackingLink>& chain, const std::string& joint) {
+  for (const rig::TrackingLink& link : chain)
+    if (link.joint == joint) return {link.parent, link.name()};
+  return {};
 }
 
 // A bone's motion from the first pose to the second, registered once and shared by the joints.
@@ -237,23 +230,14 @@ struct BoneMotion {
 
 struct SecondPose {
   std::string file;
-  std::map<std::string, BoneMotion> motions;  // by tracking link name
+  std::vector<rig::TrackingLink> chain = rig::default_wing_chain();  // the bones found in it, parents first
+  std::map<std::string, BoneMotion> motions;  // by tracking link name, one per link of `chain`
   nlohmann::json tracking = nlohmann::json::object();
   LabelMap labels;  // the second scan's voxels each found bone explains (the first scan's label numbers)
   double seconds_read = 0, seconds_mask = 0, seconds_track = 0;
   double registration_ms_total = 0, registration_ms_max = 0;
   nlohmann::json mask_metrics = nlohmann::json::object();
 };
-
-// The motion of a link of the tracking chain ("l_humerus", "l_radius+l_ulna"); not ok, with the reason, for a
-// bone the chain does not hold.
-const BoneMotion& motion_of(SecondPose& pose, const std::string& bone) {
-  auto it = pose.motions.find(bone);
-  if (it != pose.motions.end()) return it->second;
-  BoneMotion m;
-  m.reason = bone + " is not tracked between the scans (the chain holds the sternum and the wing bones)";
-  return pose.motions.emplace(bone, std::move(m)).first->second;
-}
 
 // sd (mm) of a registered bone's transform at point p: translation sd of its centroid and its rotation sd
 // times the lever arm.
@@ -554,7 +538,7 @@ StageDefinition rig_stage() {
       rig::PoseTrackingOptions to;
       to.registration = ro;
       const rig::PoseTrackingResult tracked =
-          rig::track_bones(sep, mask2, rig::default_wing_chain(), pivots, rig::default_rigid_with_torso(), to);
+          rig::track_bones(sep, mask2, pose->chain, pivots, rig::default_rigid_with_torso(), to);
       write_bone_segmentation(c, tracked.labels, sep, bone_meshes, "second_pose_bones.seg.nrrd");
       pose->labels = tracked.labels;
       for (const auto& [name, tb] : tracked.bones) {
@@ -571,34 +555,23 @@ StageDefinition rig_stage() {
       pose->seconds_track = ms_since(t) / 1e3;
       for (JointResult& r : results) {
         const rig::JointSpec& spec = details[&r - results.data()].spec;
-        const FunctionalSpec fs = functional_spec(spec);
+        const FunctionalSpec fs = functional_spec(pose->chain, r.joint);
         nlohmann::json report = nlohmann::json::object();
-        // The first bone of each list that both poses hold and that registers.
-        auto pick = [&](const std::vector<std::string>& names, std::string& why) -> const BoneMotion* {
-          std::vector<std::string> reasons;
-          for (const auto& n : names) {
-            const BoneMotion& m = motion_of(*pose, n);
-            if (m.ok) {
-              report[&names == &fs.parent ? "parent_bone" : "child_bone"] = n;
-              return &m;
-            }
-            if (std::find(reasons.begin(), reasons.end(), m.reason) == reasons.end()) reasons.push_back(m.reason);
-          }
-          why = fmt::format("{}", fmt::join(reasons, "; "));
-          return nullptr;
-        };
-        std::string why_parent, why_child;
-        const BoneMotion* parent = pick(fs.parent, why_parent);
-        const BoneMotion* child = pick(fs.child, why_child);
         r.functional.joint = r.joint;
         r.functional.method = spec.kind == rig::JointKind::ball ? "score" : "sara";
-        if (!parent || !child) {
-          r.functional.reason =
-              fmt::format("{}: functional {} not possible: {}", r.joint, r.functional.method,
-                          !parent ? "parent bone: " + why_parent : "child bone: " + why_child);
+        // Every link of the chain has its motion (found, or not with the reason).
+        const BoneMotion* parent = fs.parent.empty() ? nullptr : &pose->motions.at(fs.parent);
+        const BoneMotion* child = fs.child.empty() ? nullptr : &pose->motions.at(fs.child);
+        if (!parent || !child || !parent->ok || !child->ok) {
+          const std::string why = !parent || !child ? "its bones are not tracked between the scans"
+                                  : !parent->ok     ? "parent bone: " + parent->reason
+                                                    : "child bone: " + child->reason;
+          r.functional.reason = fmt::format("{}: functional {} not possible: {}", r.joint, r.functional.method, why);
           r.functional_report = report;
           continue;
         }
+        report["parent_bone"] = fs.parent;
+        report["child_bone"] = fs.child;
         report["parent_registration"] = parent->registration.to_json();
         report["child_registration"] = child->registration.to_json();
         // Prior: the geometric centre (picks the point on a two-pose line), else the parent's end nearest
@@ -832,7 +805,9 @@ StageDefinition rig_stage() {
       for (std::size_t i = 0; i < results.size(); ++i) {
         const JointResult& r = results[i];
         if (!r.combined.identifiable) continue;
-        const BoneMotion& m = motion_of(*pose, functional_spec(details[i].spec).parent.front());
+        const FunctionalSpec fs = functional_spec(pose->chain, r.joint);
+        if (fs.parent.empty()) continue;
+        const BoneMotion& m = pose->motions.at(fs.parent);
         if (!m.ok) continue;
         second_points.push_back({r.joint, m.registration.transform.apply(r.combined.centre)});
         sd_of[r.joint] = r.combined.sd_mm();
