@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "rig/articular_patches.h"
+#include "rig/fit_support.h"
 #include "surface/isosurface.h"
 #include "surface/mesh_distance.h"
 
@@ -50,8 +51,8 @@ std::vector<TrackingLink> default_wing_chain() {
   std::vector<TrackingLink> c = {{{"sternum"}, "", ""}};
   for (const std::string s : {"l_", "r_"}) {
     c.push_back({{s + "humerus"}, "sternum", s + "shoulder"});
-    c.push_back({{s + "radius", s + "ulna"}, s + "humerus", s + "elbow"});
-    c.push_back({{s + "carpometacarpus"}, s + "radius+" + s + "ulna", s + "wrist"});
+    c.push_back({{s + "radius", s + "ulna"}, s + "humerus", s + "elbow", true});
+    c.push_back({{s + "carpometacarpus"}, s + "radius+" + s + "ulna", s + "wrist", true});
   }
   return c;
 }
@@ -75,15 +76,19 @@ std::string PoseTrackingOptions::validate() const {
   if (score_points < 10) return fmt::format("score_points {} must be at least 10", score_points);
   if (starts_refined < 1) return fmt::format("starts_refined {} must be at least 1", starts_refined);
   if (!(max_dislocation_mm > 0.0)) return fmt::format("max_dislocation_mm {} must be > 0", max_dislocation_mm);
+  if (!(min_spin_contrast_voxels >= 0.0) || !std::isfinite(min_spin_contrast_voxels))
+    return fmt::format("min_spin_contrast_voxels {} must be a finite number >= 0", min_spin_contrast_voxels);
   return registration.validate();
 }
 
 nlohmann::json TrackedBone::to_json() const {
   nlohmann::json j = {{"bone", bone}, {"ok", ok}, {"starts_scored", starts}, {"seconds", seconds}};
-  if (ok)
+  if (ok) {
     j["registration"] = registration.to_json();
-  else
+    j["spin"] = {{"contrast_mm", spin_contrast_mm}, {"determined", spin_determined}, {"least_twist_turn_deg", spin_turn_deg}};
+  } else {
     j["reason"] = reason;
+  }
   return j;
 }
 
@@ -194,25 +199,63 @@ std::vector<RigidTransform> joint_starts(const RigidTransform& P, const glm::dve
   return out;
 }
 
+// The root-mean-square truncated distance of every stride-th moved point to the surface.
+double rms_distance(const RigidTransform& motion, const std::vector<glm::dvec3>& points, std::size_t stride,
+                    const surface::MeshDistanceField& field, double cap_mm) {
+  double s = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < points.size(); i += stride, ++n)
+    s += std::min(cap_mm * cap_mm, std::pow(field.unsigned_distance(motion.apply(points[i])), 2));
+  return std::sqrt(s / static_cast<double>(std::max<std::size_t>(1, n)));
+}
+
 // The starts_refined starts whose moved points (score_points of them, strided) lie closest to the surface:
 // truncated mean squared distance, truncated at the registration's max_correspondence_mm.
 std::vector<RigidTransform> closest_starts(const std::vector<RigidTransform>& starts, const std::vector<glm::dvec3>& points,
                                            const surface::MeshDistanceField& field, const PoseTrackingOptions& options) {
-  const double cap = options.registration.max_correspondence_mm;
   const std::size_t stride = std::max<std::size_t>(1, points.size() / static_cast<std::size_t>(options.score_points));
   std::vector<std::pair<double, std::size_t>> score;
-  for (std::size_t c = 0; c < starts.size(); ++c) {
-    double s = 0.0;
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < points.size(); i += stride, ++n)
-      s += std::min(cap * cap, std::pow(field.unsigned_distance(starts[c].apply(points[i])), 2));
-    score.emplace_back(s / static_cast<double>(std::max<std::size_t>(1, n)), c);
-  }
+  for (std::size_t c = 0; c < starts.size(); ++c)
+    score.emplace_back(rms_distance(starts[c], points, stride, field, options.registration.max_correspondence_mm), c);
   std::sort(score.begin(), score.end());
   std::vector<RigidTransform> kept;
   for (std::size_t k = 0; k < score.size() && k < static_cast<std::size_t>(options.starts_refined); ++k)
     kept.push_back(starts[score[k].second]);
   return kept;
+}
+
+// Measures how well the surface fixes the bone's spin about its long axis and, for a least-twist link whose spin
+// it does not fix, turns the found motion about that axis (in the second scan) to the spin that twists it least
+// relative to its parent's motion P: the turn phi maximising trace(P^T Rot(a, phi) R), in closed form.
+void settle_spin(const TrackingLink& link, const std::vector<glm::dvec3>& source, const surface::MeshDistanceField& field,
+                 const RigidTransform& P, double voxel_mm, const PoseTrackingOptions& options, TrackedBone& t) {
+  const detail::PrincipalAxes pa = detail::principal_axes(source);
+  const glm::dvec3 c(pa.mean.x(), pa.mean.y(), pa.mean.z()), axis(pa.axes(0, 2), pa.axes(1, 2), pa.axes(2, 2));
+  RigidTransform& T = t.registration.transform;
+  const glm::dvec3 c2 = T.apply(c), a2 = glm::normalize(T.rotation * axis);
+  auto turned = [&](double phi) {
+    const glm::dmat3 r = axis_angle_rotation(a2, phi) * T.rotation;
+    return RigidTransform{r, c2 - r * c};
+  };
+  const std::size_t stride =
+      std::max<std::size_t>(1, source.size() / static_cast<std::size_t>(std::max(1, options.registration.coarse_points)));
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  for (int k = 0; k < 72; ++k) {
+    const double rms = rms_distance(turned(k * 5.0 * kPi / 180.0), source, stride, field,
+                                    options.registration.max_correspondence_mm);
+    lo = std::min(lo, rms), hi = std::max(hi, rms);
+  }
+  t.spin_contrast_mm = hi - lo;
+  t.spin_determined = t.spin_contrast_mm >= options.min_spin_contrast_voxels * voxel_mm;
+  if (t.spin_determined || !link.least_twist) return;
+  // trace(P^T Rot R) = trace(Rot M), M = R P^T; Rot = I + sin(phi) K + (1 - cos(phi)) K^2 with K = [a2]_x.
+  const glm::dmat3 K(0.0, a2.z, -a2.y, -a2.z, 0.0, a2.x, a2.y, -a2.x, 0.0);
+  const glm::dmat3 M = T.rotation * glm::transpose(P.rotation);
+  auto trace = [](const glm::dmat3& m) { return m[0][0] + m[1][1] + m[2][2]; };
+  const double phi = std::atan2(trace(K * M), -trace(K * K * M));
+  T = turned(phi);
+  t.registration.rotation_deg = rotation_angle_deg(T.rotation);
+  t.spin_turn_deg = phi * 180.0 / kPi;
 }
 
 }  // namespace
@@ -321,6 +364,10 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
       t.ok = true;
     } catch (const Error& e) {
       t.reason = fmt::format("registration between the scans failed: {}", e.what());
+    }
+    if (t.ok && !link.parent.empty()) {
+      const glm::dvec3 sp = second_mask.geometry.spacing;
+      settle_spin(link, source, field, out.at(link.parent).registration.transform, (sp.x + sp.y + sp.z) / 3.0, options, t);
     }
     // A joint does not come apart: the pivot carried by the bone's motion stays where its parent carries it.
     if (t.ok && !link.parent.empty()) {

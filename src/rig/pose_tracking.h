@@ -14,6 +14,12 @@
 // the coracoid it touches, nor the forearm to the humerus's condyles. Each bone's target is the surface of what
 // is left within its reach (the farthest of its points from its pivot, plus 10 mm), as one mesh.
 //
+// Spin: a long bone's turn about its own axis is what its surface fixes least. When the surface fits alike at every
+// turn (a bone as round as the scan sees it), a hinge's child is given the turn that twists it least relative to
+// its parent (TrackingLink::least_twist): the relative rotation is then the swing that carries the bone's axis from
+// one pose to the other, about an axis across it, as a hinge moves it. Other bones keep the registration's spin and
+// report it undetermined.
+//
 // Starts: a bone hangs from its parent at a joint. With the parent's motion P found and the joint's centre
 // J in the first scan (a geometric estimate), the bone's pose in the second scan is P(J) plus a rotation about
 // it: the rotations that turn the bone's direction from J (towards its centroid) onto `directions` directions
@@ -45,10 +51,15 @@ struct TrackingLink {
   std::vector<std::string> bones;  // moved as one body (the radius and ulna of a forearm)
   std::string parent;              // the link it hangs from ("" for the torso)
   std::string joint;               // the joint it hangs at (a key of the pivots map)
+  // A hinge turns its child across the child's long axis. When the scan cannot tell the child's spin about that
+  // axis (PoseTrackingOptions::min_spin_contrast_voxels), the spin that twists it least relative to its parent
+  // is taken instead of whichever the surface happens to favour.
+  bool least_twist = false;
   std::string name() const;        // the bones joined by '+': "l_radius+l_ulna"
 };
 
-// The torso (sternum), and per wing humerus (shoulder), radius+ulna (elbow), carpometacarpus (wrist).
+// The torso (sternum), and per wing humerus (shoulder), radius+ulna (elbow), carpometacarpus (wrist); the forearm and
+// the hand hang at hinges (least_twist).
 std::vector<TrackingLink> default_wing_chain();
 // Bones carried with the torso: thoracic spine, furcula, coracoids and scapulae.
 std::vector<std::string> default_rigid_with_torso();
@@ -72,6 +83,12 @@ struct PoseTrackingOptions {
   // (a joint does not come apart; the pivot, a geometric estimate 1-2 mm off the true centre, moves up to about
   // twice that under a large joint rotation).
   double max_dislocation_mm = 5.0;
+  // A bone's spin about its own long axis is determined when the RMS distance of its points to the surface, over
+  // 72 turns of 5 deg about that axis, varies by at least this many voxels (mean voxel size of the second scan).
+  // Below it the bone is as round as the scan sees it: from the sample phantom's CT masks the hands and humeri
+  // vary by 0.08-0.32 voxel, and the hands fit best 60 and 170 deg off their true spin; the forearms (two bones
+  // side by side) vary by 0.7-0.9 voxel and fit within half a degree.
+  double min_spin_contrast_voxels = 0.5;
   std::string validate() const;
 };
 
@@ -82,6 +99,11 @@ struct TrackedBone {
   RigidRegistrationResult registration;  // first scan -> second scan
   glm::dvec3 centroid{0.0};              // first scan, mm
   int starts = 0;                        // starts scored
+  // The spin about the bone's long axis (principal axis of its points through their mean): the RMS variation
+  // over turns about it (mm), whether that determines it, and the turn applied for least twist (deg; 0: none).
+  double spin_contrast_mm = 0.0;
+  bool spin_determined = true;
+  double spin_turn_deg = 0.0;
   double seconds = 0.0;
   nlohmann::json to_json() const;
 };

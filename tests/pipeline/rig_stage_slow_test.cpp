@@ -153,11 +153,10 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
 
 // The targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD` on
 // the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread
-// scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.02-0.47 voxel from the true centres
-// (shoulders 0.07 / 0.02, elbows 0.02 / 0.39, wrists 0.47 / 0.31); combined shoulders 0.44 / 0.46, elbows
-// 0.73 / 0.53, wrists 1.16 / 1.60 voxels (target 1: not met at the wrists, whose geometric estimate, the crossing of
-// the long axes, lies 1.4-1.5 mm off along the SARA axis, which the line cannot correct; the right wrist moves
-// between 1.16 and 1.60 with the registration's settings); error/sd 0.89-1.47; rig stage 3.7 s.
+// scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.02-0.71 voxel from the true centres
+// (shoulders 0.07 / 0.02, elbows 0.02 / 0.39, wrists 0.48 / 0.71); combined shoulders 0.44 / 0.46, elbows
+// 0.73 / 0.53, wrists 0.66 / 0.36 voxel (the hands' spin taken by least twist: 1.16 / 1.60 before); error/sd
+// 0.33-1.47; rig stage 4.0 s.
 TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   ivorybill::testing::ScratchDir dir;
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
@@ -178,22 +177,30 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
     std::printf("  %-10s functional line %.2f voxel, combined %.2f voxel, error/sd %.2f\n", name.c_str(), line,
                 combined, ratio);
     EXPECT_LT(line, 1.5) << name;                                                     // target: 1.5 voxels
-    EXPECT_LT(combined, name.find("wrist") == std::string::npos ? 1.0 : 1.8) << name;  // target 1: wrists not met
+    EXPECT_LT(combined, 1.0) << name;                                                 // target: 1 voxel
     EXPECT_GT(ratio, 0.3) << name;
     EXPECT_LT(ratio, 3.0) << name;
   }
   EXPECT_LT(rig["seconds"].get<double>(), 10.0);
   // Every wing bone found in the spread scan, and its voxels there written as a segmentation.
   for (const auto& [bone, tb] : rig["functional_fits"]["tracking"].items()) EXPECT_TRUE(tb["ok"].get<bool>()) << bone << tb.dump();
+  // The hands are too round at these voxels to show their spin about their own axis (as the humeri); the forearms,
+  // two bones side by side, show it. Each hand is given the least twist relative to its forearm.
+  for (const std::string side : {"l_", "r_"}) {
+    const auto& tracking = rig["functional_fits"]["tracking"];
+    EXPECT_FALSE(tracking[side + "carpometacarpus"]["spin"]["determined"].get<bool>()) << side;
+    EXPECT_NE(tracking[side + "carpometacarpus"]["spin"]["least_twist_turn_deg"].get<double>(), 0.0) << side;
+    EXPECT_TRUE(tracking[side + "radius+" + side + "ulna"]["spin"]["determined"].get<bool>()) << side;
+  }
   EXPECT_TRUE(std::filesystem::exists(dir / "run/second_pose_bones.seg.nrrd"));
-  // Bone lengths, joint to joint (target 2 %): humeri -0.5 / -1.0 %, radii -2.1 / -2.4 % (not met; the wrists).
+  // Bone lengths, joint to joint (target 2 %): humeri -0.5 / -0.9 %, radii -1.7 / -1.3 %.
   for (const std::string side : {"l_", "r_"}) {
     const auto& lengths = rig["truth"]["bone_lengths"];
     EXPECT_LT(std::abs(lengths[side + "humerus"]["error_percent"].get<double>()), 2.0) << side;
-    EXPECT_LT(std::abs(lengths[side + "radius"]["error_percent"].get<double>()), 3.0) << side;
+    EXPECT_LT(std::abs(lengths[side + "radius"]["error_percent"].get<double>()), 2.0) << side;
   }
   // The joint centres carried into the spread scan (3D Slicer markups): shoulders and elbows 0.46-0.51 mm from its
-  // truth.
+  // truth, wrists 0.94 / 1.03 mm.
   std::map<std::string, glm::dvec3> spread_truth;
   const auto spread_doc = nlohmann::json::parse(read_file(dir / "spread/truth.json"));
   for (const auto& j : spread_doc["joints"])
@@ -202,7 +209,6 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   int carried = 0;
   for (const auto& p : io::read_slicer_markups(dir / "run/second_pose_joints.mrk.json")) {
     ++carried;
-    if (p.label.find("wrist") != std::string::npos) continue;
     EXPECT_LT(glm::length(p.position - spread_truth.at(p.label)), 1.217) << p.label;  // a voxel
   }
   EXPECT_EQ(carried, 6);

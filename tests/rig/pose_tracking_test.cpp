@@ -14,15 +14,15 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 const glm::dvec3 pivot(-8.0, 0.3, -0.2);  // the shoulder
 
-// A torso block (label 1) and an arm hanging from it at `pivot` (label 2): a head ball, a shaft, and a knob off
-// the shaft's far end (so the arm's turn about its own axis is visible), turned by `arm` about the pivot.
-int scene(const glm::dvec3& p, const RigidTransform& arm) {
+// A torso block (label 1) and an arm hanging from it at `pivot` (label 2): a head ball, a shaft, and a knob of radius
+// `knob_mm` off the shaft's far end (so that the arm's turn about its own axis shows), turned by `arm` about the pivot.
+int scene(const glm::dvec3& p, const RigidTransform& arm, double knob_mm = 3.0) {
   if (p.x >= -32 && p.x <= -13 && std::abs(p.y) <= 10 && std::abs(p.z) <= 8) return 1;
   const glm::dvec3 q = arm.inverse().apply(p);  // in the arm's rest position
   if (glm::length(q - pivot) <= 4.0) return 2;
   const glm::dvec3 d = q - pivot;
   if (d.x >= 0 && d.x <= 30 && d.y * d.y + d.z * d.z <= 2.5 * 2.5) return 2;
-  if (glm::length(q - (pivot + glm::dvec3(28, 3.5, 0))) <= 3.0) return 2;
+  if (glm::length(q - (pivot + glm::dvec3(28, 3.5, 0))) <= knob_mm) return 2;
   return 0;
 }
 
@@ -40,9 +40,9 @@ LabelMap grid_of(const std::function<int(const glm::dvec3&)>& f) {
 }
 
 // The first scan separated: labels as drawn, with the statistics the tracking reads.
-BoneSeparationResult first_scan() {
+BoneSeparationResult first_scan(double knob_mm = 3.0) {
   BoneSeparationResult r;
-  r.labels = grid_of([](const glm::dvec3& p) { return scene(p, RigidTransform{}); });
+  r.labels = grid_of([&](const glm::dvec3& p) { return scene(p, RigidTransform{}, knob_mm); });
   const char* names[] = {"sternum", "l_humerus"};
   for (std::uint8_t l = 1; l <= 2; ++l) {
     SeparatedBone b;
@@ -112,6 +112,42 @@ TEST(PoseTracking, FindsARaisedAndTurnedArmInTheWholeMaskAndLabelsIt) {
   EXPECT_GT(static_cast<double>(labelled) / static_cast<double>(arm_voxels), 0.95);
 }
 
+// A bone whose knob is too small to show its spin (the RMS over turns varies by less than half a voxel) is as round as
+// the scan sees it. Hung at a hinge (least_twist) it is given the spin that twists it least: the 70 deg raise without
+// the 25 deg turn about its axis that the registration found. A bone with a large knob keeps its measured spin.
+TEST(PoseTracking, ARoundBoneAtAHingeTakesTheLeastTwistAndAKnobbedOneKeepsItsSpin) {
+  const RigidTransform truth = arm_motion();
+  const glm::dmat3 swing = axis_angle_rotation({0, 0, 1}, 70.0 * kPi / 180.0);
+  std::vector<TrackingLink> hinge = chain();
+  hinge[1].least_twist = true;
+  const std::map<std::string, glm::dvec3> pivots = {{"l_shoulder", pivot}};
+  {
+    const BoneSeparationResult first = first_scan(1.5);
+    const LabelMap second = grid_of([&](const glm::dvec3& p) { return scene(p, truth, 1.5) ? 1 : 0; });
+    const PoseTrackingResult r = track_bones(first, second, hinge, pivots, default_rigid_with_torso(), options());
+    const TrackedBone& rod = r.bones.at("l_humerus");
+    ASSERT_TRUE(rod.ok) << rod.reason;
+    std::printf("rod: spin contrast %.3f mm, turned %.1f deg\n", rod.spin_contrast_mm, rod.spin_turn_deg);
+    EXPECT_FALSE(rod.spin_determined);
+    EXPECT_LT(rod.spin_contrast_mm, 0.5);
+    EXPECT_GT(std::abs(rod.spin_turn_deg), 15.0);  // the registration had found the knob's 25 deg
+    const glm::dmat3 relative = glm::transpose(r.bones.at("sternum").registration.transform.rotation) *
+                                rod.registration.transform.rotation;
+    EXPECT_LT(rotation_angle_deg(glm::transpose(swing) * relative), 3.0);
+    const glm::dvec3 tip = pivot + glm::dvec3(30, 0, 0);
+    EXPECT_LT(glm::length(rod.registration.transform.apply(tip) - truth.apply(tip)), 0.8);
+    EXPECT_EQ(rod.to_json()["spin"]["determined"], false);
+  }
+  const BoneSeparationResult first = first_scan();
+  const LabelMap second = grid_of([&](const glm::dvec3& p) { return scene(p, truth) ? 1 : 0; });
+  const PoseTrackingResult r = track_bones(first, second, hinge, pivots, default_rigid_with_torso(), options());
+  const TrackedBone& arm = r.bones.at("l_humerus");
+  ASSERT_TRUE(arm.ok) << arm.reason;
+  EXPECT_TRUE(arm.spin_determined) << arm.spin_contrast_mm;
+  EXPECT_EQ(arm.spin_turn_deg, 0.0);
+  EXPECT_LT(rotation_angle_deg(glm::transpose(truth.rotation) * arm.registration.transform.rotation), 3.0);
+}
+
 TEST(PoseTrackingBadInput, AMissingBoneAndAParentOutOfOrderAreNamed) {
   const BoneSeparationResult first = first_scan();
   const LabelMap second = grid_of([](const glm::dvec3& p) { return scene(p, arm_motion()) ? 1 : 0; });
@@ -134,6 +170,9 @@ TEST(PoseTrackingBadInput, AMissingBoneAndAParentOutOfOrderAreNamed) {
   }
   PoseTrackingOptions bad;
   bad.spins = 0;
+  EXPECT_THROW(track_bones(first, second, chain(), {}, default_rigid_with_torso(), bad), ConfigError);
+  bad = options();
+  bad.min_spin_contrast_voxels = -1.0;
   EXPECT_THROW(track_bones(first, second, chain(), {}, default_rigid_with_torso(), bad), ConfigError);
 }
 
