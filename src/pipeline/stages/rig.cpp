@@ -236,6 +236,7 @@ struct SecondPose {
   LabelMap labels;  // the second scan's voxels each found bone explains (the first scan's label numbers)
   double seconds_read = 0, seconds_mask = 0, seconds_track = 0;
   double registration_ms_total = 0, registration_ms_max = 0;
+  double registration_max_rms_mm = 0;  // the limit applied
   nlohmann::json mask_metrics = nlohmann::json::object();
 };
 
@@ -388,8 +389,9 @@ nlohmann::json bone_lengths_json(const std::map<std::string, rig::CentreEstimate
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 6;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
-                  // 5: bones.seg.nrrd and per-bone meshes; 6: the second pose's bones found by pose tracking
+  s.version = 7;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
+                  // 5: bones.seg.nrrd and per-bone meshes; 6: the second pose's bones found by pose tracking;
+                  // 7: least twist for a hinge's round child, registration RMS limit of one voxel
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
@@ -408,8 +410,9 @@ StageDefinition rig_stage() {
                     "the second pose's bone mask: as bone_mask.min_island_mm3 (set it the same)"),
       optional_number_option("second_pose_thin_cortex_low_hu", -1024, 3071, "HU",
                              "the second pose's bone mask: as bone_mask.thin_cortex_low_hu (set it the same)"),
-      number_option("registration_max_rms_mm", 1.0, 0.01, 20.0, "mm",
-                    "a bone registration whose final RMS point-to-plane distance exceeds this has failed"),
+      optional_number_option("registration_max_rms_mm", 0.01, 20.0, "mm",
+                             "a bone registration whose final RMS point-to-plane distance exceeds this has failed; "
+                             "empty: one voxel of the coarser scan (the geometric mean of its spacings)"),
       number_option("registration_sd_floor_mm", 0.25, 0.0, 10.0, "mm",
                     "smallest sd of a registered bone's position at the joint (the voxel quantisation of both "
                     "scans' masks, which the registration's own covariance does not see)"),
@@ -525,8 +528,14 @@ StageDefinition rig_stage() {
       pose->seconds_mask = ms_since(t) / 1e3;
       t = clock_type::now();
 
-      const rig::RigidRegistrationOptions ro =
-          rig::bone_registration_options(voxel, c.options.number("registration_max_rms_mm"));
+      // Two voxel grids cut a bone's surface into different staircases: a bone that matches fits to 0.3-0.6 of a
+      // voxel, and to 0.9 where one scan's mask lost part of it (noise seed 2 of the sample phantom: humeri at 1.02
+      // and 1.05 mm, 1 voxel = 1.217 mm); a wrong match the dislocation test catches.
+      const double max_rms = c.options.has("registration_max_rms_mm")
+                                 ? c.options.number("registration_max_rms_mm")
+                                 : std::max(voxel, surface::distance_voxel_size_mm(mask2.geometry));
+      pose->registration_max_rms_mm = max_rms;
+      const rig::RigidRegistrationOptions ro = rig::bone_registration_options(voxel, max_rms);
       const double floor_mm = c.options.number("registration_sd_floor_mm");
 
       // Each wing bone found in the second scan's whole bone surface, from starts about its joint's geometric
@@ -900,6 +909,7 @@ StageDefinition rig_stage() {
                                       {"max_fit_ms", fit_max},
                                       {"registration_ms_total", pose->registration_ms_total},
                                       {"registration_ms_max", pose->registration_ms_max},
+                                      {"registration_max_rms_mm", pose->registration_max_rms_mm},
                                       {"registrations", registrations},
                                       {"tracking", pose->tracking},
                                       {"second_pose_mask", pose->mask_metrics},
