@@ -287,7 +287,7 @@ class Namer {
       if (cmc < 0 && !forearm.empty()) {
         cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g && gap_to(i, forearm) >= o_.touch_mm; },
                    [&](int i) { return gap_to(i, forearm); });
-        if (cmc >= 0) give(cmc, s + "carpometacarpus", "piece nearest to the wrist (radius, ulna)");
+        if (cmc >= 0) cmc = metacarpals(cmc, lateral, s + "carpometacarpus");
         cmc = at(s + "carpometacarpus");
       }
       if (cmc < 0) {
@@ -361,6 +361,30 @@ class Namer {
     std::size_t r = 0;
     for (int t = 1; t < 4; ++t)
       if (!taken(toes[t])) give(rest[r++], toes[t], "forward toe, medial to lateral");
+  }
+
+  // The hand from the piece nearest the wrist: the major and minor metacarpals run side by side, fused only at
+  // their ends, and at 1 mm voxels they fall into two pieces; the nearer can be the thin minor one (noise seeds 2
+  // and 3 of the sample phantom: 24-25 of the hand's 201 voxels). Free pieces beside `first` (within the middle
+  // half of its length, axis within 15 deg of its, within max_joint_gap_mm) join it; the largest is named
+  // `name` and the others are its fragments (part_of). Forearm fragments at the hand lie at its ends, 28-30 deg
+  // off its axis; digits beyond them. Returns the named piece.
+  int metacarpals(int first, const std::function<bool(int)>& lateral, const std::string& name) {
+    std::vector<int> group = {first};
+    const double len = std::max(f(first).length_mm, 1e-9), cos_max = std::cos(15.0 * 3.14159265358979323846 / 180.0);
+    for (int i = 0; i < static_cast<int>(p_.size()); ++i)
+      if (i != first && free(i) && lateral(i) && gap(i, first) <= o_.max_joint_gap_mm &&
+          std::abs(glm::dot(f(i).body - f(first).body, f(first).axis_body)) <= 0.25 * len &&
+          std::abs(glm::dot(f(i).axis_body, f(first).axis_body)) >= cos_max)
+        group.push_back(i);
+    const int main = *std::max_element(group.begin(), group.end(), [&](int x, int y) { return vol(x) < vol(y); });
+    give(main, name,
+         group.size() == 1 ? "piece nearest to the wrist (radius, ulna)"
+                           : "largest of the metacarpal pieces side by side nearest to the wrist (radius, ulna)");
+    for (int i : group)
+      if (i != main)
+        out_.reasons[static_cast<std::size_t>(i)] = "metacarpal piece beside " + name + ", left out of it";
+    return main;
   }
 
   // Distance (mm) from piece i's centroid to piece j's long axis (the line through j's centroid).

@@ -351,13 +351,20 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
         d.estimate.reason += "; contact patch: " + c.patch.reason;
       }
     }
-    if (!ball && o.hinge_axes_fallback && !d.estimate.identifiable) {
+    // The crossing of the long axes when there is no end cap: where no contact cylinder fits, and in place of
+    // one it fits more tightly (smaller sd; a cylinder on a wrist's contact patch of a few voxels can be 8 mm
+    // off with an sd of 3 mm: noise seeds 1, 3 and 4 of the sample phantom).
+    const bool capped = d.fit == "end_cap_sphere";
+    if (!ball && o.hinge_axes_fallback && (!d.estimate.identifiable || !capped)) {
       CentreEstimate x = axes_crossing(separation, spec, d.estimate.reason);
-      if (x.identifiable) {
+      if (x.identifiable && (!d.estimate.identifiable || x.sd_mm() < d.estimate.sd_mm())) {
+        d.fit_report = d.estimate.identifiable
+                           ? nlohmann::json{{"contact_cylinder_sd_mm", d.estimate.sd_mm()},
+                                            {"end_cap_reason", d.fit_report.value("end_cap_reason", "")}}
+                           : nlohmann::json{{"contact_fit_reason", d.estimate.reason}};
         d.fit = "axes_crossing";
-        d.fit_report = {{"contact_fit_reason", d.estimate.reason}};
         d.estimate = x;
-      } else {
+      } else if (!d.estimate.identifiable) {
         d.estimate.reason = x.reason;
       }
     }

@@ -3,7 +3,8 @@
 //  - ball (shoulder): an ellipsoid on the humeral head's patch (the head is egg-shaped, thesis 2.3.3).
 //  - hinge (elbow, wrist): a sphere on the fitted bone's end cap at the joint (the humerus's distal condyles,
 //    the carpometacarpus's proximal end), when that end is complete in the mask; else a cylinder on the
-//    contact patch; else where the long axes cross (hinge_axes_fallback). A cylinder
+//    contact patch; where the long axes cross (hinge_axes_fallback) when no cylinder fits or the crossing's
+//    sd is the smaller (the fit report keeps the cylinder's sd, contact_cylinder_sd_mm). A cylinder
 //    gives an axis line, not a point: the centre is the axis point nearest the patch's centroid, and its
 //    variance along the axis is that of a uniform spread over the patch's axial extent (extent^2 / 12),
 //    the honest uncertainty of "somewhere across the condyles". The fit starts from the flexion plane's

@@ -67,6 +67,7 @@ RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_r
   ro.starts_kept = 5;
   ro.start_rounds = 10;
   ro.max_points = 1500;
+  ro.min_overlap_fraction = 0.75;
   return ro;
 }
 

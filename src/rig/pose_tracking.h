@@ -70,7 +70,10 @@ std::vector<std::string> default_rigid_with_torso();
 // the shaft and about the axis of a long bone (a hundredth: 25-80 ms per bone from the sample's CT masks against
 // 18-53 ms, and no more accurate there); 1500 of the bone's points (strided; 4000: up to 53 ms a bone, 1500: up to
 // 41 ms, the lines as close); up to 100 rounds; the 5 closest starts get 10 rounds each to
-// settle a nearly round bone's spin before the best is continued. A fit above max_rms_mm fails.
+// settle a nearly round bone's spin before the best is continued. A fit above max_rms_mm fails, and so does one
+// with less than three quarters of its points within 5 mm of the surface: the bones found on five noise seeds of
+// the sample phantom have 0.84-1.0 of them there, a humerus missing from the tiny phantom's second scan, fitted
+// to its neighbours at 0.92 voxel RMS, 0.61.
 RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_rms_mm);
 
 struct PoseTrackingOptions {
@@ -85,10 +88,11 @@ struct PoseTrackingOptions {
   double max_dislocation_mm = 5.0;
   // A bone's spin about its own long axis is determined when the RMS distance of its points to the surface, over
   // 72 turns of 5 deg about that axis, varies by at least this many voxels (mean voxel size of the second scan).
-  // Below it the bone is as round as the scan sees it: from the sample phantom's CT masks the hands and humeri
-  // vary by 0.08-0.32 voxel, and the hands fit best 60 and 170 deg off their true spin; the forearms (two bones
-  // side by side) vary by 0.7-0.9 voxel and fit within half a degree.
-  double min_spin_contrast_voxels = 0.5;
+  // Below it the bone is as round as the scan sees it. From the sample phantom's CT masks (noise seeds 1-3) the
+  // hands vary by 0.08-0.17 voxel, and on seed 1 fit best 60 and 170 deg off their true spin; the forearms (two
+  // bones side by side) vary by 0.47-0.94 voxel and fit within half a degree on seed 1. On the true bone labels the
+  // hands vary by 0.35-0.37 voxel.
+  double min_spin_contrast_voxels = 0.3;
   std::string validate() const;
 };
 

@@ -223,5 +223,45 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   }
 }
 
+// Other noise on the same phantom (`ivorybill phantom --seed N`, tucked scan only, geometric fits): where the bundled
+// scan's hand is one piece, seed 3's falls into its two metacarpals side by side, the thin minor one nearer the
+// forearm; seed 4's right hand has no complete end and a contact patch of a few voxels. Measured 2026-12-15: seed 3
+// left wrist 2.64 mm (6.99 when the minor metacarpal was taken for the hand), seed 4 right wrist 2.92 mm by the
+// crossing of the long axes (7.74 by the contact cylinder, whose sd of 3.2 mm it beats).
+TEST(RigStageSlow, OtherNoiseSeedsHandPiecesAndWristFallback) {
+  ivorybill::testing::ScratchDir dir;
+  const std::string ivb = ivorybill::testing::ivorybill_bin().string();
+  auto run_seed = [&](int seed) {
+    const std::filesystem::path scan = dir / ("seed" + std::to_string(seed));
+    const auto ph = ivorybill::testing::run_command(ivb + " phantom --preset sample --seed " + std::to_string(seed) +
+                                                   " --out " + scan.string());
+    EXPECT_EQ(ph.exit_code, 0) << ph.output;
+    const auto r = ivorybill::testing::run_command(
+        ivb + " run " + (ivorybill::testing::source_dir() / "pipelines/rig.yaml").string() + " --input " +
+        (scan / "ct.nrrd").string() + " --set qa_images.enabled=false --out " + (scan / "run").string());
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return std::make_pair(nlohmann::json::parse(read_file(scan / "run/metrics.json"))["rig"],
+                          nlohmann::json::parse(read_file(scan / "run/joints.json")));
+  };
+  {
+    const auto [rig, joints] = run_seed(3);
+    const auto bones = rig["truth"]["joints"];
+    const auto doc = nlohmann::json::parse(read_file(dir / "seed3/run/bones.json"));
+    bool major = false;
+    for (const auto& b : doc["bones"])
+      if (b["name"] == "l_carpometacarpus") major = b["reason"].get<std::string>().find("metacarpal pieces") != std::string::npos;
+    EXPECT_TRUE(major) << "the left hand of seed 3 is in two pieces";
+    EXPECT_LT(bones["l_wrist"]["error_mm"].get<double>(), 3.5);
+  }
+  {
+    const auto [rig, joints] = run_seed(4);
+    const auto& fit = joints["fits"]["r_wrist"];
+    EXPECT_EQ(fit["fit"], "axes_crossing") << fit.dump();
+    ASSERT_TRUE(fit["fit_report"].contains("contact_cylinder_sd_mm")) << fit.dump();
+    EXPECT_GT(fit["fit_report"]["contact_cylinder_sd_mm"].get<double>(), joints["joints"]["r_wrist"]["sd_mm"].get<double>());
+    EXPECT_LT(rig["truth"]["joints"]["r_wrist"]["error_mm"].get<double>(), 3.5);
+  }
+}
+
 }  // namespace
 }  // namespace ivorybill::pipeline

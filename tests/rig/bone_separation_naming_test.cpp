@@ -208,5 +208,22 @@ TEST(BoneNaming, ABraincaseSplitFromTheBillIsNotTakenForTheFurcula) {
     }
 }
 
+// The hand in two pieces: its major and minor metacarpals side by side, the thin minor one nearer the forearm. The
+// larger is the carpometacarpus (the minor one alone would tilt and shift the hand's axis); the minor is left out
+// with its reason.
+TEST(BoneNaming, AHandInTwoMetacarpalPiecesIsNamedByTheMajorOne) {
+  auto rods = skeleton();
+  auto hand = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_carpometacarpus"; });
+  hand->volume = 160;
+  const dvec3 toward_forearm(0.0, -2.5, 0.0);
+  Rod minor{"l_carpometacarpus (minor metacarpal)", hand->a + toward_forearm + dvec3(-6, 0, 0),
+            hand->b + toward_forearm + dvec3(6, 0, 0), 30};
+  rods.push_back(minor);
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i + 1 < rods.size(); ++i) EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+  EXPECT_EQ(n.names.back(), "");
+  EXPECT_NE(n.reasons.back().find("metacarpal piece beside l_carpometacarpus"), std::string::npos) << n.reasons.back();
+}
+
 }  // namespace
 }  // namespace ivorybill::rig
