@@ -225,10 +225,12 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
 
 // Other noise on the same phantom (`ivorybill phantom --seed N`, tucked scan only, geometric fits): where the bundled
 // scan's hand is one piece, seed 3's falls into its two metacarpals side by side, the thin minor one nearer the
-// forearm; seed 4's right hand has no complete end and a contact patch of a few voxels. Measured 2026-12-15: seed 3
-// left wrist 2.64 mm (6.99 when the minor metacarpal was taken for the hand), seed 4 right wrist 2.92 mm by the
-// crossing of the long axes (7.74 by the contact cylinder, whose sd of 3.2 mm it beats).
-TEST(RigStageSlow, OtherNoiseSeedsHandPiecesAndWristFallback) {
+// forearm; seed 4's right hand has no complete end and a contact patch of a few voxels; on seed 5 a fragment of the
+// right coracoid is taken for the humerus. Measured 2026-12-15: seed 3 left wrist 2.64 mm (6.99 when the minor
+// metacarpal was taken for the hand), seed 4 right wrist 2.92 mm by the crossing of the long axes (7.74 by the
+// contact cylinder, whose sd of 3.2 mm it beats); seed 5's right wing withdrawn, its elbow 4.5 mm from its
+// shoulder (before: shoulder 8 mm, elbow 64 mm, wrist 54 mm from the truth, as identifiable centres).
+TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndImplausibleWings) {
   ivorybill::testing::ScratchDir dir;
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
   auto run_seed = [&](int seed) {
@@ -260,6 +262,17 @@ TEST(RigStageSlow, OtherNoiseSeedsHandPiecesAndWristFallback) {
     ASSERT_TRUE(fit["fit_report"].contains("contact_cylinder_sd_mm")) << fit.dump();
     EXPECT_GT(fit["fit_report"]["contact_cylinder_sd_mm"].get<double>(), joints["joints"]["r_wrist"]["sd_mm"].get<double>());
     EXPECT_LT(rig["truth"]["joints"]["r_wrist"]["error_mm"].get<double>(), 3.5);
+  }
+  {
+    const auto [rig, joints] = run_seed(5);
+    for (const std::string name : {"r_shoulder", "r_elbow", "r_wrist"}) {
+      const auto& j = joints["joints"][name];
+      EXPECT_FALSE(j["identifiable"].get<bool>()) << name;
+      EXPECT_NE(j["reason"].get<std::string>().find("a humerus shorter than 5 % of the body length"), std::string::npos)
+          << j["reason"];
+      EXPECT_TRUE(j["geometric"]["identifiable"].get<bool>()) << name;  // kept for diagnosis
+    }
+    EXPECT_TRUE(joints["joints"]["l_shoulder"]["identifiable"].get<bool>());
   }
 }
 
