@@ -213,17 +213,21 @@ class Namer {
     const int coracoid = at(s + "coracoid");
     if (!taken(s + "scapula")) {
       const double min_d = coracoid >= 0 ? d(coracoid) : -kInf;
+      // Along the vertebral column, which the blade lies on, rather than the body axis: a raised head tilts the
+      // mask's long axis (35 deg on the sample phantom) and left a scapula merged with coracoid and furcula bits
+      // at 0.64 to it, 0.87 to the column (noise seed 4).
+      const glm::dvec3 along = column_ >= 0 ? f(column_).axis_body : glm::dvec3(1, 0, 0);
       const int c = best(
           [&](int i) {
-            // A blade along the body axis: long (a tenth of the body), not a fragment that happens to point so.
-            return lateral(i) && d(i) > min_d && std::abs(f(i).axis_body.x) >= 0.7 && f(i).length_mm >= 0.1 * L_ &&
-                   gap(i, column_) <= 2 * o_.max_joint_gap_mm;
+            // A blade along the column: long (a tenth of the body), not a fragment that happens to point so.
+            return lateral(i) && d(i) > min_d && std::abs(glm::dot(f(i).axis_body, along)) >= 0.7 &&
+                   f(i).length_mm >= 0.1 * L_ && gap(i, column_) <= 2 * o_.max_joint_gap_mm;
           },
           [&](int i) { return gap(i, column_); });
       if (c >= 0)
-        give(c, s + "scapula", "lateral piece along the body axis nearest to the vertebral column");
+        give(c, s + "scapula", "lateral piece along the vertebral column nearest to it");
       else
-        miss(s + "scapula", fmt::format("no lateral piece along the body axis within {} mm of the vertebral column",
+        miss(s + "scapula", fmt::format("no lateral piece along the vertebral column within {} mm of it",
                                         2 * o_.max_joint_gap_mm));
     }
     std::vector<int> shoulder;

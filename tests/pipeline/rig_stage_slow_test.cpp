@@ -225,12 +225,14 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
 
 // Other noise on the same phantom (`ivorybill phantom --seed N`, tucked scan only, geometric fits): where the bundled
 // scan's hand is one piece, seed 3's falls into its two metacarpals side by side, the thin minor one nearer the
-// forearm; seed 4's right hand has no complete end and a contact patch of a few voxels; on seed 5 a fragment of the
-// right coracoid is taken for the humerus. Measured 2026-12-15: seed 3 left wrist 2.64 mm (6.99 when the minor
-// metacarpal was taken for the hand), seed 4 right wrist 2.92 mm by the crossing of the long axes (7.74 by the
-// contact cylinder, whose sd of 3.2 mm it beats); seed 5's right wing withdrawn, its elbow 4.5 mm from its
-// shoulder (before: shoulder 8 mm, elbow 64 mm, wrist 54 mm from the truth, as identifiable centres).
-TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndImplausibleWings) {
+// forearm; seed 4's right hand has no complete end and a contact patch of a few voxels; on seeds 4 and 5 a scapula
+// that noise merged with coracoid and furcula bits points 50 deg off the body's long axis (the raised head tilts
+// it), 29 deg off the vertebral column. Measured 2026-12-15: seed 3 left wrist 2.64 mm (6.99 when the minor
+// metacarpal was taken for the hand); seed 4 right wrist 2.92 mm by the crossing of the long axes (7.74 by the
+// contact cylinder, whose sd of 3.2 mm it beats); the scapulae found along the column: seed 4 left shoulder 0.75 mm,
+// seed 5 right shoulder, elbow, wrist 2.47, 1.15, 3.98 mm (before: the scapula or a coracoid fragment was taken for
+// the humerus, and they came out 8.9 mm, and 8, 64 and 54 mm, off).
+TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndScapulae) {
   ivorybill::testing::ScratchDir dir;
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
   auto run_seed = [&](int seed) {
@@ -262,17 +264,14 @@ TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndImplausibleWings) {
     ASSERT_TRUE(fit["fit_report"].contains("contact_cylinder_sd_mm")) << fit.dump();
     EXPECT_GT(fit["fit_report"]["contact_cylinder_sd_mm"].get<double>(), joints["joints"]["r_wrist"]["sd_mm"].get<double>());
     EXPECT_LT(rig["truth"]["joints"]["r_wrist"]["error_mm"].get<double>(), 3.5);
+    EXPECT_LT(rig["truth"]["joints"]["l_shoulder"]["error_mm"].get<double>(), 1.5);
   }
   {
     const auto [rig, joints] = run_seed(5);
-    for (const std::string name : {"r_shoulder", "r_elbow", "r_wrist"}) {
-      const auto& j = joints["joints"][name];
-      EXPECT_FALSE(j["identifiable"].get<bool>()) << name;
-      EXPECT_NE(j["reason"].get<std::string>().find("a humerus shorter than 5 % of the body length"), std::string::npos)
-          << j["reason"];
-      EXPECT_TRUE(j["geometric"]["identifiable"].get<bool>()) << name;  // kept for diagnosis
-    }
-    EXPECT_TRUE(joints["joints"]["l_shoulder"]["identifiable"].get<bool>());
+    const auto& t = rig["truth"]["joints"];
+    EXPECT_LT(t["r_shoulder"]["error_mm"].get<double>(), 3.0);
+    EXPECT_LT(t["r_elbow"]["error_mm"].get<double>(), 2.0);
+    EXPECT_LT(t["r_wrist"]["error_mm"].get<double>(), 5.0);
   }
 }
 

@@ -225,5 +225,25 @@ TEST(BoneNaming, AHandInTwoMetacarpalPiecesIsNamedByTheMajorOne) {
   EXPECT_NE(n.reasons.back().find("metacarpal piece beside l_carpometacarpus"), std::string::npos) << n.reasons.back();
 }
 
+// A raised head tilts the body's long axis (the mask's, 35 deg on the sample phantom) against the vertebral column; the
+// scapula blade lies along the column. Here the shoulder girdle and spine are tilted 40 deg within the body frame: the
+// scapulae are 47 deg off its long axis, 12 off the column, and are found.
+TEST(BoneNaming, TheScapulaLiesAlongTheVertebralColumnNotTheBodyAxis) {
+  auto rods = skeleton();
+  const double c = std::cos(-40.0 * 3.14159265358979323846 / 180.0), sn = std::sin(-40.0 * 3.14159265358979323846 / 180.0);
+  const dvec3 pivot(0.0, 0.0, 14.0);
+  auto tilt = [&](dvec3 p) {
+    p -= pivot;
+    return pivot + dvec3(c * p.x - sn * p.z, p.y, sn * p.x + c * p.z);
+  };
+  for (auto& r : rods)
+    if (r.name == "thoracic_spine" || r.name.find("scapula") != std::string::npos) r.a = tilt(r.a), r.b = tilt(r.b);
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    if (rods[i].name.find("scapula") != std::string::npos || rods[i].name == "thoracic_spine") {
+      EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+    }
+}
+
 }  // namespace
 }  // namespace ivorybill::rig

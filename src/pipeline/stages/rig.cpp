@@ -49,6 +49,7 @@
 #include "rig/functional_joints.h"
 #include "rig/joint_centres.h"
 #include "rig/rig_model.h"
+#include "rig/wing_plausibility.h"
 #include "rig/rigid_registration.h"
 #include "surface/isosurface.h"
 #include "surface/smoothing.h"
@@ -384,47 +385,6 @@ nlohmann::json bone_lengths_json(const std::map<std::string, rig::CentreEstimate
   return out;
 }
 
-// A wing bone between fitted centres shorter than this fraction of the body length is no bone: the pieces named
-// there are not what they are named. (The sample phantom's humerus and radius are a third of its body; a
-// hummingbird's humerus, the shortest among birds, about a thirteenth.)
-constexpr double kMinWingBoneFraction = 0.05;
-
-// Withdraws the centres of a wing from a bone span shorter than kMinWingBoneFraction of the body on: both ends of the
-// span, fitted on the bone in doubt, and the joints after it on that wing (noise seed 5 of the sample phantom: a
-// coracoid fragment taken for the humerus put the shoulder 8 mm from the truth, the elbow 0.2 mm from the
-// shoulder and 64 mm from the truth, and the wrist 54 mm). Their geometric and functional entries stay in
-// joints.json for diagnosis; a warning names the span.
-void withdraw_implausible_wings(std::vector<JointResult>& results, double body_length_mm, std::vector<std::string>& warnings) {
-  std::map<std::string, JointResult*> by_name;
-  for (JointResult& r : results) by_name[r.joint] = &r;
-  const double min_mm = kMinWingBoneFraction * body_length_mm;
-  for (const std::string s : {"l_", "r_"}) {
-    const std::vector<std::string> wing = {s + "shoulder", s + "elbow", s + "wrist"};
-    for (std::size_t k = 0; k + 1 < wing.size(); ++k) {
-      const auto a = by_name.find(wing[k]), z = by_name.find(wing[k + 1]);
-      if (a == by_name.end() || z == by_name.end() || !a->second->combined.identifiable ||
-          !z->second->combined.identifiable)
-        continue;
-      const double length = glm::length(z->second->combined.centre - a->second->combined.centre);
-      if (length >= min_mm) continue;
-      const char* bone = k == 0 ? "humerus" : "radius";
-      const std::string why = fmt::format(
-          "{} lies {:.1f} mm from {}: a {} shorter than {:.0f} % of the body length ({:.1f} mm) is no bone, so the "
-          "pieces named on this wing are not what they are named (see bones.json)",
-          wing[k + 1], length, wing[k], bone, 100.0 * kMinWingBoneFraction, min_mm);
-      warnings.push_back(why + fmt::format("; the centres of {} and after it on the wing are withdrawn", wing[k]));
-      for (std::size_t m = k; m < wing.size(); ++m)
-        if (const auto it = by_name.find(wing[m]); it != by_name.end() && it->second->combined.identifiable) {
-          rig::CentreEstimate& e = it->second->combined;
-          e.identifiable = false;
-          e.reason = m == k + 1 ? why : fmt::format("{}: withdrawn with the wing ({})", wing[m], why);
-          e.covariance = glm::dmat3(rig::unidentified_variance_mm2);
-        }
-      break;
-    }
-  }
-}
-
 }  // namespace
 
 StageDefinition rig_stage() {
@@ -743,7 +703,11 @@ StageDefinition rig_stage() {
                                          r.joint, ce.chi2, ce.dof));
     }
 
-    withdraw_implausible_wings(results, sep.axes.body_length_mm, c.warnings);
+    {
+      std::vector<rig::CentreEstimate*> combined;
+      for (JointResult& r : results) r.combined.joint = r.joint, combined.push_back(&r.combined);
+      for (auto& w : rig::withdraw_implausible_wings(combined, sep.axes.body_length_mm)) c.warnings.push_back(std::move(w));
+    }
 
     // joints.json.
     nlohmann::json joints = nlohmann::json::object();
