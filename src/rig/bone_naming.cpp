@@ -371,8 +371,9 @@ class Namer {
   // their ends, and at 1 mm voxels they fall into two pieces; the nearer can be the thin minor one (noise seeds 2
   // and 3 of the sample phantom: 24-25 of the hand's 201 voxels). Free pieces beside `first` (within the middle
   // half of its length, axis within 15 deg of its, within max_joint_gap_mm) join it; the largest is named
-  // `name` and the others are its fragments (part_of). Forearm fragments at the hand lie at its ends, 28-30 deg
-  // off its axis; digits beyond them. Returns the named piece.
+  // `name`, the others are left out of it (the minor metacarpal would tilt and shift the hand's axis: on seed 1
+  // merging it moved the wrists 0.4-0.9 voxel). Forearm fragments at the hand lie at its ends, 28-30 deg off its
+  // axis; digits beyond them. Returns the named piece.
   int metacarpals(int first, const std::function<bool(int)>& lateral, const std::string& name) {
     std::vector<int> group = {first};
     const double len = std::max(f(first).length_mm, 1e-9), cos_max = std::cos(15.0 * 3.14159265358979323846 / 180.0);

@@ -368,7 +368,8 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
     }
     if (t.ok && !link.parent.empty()) {
       const glm::dvec3 sp = second_mask.geometry.spacing;
-      settle_spin(link, source, field, out.at(link.parent).registration.transform, (sp.x + sp.y + sp.z) / 3.0, options, t);
+      settle_spin(link, source, field, out.at(link.parent).registration.transform, std::cbrt(sp.x * sp.y * sp.z),
+                  options, t);
     }
     // A joint does not come apart: the pivot carried by the bone's motion stays where its parent carries it.
     if (t.ok && !link.parent.empty()) {

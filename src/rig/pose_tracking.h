@@ -87,7 +87,8 @@ struct PoseTrackingOptions {
   // twice that under a large joint rotation).
   double max_dislocation_mm = 5.0;
   // A bone's spin about its own long axis is determined when the RMS distance of its points to the surface, over
-  // 72 turns of 5 deg about that axis, varies by at least this many voxels (mean voxel size of the second scan).
+  // 72 turns of 5 deg about that axis, varies by at least this many voxels (of the second scan: the geometric mean
+  // of its spacings).
   // Below it the bone is as round as the scan sees it. From the sample phantom's CT masks (noise seeds 1-3) the
   // hands vary by 0.08-0.17 voxel, and on seed 1 fit best 60 and 170 deg off their true spin; the forearms (two
   // bones side by side) vary by 0.47-0.94 voxel and fit within half a degree on seed 1. On the true bone labels the

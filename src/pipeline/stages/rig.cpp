@@ -392,7 +392,8 @@ StageDefinition rig_stage() {
   s.name = "rig";
   s.version = 7;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
                   // 5: bones.seg.nrrd and per-bone meshes; 6: the second pose's bones found by pose tracking;
-                  // 7: least twist for a hinge's round child, registration RMS limit of one voxel
+                  // 7: least twist for a hinge's round child, registration limits of one voxel and three
+                  // quarters overlap, metacarpal pieces, scapula along the column, implausible wings withdrawn
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
@@ -531,7 +532,7 @@ StageDefinition rig_stage() {
 
       // Two voxel grids cut a bone's surface into different staircases: a bone that matches fits to 0.3-0.6 of a
       // voxel, and to 0.9 where one scan's mask lost part of it (noise seed 2 of the sample phantom: humeri at 1.02
-      // and 1.05 mm, 1 voxel = 1.217 mm); a wrong match the dislocation test catches.
+      // and 1.05 mm, 1 voxel = 1.217 mm); a wrong match the overlap and dislocation tests catch.
       const double max_rms = c.options.has("registration_max_rms_mm")
                                  ? c.options.number("registration_max_rms_mm")
                                  : std::max(voxel, surface::distance_voxel_size_mm(mask2.geometry));
