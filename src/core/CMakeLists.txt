@@ -1,6 +1,7 @@
 add_library(ivorybill_core
   atomic_file.cpp
   hash.cpp
+  label_boxes.cpp
   memory.cpp
   progress.cpp
   text.cpp

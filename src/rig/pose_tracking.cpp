@@ -12,8 +12,8 @@
 #include "core/error.h"
 #include "rig/articular_patches.h"
 #include "rig/fit_support.h"
-#include "surface/isosurface.h"
 #include "surface/mesh_distance.h"
+#include "surface/voxel_surface.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -146,8 +146,8 @@ void explain(const BoneSeparationResult& first, const SeparatedBone& bone, const
       }
 }
 
-// The surface of the second scan's bone not yet explained, within `radius` mm of `centre` (the mask as 0/100
-// cut at 50: vertices on voxel-face midpoints, as the first scan's points). Empty when nothing is left there.
+// The surface of the second scan's bone not yet explained, within `radius` mm of `centre` (voxel_set_surface:
+// vertices on voxel-face midpoints, as the first scan's points). Empty when nothing is left there.
 TriMesh unexplained_surface(const LabelMap& second_mask, const std::vector<std::uint8_t>& explained,
                             const glm::dvec3& centre, double radius) {
   const ImageGeometry& g = second_mask.geometry;
@@ -161,26 +161,9 @@ TriMesh unexplained_surface(const LabelMap& second_mask, const std::vector<std::
       hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(q[a])) + 1);
     }
   }
-  for (int a = 0; a < 3; ++a) lo[a] = std::max<std::int64_t>(0, lo[a]), hi[a] = std::min(g.dims[a] - 1, hi[a]);
-  if (hi[0] < lo[0] || hi[1] < lo[1] || hi[2] < lo[2]) return {};
-  Volume v;
-  v.geometry = g;
-  for (int a = 0; a < 3; ++a) v.geometry.dims[a] = hi[a] - lo[a] + 1;
-  v.geometry.origin = g.index_to_physical(glm::dvec3(lo[0], lo[1], lo[2]));
-  v.voxels.assign(static_cast<std::size_t>(v.geometry.voxel_count()), 0);
-  bool any = false;
-  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
-    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-      for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-        const std::size_t w = g.linear_index(i, j, k);
-        if (second_mask.voxels[w] && !explained[w] &&
-            glm::length(g.index_to_physical(glm::dvec3(i, j, k)) - centre) <= radius)
-          v.voxels[v.geometry.linear_index(i - lo[0], j - lo[1], k - lo[2])] = 100, any = true;
-      }
-  if (!any) return {};
-  surface::IsosurfaceOptions io;
-  io.isovalue_hu = 50.0;
-  return surface::extract_isosurface(v, io);
+  return surface::voxel_set_surface(g, lo, hi, [&](std::int64_t i, std::int64_t j, std::int64_t k, std::size_t w) {
+    return second_mask.voxels[w] && !explained[w] && glm::length(g.index_to_physical(glm::dvec3(i, j, k)) - centre) <= radius;
+  });
 }
 
 // The starts of a bone hanging from a parent moved by P at `pivot` (first scan): P itself (the joint unmoved), and

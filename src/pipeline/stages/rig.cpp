@@ -33,6 +33,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/label_boxes.h"
 #include "core/plane.h"
 #include "io/mesh_writer.h"
 #include "io/slicer_markups.h"
@@ -54,6 +55,7 @@
 #include "surface/isosurface.h"
 #include "surface/smoothing.h"
 #include "surface/surface_distance.h"
+#include "surface/voxel_surface.h"
 #include "volume/crop.h"
 
 namespace ivorybill::pipeline::stages {
@@ -83,28 +85,19 @@ std::vector<rig::BoneSeed> read_seeds(const std::string& file) {
   return seeds;
 }
 
-// The surface of the voxels labelled `label` within the box [lo, hi] (voxel indices, grown by 2 voxels): their 0/1
-// mask scaled to 0/100 and cut at 50, which puts the vertices at the voxel face midpoints, where
-// bone_surface_points puts the points.
-TriMesh label_mesh(const LabelMap& labels, std::uint8_t label, const std::array<std::int64_t, 3>& lo_in,
-                   const std::array<std::int64_t, 3>& hi_in) {
-  const ImageGeometry& g = labels.geometry;
-  std::array<std::int64_t, 3> lo{}, hi{};
-  for (int a = 0; a < 3; ++a)
-    lo[a] = std::max<std::int64_t>(0, lo_in[a] - 2), hi[a] = std::min<std::int64_t>(g.dims[a] - 1, hi_in[a] + 2);
-  Volume v;
-  v.geometry = g;
-  for (int a = 0; a < 3; ++a) v.geometry.dims[a] = hi[a] - lo[a] + 1;
-  v.geometry.origin = g.index_to_physical(glm::dvec3(lo[0], lo[1], lo[2]));
-  v.voxels.assign(static_cast<std::size_t>(v.geometry.voxel_count()), 0);
-  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
-    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-      for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
-        if (labels.voxels[g.linear_index(i, j, k)] == label)
-          v.voxels[v.geometry.linear_index(i - lo[0], j - lo[1], k - lo[2])] = 100;
-  surface::IsosurfaceOptions io;
-  io.isovalue_hu = 50.0;
-  return surface::extract_isosurface(v, io);
+// The surface of the voxels labelled `label` within their box (voxel indices) grown by 2 voxels
+// (surface::voxel_set_surface: vertices where bone_surface_points puts the points).
+TriMesh label_mesh(const LabelMap& labels, std::uint8_t label, const std::array<std::int64_t, 3>& lo,
+                   const std::array<std::int64_t, 3>& hi) {
+  return surface::voxel_set_surface(labels.geometry, {lo[0] - 2, lo[1] - 2, lo[2] - 2}, {hi[0] + 2, hi[1] + 2, hi[2] + 2},
+                                    [&](std::int64_t, std::int64_t, std::int64_t, std::size_t v) {
+                                      return labels.voxels[v] == label;
+                                    });
+}
+
+// A bone's name in pictures and segmentations: its own, or "unnamed_<label>".
+std::string display_name(const rig::SeparatedBone& b) {
+  return b.name.empty() ? fmt::format("unnamed_{}", b.label) : b.name;
 }
 
 // Each separated bone's surface (voxel faces, then lightly smoothed with its volume kept) with the name and colour
@@ -122,7 +115,7 @@ std::vector<NamedBoneMesh> named_bone_meshes(const rig::BoneSeparationResult& se
   for (const auto& b : sep.bones) {
     NamedBoneMesh m;
     m.label = b.label;
-    m.name = b.name.empty() ? fmt::format("unnamed_{}", b.label) : b.name;
+    m.name = display_name(b);
     m.colour = b.name.empty() ? glm::dvec3(0.75) : qa::categorical_colour(out.size());
     try {
       m.mesh = surface::smooth_mesh(label_mesh(sep.labels, b.label, b.bbox_min, b.bbox_max), so);
@@ -137,24 +130,13 @@ std::vector<NamedBoneMesh> named_bone_meshes(const rig::BoneSeparationResult& se
 // The same for the second scan's labels from pose tracking (the first scan's label numbers), each bone in the colour
 // it has in `first`.
 std::vector<NamedBoneMesh> tracked_bone_meshes(const LabelMap& labels, const std::vector<NamedBoneMesh>& first) {
-  const auto& g = labels.geometry;
-  std::array<std::array<std::int64_t, 3>, 256> lo, hi;
-  for (auto& a : lo) a = g.dims;
-  for (auto& a : hi) a = {-1, -1, -1};
-  std::size_t n = 0;
-  for (std::int64_t k = 0; k < g.dims[2]; ++k)
-    for (std::int64_t j = 0; j < g.dims[1]; ++j)
-      for (std::int64_t i = 0; i < g.dims[0]; ++i, ++n)
-        if (const std::uint8_t l = labels.voxels[n]) {
-          const std::int64_t at[3] = {i, j, k};
-          for (int a = 0; a < 3; ++a) lo[l][a] = std::min(lo[l][a], at[a]), hi[l][a] = std::max(hi[l][a], at[a]);
-        }
+  const std::array<VoxelBox, 256> box = label_boxes(labels);
   std::vector<NamedBoneMesh> out;
   for (const NamedBoneMesh& f : first) {
-    if (hi[f.label][0] < 0) continue;
+    if (box[f.label].empty()) continue;
     NamedBoneMesh m{f.label, f.name, f.colour, {}};
     try {
-      m.mesh = label_mesh(labels, f.label, lo[f.label], hi[f.label]);
+      m.mesh = label_mesh(labels, f.label, box[f.label].lo, box[f.label].hi);
     } catch (const InvalidInputError&) {
       continue;
     }
@@ -174,7 +156,7 @@ void write_bone_segmentation(StageContext& c, const LabelMap& labels, const rig:
   std::vector<io::Segment> segments;
   for (const auto& b : sep.bones) {
     if (!present[b.label]) continue;
-    const std::string name = b.name.empty() ? fmt::format("unnamed_{}", b.label) : b.name;
+    const std::string name = display_name(b);
     const auto it = colour.find(name);
     segments.push_back({name, b.label, it == colour.end() ? glm::dvec3(0.75) : it->second});
   }
@@ -817,7 +799,7 @@ StageDefinition rig_stage() {
     // The joint centres in the second scan: each carried there by its parent bone's motion (the shoulder by the
     // torso's), as 3D Slicer markups to check on that scan.
     std::vector<io::MarkupPoint> second_points;
-    std::map<std::string, double> sd_of;
+    std::vector<qa::JointGlyph> second_glyphs;  // the same, for report/rig_second_pose.png
     if (pose) {
       for (std::size_t i = 0; i < results.size(); ++i) {
         const JointResult& r = results[i];
@@ -827,7 +809,7 @@ StageDefinition rig_stage() {
         const BoneMotion& m = pose->motions.at(fs.parent);
         if (!m.ok) continue;
         second_points.push_back({r.joint, m.registration.transform.apply(r.combined.centre)});
-        sd_of[r.joint] = r.combined.sd_mm();
+        second_glyphs.push_back({r.joint, second_points.back().position, r.combined.sd_mm(), {0.85, 0.1, 0.1}});
       }
       if (!second_points.empty()) {
         io::write_mrk_json(c.run_dir.output_path("second_pose_joints.mrk.json"), second_points, "joint_centres_second_pose");
@@ -839,8 +821,21 @@ StageDefinition rig_stage() {
     nlohmann::json images = nlohmann::json::array();
     if (c.options.boolean("picture")) {
       const auto tp = clock_type::now();
-      std::vector<qa::MeshLayer> layers;
-      for (const NamedBoneMesh& b : bone_meshes) layers.push_back({&b.mesh, b.colour, 1.0, b.name});
+      // One picture of the report: the bones in their colours and the joints' glyphs, or a warning saying why not.
+      auto render = [&](const std::vector<NamedBoneMesh>& bones, const std::vector<qa::JointGlyph>& glyphs,
+                        const qa::JointRenderOptions& options, const std::string& file, const std::string& caption) {
+        std::vector<qa::MeshLayer> layers;
+        for (const NamedBoneMesh& b : bones) layers.push_back({&b.mesh, b.colour, 1.0, b.name});
+        try {
+          qa::render_joints_png(layers, glyphs, options, c.run_dir.output_path("report/" + file));
+          c.run_dir.record_output("report/" + file);
+          images.push_back({{"file", file}, {"caption", caption}});
+        } catch (const qa::DisplayUnavailableError& e) {
+          c.warnings.push_back(file + " not rendered: " + e.what());
+        } catch (const qa::NothingToRenderError& e) {
+          c.warnings.push_back(file + " not rendered: " + e.what());
+        }
+      };
       std::vector<qa::JointGlyph> glyphs;
       for (const auto& r : results)
         if (r.combined.identifiable) glyphs.push_back({r.joint, r.combined.centre, r.combined.sd_mm(), {0.85, 0.1, 0.1}});
@@ -849,44 +844,24 @@ StageDefinition rig_stage() {
       jr.render.view = qa::View::dorsal;
       jr.render.anterior = sep.axes.anterior, jr.render.left = sep.axes.left, jr.render.dorsal = sep.axes.dorsal;
       jr.render.title = "dorsal view: separated bones and joint centres";
-      jr.legend = fmt::format("{} bones ({} named, unnamed grey); red spheres: {} joint centres, radius = sd", layers.size(),
+      jr.legend = fmt::format("{} bones ({} named, unnamed grey); red spheres: {} joint centres, radius = sd", bone_meshes.size(),
                               sep.named_count(), glyphs.size() - (centres.count("root") ? 1 : 0));
       const std::string caption = fmt::format(
           "dorsal view: bones coloured per bone, {} joint centres ({}) as spheres of radius sd (clamped to 1.5-6 mm)",
           glyphs.size() - (centres.count("root") ? 1 : 0), pose ? "geometric and functional combined" : "geometric");
-      try {
-        qa::render_joints_png(layers, glyphs, jr, c.run_dir.output_path("report/rig_joints.png"));
-        c.run_dir.record_output("report/rig_joints.png");
-        images.push_back({{"file", "rig_joints.png"}, {"caption", caption}});
-      } catch (const qa::DisplayUnavailableError& e) {
-        c.warnings.push_back(std::string("rig_joints.png not rendered: ") + e.what());
-      } catch (const qa::NothingToRenderError& e) {
-        c.warnings.push_back(std::string("rig_joints.png not rendered: ") + e.what());
-      }
+      render(bone_meshes, glyphs, jr, "rig_joints.png", caption);
       // The second scan: its bones as pose tracking found them, each joint centre carried there by its parent
       // bone's motion — where a wrong match would show at once.
       if (pose && !pose->labels.voxels.empty()) {
         const std::vector<NamedBoneMesh> second = tracked_bone_meshes(pose->labels, bone_meshes);
-        std::vector<qa::MeshLayer> layers2;
-        for (const NamedBoneMesh& b : second) layers2.push_back({&b.mesh, b.colour, 1.0, b.name});
-        std::vector<qa::JointGlyph> glyphs2;
-        for (const io::MarkupPoint& p : second_points)
-          glyphs2.push_back({p.label, p.position, sd_of.at(p.label), {0.85, 0.1, 0.1}});
         qa::JointRenderOptions jr2 = jr;
         jr2.render.title = "second pose: bones found by registration";
         jr2.legend = fmt::format("{} bones found in {}; red spheres: {} joint centres carried by their parent bone",
-                                 second.size(), std::filesystem::path(pose->file).filename().string(), glyphs2.size());
-        try {
-          qa::render_joints_png(layers2, glyphs2, jr2, c.run_dir.output_path("report/rig_second_pose.png"));
-          c.run_dir.record_output("report/rig_second_pose.png");
-          images.push_back({{"file", "rig_second_pose.png"},
-                            {"caption", "second pose (dorsal view): each bone of the first scan where pose tracking "
-                                        "found it in the second, joint centres carried by their parent bone's motion"}});
-        } catch (const qa::DisplayUnavailableError& e) {
-          c.warnings.push_back(std::string("rig_second_pose.png not rendered: ") + e.what());
-        } catch (const qa::NothingToRenderError& e) {
-          c.warnings.push_back(std::string("rig_second_pose.png not rendered: ") + e.what());
-        }
+                                 second.size(), std::filesystem::path(pose->file).filename().string(),
+                                 second_glyphs.size());
+        render(second, second_glyphs, jr2, "rig_second_pose.png",
+               "second pose (dorsal view): each bone of the first scan where pose tracking found it in the second, "
+               "joint centres carried by their parent bone's motion");
       }
       c.metrics["picture_seconds"] = ms_since(tp) / 1e3;
     }
