@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "rig/bone_naming.h"
+#include "rig/vertebral_column.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -104,6 +105,67 @@ void gather_bone_statistics(const Grid& grid, const std::vector<std::size_t>& or
     // Extent of a uniform rod from its variance (length^2 / 12), never less than a voxel.
     b.length_mm = std::max(min_spacing, std::sqrt(12.0 * std::max(0.0, eig.eigenvalues()(2))));
   }
+}
+
+// 7. A vertebral column left in one piece (no gaps between the vertebrae at the scan's resolution): the neck
+// and the synsacrum the naming could not find are cut from the thoracic spine by its width profile
+// (vertebral_column.h). The neck becomes one bone, "neck" (its vertebrae stay unseparated); the
+// synsacrum takes its name. Missing entries say what happened.
+void split_merged_column(const Grid& grid, const std::vector<std::size_t>& order, int cervical_count,
+                         BoneSeparationResult& r) {
+  const SeparatedBone* spine = r.find("thoracic_spine");
+  if (!spine || spine->from_seed) return;
+  const bool want_neck = !r.find("cervical_1") && !r.find("neck");
+  const bool want_synsacrum = !r.find("synsacrum");
+  if (!want_neck && !want_synsacrum) return;
+  if (r.bones.size() + 2 > 255) return;
+  const std::uint8_t spine_label = spine->label;
+  ColumnPartitionOptions po;
+  po.find_neck = want_neck;
+  po.find_synsacrum = want_synsacrum;
+  const ColumnPartition part =
+      partition_column(column_levels(r.labels, spine_label, r.axes.anterior, r.axes.left), po);
+  const auto note = [&](const std::string& prefix, const std::string& text) {
+    for (auto& m : r.missing)
+      if (m.rfind(prefix, 0) == 0) m += "; " + text;
+  };
+  if (part.neck_end < 0 && part.synsacrum_begin < 0) {
+    if (want_neck) note("cervical_1:", "the column shows no narrower neck either: " + part.evidence);
+    if (want_synsacrum) note("synsacrum:", "the column shows no wider synsacrum either: " + part.evidence);
+    return;
+  }
+  const auto add = [&](const std::string& name, const std::string& reason) {
+    SeparatedBone b;
+    b.name = name;
+    b.reason = reason;
+    r.bones.push_back(b);
+    return static_cast<std::uint8_t>(r.bones.size());
+  };
+  const std::uint8_t neck = part.neck_end >= 0 ? add("neck", "anterior, narrower part of the vertebral column "
+                                                                 "(its vertebrae not separable): " + part.evidence)
+                                               : 0;
+  const std::uint8_t syn = part.synsacrum_begin >= 0 ? add("synsacrum", "posterior, wider part of the vertebral "
+                                                                        "column: " + part.evidence)
+                                                     : 0;
+  const ColumnLevels& lv = part.levels;
+  for (std::size_t i = 0; i < lv.voxel_index.size(); ++i) {
+    const int l = lv.level_of[i];
+    if (l < 0) continue;
+    if (neck && l < part.neck_end) r.labels.voxels[lv.voxel_index[i]] = neck;
+    if (syn && l >= part.synsacrum_begin) r.labels.voxels[lv.voxel_index[i]] = syn;
+  }
+  const BodyAxes axes = r.axes;
+  gather_bone_statistics(grid, order, r);
+  for (auto& b : r.bones) b.body = axes.to_body(b.centroid);
+  r.bones[spine_label - 1u].reason += "; neck and synsacrum cut off by the width profile where found";
+  if (neck) {
+    note("cervical_1:", fmt::format("the neck is labelled as one bone, 'neck' ({} vertebrae not separable)", cervical_count));
+    for (int k = 2; k <= cervical_count; ++k) note(fmt::format("cervical_{}:", k), "see cervical_1");
+  }
+  if (syn)
+    r.missing.erase(std::remove_if(r.missing.begin(), r.missing.end(),
+                                   [](const std::string& m) { return m.rfind("synsacrum:", 0) == 0; }),
+                    r.missing.end());
 }
 
 // 1-D squared distance transform with sites at f == 0 (and virtual background sites just outside both
@@ -879,6 +941,7 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     gather_bone_statistics(grid, order, r);
     for (auto& b : r.bones) b.body = ax.to_body(b.centroid);
   }
+  split_merged_column(grid, order, o.cervical_count, r);
   for (const auto& b : r.bones)
     if (b.name.empty())
       r.warnings.push_back(fmt::format("piece {} ({:.0f} mm3 at {}) is not named: {}", b.label, b.volume_mm3,

@@ -94,7 +94,7 @@ nlohmann::json TrackedBone::to_json() const {
 }
 
 std::vector<std::string> default_rigid_with_torso() {
-  return {"thoracic_spine", "furcula", "l_coracoid", "r_coracoid", "l_scapula", "r_scapula"};
+  return {"thoracic_spine", "synsacrum", "furcula", "l_coracoid", "r_coracoid", "l_scapula", "r_scapula"};
 }
 
 namespace {

@@ -61,7 +61,8 @@ struct TrackingLink {
 // The torso (sternum), and per wing humerus (shoulder), radius+ulna (elbow), carpometacarpus (wrist); the forearm and
 // the hand hang at hinges (least_twist).
 std::vector<TrackingLink> default_wing_chain();
-// Bones carried with the torso: thoracic spine, furcula, coracoids and scapulae.
+// Bones carried with the torso: thoracic spine, synsacrum (fused with the last thoracic vertebrae and the pelvis),
+// furcula, coracoids and scapulae.
 std::vector<std::string> default_rigid_with_torso();
 
 // The registration settings for bones at `voxel_mm` (mean voxel size): converged when a round turns the bone

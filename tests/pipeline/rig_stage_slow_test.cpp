@@ -110,6 +110,7 @@ TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
   // Every joint without a functional estimate says which joint, which bone and why.
   const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
   for (const auto& [name, j] : joints["joints"].items()) {
+    if (j["kind"] == "rule") continue;  // placed from one scan (rule_joints.h): no functional estimate
     std::printf("  %s: %s\n", name.c_str(), j["functional"]["reason"].get<std::string>().c_str());
     if (j["functional"]["determined"] != "nothing") continue;
     const std::string reason = j["functional"]["reason"].get<std::string>();
@@ -137,6 +138,10 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
   const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
   EXPECT_EQ(joints["second_pose"], (dir / "spread/ct.nrrd").string());
   for (const auto& [name, j] : joints["joints"].items()) {
+    if (j["kind"] == "rule") {  // placed from one scan (rule_joints.h)
+      EXPECT_TRUE(j["functional"].is_null()) << name;
+      continue;
+    }
     ASSERT_TRUE(j["functional"].is_object()) << name;
     EXPECT_TRUE(j.contains("geometric")) << name;
     const auto& f = j["functional"];
@@ -199,6 +204,27 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
     EXPECT_LT(std::abs(lengths[side + "humerus"]["error_percent"].get<double>()), 2.0) << side;
     EXPECT_LT(std::abs(lengths[side + "radius"]["error_percent"].get<double>()), 2.0) << side;
   }
+  // The joints placed by rules, from the CT: the column in one piece is cut into neck, thorax and synsacrum by its
+  // width profile and the neck's joints spaced along its centreline. Measured (voxels): neck_1 1.46, neck_2-5
+  // 0.74-2.52 (sd 3.2 mm), head 1.46, tail base 0.40, digits 0.46, wingtips 1.65, bill tip 3.98; the sacrum 8.3
+  // (the phantom's joint lies 10 mm inside the synsacrum plate, behind where the column meets it); error/sd
+  // 0.24-2.6. A right femur in fragments (6.4 mm of 38) gives no right leg joints, with the reason.
+  const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
+  for (const std::string name : {"neck_1", "neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "tail_tip",
+                                 "l_digit", "r_digit", "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot"}) {
+    ASSERT_TRUE(t.contains(name)) << name << ": " << joints["joints"][name].dump();
+    EXPECT_LT(t[name]["error_voxels"].get<double>(), name == "neck_3" || name == "neck_4" ? 3.0 : 2.0) << name;
+  }
+  for (const auto& [name, j] : joints["joints"].items()) {
+    if (j["kind"] != "rule" || !j["identifiable"].get<bool>() || !t.contains(name)) continue;
+    EXPECT_GT(t[name]["error_over_sd"].get<double>(), 0.2) << name;
+    EXPECT_LT(t[name]["error_over_sd"].get<double>(), 3.0) << name;
+  }
+  EXPECT_NE(joints["joints"]["r_knee"]["reason"].get<std::string>().find("fragment"), std::string::npos);
+  const auto bones = nlohmann::json::parse(read_file(dir / "run/bones.json"));
+  int column_parts = 0;
+  for (const auto& b : bones["bones"]) column_parts += b["name"] == "neck" || b["name"] == "synsacrum";
+  EXPECT_EQ(column_parts, 2);
   // The joint centres carried into the spread scan (3D Slicer markups): shoulders and elbows 0.46-0.51 mm from its
   // truth, wrists 0.94 / 1.03 mm.
   std::map<std::string, glm::dvec3> spread_truth;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <set>
 
 #include "core/error.h"
 #include "io/mesh_writer.h"
@@ -38,6 +39,13 @@ struct Poses {
     return {{"landmarks", (dir / "tucked.mrk.json").string()}, {"second_pose", (dir / scan).string()}};
   }
 };
+// Joints of the fit table (shoulders, elbows, wrists); the others are placed by rules (rule_joints.h).
+int fitted_joints(const nlohmann::json& joints) {
+  int n = 0;
+  for (const auto& [name, j] : joints["joints"].items()) n += j["kind"] != "rule";
+  return n;
+}
+
 const Poses& poses() {
   static const Poses p;
   return p;
@@ -51,7 +59,7 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
   {
     const StageRun a = run_rig(mask, p.dir / "truth.json", dir / "auto");
     const auto joints = nlohmann::json::parse(read_file(dir / "auto" / "joints.json"));
-    ASSERT_EQ(joints["joints"].size(), 6u);
+    ASSERT_EQ(fitted_joints(joints), 6);
     for (const auto& [name, j] : joints["joints"].items())
       EXPECT_EQ(j["centre"].is_null(), !j["identifiable"].get<bool>()) << name;
     EXPECT_EQ(a.metrics["bones_found"].get<int>(),
@@ -61,9 +69,13 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
   EXPECT_GE(r.metrics["bones_named"].get<int>(), 30) << r.metrics.dump(1);
   const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
   EXPECT_EQ(joints["units"], "mm");
-  ASSERT_EQ(joints["joints"].size(), 6u);
+  ASSERT_EQ(fitted_joints(joints), 6);
   int identifiable = 0;
   for (const auto& [name, j] : joints["joints"].items()) {
+    if (j["kind"] == "rule") {
+      if (j["identifiable"].get<bool>()) ++identifiable;
+      continue;  // rule joints: RigStage.RuleJointsOnTrueBones
+    }
     // One scan: the reported centre is the geometric one; no functional estimate.
     EXPECT_TRUE(j["functional"].is_null()) << name;
     EXPECT_EQ(j["centre"], j["geometric"]["centre"]) << name;
@@ -98,6 +110,50 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
     const TriMesh mesh = io::read_mesh(dir / "run" / "bones" / "l_humerus.vtp");
     EXPECT_NEAR(surface::mesh_signed_volume_mm3(mesh), b["volume_mm3"].get<double>(), 0.25 * b["volume_mm3"].get<double>());
   }
+}
+
+// The joints placed by rules (rule_joints.h) on the tiny phantom's true bones, named by landmarks: every bone
+// is there, so every joint is placed, and each says how.
+TEST(RigStage, RuleJointsOnTrueBones) {
+  ivorybill::testing::ScratchDir dir;
+  const Poses& p = poses();
+  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
+                             {{"landmarks", (p.dir / "tucked.mrk.json").string()}});
+  const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
+  const auto& truth = r.metrics["truth"]["joints"];
+  const double voxel = r.metrics["truth"]["voxel_size_mm"].get<double>();  // 1.95 mm
+  int rules = 0;
+  for (const auto& [name, j] : joints["joints"].items()) {
+    if (j["kind"] != "rule") continue;
+    ++rules;
+    ASSERT_TRUE(j["identifiable"].get<bool>()) << name << ": " << j.dump();
+    EXPECT_FALSE(j["method"].get<std::string>().empty()) << name;
+    ASSERT_TRUE(truth.contains(name)) << name;
+    // Measured: 0.2-6.7 voxels (alula and toe tips, below the resolution, are the worst) ...
+    if (name != "neck_1" && name != "sacrum") {
+      EXPECT_LT(truth[name]["error_mm"].get<double>(), 7.0 * voxel) << name;
+    }
+  }
+  // ... but 7.3 and 8.2 voxels for neck_1 and the sacrum: the true mask holds the column in one piece, which the
+  // landmarks split where their floods meet, not at the vertebral joints. (The automatic partition by the
+  // column's width profile puts neck_1 1.8 mm from the truth on the sample phantom's CT:
+  // RigStageSlow.SamplePipelineTwoPosesFromTheCt.)
+  EXPECT_LT(truth["neck_1"]["error_mm"].get<double>(), 9.0 * voxel);
+  EXPECT_LT(truth["sacrum"]["error_mm"].get<double>(), 9.0 * voxel);
+  EXPECT_EQ(rules, 39);  // 5 neck joints, head, sacrum, tail base, 3 end sites; 14 per side
+  // Joints between separate bones that meet (or, across a gap, at the child's end): measured 0.2-0.7 voxel.
+  for (const std::string name : {"neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "l_hip", "r_hip"})
+    EXPECT_LT(truth[name]["error_mm"].get<double>(), 1.0 * voxel) << name << ": " << joints["joints"][name].dump();
+  // The rig carries them: neck, head, tail, hands, legs and feet besides the wings.
+  const auto rig = nlohmann::json::parse(read_file(dir / "run" / "rig.json"));
+  std::set<std::string> names;
+  for (const auto& j : rig["joints"]) names.insert(j["name"].get<std::string>());
+  for (const std::string name : {"neck_1", "neck_5", "head", "pygostyle", "r_hip", "r_knee", "r_ankle", "r_foot"})
+    EXPECT_TRUE(names.count(name)) << name << " not in rig.json";
+  for (const std::string s : {"l_", "r_"})  // the hand's joints hang from the wrist
+    if (joints["joints"][s + "wrist"]["identifiable"].get<bool>()) {
+      EXPECT_TRUE(names.count(s + "carpometacarpus") && names.count(s + "major_digit")) << s << " hand not in rig.json";
+    }
 }
 
 TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {

@@ -44,6 +44,7 @@
 #include "qa/headless_display.h"
 #include "qa/joint_render.h"
 #include "rig/articular_patches.h"
+#include "rig/rule_joints.h"
 #include "rig/bone_separation.h"
 #include "rig/pneumatic_cavities.h"
 #include "rig/pose_tracking.h"
@@ -372,13 +373,15 @@ nlohmann::json bone_lengths_json(const std::map<std::string, rig::CentreEstimate
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 7;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
+  s.version = 8;  // 3: pneumatic cavities, holes and thickness jumps in the separation; 4: ball_contact_mm;
                   // 5: bones.seg.nrrd and per-bone meshes; 6: the second pose's bones found by pose tracking;
                   // 7: least twist for a hinge's round child, registration limits of one voxel and three
-                  // quarters overlap, metacarpal pieces, scapula along the column, implausible wings withdrawn
+                  // quarters overlap, metacarpal pieces, scapula along the column, implausible wings withdrawn;
+                  // 8: neck and synsacrum cut from a one-piece column, rule joints (neck, tail, digits, legs,
+                  // end sites)
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
-      "of the wings, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
+      "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
   s.consumes = {"bone_mask", "thresholds", "volume"};
   s.optional_consumes = {"symmetry_plane"};  // the midsagittal plane when a symmetry stage ran
   s.produces = {};
@@ -691,6 +694,16 @@ StageDefinition rig_stage() {
       for (JointResult& r : results) r.combined.joint = r.joint, combined.push_back(&r.combined);
       for (auto& w : rig::withdraw_implausible_wings(combined, sep.axes.body_length_mm)) c.warnings.push_back(std::move(w));
     }
+    // The joints no articular fit reaches (neck, head, tail, digits, legs) and the end sites: placed by rules
+    // from the bones (rule_joints.h), from the first scan alone.
+    const std::size_t fitted_joints = results.size();
+    for (rig::CentreEstimate& e : rig::rule_joint_centres(sep)) {
+      JointResult r;
+      r.joint = e.joint;
+      r.geometric = r.combined = std::move(e);
+      r.combination = {{"inputs", {"rule"}}};
+      results.push_back(std::move(r));
+    }
 
     // joints.json.
     nlohmann::json joints = nlohmann::json::object();
@@ -699,12 +712,11 @@ StageDefinition rig_stage() {
     nlohmann::json fits = nlohmann::json::object();
     for (std::size_t i = 0; i < results.size(); ++i) {
       const JointResult& r = results[i];
-      const auto& d = details[i];
       nlohmann::json j = estimate_json(r.combined, r.combined.method);
-      j["kind"] = rig::to_string(d.spec.kind);
+      j["kind"] = i < fitted_joints ? rig::to_string(details[i].spec.kind) : "rule";
       j["geometric"] = estimate_json(r.geometric, r.geometric.method);
       j["combined"] = estimate_json(r.combined, r.combined.method);  // the same as the top-level centre
-      if (!pose) {
+      if (!pose || i >= fitted_joints) {
         j["functional"] = nullptr;
       } else {
         nlohmann::json f = estimate_json(r.functional, r.functional.method);
@@ -726,7 +738,7 @@ StageDefinition rig_stage() {
         centres[r.joint] = r.combined.centre;
       }
       joints[r.joint] = j;
-      fits[r.joint] = d.to_json();
+      if (i < fitted_joints) fits[r.joint] = details[i].to_json();
     }
     std::map<std::string, rig::CentreEstimate> combined_of;
     for (const JointResult& r : results) combined_of[r.joint] = r.combined;
@@ -836,19 +848,28 @@ StageDefinition rig_stage() {
           c.warnings.push_back(file + " not rendered: " + e.what());
         }
       };
+      // Fitted joints red, joints placed by rules orange.
       std::vector<qa::JointGlyph> glyphs;
-      for (const auto& r : results)
-        if (r.combined.identifiable) glyphs.push_back({r.joint, r.combined.centre, r.combined.sd_mm(), {0.85, 0.1, 0.1}});
+      int fitted_shown = 0, placed_shown = 0;
+      for (std::size_t i = 0; i < results.size(); ++i) {
+        const JointResult& r = results[i];
+        if (!r.combined.identifiable) continue;
+        const bool fitted = i < fitted_joints;
+        (fitted ? fitted_shown : placed_shown)++;
+        glyphs.push_back({r.joint, r.combined.centre, r.combined.sd_mm(), fitted ? glm::dvec3(0.85, 0.1, 0.1) : glm::dvec3(0.95, 0.6, 0.1)});
+      }
       if (centres.count("root")) glyphs.push_back({"root", centres.at("root"), 2.0, {0.2, 0.2, 0.2}});
       qa::JointRenderOptions jr;
       jr.render.view = qa::View::dorsal;
       jr.render.anterior = sep.axes.anterior, jr.render.left = sep.axes.left, jr.render.dorsal = sep.axes.dorsal;
       jr.render.title = "dorsal view: separated bones and joint centres";
-      jr.legend = fmt::format("{} bones ({} named, unnamed grey); red spheres: {} joint centres, radius = sd", bone_meshes.size(),
-                              sep.named_count(), glyphs.size() - (centres.count("root") ? 1 : 0));
+      jr.legend = fmt::format("{} bones ({} named, unnamed grey); spheres of radius sd: {} fitted joint centres (red), {} placed "
+                              "by rules (orange)",
+                              bone_meshes.size(), sep.named_count(), fitted_shown, placed_shown);
       const std::string caption = fmt::format(
-          "dorsal view: bones coloured per bone, {} joint centres ({}) as spheres of radius sd (clamped to 1.5-6 mm)",
-          glyphs.size() - (centres.count("root") ? 1 : 0), pose ? "geometric and functional combined" : "geometric");
+          "dorsal view: bones coloured per bone, {} fitted joint centres ({}, red) and {} placed by rules (neck, tail, "
+          "digits, legs, end sites; orange) as spheres of radius sd (clamped to 1.5-6 mm)",
+          fitted_shown, pose ? "geometric and functional combined" : "geometric", placed_shown);
       render(bone_meshes, glyphs, jr, "rig_joints.png", caption);
       // The second scan: its bones as pose tracking found them, each joint centre carried there by its parent
       // bone's motion — where a wrong match would show at once.
@@ -906,7 +927,7 @@ StageDefinition rig_stage() {
     c.metrics["bones_missing"] = sep.missing;
     c.metrics["connected_pieces"] = sep.connected_pieces;
     c.metrics["landmarks"] = seeds.size();
-    c.metrics["joints_total"] = details.size();
+    c.metrics["joints_total"] = results.size();
     c.metrics["joints_identifiable"] = centres.size() - centres.count("root");
     c.metrics["joints_unidentifiable"] = unidentified;
     c.metrics["midsagittal_plane"] = plane ? "symmetry_plane" : "estimated";

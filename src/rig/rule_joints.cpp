@@ -1,0 +1,276 @@
+#include "rig/rule_joints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "rig/vertebral_column.h"
+
+namespace ivorybill::rig {
+namespace {
+
+using glm::dvec3;
+using glm::dmat3;
+
+// Voxel centres of one bone (mm LPS), from its bounding box.
+std::vector<dvec3> voxel_centres(const BoneSeparationResult& sep, const SeparatedBone& b) {
+  const ImageGeometry& g = sep.labels.geometry;
+  std::vector<dvec3> out;
+  for (std::int64_t k = b.bbox_min[2]; k <= b.bbox_max[2]; ++k)
+    for (std::int64_t j = b.bbox_min[1]; j <= b.bbox_max[1]; ++j)
+      for (std::int64_t i = b.bbox_min[0]; i <= b.bbox_max[0]; ++i)
+        if (sep.labels.voxels[g.linear_index(i, j, k)] == b.label) out.push_back(g.index_to_physical(dvec3(i, j, k)));
+  return out;
+}
+
+class Placer {
+ public:
+  explicit Placer(const BoneSeparationResult& sep) : sep_(sep) {
+    const dvec3 s = sep.labels.geometry.spacing;
+    quantisation_ = dmat3(0.0);
+    for (int a = 0; a < 3; ++a) quantisation_[a][a] = s[a] * s[a] / 12.0;
+    voxel_ = std::cbrt(s.x * s.y * s.z);
+  }
+
+  CentreEstimate missing(const std::string& joint, const std::string& reason) const {
+    CentreEstimate e;
+    e.joint = joint;
+    e.method = "rule";
+    e.reason = joint + ": " + reason;
+    e.covariance = dmat3(unidentified_variance_mm2);
+    return e;
+  }
+  CentreEstimate at(const std::string& joint, const std::string& method, const dvec3& p, const dmat3& cov) const {
+    CentreEstimate e;
+    e.joint = joint;
+    e.method = method;
+    e.identifiable = true;
+    e.centre = p;
+    e.covariance = cov + quantisation_;
+    return e;
+  }
+
+  // Where `parent` and `child` meet (see the header).
+  CentreEstimate meeting(const std::string& joint, const std::string& parent, const std::string& child) const {
+    const SeparatedBone* a = sep_.find(parent);
+    const SeparatedBone* b = sep_.find(child);
+    if (!a || !b) return missing(joint, fmt::format("{} not found in the bone mask", !a ? parent : child));
+    const std::vector<dvec3> pa = voxel_centres(sep_, *a), pb = voxel_centres(sep_, *b);
+    // Each voxel's closest partner across; the pairs within a voxel of the closest distance meet.
+    std::vector<std::pair<double, dvec3>> pairs;
+    double closest = std::numeric_limits<double>::infinity();
+    for (const auto* from : {&pa, &pb}) {
+      const auto& to = from == &pa ? pb : pa;
+      for (const dvec3& p : *from) {
+        double best = std::numeric_limits<double>::infinity();
+        dvec3 q(0.0);
+        for (const dvec3& t : to)
+          if (const double d = glm::length(t - p); d < best) best = d, q = t;
+        pairs.push_back({best, 0.5 * (p + q)});
+        closest = std::min(closest, best);
+      }
+    }
+    if (closest > 2.0 * voxel_ + glm::length(sep_.labels.geometry.spacing)) return child_end(joint, *a, *b, closest);
+    dvec3 mean(0.0);
+    int n = 0;
+    for (const auto& [d, mid] : pairs)
+      if (d <= closest + voxel_) mean += mid, ++n;
+    mean /= static_cast<double>(n);
+    dmat3 spread(0.0);  // the meeting area's spread: the joint is somewhere on it
+    for (const auto& [d, mid] : pairs)
+      if (d <= closest + voxel_) spread += glm::outerProduct(mid - mean, mid - mean);
+    // A hinge's or ball's centre lies inside the condyle, up to the thinner bone's radius from where the
+    // surfaces meet; across a gap, anywhere within it.
+    const double r = std::min(radius(*a), radius(*b));
+    return at(joint, fmt::format("meeting of {} and {}", parent, child), mean,
+              spread / static_cast<double>(n) + dmat3(r * r + 0.25 * closest * closest));
+  }
+
+  // A bone's mean radius, as a rod of its volume and length; never under a voxel.
+  double radius(const SeparatedBone& b) const {
+    return std::max(voxel_, std::sqrt(b.volume_mm3 / (3.14159265358979 * std::max(b.length_mm, voxel_))));
+  }
+  // The child's end cap toward the parent.
+  CentreEstimate child_end(const std::string& joint, const SeparatedBone& parent, const SeparatedBone& child,
+                           double gap) const {
+    const dvec3 toward = glm::dot(child.main_axis, parent.centroid - child.centroid) >= 0.0 ? child.main_axis : -child.main_axis;
+    return end_cap(joint, child, toward, fmt::format("end cap of {} toward {} ({:.1f} mm gap)", child.name, parent.name, gap));
+  }
+  // The centroid of the bone's voxels within a radius (from its volume and length) of its extreme along
+  // `direction`, sd that radius.
+  CentreEstimate end_cap(const std::string& joint, const SeparatedBone& bone, const dvec3& direction,
+                         const std::string& method) const {
+    const std::vector<dvec3> pc = voxel_centres(sep_, bone);
+    double extreme = -std::numeric_limits<double>::infinity();
+    for (const dvec3& p : pc) extreme = std::max(extreme, glm::dot(p - bone.centroid, direction));
+    const double r = radius(bone);
+    dvec3 mean(0.0);
+    int n = 0;
+    for (const dvec3& p : pc)
+      if (glm::dot(p - bone.centroid, direction) >= extreme - r) mean += p, ++n;
+    return at(joint, method, mean / static_cast<double>(n), dmat3(r * r));
+  }
+
+  // End site: the extreme voxel of `bone` along `direction`, sd two voxels along it (see the header).
+  CentreEstimate tip(const std::string& joint, const std::string& bone, const dvec3& direction) const {
+    const SeparatedBone* b = sep_.find(bone);
+    if (!b) return missing(joint, bone + " not found in the bone mask");
+    if (b->length_mm < 3.0 * voxel_)
+      return missing(joint, fmt::format("{} is {:.1f} mm long, under 3 voxels: no tip at this resolution", bone, b->length_mm));
+    dvec3 best(0.0);
+    double far = -std::numeric_limits<double>::infinity();
+    for (const dvec3& p : voxel_centres(sep_, *b))
+      if (const double d = glm::dot(p, direction); d > far) far = d, best = p;
+    const double along = 2.0 * voxel_;
+    return at(joint, fmt::format("extreme voxel of {}", bone), best, along * along * glm::outerProduct(direction, direction));
+  }
+  // The end site of `bone` toward `to`'s centroid, along its main axis.
+  CentreEstimate tip_toward(const std::string& joint, const std::string& bone, const std::string& to) const {
+    const SeparatedBone* b = sep_.find(bone);
+    const SeparatedBone* t = sep_.find(to);
+    if (!b || !t) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : to));
+    return tip(joint, bone, glm::dot(b->main_axis, t->centroid - b->centroid) >= 0.0 ? b->main_axis : -b->main_axis);
+  }
+  // The end site of `bone` away from `from` (the bone it hangs from): along its main axis.
+  CentreEstimate tip_away(const std::string& joint, const std::string& bone, const std::string& from) const {
+    const SeparatedBone* b = sep_.find(bone);
+    const SeparatedBone* f = sep_.find(from);
+    if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : from));
+    return tip(joint, bone, glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0 ? b->main_axis : -b->main_axis);
+  }
+  // The end cap of `bone` away from `from`.
+  CentreEstimate end_away(const std::string& joint, const std::string& bone, const std::string& from) const {
+    const SeparatedBone* b = sep_.find(bone);
+    const SeparatedBone* f = sep_.find(from);
+    if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : from));
+    return end_cap(joint, *b, glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0 ? b->main_axis : -b->main_axis,
+                   fmt::format("end cap of {} away from {}", bone, from));
+  }
+
+  // neck_1 ... neck_n and the head along a one-piece neck.
+  std::vector<CentreEstimate> along_neck(int n) const {
+    const SeparatedBone* neck = sep_.find("neck");
+    const ColumnLevels lv = column_levels(sep_.labels, neck->label, sep_.axes.anterior, sep_.axes.left);
+    std::vector<int> idx;
+    std::vector<double> widths;
+    for (std::size_t l = 0; l < lv.voxels.size(); ++l)
+      if (lv.voxels[l] > 0) idx.push_back(static_cast<int>(l)), widths.push_back(lv.width_mm[l]);
+    std::vector<CentreEstimate> out;
+    if (idx.size() < 4) {
+      for (int i = 1; i <= n; ++i) out.push_back(missing(fmt::format("neck_{}", i), "the neck bone is too short for a centreline"));
+      out.push_back(missing("head", "the neck bone is too short for a centreline"));
+      return out;
+    }
+    std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
+    const double neck_radius = 0.5 * widths[widths.size() / 2];
+    // The centreline at arc s: the level centroids within one step of s, averaged (a slab's centroid wanders
+    // by a fraction of a voxel with the staircase).
+    const auto line_at = [&](double s, dvec3* tangent) {
+      dvec3 sum(0.0);
+      double w = 0.0;
+      for (int l : idx) {
+        const double d = std::abs(lv.arc_mm[static_cast<std::size_t>(l)] - s);
+        if (d <= lv.step_mm) sum += lv.centre[static_cast<std::size_t>(l)] * (lv.step_mm - d + 1e-9), w += lv.step_mm - d + 1e-9;
+      }
+      if (tangent) {
+        const auto nearest = [&](double t) {
+          int best = idx.front();
+          for (int l : idx)
+            if (std::abs(lv.arc_mm[static_cast<std::size_t>(l)] - t) < std::abs(lv.arc_mm[static_cast<std::size_t>(best)] - t)) best = l;
+          return lv.centre[static_cast<std::size_t>(best)];
+        };
+        const dvec3 d = nearest(s + 2.0 * lv.step_mm) - nearest(s - 2.0 * lv.step_mm);
+        *tangent = glm::length(d) > 0.0 ? glm::normalize(d) : sep_.axes.anterior;
+      }
+      return sum / w;
+    };
+    const double s_head = std::min(neck_radius, lv.arc_mm[static_cast<std::size_t>(idx.back())]);
+    const double s_base = lv.arc_mm[static_cast<std::size_t>(idx.back())] + 0.5 * lv.step_mm;  // where the thorax begins
+    const double spacing = (s_base - s_head) / n;
+    const double across = 0.5 * lv.step_mm;
+    const auto cov = [&](const dvec3& t, double along) {
+      return along * along * glm::outerProduct(t, t) + across * across * (dmat3(1.0) - glm::outerProduct(t, t));
+    };
+    for (int i = 1; i <= n; ++i) {
+      const double s = s_base - (i - 1) * spacing;
+      dvec3 t;
+      const dvec3 p = line_at(std::min(s, s_base - 0.5 * lv.step_mm), &t);
+      const double along = i == 1 ? lv.step_mm : spacing / std::sqrt(12.0);
+      out.push_back(at(fmt::format("neck_{}", i),
+                       i == 1 ? "neck centreline: where it meets the thoracic spine"
+                              : fmt::format("neck centreline: {} of {} equal arcs from the thoracic spine", i - 1, n),
+                       p, cov(t, along)));
+    }
+    dvec3 t;
+    const dvec3 p = line_at(s_head, &t);
+    out.push_back(at("head", fmt::format("neck centreline: the anterior end's cap centre ({:.1f} mm in)", s_head), p,
+                     cov(t, lv.step_mm)));
+    return out;
+  }
+
+ private:
+  const BoneSeparationResult& sep_;
+  dmat3 quantisation_{0.0};
+  double voxel_ = 1.0;
+};
+
+}  // namespace
+
+std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, const RuleJointOptions& o) {
+  const Placer place(sep);
+  std::vector<CentreEstimate> out;
+  const int n = o.neck_joints;
+  if (sep.find("neck")) {
+    out = place.along_neck(n);
+  } else if (o.cervical_count == n) {
+    for (int i = 1; i <= n; ++i) {
+      const std::string from = i == 1 ? "thoracic_spine" : fmt::format("cervical_{}", i - 1);
+      out.push_back(place.meeting(fmt::format("neck_{}", i), from, fmt::format("cervical_{}", i)));
+    }
+    out.push_back(place.meeting("head", fmt::format("cervical_{}", n), "skull"));
+  } else {
+    for (int i = 1; i <= n; ++i)
+      out.push_back(place.missing(fmt::format("neck_{}", i),
+                                  fmt::format("no 'neck' bone, and {} separate cervical vertebrae cannot carry {} neck joints",
+                                              o.cervical_count, n)));
+    out.push_back(place.missing("head", "no 'neck' bone and no separate cervical vertebrae"));
+  }
+  const BodyAxes& ax = sep.axes;
+  out.push_back(place.meeting("sacrum", "thoracic_spine", "synsacrum"));
+  out.push_back(place.meeting("tail_base", "synsacrum", "pygostyle"));
+  out.push_back(place.tip("bill_tip", "skull", ax.anterior));
+  out.push_back(place.tip("tail_tip", "pygostyle", -ax.anterior));
+  out.push_back(place.tip("furcula_apex", "furcula", -ax.dorsal));
+  for (const std::string s : {"l_", "r_"}) {
+    out.push_back(place.meeting(s + "digit", s + "carpometacarpus", s + "major_digit"));
+    out.push_back(place.tip_away(s + "wingtip", s + "major_digit", s + "carpometacarpus"));
+    out.push_back(place.meeting(s + "alula", s + "carpometacarpus", s + "alular_digit"));
+    out.push_back(place.tip_away(s + "alula_tip", s + "alular_digit", s + "carpometacarpus"));
+    out.push_back(place.tip_toward(s + "coracoid_foot", s + "coracoid", "sternum"));
+    out.push_back(place.tip(s + "scapula_tip", s + "scapula", -ax.anterior));  // the blade points back
+    // The leg's long bones are long: a piece shorter than min_long_bone_fraction of the body named femur or
+    // tibiotarsus is a fragment of the hollow shaft (sample phantom: a 6 mm piece of a 38 mm femur), and a
+    // joint placed on it would be a confident error (a knee 38 mm off).
+    const auto leg = [&](const std::string& joint, std::vector<std::string> bones, auto&& rule) {
+      for (const std::string& b : bones)
+        if (const SeparatedBone* f = sep.find(b); f && f->length_mm < o.min_long_bone_fraction * ax.body_length_mm)
+          return place.missing(joint, fmt::format("{} is {:.1f} mm long, under {:.0f} % of the body ({:.1f} mm): a fragment, "
+                                                  "not the whole bone",
+                                                  b, f->length_mm, 100.0 * o.min_long_bone_fraction,
+                                                  o.min_long_bone_fraction * ax.body_length_mm));
+      return rule();
+    };
+    const std::string femur = s + "femur", tibio = s + "tibiotarsus", tmt = s + "tarsometatarsus";
+    out.push_back(leg(s + "hip", {femur}, [&] { return place.meeting(s + "hip", "synsacrum", femur); }));
+    out.push_back(leg(s + "knee", {femur, tibio}, [&] { return place.meeting(s + "knee", femur, tibio); }));
+    out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.meeting(s + "ankle", tibio, tmt); }));
+    out.push_back(leg(s + "foot", {tibio, tmt}, [&] { return place.end_away(s + "foot", tmt, tibio); }));
+    for (int t = 1; t <= 4; ++t)
+      out.push_back(place.tip_away(fmt::format("{}toe_{}_tip", s, t), fmt::format("{}toe_{}", s, t), tmt));
+  }
+  return out;
+}
+
+}  // namespace ivorybill::rig
