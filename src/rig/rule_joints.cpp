@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -53,7 +54,10 @@ class Placer {
   }
 
   // Where `parent` and `child` meet (see the header).
-  CentreEstimate meeting(const std::string& joint, const std::string& parent, const std::string& child) const {
+  // `condyle`: the centre lies inside a condyle (a hinge or ball), up to the thinner bone's radius from where the
+  // surfaces meet; else (vertebrae) on the meeting surface itself.
+  CentreEstimate meeting(const std::string& joint, const std::string& parent, const std::string& child,
+                         bool condyle = false) const {
     const SeparatedBone* a = sep_.find(parent);
     const SeparatedBone* b = sep_.find(child);
     if (!a || !b) return missing(joint, fmt::format("{} not found in the bone mask", !a ? parent : child));
@@ -81,9 +85,15 @@ class Placer {
     dmat3 spread(0.0);  // the meeting area's spread: the joint is somewhere on it
     for (const auto& [d, mid] : pairs)
       if (d <= closest + voxel_) spread += glm::outerProduct(mid - mean, mid - mean);
-    // A hinge's or ball's centre lies inside the condyle, up to the thinner bone's radius from where the
-    // surfaces meet; across a gap, anywhere within it.
-    const double r = std::min(radius(*a), radius(*b));
+    // The child hangs from the joint by one of its ends: a meeting at its middle is no joint (misnamed pieces,
+    // a fragment of another bone lying along it).
+    const double t = glm::dot(mean - b->centroid, b->main_axis) / std::max(b->length_mm, voxel_);
+    if (std::abs(t) < 0.25)
+      return missing(joint, fmt::format("{} meets {} at its middle ({:.2f} of its length from its centre, 0.25 needed): "
+                                        "no joint end; the pieces may be misnamed",
+                                        parent, child, std::abs(t)));
+    // Across a gap, the joint is anywhere within it.
+    const double r = condyle ? std::min(radius(*a), radius(*b)) : 0.0;
     return at(joint, fmt::format("meeting of {} and {}", parent, child), mean,
               spread / static_cast<double>(n) + dmat3(r * r + 0.25 * closest * closest));
   }
@@ -140,6 +150,34 @@ class Placer {
     if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : from));
     return tip(joint, bone, glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0 ? b->main_axis : -b->main_axis);
   }
+  // The alular digit's direction toward the hand's wrist end: the end of the carpometacarpus nearer to an end
+  // of the ulna (a folded hand lies back along the forearm, so the bones' centroids tell nothing). The digit
+  // lies along the hand's leading edge, touching it over its length: its joint is its end toward the wrist.
+  // (Its other end gives no tip: 7.7 voxels off on the tiny phantom's true bones, the digit being 10 mm long.)
+  // Empty, with the reason, when a bone is missing.
+  std::optional<dvec3> alula_toward_wrist(const std::string& s, std::string& why) const {
+    const SeparatedBone* digit = sep_.find(s + "alular_digit");
+    const SeparatedBone* hand = sep_.find(s + "carpometacarpus");
+    const SeparatedBone* ulna = sep_.find(s + "ulna");
+    if (!digit || !hand || !ulna) {
+      why = fmt::format("{} not found in the bone mask", !digit ? s + "alular_digit" : !hand ? s + "carpometacarpus" : s + "ulna");
+      return std::nullopt;
+    }
+    const auto end = [](const SeparatedBone& b, double sign) { return b.centroid + sign * 0.5 * b.length_mm * b.main_axis; };
+    double best = std::numeric_limits<double>::infinity(), wrist_sign = 1.0;
+    for (double hs : {-1.0, 1.0})
+      for (double us : {-1.0, 1.0})
+        if (const double d = glm::length(end(*hand, hs) - end(*ulna, us)); d < best) best = d, wrist_sign = hs;
+    return glm::dot(digit->main_axis, wrist_sign * hand->main_axis) >= 0.0 ? digit->main_axis : -digit->main_axis;
+  }
+  CentreEstimate alula(const std::string& s) const {
+    std::string why;
+    const auto along = alula_toward_wrist(s, why);
+    if (!along) return missing(s + "alula", why);
+    return end_cap(s + "alula", *sep_.find(s + "alular_digit"), *along,
+                   fmt::format("end cap of {}alular_digit toward the wrist end of the hand", s));
+  }
+
   // The end cap of `bone` away from `from`.
   CentreEstimate end_away(const std::string& joint, const std::string& bone, const std::string& from) const {
     const SeparatedBone* b = sep_.find(bone);
@@ -238,34 +276,39 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
     out.push_back(place.missing("head", "no 'neck' bone and no separate cervical vertebrae"));
   }
   const BodyAxes& ax = sep.axes;
+  // The leg's long bones are long: a piece shorter than min_long_bone_fraction of the body named femur or
+  // tibiotarsus is a fragment of the hollow shaft (sample phantom: a 6 mm piece of a 38 mm femur), and a
+  // joint placed on it would be a confident error (a knee 38 mm off).
+  const auto leg = [&](const std::string& joint, std::vector<std::string> bones, auto&& rule) {
+    for (const std::string& b : bones)
+      if (!sep.find(b)) return place.missing(joint, b + " not found in the bone mask");
+    for (const std::string& b : bones)
+      if (const SeparatedBone* f = sep.find(b); f->length_mm < o.min_long_bone_fraction * ax.body_length_mm)
+        return place.missing(joint, fmt::format("{} is {:.1f} mm long, under {:.0f} % of the body ({:.1f} mm): a fragment, "
+                                                "not the whole bone",
+                                                b, f->length_mm, 100.0 * o.min_long_bone_fraction,
+                                                o.min_long_bone_fraction * ax.body_length_mm));
+    return rule();
+  };
+  // The synsacrum is fused with the last thoracic vertebrae and the pelvis: the sacrum joint (fixed in the
+  // rig) where the free column meets it.
   out.push_back(place.meeting("sacrum", "thoracic_spine", "synsacrum"));
   out.push_back(place.meeting("tail_base", "synsacrum", "pygostyle"));
   out.push_back(place.tip("bill_tip", "skull", ax.anterior));
   out.push_back(place.tip("tail_tip", "pygostyle", -ax.anterior));
   out.push_back(place.tip("furcula_apex", "furcula", -ax.dorsal));
   for (const std::string s : {"l_", "r_"}) {
-    out.push_back(place.meeting(s + "digit", s + "carpometacarpus", s + "major_digit"));
+    out.push_back(place.meeting(s + "digit", s + "carpometacarpus", s + "major_digit", true));
     out.push_back(place.tip_away(s + "wingtip", s + "major_digit", s + "carpometacarpus"));
-    out.push_back(place.meeting(s + "alula", s + "carpometacarpus", s + "alular_digit"));
-    out.push_back(place.tip_away(s + "alula_tip", s + "alular_digit", s + "carpometacarpus"));
+    // The alular digit lies along the hand's leading edge, meeting it over its length: its joint is at its end
+    // toward the wrist.
+    out.push_back(place.alula(s));
     out.push_back(place.tip_toward(s + "coracoid_foot", s + "coracoid", "sternum"));
     out.push_back(place.tip(s + "scapula_tip", s + "scapula", -ax.anterior));  // the blade points back
-    // The leg's long bones are long: a piece shorter than min_long_bone_fraction of the body named femur or
-    // tibiotarsus is a fragment of the hollow shaft (sample phantom: a 6 mm piece of a 38 mm femur), and a
-    // joint placed on it would be a confident error (a knee 38 mm off).
-    const auto leg = [&](const std::string& joint, std::vector<std::string> bones, auto&& rule) {
-      for (const std::string& b : bones)
-        if (const SeparatedBone* f = sep.find(b); f && f->length_mm < o.min_long_bone_fraction * ax.body_length_mm)
-          return place.missing(joint, fmt::format("{} is {:.1f} mm long, under {:.0f} % of the body ({:.1f} mm): a fragment, "
-                                                  "not the whole bone",
-                                                  b, f->length_mm, 100.0 * o.min_long_bone_fraction,
-                                                  o.min_long_bone_fraction * ax.body_length_mm));
-      return rule();
-    };
     const std::string femur = s + "femur", tibio = s + "tibiotarsus", tmt = s + "tarsometatarsus";
-    out.push_back(leg(s + "hip", {femur}, [&] { return place.meeting(s + "hip", "synsacrum", femur); }));
-    out.push_back(leg(s + "knee", {femur, tibio}, [&] { return place.meeting(s + "knee", femur, tibio); }));
-    out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.meeting(s + "ankle", tibio, tmt); }));
+    out.push_back(leg(s + "hip", {femur}, [&] { return place.meeting(s + "hip", "synsacrum", femur, true); }));
+    out.push_back(leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }));
+    out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.end_away(s + "ankle", tibio, femur); }));
     out.push_back(leg(s + "foot", {tibio, tmt}, [&] { return place.end_away(s + "foot", tmt, tibio); }));
     for (int t = 1; t <= 4; ++t)
       out.push_back(place.tip_away(fmt::format("{}toe_{}_tip", s, t), fmt::format("{}toe_{}", s, t), tmt));

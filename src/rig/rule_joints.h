@@ -13,12 +13,17 @@
 //  - Neck as separate cervical_1 ... cervical_N: each joint where two consecutive bones meet (the thoracic
 //    spine and cervical_1, ..., cervical_N and the skull).
 //  - Where two bones meet (sacrum: thoracic spine and synsacrum; tail_base: synsacrum and pygostyle; digit:
-//    carpometacarpus and major digit; alula; hip: synsacrum and femur; knee; ankle): the mean of the
-//    midpoints of their mutually closest voxel pairs within one voxel of their closest distance, sd the spread
-//    of those midpoints, the thinner bone's radius (the centre lies inside the condyle, not on the surface
-//    where the bones meet) and half the gap. Across a gap wider than two voxels (free caudal vertebrae, cartilage,
-//    a hip socket's space below the resolution) the child's end cap is taken instead: the centroid of its
-//    voxels within a radius of its extreme toward the parent, sd that radius.
+//    carpometacarpus and major digit; hip: synsacrum and femur): the mean of the midpoints of their
+//    mutually closest voxel pairs within one voxel of their closest distance, sd the spread of those midpoints
+//    and half the gap; for the digit and hip also the thinner bone's radius (the centre lies inside a
+//    condyle, not on the surface where the bones meet). The alula: the alular digit's end cap toward the hand's
+//    wrist end (it lies along the hand's leading edge, touching it over its length). Across a gap wider than two voxels (free caudal
+//    vertebrae, cartilage, a hip socket's space below the resolution) the child's end cap is taken instead:
+//    the centroid of its voxels within a radius of its extreme toward the parent, sd that radius. The child
+//    must meet the parent with one of its ends (its outer quarters along its main axis): a meeting at its
+//    middle is reported, not placed.
+//  - knee, ankle: the proximal bone's end cap away from its own parent (the femur's and the tibiotarsus's
+//    distal condyles, where the hinge axis runs), as the elbow's end-cap sphere.
 //  - foot: the tarsometatarsus's end cap away from the tibiotarsus (the toes rarely separate).
 //  - End sites: the bone's extreme voxel away from its parent joint (the scapula's posterior one, the
 //    coracoid's toward the sternum), sd two voxels along that direction: a tapering tip is lost from the mask
@@ -45,7 +50,7 @@ struct RuleJointOptions {
 };
 
 // One estimate per joint, axial first (neck_1 ... neck_N, head, sacrum, tail_base, bill_tip, tail_tip,
-// furcula_apex), then per side l_, r_ (digit, wingtip, alula, alula_tip, coracoid_foot, scapula_tip, hip,
+// furcula_apex), then per side l_, r_ (digit, wingtip, alula, coracoid_foot, scapula_tip, hip,
 // knee, ankle, foot, toe_1_tip ... toe_4_tip). Missing bones give unidentifiable estimates with the reason
 // ("l_knee: l_tibiotarsus not found in the bone mask"). `method` names the rule.
 std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& separation,

@@ -129,7 +129,7 @@ TEST(RigStage, RuleJointsOnTrueBones) {
     ASSERT_TRUE(j["identifiable"].get<bool>()) << name << ": " << j.dump();
     EXPECT_FALSE(j["method"].get<std::string>().empty()) << name;
     ASSERT_TRUE(truth.contains(name)) << name;
-    // Measured: 0.2-6.7 voxels (alula and toe tips, below the resolution, are the worst) ...
+    // Measured: 0.2-6.4 voxels (the toe tips, below the resolution, are the worst), error/sd 0.2-3.8 ...
     if (name != "neck_1" && name != "sacrum") {
       EXPECT_LT(truth[name]["error_mm"].get<double>(), 7.0 * voxel) << name;
     }
@@ -140,9 +140,10 @@ TEST(RigStage, RuleJointsOnTrueBones) {
   // RigStageSlow.SamplePipelineTwoPosesFromTheCt.)
   EXPECT_LT(truth["neck_1"]["error_mm"].get<double>(), 9.0 * voxel);
   EXPECT_LT(truth["sacrum"]["error_mm"].get<double>(), 9.0 * voxel);
-  EXPECT_EQ(rules, 39);  // 5 neck joints, head, sacrum, tail base, 3 end sites; 14 per side
-  // Joints between separate bones that meet (or, across a gap, at the child's end): measured 0.2-0.7 voxel.
-  for (const std::string name : {"neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "l_hip", "r_hip"})
+  EXPECT_EQ(rules, 37);  // 5 neck joints, head, sacrum, tail base, 3 end sites; 13 per side
+  // Joints between separate bones that meet (or, across a gap, at the child's end), and the knees at the femur's
+  // condyles: measured 0.2-0.9 voxel.
+  for (const std::string name : {"neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "l_hip", "r_hip", "l_knee", "r_knee"})
     EXPECT_LT(truth[name]["error_mm"].get<double>(), 1.0 * voxel) << name << ": " << joints["joints"][name].dump();
   // The rig carries them: neck, head, tail, hands, legs and feet besides the wings.
   const auto rig = nlohmann::json::parse(read_file(dir / "run" / "rig.json"));
