@@ -187,6 +187,40 @@ class Placer {
                    fmt::format("end cap of {} away from {}", bone, from));
   }
 
+  // The sacrum: the synsacrum's cross-section level with the hips along its own long axis (the pelvis, fused
+  // with it, turns about the hip axis; the body's axis is tilted by a raised head), the centroid of its voxels
+  // within a voxel of that level; sd along the axis the hips' own, dorsoventrally the plate's spread, laterally
+  // half a voxel. Without a hip,
+  // where the thoracic spine meets the synsacrum.
+  CentreEstimate sacrum(const std::vector<const CentreEstimate*>& hips) const {
+    const SeparatedBone* syn = sep_.find("synsacrum");
+    std::vector<const CentreEstimate*> found;
+    for (const CentreEstimate* h : hips)
+      if (h->identifiable) found.push_back(h);
+    if (!syn || found.empty()) return meeting("sacrum", "thoracic_spine", "synsacrum");
+    const dvec3 a = syn->main_axis;
+    double level = 0.0, var = 0.0;
+    for (const CentreEstimate* h : found)
+      level += glm::dot(h->centre - syn->centroid, a), var += glm::dot(a, h->covariance * a);
+    level /= static_cast<double>(found.size()), var /= static_cast<double>(found.size());
+    std::vector<dvec3> slab;
+    dvec3 mean(0.0);
+    for (const dvec3& p : voxel_centres(sep_, *syn))
+      if (std::abs(glm::dot(p - syn->centroid, a) - level) <= voxel_) slab.push_back(p), mean += p;
+    if (slab.empty()) return meeting("sacrum", "thoracic_spine", "synsacrum");
+    mean /= static_cast<double>(slab.size());
+    // Dorsoventrally the joint may lie anywhere in the plate's thickness (its spread); laterally the midline
+    // holds it to half a voxel.
+    const dvec3 d = glm::normalize(sep_.axes.dorsal - glm::dot(sep_.axes.dorsal, a) * a);
+    double var_d = 0.0;
+    for (const dvec3& p : slab) var_d += glm::dot(p - mean, d) * glm::dot(p - mean, d);
+    var_d /= static_cast<double>(slab.size());
+    const dvec3 l = glm::cross(a, d);
+    const double lateral = 0.5 * voxel_;
+    return at("sacrum", fmt::format("synsacrum level with the hip{} along its axis", found.size() > 1 ? "s" : ""), mean,
+              var * glm::outerProduct(a, a) + var_d * glm::outerProduct(d, d) + lateral * lateral * glm::outerProduct(l, l));
+  }
+
   // neck_1 ... neck_n and the head along a one-piece neck.
   std::vector<CentreEstimate> along_neck(int n) const {
     const SeparatedBone* neck = sep_.find("neck");
@@ -290,9 +324,9 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
                                                 o.min_long_bone_fraction * ax.body_length_mm));
     return rule();
   };
-  // The synsacrum is fused with the last thoracic vertebrae and the pelvis: the sacrum joint (fixed in the
-  // rig) where the free column meets it.
-  out.push_back(place.meeting("sacrum", "thoracic_spine", "synsacrum"));
+  const CentreEstimate l_hip = leg("l_hip", {"l_femur"}, [&] { return place.meeting("l_hip", "synsacrum", "l_femur", true); });
+  const CentreEstimate r_hip = leg("r_hip", {"r_femur"}, [&] { return place.meeting("r_hip", "synsacrum", "r_femur", true); });
+  out.push_back(place.sacrum({&l_hip, &r_hip}));
   out.push_back(place.meeting("tail_base", "synsacrum", "pygostyle"));
   out.push_back(place.tip("bill_tip", "skull", ax.anterior));
   out.push_back(place.tip("tail_tip", "pygostyle", -ax.anterior));
@@ -306,7 +340,7 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
     out.push_back(place.tip_toward(s + "coracoid_foot", s + "coracoid", "sternum"));
     out.push_back(place.tip(s + "scapula_tip", s + "scapula", -ax.anterior));  // the blade points back
     const std::string femur = s + "femur", tibio = s + "tibiotarsus", tmt = s + "tarsometatarsus";
-    out.push_back(leg(s + "hip", {femur}, [&] { return place.meeting(s + "hip", "synsacrum", femur, true); }));
+    out.push_back(s == "l_" ? l_hip : r_hip);
     out.push_back(leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }));
     out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.end_away(s + "ankle", tibio, femur); }));
     out.push_back(leg(s + "foot", {tibio, tmt}, [&] { return place.end_away(s + "foot", tmt, tibio); }));

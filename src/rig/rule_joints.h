@@ -12,7 +12,9 @@
 //    anywhere within half a spacing), across it half a level step.
 //  - Neck as separate cervical_1 ... cervical_N: each joint where two consecutive bones meet (the thoracic
 //    spine and cervical_1, ..., cervical_N and the skull).
-//  - Where two bones meet (sacrum: thoracic spine and synsacrum; tail_base: synsacrum and pygostyle; digit:
+//  - sacrum: the synsacrum's cross-section level with the hips along its own long axis (the pelvis, fused with
+//    it, turns about the hip axis); without a hip, where the thoracic spine meets the synsacrum.
+//  - Where two bones meet (tail_base: synsacrum and pygostyle; digit:
 //    carpometacarpus and major digit; hip: synsacrum and femur): the mean of the midpoints of their
 //    mutually closest voxel pairs within one voxel of their closest distance, sd the spread of those midpoints
 //    and half the gap; for the digit and hip also the thinner bone's radius (the centre lies inside a

@@ -6,7 +6,8 @@
 For each seed it writes the tucked and the spread sample phantom (`ivorybill phantom --preset sample --seed N`) and
 runs `ivorybill run pipelines/rig.yaml --input TUCKED --set rig.second_pose=SPREAD`. It then prints, per seed, the
 number of named bones and each wing joint's combined error in voxels with its error/sd ("-" where the joint has no
-centre). Seed 1 is the bundled scan. Writes build/bench/rig_seeds_bench.json.
+centre), then how many of the joints placed by rules were placed, how many lie within 2 and 4 voxels of the truth,
+and which have an error/sd above 3. Seed 1 is the bundled scan. Writes build/bench/rig_seeds_bench.json.
 """
 import argparse
 import json
@@ -43,7 +44,14 @@ def one_seed(seed, sets):
     for j in JOINTS:
         c = truth.get(j, {}).get("combined")
         joints[j] = None if c is None else {"error_voxels": c["error_voxels"], "error_over_sd": c["error_over_sd"]}
-    return {"seed": seed, "bones_named": rig["bones_named"], "seconds": rig["seconds"], "joints": joints}
+    # The joints placed by rules (neck, tail, digits, legs, end sites): how many, and how far off.
+    placed = json.loads((out / "joints.json").read_text())["joints"]
+    rules = {}
+    for name, j in placed.items():
+        if j.get("kind") == "rule" and j["identifiable"] and name in truth:
+            rules[name] = {"error_voxels": truth[name]["error_voxels"], "error_over_sd": truth[name]["error_over_sd"]}
+    return {"seed": seed, "bones_named": rig["bones_named"], "seconds": rig["seconds"], "joints": joints,
+            "rule_joints": rules, "rule_joints_total": sum(1 for j in placed.values() if j.get("kind") == "rule")}
 
 
 def main():
@@ -64,6 +72,15 @@ def main():
     print("cells: combined error in voxels (error/sd); target: within 1 voxel, error/sd 0.3-3")
     within = sum(1 for r in rows for j in JOINTS if r["joints"][j] and r["joints"][j]["error_voxels"] < 1.0)
     print(f"{within} of {len(rows) * len(JOINTS)} joints within 1 voxel")
+    print("\njoints placed by rules (neck, head, tail, digits, legs, end sites):")
+    print(f"{'seed':>4} {'placed':>8} {'<2 vox':>7} {'<4 vox':>7}  error/sd > 3")
+    for r in rows:
+        e = r["rule_joints"]
+        near2 = sum(1 for v in e.values() if v["error_voxels"] < 2.0)
+        near4 = sum(1 for v in e.values() if v["error_voxels"] < 4.0)
+        over = [f"{n} {v['error_voxels']:.1f} vox ({v['error_over_sd']:.1f})" for n, v in sorted(e.items())
+                if v["error_over_sd"] and v["error_over_sd"] > 3.0]
+        print(f"{r['seed']:>4} {len(e):>3} of {r['rule_joints_total']:<2} {near2:>7} {near4:>7}  {', '.join(over) or '-'}")
     BENCH.mkdir(parents=True, exist_ok=True)
     (BENCH / "rig_seeds_bench.json").write_text(json.dumps(rows, indent=1))
 

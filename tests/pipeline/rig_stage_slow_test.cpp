@@ -206,10 +206,10 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   }
   // The joints placed by rules, from the CT: the column in one piece is cut into neck, thorax and synsacrum by its
   // width profile and the neck's joints spaced along its centreline. Measured (voxels): neck_1 1.46, neck_2-5
-  // 0.74-2.52 (sd 3.2 mm), head 1.46, tail base 0.40, digits 0.46, wingtips 1.65, bill tip 3.98; error/sd
-  // 0.24-2.24. The sacrum is 8.3 voxels off (error/sd 4.6): the phantom puts that fixed joint 10 mm inside the
-  // synsacrum plate, level with the hips, where no bone edge marks it; the rule takes where the column meets the
-  // synsacrum. A right femur in fragments (6.4 mm of 38) gives no right leg joints, with the reason.
+  // 0.74-2.52 (sd 3.2 mm), head 1.46, tail base 0.40, digits 0.46, wingtips 1.65, bill tip 3.98, the sacrum 4.08
+  // (level with the left hip, 1.80, on the synsacrum; where the column meets the synsacrum it was 8.3: the phantom
+  // puts that fixed joint 10 mm inside the plate); error/sd 0.24-2.9. A right femur in fragments (6.4 mm of 38)
+  // gives no right leg joints, with the reason.
   const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
   for (const std::string name : {"neck_1", "neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "tail_tip",
                                  "l_digit", "r_digit", "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot"}) {
@@ -217,7 +217,7 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
     EXPECT_LT(t[name]["error_voxels"].get<double>(), name == "neck_3" || name == "neck_4" ? 3.0 : 2.0) << name;
   }
   for (const auto& [name, j] : joints["joints"].items()) {
-    if (j["kind"] != "rule" || !j["identifiable"].get<bool>() || !t.contains(name) || name == "sacrum") continue;
+    if (j["kind"] != "rule" || !j["identifiable"].get<bool>() || !t.contains(name)) continue;
     EXPECT_GT(t[name]["error_over_sd"].get<double>(), 0.2) << name;
     EXPECT_LT(t[name]["error_over_sd"].get<double>(), 3.0) << name;
   }
