@@ -1,6 +1,7 @@
 #include "rig/rule_joints.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -61,22 +62,16 @@ class Placer {
     const SeparatedBone* a = sep_.find(parent);
     const SeparatedBone* b = sep_.find(child);
     if (!a || !b) return missing(joint, fmt::format("{} not found in the bone mask", !a ? parent : child));
-    const std::vector<dvec3> pa = voxel_centres(sep_, *a), pb = voxel_centres(sep_, *b);
-    // Each voxel's closest partner across; the pairs within a voxel of the closest distance meet.
+    // Each voxel's closest partner across, searched within `reach` (a window of the label map about it, so a
+    // large bone costs its voxels near the other one, not the product of the two counts); the pairs within a
+    // voxel of the closest distance meet. Nothing within reach: a gap, and the child's end cap.
+    const double reach = 2.0 * voxel_ + glm::length(sep_.labels.geometry.spacing);
     std::vector<std::pair<double, dvec3>> pairs;
+    closest_partners(*a, *b, reach, pairs);
+    closest_partners(*b, *a, reach, pairs);
+    if (pairs.empty()) return child_end(joint, *a, *b, reach);
     double closest = std::numeric_limits<double>::infinity();
-    for (const auto* from : {&pa, &pb}) {
-      const auto& to = from == &pa ? pb : pa;
-      for (const dvec3& p : *from) {
-        double best = std::numeric_limits<double>::infinity();
-        dvec3 q(0.0);
-        for (const dvec3& t : to)
-          if (const double d = glm::length(t - p); d < best) best = d, q = t;
-        pairs.push_back({best, 0.5 * (p + q)});
-        closest = std::min(closest, best);
-      }
-    }
-    if (closest > 2.0 * voxel_ + glm::length(sep_.labels.geometry.spacing)) return child_end(joint, *a, *b, closest);
+    for (const auto& pr : pairs) closest = std::min(closest, pr.first);
     dvec3 mean(0.0);
     int n = 0;
     for (const auto& [d, mid] : pairs)
@@ -98,6 +93,36 @@ class Placer {
               spread / static_cast<double>(n) + dmat3(r * r + 0.25 * closest * closest));
   }
 
+  // For each voxel of `from` within `reach` (mm) of a voxel of `to`: the distance to the closest one and the
+  // midpoint between them.
+  void closest_partners(const SeparatedBone& from, const SeparatedBone& to, double reach,
+                        std::vector<std::pair<double, dvec3>>& out) const {
+    const ImageGeometry& g = sep_.labels.geometry;
+    std::array<std::int64_t, 3> w{}, lo{}, hi{};
+    for (int ax = 0; ax < 3; ++ax) {
+      w[ax] = static_cast<std::int64_t>(std::ceil(reach / g.spacing[ax]));
+      lo[ax] = std::max(from.bbox_min[ax], to.bbox_min[ax] - w[ax]);
+      hi[ax] = std::min(from.bbox_max[ax], to.bbox_max[ax] + w[ax]);
+    }
+    for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+          if (sep_.labels.voxels[g.linear_index(i, j, k)] != from.label) continue;
+          const dvec3 p = g.index_to_physical(dvec3(i, j, k));
+          double best = reach;
+          dvec3 q(0.0);
+          bool found = false;
+          for (std::int64_t c = std::max<std::int64_t>(0, k - w[2]); c <= std::min(g.dims[2] - 1, k + w[2]); ++c)
+            for (std::int64_t b = std::max<std::int64_t>(0, j - w[1]); b <= std::min(g.dims[1] - 1, j + w[1]); ++b)
+              for (std::int64_t a = std::max<std::int64_t>(0, i - w[0]); a <= std::min(g.dims[0] - 1, i + w[0]); ++a) {
+                if (sep_.labels.voxels[g.linear_index(a, b, c)] != to.label) continue;
+                const dvec3 t = g.index_to_physical(dvec3(a, b, c));
+                if (const double d = glm::length(t - p); d <= best) best = d, q = t, found = true;
+              }
+          if (found) out.push_back({best, 0.5 * (p + q)});
+        }
+  }
+
   // A bone's mean radius, as a rod of its volume and length; never under a voxel.
   double radius(const SeparatedBone& b) const {
     return std::max(voxel_, std::sqrt(b.volume_mm3 / (3.14159265358979 * std::max(b.length_mm, voxel_))));
@@ -106,7 +131,8 @@ class Placer {
   CentreEstimate child_end(const std::string& joint, const SeparatedBone& parent, const SeparatedBone& child,
                            double gap) const {
     const dvec3 toward = glm::dot(child.main_axis, parent.centroid - child.centroid) >= 0.0 ? child.main_axis : -child.main_axis;
-    return end_cap(joint, child, toward, fmt::format("end cap of {} toward {} ({:.1f} mm gap)", child.name, parent.name, gap));
+    return end_cap(joint, child, toward,
+                   fmt::format("end cap of {} toward {} (a gap of more than {:.1f} mm)", child.name, parent.name, gap));
   }
   // The centroid of the bone's voxels within a radius (from its volume and length) of its extreme along
   // `direction`, sd that radius.

@@ -14,16 +14,16 @@
 //    spine and cervical_1, ..., cervical_N and the skull).
 //  - sacrum: the synsacrum's cross-section level with the hips along its own long axis (the pelvis, fused with
 //    it, turns about the hip axis); without a hip, where the thoracic spine meets the synsacrum.
-//  - Where two bones meet (tail_base: synsacrum and pygostyle; digit:
-//    carpometacarpus and major digit; hip: synsacrum and femur): the mean of the midpoints of their
-//    mutually closest voxel pairs within one voxel of their closest distance, sd the spread of those midpoints
-//    and half the gap; for the digit and hip also the thinner bone's radius (the centre lies inside a
-//    condyle, not on the surface where the bones meet). The alula: the alular digit's end cap toward the hand's
-//    wrist end (it lies along the hand's leading edge, touching it over its length). Across a gap wider than two voxels (free caudal
-//    vertebrae, cartilage, a hip socket's space below the resolution) the child's end cap is taken instead:
-//    the centroid of its voxels within a radius of its extreme toward the parent, sd that radius. The child
-//    must meet the parent with one of its ends (its outer quarters along its main axis): a meeting at its
-//    middle is reported, not placed.
+//  - Where two bones meet (tail_base: synsacrum and pygostyle; digit: carpometacarpus and major digit; hip:
+//    synsacrum and femur): the mean of the midpoints of their mutually closest voxel pairs within one voxel of
+//    their closest distance, sd the spread of those midpoints and half the gap; for the digit and hip also the
+//    thinner bone's radius (the centre lies inside a condyle, not on the surface where the bones meet). Across
+//    a gap wider than two voxels and a voxel diagonal (free caudal vertebrae, cartilage, a hip socket's space
+//    below the resolution) the child's end cap is taken instead: the centroid of its voxels within a radius of
+//    its extreme toward the parent, sd that radius. The child must meet the parent with one of its ends (its
+//    outer quarters along its main axis): a meeting at its middle is reported, not placed.
+//  - alula: the alular digit's end cap toward the hand's wrist end (it lies along the hand's leading edge,
+//    touching it over its length).
 //  - knee, ankle: the proximal bone's end cap away from its own parent (the femur's and the tibiotarsus's
 //    distal condyles, where the hinge axis runs), as the elbow's end-cap sphere.
 //  - foot: the tarsometatarsus's end cap away from the tibiotarsus (the toes rarely separate).

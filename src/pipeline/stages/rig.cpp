@@ -697,7 +697,10 @@ StageDefinition rig_stage() {
     // The joints no articular fit reaches (neck, head, tail, digits, legs) and the end sites: placed by rules
     // from the bones (rule_joints.h), from the first scan alone.
     const std::size_t fitted_joints = results.size();
-    for (rig::CentreEstimate& e : rig::rule_joint_centres(sep)) {
+    const auto tr = clock_type::now();
+    std::vector<rig::CentreEstimate> placed = rig::rule_joint_centres(sep);
+    c.metrics["rule_joints_ms"] = ms_since(tr);
+    for (rig::CentreEstimate& e : placed) {
       JointResult r;
       r.joint = e.joint;
       r.geometric = r.combined = std::move(e);
