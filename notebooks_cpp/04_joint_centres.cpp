@@ -6,7 +6,8 @@
 // Output: in the folder given as second argument (default: notebook_04_out/): the spread scan
 //         (spread/ct.nrrd, the stage reads the second pose from a file), a landmark file for the first pose
 //         (a point inside each bone, as a researcher would place in 3D Slicer), and the rig stage's outputs:
-//         joints.json, rig.json, bones.json, report/rig_joints.png; a printed table of the errors.
+//         joints.json, rig.json, bones.json, report/rig_joints.png; a printed table of the fitted joints'
+//         errors, then the errors of the joints placed by rules (neck, head, tail, digits, legs, end sites).
 // Run: build/notebooks/notebook_04_joint_centres <repository root> [output folder] [ct]
 //
 // The stage runs here as the pipeline runs it (pipelines/rig.yaml: ... bone_mask, rig), on the true bone
@@ -113,8 +114,11 @@ int main(int argc, char** argv) {
                   e[err].get<double>() / std::max(e[sd].get<double>(), 1e-9));
     return std::string(b);
   };
+  const auto joints = nlohmann::json::parse(read_file(out / "run/joints.json"));
+  const auto placed_by_rule = [&](const std::string& name) { return joints["joints"][name]["kind"] == "rule"; };
   int combined_within_voxel = 0, compared = 0;
   for (const auto& [name, e] : t["joints"].items()) {
+    if (placed_by_rule(name)) continue;
     const nlohmann::json none;
     std::printf("%-11s | %-22s | %-27s | %-22s\n", name.c_str(),
                 cell(e.value("geometric", none), "error_mm", "sd_mm").c_str(),
@@ -122,9 +126,15 @@ int main(int argc, char** argv) {
                 cell(e.value("combined", none), "error_mm", "sd_mm").c_str());
     if (e.contains("combined")) ++compared, combined_within_voxel += e["combined"]["error_mm"].get<double>() < voxel;
   }
+  // The rig's other joints (neck, head, tail, digits, legs, end sites), placed by rules from the first scan
+  // (rig/rule_joints.h): each with its rule and an sd of how far the rule may be off.
+  std::printf("\nplaced by rules:\n");
+  for (const auto& [name, e] : t["joints"].items())
+    if (placed_by_rule(name))
+      std::printf("  %-16s %s  %s\n", name.c_str(), cell(e, "error_mm", "sd_mm").c_str(),
+                  joints["joints"][name]["method"].get<std::string>().c_str());
   for (const auto& w : warnings)
     if (w.find("is not named") == std::string::npos) std::printf("warning: %s\n", w.c_str());
-  const auto joints = nlohmann::json::parse(read_file(out / "run/joints.json"));
   for (const auto& [name, j] : joints["joints"].items()) {
     // Reasons name their joint.
     if (!j["identifiable"].get<bool>()) std::printf("%s\n", j["reason"].get<std::string>().c_str());
