@@ -124,6 +124,9 @@ class Namer {
       else
         miss("sternum", "no large midline piece");
     }
+    // Fragments of the sternum: large midline pieces touching it (a keel or plate split off at a constriction:
+    // sample phantom, 1573 mm3 beside its 4205 left unnamed), before the column is sought dorsal of it.
+    absorb_touching("sternum");
     const int sternum = at("sternum");
     // The vertebral column: the largest remaining midline piece dorsal of the sternum.
     const double sternum_d = sternum >= 0 ? d(sternum) : -kInf;
@@ -186,6 +189,24 @@ class Namer {
       for (int k = 1; k <= n; ++k)
         miss(fmt::format("cervical_{}", k),
              fmt::format("the neck splits into {} pieces, {} expected (vertebrae merged or missing)", neck.size(), n));
+    }
+    // Fragments of the skull: large midline pieces touching it, split parts of its connected piece (the thickness
+    // jump cuts the braincase from the bill: sample phantom, 817 mm3 beside its 1367 left unnamed). After the
+    // neck is named, whose vertebrae touch the skull too.
+    absorb_touching("skull");
+  }
+
+  // Free midline pieces touching bone `name` (touch_mm) and holding at least a quarter of its volume join it as
+  // its fragments (part_of). Only direct neighbours, and only large ones: a neck vertebra the naming left
+  // unnamed touches the skull too, and the next vertebra it, but each is small beside the skull.
+  void absorb_touching(const std::string& name) {
+    const int b = at(name);
+    if (b < 0 || o_.touch_mm <= 0.0) return;
+    for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
+      if (!free(i) || !midline(i) || gap(i, b) >= o_.touch_mm || vol(i) < 0.25 * vol(b)) continue;
+      out_.part_of[static_cast<std::size_t>(i)] = name;
+      out_.reasons[static_cast<std::size_t>(i)] =
+          fmt::format("fragment of {} (touches it, {:.0f} % of its volume)", name, 100.0 * vol(i) / vol(b));
     }
   }
 

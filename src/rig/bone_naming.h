@@ -45,15 +45,16 @@ struct BoneNamingOptions {
   // Pieces closer than this (mm) touch: parts of one connected piece split apart, with no joint gap between.
   // A piece touching the radius or ulna is a fragment of it (BoneNaming::part_of); the carpometacarpus is
   // never a piece touching the forearm. So a hand or alula the mask fuses to the forearm's end is taken for
-  // forearm, and the hand reported missing beyond it. 0: off.
+  // forearm, and the hand reported missing beyond it. A free midline piece touching the skull or the sternum
+  // is a fragment of it (the braincase split from the bill, the keel from the plate). 0: off.
   double touch_mm = 0.0;
 };
 
 struct BoneNaming {
   std::vector<std::string> names;    // per piece, "" when unnamed
   // Per piece: the named bone it is a fragment of ("" for none): a piece touching the radius or ulna beyond
-  // the elbow (their distal ends, split off where the thin shafts narrow) belongs to that bone, so the
-  // separation merges it into its label.
+  // the elbow (their distal ends, split off where the thin shafts narrow), or a midline piece touching the
+  // skull or the sternum, belongs to that bone, so the separation merges it into its label.
   std::vector<std::string> part_of;
   std::vector<std::string> reasons;  // per piece: the rule, or why no rule applied
   std::vector<std::string> missing;  // "name: reason" for expected bones left without a piece

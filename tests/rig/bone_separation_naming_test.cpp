@@ -208,6 +208,44 @@ TEST(BoneNaming, ABraincaseSplitFromTheBillIsNotTakenForTheFurcula) {
     }
 }
 
+// The same braincase, and the sternum's posterior half split from its anterior one, touching their bones (split
+// parts of one connected piece, touch_mm): they are fragments of the skull and the sternum, merged into their labels
+// by the separation. A small piece touching the skull (a vertebra the naming left unnamed) is not.
+TEST(BoneNaming, LargeTouchingMidlinePiecesAreFragmentsOfTheSkullAndTheSternum) {
+  auto rods = skeleton();
+  auto find = [&](const std::string& name) {
+    return std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
+  };
+  auto skull = find("skull");
+  skull->a.z -= 65.0, skull->b.z -= 65.0;  // the head held low, as in the sample phantom's body axes
+  const dvec3 cut = glm::mix(skull->a, skull->b, 0.3);
+  const Rod braincase{"braincase", skull->a, cut, 600};
+  const Rod bit{"bit", skull->b + dvec3(0, 0, 4), skull->b + dvec3(-4, 0, 6), 40};
+  skull->a = cut + 0.5 * glm::normalize(skull->b - skull->a);
+  skull->volume = 1400;
+  auto sternum = find("sternum");
+  const Rod back_half{"sternum (posterior half)", sternum->a, dvec3(-5, 0, -17), 1500};
+  sternum->a = dvec3(-4, 0, -17);
+  sternum->volume = 1500;
+  rods.push_back(braincase);
+  rods.push_back(back_half);
+  rods.push_back(bit);
+  BoneNamingOptions o;
+  o.touch_mm = 2.0;
+  const BoneNaming n = name_rods(rods, {}, o);
+  const std::size_t first_added = rods.size() - 3;
+  EXPECT_EQ(n.part_of[first_added], "skull") << n.reasons[first_added];
+  EXPECT_EQ(n.part_of[first_added + 1], "sternum") << n.reasons[first_added + 1];
+  EXPECT_NE(n.reasons[first_added + 1].find("fragment of sternum"), std::string::npos) << n.reasons[first_added + 1];
+  EXPECT_EQ(n.part_of[first_added + 2], "") << n.reasons[first_added + 2];  // 3 % of the skull
+  for (std::size_t i = 0; i < first_added; ++i) {
+    // The axial bones keep their names (the rods of the wings touch at this touch_mm: forearm fragments).
+    if (rods[i].name.rfind("l_", 0) == 0 || rods[i].name.rfind("r_", 0) == 0) continue;
+    EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+    EXPECT_EQ(n.part_of[i], "") << rods[i].name;
+  }
+}
+
 // The hand in two pieces: its major and minor metacarpals side by side, the thin minor one nearer the forearm. The
 // larger is the carpometacarpus (the minor one alone would tilt and shift the hand's axis); the minor is left out
 // with its reason.
