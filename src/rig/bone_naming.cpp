@@ -324,39 +324,54 @@ class Namer {
         digits(side, cmc, forearm);
       }
     }
-    // Leg: femur, tibiotarsus, tarsometatarsus, toes outward from the synsacrum.
-    int prev = hip_;
+    // Leg. Anchored on the tibiotarsus, the longest leg bone of a bird and the one a 1 mm scan keeps whole: the
+    // femur's thin cortex around its marrow falls apart (sample phantom: 39 % of it in the mask, in pieces of 6-18 mm
+    // of its 38), so a chain from the hip took a femur fragment and found nothing beyond it. The tibiotarsus is
+    // the longest free piece on the side ventral of the sternum's centre (the legs hang below the breastbone; the
+    // folded wings lie above it) and at least min_leg_bone_fraction of the body long; the femur the largest piece
+    // within 2 g of the synsacrum, ventral of it and posterior of the sternum's centre (the hip is behind the
+    // breastbone in every bird; the hip joint is a deep socket, a wider gap in CT); the tarsometatarsus the longest
+    // piece within g of the tibiotarsus beyond it (farther from the hip by a quarter of its length, so a fragment
+    // beside it is not taken; a speck of the tibiotarsus's end is nearer than the tarsometatarsus).
     const double hip_d = hip_ >= 0 ? d(hip_) : kInf;
     const double sternum_a = sternum >= 0 ? a(sternum) : kInf;
-    for (const char* b : {"femur", "tibiotarsus", "tarsometatarsus"}) {
-      int here = at(s + b);
-      if (here < 0 && prev >= 0) {
-        const bool first = std::string(b) == "femur";
-        const double limit = first ? 2 * g : g;  // the hip joint is a deep socket: a wider gap in CT
-        // The femur hangs ventral of the synsacrum and posterior of the sternum's centre (the hip is behind
-        // the breastbone in every bird).
-        // Beyond the femur each bone lies farther from the hip than the one before (by a quarter of that
-        // one's length), so fragments of one bone side by side are not taken for the next bone.
-        const double reach = first ? 0.0 : dist(prev, hip_) + 0.25 * f(prev).length_mm;
-        here = best(
-            [&](int i) {
-              return lateral(i) && gap(i, prev) <= limit &&
-                     (first ? (d(i) < hip_d && a(i) < sternum_a) : dist(i, hip_) > reach);
-            },
-            [&](int i) { return gap(i, prev); });
-        if (here >= 0)
-          give(here, s + b,
-               first ? "lateral piece ventral of the synsacrum nearest to it" : "next piece of the leg chain");
-        else
-          miss(s + b, fmt::format("no piece within {} mm of the previous bone of the leg{}", limit,
-                                  first ? " (ventral of the synsacrum, posterior of the sternum)"
-                                        : " and farther from the hip"));
-        here = at(s + b);
-      } else if (here < 0) {
-        miss(s + b, "the leg chain stops before it");
-      }
-      prev = here;
+    const double sternum_d = sternum >= 0 ? d(sternum) : kInf;
+    int femur = at(s + "femur");
+    if (femur < 0 && hip_ >= 0) {
+      femur = best([&](int i) { return lateral(i) && gap(i, hip_) <= 2 * g && d(i) < hip_d && a(i) < sternum_a; },
+                   [&](int i) { return -vol(i); });
+      if (femur >= 0)
+        give(femur, s + "femur", "largest lateral piece within reach of the synsacrum, ventral of it");
+      else
+        miss(s + "femur", fmt::format("no piece within {} mm of the synsacrum (ventral of it, posterior of the sternum)", 2 * g));
+    } else if (femur < 0) {
+      miss(s + "femur", "no synsacrum (or thoracic spine) to find the hip");
     }
+    int tibio = at(s + "tibiotarsus");
+    if (tibio < 0) {
+      tibio = best([&](int i) { return lateral(i) && d(i) < sternum_d && f(i).length_mm >= o_.min_leg_bone_fraction * L_; },
+                   [&](int i) { return -f(i).length_mm; });
+      if (tibio >= 0)
+        give(tibio, s + "tibiotarsus", "longest lateral piece ventral of the sternum");
+      else
+        miss(s + "tibiotarsus", fmt::format("no lateral piece ventral of the sternum {:.0f} mm long or more",
+                                            o_.min_leg_bone_fraction * L_));
+    }
+    int prev = tibio;
+    if (at(s + "tarsometatarsus") < 0) {
+      if (tibio < 0) {
+        miss(s + "tarsometatarsus", "the leg chain stops before it: no tibiotarsus");
+      } else {
+        const double reach = hip_ >= 0 ? dist(tibio, hip_) + 0.25 * f(tibio).length_mm : -kInf;
+        const int t = best([&](int i) { return lateral(i) && gap(i, tibio) <= g && (hip_ < 0 || dist(i, hip_) > reach); },
+                           [&](int i) { return -f(i).length_mm; });
+        if (t >= 0)
+          give(t, s + "tarsometatarsus", "longest piece of the leg chain beyond the tibiotarsus");
+        else
+          miss(s + "tarsometatarsus", fmt::format("no piece within {} mm of the tibiotarsus and farther from the hip", g));
+      }
+    }
+    prev = at(s + "tarsometatarsus");
     const std::string toes[] = {s + "toe_1", s + "toe_2", s + "toe_3", s + "toe_4"};
     if (prev < 0) {
       for (const auto& t : toes) miss(t, "the leg chain stops before it: no tarsometatarsus");

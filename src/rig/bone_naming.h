@@ -48,6 +48,9 @@ struct BoneNamingOptions {
   // forearm, and the hand reported missing beyond it. A free midline piece touching the skull or the sternum
   // is a fragment of it (the braincase split from the bill, the keel from the plate). 0: off.
   double touch_mm = 0.0;
+  // The tibiotarsus, which anchors the leg, is at least this fraction of the body long (sample phantom: 58 mm
+  // of 198, the tarsometatarsus 30, the femur 38; a tenth leaves out fragments and toes).
+  double min_leg_bone_fraction = 0.1;
 };
 
 struct BoneNaming {

@@ -204,13 +204,32 @@ class Placer {
                    fmt::format("end cap of {}alular_digit toward the wrist end of the hand", s));
   }
 
-  // The end cap of `bone` away from `from`.
-  CentreEstimate end_away(const std::string& joint, const std::string& bone, const std::string& from) const {
+  // The end cap of `bone` away from (toward, `toward`) `other`'s centroid, along its main axis. `beyond`: the
+  // joint's centre lies a condyle's radius past this end, and its sd says so (the bone's radius added).
+  CentreEstimate end_away(const std::string& joint, const std::string& bone, const std::string& other,
+                          bool toward = false, bool beyond = false) const {
     const SeparatedBone* b = sep_.find(bone);
-    const SeparatedBone* f = sep_.find(from);
-    if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : from));
-    return end_cap(joint, *b, glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0 ? b->main_axis : -b->main_axis,
-                   fmt::format("end cap of {} away from {}", bone, from));
+    const SeparatedBone* f = sep_.find(other);
+    if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : other));
+    const bool along = (glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0) != toward;
+    CentreEstimate e = end_cap(joint, *b, along ? b->main_axis : -b->main_axis,
+                               fmt::format("end cap of {} {} {}", bone, toward ? "toward" : "away from", other));
+    if (beyond) e.covariance += dmat3(radius(*b) * radius(*b));
+    return e;
+  }
+  // The knee: at the femur's distal condyles (its end cap away from the hip) when that end reaches the
+  // tibiotarsus's proximal end; else (the femur's distal part missing from the mask, its end cap far from the
+  // tibiotarsus) at the tibiotarsus's proximal end, which lies a condyle's radius beyond the knee's centre.
+  CentreEstimate knee(const std::string& s, CentreEstimate from_femur, CentreEstimate from_tibiotarsus, double max_gap) const {
+    if (from_femur.identifiable &&
+        (!from_tibiotarsus.identifiable || glm::length(from_femur.centre - from_tibiotarsus.centre) <= max_gap))
+      return from_femur;
+    if (!from_tibiotarsus.identifiable) return from_femur;
+    if (from_femur.identifiable)
+      from_tibiotarsus.method += fmt::format(" (the femur's distal end cap lies {:.1f} mm from it: its distal part is not in the mask)",
+                                             glm::length(from_femur.centre - from_tibiotarsus.centre));
+    from_tibiotarsus.joint = s + "knee";
+    return from_tibiotarsus;
   }
 
   // The sacrum: the synsacrum's cross-section level with the hips along its own long axis (the pelvis, fused
@@ -367,8 +386,10 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
     out.push_back(place.tip(s + "scapula_tip", s + "scapula", -ax.anterior));  // the blade points back
     const std::string femur = s + "femur", tibio = s + "tibiotarsus", tmt = s + "tarsometatarsus";
     out.push_back(s == "l_" ? l_hip : r_hip);
-    out.push_back(leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }));
-    out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.end_away(s + "ankle", tibio, femur); }));
+    out.push_back(place.knee(s, leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }),
+                             leg(s + "knee", {tibio}, [&] { return place.end_away(s + "knee", tibio, "synsacrum", true, true); }),
+                             o.max_knee_gap_mm));
+    out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.meeting(s + "ankle", tibio, tmt, true); }));
     out.push_back(leg(s + "foot", {tibio, tmt}, [&] { return place.end_away(s + "foot", tmt, tibio); }));
     for (int t = 1; t <= 4; ++t)
       out.push_back(place.tip_away(fmt::format("{}toe_{}_tip", s, t), fmt::format("{}toe_{}", s, t), tmt));

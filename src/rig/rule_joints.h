@@ -15,17 +15,19 @@
 //  - sacrum: the synsacrum's cross-section level with the hips along its own long axis (the pelvis, fused with
 //    it, turns about the hip axis); without a hip, where the thoracic spine meets the synsacrum.
 //  - Where two bones meet (tail_base: synsacrum and pygostyle; digit: carpometacarpus and major digit; hip:
-//    synsacrum and femur): the mean of the midpoints of their mutually closest voxel pairs within one voxel of
-//    their closest distance, sd the spread of those midpoints and half the gap; for the digit and hip also the
-//    thinner bone's radius (the centre lies inside a condyle, not on the surface where the bones meet). Across
-//    a gap wider than two voxels and a voxel diagonal (free caudal vertebrae, cartilage, a hip socket's space
-//    below the resolution) the child's end cap is taken instead: the centroid of its voxels within a radius of
-//    its extreme toward the parent, sd that radius. The child must meet the parent with one of its ends (its
-//    outer quarters along its main axis): a meeting at its middle is reported, not placed.
+//    synsacrum and femur; ankle: tibiotarsus and tarsometatarsus): the mean of the midpoints of their mutually
+//    closest voxel pairs within one voxel of their closest distance, sd the spread of those midpoints and half
+//    the gap; for the digit, hip and ankle also the thinner bone's radius (the centre lies inside a condyle,
+//    not on the surface where the bones meet). Across a gap wider than two voxels and a voxel diagonal (free
+//    caudal vertebrae, cartilage, a hip socket's space below the resolution) the child's end cap is taken
+//    instead: the centroid of its voxels within a radius of its extreme toward the parent, sd that radius. The
+//    child must meet the parent with one of its ends (its outer quarters along its main axis): a meeting at its
+//    middle is reported, not placed.
 //  - alula: the alular digit's end cap toward the hand's wrist end (it lies along the hand's leading edge,
 //    touching it over its length).
-//  - knee, ankle: the proximal bone's end cap away from its own parent (the femur's and the tibiotarsus's
-//    distal condyles, where the hinge axis runs), as the elbow's end-cap sphere.
+//  - knee: the femur's end cap away from the synsacrum (its distal condyles, where the hinge axis runs, as the
+//    elbow's end-cap sphere), when it lies within max_knee_gap_mm of the tibiotarsus's proximal end cap; else
+//    that proximal end cap, sd its radius twice over (the knee's centre lies a condyle's radius beyond it).
 //  - foot: the tarsometatarsus's end cap away from the tibiotarsus (the toes rarely separate).
 //  - End sites: the bone's extreme voxel away from its parent joint (the scapula's posterior one, the
 //    coracoid's toward the sternum), sd two voxels along that direction: a tapering tip is lost from the mask
@@ -49,6 +51,9 @@ struct RuleJointOptions {
   // A femur, tibiotarsus or tarsometatarsus shorter than this fraction of the body length is a fragment of
   // the hollow shaft: the leg joints on it are not placed (as wing_plausibility.h does for the wing).
   double min_long_bone_fraction = 0.05;
+  // The femur's distal end cap is the knee only within this distance (mm) of the tibiotarsus's proximal end;
+  // farther, the femur's distal part is missing from the mask and the tibiotarsus's end stands in.
+  double max_knee_gap_mm = 8.0;
 };
 
 // One estimate per joint, axial first (neck_1 ... neck_N, head, sacrum, tail_base, bill_tip, tail_tip,

@@ -208,20 +208,26 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   // width profile and the neck's joints spaced along its centreline. Measured (voxels): neck_1 1.46, neck_2-5
   // 0.74-2.52 (sd 3.2 mm), head 1.46, tail base 0.40, digits 0.46, wingtips 1.65, bill tip 3.98, the sacrum 4.08
   // (level with the left hip, 1.80, on the synsacrum; where the column meets the synsacrum it was 8.3: the phantom
-  // puts that fixed joint 10 mm inside the plate); error/sd 0.24-2.9. A right femur in fragments (6.4 mm of 38)
-  // gives no right leg joints, with the reason.
+  // puts that fixed joint 10 mm inside the plate); error/sd 0.24-2.9. The legs, anchored on the tibiotarsi: knees
+  // 3.3 / 3.1 (the tibiotarsus's proximal end: the femurs' distal parts are not in the mask), ankles 2.5 / 2.6,
+  // feet 1.2 / 1.2, the left hip 1.8; the right femur is a 6.4 mm fragment, so no right hip, with the reason.
   const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
   for (const std::string name : {"neck_1", "neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "tail_tip",
-                                 "l_digit", "r_digit", "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot"}) {
+                                 "l_digit", "r_digit", "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot",
+                                 "l_hip", "l_foot", "r_foot"}) {
     ASSERT_TRUE(t.contains(name)) << name << ": " << joints["joints"][name].dump();
     EXPECT_LT(t[name]["error_voxels"].get<double>(), name == "neck_3" || name == "neck_4" ? 3.0 : 2.0) << name;
+  }
+  for (const std::string name : {"l_knee", "r_knee", "l_ankle", "r_ankle"}) {
+    ASSERT_TRUE(t.contains(name)) << name << ": " << joints["joints"][name].dump();
+    EXPECT_LT(t[name]["error_voxels"].get<double>(), 3.5) << name;
   }
   for (const auto& [name, j] : joints["joints"].items()) {
     if (j["kind"] != "rule" || !j["identifiable"].get<bool>() || !t.contains(name)) continue;
     EXPECT_GT(t[name]["error_over_sd"].get<double>(), 0.2) << name;
     EXPECT_LT(t[name]["error_over_sd"].get<double>(), 3.0) << name;
   }
-  EXPECT_NE(joints["joints"]["r_knee"]["reason"].get<std::string>().find("fragment"), std::string::npos);
+  EXPECT_NE(joints["joints"]["r_hip"]["reason"].get<std::string>().find("fragment"), std::string::npos);
   const auto bones = nlohmann::json::parse(read_file(dir / "run/bones.json"));
   int column_parts = 0;
   for (const auto& b : bones["bones"]) column_parts += b["name"] == "neck" || b["name"] == "synsacrum";

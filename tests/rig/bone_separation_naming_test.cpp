@@ -246,6 +246,27 @@ TEST(BoneNaming, LargeTouchingMidlinePiecesAreFragmentsOfTheSkullAndTheSternum) 
   }
 }
 
+// A femur in fragments (its thin cortex around the marrow falls apart at 1 mm voxels): the leg is anchored on the
+// tibiotarsus, the longest leg bone, so it and the tarsometatarsus and toes beyond it are still found; the femur is
+// the larger fragment at the hip. Before, the chain took the fragment nearest the hip and found nothing beyond it.
+TEST(BoneNaming, AFemurInFragmentsStillGivesTheLegBeyondIt) {
+  auto rods = skeleton();
+  for (auto& r : rods)
+    if (r.name.size() > 2 && r.name.substr(2) == "femur") {
+      const dvec3 a = r.a, b = r.b;
+      r.b = glm::mix(a, b, 0.35), r.volume = 120;  // the head and neck, 8 mm
+      rods.push_back({r.name.substr(0, 2) + "femur fragment", glm::mix(a, b, 0.55), glm::mix(a, b, 0.7), 40});
+    }
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i) {
+    if (rods[i].name.find("fragment") != std::string::npos) {
+      EXPECT_EQ(n.names[i], "") << rods[i].name << ": " << n.reasons[i];
+    } else {
+      EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+    }
+  }
+}
+
 // The hand in two pieces: its major and minor metacarpals side by side, the thin minor one nearer the forearm. The
 // larger is the carpometacarpus (the minor one alone would tilt and shift the hand's axis); the minor is left out
 // with its reason.
