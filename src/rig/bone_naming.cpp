@@ -362,11 +362,22 @@ class Namer {
       if (tibio < 0) {
         miss(s + "tarsometatarsus", "the leg chain stops before it: no tibiotarsus");
       } else {
+        // The tibiotarsus's thin distal shaft can break off (noise seeds 2 and 3: a 10 mm piece, touching it or a
+        // few mm from it, between it and the tarsometatarsus): the search also goes on from the pieces within g of
+        // it, the longest beyond is the tarsometatarsus, and the others touching the tibiotarsus are its fragments.
+        std::vector<int> end = {tibio};
+        for (int i = 0; i < static_cast<int>(p_.size()); ++i)
+          if (free(i) && lateral(i) && gap(i, tibio) <= g) end.push_back(i);
         const double reach = hip_ >= 0 ? dist(tibio, hip_) + 0.25 * f(tibio).length_mm : -kInf;
-        const int t = best([&](int i) { return lateral(i) && gap(i, tibio) <= g && (hip_ < 0 || dist(i, hip_) > reach); },
+        const int t = best([&](int i) { return lateral(i) && gap_to(i, end) <= g && (hip_ < 0 || dist(i, hip_) > reach); },
                            [&](int i) { return -f(i).length_mm; });
         if (t >= 0)
           give(t, s + "tarsometatarsus", "longest piece of the leg chain beyond the tibiotarsus");
+        for (std::size_t k = 1; k < end.size(); ++k)
+          if (free(end[k]) && o_.touch_mm > 0.0 && gap(end[k], tibio) < o_.touch_mm) {
+            out_.part_of[static_cast<std::size_t>(end[k])] = s + "tibiotarsus";
+            out_.reasons[static_cast<std::size_t>(end[k])] = "fragment of " + s + "tibiotarsus (touches it)";
+          }
         else
           miss(s + "tarsometatarsus", fmt::format("no piece within {} mm of the tibiotarsus and farther from the hip", g));
       }

@@ -209,8 +209,8 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   // 0.74-2.52 (sd 3.2 mm), head 1.46, tail base 0.40, digits 0.46, wingtips 1.65, bill tip 3.98, the sacrum 4.08
   // (level with the left hip, 1.80, on the synsacrum; where the column meets the synsacrum it was 8.3: the phantom
   // puts that fixed joint 10 mm inside the plate); error/sd 0.24-2.9. The legs, anchored on the tibiotarsi: knees
-  // 3.3 / 3.1 (the tibiotarsus's proximal end: the femurs' distal parts are not in the mask), ankles 2.5 / 2.6,
-  // feet 1.2 / 1.2, the left hip 1.8; the right femur is a 6.4 mm fragment, so no right hip, with the reason.
+  // 0.94 / 3.06 (the tibiotarsus's proximal end: the femurs' distal parts are not in the mask), ankles 2.45 / 2.64,
+  // feet 1.20 / 1.20, the left hip 1.80; the right femur is a 6.4 mm fragment, so no right hip, with the reason.
   const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
   for (const std::string name : {"neck_1", "neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "tail_tip",
                                  "l_digit", "r_digit", "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot",
