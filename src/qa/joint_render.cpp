@@ -20,10 +20,11 @@ namespace ivorybill::qa {
 
 glm::dvec3 categorical_colour(std::size_t i) {
   // Okabe & Ito (2008), "Color Universal Design": orange, sky blue, bluish green, yellow, blue, vermillion,
-  // reddish purple; then three muted tones so that neighbouring bones of a chain stay distinct.
+  // reddish purple; then three muted tones so that neighbouring bones of a chain stay distinct. None is grey:
+  // grey is for the pieces no rule named.
   static const glm::dvec3 palette[] = {{0.902, 0.624, 0.000}, {0.337, 0.706, 0.914}, {0.000, 0.620, 0.451},
                                        {0.941, 0.894, 0.259}, {0.000, 0.447, 0.698}, {0.835, 0.369, 0.000},
-                                       {0.800, 0.475, 0.655}, {0.600, 0.600, 0.600}, {0.550, 0.340, 0.200},
+                                       {0.800, 0.475, 0.655}, {0.400, 0.380, 0.720}, {0.550, 0.340, 0.200},
                                        {0.400, 0.550, 0.300}};
   return palette[i % (sizeof(palette) / sizeof(palette[0]))];
 }

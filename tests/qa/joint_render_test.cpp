@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -42,6 +43,8 @@ TEST(JointRender, PaletteHasTenDistinctColoursAndCycles) {
     const glm::dvec3 c = categorical_colour(i);
     seen.insert({c.r, c.g, c.b});
     EXPECT_EQ(categorical_colour(i + 10), c);
+    // No named bone looks like an unnamed (grey) piece: its channels spread by at least 0.2.
+    EXPECT_GE(std::max({c.r, c.g, c.b}) - std::min({c.r, c.g, c.b}), 0.2) << i;
   }
   EXPECT_EQ(seen.size(), 10u);
 }
