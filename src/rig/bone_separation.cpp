@@ -118,7 +118,10 @@ void split_merged_column(const Grid& grid, const std::vector<std::size_t>& order
   const bool want_neck = !r.find("cervical_1") && !r.find("neck");
   const bool want_synsacrum = !r.find("synsacrum");
   if (!want_neck && !want_synsacrum) return;
-  if (r.bones.size() + 2 > 255) return;
+  if (r.bones.size() + 2 > 255) {
+    r.warnings.push_back("the vertebral column is not partitioned: the label map holds 254 bones or more already");
+    return;
+  }
   const std::uint8_t spine_label = spine->label;
   ColumnPartitionOptions po;
   po.find_neck = want_neck;

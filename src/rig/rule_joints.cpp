@@ -130,8 +130,7 @@ class Placer {
   // The child's end cap toward the parent.
   CentreEstimate child_end(const std::string& joint, const SeparatedBone& parent, const SeparatedBone& child,
                            double gap) const {
-    const dvec3 toward = glm::dot(child.main_axis, parent.centroid - child.centroid) >= 0.0 ? child.main_axis : -child.main_axis;
-    return end_cap(joint, child, toward,
+    return end_cap(joint, child, -away_from(child, parent),
                    fmt::format("end cap of {} toward {} (a gap of more than {:.1f} mm)", child.name, parent.name, gap));
   }
   // The centroid of the bone's voxels within a radius (from its volume and length) of its extreme along
@@ -162,19 +161,20 @@ class Placer {
     const double along = 2.0 * voxel_;
     return at(joint, fmt::format("extreme voxel of {}", bone), best, along * along * glm::outerProduct(direction, direction));
   }
-  // The end site of `bone` toward `to`'s centroid, along its main axis.
-  CentreEstimate tip_toward(const std::string& joint, const std::string& bone, const std::string& to) const {
-    const SeparatedBone* b = sep_.find(bone);
-    const SeparatedBone* t = sep_.find(to);
-    if (!b || !t) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : to));
-    return tip(joint, bone, glm::dot(b->main_axis, t->centroid - b->centroid) >= 0.0 ? b->main_axis : -b->main_axis);
+  // Bone b's main axis signed to point away from bone o (from o's centroid past b's).
+  static dvec3 away_from(const SeparatedBone& b, const SeparatedBone& o) {
+    return glm::dot(b.main_axis, b.centroid - o.centroid) >= 0.0 ? b.main_axis : -b.main_axis;
   }
-  // The end site of `bone` away from `from` (the bone it hangs from): along its main axis.
-  CentreEstimate tip_away(const std::string& joint, const std::string& bone, const std::string& from) const {
+  // The end site of `bone` toward (or away from) bone `other`'s centroid, along its main axis.
+  CentreEstimate tip_toward(const std::string& joint, const std::string& bone, const std::string& other,
+                            bool away = false) const {
     const SeparatedBone* b = sep_.find(bone);
-    const SeparatedBone* f = sep_.find(from);
-    if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : from));
-    return tip(joint, bone, glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0 ? b->main_axis : -b->main_axis);
+    const SeparatedBone* o = sep_.find(other);
+    if (!b || !o) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : other));
+    return tip(joint, bone, away ? away_from(*b, *o) : -away_from(*b, *o));
+  }
+  CentreEstimate tip_away(const std::string& joint, const std::string& bone, const std::string& from) const {
+    return tip_toward(joint, bone, from, true);
   }
   // The alular digit's direction toward the hand's wrist end: the end of the carpometacarpus nearer to an end
   // of the ulna (a folded hand lies back along the forearm, so the bones' centroids tell nothing). The digit
@@ -209,10 +209,9 @@ class Placer {
   CentreEstimate end_away(const std::string& joint, const std::string& bone, const std::string& other,
                           bool toward = false, bool beyond = false) const {
     const SeparatedBone* b = sep_.find(bone);
-    const SeparatedBone* f = sep_.find(other);
-    if (!b || !f) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : other));
-    const bool along = (glm::dot(b->main_axis, b->centroid - f->centroid) >= 0.0) != toward;
-    CentreEstimate e = end_cap(joint, *b, along ? b->main_axis : -b->main_axis,
+    const SeparatedBone* o = sep_.find(other);
+    if (!b || !o) return missing(joint, fmt::format("{} not found in the bone mask", !b ? bone : other));
+    CentreEstimate e = end_cap(joint, *b, toward ? -away_from(*b, *o) : away_from(*b, *o),
                                fmt::format("end cap of {} {} {}", bone, toward ? "toward" : "away from", other));
     if (beyond) e.covariance += dmat3(radius(*b) * radius(*b));
     return e;
@@ -220,23 +219,20 @@ class Placer {
   // The knee: at the femur's distal condyles (its end cap away from the hip) when that end reaches the
   // tibiotarsus's proximal end; else (the femur's distal part missing from the mask, its end cap far from the
   // tibiotarsus) at the tibiotarsus's proximal end, which lies a condyle's radius beyond the knee's centre.
-  CentreEstimate knee(const std::string& s, CentreEstimate from_femur, CentreEstimate from_tibiotarsus, double max_gap) const {
-    if (from_femur.identifiable &&
-        (!from_tibiotarsus.identifiable || glm::length(from_femur.centre - from_tibiotarsus.centre) <= max_gap))
+  static CentreEstimate knee(const CentreEstimate& from_femur, CentreEstimate from_tibiotarsus, double max_gap) {
+    if (!from_tibiotarsus.identifiable ||
+        (from_femur.identifiable && glm::length(from_femur.centre - from_tibiotarsus.centre) <= max_gap))
       return from_femur;
-    if (!from_tibiotarsus.identifiable) return from_femur;
     if (from_femur.identifiable)
       from_tibiotarsus.method += fmt::format(" (the femur's distal end cap lies {:.1f} mm from it: its distal part is not in the mask)",
                                              glm::length(from_femur.centre - from_tibiotarsus.centre));
-    from_tibiotarsus.joint = s + "knee";
     return from_tibiotarsus;
   }
 
   // The sacrum: the synsacrum's cross-section level with the hips along its own long axis (the pelvis, fused
   // with it, turns about the hip axis; the body's axis is tilted by a raised head), the centroid of its voxels
   // within a voxel of that level; sd along the axis the hips' own, dorsoventrally the plate's spread, laterally
-  // half a voxel. Without a hip,
-  // where the thoracic spine meets the synsacrum.
+  // half a voxel. Without a hip, where the thoracic spine meets the synsacrum.
   CentreEstimate sacrum(const std::vector<const CentreEstimate*>& hips) const {
     const SeparatedBone* syn = sep_.find("synsacrum");
     std::vector<const CentreEstimate*> found;
@@ -386,7 +382,7 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
     out.push_back(place.tip(s + "scapula_tip", s + "scapula", -ax.anterior));  // the blade points back
     const std::string femur = s + "femur", tibio = s + "tibiotarsus", tmt = s + "tarsometatarsus";
     out.push_back(s == "l_" ? l_hip : r_hip);
-    out.push_back(place.knee(s, leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }),
+    out.push_back(place.knee(leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }),
                              leg(s + "knee", {tibio}, [&] { return place.end_away(s + "knee", tibio, "synsacrum", true, true); }),
                              o.max_knee_gap_mm));
     out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.meeting(s + "ankle", tibio, tmt, true); }));
