@@ -116,6 +116,11 @@ Command add_sweep_command(CLI::App& app, const std::string& command_line) {
                 sweep.name.c_str(), r.runs, r.complete, r.skipped, r.failed, r.pending);
     if (!r.slurm_job_ids.empty())
       std::printf("slurm jobs:   %s\n", fmt::format("{}", fmt::join(r.slurm_job_ids, " ")).c_str());
+    if (!r.slurm_jobs_still_running.empty())
+      std::printf("slurm jobs %s of the last submission still run: nothing submitted now; --resume again once they "
+                  "have finished (squeue -j %s)\n",
+                  fmt::format("{}", fmt::join(r.slurm_jobs_still_running, " ")).c_str(),
+                  fmt::format("{}", fmt::join(r.slurm_jobs_still_running, ",")).c_str());
     std::printf("results:      %s\nreport:       %s\n", r.results_csv.string().c_str(), r.report.string().c_str());
     if (interrupted()) return 1;
     return r.failed ? 1 : 0;

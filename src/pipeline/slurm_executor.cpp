@@ -337,6 +337,39 @@ SlurmSubmission submit_slurm_array(const SlurmArrayRequest& r) {
   return submission;
 }
 
+std::vector<std::string> active_slurm_jobs(const std::vector<std::string>& job_ids, double timeout) {
+  if (job_ids.empty()) return {};
+  const SqueueReading reading = read_squeue(require_command("squeue"), job_ids, timeout);
+  if (!reading.ok) throw ResourceError("slurm: cannot tell whether jobs " + join_ids(job_ids) + " still run: " + reading.error);
+  std::set<std::string> active;
+  for (const auto& [task, state] : reading.states)
+    if (is_active_state(state)) active.insert(task.substr(0, task.find('_')));
+  return {active.begin(), active.end()};
+}
+
+nlohmann::json slurm_submission_to_json(const SlurmSubmission& s) {
+  nlohmann::json ranges = nlohmann::json::array();
+  for (const auto& [first, last] : s.ranges) ranges.push_back({first, last});
+  return {{"job_ids", s.job_ids}, {"ranges", ranges}};
+}
+
+SlurmSubmission slurm_submission_from_json(const nlohmann::json& j, const std::string& source) {
+  SlurmSubmission s;
+  try {
+    for (const auto& id : j.at("job_ids")) {
+      const std::string v = id.get<std::string>();
+      if (!is_digits(v)) throw IOError(fmt::format("{}: job_ids: '{}' is no Slurm job id", source, v));
+      s.job_ids.push_back(v);
+    }
+    for (const auto& r : j.at("ranges")) s.ranges.emplace_back(r.at(0).get<std::size_t>(), r.at(1).get<std::size_t>());
+  } catch (const nlohmann::json::exception& e) {
+    throw IOError(fmt::format("{}: expected {{\"job_ids\": [...], \"ranges\": [[first, last], ...]}}: {}", source, e.what()));
+  }
+  if (s.ranges.size() != s.job_ids.size())
+    throw IOError(fmt::format("{}: {} job ids but {} ranges", source, s.job_ids.size(), s.ranges.size()));
+  return s;
+}
+
 SlurmWaitResult wait_for_slurm_jobs(const SlurmSubmission& submission, double poll_seconds,
                                     const ProgressCallback& progress, double command_timeout_seconds) {
   SlurmWaitResult result;

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/progress.h"
 
 namespace ivorybill {
@@ -77,5 +79,15 @@ SlurmWaitResult wait_for_slurm_jobs(const SlurmSubmission& submission, double po
 
 // scancel of every job of the submission (best effort; returns false when scancel failed).
 bool cancel_slurm_jobs(const SlurmSubmission& submission, double command_timeout_seconds = 60.0);
+
+// The jobs among `job_ids` that squeue shows with a task still pending or running (sorted); a job Slurm no
+// longer knows has finished. Throws ResourceError when squeue is missing or fails: whether they still run is
+// then unknown, and the caller must not submit their work again.
+std::vector<std::string> active_slurm_jobs(const std::vector<std::string>& job_ids, double command_timeout_seconds = 60.0);
+
+// A submission as JSON ({"job_ids": [...], "ranges": [[first, last], ...]}) and back; from_json throws
+// IOError naming `source` and the field when the document is malformed.
+nlohmann::json slurm_submission_to_json(const SlurmSubmission& submission);
+SlurmSubmission slurm_submission_from_json(const nlohmann::json& j, const std::string& source);
 
 }  // namespace ivorybill

@@ -116,6 +116,20 @@ void run_locally(const SweepConfig& sweep, const SweepOptions& o, const std::vec
   run_local_tasks(tasks, eo);
 }
 
+// The last Slurm submission's jobs, kept so that a resumed sweep does not submit again what still runs.
+fs::path submission_file(const fs::path& out) { return out / "slurm" / "jobs.json"; }
+
+// The sweep's progress line while Slurm runs `tasks` tasks.
+ProgressCallback slurm_progress(const SweepOptions& o, std::size_t tasks) {
+  if (!o.on_status) return {};
+  return [&o, tasks](std::string_view, double fraction) {
+    LocalExecutorStatus s;
+    s.total = tasks;
+    s.done = static_cast<std::size_t>(fraction * tasks + 0.5);
+    return o.on_status(s);
+  };
+}
+
 // The runs still to do as one Slurm job array (task k runs pending[k]); waits unless --no-wait. Returns the job ids.
 std::vector<std::string> run_on_slurm(const SweepConfig& sweep, const SweepOptions& o,
                                       const std::vector<std::size_t>& pending, std::uint64_t largest_memory) {
@@ -148,18 +162,32 @@ std::vector<std::string> run_on_slurm(const SweepConfig& sweep, const SweepOptio
   r.cpus_per_task = sweep.slurm.cpus;
   r.throttle = sweep.slurm.throttle;
   const SlurmSubmission submission = submit_slurm_array(r);
-  if (o.wait) {
-    ProgressCallback progress;
-    if (o.on_status)
-      progress = [&](std::string_view, double fraction) {
-        LocalExecutorStatus s;
-        s.total = pending.size();
-        s.done = static_cast<std::size_t>(fraction * pending.size() + 0.5);
-        return o.on_status(s);
-      };
-    wait_for_slurm_jobs(submission, 2.0, progress);
-  }
+  write_file_atomic(submission_file(o.out), slurm_submission_to_json(submission).dump(2) + "\n");
+  if (o.wait) wait_for_slurm_jobs(submission, 2.0, slurm_progress(o, pending.size()));
   return submission.job_ids;
+}
+
+// A resumed Slurm sweep whose last submission still has tasks pending or running: with wait, waits for them
+// (their runs then verify and are not submitted again); without, returns those jobs, and nothing may be
+// submitted now (the runs they hold would run twice, into the same folders).
+std::vector<std::string> previous_jobs_still_running(const SweepOptions& o) {
+  const fs::path file = submission_file(o.out);
+  if (!o.resume || o.executor != "slurm" || !fs::exists(file)) return {};
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw IOError(fmt::format("{}: not JSON ({}); it lists the sweep's last Slurm jobs: check them with squeue, then "
+                              "remove the file to resume",
+                              file.string(), e.what()));
+  }
+  const SlurmSubmission previous = slurm_submission_from_json(j, file.string());
+  const std::vector<std::string> active = active_slurm_jobs(previous.job_ids);
+  if (active.empty() || !o.wait) return active;
+  std::size_t tasks = 0;
+  for (const auto& [first, last] : previous.ranges) tasks += last - first + 1;
+  wait_for_slurm_jobs(previous, 2.0, slurm_progress(o, tasks));
+  return {};
 }
 
 }  // namespace
@@ -293,6 +321,7 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
 
   SweepOutcome outcome;
   outcome.runs = sweep.runs.size();
+  outcome.slurm_jobs_still_running = previous_jobs_still_running(o);
   std::vector<std::size_t> pending;
   std::uint64_t largest = 0;
   std::vector<std::uint64_t> memory(sweep.runs.size());
@@ -308,7 +337,8 @@ SweepOutcome run_sweep(const SweepConfig& sweep, const SweepOptions& o) {
   }
 
   if (!pending.empty() && o.executor == "local") run_locally(sweep, o, pending, memory);
-  if (!pending.empty() && o.executor == "slurm") outcome.slurm_job_ids = run_on_slurm(sweep, o, pending, largest);
+  if (!pending.empty() && o.executor == "slurm" && outcome.slurm_jobs_still_running.empty())
+    outcome.slurm_job_ids = run_on_slurm(sweep, o, pending, largest);
 
   const SweepResultsSummary summary = write_sweep_results(sweep, o.out);
   outcome.complete = summary.complete;

@@ -40,6 +40,9 @@ struct SweepOutcome {
   std::size_t runs = 0, skipped = 0, complete = 0, failed = 0, pending = 0;
   std::filesystem::path results_csv, report;
   std::vector<std::string> slurm_job_ids;
+  // --resume --no-wait while the last submission (OUT/slurm/jobs.json) still runs: its active jobs; nothing was
+  // submitted (the runs they hold would run twice). With waiting, the sweep waits for them instead.
+  std::vector<std::string> slurm_jobs_still_running;
 };
 
 // What `ivorybill sweep --dry-run` prints: the run count, the stage computations the runs share, the

@@ -7,9 +7,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <thread>
 
@@ -214,6 +216,52 @@ TEST_F(SweepCommand, SlurmWithoutSbatchSaysSoAndRunsNothing) {
   EXPECT_THAT(r.output, HasSubstr("sbatch"));
   EXPECT_THAT(r.output, HasSubstr("--executor local"));
   EXPECT_FALSE(fs::exists(dir_ / "out/runs/run-0000/manifest.json"));
+}
+
+// --no-wait submits and returns; a --resume while those Slurm jobs still run submits nothing (their runs would
+// run twice, into the same folders) and says which jobs run; once they have finished, the runs they did not
+// complete are submitted again. Fake sbatch/squeue/scontrol on PATH: sbatch counts its calls and prints a job id,
+// squeue prints what the file `states` holds.
+TEST_F(SweepCommand, ResumeWhileTheSlurmJobsStillRunSubmitsNothing) {
+  write_sweep("  skin_surface.smoothing_iterations: [0, 10]\n");
+  const fs::path bin = dir_ / "fake_slurm";
+  fs::create_directories(bin);
+  const auto command = [&](const std::string& name, const std::string& body) {
+    testing::write_text(bin / name, "#!/bin/sh\n" + body + "\n");
+    fs::permissions(bin / name, fs::perms::owner_all);
+  };
+  const fs::path calls = dir_ / "sbatch_calls", states = dir_ / "states";
+  command("sbatch", "echo x >> '" + calls.string() + "'; echo 42");
+  command("squeue", "cat '" + states.string() + "'");
+  command("scontrol", "exit 1");
+  const auto sbatch_calls = [&] {
+    std::ifstream in(calls);
+    return static_cast<int>(std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n'));
+  };
+  const std::string slurm = "env PATH=" + bin.string() + ":/usr/bin:/bin ";
+  const auto first = testing::run_command(slurm + sweep("--executor slurm --no-wait"));
+  EXPECT_THAT(first.output, HasSubstr("slurm jobs:   42")) << first.output;
+  EXPECT_EQ(sbatch_calls(), 1);
+  EXPECT_TRUE(fs::exists(dir_ / "out/slurm/jobs.json"));
+
+  testing::write_text(states, "42_0|RUNNING\n42_1|PENDING\n");
+  const auto resumed = testing::run_command(slurm + sweep("--executor slurm --no-wait --resume"));
+  EXPECT_THAT(resumed.output, HasSubstr("slurm jobs 42 of the last submission still run: nothing submitted now"))
+      << resumed.output;
+  EXPECT_EQ(sbatch_calls(), 1);
+
+  // Finished (the fake ran nothing, so neither run is complete): both are submitted again.
+  testing::write_text(states, "42_0|COMPLETED\n42_1|FAILED\n");
+  const auto again = testing::run_command(slurm + sweep("--executor slurm --no-wait --resume"));
+  EXPECT_THAT(again.output, HasSubstr("slurm jobs:   42")) << again.output;
+  EXPECT_EQ(sbatch_calls(), 2);
+
+  // A jobs.json that is not JSON is named, with what to do.
+  testing::write_text(dir_ / "out/slurm/jobs.json", "{not json");
+  const auto broken = testing::run_command(slurm + sweep("--executor slurm --no-wait --resume"));
+  EXPECT_NE(broken.exit_code, 0);
+  EXPECT_THAT(broken.output, HasSubstr("jobs.json: not JSON")) << broken.output;
+  EXPECT_EQ(sbatch_calls(), 2);
 }
 
 }  // namespace

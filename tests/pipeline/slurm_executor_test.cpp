@@ -345,6 +345,37 @@ TEST(SlurmExecutor, WaitCountsDoneAndFailedTasksAsSqueueReportsThem) {
   EXPECT_EQ(reports[1], "slurm: 1 done, 1 failed, 0 running, 0 pending of 2");
 }
 
+TEST(SlurmExecutor, ActiveJobsAreThoseWithATaskPendingOrRunning) {
+  FakeSlurm fake;
+  fake.command("squeue", "printf '5_0|COMPLETED\\n6_1|RUNNING\\n6_2|COMPLETED\\n7_0|PENDING\\n8_0|FAILED\\n'");
+  EXPECT_EQ(active_slurm_jobs({"5", "6", "7", "8"}), (std::vector<std::string>{"6", "7"}));
+  EXPECT_TRUE(active_slurm_jobs({}).empty());
+  fake.command("squeue", "echo 'slurm_load_jobs error: Unable to contact slurm controller' >&2; exit 1");
+  try {
+    active_slurm_jobs({"5"});
+    FAIL() << "no error";
+  } catch (const ResourceError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("cannot tell whether jobs 5 still run"));
+    EXPECT_THAT(e.what(), HasSubstr("Unable to contact"));
+  }
+}
+
+TEST(SlurmExecutor, SubmissionsRoundTripThroughJsonAndBadOnesAreNamed) {
+  const SlurmSubmission s{{"5", "6"}, {{0, 999}, {1000, 1499}}, {}};
+  const SlurmSubmission back = slurm_submission_from_json(slurm_submission_to_json(s), "jobs.json");
+  EXPECT_EQ(back.job_ids, s.job_ids);
+  EXPECT_EQ(back.ranges, s.ranges);
+  for (const char* bad : {R"({"job_ids": ["5"]})", R"({"job_ids": ["5x"], "ranges": [[0, 1]]})",
+                          R"({"job_ids": ["5", "6"], "ranges": [[0, 1]]})"}) {
+    try {
+      slurm_submission_from_json(nlohmann::json::parse(bad), "out/slurm/jobs.json");
+      FAIL() << bad;
+    } catch (const IOError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("out/slurm/jobs.json")) << bad;
+    }
+  }
+}
+
 TEST(SlurmExecutor, FailedTasksAreNamedByTheirGlobalIndex) {
   FakeSlurm fake;
   fake.command("squeue", "printf '5_3|COMPLETED\\n6_2|TIMEOUT\\n6_0|OUT_OF_MEMORY\\n5_1|CANCELLED by 0\\n'");
