@@ -866,6 +866,7 @@ StageDefinition rig_stage() {
       jr.render.view = qa::View::dorsal;
       jr.render.anterior = sep.axes.anterior, jr.render.left = sep.axes.left, jr.render.dorsal = sep.axes.dorsal;
       jr.render.title = "dorsal view: separated bones and joint centres";
+      jr.render.margin = 0.12;  // the topmost joint's label clears the title and legend lines (0.08 put it on them)
       jr.legend = fmt::format("{} bones ({} named, unnamed grey); spheres of radius sd: {} fitted joint centres (red), {} placed "
                               "by rules (orange)",
                               bone_meshes.size(), sep.named_count(), fitted_shown, placed_shown);
