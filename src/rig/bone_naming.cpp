@@ -357,7 +357,6 @@ class Namer {
         miss(s + "tibiotarsus", fmt::format("no lateral piece ventral of the sternum {:.0f} mm long or more",
                                             o_.min_leg_bone_fraction * L_));
     }
-    int prev = tibio;
     if (at(s + "tarsometatarsus") < 0) {
       if (tibio < 0) {
         miss(s + "tarsometatarsus", "the leg chain stops before it: no tibiotarsus");
@@ -382,7 +381,7 @@ class Namer {
           miss(s + "tarsometatarsus", fmt::format("no piece within {} mm of the tibiotarsus and farther from the hip", g));
       }
     }
-    prev = at(s + "tarsometatarsus");
+    const int prev = at(s + "tarsometatarsus");
     const std::string toes[] = {s + "toe_1", s + "toe_2", s + "toe_3", s + "toe_4"};
     if (prev < 0) {
       for (const auto& t : toes) miss(t, "the leg chain stops before it: no tarsometatarsus");

@@ -233,18 +233,4 @@ ColumnPartition partition_column(ColumnLevels levels, const ColumnPartitionOptio
   return out;
 }
 
-nlohmann::json ColumnPartition::to_json() const {
-  const auto arc = [&](int l) {
-    return l < 0 ? nlohmann::json(nullptr) : nlohmann::json(levels.arc_mm[static_cast<std::size_t>(l)] - 0.5 * levels.step_mm);
-  };
-  return {{"step_mm", levels.step_mm},
-          {"levels", levels.voxels.size()},
-          {"neck_end_mm", arc(neck_end)},
-          {"synsacrum_begin_mm", arc(synsacrum_begin)},
-          {"neck_width_mm", neck_width_mm},
-          {"thorax_width_mm", thorax_width_mm},
-          {"synsacrum_width_mm", synsacrum_width_mm},
-          {"evidence", evidence}};
-}
-
 }  // namespace ivorybill::rig

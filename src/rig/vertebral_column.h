@@ -20,7 +20,6 @@
 #include <vector>
 
 #include <glm/glm.hpp>
-#include <nlohmann/json.hpp>
 
 #include "core/image.h"
 
@@ -56,7 +55,6 @@ struct ColumnPartition {
   int synsacrum_begin = -1;  // levels [synsacrum_begin, end) are the synsacrum; -1: none found
   double neck_width_mm = 0.0, thorax_width_mm = 0.0, synsacrum_width_mm = 0.0;  // segment medians
   std::string evidence;      // the widths and where the boundaries fell, for bones.json
-  nlohmann::json to_json() const;
 };
 
 ColumnPartition partition_column(ColumnLevels levels, const ColumnPartitionOptions& options = {});
