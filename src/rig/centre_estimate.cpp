@@ -230,4 +230,19 @@ CombinedEstimate combine_estimates(const std::vector<CentreEstimate>& estimates,
   return out;
 }
 
+CentreEstimate with_sd_floor(CentreEstimate e, double floor_mm) {
+  if (floor_mm <= 0.0) return e;
+  Eigen::Matrix3d c = detail::to_eigen(e.covariance);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (c + c.transpose()));
+  const Eigen::Vector3d clamped = eig.eigenvalues().cwiseMax(floor_mm * floor_mm);
+  c = eig.eigenvectors() * clamped.asDiagonal() * eig.eigenvectors().transpose();
+  e.covariance = detail::to_glm_mat(c);
+  return e;
+}
+
+double sd_across(const glm::dmat3& covariance, const glm::dvec3& direction) {
+  const glm::dmat3 p = glm::dmat3(1.0) - glm::outerProduct(direction, direction);
+  return std::sqrt(std::max(0.0, detail::eigenvalues(p * covariance * p)(2)));
+}
+
 }  // namespace ivorybill::rig

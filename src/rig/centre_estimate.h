@@ -73,4 +73,13 @@ struct CombinedEstimate {
 };
 CombinedEstimate combine_estimates(const std::vector<CentreEstimate>& estimates, const std::string& joint = "");
 
+// The estimate with every determined direction's sd raised to at least floor_mm (the covariance's eigenvalues
+// clamped from below; undetermined directions keep their variance). A fit to voxel-face points is not more
+// certain than the grid, whatever its residuals say. floor_mm <= 0 returns `e` unchanged.
+CentreEstimate with_sd_floor(CentreEstimate e, double floor_mm);
+
+// The largest sd across a line of unit direction `direction` (mm): sqrt of the largest eigenvalue of the
+// covariance projected onto the plane normal to the line.
+double sd_across(const glm::dmat3& covariance, const glm::dvec3& direction);
+
 }  // namespace ivorybill::rig

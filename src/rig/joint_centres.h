@@ -48,9 +48,12 @@ std::vector<JointSpec> default_joint_table();
 
 struct JointCentreOptions {
   std::vector<JointSpec> joints = default_joint_table();
-  // Contact within 4 mm, within 10 mm of the bones' closest ends (a humeral head or condyle is 3-5 mm in
-  // radius; the ends from centroid and extent are off by a few mm); the ball's patch grown 3 mm over the head.
-  ArticularPatchOptions ball_patch{4.0, 3.0, 10.0};
+  // Hinges: contact within 4 mm, within 10 mm of the bones' closest ends (a condyle is 3-5 mm in radius; the
+  // ends from centroid and extent are off by a few mm). The ball's patch: the humeral head's points within 6 mm
+  // of the girdle bones, grown 3 mm over the head, wide enough to take most of it (sample phantom, shoulders
+  // against the truth: 4 mm 1.62/1.41 mm, 6 mm 1.00/1.12, 8 mm 0.87/0.65; on the coarser tiny preset 7 mm
+  // already reaches past the head, l_shoulder 5.4 mm off).
+  ArticularPatchOptions ball_patch{6.0, 3.0, 10.0};
   ArticularPatchOptions hinge_patch{4.0, 0.0, 10.0};
   // Ball joints: the ellipsoid, and the sphere as the fallback when the ellipsoid is not identifiable
   // (a small head at 1 mm voxels holds too few points for 9 parameters).

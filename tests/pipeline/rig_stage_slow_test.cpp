@@ -1,9 +1,8 @@
 // The rig stage end to end on the sample phantom (1.04 x 1.04 x 1.667 mm voxels; 1 voxel = 1.22 mm as the
-// distance metrics count it) with the spread pose as second scan: the functional lines and combined
-// centres against the truth, the sd against the error, and the stage time (issue 6: < 10 s).
-//  - true bone labels in both poses (the fits alone: bone mask and naming out of the way);
-//  - bone masks from the CT as the pipeline makes them (threshold 518.5 HU, the suggested one, with the
-//    thin-cortex hysteresis at 250 HU), landmarks seeding the separation: what a run gives today.
+// distance metrics count it) with the spread pose as second scan: bone masks from the CT as the pipeline makes
+// them (threshold 518.5 HU, the suggested one, with the thin-cortex hysteresis at 250 HU), the functional lines
+// and combined centres against the truth, the sd against the error, and the stage time (target: < 10 s).
+// On the true bone labels (the fits alone): tests/rig/slow/joint_estimation_phantom_slow_test.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,8 +31,7 @@ struct SamplePoses {
     spread = phantom::make_phantom(po);
     write_file_atomic(dir / "truth.json", tucked.truth.dump());
     rig_test::write_bone_landmarks(tucked, dir / "tucked.mrk.json", 250.0);
-    rig_test::write_true_bone_scan(spread, dir / "spread_true.nrrd");
-    io::write_nrrd(dir / "spread_ct.nrrd", spread.ct);
+        io::write_nrrd(dir / "spread_ct.nrrd", spread.ct);
   }
 };
 const SamplePoses& sample() {
@@ -55,41 +53,6 @@ void print_table(const nlohmann::json& metrics, const char* what) {
                 name.c_str(), num(g, "error_mm"), num(g, "sd_mm"), num(f, "line_distance_mm"), num(f, "sd_across_mm"),
                 num(c, "error_mm"), num(c, "sd_mm"), num(c, "error_voxels"), num(c, "error_over_sd"));
   }
-}
-
-TEST(RigStageSlow, SampleTwoPosesOnTrueBones) {
-  ivorybill::testing::ScratchDir dir;
-  const SamplePoses& p = sample();
-  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
-                             {{"landmarks", (p.dir / "tucked.mrk.json").string()},
-                              {"second_pose", (p.dir / "spread_true.nrrd").string()}});
-  print_table(r.metrics, "sample, true bones, tucked -> spread");
-  const auto& t = r.metrics["truth"]["joints"];
-  // Measured 2026-12-15 (the second pose's bones found by pose tracking): functional lines 0.04-1.64 mm from the
-  // true centres (shoulders 0.04 / 0.05, elbows 0.51 / 0.31, wrists 1.64 / 1.50); combined shoulders 0.96 / 1.02,
-  // elbows 0.80 / 0.79, wrists 1.71 / 1.58 mm (geometric: the crossing of the long axes), err/sd 1.3-2.9.
-  for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"})
-    EXPECT_LT(t[name]["functional"]["line_distance_voxels"].get<double>(), 1.5) << name << t[name].dump(1);
-  for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
-    ASSERT_TRUE(t[name].contains("combined")) << name << t[name].dump(1);
-    EXPECT_LT(t[name]["combined"]["error_voxels"].get<double>(), 1.25) << name;  // target 1 voxel: not met everywhere
-    const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
-    EXPECT_GT(ratio, 0.3) << name;
-    EXPECT_LT(ratio, 3.0) << name;
-  }
-  for (const std::string name : {"l_wrist", "r_wrist"}) {
-    ASSERT_TRUE(t[name].contains("combined")) << name << t[name].dump(1);
-    EXPECT_LT(t[name]["combined"]["error_voxels"].get<double>(), 2.5) << name;
-    const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
-    EXPECT_GT(ratio, 0.3) << name;
-    EXPECT_LT(ratio, 3.0) << name;
-  }
-  EXPECT_TRUE(r.metrics["rig_built"].get<bool>());
-  EXPECT_LT(r.seconds, 10.0);
-  std::printf("registrations: %.0f ms total, %.0f ms the slowest; functional fits %.3f ms the slowest\n",
-              r.metrics["functional_fits"]["registration_ms_total"].get<double>(),
-              r.metrics["functional_fits"]["registration_ms_max"].get<double>(),
-              r.metrics["functional_fits"]["max_fit_ms"].get<double>());
 }
 
 TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
@@ -119,7 +82,7 @@ TEST(RigStageSlow, SampleTwoPosesFromTheCt) {
   }
 }
 
-// The command of issue 6: `ivorybill run pipelines/rig.yaml --input TUCKED --set rig.second_pose=SPREAD`,
+// The command a researcher runs: `ivorybill run pipelines/rig.yaml --input TUCKED --set rig.second_pose=SPREAD`,
 // on the tiny phantom (automatic naming, masks from the CT): it runs, and joints.json carries the
 // geometric, functional and combined entries, each functional one with a line or a reason.
 TEST(RigStageSlow, CommandLineWithASecondPose) {
@@ -156,7 +119,7 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
               metrics["rig"]["seconds"].get<double>(), metrics["rig"]["functional_fits"]["joints_with_line"].get<int>());
 }
 
-// The issue's targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD` on
+// The rig's accuracy targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD` on
 // the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread
 // scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.02-0.71 voxel from the true centres
 // (shoulders 0.07 / 0.02, elbows 0.02 / 0.39, wrists 0.48 / 0.71); combined shoulders 0.44 / 0.46, elbows

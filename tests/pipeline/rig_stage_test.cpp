@@ -1,15 +1,16 @@
-// The rig stage run directly on the tiny phantom's true bone labels (every bone present, cavities filled):
-// bones named, wing joint centres near the truth, unidentifiable joints written with centre null; with the
-// spread pose as second scan the functional (SCoRE / SARA) lines and the combined centres near the truth;
-// rig.json with a root from the torso and mirroring; bad second-pose input.
+// The rig stage's outputs on the tiny phantom's true bone labels (every bone present, cavities filled):
+// bones.json, bones.seg.nrrd and the bone meshes, joints.json with unidentifiable joints written with centre
+// null, the markups, the metrics; with the spread pose as second scan the functional entries, the second
+// pose's outputs and rig.json with a root from the torso and mirroring; bad second-pose input. The numbers of
+// the estimates themselves are tested on the library's entry point (tests/rig/joint_estimation_test.cpp).
 #include <gtest/gtest.h>
 
 #include <map>
-#include <set>
 
 #include "core/error.h"
 #include "io/mesh_writer.h"
 #include "io/nrrd.h"
+#include "io/slicer_markups.h"
 #include "surface/mesh_metrics.h"
 #include "rig_stage_support.h"
 #include "support/test_support.h"
@@ -83,8 +84,7 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
       ++identifiable;
       ASSERT_TRUE(j["centre"].is_array()) << name;
       EXPECT_GT(j["sd_mm"].get<double>(), 0.0) << name;
-      // Measured 1.1-1.9 mm (about a voxel of the tiny preset, 1.95 mm) on the true bone labels.
-      EXPECT_LT(r.metrics["truth"]["joints"][name]["error_mm"].get<double>(), 4.0) << name;
+      EXPECT_TRUE(r.metrics["truth"]["joints"][name].contains("error_mm")) << name;
     } else {
       EXPECT_TRUE(j["centre"].is_null()) << name;
       EXPECT_FALSE(j["reason"].get<std::string>().empty()) << name;
@@ -112,58 +112,12 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
   }
 }
 
-// The joints placed by rules (rule_joints.h) on the tiny phantom's true bones, named by landmarks: every bone
-// is there, so every joint is placed, and each says how.
-TEST(RigStage, RuleJointsOnTrueBones) {
-  ivorybill::testing::ScratchDir dir;
-  const Poses& p = poses();
-  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run",
-                             {{"landmarks", (p.dir / "tucked.mrk.json").string()}});
-  const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
-  const auto& truth = r.metrics["truth"]["joints"];
-  const double voxel = r.metrics["truth"]["voxel_size_mm"].get<double>();  // 1.95 mm
-  int rules = 0;
-  for (const auto& [name, j] : joints["joints"].items()) {
-    if (j["kind"] != "rule") continue;
-    ++rules;
-    ASSERT_TRUE(j["identifiable"].get<bool>()) << name << ": " << j.dump();
-    EXPECT_FALSE(j["method"].get<std::string>().empty()) << name;
-    ASSERT_TRUE(truth.contains(name)) << name;
-    // Measured: 0.2-6.4 voxels (the toe tips, below the resolution, are the worst), error/sd 0.2-3.8 ...
-    if (name != "neck_1" && name != "sacrum") {
-      EXPECT_LT(truth[name]["error_mm"].get<double>(), 7.0 * voxel) << name;
-    }
-  }
-  // ... but 7.3 and 8.2 voxels for neck_1 and the sacrum: the true mask holds the column in one piece, which the
-  // landmarks split where their floods meet, not at the vertebral joints. (The automatic partition by the
-  // column's width profile puts neck_1 1.8 mm from the truth on the sample phantom's CT:
-  // RigStageSlow.SamplePipelineTwoPosesFromTheCt.)
-  EXPECT_LT(truth["neck_1"]["error_mm"].get<double>(), 9.0 * voxel);
-  EXPECT_LT(truth["sacrum"]["error_mm"].get<double>(), 9.0 * voxel);
-  EXPECT_EQ(rules, 37);  // 5 neck joints, head, sacrum, tail base, 3 end sites; 13 per side
-  // Joints between separate bones that meet (or, across a gap, at the child's end), and the knees at the femur's
-  // condyles: measured 0.2-0.9 voxel.
-  for (const std::string name : {"neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "l_hip", "r_hip", "l_knee", "r_knee"})
-    EXPECT_LT(truth[name]["error_mm"].get<double>(), 1.0 * voxel) << name << ": " << joints["joints"][name].dump();
-  // The rig carries them: neck, head, tail, hands, legs and feet besides the wings.
-  const auto rig = nlohmann::json::parse(read_file(dir / "run" / "rig.json"));
-  std::set<std::string> names;
-  for (const auto& j : rig["joints"]) names.insert(j["name"].get<std::string>());
-  for (const std::string name : {"neck_1", "neck_5", "head", "pygostyle", "r_hip", "r_knee", "r_ankle", "r_foot"})
-    EXPECT_TRUE(names.count(name)) << name << " not in rig.json";
-  for (const std::string s : {"l_", "r_"})  // the hand's joints hang from the wrist
-    if (joints["joints"][s + "wrist"]["identifiable"].get<bool>()) {
-      EXPECT_TRUE(names.count(s + "carpometacarpus") && names.count(s + "major_digit")) << s << " hand not in rig.json";
-    }
-}
-
-TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {
+TEST(RigStage, SecondPoseWritesFunctionalEntriesAndTheRig) {
   ivorybill::testing::ScratchDir dir;
   const Poses& p = poses();
   const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run", p.two_pose_options());
   const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
   const auto& truth = r.metrics["truth"]["joints"];
-  const double voxel = r.metrics["truth"]["voxel_size_mm"].get<double>();
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
     const auto& j = joints["joints"][name];
     ASSERT_TRUE(j["functional"].is_object()) << name;
@@ -171,25 +125,19 @@ TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {
     // Two poses: one relative rotation, its axis a line; centre null, the line and its sd given.
     EXPECT_EQ(f["determined"], "line") << name << f.dump(1);
     EXPECT_TRUE(f["centre"].is_null()) << name;
+    EXPECT_EQ(f["line_direction"].size(), 3u) << name;
     EXPECT_EQ(f["method"], name.find("shoulder") != std::string::npos ? "score" : "sara") << name;
-    // The line passes the true centre within 1.5 voxels (the functional target).
-    EXPECT_LT(truth[name]["functional"]["line_distance_voxels"].get<double>(), 1.5) << name << truth[name].dump(1);
-    ASSERT_TRUE(j["identifiable"].get<bool>()) << name << j.dump(1);
     EXPECT_EQ(j["method"], "combined");
-    EXPECT_LT(f["fit_ms"].get<double>(), 50.0) << name;
-    // Combined: within 1.5 voxels here (tiny: 1.95 mm voxels), and the sd within a factor 3 of the error.
-    const double err = truth[name]["combined"]["error_mm"].get<double>();
-    EXPECT_LT(err, 1.5 * voxel) << name << truth[name].dump(1);
-    const double ratio = truth[name]["combined"]["error_over_sd"].get<double>();
-    EXPECT_LT(ratio, 3.5) << name;
-    std::printf("%s: geometric %.2f mm, functional line %.2f mm (sd %.2f), combined %.2f mm (sd %.2f)\n", name.c_str(),
-                truth[name]["geometric"]["error_mm"].get<double>(),
-                truth[name]["functional"]["line_distance_mm"].get<double>(),
-                truth[name]["functional"]["sd_across_mm"].get<double>(), err,
-                truth[name]["combined"]["sd_mm"].get<double>());
+    EXPECT_TRUE(truth[name]["functional"].contains("line_distance_voxels")) << name;
+    EXPECT_TRUE(truth[name].contains("combined")) << name;
   }
   EXPECT_EQ(r.metrics["functional_fits"]["poses"], 2);
-  EXPECT_LT(r.seconds, 10.0);
+  int lines = 0;
+  for (const auto& [name, j] : joints["joints"].items()) lines += j["functional"].is_object() && j["functional"]["determined"] == "line";
+  EXPECT_EQ(r.metrics["functional_fits"]["joints_with_line"], lines);
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "second_pose_bones.seg.nrrd"));
+  // The shoulders and elbows carried into the second scan (the tiny preset's hands are too small to track).
+  EXPECT_GE(io::read_slicer_markups(dir / "run" / "second_pose_joints.mrk.json").size(), 4u);
 
   // rig.json: a root from the torso, parents first, frames and limits.
   ASSERT_TRUE(r.metrics["rig_built"].get<bool>()) << nlohmann::json(r.warnings).dump(1);
@@ -206,8 +154,16 @@ TEST(RigStage, SecondPoseGivesFunctionalLinesAndCombinedCentresNearTheTruth) {
     EXPECT_EQ(j["rest_world"].size(), 16u);
     EXPECT_EQ(j["limits_deg"]["y"].size(), 2u);
   }
-  for (const char* name : {"l_shoulder", "l_elbow", "r_shoulder", "r_elbow"}) EXPECT_TRUE(seen.count(name)) << name;
-  // The shoulder's limit: elevation 90 deg / depression 35 deg (REFERENCE_VALUES.md), possibly widened.
+  // The wings, and the joints placed by rules: neck, head, tail, legs and feet, and the hands hanging from the
+  // wrists where those are identifiable.
+  for (const char* name : {"l_shoulder", "l_elbow", "r_shoulder", "r_elbow", "neck_1", "neck_5", "head", "pygostyle",
+                           "r_hip", "r_knee", "r_ankle", "r_foot"})
+    EXPECT_TRUE(seen.count(name)) << name;
+  for (const std::string side : {"l_", "r_"})
+    if (joints["joints"][side + "wrist"]["identifiable"].get<bool>()) {
+      EXPECT_TRUE(seen.count(side + "carpometacarpus") && seen.count(side + "major_digit")) << side;
+    }
+  // The shoulder's limit: elevation 90 deg / depression 35 deg (Wang 2007, thesis 2.3.3), possibly widened.
   for (const auto& j : rig["joints"]) {
     if (j["name"] == "r_shoulder") {
       EXPECT_LE(j["limits_deg"]["y"][0].get<double>(), -35.0 + 1e-9);
