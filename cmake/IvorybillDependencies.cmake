@@ -1,5 +1,5 @@
 # Third-party packages, all from Debian 12 (scripts/install_deps.sh). Found once here so every
-# src/ target links the same imported targets. Quirks: ../BUILD_NOTES (TBB before OpenVDB).
+# src/ target links the same imported targets. The packages' quirks: docs/building.md.
 find_package(glm CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
@@ -14,7 +14,8 @@ find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel IOXML IOGeometry IOPLY IOImage FiltersCore FiltersGeneral FiltersModeling
   ImagingCore RenderingCore RenderingOpenGL2 RenderingFreeType RenderingAnnotation InteractionStyle)
 find_package(TBB CONFIG REQUIRED)
-# OpenVDB's find module lives beside its library; it needs TBB found first (BUILD_NOTES).
+# OpenVDB's find module lives beside its library. TBB is found first: otherwise the module defines TBB's
+# targets itself and TBB's config then stops with "Some (but not all) targets ... already defined".
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 # meshoptimizer ships no CMake config on Debian 12.

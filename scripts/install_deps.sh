@@ -7,12 +7,12 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build ccache pkg-config git
-  # geometry and numerics (ARCHITECTURE.md)
+  # geometry and numerics: VTK, OpenVDB (+ Boost iostreams, TBB), CGAL (+ Eigen), TetGen, Ceres, GLM
   libvtk9-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libcgal-dev libeigen3-dev libtet1.5-dev libceres-dev libglm-dev
   # the tetgen command checks animation meshes for self-intersections (tetgen -d)
   tetgen
-  # fast mesh decimation (meshopt_simplify: ~20x faster than vtkQuadricDecimation here, BUILD_NOTES)
+  # fast mesh decimation (meshopt_simplify: ~17x faster than vtkQuadricDecimation, docs/building.md)
   libmeshoptimizer-dev
   # configuration, command line, JSON manifests, formatting
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev

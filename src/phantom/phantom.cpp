@@ -49,7 +49,7 @@ std::string PhantomOptions::validate() const {
 }
 
 PresetSpec preset_spec(Preset preset, Pose pose) {
-  // The thesis scans (REFERENCE_VALUES.md, CT table [Q]): tucked 1024 x 1024 x 515 at 0.26 x 0.26 x 0.518;
+  // The thesis scans (thesis ch. 4 [Q]; docs/references.md, "The specimen's scans"): tucked 1024 x 1024 x 515 at 0.26 x 0.26 x 0.518;
   // spread 1024 x 1024 x 273 at 0.264 x 0.264 x 0.989 mm.
   const bool tucked = pose == Pose::tucked;
   const std::array<std::int64_t, 3> thesis_dims = {1024, 1024, tucked ? 515 : 273};

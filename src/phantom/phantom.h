@@ -24,7 +24,7 @@ enum class Preset { tiny, sample, medium, thesis };  // medium: half the thesis 
 Preset parse_preset(const std::string& s);  // throws ConfigError listing allowed values
 std::string to_string(Preset p);
 
-// Nominal HU per tissue (REFERENCE_VALUES.md, "CT"): air -1000 [Q]; soft tissue +60, the middle of
+// Nominal HU per tissue (thesis ch. 4; docs/references.md, "Hounsfield scale"): air -1000 [Q]; soft tissue +60, the middle of
 // +40...+80 [Q]; bone cortex +1000, "bone up to about +1000" [Q]; feather keratin +40, skin-like
 // ("feathers and skin have nearly the same density" [Q]); patagium is skin: +60; metal at the top of the
 // HU range, +3071 [Q].

@@ -1,9 +1,9 @@
 // Anatomy of the phantom. Numbers are mm in the body frame (x anterior, y left, z dorsal) of a
 // full-size specimen; a whole side is written once for the left and mirrored (y -> -y) for the right.
 //
-// Sources of the proportions (REFERENCE_VALUES.md):
-//  - humerus 66, radius 70, carpometacarpus 37 mm: "Ivory-billed ~ 66, 70, 37 mm" [E, Pileated
-//    Woodpecker scaled by mass^(1/3)]; ulna 72 mm ("slightly longer than the radius"), major digit 20 mm
+// Sources of the proportions (docs/references.md, "Skeleton proportions"):
+//  - humerus 66, radius 70, carpometacarpus 37 mm [E]: the Pileated Woodpecker's 54.5, 57.7, 30.5 mm
+//    (Gatesy & Middleton 1997, J Vertebr Paleontol 17:308) scaled by (mass ratio)^(1/3); ulna 72 mm ("slightly longer than the radius"), major digit 20 mm
 //    and alula 10 mm are estimates [E] from the pigeon/Pileated ratios of the same table.
 //  - 5 neck joints as the thesis rig; 12 rectrices; 21 remiges per wing indexed from the body outward
 //    (thesis ch. 6); three forward toes and a nearly lateral hallux (thesis 2.3.4).
@@ -246,8 +246,8 @@ int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool me
   b.triangle(fs.p, fe.p, fw.p, 0.6, side);
 
   if (metal && side > 0) {
-    // Lead pellet in the left forearm flesh between radius and ulna (REFERENCE_VALUES: "The left wing
-    // holds embedded lead"); 3.2 mm across, about a No. 4 birdshot [E].
+    // Lead pellet in the left forearm flesh between radius and ulna (the specimen's left wing holds
+    // embedded lead, thesis ch. 4 [Q]); 3.2 mm across, about a No. 4 birdshot [E].
     const dvec3 c = fe.at(dvec3(30.0, 1.0, 3.0));
     b.part("lead_pellet", PartRole::metal);
     b.sphere(c, 1.6, side);
@@ -469,7 +469,7 @@ Specimen build_specimen(const SpecimenOptions& o) {
   }
 
   if (o.feathers) {
-    // 12 rectrices [Q: REFERENCE_VALUES "Tail: 12 rectrices"], fanned +-27.5 deg and drawn 40 deg
+    // 12 rectrices [Q, thesis; docs/references.md], fanned +-27.5 deg and drawn 40 deg
     // ventral, 80 mm [E, shortened to fit the field]; index 1 is the bird's rightmost.
     for (int j = 1; j <= 12; ++j) {
       const double phi = (j - 6.5) * 5.0 * deg, tilt = 40.0 * deg, length = 80.0, width = 14.0;

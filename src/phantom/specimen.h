@@ -4,8 +4,8 @@
 // Body frame (mm): x anterior, y the bird's left, z dorsal. It maps to LPS as
 //   anterior -> +z (S), left -> +x (L), dorsal -> +y (P)
 // (a rotation, det +1), then the specimen is shifted so that the scan centre is at `centre_lps`.
-// Proportions: REFERENCE_VALUES.md "Bone lengths" (Ivory-billed humerus 66, radius 70,
-// carpometacarpus 37 mm [E]) and the thesis anatomy notes cited in specimen.cpp.
+// Proportions: docs/references.md "Wing bone lengths" (Ivory-billed humerus 66, radius 70,
+// carpometacarpus 37 mm [E], from Gatesy & Middleton 1997) and the thesis anatomy notes cited in specimen.cpp.
 #pragma once
 
 #include <cstdint>

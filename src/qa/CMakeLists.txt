@@ -7,6 +7,6 @@ target_link_libraries(ivorybill_qa
     VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel VTK::IOImage VTK::FiltersCore
     VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingFreeType VTK::RenderingAnnotation VTK::InteractionStyle)
 # Without this the object factories (vtkRenderWindow -> vtkXOpenGLRenderWindow, text rendering) are not
-# registered and renders come out blank (BUILD_NOTES.md).
+# registered and renders come out blank (VTK's CMake API, vtk_module_autoinit; docs/building.md).
 vtk_module_autoinit(TARGETS ivorybill_qa MODULES
   VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingFreeType VTK::RenderingAnnotation VTK::InteractionStyle)

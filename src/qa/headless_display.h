@@ -1,6 +1,6 @@
 // An X display for VTK's offscreen rendering. Debian's VTK 9.1 is built for X11/OpenGL only (no EGL, no
 // OSMesa), so even offscreen renders need an X server; on a headless machine that is a private Xvfb
-// (Mesa llvmpipe does the drawing). See BUILD_NOTES.md.
+// (Mesa llvmpipe does the drawing). See docs/building.md, "VTK 9.1: rendering without a screen".
 #pragma once
 
 #include <string>

@@ -15,7 +15,7 @@ struct Marker {
   int hu;
   const char* label;
 };
-// Nominal HU of REFERENCE_VALUES.md (thesis ch. 4).
+// Nominal HU (Hounsfield 1973, Br J Radiol 46:1016; thesis ch. 4), listed in docs/references.md.
 constexpr Marker kMarkers[] = {
     {-1000, "air"}, {0, "water"}, {60, "soft tissue"}, {1000, "bone"}, {3071, "top of range"}};
 

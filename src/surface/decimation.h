@@ -1,5 +1,5 @@
 // Decimation (simplification) of triangle meshes by quadric-error edge collapse, meshoptimizer's
-// meshopt_simplify (~20x faster than vtkQuadricDecimation here, BUILD_NOTES). Collapses keep existing
+// meshopt_simplify (~17x faster than vtkQuadricDecimation here, docs/building.md "Measured timings"). Collapses keep existing
 // vertices (no new positions are computed), so the result's vertices are a subset of the input's, exact.
 // Positions: mm LPS in and out.
 #pragma once

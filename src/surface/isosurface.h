@@ -15,7 +15,7 @@
 namespace ivorybill::surface {
 
 enum class IsosurfaceMethod {
-  flying_edges,  // vtkFlyingEdges3D: marching-cubes topology, fastest on a dense volume (BUILD_NOTES: 0.41 s/1 Mtri)
+  flying_edges,  // vtkFlyingEdges3D: marching-cubes topology, fastest on a dense volume (0.41 s/1 Mtri, docs/building.md)
   openvdb,       // openvdb::tools::volumeToMesh on a sparse band around the surface; supports adaptivity
 };
 

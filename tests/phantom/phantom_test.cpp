@@ -139,7 +139,8 @@ TEST(PhantomTiny, SameBoneLengthsInBothPoses) {
     EXPECT_NEAR(x.length_mm, tb.bones()[i].length_mm, 1e-9) << x.name;
     EXPECT_NEAR(x.length_mm, glm::length(ta.joints()[x.distal_joint].centre - ta.joints()[x.proximal_joint].centre), 1e-9);
   }
-  // REFERENCE_VALUES.md: Ivory-billed humerus, radius, carpometacarpus ~ 66, 70, 37 mm; ulna longer.
+  // docs/references.md (Gatesy & Middleton 1997, scaled): humerus, radius, carpometacarpus 66, 70, 37 mm; ulna
+  // longer.
   EXPECT_NEAR(ta.bone_length("l_humerus"), 66.0, 1e-9);
   EXPECT_NEAR(ta.bone_length("r_radius"), 70.0, 1e-9);
   EXPECT_NEAR(ta.bone_length("l_carpometacarpus"), 37.0, 1e-9);
