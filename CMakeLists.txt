@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.20)
 project(ivorybill VERSION 0.1.0 LANGUAGES C CXX)
 
-# One library target per src/ folder; dependencies point downward only:
+# One target per src/ folder (libraries; src/cli the command); dependencies point downward only:
 # cli -> pipeline -> {qa, fem, rig, surface, phantom, volume, io} -> core (README, "Layout").
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

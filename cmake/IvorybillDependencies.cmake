@@ -18,8 +18,8 @@ find_package(TBB CONFIG REQUIRED)
 # targets itself and TBB's config then stops with "Some (but not all) targets ... already defined".
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
-# meshoptimizer ships no CMake config on Debian 12.
-# Ceres (joint-centre and symmetry fits) and CGAL (mesh repair; header-only, included by one file).
+# Ceres (joint-centre and symmetry fits; it also brings Eigen3::Eigen and glog::glog) and CGAL (mesh repair
+# and contour caps; header-only, included by two files of src/surface).
 find_package(Ceres REQUIRED)
 find_package(CGAL CONFIG REQUIRED)
 # TetGen 1.5 (Debian libtet1.5-dev): a plain library without a CMake package.
@@ -29,6 +29,7 @@ add_library(tetgen::tetgen UNKNOWN IMPORTED)
 set_target_properties(tetgen::tetgen PROPERTIES
   IMPORTED_LOCATION ${TETGEN_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES ${TETGEN_INCLUDE_DIR}
   INTERFACE_COMPILE_DEFINITIONS TETLIBRARY)
+# meshoptimizer ships no CMake config on Debian 12.
 find_path(MESHOPTIMIZER_INCLUDE_DIR meshoptimizer.h REQUIRED)
 find_library(MESHOPTIMIZER_LIBRARY meshoptimizer REQUIRED)
 add_library(meshoptimizer::meshoptimizer UNKNOWN IMPORTED)

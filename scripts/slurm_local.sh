@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A private one-node Slurm on loopback, for the Slurm tests and CI (issue 7). Needs root and Debian's
+# A private one-node Slurm on loopback, for the Slurm executor's tests and CI. Needs root and Debian's
 # slurm-wlm and munge (scripts/install_deps.sh). Nothing under /etc is read or written: the state folder
 # holds slurm.conf, a munge key, the private munged's socket, the daemons' spool, state, logs and pid files.
 #

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 ./scripts/install_deps.sh
 ./scripts/build.sh
 cd build
-# A test is run once more before it counts as failed, as a guard on this shared 2-core machine; a test
-# that fails twice fails the suite. (The one known flake — VTK aborting when its own XOpenDisplay failed
-# during parallel Xvfb start-ups — is fixed: render windows share one connection opened with retries.)
+# A test is run once more before it counts as failed, as a guard against load on a shared 2-core machine;
+# a test that fails twice fails the suite. (Parallel Xvfb start-ups can make an X connection fail: render
+# windows therefore share one connection opened with retries, src/qa/headless_display.h.)
 ctest --output-on-failure -j "$(nproc)" --repeat until-pass:2 "$@"

@@ -1,5 +1,7 @@
-# One GoogleTest executable per module (tests/<module>/*_test.cpp), each test labelled with its module
-# and with "quick" or "slow", so `ctest -L quick` is the fast subset.
+# GoogleTest executables per module (tests/<module>/*_test.cpp; a module's slow tests in an executable of
+# their own), each test labelled with its module and with "quick" or "slow", so `ctest -L quick` is the
+# fast subset. Test executables depend on the libraries (and some on the `ivorybill` command), never the
+# other way, so `ninja ivorybill` builds no test.
 include(GoogleTest)
 
 # ivorybill_add_tests(MODULE name SOURCES a_test.cpp ... LIBS targets... [SLOW] [RESOURCE_LOCK name])

@@ -5,7 +5,7 @@
 // display needed), so the two show the same thing. Colours are fixed: series i takes palette_colour(i).
 // Axis ticks are "nice" numbers (1, 2, 5 × 10^k) covering the data; units belong in the axis titles.
 //
-// Issue 7 (parameter sweeps) plots each metric against each swept parameter:
+// A sweep's report plots each metric against each swept parameter:
 //   XyChart c{.x_axis = {.title = "smoothing_iterations"}, .y_axis = {.title = "skin p95 distance (voxels)"}};
 //   c.series.push_back({.name = "flying_edges", .points = {{10, 0.31}, {20, 0.22}, {40, 0.25}}});
 //   c.series.push_back({.name = "openvdb", .points = {...}});   // colour palette_colour(1)
