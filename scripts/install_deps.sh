@@ -18,6 +18,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   # file formats: gzip (NRRD, NIfTI), TIFF stacks, DICOM series, sha256 of outputs
   zlib1g-dev libtiff-dev libgdcm-dev libssl-dev
+  # style checks (scripts/check_format.sh, scripts/lint.sh)
+  clang-format clang-tidy
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # headless rendering for QA images (VTK 9.1 on Debian is X11-only)

@@ -14,10 +14,14 @@ namespace ivorybill::phantom {
 
 std::string to_string(Preset p) {
   switch (p) {
-    case Preset::tiny: return "tiny";
-    case Preset::sample: return "sample";
-    case Preset::medium: return "medium";
-    case Preset::thesis: return "thesis";
+    case Preset::tiny:
+      return "tiny";
+    case Preset::sample:
+      return "sample";
+    case Preset::medium:
+      return "medium";
+    case Preset::thesis:
+      return "thesis";
   }
   return "?";
 }
@@ -32,12 +36,18 @@ Preset parse_preset(const std::string& s) {
 
 double nominal_hu(Tissue t) {
   switch (t) {
-    case Tissue::air: return hu_air;
-    case Tissue::soft_tissue: return hu_soft_tissue;
-    case Tissue::bone: return hu_bone;
-    case Tissue::feather: return hu_feather;
-    case Tissue::metal: return hu_metal;
-    case Tissue::patagium: return hu_patagium;
+    case Tissue::air:
+      return hu_air;
+    case Tissue::soft_tissue:
+      return hu_soft_tissue;
+    case Tissue::bone:
+      return hu_bone;
+    case Tissue::feather:
+      return hu_feather;
+    case Tissue::metal:
+      return hu_metal;
+    case Tissue::patagium:
+      return hu_patagium;
   }
   return hu_air;
 }
@@ -49,8 +59,8 @@ std::string PhantomOptions::validate() const {
 }
 
 PresetSpec preset_spec(Preset preset, Pose pose) {
-  // The thesis scans (thesis ch. 4 [Q]; docs/references.md, "The specimen's scans"): tucked 1024 x 1024 x 515 at 0.26 x 0.26 x 0.518;
-  // spread 1024 x 1024 x 273 at 0.264 x 0.264 x 0.989 mm.
+  // The thesis scans (thesis ch. 4 [Q]; docs/references.md, "The specimen's scans"): tucked 1024 x 1024 x 515 at 0.26 x
+  // 0.26 x 0.518; spread 1024 x 1024 x 273 at 0.264 x 0.264 x 0.989 mm.
   const bool tucked = pose == Pose::tucked;
   const std::array<std::int64_t, 3> thesis_dims = {1024, 1024, tucked ? 515 : 273};
   const glm::dvec3 thesis_spacing = tucked ? glm::dvec3(0.26, 0.26, 0.518) : glm::dvec3(0.264, 0.264, 0.989);
@@ -129,7 +139,8 @@ nlohmann::json specimen_json(const Specimen& sp, const PresetSpec& ps) {
     bones.push_back({{"id", b.id},
                      {"name", b.name},
                      {"proximal_joint", sp.joints[b.proximal_joint].name},
-                     {"distal_joint", b.distal_joint < 0 ? nlohmann::json(nullptr) : nlohmann::json(sp.joints[b.distal_joint].name)},
+                     {"distal_joint",
+                      b.distal_joint < 0 ? nlohmann::json(nullptr) : nlohmann::json(sp.joints[b.distal_joint].name)},
                      {"length_mm", b.distal_joint < 0 ? nlohmann::json(nullptr) : nlohmann::json(b.length_mm)},
                      {"hollow", b.cortical_mm > 0.0},
                      {"cortical_thickness_mm", b.cortical_mm},
@@ -176,9 +187,12 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   truth["version"] = 1;
   truth["preset"] = to_string(options.preset);
   truth["pose"] = to_string(options.pose);
-  truth["options"] = {{"preset", to_string(options.preset)}, {"pose", to_string(options.pose)},
-                      {"feathers", options.feathers},        {"metal", options.metal},
-                      {"seed", options.seed},                {"noise_hu", options.noise_hu}};
+  truth["options"] = {{"preset", to_string(options.preset)},
+                      {"pose", to_string(options.pose)},
+                      {"feathers", options.feathers},
+                      {"metal", options.metal},
+                      {"seed", options.seed},
+                      {"noise_hu", options.noise_hu}};
   truth["scan"] = {{"dims", {g.dims[0], g.dims[1], g.dims[2]}},
                    {"spacing_mm", vec_json(g.spacing)},
                    {"origin_mm", vec_json(g.origin)},
@@ -196,7 +210,8 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   // From here on everything is computed from the truth document, as a reader of truth.json would.
   const SpecimenTruth st = SpecimenTruth::from_json(truth);
   const PartSet& set = st.parts();
-  const Aabb field{g.origin - 0.5 * g.spacing, g.origin + (glm::dvec3(g.dims[0], g.dims[1], g.dims[2]) - 0.5) * g.spacing};
+  const Aabb field{g.origin - 0.5 * g.spacing,
+                   g.origin + (glm::dvec3(g.dims[0], g.dims[1], g.dims[2]) - 0.5) * g.spacing};
   if (!field.contains(set.bounds()))
     throw Error("phantom: the specimen does not fit the scan field of preset " + to_string(options.preset));
 
@@ -258,7 +273,8 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
     for (long long bi = range.begin(); bi != range.end(); ++bi) {
       const std::int64_t bx = bi % nb[0], by = (bi / nb[0]) % nb[1], bz = bi / (nb[0] * nb[1]);
       const std::int64_t i0 = bx * B, j0 = by * B, k0 = bz * B;
-      const std::int64_t i1 = std::min(i0 + B, g.dims[0]), j1 = std::min(j0 + B, g.dims[1]), k1 = std::min(k0 + B, g.dims[2]);
+      const std::int64_t i1 = std::min(i0 + B, g.dims[0]), j1 = std::min(j0 + B, g.dims[1]),
+                         k1 = std::min(k0 + B, g.dims[2]);
       const glm::dvec3 lo = g.index_to_physical(glm::dvec3(i0, j0, k0)) - 0.5 * g.spacing;
       const glm::dvec3 hi = g.index_to_physical(glm::dvec3(i1 - 1, j1 - 1, k1 - 1)) + 0.5 * g.spacing;
       near_box.clear();
@@ -372,8 +388,10 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
           if (rho <= R || rho > ext) continue;
           const std::size_t n = g.linear_index(i, j, k);
           if (ph.tissue.voxels[n] == static_cast<std::uint8_t>(Tissue::metal)) continue;
-          const double delta = streak.amplitude_hu * std::cos(streak.rays * std::atan2(dy, dx)) * std::exp(-(rho - R) / streak.decay_mm);
-          ph.ct.voxels[n] = static_cast<std::int16_t>(std::clamp<long>(std::lround(ph.ct.voxels[n] + delta), -32768, 32767));
+          const double delta =
+              streak.amplitude_hu * std::cos(streak.rays * std::atan2(dy, dx)) * std::exp(-(rho - R) / streak.decay_mm);
+          ph.ct.voxels[n] =
+              static_cast<std::int16_t>(std::clamp<long>(std::lround(ph.ct.voxels[n] + delta), -32768, 32767));
         }
     metal = {{"present", true},
              {"centre_mm", vec_json(pc)},
@@ -381,7 +399,8 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
              {"hu", hu_metal},
              {"label", "metal (the pellet only; streaks are not labelled)"},
              {"streaks",
-              {{"model", "amplitude_hu * cos(rays * theta) * exp(-(rho - radius_mm) / decay_mm), radius_mm < rho <= extent_mm"},
+              {{"model",
+                "amplitude_hu * cos(rays * theta) * exp(-(rho - radius_mm) / decay_mm), radius_mm < rho <= extent_mm"},
                {"amplitude_hu", streak.amplitude_hu},
                {"rays", streak.rays},
                {"decay_mm", streak.decay_mm},
@@ -403,9 +422,15 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   if (options.feathers) {
     nlohmann::json list = nlohmann::json::array();
     for (const auto& f : sp.feathers)
-      list.push_back({{"name", f.name}, {"kind", f.kind}, {"index", f.index}, {"bone", f.bone},
-                      {"root_mm", vec_json(f.root)}, {"tip_mm", vec_json(f.tip)}, {"length_mm", f.length_mm},
-                      {"vane_width_mm", f.vane_width_mm}, {"vane_thickness_mm", f.vane_thickness_mm}});
+      list.push_back({{"name", f.name},
+                      {"kind", f.kind},
+                      {"index", f.index},
+                      {"bone", f.bone},
+                      {"root_mm", vec_json(f.root)},
+                      {"tip_mm", vec_json(f.tip)},
+                      {"length_mm", f.length_mm},
+                      {"vane_width_mm", f.vane_width_mm},
+                      {"vane_thickness_mm", f.vane_thickness_mm}});
     feathers["list"] = list;
     feathers["hu"] = hu_feather;
     feathers["remiges_per_wing"] = 21;
@@ -413,12 +438,23 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   }
   truth["feathers"] = feathers;
   truth["labels"] = {{"air", 0}, {"soft_tissue", 1}, {"bone", 2}, {"feather", 3}, {"metal", 4}, {"patagium", 5}};
-  truth["label_rule"] = "tissue of the voxel centre; priority metal > bone > pneumatic cavity (air) > soft tissue > patagium > feather > air";
-  truth["bones_map_rule"] = "id of the bone whose outer surface encloses the voxel centre (cortex and cavity), deepest where bones overlap, 0 = none";
-  truth["rendering"] = {{"hu_per_tissue", {{"air", hu_air}, {"soft_tissue", hu_soft_tissue}, {"bone", hu_bone},
-                                           {"feather", hu_feather}, {"metal", hu_metal}, {"patagium", hu_patagium}}},
-                        {"partial_volume", {{"subsamples_per_axis", ns}, {"applied_where", "a part boundary lies within half a voxel diagonal of the voxel centre"},
-                                            {"voxels", partial_voxels.load()}}},
+  truth["label_rule"] =
+      "tissue of the voxel centre; priority metal > bone > pneumatic cavity (air) > soft tissue > patagium > feather > "
+      "air";
+  truth["bones_map_rule"] =
+      "id of the bone whose outer surface encloses the voxel centre (cortex and cavity), deepest where bones overlap, "
+      "0 = none";
+  truth["rendering"] = {{"hu_per_tissue",
+                         {{"air", hu_air},
+                          {"soft_tissue", hu_soft_tissue},
+                          {"bone", hu_bone},
+                          {"feather", hu_feather},
+                          {"metal", hu_metal},
+                          {"patagium", hu_patagium}}},
+                        {"partial_volume",
+                         {{"subsamples_per_axis", ns},
+                          {"applied_where", "a part boundary lies within half a voxel diagonal of the voxel centre"},
+                          {"voxels", partial_voxels.load()}}},
                         {"psf_sigma_mm", vec_json(sv * g.spacing)},
                         {"noise_hu", options.noise_hu},
                         {"noise", "Gaussian, counter-based (splitmix64 + Box-Muller) on (seed, voxel index)"},

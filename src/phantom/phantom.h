@@ -21,11 +21,11 @@
 namespace ivorybill::phantom {
 
 enum class Preset { tiny, sample, medium, thesis };  // medium: half the thesis resolution (benchmarks)
-Preset parse_preset(const std::string& s);  // throws ConfigError listing allowed values
+Preset parse_preset(const std::string& s);           // throws ConfigError listing allowed values
 std::string to_string(Preset p);
 
-// Nominal HU per tissue (thesis ch. 4; docs/references.md, "Hounsfield scale"): air -1000 [Q]; soft tissue +60, the middle of
-// +40...+80 [Q]; bone cortex +1000, "bone up to about +1000" [Q]; feather keratin +40, skin-like
+// Nominal HU per tissue (thesis ch. 4; docs/references.md, "Hounsfield scale"): air -1000 [Q]; soft tissue +60, the
+// middle of +40...+80 [Q]; bone cortex +1000, "bone up to about +1000" [Q]; feather keratin +40, skin-like
 // ("feathers and skin have nearly the same density" [Q]); patagium is skin: +60; metal at the top of the
 // HU range, +3071 [Q].
 inline constexpr double hu_air = -1000.0, hu_soft_tissue = 60.0, hu_bone = 1000.0, hu_feather = 40.0,
@@ -36,9 +36,9 @@ double nominal_hu(Tissue t);
 struct PhantomOptions {
   Preset preset = Preset::sample;
   Pose pose = Pose::tucked;
-  bool feathers = false;  // remiges and rectrices as thin sheets of skin-like density
-  bool metal = false;     // a lead pellet in the left wing, with streak artefacts
-  std::uint64_t seed = 1; // noise seed: same options -> bit-identical volume
+  bool feathers = false;   // remiges and rectrices as thin sheets of skin-like density
+  bool metal = false;      // a lead pellet in the left wing, with streak artefacts
+  std::uint64_t seed = 1;  // noise seed: same options -> bit-identical volume
   // Standard deviation of the CT noise, HU. 20 HU is typical of specimen CT at these voxel sizes [E]:
   // soft tissue (+60) stays ~50 sigma from air, so thresholds behave as on the real scan, while the noise
   // is large enough that smoothing and threshold choices matter.
@@ -48,21 +48,21 @@ struct PhantomOptions {
 
 // Scan grid and sampling of a preset/pose (documented in docs/phantom.md).
 struct PresetSpec {
-  ImageGeometry geometry;        // direction identity; centred on LPS (0, 0, 0)
-  double specimen_scale = 1.0;   // rig scale; 1 in every preset (all presets scan the same specimen)
-  double shell_scale = 1.0;      // cortical thickness scale on top of specimen_scale
-  int subsamples = 4;            // partial-volume sub-samples per axis in voxels crossed by a surface
-  double psf_sigma_voxels = 0.5; // Gaussian PSF sigma along each axis, in voxels of that axis
+  ImageGeometry geometry;         // direction identity; centred on LPS (0, 0, 0)
+  double specimen_scale = 1.0;    // rig scale; 1 in every preset (all presets scan the same specimen)
+  double shell_scale = 1.0;       // cortical thickness scale on top of specimen_scale
+  int subsamples = 4;             // partial-volume sub-samples per axis in voxels crossed by a surface
+  double psf_sigma_voxels = 0.5;  // Gaussian PSF sigma along each axis, in voxels of that axis
   VolumeIntegrationOptions integration;
 };
 PresetSpec preset_spec(Preset preset, Pose pose);
 
 struct Phantom {
-  Volume ct;              // HU, int16
-  LabelMap tissue;        // Tissue of the voxel centre
-  LabelMap bones;         // id of the bone enclosing the voxel centre, cortex and cavity (0 = no bone);
-                          // ids listed in truth["bones"]
-  nlohmann::json truth;   // the truth document (docs/phantom.md)
+  Volume ct;             // HU, int16
+  LabelMap tissue;       // Tissue of the voxel centre
+  LabelMap bones;        // id of the bone enclosing the voxel centre, cortex and cavity (0 = no bone);
+                         // ids listed in truth["bones"]
+  nlohmann::json truth;  // the truth document (docs/phantom.md)
 };
 
 Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& progress = {});

@@ -3,8 +3,9 @@
 //
 // Sources of the proportions (docs/references.md, "Skeleton proportions"):
 //  - humerus 66, radius 70, carpometacarpus 37 mm [E]: the Pileated Woodpecker's 54.5, 57.7, 30.5 mm
-//    (Gatesy & Middleton 1997, J Vertebr Paleontol 17:308) scaled by (mass ratio)^(1/3); ulna 72 mm ("slightly longer than the radius"), major digit 20 mm
-//    and alula 10 mm are estimates [E] from the pigeon/Pileated ratios of the same table.
+//    (Gatesy & Middleton 1997, J Vertebr Paleontol 17:308) scaled by (mass ratio)^(1/3); ulna 72 mm ("slightly longer
+//    than the radius"), major digit 20 mm and alula 10 mm are estimates [E] from the pigeon/Pileated ratios of the same
+//    table.
 //  - 5 neck joints as the thesis rig; 12 rectrices; 21 remiges per wing indexed from the body outward
 //    (thesis ch. 6); three forward toes and a nearly lateral hallux (thesis 2.3.4).
 //  - egg-shaped humeral head (thesis 2.3.3).
@@ -30,8 +31,8 @@ Pose parse_pose(const std::string& s) {
 namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
-using glm::dvec3;
 using glm::dmat3;
+using glm::dvec3;
 
 dmat3 rot_z(double a) {
   dmat3 m(1.0);
@@ -181,12 +182,12 @@ int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool me
   const std::string s = side > 0 ? "l_" : "r_";
   const WingPose wp = wing_pose(pose);
   const Frame fs{dvec3(32.0, 21.0, 14.0), wp.shoulder};
-  const Frame fe = fs.child(dvec3(66.0, 0.0, 0.0), wp.elbow);   // humerus 66 mm
-  const Frame fw = fe.child(dvec3(70.0, 0.0, 0.0), wp.wrist);   // radius 70 mm (elbow -> wrist)
-  const Frame fo = fe.child(dvec3(-1.8, 5.4, 0.0));             // olecranon: |wrist - olecranon| = 72 mm
-  const Frame fd = fw.child(dvec3(37.0, 0.0, 0.0), wp.digit);   // carpometacarpus 37 mm
-  const Frame ft = fd.child(dvec3(20.0, 0.0, 0.0));             // major digit 20 mm
-  const Frame fa = fw.child(dvec3(5.0, -3.2, 0.0));             // alula on the leading edge
+  const Frame fe = fs.child(dvec3(66.0, 0.0, 0.0), wp.elbow);  // humerus 66 mm
+  const Frame fw = fe.child(dvec3(70.0, 0.0, 0.0), wp.wrist);  // radius 70 mm (elbow -> wrist)
+  const Frame fo = fe.child(dvec3(-1.8, 5.4, 0.0));            // olecranon: |wrist - olecranon| = 72 mm
+  const Frame fd = fw.child(dvec3(37.0, 0.0, 0.0), wp.digit);  // carpometacarpus 37 mm
+  const Frame ft = fd.child(dvec3(20.0, 0.0, 0.0));            // major digit 20 mm
+  const Frame fa = fw.child(dvec3(5.0, -3.2, 0.0));            // alula on the leading edge
   const Frame fat = fa.child(dvec3(10.0, -1.2, 0.0));
 
   const int j_s = b.joint(s + "shoulder", root, fs, side);
@@ -309,8 +310,8 @@ int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool me
     const dvec3 p2 = ff.at(dvec3(0.9 * length, 0.35 * width, 0)), p3 = ff.at(dvec3(length, 0.0, 0));
     b.triangle(p0, p1, p2, 0.15, side);  // vane 0.3 mm thick [E]
     b.triangle(p0, p2, p3, 0.15, side);
-    b.spec_.feathers.push_back({name, "remex", i, bone_name, b.to_lps(ff.p, side), b.to_lps(ff.at(dvec3(length, 0, 0)), side),
-                                b.len(length), b.len(width), b.len(0.3)});
+    b.spec_.feathers.push_back({name, "remex", i, bone_name, b.to_lps(ff.p, side),
+                                b.to_lps(ff.at(dvec3(length, 0, 0)), side), b.len(length), b.len(width), b.len(0.3)});
   }
   (void)j_at;
   (void)j_t;
@@ -324,9 +325,9 @@ void build_leg(Builder& b, int sacrum, int side) {
   const dvec3 d_tibia = glm::normalize(dvec3(-0.62, 0.05, -0.78));
   const dvec3 d_tmt = glm::normalize(dvec3(0.45, 0.0, -0.89));
   const dvec3 lateral(0.0, 1.0, 0.0);
-  const dvec3 knee = hip.p + 38.0 * d_femur;   // femur 38 mm [E]
-  const dvec3 ankle = knee + 58.0 * d_tibia;   // tibiotarsus 58 mm [E]
-  const dvec3 foot = ankle + 30.0 * d_tmt;     // tarsometatarsus 30 mm [E]
+  const dvec3 knee = hip.p + 38.0 * d_femur;  // femur 38 mm [E]
+  const dvec3 ankle = knee + 58.0 * d_tibia;  // tibiotarsus 58 mm [E]
+  const dvec3 foot = ankle + 30.0 * d_tmt;    // tarsometatarsus 30 mm [E]
   const int j_h = b.joint(s + "hip", sacrum, hip, side);
   const int j_k = b.joint(s + "knee", j_h, {knee, dmat3(1.0)}, side);
   const int j_a = b.joint(s + "ankle", j_k, {ankle, dmat3(1.0)}, side);
@@ -355,7 +356,11 @@ void build_leg(Builder& b, int sacrum, int side) {
   b.cone(ankle, foot, 3.6, 3.0, side);
 
   // Toes: three long toes forward, the hallux nearly lateral (thesis 2.3.4). Lengths [E].
-  const struct { const char* name; dvec3 dir; double length; } toes[] = {
+  const struct {
+    const char* name;
+    dvec3 dir;
+    double length;
+  } toes[] = {
       {"toe_1", dvec3(-0.2, 1.0, -0.05), 13.0},  // hallux
       {"toe_2", dvec3(1.0, -0.36, -0.1), 20.0},
       {"toe_3", dvec3(1.0, 0.0, -0.1), 24.0},
@@ -390,7 +395,8 @@ Specimen build_specimen(const SpecimenOptions& o) {
   const dvec3 neck_pos[5] = {{40, 0, 18}, {46, 0, 28}, {49, 0, 39}, {54, 0, 48}, {61, 0, 54}};
   int neck[5];
   for (int i = 0; i < 5; ++i)
-    neck[i] = b.joint("neck_" + std::to_string(i + 1), i == 0 ? root : neck[i - 1], at(neck_pos[i].x, 0, neck_pos[i].z), L);
+    neck[i] =
+        b.joint("neck_" + std::to_string(i + 1), i == 0 ? root : neck[i - 1], at(neck_pos[i].x, 0, neck_pos[i].z), L);
   const dvec3 head_pos(69, 0, 57), bill_tip_pos(122, 0, 47);
   const int head = b.joint("head", neck[4], at(head_pos.x, 0, head_pos.z), L);
   const int bill_tip = b.joint("bill_tip", head, at(bill_tip_pos.x, 0, bill_tip_pos.z), L, false);

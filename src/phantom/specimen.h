@@ -24,10 +24,10 @@ struct SpecimenOptions {
   Pose pose = Pose::tucked;
   bool feathers = false;
   bool metal = false;
-  double scale = 1.0;            // uniform scale of the whole rig and its solids
-  double shell_scale = 1.0;      // scale of the cortical thicknesses (kept apart so a scaled-down
-                                 // specimen can keep resolvable shells)
-  glm::dvec3 centre_lps{0.0};    // where the body-frame origin goes, mm LPS
+  double scale = 1.0;          // uniform scale of the whole rig and its solids
+  double shell_scale = 1.0;    // scale of the cortical thicknesses (kept apart so a scaled-down
+                               // specimen can keep resolvable shells)
+  glm::dvec3 centre_lps{0.0};  // where the body-frame origin goes, mm LPS
 };
 
 struct JointTruth {
@@ -41,18 +41,18 @@ struct BoneTruth {
   int id = 0;  // >= 1, value in the bones label map
   std::string name;
   int proximal_joint = -1;
-  int distal_joint = -1;          // -1: a plate/girdle bone with no length defined
-  double length_mm = 0.0;         // |distal - proximal| joint centres
-  double cortical_mm = 0.0;       // 0 = solid
-  bool pneumatic = false;         // cavity holds air
-  bool long_bone = false;         // a tube measured by its extent in tests (limb long bones)
+  int distal_joint = -1;     // -1: a plate/girdle bone with no length defined
+  double length_mm = 0.0;    // |distal - proximal| joint centres
+  double cortical_mm = 0.0;  // 0 = solid
+  bool pneumatic = false;    // cavity holds air
+  bool long_bone = false;    // a tube measured by its extent in tests (limb long bones)
 };
 
 struct FeatherTruth {
-  std::string name;       // e.g. "l_remex_07", "rectrix_03"
-  std::string kind;       // "remex" or "rectrix"
-  int index = 0;          // remiges 1..21 from the body outward (thesis ch. 6); rectrices 1..12
-  std::string bone;       // the bone it moves with
+  std::string name;                // e.g. "l_remex_07", "rectrix_03"
+  std::string kind;                // "remex" or "rectrix"
+  int index = 0;                   // remiges 1..21 from the body outward (thesis ch. 6); rectrices 1..12
+  std::string bone;                // the bone it moves with
   glm::dvec3 root{0.0}, tip{0.0};  // mm, LPS
   double length_mm = 0.0, vane_width_mm = 0.0, vane_thickness_mm = 0.0;
 };

@@ -13,7 +13,8 @@
 //
 // Bad data (NaN or infinite values, no rows, a series without points, a value <= 0 on a log axis) throws
 // InvalidInputError naming the chart, the series and the point; bad options throw ConfigError.
-// Text is drawn with VTK's bundled Arial, which lacks some symbols (± and the U+2212 minus came out blank): keep chart text ASCII.
+// Text is drawn with VTK's bundled Arial, which lacks some symbols (± and the U+2212 minus came out blank): keep chart
+// text ASCII.
 #pragma once
 
 #include <cstddef>
@@ -79,7 +80,7 @@ struct ChartText {
 using ChartShape = std::variant<ChartRect, ChartLine, ChartMarker, ChartText>;
 
 struct ChartScene {
-  int width = 0, height = 0;  // px
+  int width = 0, height = 0;         // px
   std::vector<ChartShape> shapes{};  // in drawing order
 };
 
@@ -89,7 +90,7 @@ RgbImage scene_image(const ChartScene& scene);   // white background
 // ---- horizontal bar chart ---------------------------------------------------------------------------
 
 struct BarSeries {
-  std::string name{};                          // legend entry (a legend is drawn when a measure has > 1 series)
+  std::string name{};                           // legend entry (a legend is drawn when a measure has > 1 series)
   std::vector<std::optional<double>> values{};  // one per row label; nullopt = no bar ("n/a"), e.g. a failed stage
 };
 
@@ -100,23 +101,23 @@ struct BarReference {
 };
 
 struct BarMeasure {
-  std::string axis_title{};         // with its unit: "time (s)", "peak RSS (MB)"
-  std::string value_unit{};         // appended to the value text at the bar's end: " s", " MB"; may be empty
+  std::string axis_title{};             // with its unit: "time (s)", "peak RSS (MB)"
+  std::string value_unit{};             // appended to the value text at the bar's end: " s", " MB"; may be empty
   std::string value_format = "{:.3g}";  // fmt format of one double
-  std::vector<BarSeries> series{};  // series i drawn in palette_colour(i); bars of a row side by side
+  std::vector<BarSeries> series{};      // series i drawn in palette_colour(i); bars of a row side by side
   std::vector<BarReference> references{};
 };
 
 struct BarChart {
-  std::string title{};                // drawn above when not empty
-  std::vector<std::string> labels{};  // one per row, drawn on the left
+  std::string title{};                 // drawn above when not empty
+  std::vector<std::string> labels{};   // one per row, drawn on the left
   std::vector<BarMeasure> measures{};  // 1 to 3, side by side sharing the row labels
 };
 
 struct BarChartOptions {
-  int width = 760;      // px
-  int bar_px = 14;      // thickness of one bar, px
-  int font_px = 12;     // labels and ticks
+  int width = 760;   // px
+  int bar_px = 14;   // thickness of one bar, px
+  int font_px = 12;  // labels and ticks
   std::string validate() const;
 };
 
@@ -135,16 +136,16 @@ struct XyPoint {
 };
 
 struct XySeries {
-  std::string name{};             // legend entry
-  std::vector<XyPoint> points{};  // joined in the given order (sort by x for a sweep)
+  std::string name{};                         // legend entry
+  std::vector<XyPoint> points{};              // joined in the given order (sort by x for a sweep)
   std::optional<std::size_t> colour_index{};  // palette index; default: the series' position
   bool lines = true;
   bool markers = true;
 };
 
 struct XyAxis {
-  std::string title{};  // with its unit: "smoothing iterations", "p95 distance (voxels)"
-  bool log = false;   // base 10; every value must then be > 0
+  std::string title{};                 // with its unit: "smoothing iterations", "p95 distance (voxels)"
+  bool log = false;                    // base 10; every value must then be > 0
   std::optional<double> min{}, max{};  // force the range (still widened to nice ticks)
 };
 

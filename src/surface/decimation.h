@@ -1,6 +1,6 @@
 // Decimation (simplification) of triangle meshes by quadric-error edge collapse, meshoptimizer's
-// meshopt_simplify (~17x faster than vtkQuadricDecimation here, docs/building.md "Measured timings"). Collapses keep existing
-// vertices (no new positions are computed), so the result's vertices are a subset of the input's, exact.
+// meshopt_simplify (~17x faster than vtkQuadricDecimation here, docs/building.md "Measured timings"). Collapses keep
+// existing vertices (no new positions are computed), so the result's vertices are a subset of the input's, exact.
 // Positions: mm LPS in and out.
 #pragma once
 
@@ -22,7 +22,7 @@ struct DecimationOptions {
   // simplifier from the input with a corrected triangle target (V ~ F/2 + 2 per closed component).
   std::int64_t target_vertices = 0;
   double vertex_tolerance = 0.01;  // relative, for target_vertices
-  double reduction = 0.0;             // fraction of triangles to remove, in (0, 1): 0.9 keeps 10 %
+  double reduction = 0.0;          // fraction of triangles to remove, in (0, 1): 0.9 keeps 10 %
   // Largest allowed geometric deviation, mm. Collapses stop when the next would exceed it, so the target
   // may then not be reached (DecimationResult says what was). Infinity: the triangle target alone decides.
   double max_error_mm = std::numeric_limits<double>::infinity();
@@ -38,11 +38,11 @@ struct DecimationResult {
   std::int64_t triangles_before = 0;
   std::int64_t target_triangles = 0;
   std::int64_t triangles_after = 0;
-  std::int64_t vertices_before = 0;   // referenced, after welding
-  std::int64_t target_vertices = 0;   // 0 when the target was in triangles
+  std::int64_t vertices_before = 0;  // referenced, after welding
+  std::int64_t target_vertices = 0;  // 0 when the target was in triangles
   std::int64_t vertices_after = 0;
-  int passes = 1;                     // simplifier runs (more than one only for target_vertices)
-  std::int64_t pillows_removed = 0;   // back-to-back triangle pairs the collapses folded together, removed
+  int passes = 1;                    // simplifier runs (more than one only for target_vertices)
+  std::int64_t pillows_removed = 0;  // back-to-back triangle pairs the collapses folded together, removed
   std::int64_t welded_vertices = 0;  // duplicate positions merged before simplifying
   double error_mm = 0.0;             // meshoptimizer's estimate of the largest deviation, mm
 

@@ -15,7 +15,8 @@
 namespace ivorybill::surface {
 
 enum class IsosurfaceMethod {
-  flying_edges,  // vtkFlyingEdges3D: marching-cubes topology, fastest on a dense volume (0.41 s/1 Mtri, docs/building.md)
+  flying_edges,  // vtkFlyingEdges3D: marching-cubes topology, fastest on a dense volume (0.41 s/1 Mtri,
+                 // docs/building.md)
   openvdb,       // openvdb::tools::volumeToMesh on a sparse band around the surface; supports adaptivity
 };
 
@@ -25,7 +26,7 @@ std::string to_string(IsosurfaceMethod method);
 
 struct IsosurfaceOptions {
   IsosurfaceMethod method = IsosurfaceMethod::flying_edges;
-  double isovalue_hu = 0.0;         // HU; e.g. -500 for skin against air, +300 for bone
+  double isovalue_hu = 0.0;  // HU; e.g. -500 for skin against air, +300 for bone
   // 0..1, openvdb only: 0 = uniform voxel-size polygons, 1 = fewest. Strong: on a 20-voxel sphere 0.1
   // already gives ~1/15 of the triangles and ~3 % less volume.
   double openvdb_adaptivity = 0.0;
@@ -36,6 +37,7 @@ struct IsosurfaceOptions {
 // Throws InvalidInputError when the volume is empty or the isovalue selects no surface
 // ("isovalue X HU selects no surface; field range is a…b HU"); ConfigError on invalid options;
 // CancelledError when `progress` asks to stop.
-TriMesh extract_isosurface(const Volume& field, const IsosurfaceOptions& options, const ProgressCallback& progress = {});
+TriMesh extract_isosurface(const Volume& field, const IsosurfaceOptions& options,
+                           const ProgressCallback& progress = {});
 
 }  // namespace ivorybill::surface

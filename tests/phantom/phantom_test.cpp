@@ -137,7 +137,8 @@ TEST(PhantomTiny, SameBoneLengthsInBothPoses) {
     if (x.distal_joint < 0) continue;
     // Truth: the same rig, so lengths agree to rounding; and they are joint-centre distances.
     EXPECT_NEAR(x.length_mm, tb.bones()[i].length_mm, 1e-9) << x.name;
-    EXPECT_NEAR(x.length_mm, glm::length(ta.joints()[x.distal_joint].centre - ta.joints()[x.proximal_joint].centre), 1e-9);
+    EXPECT_NEAR(x.length_mm, glm::length(ta.joints()[x.distal_joint].centre - ta.joints()[x.proximal_joint].centre),
+                1e-9);
   }
   // docs/references.md (Gatesy & Middleton 1997, scaled): humerus, radius, carpometacarpus 66, 70, 37 mm; ulna
   // longer.
@@ -308,10 +309,11 @@ TEST(PhantomTiny, FeathersAndMetalOnlyWhenAsked) {
   // Feathers sit outside the skin, so they are not part of the skin-enclosed volume, and the skin
   // volume is what it was without them (to the integration error).
   EXPECT_NEAR(full.truth["volumes"]["skin_enclosed_mm3"].get<double>(),
-              plain.truth["volumes"]["skin_enclosed_mm3"].get<double>(), 0.001 * plain.truth["volumes"]["skin_enclosed_mm3"].get<double>());
+              plain.truth["volumes"]["skin_enclosed_mm3"].get<double>(),
+              0.001 * plain.truth["volumes"]["skin_enclosed_mm3"].get<double>());
   const VolumeAgreement fe = agreement(full, Tissue::feather);
-  std::printf("[tiny tucked, feathers] feather label %.0f mm3 vs truth %.0f mm3 (%+.1f%%)\n", fe.label_mm3, fe.truth_mm3,
-              100 * fe.relative_error());
+  std::printf("[tiny tucked, feathers] feather label %.0f mm3 vs truth %.0f mm3 (%+.1f%%)\n", fe.label_mm3,
+              fe.truth_mm3, 100 * fe.relative_error());
 }
 
 TEST(PhantomTiny, HuStatisticsPerTissue) {
@@ -353,7 +355,8 @@ TEST(PhantomTiny, HuStatisticsPerTissue) {
   for (int q = 0; q < 3; ++q) {
     ASSERT_GT(n[q], 20) << q;
     const double mean = s[q] / n[q], sd = std::sqrt(s2[q] / n[q] - mean * mean);
-    std::printf("[tiny HU] %s: n %lld mean %.1f sd %.1f\n", q == 0 ? "air" : (q == 1 ? "soft" : "bone"), n[q], mean, sd);
+    std::printf("[tiny HU] %s: n %lld mean %.1f sd %.1f\n", q == 0 ? "air" : (q == 1 ? "soft" : "bone"), n[q], mean,
+                sd);
     // Air is clamped at -1024 (1.2 sigma below -1000), which lifts its mean and narrows its spread.
     // Air: N(-1000, 20) clamped at -1024 has mean -998.9 and sd 18.0.
     if (q == 0) {

@@ -16,7 +16,8 @@ StageDefinition thresholds_stage() {
   s.produces = {"thresholds"};
   s.options = {
       optional_number_option("air_tissue_hu", -1024, 3071, "HU", "skin isovalue; leave empty (~) for the suggestion"),
-      optional_number_option("tissue_bone_hu", -1024, 3071, "HU", "skeleton isovalue; leave empty (~) for the suggestion"),
+      optional_number_option("tissue_bone_hu", -1024, 3071, "HU",
+                             "skeleton isovalue; leave empty (~) for the suggestion"),
       // Soft-tissue window (WL = centre, WW = width; docs/references.md, "Display window"); bone stays white.
       number_option("window_level_hu", 40, -1024, 3071, "HU", "window level (centre) for slice images"),
       number_option("window_width_hu", 1000, 1, 8192, "HU", "window width for slice images"),
