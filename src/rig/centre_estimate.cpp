@@ -120,8 +120,8 @@ double CentreEstimate::sd_mm() const {
 
 void CentreEstimate::throw_if_unidentifiable() const {
   if (!identifiable)
-    throw InvalidInputError(fmt::format("{}: {} centre not identifiable: {}", joint.empty() ? "joint" : joint,
-                                        method.empty() ? "estimated" : method, reason));
+    throw SolverError(fmt::format("{}: {} centre not identifiable: {}", joint.empty() ? "joint" : joint,
+                                  method.empty() ? "estimated" : method, reason));
 }
 
 nlohmann::json CentreEstimate::to_json() const {

@@ -44,7 +44,7 @@ struct CentreEstimate {
   // conservative 1-sigma radius of the error ellipsoid's longest axis.
   double sd_mm() const;
 
-  void throw_if_unidentifiable() const;  // InvalidInputError("<joint>: <method> centre not identifiable: <reason>")
+  void throw_if_unidentifiable() const;  // SolverError("<joint>: <method> centre not identifiable: <reason>")
   nlohmann::json to_json() const;
 };
 
@@ -67,7 +67,7 @@ struct CombinedEstimate {
   double chi2 = 0.0;
   int dof = 0;  // determined directions summed over the inputs, minus 3
   bool consistent = true;
-  double covariance_scale = 1.0;  // > 1 when the inputs were inconsistent
+  double covariance_scale = 1.0;    // > 1 when the inputs were inconsistent
   std::vector<double> mahalanobis;  // per input: distance of its centre to the combined one, in its sigmas
   nlohmann::json to_json() const;
 };

@@ -145,7 +145,7 @@ CentreEstimate SaraResult::line_estimate() const {
 }
 
 void SaraResult::throw_if_unidentifiable() const {
-  if (!identifiable) throw InvalidInputError(fmt::format("{}: SARA axis not identifiable: {}", joint, reason));
+  if (!identifiable) throw SolverError(fmt::format("{}: SARA axis not identifiable: {}", joint, reason));
 }
 
 nlohmann::json SaraResult::to_json() const {

@@ -92,7 +92,7 @@ struct SaraResult {
   int poses = 0;
 
   CentreEstimate line_estimate() const;  // point with unidentified variance along the axis
-  void throw_if_unidentifiable() const;  // InvalidInputError("<joint>: SARA axis not identifiable: ...")
+  void throw_if_unidentifiable() const;  // SolverError("<joint>: SARA axis not identifiable: ...")
   nlohmann::json to_json() const;
 };
 

@@ -141,7 +141,7 @@ CentreEstimate HingeFitResult::centre_estimate() const {
 
 void HingeFitResult::throw_if_unidentifiable() const {
   if (!identifiable)
-    throw InvalidInputError(fmt::format("{}: hinge axis ({}) not identifiable: {}", joint, to_string(model), reason));
+    throw SolverError(fmt::format("{}: hinge axis ({}) not identifiable: {}", joint, to_string(model), reason));
 }
 
 nlohmann::json HingeFitResult::to_json() const {

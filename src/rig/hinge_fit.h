@@ -84,7 +84,7 @@ struct HingeFitResult {
   // The circle centre as a centre estimate (circle model); for a cylinder the along-axis variance is
   // unidentified_variance_mm2 and the estimate is marked unidentifiable (a line, not a point).
   CentreEstimate centre_estimate() const;
-  void throw_if_unidentifiable() const;  // InvalidInputError("<joint>: hinge axis not identifiable: ...")
+  void throw_if_unidentifiable() const;  // SolverError("<joint>: hinge axis not identifiable: ...")
   nlohmann::json to_json() const;
 };
 

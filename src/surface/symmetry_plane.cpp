@@ -5,10 +5,10 @@
 #include <limits>
 #include <numeric>
 
-#include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <Eigen/Eigenvalues>
 
 #include "core/error.h"
 #include "surface/mirror_mesh.h"
@@ -49,7 +49,8 @@ std::string SymmetryPlaneOptions::validate() const {
   if (max_points < 100) return fmt::format("max_points {} must be >= 100", max_points);
   if (!(max_median_residual_fraction > 0.0))
     return fmt::format("max_median_residual_fraction {} must be > 0", max_median_residual_fraction);
-  if (!(min_candidate_contrast >= 1.0)) return fmt::format("min_candidate_contrast {} must be >= 1", min_candidate_contrast);
+  if (!(min_candidate_contrast >= 1.0))
+    return fmt::format("min_candidate_contrast {} must be >= 1", min_candidate_contrast);
   if (!(convergence_angle_rad >= 0.0) || !(convergence_offset_mm >= 0.0)) return "convergence tolerances must be >= 0";
   if (!(voxel_size_mm > 0.0)) return fmt::format("voxel_size_mm {} must be > 0", voxel_size_mm);
   return "";
@@ -130,17 +131,19 @@ SymmetryPlaneResult fit_symmetry_plane(const std::vector<const TriMesh*>& meshes
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
   if (!(lambda(0) > 1e-8 * lambda(2)))
-    throw InvalidInputError(fmt::format(
+    throw SolverError(fmt::format(
         "symmetry plane: the surface is flat or degenerate (principal variances {:.3g}, {:.3g}, {:.3g} mm^2); no "
         "bilateral plane can be told apart",
         lambda(2), lambda(1), lambda(0)));
 
   // Samples: evenly strided vertices, centred.
-  const std::size_t stride = std::max<std::size_t>(1, all.vertices.size() / static_cast<std::size_t>(options.max_points));
+  const std::size_t stride =
+      std::max<std::size_t>(1, all.vertices.size() / static_cast<std::size_t>(options.max_points));
   std::vector<dvec3> samples;
   for (std::size_t v = 0; v < all.vertices.size(); v += stride) samples.push_back(all.vertices[v] - centroid);
   if (samples.size() < 30)
-    throw InvalidInputError(fmt::format("symmetry plane: {} vertices are too few to fit a plane (30 or more)", samples.size()));
+    throw InvalidInputError(
+        fmt::format("symmetry plane: {} vertices are too few to fit a plane (30 or more)", samples.size()));
   const std::size_t ns = samples.size();
 
   std::vector<Match> match(ns);
@@ -163,8 +166,9 @@ SymmetryPlaneResult fit_symmetry_plane(const std::vector<const TriMesh*>& meshes
     const Eigen::Vector3d e = eig.eigenvectors().col(2 - k);  // k = 0: largest variance
     const dvec3 n(e(0), e(1), e(2));
     std::vector<double> dist(ns);
-    tbb::parallel_for(std::size_t{0}, ns,
-                      [&](std::size_t i) { dist[i] = field.unsigned_distance(reflect(samples[i], n, 0.0) + centroid); });
+    tbb::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
+      dist[i] = field.unsigned_distance(reflect(samples[i], n, 0.0) + centroid);
+    });
     r.candidate_fit_mm[k] = std::accumulate(dist.begin(), dist.end(), 0.0) / static_cast<double>(ns);
     fits[k] = {r.candidate_fit_mm[k], k};
   }
@@ -240,16 +244,18 @@ SymmetryPlaneResult fit_symmetry_plane(const std::vector<const TriMesh*>& meshes
   std::sort(refined.begin(), refined.end(), [](const Refined& a, const Refined& b) { return a.median < b.median; });
   const Refined& best = refined.front();
   if (!(best.median <= limit))
-    throw InvalidInputError(fmt::format(
-        "symmetry plane: no detectable bilateral symmetry: the best mirror plane leaves a median residual of {:.3g} mm, "
-        "above the limit {:.3g} mm ({} of the {:.1f} mm bounding-box diagonal)",
-        best.median, limit, options.max_median_residual_fraction, diagonal));
+    throw SolverError(
+        fmt::format("symmetry plane: no detectable bilateral symmetry: the best mirror plane leaves a median residual "
+                    "of {:.3g} mm, "
+                    "above the limit {:.3g} mm ({} of the {:.1f} mm bounding-box diagonal)",
+                    best.median, limit, options.max_median_residual_fraction, diagonal));
   for (std::size_t k = 1; k < refined.size(); ++k)
     if (refined[k].median <= limit && std::abs(glm::dot(refined[k].normal, best.normal)) < std::cos(5.0 * pi / 180.0))
-      throw InvalidInputError(fmt::format(
-          "symmetry plane: ambiguous: {} distinct mirror planes fit (median residuals {:.3g} and {:.3g} mm, limit {:.3g} "
-          "mm; a sphere or a box has several), so the bilateral plane cannot be told apart",
-          refined.size(), best.median, refined[k].median, limit));
+      throw SolverError(
+          fmt::format("symmetry plane: ambiguous: {} distinct mirror planes fit (median residuals {:.3g} and {:.3g} "
+                      "mm, limit {:.3g} "
+                      "mm; a sphere or a box has several), so the bilateral plane cannot be told apart",
+                      refined.size(), best.median, refined[k].median, limit));
   // The planes through the centroid at right angles to the best one must not fit too (a sphere or a
   // shape of revolution has many mirror planes; the refinement above may have started from only one).
   for (int k = 0; k < 3; ++k) {
@@ -258,15 +264,18 @@ SymmetryPlaneResult fit_symmetry_plane(const std::vector<const TriMesh*>& meshes
     if (glm::length(other) < 0.5) continue;  // (nearly) the best normal itself
     other = glm::normalize(other);
     std::vector<double> dist(ns);
-    tbb::parallel_for(std::size_t{0}, ns,
-                      [&](std::size_t i) { dist[i] = field.unsigned_distance(reflect(samples[i], other, 0.0) + centroid); });
+    tbb::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
+      dist[i] = field.unsigned_distance(reflect(samples[i], other, 0.0) + centroid);
+    });
     std::nth_element(dist.begin(), dist.begin() + ns / 2, dist.end());
     if (dist[ns / 2] <= limit)
-      throw InvalidInputError(fmt::format(
-          "symmetry plane: ambiguous: a plane at right angles to the best one fits too (median mirror distance {:.3g} mm, "
-          "limit {:.3g} mm; a sphere or a shape of revolution has many mirror planes), so the bilateral plane cannot be "
-          "told apart",
-          dist[ns / 2], limit));
+      throw SolverError(
+          fmt::format("symmetry plane: ambiguous: a plane at right angles to the best one fits too (median mirror "
+                      "distance {:.3g} mm, "
+                      "limit {:.3g} mm; a sphere or a shape of revolution has many mirror planes), so the bilateral "
+                      "plane cannot be "
+                      "told apart",
+                      dist[ns / 2], limit));
   }
   report_progress(progress, "symmetry plane", 0.7);
   r.start_axis = best.axis;

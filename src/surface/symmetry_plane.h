@@ -37,10 +37,10 @@ struct SymmetryPlaneOptions {
   // too; if two distinct (> 5 deg apart) refined planes both pass the no-symmetry test the shape is
   // ambiguous (a sphere or a box has several mirror planes) and the fit fails.
   double min_candidate_contrast = 1.5;
-  double convergence_angle_rad = 1e-6;   // stop when the normal turns less than this in a round ...
-  double convergence_offset_mm = 1e-5;   // ... and the plane moves less than this
-  double voxel_size_mm = 1.0;            // unit of the *_voxels figures of the asymmetry summary
-  bool compute_asymmetry = true;         // per-vertex distance of each mesh to its mirror image
+  double convergence_angle_rad = 1e-6;  // stop when the normal turns less than this in a round ...
+  double convergence_offset_mm = 1e-5;  // ... and the plane moves less than this
+  double voxel_size_mm = 1.0;           // unit of the *_voxels figures of the asymmetry summary
+  bool compute_asymmetry = true;        // per-vertex distance of each mesh to its mirror image
 
   std::string validate() const;  // "" or what is wrong
 };
@@ -53,19 +53,20 @@ struct SymmetryPlaneResult {
   double inlier_fraction = 0.0;         // samples with |residual| within 3 loss scales
   int iterations = 0;
   int samples = 0;
-  int start_axis = 0;                      // principal axis the chosen plane started from (0: largest variance)
-  std::array<double, 3> candidate_fit_mm{};  // mean mirror distance of each principal-axis plane
-  double start_to_final_deg = 0.0;          // how far the refinement turned the normal from the start
+  int start_axis = 0;                         // principal axis the chosen plane started from (0: largest variance)
+  std::array<double, 3> candidate_fit_mm{};   // mean mirror distance of each principal-axis plane
+  double start_to_final_deg = 0.0;            // how far the refinement turned the normal from the start
   std::vector<MeshDistanceResult> asymmetry;  // per input mesh: |distance| of each vertex to the mirrored mesh
 
   nlohmann::json to_json() const;  // plane, residuals, start, asymmetry summaries (no per-vertex values)
 };
 
 // Fits the plane to all the given meshes together (e.g. skin and skeleton). InvalidInputError when there
-// is nothing to fit (no triangles, zero area, a flat or ambiguous shape) or no detectable symmetry
-// (median residual above the limit); ConfigError on invalid options; SolverError if Ceres fails.
-SymmetryPlaneResult fit_symmetry_plane(const std::vector<const TriMesh*>& meshes, const SymmetryPlaneOptions& options = {},
-                                       const ProgressCallback& progress = {});
+// is nothing to fit (no triangles, zero area, too few vertices); SolverError when the plane is not
+// identifiable (a flat shape, several planes that fit equally, no detectable symmetry: median residual
+// above the limit) or Ceres fails; ConfigError on invalid options.
+SymmetryPlaneResult fit_symmetry_plane(const std::vector<const TriMesh*>& meshes,
+                                       const SymmetryPlaneOptions& options = {}, const ProgressCallback& progress = {});
 SymmetryPlaneResult fit_symmetry_plane(const TriMesh& mesh, const SymmetryPlaneOptions& options = {},
                                        const ProgressCallback& progress = {});
 

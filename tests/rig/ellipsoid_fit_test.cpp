@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "rig/sphere_fit.h"
 
 namespace ivorybill::rig {
@@ -121,7 +122,7 @@ TEST(EllipsoidFit, RejectsDegeneratePatchesWithTheReason) {
   try {
     flat.estimate.throw_if_unidentifiable();
     FAIL();
-  } catch (const std::exception& e) {
+  } catch (const SolverError& e) {
     EXPECT_NE(std::string(e.what()).find("shoulder_right: ellipsoid centre not identifiable"), std::string::npos)
         << e.what();
   }

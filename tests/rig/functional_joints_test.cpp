@@ -95,7 +95,7 @@ TEST(Score, TwoPosesGiveALineNotAPoint) {
   EXPECT_GT(std::abs(glm::dot(glm::normalize(w), d)), 1.0 - 1e-9);
   // Along the line: unidentified; across: the pose sd scale.
   EXPECT_GT(glm::dot(d, r.estimate.covariance * d), 0.5 * unidentified_variance_mm2);
-  EXPECT_THROW(r.estimate.throw_if_unidentifiable(), InvalidInputError);
+  EXPECT_THROW(r.estimate.throw_if_unidentifiable(), SolverError);
 }
 
 TEST(Score, RejectsTooLittleMotionAndBadInput) {

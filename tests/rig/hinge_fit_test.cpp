@@ -112,7 +112,7 @@ TEST(HingeFit, RejectsDegenerateInputsWithTheReason) {
   try {
     few.throw_if_unidentifiable();
     FAIL();
-  } catch (const InvalidInputError& e) {
+  } catch (const SolverError& e) {
     EXPECT_NE(std::string(e.what()).find("elbow_right: hinge axis"), std::string::npos) << e.what();
   }
   EXPECT_THROW(hinge_model_from_string("ball"), ConfigError);

@@ -167,7 +167,7 @@ TEST(SphereFit, RejectsDegeneratePatchesWithTheReason) {
   try {
     cap.estimate.throw_if_unidentifiable();
     FAIL() << "no exception";
-  } catch (const InvalidInputError& e) {
+  } catch (const SolverError& e) {
     EXPECT_NE(std::string(e.what()).find("hip_right"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("sphere"), std::string::npos) << e.what();
   }

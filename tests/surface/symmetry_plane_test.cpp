@@ -25,8 +25,8 @@ TEST(SymmetryPlane, RecoversTiltedOffsetPlaneOfSymmetricShape) {
   std::printf("symmetric egg: angle %.5f deg, offset %.5f mm, rms %.4f mm, %d iterations, start %.2f deg off\n",
               plane_angle_deg(r.plane, s.truth), plane_offset_mm(s.truth, r.plane), r.rms_residual_mm, r.iterations,
               r.start_to_final_deg);
-  std::printf("candidate planes: mean mirror distance %.3f %.3f %.3f mm\n", r.candidate_fit_mm[0], r.candidate_fit_mm[1],
-              r.candidate_fit_mm[2]);
+  std::printf("candidate planes: mean mirror distance %.3f %.3f %.3f mm\n", r.candidate_fit_mm[0],
+              r.candidate_fit_mm[1], r.candidate_fit_mm[2]);
   EXPECT_LT(plane_angle_deg(r.plane, s.truth), 0.02);
   EXPECT_LT(plane_offset_mm(s.truth, r.plane), 0.02);
   EXPECT_LT(r.rms_residual_mm, 0.05);
@@ -77,14 +77,14 @@ TEST(SymmetryPlane, NoSymmetryIsAnError) {
   try {
     fit_symmetry_plane(s.mesh, {});
     ADD_FAILURE() << "no error for a shape without symmetry";
-  } catch (const InvalidInputError& e) {
+  } catch (const SolverError& e) {
     EXPECT_NE(std::string(e.what()).find("no detectable bilateral symmetry"), std::string::npos) << e.what();
   }
 }
 
 TEST(SymmetryPlane, AmbiguousOrDegenerateShapesAreErrors) {
   const TriMesh sphere = testing::icosphere({{1.0, 2.0, 3.0}, 20.0}, 3);
-  EXPECT_THROW(fit_symmetry_plane(sphere, {}), InvalidInputError);  // every plane through the centre fits
+  EXPECT_THROW(fit_symmetry_plane(sphere, {}), SolverError);  // every plane through the centre fits
   TriMesh flat;
   for (int i = 0; i < 10; ++i)
     for (int j = 0; j < 10; ++j) flat.vertices.push_back({i * 1.0, j * 2.0, 0.0});
@@ -94,7 +94,7 @@ TEST(SymmetryPlane, AmbiguousOrDegenerateShapesAreErrors) {
       flat.triangles.push_back({v, v + 10, v + 11});
       flat.triangles.push_back({v, v + 11, v + 1});
     }
-  EXPECT_THROW(fit_symmetry_plane(flat, {}), InvalidInputError);
+  EXPECT_THROW(fit_symmetry_plane(flat, {}), SolverError);
   EXPECT_THROW(fit_symmetry_plane(TriMesh{}, {}), InvalidInputError);
   SymmetryPlaneOptions bad;
   bad.robust_loss_scale_mm = 0.0;
