@@ -147,7 +147,7 @@ TEST(VolumeReader, HeadersOfThesisSizeVolumesAnswerFast) {
     auto start = std::chrono::steady_clock::now();
     VolumeHeader h = read_volume_header(dir / name);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_LT(seconds, 1.0) << name;
+    EXPECT_LT(seconds, 1.0) << name;  // a guard: a header read takes milliseconds; reading the 2.4 GB, seconds
     EXPECT_EQ(h.geometry.voxel_count(), 1024ll * 1024 * 1125);
     EXPECT_EQ(h.file_bytes, bytes);
     // Streaming keeps the read's peak near the int16 result (2.36 GB), far from twice it.

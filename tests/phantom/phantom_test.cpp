@@ -381,7 +381,8 @@ TEST(PhantomTiny, QuickEnoughForTests) {
   const Phantom ph = make_phantom(o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("[tiny] make_phantom %.3f s\n", s);
-  // Measured 0.64 s alone; the guard allows for a shared machine (5.3 s was seen beside two builds).
+  // A guard against a hang or an accidental O(n^2), not a benchmark: measured 0.64 s alone and 5.3 s beside two
+  // builds on a shared machine.
   EXPECT_LT(s, 10.0);
 }
 

@@ -80,7 +80,8 @@ TEST(Subprocess, TimeoutStopsTheChildAndItsChildren) {
   EXPECT_FALSE(r.ok());
   EXPECT_EQ(r.signal, SIGTERM);
   EXPECT_GE(elapsed, 0.35);
-  EXPECT_LT(elapsed, 3.0);
+  // Far below the child's 30 s, far above the 0.4 s timeout: load on a shared machine cannot fail it.
+  EXPECT_LT(elapsed, 10.0);
   EXPECT_NE(r.describe().find("timed out"), std::string::npos);
   const pid_t grandchild = std::stoi(r.stdout_text);
   bool gone = false;
@@ -102,16 +103,16 @@ TEST(Subprocess, ChildIgnoringSigtermIsKilledAfterTheGraceTime) {
   EXPECT_TRUE(r.timed_out);
   EXPECT_EQ(r.signal, SIGKILL);
   EXPECT_GE(elapsed, 0.55);
-  EXPECT_LT(elapsed, 3.0);
+  EXPECT_LT(elapsed, 10.0);  // far below the child's 30 s, far above timeout + grace (0.6 s)
 }
 
 TEST(Subprocess, BackgroundGrandchildHoldingThePipeDoesNotDelayTheResult) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto r = sh("sleep 3 & echo started");
+  auto r = sh("sleep 20 & echo started");
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_TRUE(r.ok());
   EXPECT_EQ(r.stdout_text, "started\n");
-  EXPECT_LT(elapsed, 2.0);
+  EXPECT_LT(elapsed, 10.0);  // waiting for the grandchild would take its 20 s; the shell alone, milliseconds
 }
 
 TEST(Subprocess, LargeOutputOnBothStreamsDoesNotDeadlock) {

@@ -272,6 +272,7 @@ TEST_F(SweepConfigTest, MaxRunsIsCheckedByCountingBeforeExpanding) {
       "  skin_surface.decimate_reduction: {from: 0, to: 0.999, count: 1000}\n");
   EXPECT_THAT(e, HasSubstr("the sweep expands to 1000000000000 runs"));
   EXPECT_THAT(e, HasSubstr("above max_runs 1000"));
+  // A guard, not a benchmark: the count is refused in milliseconds, while expanding 10^12 runs would not end.
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 3.0);
 }
 

@@ -161,7 +161,7 @@ TEST_F(DistanceMap, LargeMeshRendersInSeconds) {
   const DistanceMapResult r = render_distance_map_png(skin, v, o, dir / "distance_large.png");
   support::keep_for_viewing(dir / "distance_large.png");
   std::cout << "800x600 distance map of " << skin.triangle_count() << " triangles: " << r.seconds << " s\n";
-  EXPECT_LT(r.seconds, 30.0);
+  EXPECT_LT(r.seconds, 30.0);  // a guard against a hang or an accidental O(n^2), not a benchmark
 }
 
 TEST(ColourMaps, FixedEnds) {

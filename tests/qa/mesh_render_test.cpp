@@ -143,7 +143,7 @@ TEST_F(MeshRender, LargeMeshRendersInSeconds) {
   keep_for_viewing(dir / "large.png");
   std::cout << "800x600 render of " << r.triangles_drawn << " triangles: " << r.seconds << " s\n";
   EXPECT_EQ(r.triangles_drawn, skin.triangle_count() + bone.triangle_count());
-  EXPECT_LT(r.seconds, 30.0);
+  EXPECT_LT(r.seconds, 30.0);  // a guard against a hang or an accidental O(n^2), not a benchmark
 }
 
 TEST(RenderOptions, Validate) {

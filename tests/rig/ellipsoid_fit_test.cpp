@@ -61,7 +61,8 @@ TEST(EllipsoidFit, RecoversAnEggShapedHead) {
   EXPECT_GT(std::abs(glm::dot(r.axes[0], R[0])), 0.995);  // long axis direction
   EXPECT_TRUE(r.rotation_identifiable);
   EXPECT_NEAR(r.rms_residual_mm, 0.1, 0.015);
-  // Target 50 ms (measured 3-23 ms); the suite guards at 500 ms so load on a shared machine cannot fail it.
+  // A guard against a hang or an accidental O(n^2), not a benchmark: measured 3-23 ms, so 500 ms (over 20x) leaves
+  // room for a loaded shared machine.
   EXPECT_LT(r.solve_ms, 500.0);
   // The sphere fit on the same patch misplaces the centre by far more.
   const SphereFitResult s = fit_sphere(pts);

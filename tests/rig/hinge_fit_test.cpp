@@ -51,7 +51,8 @@ TEST(HingeFit, RecoversTheAxisOfAPartialCylinder) {
   EXPECT_NEAR(r.axial_extent_mm, 7.2, 0.3);
   EXPECT_NEAR(r.rms_residual_mm, 0.08, 0.01);
   EXPECT_LT(angle_deg(r.axis, d), 4.0 * r.axis_sd_deg);
-  // Target 50 ms (measured 3-23 ms); the suite guards at 500 ms so load on a shared machine cannot fail it.
+  // A guard against a hang or an accidental O(n^2), not a benchmark: measured 3-23 ms, so 500 ms (over 20x) leaves
+  // room for a loaded shared machine.
   EXPECT_LT(r.solve_ms, 500.0);
   std::printf(
       "hinge (cylinder) fit: 2500 points, %.2f ms, axis error %.3f deg (sd %.3f), point error "

@@ -89,7 +89,8 @@ TEST(RigidRegistration, StartsFromTheGivenTransform) {
   EXPECT_EQ(r.start, 0);
   EXPECT_LT(rotation_angle_deg(glm::transpose(truth.rotation) * r.transform.rotation), 0.1);
   EXPECT_LT(glm::length(r.transform.translation - truth.translation), 0.1);
-  // Measured 36 ms with a start; the suite guards at 1 s so load on a shared machine cannot fail it.
+  // A guard against a hang or an accidental O(n^2), not a benchmark: measured 36 ms with a start, so 1 s (over 25x)
+  // leaves room for a loaded shared machine.
   EXPECT_LT(r.solve_ms, 1000.0);
 }
 

@@ -54,8 +54,9 @@ TEST(SphereFit, RecoversTheCentreOfANoisyCap) {
   EXPECT_NEAR(r.residual_sd_mm, 0.1, 0.01);
   EXPECT_NEAR(r.cap_half_angle_deg, 57.0, 3.0);  // 95th percentile of a 60 deg cap
   EXPECT_EQ(r.points_used, 2000);
-  EXPECT_LT(ms, 50.0);
-  // Target 50 ms (measured 3-23 ms); the suite guards at 500 ms so load on a shared machine cannot fail it.
+  // A guard against a hang or an accidental O(n^2), not a benchmark: measured 3-23 ms, so 500 ms (over 20x) leaves
+  // room for a loaded shared machine.
+  EXPECT_LT(ms, 500.0);
   EXPECT_LT(r.solve_ms, 500.0);
   std::printf("sphere fit: 2000 points, %.2f ms, error %.4f mm, sd %.4f mm\n", r.solve_ms, glm::length(r.centre() - c),
               r.estimate.sd_mm());

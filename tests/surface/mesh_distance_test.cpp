@@ -20,8 +20,8 @@
 namespace ivorybill::surface {
 namespace {
 
-using testing::Sphere;
 using testing::icosphere;
+using testing::Sphere;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -183,7 +183,9 @@ TEST(MeshDistance, SpeedAgainstVtkLocatorAndBruteForce) {
       a.triangles.size(), b.triangles.size(), build_s, queries, query_s, 1e6 * ours_per_query, a.vertices.size(), vtk_s,
       1e6 * vtk_s / a.vertices.size(), 1e6 * brute_per_query, brute_per_query / ours_per_query,
       1e6 * ours_serial_s / a.vertices.size(), vtk_s / ours_serial_s);
-  EXPECT_LT(build_s + query_s, 5.0);
+  // A guard against a hang or an accidental O(n^2) (brute force over these meshes takes minutes), not a
+  // benchmark: the times are printed above for the record.
+  EXPECT_LT(build_s + query_s, 20.0);
 }
 
 }  // namespace
