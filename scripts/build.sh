@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Configures (once) and builds ivorybill into build/ with Ninja and ccache. Extra arguments go to ninja.
+# Configures (once) and builds ivorybill into build/ with Ninja and ccache. Extra arguments go to ninja:
+# none builds everything (libraries, the command, tests, notebooks, benchmarks); `ivorybill` the command only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Paths inside the repository hash relative to it, so every clone shares the ccache.

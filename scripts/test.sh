@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the test suite. Extra arguments go to ctest, e.g.
+# Installs what is missing, builds everything (the tests and notebooks too), and runs the test suite. Extra
+# arguments go to ctest, e.g.
 #   ./scripts/test.sh -L quick        # the fast subset
 #   ./scripts/test.sh -R Pipeline     # tests whose name matches
 set -euo pipefail
