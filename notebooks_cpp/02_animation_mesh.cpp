@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // every line out before a failure's message
   const std::filesystem::path out = argc > 2 ? argv[2] : "notebook_02_out";
   std::filesystem::create_directories(out);
-  // The targets are printed as met or not; the notebook fails (as a test) only when a result is
+  // The accuracy targets are printed as met or not; the notebook fails (as a test) only when a result is
   // broken — a mesh not closed, a plane far off — so a target still being worked on does not hide the rest.
   bool ok = true;
   auto target = [](bool met, const char* what) { std::printf("  target %s: %s\n", met ? "met" : "NOT met", what); };
@@ -85,8 +85,9 @@ int main(int argc, char** argv) {
     patagium_kept += m && label == Tissue::patagium;
   }
   const double dice = 2.0 * both / double(in_mask + in_truth);
-  std::printf("feathers removed: %.0f mm3 in %.1f s; skin Dice %.4f, feather voxels left %.2f%%, patagium kept %.1f%%\n",
-              removed.removed_mm3, removal_s, dice, 100.0 * feathers_left / feathers, 100.0 * patagium_kept / patagium);
+  std::printf(
+      "feathers removed: %.0f mm3 in %.1f s; skin Dice %.4f, feather voxels left %.2f%%, patagium kept %.1f%%\n",
+      removed.removed_mm3, removal_s, dice, 100.0 * feathers_left / feathers, 100.0 * patagium_kept / patagium);
   target(dice >= 0.98, "skin Dice >= 0.98");
   target(feathers_left <= 0.02 * feathers, "at most 2 % of feather voxels left");
   target(patagium_kept >= 0.95 * patagium, "at least 95 % of patagium voxels kept");
@@ -103,16 +104,18 @@ int main(int argc, char** argv) {
   const surface::ContourTilingResult tiled = surface::contour_tiling(field, t.air_tissue_hu);
   const double tiling_s = seconds_since(t0);
   auto skin_distance = [&](const TriMesh& m) {
-    return surface::distance_to_sdf(m, [&](const glm::dvec3& p) { return truth.skin_signed_distance(p); }, voxel);
+    return surface::distance_to_sdf(
+        m, [&](const glm::dvec3& p) { return truth.skin_signed_distance(p); }, voxel);
   };
   const auto d_iso = skin_distance(iso_mesh), d_tiled = skin_distance(tiled.mesh);
   const surface::MeshMetrics m_tiled = surface::compute_mesh_metrics(tiled.mesh);
   std::printf("flying edges:   %zu triangles, %.3f s, p95 distance to truth %.3f voxel\n", iso_mesh.triangle_count(),
               iso_s, d_iso.p95_voxels);
-  std::printf("contour tiling: %zu triangles, %.3f s, p95 distance to truth %.3f voxel, %lld branchings, %lld caps, "
-              "closed %s, manifold %s\n",
-              tiled.mesh.triangle_count(), tiling_s, d_tiled.p95_voxels, (long long)tiled.branchings,
-              (long long)tiled.caps, m_tiled.closed ? "yes" : "no", m_tiled.edge_manifold ? "yes" : "no");
+  std::printf(
+      "contour tiling: %zu triangles, %.3f s, p95 distance to truth %.3f voxel, %lld branchings, %lld caps, "
+      "closed %s, manifold %s\n",
+      tiled.mesh.triangle_count(), tiling_s, d_tiled.p95_voxels, (long long)tiled.branchings, (long long)tiled.caps,
+      m_tiled.closed ? "yes" : "no", m_tiled.edge_manifold ? "yes" : "no");
   target(d_iso.p95_voxels <= 1.0, "skin p95 distance to the truth after feather removal <= 1 voxel");
   check(m_tiled.closed && m_tiled.edge_manifold, "contour tiling closed and manifold");
 
@@ -131,7 +134,8 @@ int main(int argc, char** argv) {
   const fem::TetgenCheckResult tet = fem::tetgen_check(repaired.mesh);
   std::printf("animation mesh: %zu vertices, %.0f mm3; %s; TetGen -d: %zu intersecting triangles\n",
               repaired.mesh.vertex_count(), repaired.report.volume_after_mm3,
-              repaired.report.valid() ? "closed, manifold, oriented, no self-intersections" : repaired.report.problems().c_str(),
+              repaired.report.valid() ? "closed, manifold, oriented, no self-intersections"
+                                      : repaired.report.problems().c_str(),
               tet.intersecting_triangles.size());
   check(repaired.report.valid() && tet.self_intersection_free, "animation mesh valid and passes TetGen -d");
   check(std::abs(repaired.report.volume_after_mm3 - smoothed.volume_after_mm3) < 0.01 * smoothed.volume_after_mm3,
@@ -156,8 +160,9 @@ int main(int argc, char** argv) {
   const surface::MeshMetrics mm = surface::compute_mesh_metrics(mirrored);
   std::printf("left from right: %zu triangles, closed %s, volume %.0f mm3\n", mirrored.triangle_count(),
               mm.closed ? "yes" : "no", mm.enclosed_volume_mm3);
-  check(mm.closed && std::abs(mm.enclosed_volume_mm3 - repaired.report.volume_after_mm3) < 0.02 * mm.enclosed_volume_mm3,
-        "the mirrored mesh is closed and keeps the volume within 2 %");
+  check(
+      mm.closed && std::abs(mm.enclosed_volume_mm3 - repaired.report.volume_after_mm3) < 0.02 * mm.enclosed_volume_mm3,
+      "the mirrored mesh is closed and keeps the volume within 2 %");
   io::write_mesh(out / "skin_left_from_right.off", mirrored, io::MeshFormat::off);
 
   std::printf("%s\n", ok ? "notebook 02: ok" : "notebook 02: a result is broken");

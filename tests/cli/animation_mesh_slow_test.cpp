@@ -1,6 +1,6 @@
 // End to end, the animation-ready surfaces: pipelines/animation_mesh.yaml on the bundled sample, contour
 // tiling through `--set surface.method=contour_tiling` on pipelines/reconstruct.yaml, and a lead pellet
-// that must leave the skeleton elsewhere where it was. Asserts the targets where they are met and
+// that must leave the skeleton elsewhere where it was. Asserts the accuracy targets where they are met and
 // the measured values as regression bounds where they are not (said at each).
 #include <cmath>
 
@@ -61,8 +61,9 @@ TEST(AnimationMeshPipeline, BundledSampleGivesMeshesThatPassTetgen) {
 
 TEST(AnimationMeshPipeline, ContourTilingOnTheReconstructPipeline) {
   testing::ScratchDir dir;
-  auto r = run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
-                       " --set surface.method=contour_tiling --set qa_images.enabled=false --out " + (dir / "run").string());
+  auto r =
+      run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
+                  " --set surface.method=contour_tiling --set qa_images.enabled=false --out " + (dir / "run").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto m = json_of(dir / "run/metrics.json");
   EXPECT_GT(m["skin_surface"]["contour_tiling"]["branchings"].get<int>(), 0);
@@ -88,13 +89,16 @@ TEST(AnimationMeshPipeline, PelletLeavesTheSkeletonElsewhereUnchanged) {
   yaml.replace(yaml.find("  skin_mask:"), 0, "  metal: {}\n");
   testing::write_text(dir / "metal.yaml", yaml);
   for (const char* variant : {"plain", "metal"}) {
-    auto r = run_command(ivb() + " run " + (dir / "metal.yaml").string() + " --input " + (dir / variant / "ct.nrrd").string() +
+    auto r = run_command(ivb() + " run " + (dir / "metal.yaml").string() + " --input " +
+                         (dir / variant / "ct.nrrd").string() +
                          " --set thresholds.air_tissue_hu=-470 --set thresholds.tissue_bone_hu=520"
-                         " --set qa_images.enabled=false --out " + (dir / (std::string(variant) + "_run")).string());
+                         " --set qa_images.enabled=false --out " +
+                         (dir / (std::string(variant) + "_run")).string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   const auto truth = json_of(dir / "metal/truth.json");
-  const glm::dvec3 pellet(truth["metal"]["centre_mm"][0], truth["metal"]["centre_mm"][1], truth["metal"]["centre_mm"][2]);
+  const glm::dvec3 pellet(truth["metal"]["centre_mm"][0], truth["metal"]["centre_mm"][1],
+                          truth["metal"]["centre_mm"][2]);
   const auto metal_found = json_of(dir / "metal_run/metrics.json")["metal"];
   EXPECT_EQ(metal_found["pieces"].size(), 1u);
 
@@ -124,14 +128,15 @@ TEST(AnimationMeshPipeline, PelletLeavesTheSkeletonElsewhereUnchanged) {
 TEST(AnimationMeshPipeline, ThinCortexBoneMaskFindsEveryBone) {
   testing::ScratchDir dir;
   auto r = run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
-                       " --set bone_mask.thin_cortex_low_hu=250 --set qa_images.enabled=false --out " + (dir / "run").string());
+                       " --set bone_mask.thin_cortex_low_hu=250 --set qa_images.enabled=false --out " +
+                       (dir / "run").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto metrics = json_of(dir / "run/metrics.json");
   const auto& truth = metrics["surface_metrics"]["truth"]["skeleton"];
   EXPECT_EQ(truth["bones_found"]["found"], 41);
   EXPECT_LT(std::abs(truth["volume_error_percent"].get<double>()), 15.0);
-  auto bad = run_command(ivb() + " run " + pipeline("reconstruct.yaml") + " --set bone_mask.thin_cortex_low_hu=900 --out " +
-                         (dir / "bad").string());
+  auto bad = run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
+                         " --set bone_mask.thin_cortex_low_hu=900 --out " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_THAT(bad.output, ::testing::HasSubstr("thin_cortex_low_hu"));
 }

@@ -56,8 +56,8 @@ bool bluish(Rgb8 c) { return c.b > c.r + 40 && c.b > 90; }  // the first "other"
 TEST(ViewerStyles, SkinTranslucentBoneIvoryOthersDistinct) {
   TriMesh m;
   Volume v;
-  std::vector<ViewerLayer> layers = {{"ct.nrrd", &v, nullptr},        {"skin.vtp", nullptr, &m},
-                                     {"skeleton.vtp", nullptr, &m},   {"Skin_old.stl", nullptr, &m},
+  std::vector<ViewerLayer> layers = {{"ct.nrrd", &v, nullptr},          {"skin.vtp", nullptr, &m},
+                                     {"skeleton.vtp", nullptr, &m},     {"Skin_old.stl", nullptr, &m},
                                      {"humerus_bone.ply", nullptr, &m}, {"pellet.obj", nullptr, &m}};
   auto s = assign_mesh_styles(layers);
   ASSERT_EQ(s.size(), layers.size());
@@ -92,7 +92,7 @@ TEST(ViewerPlanes, MatchVoxelAxesToAnatomicalPlanes) {
   EXPECT_THROW(centre_slice_planes(ImageGeometry{}), InvalidInputError);
 }
 
-// The test the issue asks for: a mesh placed at a blob's physical position covers the blob in the slice.
+// Slices and surfaces must share one physical frame: a mesh placed at a blob's position covers it in the slice.
 TEST(Viewer, SlicesAndSurfacesShareThePhysicalFrame) {
   ivorybill::testing::ScratchDir dir;
   // In the axial plane through the centre (k = 10, z = -20 + 15 = -5 mm), well away from the volume's centre.
