@@ -5,9 +5,8 @@
 #   scripts/lint.sh FILE...           these files (a header is checked through the sources that include it:
 #                                     give a .cpp; HeaderFilterRegex reports findings in src/ headers)
 #   scripts/lint.sh -p DIR [FILE...]  compile commands from DIR/compile_commands.json (default: build)
-# Needs only a configure step (./scripts/build.sh configures build/ once; CMAKE_EXPORT_COMPILE_COMMANDS is
-# on) and the generated headers, which `cmake --build build --target ivorybill_pipeline` would make; a
-# source whose generated header is missing is reported as an error by clang-tidy.
+# Needs only a configure step, no build: CMAKE_EXPORT_COMPILE_COMMANDS is on in the top CMakeLists.txt, and
+# the one generated header (src/pipeline/build_info.h.in) is written at configure time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
