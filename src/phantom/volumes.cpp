@@ -16,8 +16,11 @@ struct Counts {
   int levels = 0, channels = 0;
   std::vector<long long> fine, coarse;  // [level * channels + channel]
   long long leaves = 0;
-  Counts(int l, int c) : levels(l), channels(c), fine(static_cast<std::size_t>((l + 1) * c), 0),
-                         coarse(static_cast<std::size_t>((l + 1) * c), 0) {}
+  Counts(int l, int c)
+      : levels(l),
+        channels(c),
+        fine(static_cast<std::size_t>((l + 1) * c), 0),
+        coarse(static_cast<std::size_t>((l + 1) * c), 0) {}
 };
 
 // Channels: 0..5 tissue labels (0 = pneumatic cavity air inside skin), 6 skin, 7 bone outer, 8+id bones.
@@ -73,7 +76,8 @@ TissueVolumes integrate_volumes(const PartSet& parts, int max_bone_id, const Vol
   const Aabb bounds = parts.bounds();
   const glm::dvec3 first = glm::floor(bounds.lo / root), last = glm::ceil(bounds.hi / root);
   const Aabb box{first * root, last * root};
-  const std::array<long long, 3> n = {static_cast<long long>(last.x - first.x), static_cast<long long>(last.y - first.y),
+  const std::array<long long, 3> n = {static_cast<long long>(last.x - first.x),
+                                      static_cast<long long>(last.y - first.y),
                                       static_cast<long long>(last.z - first.z)};
   const long long cells = n[0] * n[1] * n[2];
   const int channels = 8 + max_bone_id + 1;
@@ -109,7 +113,7 @@ TissueVolumes integrate_volumes(const PartSet& parts, int max_bone_id, const Vol
 
   TissueVolumes v;
   v.leaf_mm = o.leaf_mm;
-  v.per_bone.assign(static_cast<std::size_t>(max_bone_id + 1), 0.0);
+  v.per_bone.assign(static_cast<std::size_t>(max_bone_id) + 1, 0.0);
   for (const Counts& s : slab_counts) {
     v.leaf_cells += s.leaves;
     for (int level = 0; level <= o.levels; ++level) {

@@ -538,8 +538,10 @@ dmat4 mat_from(const nlohmann::json& v, const std::string& where) {
     throw InvalidInputError(fmt::format("rig.json: {} must be an array of 16 numbers (4x4 row-major)", where));
   dmat4 m(1.0);
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c)
-      m[c][r] = num(v[static_cast<std::size_t>(4 * r + c)], fmt::format("{}[{}]", where, 4 * r + c));
+    for (int c = 0; c < 4; ++c) {
+      const int n = 4 * r + c;  // row-major
+      m[c][r] = num(v[static_cast<std::size_t>(n)], fmt::format("{}[{}]", where, n));
+    }
   return m;
 }
 
