@@ -123,7 +123,7 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
 // the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread
 // scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.02-0.71 voxel from the true centres
 // (shoulders 0.07 / 0.02, elbows 0.02 / 0.39, wrists 0.48 / 0.71); combined shoulders 0.44 / 0.46, elbows
-// 0.73 / 0.53, wrists 0.66 / 0.36 voxel (the hands' spin taken by least twist: 1.16 / 1.60 before); error/sd
+// 0.73 / 0.53, wrists 0.66 / 0.36 voxel (the hands' spin taken by least twist; their best-fitting spin gives 1.16 / 1.60); error/sd
 // 0.33-1.47; rig stage 4.0 s.
 TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   ivorybill::testing::ScratchDir dir;
@@ -230,8 +230,8 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
 // it), 29 deg off the vertebral column. Measured 2026-12-15: seed 3 left wrist 2.64 mm (6.99 when the minor
 // metacarpal was taken for the hand); seed 4 right wrist 2.92 mm by the crossing of the long axes (7.74 by the
 // contact cylinder, whose sd of 3.2 mm it beats); the scapulae found along the column: seed 4 left shoulder 0.75 mm,
-// seed 5 right shoulder, elbow, wrist 2.47, 1.15, 3.98 mm (before: the scapula or a coracoid fragment was taken for
-// the humerus, and they came out 8.9 mm, and 8, 64 and 54 mm, off).
+// seed 5 right shoulder, elbow, wrist 2.47, 1.15, 3.98 mm (taking the scapula or a coracoid fragment for the
+// humerus would put them 8.9 mm, and 8, 64 and 54 mm, off).
 TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndScapulae) {
   ivorybill::testing::ScratchDir dir;
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
