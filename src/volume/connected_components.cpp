@@ -4,7 +4,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -12,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "volume/union_find.h"
 
 namespace ivorybill::volume {
 namespace {
@@ -45,47 +45,15 @@ std::int64_t next_zero(const std::uint8_t* p, std::int64_t from, std::int64_t n)
   return i;
 }
 
-// Lock-free union-find with the invariant parent[x] <= x: a root is only ever linked below a smaller root
-// (one compare-and-swap), and path halving only shortens a path to an ancestor, so concurrent slices can
-// join runs without locks, and a final forward sweep numbers components in scan order.
-class ConcurrentUnionFind {
- public:
-  explicit ConcurrentUnionFind(std::vector<std::uint32_t>& parent) : parent_(parent) {}
-
-  std::uint32_t find(std::uint32_t x) const {
-    for (;;) {
-      std::uint32_t p = ref(x).load(std::memory_order_relaxed);
-      if (p == x) return x;
-      std::uint32_t gp = ref(p).load(std::memory_order_relaxed);
-      if (gp != p) ref(x).compare_exchange_weak(p, gp, std::memory_order_relaxed);
-      x = gp;
-    }
-  }
-  void unite(std::uint32_t a, std::uint32_t b) const {
-    for (;;) {
-      a = find(a);
-      b = find(b);
-      if (a == b) return;
-      if (a < b) std::swap(a, b);  // link the larger root a under b
-      std::uint32_t expected = a;
-      if (ref(a).compare_exchange_strong(expected, b, std::memory_order_relaxed)) return;
-    }
-  }
-
- private:
-  std::atomic_ref<std::uint32_t> ref(std::uint32_t x) const { return std::atomic_ref<std::uint32_t>(parent_[x]); }
-  std::vector<std::uint32_t>& parent_;
-};
-
 // Joins the overlapping runs of two rows; `reach` is 0 for face neighbours (runs must share an i) and 1
 // when diagonal neighbours count (runs may be one voxel apart along i).
-void join_rows(const RunLabelling& l, std::int64_t row_a, std::int64_t row_b, int reach, const ConcurrentUnionFind& uf) {
+void join_rows(const RunLabelling& l, std::int64_t row_a, std::int64_t row_b, int reach, const UnionFind& uf) {
   std::int64_t a = l.row_first[row_a], a_end = l.row_first[row_a + 1];
   std::int64_t b = l.row_first[row_b], b_end = l.row_first[row_b + 1];
   while (a < a_end && b < b_end) {
     const VoxelRun& ra = l.runs[a];
     const VoxelRun& rb = l.runs[b];
-    if (ra.i0 < rb.i1 + reach && rb.i0 < ra.i1 + reach) uf.unite(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
+    if (ra.i0 < rb.i1 + reach && rb.i0 < ra.i1 + reach) uf.concurrent_unite(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
     // Advance the run that ends first; the other may still overlap the next run.
     if (ra.i1 < rb.i1) ++a; else ++b;
   }
@@ -103,6 +71,7 @@ RunLabelling label_runs(const LabelMap& mask, bool foreground, Connectivity conn
     throw InvalidInputError(fmt::format("label_runs: {} voxels along i is more than a run can index", ni));
 
   RunLabelling l;
+  l.ni = ni;
   l.nj = nj;
   l.nk = nk;
   // Pass 1, per slice in parallel: the runs of each row.
@@ -140,10 +109,9 @@ RunLabelling label_runs(const LabelMap& mask, bool foreground, Connectivity conn
   });
 
   // Pass 2, per slice in parallel: join runs with the rows before them in the same slice and in the slice
-  // below. Rows after are covered by their own pass, so every neighbouring pair is visited once.
-  l.component.resize(static_cast<std::size_t>(total));
-  for (std::int64_t r = 0; r < total; ++r) l.component[r] = static_cast<std::uint32_t>(r);
-  const ConcurrentUnionFind uf(l.component);
+  // below. Rows after are covered by their own pass, so every neighbouring pair is visited once. Runs are
+  // joined with the lock-free union-find (parent <= index), so concurrent slices need no locks.
+  UnionFind uf(static_cast<std::size_t>(total));
   const bool full = connectivity == Connectivity::full26;
   const int reach = full ? 1 : 0;
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nk), [&](const tbb::blocked_range<std::int64_t>& r) {
@@ -163,15 +131,50 @@ RunLabelling label_runs(const LabelMap& mask, bool foreground, Connectivity conn
   });
   report_progress(progress, "connected components: joins", 0.9);
 
-  // Forward sweep: parent[r] <= r, so the parent's entry already holds its component number.
-  std::uint32_t count = 0;
-  for (std::int64_t r = 0; r < total; ++r) {
-    const std::uint32_t p = l.component[r];
-    l.component[r] = p == static_cast<std::uint32_t>(r) ? count++ : l.component[p];
-  }
-  l.component_count = count;
+  // Components numbered in the order of their first runs, i.e. of their first voxels in linear order.
+  l.component = std::move(uf).set_numbers(l.component_count);
   report_progress(progress, "connected components", 1.0);
   return l;
+}
+
+std::vector<std::int32_t> voxel_components(const RunLabelling& l) {
+  std::vector<std::int32_t> out(static_cast<std::size_t>(l.ni * l.nj * l.nk), -1);
+  tbb::parallel_for(std::int64_t{0}, l.nk, [&](std::int64_t k) {
+    for (std::int64_t row = k * l.nj; row < (k + 1) * l.nj; ++row)
+      for (std::int64_t r = l.row_first[row]; r < l.row_first[row + 1]; ++r) {
+        const VoxelRun& run = l.runs[r];
+        std::fill_n(out.begin() + row * l.ni + run.i0, run.i1 - run.i0, static_cast<std::int32_t>(l.component[r]));
+      }
+  });
+  return out;
+}
+
+std::vector<std::int64_t> component_voxel_counts(const RunLabelling& l) {
+  std::vector<std::int64_t> out(l.component_count, 0);
+  for (std::size_t r = 0; r < l.runs.size(); ++r) out[l.component[r]] += l.runs[r].i1 - l.runs[r].i0;
+  return out;
+}
+
+std::vector<std::uint8_t> border_components(const RunLabelling& l) {
+  std::vector<std::uint8_t> out(l.component_count, 0);
+  for (std::int64_t row = 0; row < l.nj * l.nk; ++row) {
+    const std::int64_t j = row % l.nj, k = row / l.nj;
+    const bool border_row = j == 0 || j == l.nj - 1 || k == 0 || k == l.nk - 1;
+    for (std::int64_t r = l.row_first[row]; r < l.row_first[row + 1]; ++r)
+      if (border_row || l.runs[r].i0 == 0 || l.runs[r].i1 == l.ni) out[l.component[r]] = 1;
+  }
+  return out;
+}
+
+std::vector<std::vector<std::size_t>> component_voxels(const RunLabelling& l, const std::vector<std::uint8_t>& wanted) {
+  std::vector<std::vector<std::size_t>> out(l.component_count);
+  for (std::int64_t row = 0; row < l.nj * l.nk; ++row)
+    for (std::int64_t r = l.row_first[row]; r < l.row_first[row + 1]; ++r) {
+      const std::uint32_t c = l.component[r];
+      if (!wanted[c]) continue;
+      for (std::int64_t i = l.runs[r].i0; i < l.runs[r].i1; ++i) out[c].push_back(static_cast<std::size_t>(row * l.ni + i));
+    }
+  return out;
 }
 
 namespace {

@@ -17,13 +17,9 @@
 
 #include "core/image.h"
 #include "core/progress.h"
+#include "volume/voxel_neighbours.h"
 
 namespace ivorybill::volume {
-
-enum class Connectivity {
-  faces6,  // voxels sharing a face
-  full26,  // voxels sharing a face, an edge or a corner
-};
 
 // A maximal run of voxels i0 <= i < i1 in one row (j, k) that all have the labelled value.
 struct VoxelRun {
@@ -32,7 +28,7 @@ struct VoxelRun {
 
 // The runs of a label map and the component of each run.
 struct RunLabelling {
-  std::int64_t nj = 0, nk = 0;
+  std::int64_t ni = 0, nj = 0, nk = 0;
   std::vector<std::int64_t> row_first;  // nj * nk + 1 offsets into runs; row index = k * nj + j
   std::vector<VoxelRun> runs;           // row by row, increasing i within a row
   std::vector<std::uint32_t> component; // per run: component 0 … component_count − 1, numbered in scan order
@@ -42,6 +38,15 @@ struct RunLabelling {
 // Labels the voxels whose value is nonzero (foreground = true) or zero (foreground = false).
 RunLabelling label_runs(const LabelMap& mask, bool foreground, Connectivity connectivity,
                         const ProgressCallback& progress = {});
+
+// Per voxel (linear index) its component number in `l`, or −1 where the labelled value is absent.
+std::vector<std::int32_t> voxel_components(const RunLabelling& l);
+// Voxel count per component.
+std::vector<std::int64_t> component_voxel_counts(const RunLabelling& l);
+// Per component 1 when one of its voxels lies on a face of the volume (the component reaches outside).
+std::vector<std::uint8_t> border_components(const RunLabelling& l);
+// The voxels (linear index, increasing) of each component c with wanted[c] != 0; the other lists stay empty.
+std::vector<std::vector<std::size_t>> component_voxels(const RunLabelling& l, const std::vector<std::uint8_t>& wanted);
 
 struct ComponentStats {
   std::int64_t voxel_count = 0;

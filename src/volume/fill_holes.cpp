@@ -13,13 +13,7 @@ std::int64_t fill_holes(LabelMap& mask, const ProgressCallback& progress) {
   // Background runs, 6-connected; a component is outside if any of its runs touches a face of the volume.
   const RunLabelling l = label_runs(mask, false, Connectivity::faces6, sub_progress(progress, 0, 0.8));
   const std::int64_t ni = mask.geometry.dims[0];
-  std::vector<std::uint8_t> outside(l.component_count, 0);
-  for (std::int64_t row = 0; row < l.nj * l.nk; ++row) {
-    const std::int64_t j = row % l.nj, k = row / l.nj;
-    const bool border_row = j == 0 || j == l.nj - 1 || k == 0 || k == l.nk - 1;
-    for (std::int64_t r = l.row_first[row]; r < l.row_first[row + 1]; ++r)
-      if (border_row || l.runs[r].i0 == 0 || l.runs[r].i1 == ni) outside[l.component[r]] = 1;
-  }
+  const std::vector<std::uint8_t> outside = border_components(l);
   const std::int64_t filled = tbb::parallel_reduce(
       tbb::blocked_range<std::int64_t>(0, l.nk), std::int64_t{0},
       [&](const tbb::blocked_range<std::int64_t>& range, std::int64_t sum) {

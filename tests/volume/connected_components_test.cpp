@@ -133,5 +133,23 @@ TEST(ConnectedComponents, ZeroLimitKeepsEverythingAndBadInput) {
   EXPECT_THROW(remove_small_components(empty, 1), InvalidInputError);
 }
 
+TEST(ConnectedComponents, VoxelMapsCountsBorderAndVoxelLists) {
+  LabelMap m = empty_mask({8, 6, 5});
+  fill_box(m, {0, 0, 0}, {1, 1, 1});  // touches the border
+  fill_box(m, {4, 2, 2}, {5, 3, 2});  // inside
+  const RunLabelling l = label_runs(m, true, Connectivity::full26);
+  ASSERT_EQ(l.component_count, 2u);
+  const std::vector<std::int32_t> c = voxel_components(l);
+  EXPECT_EQ(c[m.geometry.linear_index(1, 1, 1)], 0);
+  EXPECT_EQ(c[m.geometry.linear_index(5, 3, 2)], 1);
+  EXPECT_EQ(c[m.geometry.linear_index(3, 3, 3)], -1);
+  EXPECT_EQ(component_voxel_counts(l), (std::vector<std::int64_t>{8, 4}));
+  EXPECT_EQ(border_components(l), (std::vector<std::uint8_t>{1, 0}));
+  const auto lists = component_voxels(l, {0, 1});
+  EXPECT_TRUE(lists[0].empty());
+  EXPECT_EQ(lists[1], (std::vector<std::size_t>{m.geometry.linear_index(4, 2, 2), m.geometry.linear_index(5, 2, 2),
+                                                m.geometry.linear_index(4, 3, 2), m.geometry.linear_index(5, 3, 2)}));
+}
+
 }  // namespace
 }  // namespace ivorybill::volume
