@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "volume/crop.h"
+#include "volume/voxel_neighbours.h"
 
 namespace ivorybill::volume {
 
@@ -64,7 +65,10 @@ MetalDetection detect_metal(const Volume& hu, const MetalOptions& options, const
   std::unordered_map<std::int64_t, int> piece_of;
   for (auto n : metal) piece_of[n] = -1;
   MetalDetection out;
+  // Metal voxels are a sparse set: grouped by a flood over a hash map of them rather than a full-volume
+  // labelling (label_runs), which would need a mask of the whole scan for a few hundred voxels.
   std::vector<std::vector<std::int64_t>> members;
+  const VoxelNeighbours nb(g, Connectivity::full26);
   for (auto start : metal) {
     if (piece_of[start] >= 0) continue;
     const int id = static_cast<int>(members.size());
@@ -75,17 +79,12 @@ MetalDetection detect_metal(const Volume& hu, const MetalOptions& options, const
       const std::int64_t n = stack.back();
       stack.pop_back();
       members[id].push_back(n);
-      const std::int64_t i = n % ni, j = (n / ni) % nj, k = n / (ni * nj);
-      for (int c = -1; c <= 1; ++c)
-        for (int b = -1; b <= 1; ++b)
-          for (int a = -1; a <= 1; ++a) {
-            const std::int64_t x = i + a, y = j + b, z = k + c;
-            if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
-            auto it = piece_of.find(static_cast<std::int64_t>(g.linear_index(x, y, z)));
-            if (it == piece_of.end() || it->second >= 0) continue;
-            it->second = id;
-            stack.push_back(it->first);
-          }
+      nb.for_each(static_cast<std::size_t>(n), [&](std::size_t q, std::size_t) {
+        auto it = piece_of.find(static_cast<std::int64_t>(q));
+        if (it == piece_of.end() || it->second >= 0) return;
+        it->second = id;
+        stack.push_back(it->first);
+      });
     }
   }
   const double voxel_mm3 = g.voxel_volume_mm3();

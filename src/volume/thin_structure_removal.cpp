@@ -12,6 +12,7 @@
 #include "volume/connected_components.h"
 #include "volume/crop.h"
 #include "volume/local_thickness.h"
+#include "volume/voxel_neighbours.h"
 
 namespace ivorybill::volume {
 
@@ -69,77 +70,307 @@ nlohmann::json ThinStructureResult::to_json() const {
 
 namespace {
 
-// The second pass (see the header, step 5). `qmin` holds the quantised sheet thickness per voxel (255: deep),
-// `q_sheet` the code of sheet_max_thickness_mm, `mm_per_code` the code step. Removes the loose pieces from
-// `mask`, marks them in `removed`, returns the voxel count and counts the pieces in `pieces`.
-std::int64_t remove_loose_sheets(LabelMap& mask, const std::vector<std::uint8_t>& qmin, std::uint8_t q_sheet,
-                                 double mm_per_code, const ThinStructureOptions& options, LabelMap& removed,
-                                 int& pieces, std::vector<std::uint8_t>& loose) {
+// What a voxel of the search mask may become (steps 2 and 3).
+enum class SearchVoxel : std::uint8_t {
+  outside,    // not in the search mask
+  body_only,  // thick: only the body front takes it
+  candidate,  // thin or rod-like: either front may take it
+  seed,       // thin even with its neighbours' thickness: may seed the feather front
+};
+
+// Which front took a voxel (step 4).
+enum class Front : std::uint8_t { none, body, feather };
+
+// The partial-volume thickness per voxel of the search mask, quantised to 1/255 of the cap 2 × window_mm:
+// measured voxels get codes up to 254, the unmeasured (deep) ones 255, voxels outside the search mask 0.
+struct SheetThickness {
+  double cap_mm = 0;
+  std::vector<std::uint8_t> qmin, qcross;  // per voxel: the sheet thickness and the cross thickness
+  std::uint8_t q_min_thickness = 0, q_grow = 0, q_rod = 0;
+  static constexpr std::uint8_t kDeep = 255;
+
+  std::uint8_t quantise(double t_mm) const {
+    return static_cast<std::uint8_t>(std::clamp(std::lround(t_mm / cap_mm * 255.0), 0L, 255L));
+  }
+  double mm_per_code() const { return cap_mm / 255.0; }
+  // Solid sheets a little thicker than the limit (the patagium; also a rachis with its vanes).
+  bool solid_sheet(std::size_t q) const { return qmin[q] >= q_min_thickness && qmin[q] < q_grow && qcross[q] >= q_rod; }
+};
+
+// Step 1: the skin mask plus every voxel of `hu` (on the mask's grid, a crop of hu's) above low_fill_fraction
+// of the air–tissue contrast.
+LabelMap search_mask(const Volume& hu, const LabelMap& mask, const ThinStructureOptions& options) {
+  LabelMap search = mask;
+  if (options.low_fill_fraction <= 0) return search;
+  const IndexBox box = box_in(hu.geometry, mask.geometry);
+  const double low = options.air_hu + options.low_fill_fraction * (options.tissue_hu - options.air_hu);
   const auto& m = mask.geometry;
+  for (std::int64_t k = 0; k < m.dims[2]; ++k)
+    for (std::int64_t j = 0; j < m.dims[1]; ++j)
+      for (std::int64_t i = 0; i < m.dims[0]; ++i) {
+        const std::int64_t I = i + box.lo[0], J = j + box.lo[1], K = k + box.lo[2];
+        if (I < 0 || J < 0 || K < 0 || I >= hu.geometry.dims[0] || J >= hu.geometry.dims[1] || K >= hu.geometry.dims[2])
+          continue;
+        std::uint8_t& v = search.voxels[m.linear_index(i, j, k)];
+        v = (v != 0 || hu.voxels[hu.geometry.linear_index(I, J, K)] >= low) ? 1 : 0;
+      }
+  return search;
+}
+
+SheetThickness quantised_thickness(const LocalThickness& lt, const LabelMap& search, const ThinStructureOptions& options) {
+  SheetThickness t;
+  t.cap_mm = 2 * options.window_mm;
+  t.qmin.assign(search.voxels.size(), 0);
+  t.qcross.assign(search.voxels.size(), 0);
+  for (std::size_t n = 0; n < search.voxels.size(); ++n)
+    if (search.voxels[n]) t.qmin[n] = t.qcross[n] = SheetThickness::kDeep;
+  for (const auto& s : lt.samples) {
+    const auto n = static_cast<std::size_t>(s.index);
+    t.qmin[n] = std::min<std::uint8_t>(SheetThickness::kDeep - 1, t.quantise(s.min_mm));
+    t.qcross[n] = t.quantise(s.cross_mm);
+  }
+  t.q_min_thickness = t.quantise(options.min_thickness_mm);
+  t.q_grow = t.quantise(options.grow_max_thickness_mm);
+  t.q_rod = t.quantise(options.rod_max_thickness_mm);
+  return t;
+}
+
+// Steps 2 and 3: what each search voxel may become.
+std::vector<SearchVoxel> classify_search_voxels(const LabelMap& search, const SheetThickness& t,
+                                                const ThinStructureOptions& options) {
+  const auto& m = search.geometry;
   const std::int64_t ni = m.dims[0], nj = m.dims[1], nk = m.dims[2];
-  auto sheet = [&](std::size_t n) { return mask.voxels[n] != 0 && qmin[n] < q_sheet; };
-  auto for_neighbours = [&](std::int64_t n, auto&& visit) {
-    const std::int64_t i = n % ni, j = (n / ni) % nj, k = n / (ni * nj);
-    for (int c = -1; c <= 1; ++c)
-      for (int b = -1; b <= 1; ++b)
-        for (int a = -1; a <= 1; ++a) {
-          if (a == 0 && b == 0 && c == 0) continue;
-          const std::int64_t x = i + a, y = j + b, z = k + c;
-          if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
-          visit(m.linear_index(x, y, z));
+  const VoxelNeighbours nb(m, Connectivity::full26);
+  std::vector<SearchVoxel> kind(search.voxels.size(), SearchVoxel::outside);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nk), [&](const tbb::blocked_range<std::int64_t>& rk) {
+    for (std::int64_t k = rk.begin(); k != rk.end(); ++k)
+      for (std::int64_t j = 0; j < nj; ++j)
+        for (std::int64_t i = 0; i < ni; ++i) {
+          const std::size_t n = m.linear_index(i, j, k);
+          if (!search.voxels[n]) continue;
+          kind[n] = SearchVoxel::body_only;
+          if (t.qmin[n] == SheetThickness::kDeep) continue;
+          // A seed must stay thin when it takes the thickness of the thickest search voxel among its 26
+          // neighbours: in the blur halo beside a sheet a line along the sheet sees only the halo's low fill
+          // and reads thin, while the sheet voxel next to it has the sheet's thickness. Voxels inside a vane
+          // stay thin (all their neighbours in the search mask are vane). Growth uses the voxel's own value.
+          std::uint8_t inherited = t.qmin[n];
+          if (t.qmin[n] < t.q_min_thickness && options.inherit_neighbour_thickness)
+            nb.for_each(i, j, k, [&](std::size_t q, std::size_t) {
+              if (search.voxels[q]) inherited = std::max(inherited, t.qmin[q]);
+            });
+          if (inherited < t.q_min_thickness)
+            kind[n] = SearchVoxel::seed;
+          else if (t.qmin[n] < t.q_grow || t.qcross[n] < t.q_rod)
+            kind[n] = SearchVoxel::candidate;
         }
+  });
+  return kind;
+}
+
+// Step 2's seeds of the two fronts, as linear indices in scan order.
+struct FrontSeeds {
+  std::vector<std::int64_t> body, feather;
+};
+
+// Body seeds: mask voxels not near the boundary (not measured). Feather seeds: seed voxels inside a thin
+// sheet (at least seed_min_neighbours seed neighbours) that, with exclude_rim_seeds, touch no solid sheet.
+FrontSeeds front_seeds(const LabelMap& mask, const std::vector<SearchVoxel>& kind, const SheetThickness& t,
+                       const ThinStructureOptions& options) {
+  const VoxelNeighbours nb(mask.geometry, Connectivity::full26);
+  FrontSeeds s;
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n) {
+    if (mask.voxels[n] && t.qmin[n] == SheetThickness::kDeep) {
+      s.body.push_back(static_cast<std::int64_t>(n));
+      continue;
+    }
+    if (kind[n] != SearchVoxel::seed) continue;
+    int count = 0;
+    bool rim = false;
+    nb.for_each(n, [&](std::size_t q, std::size_t) {
+      count += kind[q] == SearchVoxel::seed;
+      rim = rim || t.solid_sheet(q);
+    });
+    if (count >= options.seed_min_neighbours && !(rim && options.exclude_rim_seeds))
+      s.feather.push_back(static_cast<std::int64_t>(n));
+  }
+  return s;
+}
+
+// Steps from the deep body through the search mask, up to protect_steps (255 beyond): thick voxels within
+// them are the body's surface shell, which the feather front may not take; thicker feather stacks farther
+// out it may.
+std::vector<std::uint8_t> body_shell_steps(const ImageGeometry& grid, const std::vector<SearchVoxel>& kind,
+                                           const std::vector<std::int64_t>& body_seeds, int protect_steps) {
+  const VoxelNeighbours nb(grid, Connectivity::full26);
+  std::vector<std::uint8_t> steps(kind.size(), 255);
+  std::vector<std::int64_t> queue = body_seeds, next;
+  for (const std::int64_t n : queue) steps[static_cast<std::size_t>(n)] = 0;
+  for (int step = 1; step <= protect_steps && !queue.empty(); ++step) {
+    next.clear();
+    for (const std::int64_t n : queue)
+      nb.for_each(static_cast<std::size_t>(n), [&](std::size_t q, std::size_t) {
+        if (kind[q] == SearchVoxel::outside || steps[q] != 255) return;
+        steps[q] = static_cast<std::uint8_t>(step);
+        next.push_back(static_cast<std::int64_t>(q));
+      });
+    queue.swap(next);
+  }
+  return steps;
+}
+
+// Step 4: first arrival of two fronts (Dijkstra with small integer costs in bucket queues): the body pays 1
+// per step everywhere in the search mask; the feather front pays 1 per step in thin and candidate voxels,
+// feather_sheet_cost in solid-sheet voxels (a rachis band is crossed, a wide patagium is not reached before
+// the body reaches it) and may not enter the body's surface shell. Ties go to the body.
+std::vector<Front> grow_fronts(const ImageGeometry& grid, const std::vector<SearchVoxel>& kind, const SheetThickness& t,
+                               const std::vector<std::uint8_t>& body_steps, const FrontSeeds& seeds, int sheet_cost) {
+  const VoxelNeighbours nb(grid, Connectivity::full26);
+  std::vector<Front> front(kind.size(), Front::none);
+  std::vector<std::uint16_t> tentative(kind.size(), 0xFFFF);
+  std::vector<Front> tentative_front(kind.size(), Front::none);
+  std::vector<std::vector<std::int64_t>> buckets[2];  // [0] body, [1] feather, by distance
+  auto bucket_of = [&](Front f) -> std::vector<std::vector<std::int64_t>>& { return buckets[f == Front::body ? 0 : 1]; };
+  auto push = [&](std::int64_t n, int d, Front f) {
+    auto& b = bucket_of(f);
+    if (static_cast<std::size_t>(d) >= b.size()) b.resize(static_cast<std::size_t>(d) + 1);
+    b[static_cast<std::size_t>(d)].push_back(n);
+    tentative[static_cast<std::size_t>(n)] = static_cast<std::uint16_t>(d);
+    tentative_front[static_cast<std::size_t>(n)] = f;
   };
+  for (const std::int64_t n : seeds.body) push(n, 0, Front::body);
+  for (const std::int64_t n : seeds.feather) push(n, 0, Front::feather);
+  for (std::size_t d = 0; d < std::max(buckets[0].size(), buckets[1].size()); ++d)
+    for (const Front f : {Front::body, Front::feather}) {
+      auto& b = bucket_of(f);
+      if (d >= b.size()) continue;
+      for (std::size_t e = 0; e < b[d].size(); ++e) {
+        const auto un = static_cast<std::size_t>(b[d][e]);
+        if (front[un] != Front::none || tentative[un] != d || tentative_front[un] != f) continue;
+        front[un] = f;
+        nb.for_each(un, [&](std::size_t q, std::size_t) {
+          if (front[q] != Front::none || kind[q] == SearchVoxel::outside) return;
+          int cost = 1;
+          if (f == Front::feather) {
+            if (kind[q] == SearchVoxel::body_only && body_steps[q] != 255) return;
+            if (t.solid_sheet(q)) cost = sheet_cost;
+          }
+          const int nd = static_cast<int>(d) + cost;
+          if (nd >= 0xFFFF) return;
+          if (nd < tentative[q] || (nd == tentative[q] && f == Front::body && tentative_front[q] == Front::feather))
+            push(static_cast<std::int64_t>(q), nd, f);
+        });
+      }
+      std::vector<std::int64_t>().swap(b[d]);
+    }
+  return front;
+}
+
+// Step 5, the second pass: the loose sheet pieces the fronts left. Sheet voxels are mask voxels thinner than
+// sheet_max_thickness_mm; a piece is a 26-connected component of them. Removes the pieces that are stacks of
+// vanes or hang by a root from `mask`, marks them in `removed`, counts them in `pieces` and returns their
+// voxel count; `loose_kept` gets 1 on the loose pieces that stay (the others 0).
+std::int64_t remove_loose_sheets(LabelMap& mask, const SheetThickness& t, const ThinStructureOptions& options,
+                                 LabelMap& removed, int& pieces, std::vector<std::uint8_t>& loose_kept) {
+  const auto& m = mask.geometry;
+  const std::uint8_t q_sheet = t.quantise(options.sheet_max_thickness_mm);
+  LabelMap sheet;
+  sheet.geometry = m;
+  sheet.voxels.resize(mask.voxels.size());
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n) sheet.voxels[n] = mask.voxels[n] != 0 && t.qmin[n] < q_sheet;
+  const RunLabelling runs = label_runs(sheet, true, Connectivity::full26);
+  const std::vector<std::vector<std::size_t>> piece_voxels =
+      component_voxels(runs, std::vector<std::uint8_t>(runs.component_count, 1));
+  const VoxelNeighbours nb(m, Connectivity::full26);
   // A contact voxel touches the thick body; its share of the piece's voxels tells a surface layer (nearly
   // all contact) from a sheet reaching out; their face area (voxel volume^(2/3) each) is the attachment.
   const double face_mm2 = std::cbrt(m.voxel_volume_mm3()) * std::cbrt(m.voxel_volume_mm3());
-  std::vector<std::uint8_t>& seen = loose;  // 1 seen, 2 in a loose piece that stays
-  seen.assign(mask.voxels.size(), 0);
-  std::vector<std::int64_t> piece, stack;
+  loose_kept.assign(mask.voxels.size(), 0);
   std::vector<std::uint8_t> codes;
   std::int64_t taken = 0;
-  for (std::size_t s0 = 0; s0 < mask.voxels.size(); ++s0) {
-    if (seen[s0] || !sheet(s0)) continue;
-    piece.clear();
-    stack.assign(1, static_cast<std::int64_t>(s0));
-    seen[s0] = 1;
+  for (const std::vector<std::size_t>& piece : piece_voxels) {
     std::int64_t contact = 0;
-    while (!stack.empty()) {
-      const std::int64_t n = stack.back();
-      stack.pop_back();
-      piece.push_back(n);
-      bool touches = false;
-      for_neighbours(n, [&](std::size_t q) {
-        if (!mask.voxels[q]) return;
-        if (!sheet(q)) {
-          touches = true;
-          return;
-        }
-        if (seen[q]) return;
-        seen[q] = 1;
-        stack.push_back(static_cast<std::int64_t>(q));
-      });
-      contact += touches;
-    }
+    for (const std::size_t n : piece)
+      contact += nb.any_of(n, [&](std::size_t q) { return mask.voxels[q] != 0 && !sheet.voxels[q]; });
     const double n_voxels = static_cast<double>(piece.size());
     if (static_cast<double>(contact) >= options.max_attached_fraction * n_voxels) continue;  // a surface layer
     codes.clear();
-    for (const std::int64_t n : piece) codes.push_back(qmin[static_cast<std::size_t>(n)]);
+    for (const std::size_t n : piece) codes.push_back(t.qmin[n]);
     std::nth_element(codes.begin(), codes.begin() + static_cast<std::ptrdiff_t>(codes.size() / 2), codes.end());
-    const double median_mm = codes[codes.size() / 2] * mm_per_code;
+    const double median_mm = codes[codes.size() / 2] * t.mm_per_code();
     const bool stack_of_vanes = options.stack_min_thickness_mm > 0 && median_mm >= options.stack_min_thickness_mm;
     const bool hanging = static_cast<double>(contact) * face_mm2 < options.min_attachment_mm2;
     if (!stack_of_vanes && !hanging) {
-      for (const std::int64_t n : piece) seen[static_cast<std::size_t>(n)] = 2;
+      for (const std::size_t n : piece) loose_kept[n] = 1;
       continue;
     }
     ++pieces;
-    for (const std::int64_t n : piece) {
-      mask.voxels[static_cast<std::size_t>(n)] = 0;
-      removed.voxels[static_cast<std::size_t>(n)] = 1;
+    for (const std::size_t n : piece) {
+      mask.voxels[n] = 0;
+      removed.voxels[n] = 1;
     }
     taken += static_cast<std::int64_t>(piece.size());
   }
   return taken;
+}
+
+// Step 6: sheet voxels the threshold missed (a 1.2 mm sheet in 1.667 mm slices falls below it where it lies
+// between two voxel centres): a search voxel the body front took, beside a loose sheet piece that stays, as
+// thin as a sheet, above gap_min_fill_fraction and the HU maximum along its sheet normal (of the two voxels a
+// sheet straddles, the one whose centre is nearer its mid-plane). Body-surface layers are not loose pieces,
+// so their blur halo is not added. Sets them in `mask`; returns how many.
+std::int64_t fill_sheet_gaps(const Volume& hu, LabelMap& mask, const LocalThickness& lt, const SheetThickness& t,
+                             const std::vector<Front>& front, const std::vector<std::uint8_t>& loose_kept,
+                             const ThinStructureOptions& options) {
+  const auto& m = mask.geometry;
+  const std::int64_t ni = m.dims[0], nj = m.dims[1];
+  const std::uint8_t q_sheet = t.quantise(options.sheet_max_thickness_mm);
+  const auto directions = thickness_directions();
+  const IndexBox hu_box = box_in(hu.geometry, m);
+  auto hu_at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+    const std::int64_t I = x + hu_box.lo[0], J = y + hu_box.lo[1], K = z + hu_box.lo[2];
+    if (I < 0 || J < 0 || K < 0 || I >= hu.geometry.dims[0] || J >= hu.geometry.dims[1] || K >= hu.geometry.dims[2])
+      return options.air_hu;
+    return static_cast<double>(hu.voxels[hu.geometry.linear_index(I, J, K)]);
+  };
+  const VoxelNeighbours nb(m, Connectivity::full26);
+  const double min_hu = options.air_hu + options.gap_min_fill_fraction * (options.tissue_hu - options.air_hu);
+  std::vector<std::size_t> added;
+  for (const auto& s : lt.samples) {  // search voxels near its boundary, with their sheet normal
+    const auto n = static_cast<std::size_t>(s.index);
+    if (mask.voxels[n] || front[n] != Front::body || t.qmin[n] < t.q_min_thickness || t.qmin[n] >= q_sheet) continue;
+    if (!nb.any_of(n, [&](std::size_t q) { return mask.voxels[q] != 0 && loose_kept[q]; })) continue;
+    const std::int64_t i = s.index % ni, j = (s.index / ni) % nj, k = s.index / (ni * nj);
+    const auto& d = directions[s.direction];
+    const double here = hu_at(i, j, k);
+    if (here >= min_hu && here >= hu_at(i + d[0], j + d[1], k + d[2]) && here >= hu_at(i - d[0], j - d[1], k - d[2]))
+      added.push_back(n);
+  }
+  for (const std::size_t n : added) mask.voxels[n] = 1;
+  return static_cast<std::int64_t>(added.size());
+}
+
+// Step 7: pieces below min_island_mm3 go; they are marked in r.removed and counted.
+void remove_islands(LabelMap& mask, double min_island_mm3, ThinStructureResult& r) {
+  LabelMap before_islands = mask;
+  const IslandRemoval islands = remove_small_components(mask, min_island_mm3);
+  r.islands = islands.removed;
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n)
+    if (before_islands.voxels[n] && !mask.voxels[n]) {
+      r.removed.voxels[n] = 1;
+      ++r.island_voxels;
+    }
+}
+
+[[noreturn]] void fail_too_much(const ThinStructureOptions& options, std::int64_t before, std::int64_t kept,
+                                double voxel_mm3) {
+  throw InvalidInputError(fmt::format(
+      "thin-structure removal: min_thickness_mm {} mm would remove {:.1f}% of the mask ({:.0f} of {:.0f} mm3), "
+      "more than max_removed_fraction {:.0f}%: the limit is as thick as the body itself; use a limit below the "
+      "body's thinnest wanted part (the patagium is ~1.2 mm; feather vanes ~0.3 mm)",
+      options.min_thickness_mm, 100.0 * static_cast<double>(before - kept) / static_cast<double>(before),
+      static_cast<double>(before - kept) * voxel_mm3, static_cast<double>(before) * voxel_mm3,
+      100 * options.max_removed_fraction));
 }
 
 }  // namespace
@@ -151,272 +382,65 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
   std::int64_t before = 0;
   for (auto v : mask.voxels) before += v != 0;
   if (before == 0) throw InvalidInputError("thin-structure removal: the mask has no voxels");
+  const auto& m = mask.geometry;
+  const double voxel_mm3 = m.voxel_volume_mm3();
 
+  // Steps 1-3: the search mask, its thickness, what each voxel may become and the fronts' seeds.
   LocalThicknessOptions lo;
   lo.air_hu = options.air_hu;
   lo.tissue_hu = options.tissue_hu;
   lo.window_mm = options.window_mm;
-  // The search mask on the skin mask's grid.
-  LabelMap search = mask;
-  if (options.low_fill_fraction > 0) {
-    const IndexBox box = box_in(hu.geometry, mask.geometry);
-    const double low = options.air_hu + options.low_fill_fraction * (options.tissue_hu - options.air_hu);
-    const auto& m = mask.geometry;
-    for (std::int64_t k = 0; k < m.dims[2]; ++k)
-      for (std::int64_t j = 0; j < m.dims[1]; ++j)
-        for (std::int64_t i = 0; i < m.dims[0]; ++i) {
-          const std::int64_t I = i + box.lo[0], J = j + box.lo[1], K = k + box.lo[2];
-          if (I < 0 || J < 0 || K < 0 || I >= hu.geometry.dims[0] || J >= hu.geometry.dims[1] || K >= hu.geometry.dims[2])
-            continue;
-          std::uint8_t& v = search.voxels[m.linear_index(i, j, k)];
-          v = (v != 0 || hu.voxels[hu.geometry.linear_index(I, J, K)] >= low) ? 1 : 0;
-        }
-  }
+  LabelMap search = search_mask(hu, mask, options);
   const LocalThickness lt = local_thickness(hu, search, lo, sub_progress(progress, 0.0, 0.7));
-
   ThinStructureResult r;
   r.boundary_voxels = static_cast<std::int64_t>(lt.samples.size());
-  // Per voxel of the search mask: 0 not in it, 1 body-only (thick), 2 candidate, 3 seed.
-  const auto& m = mask.geometry;
-  const std::int64_t ni = m.dims[0], nj = m.dims[1], nk = m.dims[2];
-  // Thickness per search voxel, quantised to 1/255 of the cap 2 × window (deep voxels get the cap).
-  const double cap = 2 * options.window_mm;
-  auto quantise = [&](double t) { return static_cast<std::uint8_t>(std::clamp(std::lround(t / cap * 255.0), 0L, 255L)); };
-  std::vector<std::uint8_t> qmin(mask.voxels.size(), 0), qcross(mask.voxels.size(), 0);
-  for (std::size_t n = 0; n < mask.voxels.size(); ++n)
-    if (search.voxels[n]) qmin[n] = qcross[n] = 255;
-  // Measured voxels get codes up to 254; 255 marks the unmeasured (deep) ones.
-  for (const auto& s : lt.samples) {
-    const auto n = static_cast<std::size_t>(s.index);
-    qmin[n] = std::min<std::uint8_t>(254, quantise(s.min_mm));
-    qcross[n] = quantise(s.cross_mm);
-  }
-  const std::uint8_t q_min_thickness = quantise(options.min_thickness_mm);
-  const std::uint8_t q_grow = quantise(options.grow_max_thickness_mm);
-  const std::uint8_t q_rod = quantise(options.rod_max_thickness_mm);
-  // Solid sheets a little thicker than the limit (the patagium; also a rachis with its vanes).
-  auto solid_sheet = [&](std::size_t q) {
-    return qmin[q] >= q_min_thickness && qmin[q] < q_grow && qcross[q] >= q_rod;
-  };
-  std::vector<std::uint8_t> kind(mask.voxels.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nk), [&](const tbb::blocked_range<std::int64_t>& rk) {
-    for (std::int64_t k = rk.begin(); k != rk.end(); ++k)
-      for (std::int64_t j = 0; j < nj; ++j)
-        for (std::int64_t i = 0; i < ni; ++i) {
-          const std::size_t n = m.linear_index(i, j, k);
-          if (!search.voxels[n]) continue;
-          kind[n] = 1;
-          if (qmin[n] == 255) continue;
-          // A seed must stay thin when it takes the thickness of the thickest search voxel among its 26
-          // neighbours: in the blur halo beside a sheet a line along the sheet sees only the halo's low fill
-          // and reads thin, while the sheet voxel next to it has the sheet's thickness. Voxels inside a vane
-          // stay thin (all their neighbours in the search mask are vane). Growth uses the voxel's own value.
-          std::uint8_t inherited = qmin[n];
-          if (qmin[n] < q_min_thickness && options.inherit_neighbour_thickness)
-            for (int c = -1; c <= 1; ++c)
-              for (int b = -1; b <= 1; ++b)
-                for (int a = -1; a <= 1; ++a) {
-                  const std::int64_t x = i + a, y = j + b, z = k + c;
-                  if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
-                  const std::size_t q = m.linear_index(x, y, z);
-                  if (search.voxels[q]) inherited = std::max(inherited, qmin[q]);
-                }
-          if (inherited < q_min_thickness)
-            kind[n] = 3;
-          else if (qmin[n] < q_grow || qcross[n] < q_rod)
-            kind[n] = 2;
-        }
-  });
+  const SheetThickness thickness = quantised_thickness(lt, search, options);
+  const std::vector<SearchVoxel> kind = classify_search_voxels(search, thickness, options);
   std::vector<std::uint8_t>().swap(search.voxels);  // kind holds it from here on
-  // Front labels: 0 none, 1 body, 2 feather. Body seeds: mask voxels not near the boundary (not sampled).
-  std::vector<std::uint8_t> front(mask.voxels.size(), 0);
-  std::vector<std::int64_t> body_queue, feather_queue;
-  for (std::size_t n = 0; n < mask.voxels.size(); ++n)
-    if (mask.voxels[n] && qmin[n] == 255) {
-      front[n] = 1;
-      body_queue.push_back(static_cast<std::int64_t>(n));
-    }
-  for (std::int64_t k = 0; k < nk; ++k)
-    for (std::int64_t j = 0; j < nj; ++j)
-      for (std::int64_t i = 0; i < ni; ++i) {
-        const std::size_t n = m.linear_index(i, j, k);
-        if (kind[n] != 3 || front[n]) continue;
-        int count = 0;
-        bool rim = false;
-        for (int c = -1; c <= 1; ++c)
-          for (int b = -1; b <= 1; ++b)
-            for (int a = -1; a <= 1; ++a) {
-              if (a == 0 && b == 0 && c == 0) continue;
-              const std::int64_t x = i + a, y = j + b, z = k + c;
-              if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
-              count += kind[m.linear_index(x, y, z)] == 3;
-              rim = rim || solid_sheet(m.linear_index(x, y, z));
-            }
-        if (count >= options.seed_min_neighbours && !(rim && options.exclude_rim_seeds)) {
-          front[n] = 2;
-          feather_queue.push_back(static_cast<std::int64_t>(n));
-          ++r.seed_voxels;
-        }
-      }
-  r.body_seed_voxels = static_cast<std::int64_t>(body_queue.size());
+  const FrontSeeds seeds = front_seeds(mask, kind, thickness, options);
+  r.seed_voxels = static_cast<std::int64_t>(seeds.feather.size());
+  r.body_seed_voxels = static_cast<std::int64_t>(seeds.body.size());
   report_progress(progress, "thin-structure removal: growing", 0.75);
-  auto for_neighbours = [&](std::int64_t n, auto&& visit) {
-    const std::int64_t i = n % ni, j = (n / ni) % nj, k = n / (ni * nj);
-    for (int c = -1; c <= 1; ++c)
-      for (int b = -1; b <= 1; ++b)
-        for (int a = -1; a <= 1; ++a) {
-          const std::int64_t x = i + a, y = j + b, z = k + c;
-          if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) continue;
-          visit(m.linear_index(x, y, z));
-        }
-  };
-  // Steps from the deep body through the search mask: thick voxels within protect_steps of it are the
-  // body's surface shell, which the feather front may not take; thicker feather stacks farther out it may.
+
+  // Step 4: the fronts; feather-front voxels of the mask go.
   const double min_spacing = std::min({m.spacing.x, m.spacing.y, m.spacing.z});
   const int protect_steps = static_cast<int>(std::ceil((options.window_mm + min_spacing) / min_spacing));
-  std::vector<std::uint8_t> body_steps(mask.voxels.size(), 255);
-  {
-    std::vector<std::int64_t> queue = body_queue, next;
-    for (const std::int64_t n : queue) body_steps[static_cast<std::size_t>(n)] = 0;
-    for (int step = 1; step <= protect_steps && !queue.empty(); ++step) {
-      next.clear();
-      for (const std::int64_t n : queue)
-        for_neighbours(n, [&](std::size_t q) {
-          if (kind[q] == 0 || body_steps[q] != 255) return;
-          body_steps[q] = static_cast<std::uint8_t>(step);
-          next.push_back(static_cast<std::int64_t>(q));
-        });
-      queue.swap(next);
-    }
-  }
-  // First arrival of two fronts (Dijkstra with small integer costs in bucket queues): the body pays 1 per
-  // step everywhere in the search mask; the feather front pays 1 per step in thin and candidate voxels,
-  // feather_sheet_cost in solid-sheet voxels (a rachis band is crossed, a wide patagium is not reached
-  // before the body reaches it) and may not enter the body's surface shell. Ties go to the body.
-  const int sheet_cost = std::max(1, options.feather_sheet_cost);
-  std::vector<std::uint16_t> tentative(mask.voxels.size(), 0xFFFF);
-  std::vector<std::uint8_t> tentative_label(mask.voxels.size(), 0);
-  std::vector<std::vector<std::int64_t>> buckets[2];  // [0] body, [1] feather, by distance
-  auto push = [&](std::int64_t n, int d, std::uint8_t label) {
-    auto& b = buckets[label - 1];
-    if (static_cast<std::size_t>(d) >= b.size()) b.resize(static_cast<std::size_t>(d) + 1);
-    b[static_cast<std::size_t>(d)].push_back(n);
-    tentative[static_cast<std::size_t>(n)] = static_cast<std::uint16_t>(d);
-    tentative_label[static_cast<std::size_t>(n)] = label;
-  };
-  for (const std::int64_t n : body_queue) push(n, 0, 1);
-  for (const std::int64_t n : feather_queue) push(n, 0, 2);
-  std::fill(front.begin(), front.end(), 0);
-  for (std::size_t d = 0; d < std::max(buckets[0].size(), buckets[1].size()); ++d)
-    for (std::uint8_t label : {std::uint8_t{1}, std::uint8_t{2}}) {
-      auto& b = buckets[label - 1];
-      if (d >= b.size()) continue;
-      for (std::size_t e = 0; e < b[d].size(); ++e) {
-        const std::int64_t n = b[d][e];
-        const auto un = static_cast<std::size_t>(n);
-        if (front[un] || tentative[un] != d || tentative_label[un] != label) continue;
-        front[un] = label;
-        for_neighbours(n, [&](std::size_t q) {
-          if (front[q] || kind[q] == 0) return;
-          int cost = 1;
-          if (label == 2) {
-            if (kind[q] == 1 && body_steps[q] != 255) return;
-            if (solid_sheet(q)) cost = sheet_cost;
-          }
-          const int nd = static_cast<int>(d) + cost;
-          if (nd >= 0xFFFF) return;
-          if (nd < tentative[q] || (nd == tentative[q] && label == 1 && tentative_label[q] == 2))
-            push(static_cast<std::int64_t>(q), nd, label);
-        });
-      }
-      std::vector<std::int64_t>().swap(b[d]);
-    }
-  r.removed.geometry = mask.geometry;
+  const std::vector<std::uint8_t> body_steps = body_shell_steps(m, kind, seeds.body, protect_steps);
+  const std::vector<Front> front =
+      grow_fronts(m, kind, thickness, body_steps, seeds, std::max(1, options.feather_sheet_cost));
+  r.removed.geometry = m;
   r.removed.voxels.assign(mask.voxels.size(), 0);
   for (std::size_t n = 0; n < mask.voxels.size(); ++n)
-    if (mask.voxels[n] && front[n] == 2) {
+    if (mask.voxels[n] && front[n] == Front::feather) {
       r.removed.voxels[n] = 1;
       ++r.thin_voxels;
     }
   for (std::size_t n = 0; n < mask.voxels.size(); ++n)
     mask.voxels[n] = (mask.voxels[n] != 0 && r.removed.voxels[n] == 0) ? 1 : 0;
 
-  const double voxel_mm3 = mask.geometry.voxel_volume_mm3();
-  auto fail_too_much = [&](std::int64_t kept) {
-    throw InvalidInputError(fmt::format(
-        "thin-structure removal: min_thickness_mm {} mm would remove {:.1f}% of the mask ({:.0f} of {:.0f} mm3), "
-        "more than max_removed_fraction {:.0f}%: the limit is as thick as the body itself; use a limit below the "
-        "body's thinnest wanted part (the patagium is ~1.2 mm; feather vanes ~0.3 mm)",
-        options.min_thickness_mm, 100.0 * static_cast<double>(before - kept) / static_cast<double>(before),
-        static_cast<double>(before - kept) * voxel_mm3, static_cast<double>(before) * voxel_mm3,
-        100 * options.max_removed_fraction));
-  };
-  std::vector<std::uint8_t> loose;  // second pass: 2 on the loose sheet pieces that stay
+  // Steps 5 and 6: loose sheet pieces, then the gaps beside the ones that stay.
+  std::vector<std::uint8_t> loose_kept;
   if (options.second_pass) {
     report_progress(progress, "thin-structure removal: sheets left", 0.85);
-    r.sheet_pass_voxels = remove_loose_sheets(mask, qmin, quantise(options.sheet_max_thickness_mm), cap / 255.0, options,
-                                              r.removed, r.sheet_pieces, loose);
+    r.sheet_pass_voxels = remove_loose_sheets(mask, thickness, options, r.removed, r.sheet_pieces, loose_kept);
     r.thin_voxels += r.sheet_pass_voxels;
   }
-  if (options.fill_sheet_gaps && !loose.empty()) {
-    // Sheet voxels the threshold missed (a 1.2 mm sheet in 1.667 mm slices falls below it where it lies
-    // between two voxel centres): a search voxel the body front took, beside a loose sheet piece that
-    // stays, as thin as a sheet, above gap_min_fill_fraction and the HU maximum along its sheet normal (of
-    // the two voxels a sheet straddles, the one whose centre is nearer its mid-plane). Body-surface layers
-    // are not loose pieces, so their blur halo is not added.
-    const std::uint8_t q_sheet = quantise(options.sheet_max_thickness_mm);
-    const auto directions = thickness_directions();
-    const IndexBox hu_box = box_in(hu.geometry, m);
-    auto hu_at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
-      const std::int64_t I = x + hu_box.lo[0], J = y + hu_box.lo[1], K = z + hu_box.lo[2];
-      if (I < 0 || J < 0 || K < 0 || I >= hu.geometry.dims[0] || J >= hu.geometry.dims[1] || K >= hu.geometry.dims[2])
-        return options.air_hu;
-      return static_cast<double>(hu.voxels[hu.geometry.linear_index(I, J, K)]);
-    };
-    auto loose_sheet = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
-      if (x < 0 || y < 0 || z < 0 || x >= ni || y >= nj || z >= nk) return false;
-      const std::size_t q = m.linear_index(x, y, z);
-      return mask.voxels[q] != 0 && loose[q] == 2;
-    };
-    const double min_hu = options.air_hu + options.gap_min_fill_fraction * (options.tissue_hu - options.air_hu);
-    std::vector<std::size_t> added;
-    for (const auto& t : lt.samples) {  // search voxels near its boundary, with their sheet normal
-      const auto n = static_cast<std::size_t>(t.index);
-      if (mask.voxels[n] || front[n] != 1 || qmin[n] < q_min_thickness || qmin[n] >= q_sheet) continue;
-      const std::int64_t i = t.index % ni, j = (t.index / ni) % nj, k = t.index / (ni * nj);
-      bool touches = false;
-      for (int c = -1; c <= 1 && !touches; ++c)
-        for (int b = -1; b <= 1 && !touches; ++b)
-          for (int a = -1; a <= 1 && !touches; ++a) touches = (a || b || c) && loose_sheet(i + a, j + b, k + c);
-      if (!touches) continue;
-      const auto& d = directions[t.direction];
-      const double here = hu_at(i, j, k);
-      if (here >= min_hu && here >= hu_at(i + d[0], j + d[1], k + d[2]) && here >= hu_at(i - d[0], j - d[1], k - d[2]))
-        added.push_back(n);
-    }
-    for (const std::size_t n : added) mask.voxels[n] = 1;
-    r.added_voxels = static_cast<std::int64_t>(added.size());
-  }
-  std::int64_t left = before - r.thin_voxels;
+  if (options.fill_sheet_gaps && !loose_kept.empty())
+    r.added_voxels = fill_sheet_gaps(hu, mask, lt, thickness, front, loose_kept, options);
+  const std::int64_t left = before - r.thin_voxels;
   if (left == 0 || static_cast<double>(before - left) > options.max_removed_fraction * static_cast<double>(before))
-    fail_too_much(left);
+    fail_too_much(options, before, left, voxel_mm3);
 
+  // Step 7: islands.
   if (options.min_island_mm3 > 0) {
     report_progress(progress, "thin-structure removal: islands", 0.9);
-    LabelMap before_islands = mask;
-    const IslandRemoval islands = remove_small_components(mask, options.min_island_mm3);
-    r.islands = islands.removed;
-    for (std::size_t n = 0; n < mask.voxels.size(); ++n)
-      if (before_islands.voxels[n] && !mask.voxels[n]) {
-        r.removed.voxels[n] = 1;
-        ++r.island_voxels;
-      }
+    remove_islands(mask, options.min_island_mm3, r);
   }
   r.removed_voxels = r.thin_voxels + r.island_voxels;
   r.kept_voxels = before - r.removed_voxels + r.added_voxels;
   if (r.kept_voxels == 0 ||
       static_cast<double>(r.removed_voxels) > options.max_removed_fraction * static_cast<double>(before))
-    fail_too_much(r.kept_voxels);
+    fail_too_much(options, before, r.kept_voxels, voxel_mm3);
   r.removed_mm3 = static_cast<double>(r.removed_voxels) * voxel_mm3;
   r.kept_mm3 = static_cast<double>(r.kept_voxels) * voxel_mm3;
   report_progress(progress, "thin-structure removal", 1.0);
