@@ -7,7 +7,6 @@
 #include <map>
 #include <numeric>
 #include <optional>
-#include <queue>
 #include <set>
 
 #include <fmt/format.h>
@@ -16,6 +15,12 @@
 #include "core/error.h"
 #include "rig/bone_naming.h"
 #include "rig/vertebral_column.h"
+#include "volume/connected_components.h"
+#include "volume/distance_transform.h"
+#include "volume/grid_dijkstra.h"
+#include "volume/inscribed_ball_radius.h"
+#include "volume/union_find.h"
+#include "volume/voxel_neighbours.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -25,22 +30,12 @@ constexpr float kInfF = std::numeric_limits<float>::infinity();
 
 std::string fmt_point(const dvec3& p) { return fmt::format("({:.1f}, {:.1f}, {:.1f}) mm LPS", p.x, p.y, p.z); }
 
-// The 26 neighbour offsets and their lengths in mm.
-struct Neighbours {
-  std::array<std::array<int, 3>, 26> off{};
-  std::array<std::int64_t, 26> step{};
+// The 26 neighbours of a voxel and the lengths of the steps to them, mm.
+struct Steps {
+  volume::VoxelNeighbours nb;
   std::array<float, 26> mm{};
-  Neighbours(const ImageGeometry& g) {
-    int n = 0;
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          if (!di && !dj && !dk) continue;
-          off[n] = {di, dj, dk};
-          step[n] = (dk * g.dims[1] + dj) * g.dims[0] + di;
-          mm[n] = static_cast<float>(glm::length(dvec3(di, dj, dk) * g.spacing));
-          ++n;
-        }
+  explicit Steps(const ImageGeometry& g) : nb(g, volume::Connectivity::full26) {
+    for (std::size_t n = 0; n < nb.size(); ++n) mm[n] = static_cast<float>(nb.length_mm(n, g.spacing));
   }
 };
 
@@ -51,10 +46,6 @@ struct Grid {
   std::array<std::int64_t, 3> ijk(std::size_t v) const {
     const auto s = static_cast<std::int64_t>(v);
     return {s % ni, (s / ni) % nj, s / (ni * nj)};
-  }
-  bool inside(const std::array<std::int64_t, 3>& c, const std::array<int, 3>& o) const {
-    const std::int64_t i = c[0] + o[0], j = c[1] + o[1], k = c[2] + o[2];
-    return i >= 0 && j >= 0 && k >= 0 && i < ni && j < nj && k < nk;
   }
   dvec3 point(std::size_t v) const {
     const auto c = ijk(v);
@@ -171,90 +162,6 @@ void split_merged_column(const Grid& grid, const std::vector<std::size_t>& order
                     r.missing.end());
 }
 
-// 1-D squared distance transform with sites at f == 0 (and virtual background sites just outside both
-// ends, so the box border counts as background); Felzenszwalb & Huttenlocher 2012, alg. 1.
-void edt_line(const std::vector<float>& f, std::int64_t n, double step, std::vector<double>& buf_z,
-              std::vector<float>& out) {
-  // Positions: -1 (virtual), 0..n-1, n (virtual).
-  std::int64_t k = 0;
-  auto pos = [](std::int64_t q) { return static_cast<double>(q); };
-  auto fv = [&](std::int64_t q) -> double { return (q < 0 || q >= n) ? 0.0 : f[static_cast<std::size_t>(q)]; };
-  std::vector<std::int64_t> v(static_cast<std::size_t>(n + 2));
-  buf_z.resize(static_cast<std::size_t>(n + 3));
-  v[0] = -1;
-  buf_z[0] = -INFINITY;
-  buf_z[1] = INFINITY;
-  for (std::int64_t q = 0; q <= n; ++q) {
-    if (q < n && f[static_cast<std::size_t>(q)] == kInfF) continue;
-    const double fq = fv(q), qs = pos(q) * step;
-    double s;
-    while (true) {
-      const std::int64_t p = v[static_cast<std::size_t>(k)];
-      const double ps = pos(p) * step;
-      s = ((fq + qs * qs) - (fv(p) + ps * ps)) / (2 * (qs - ps));
-      if (s <= buf_z[static_cast<std::size_t>(k)] && k > 0) {
-        --k;
-        continue;
-      }
-      break;
-    }
-    ++k;
-    v[static_cast<std::size_t>(k)] = q;
-    buf_z[static_cast<std::size_t>(k)] = s;
-    buf_z[static_cast<std::size_t>(k + 1)] = INFINITY;
-  }
-  std::int64_t j = 0;
-  out.resize(static_cast<std::size_t>(n));
-  for (std::int64_t q = 0; q < n; ++q) {
-    while (buf_z[static_cast<std::size_t>(j + 1)] < pos(q) * step) ++j;
-    const double dq = (pos(q) - pos(v[static_cast<std::size_t>(j)])) * step;
-    out[static_cast<std::size_t>(q)] = static_cast<float>(dq * dq + fv(v[static_cast<std::size_t>(j)]));
-  }
-}
-
-// Distance (mm) from each voxel centre to the nearest background voxel centre (0 on background).
-std::vector<float> distance_to_background(const LabelMap& m) {
-  const auto& g = m.geometry;
-  const std::int64_t n[3] = {g.dims[0], g.dims[1], g.dims[2]};
-  std::vector<float> d(m.voxels.size());
-  for (std::size_t v = 0; v < d.size(); ++v) d[v] = m.voxels[v] ? kInfF : 0.0f;
-  std::vector<float> line, out;
-  std::vector<double> bz;
-  const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
-  for (int axis = 0; axis < 3; ++axis) {
-    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-    line.resize(static_cast<std::size_t>(n[axis]));
-    for (std::int64_t u = 0; u < n[a1]; ++u)
-      for (std::int64_t w = 0; w < n[a2]; ++w) {
-        const std::int64_t base = u * stride[a1] + w * stride[a2];
-        bool any = false;
-        for (std::int64_t q = 0; q < n[axis]; ++q) {
-          line[static_cast<std::size_t>(q)] = d[static_cast<std::size_t>(base + q * stride[axis])];
-          any |= line[static_cast<std::size_t>(q)] != 0.0f;
-        }
-        if (!any) continue;
-        edt_line(line, n[axis], g.spacing[axis], bz, out);
-        for (std::int64_t q = 0; q < n[axis]; ++q)
-          d[static_cast<std::size_t>(base + q * stride[axis])] = out[static_cast<std::size_t>(q)];
-      }
-  }
-  for (auto& x : d) x = std::sqrt(x);
-  return d;
-}
-
-struct UnionFind {
-  std::vector<int> parent;
-  int make() {
-    parent.push_back(static_cast<int>(parent.size()));
-    return parent.back();
-  }
-  int find(int x) {
-    while (parent[static_cast<std::size_t>(x)] != x)
-      x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-    return x;
-  }
-};
-
 }  // namespace
 
 std::string BoneSeparationOptions::validate() const {
@@ -340,6 +247,596 @@ std::vector<std::string> expected_bone_names(int cervical_count) {
   return n;
 }
 
+
+namespace {
+
+// 1. The 26-connected pieces of the mask and the voxels of the pieces kept (at least min_piece_mm3).
+struct ConnectedPieces {
+  std::vector<std::int32_t> piece;  // per voxel: its connected piece, in scan order of first voxels; −1: none
+  std::vector<std::int64_t> size;   // voxels per piece
+  LabelMap kept;                    // 0/1: the kept pieces' voxels (with their small holes once filled)
+};
+
+ConnectedPieces connected_pieces(const LabelMap& mask, double min_piece_mm3, BoneSeparationResult& r) {
+  const double voxel_mm3 = mask.geometry.voxel_volume_mm3();
+  const volume::RunLabelling runs = volume::label_runs(mask, true, volume::Connectivity::full26);
+  if (runs.component_count == 0) throw InvalidInputError("bone separation: the bone mask is empty (no nonzero voxel)");
+  ConnectedPieces p;
+  p.piece = volume::voxel_components(runs);
+  p.size = volume::component_voxel_counts(runs);
+  std::vector<std::uint8_t> keep(p.size.size(), 0);
+  for (std::size_t c = 0; c < p.size.size(); ++c) {
+    const double mm3 = static_cast<double>(p.size[c]) * voxel_mm3;
+    keep[c] = mm3 >= min_piece_mm3;
+    if (keep[c])
+      ++r.connected_pieces;
+    else
+      r.dropped_mm3 += mm3;
+  }
+  if (r.connected_pieces == 0)
+    throw InvalidInputError(
+        fmt::format("bone separation: every piece of the bone mask is below min_piece_mm3 = {} mm3", min_piece_mm3));
+  p.kept.geometry = mask.geometry;
+  p.kept.voxels.assign(mask.voxels.size(), 0);
+  for (std::size_t v = 0; v < mask.voxels.size(); ++v) p.kept.voxels[v] = p.piece[v] >= 0 && keep[p.piece[v]];
+  return p;
+}
+
+// Holes: background enclosed by bone (6-connected, not reaching the volume's border) is the marrow or air
+// inside a cortex whose wall the threshold kept; up to max_hole_mm3 it is bone, of the piece around it (the
+// one with the most faces against the hole, the first in scan order on a tie). Returns the volume filled.
+double fill_small_holes(ConnectedPieces& p, double max_hole_mm3) {
+  const ImageGeometry& g = p.kept.geometry;
+  const double voxel_mm3 = g.voxel_volume_mm3();
+  const volume::RunLabelling background = volume::label_runs(p.kept, false, volume::Connectivity::faces6);
+  const std::vector<std::uint8_t> open = volume::border_components(background);
+  const std::vector<std::int64_t> size = volume::component_voxel_counts(background);
+  std::vector<std::uint8_t> small(size.size(), 0);
+  for (std::size_t c = 0; c < size.size(); ++c)
+    small[c] = !open[c] && static_cast<double>(size[c]) * voxel_mm3 <= max_hole_mm3;
+  const std::vector<std::vector<std::size_t>> holes = volume::component_voxels(background, small);
+  const volume::VoxelNeighbours faces(g, volume::Connectivity::faces6);
+  double filled_mm3 = 0.0;
+  std::map<std::int32_t, std::int64_t> contact;  // piece -> faces against the hole
+  for (const std::vector<std::size_t>& hole : holes) {
+    if (hole.empty()) continue;
+    contact.clear();
+    // Two holes are never face neighbours, so a hole's neighbours are bone of the kept pieces only.
+    for (const std::size_t v : hole)
+      faces.for_each(v, [&](std::size_t w, std::size_t) {
+        if (p.kept.voxels[w]) ++contact[p.piece[w]];
+      });
+    if (contact.empty()) continue;
+    std::int32_t around = -1;
+    std::int64_t most = 0;
+    for (const auto& [piece, faces_against] : contact)
+      if (faces_against > most) around = piece, most = faces_against;
+    for (const std::size_t v : hole) p.kept.voxels[v] = 1, p.piece[v] = around;
+    filled_mm3 += static_cast<double>(hole.size()) * voxel_mm3;
+  }
+  return filled_mm3;
+}
+
+// Neighbours across a jump of thickness (inscribed-ball radius) lie in different bones: the thinner radius
+// below `ratio` times the thicker and at least `min_mm` below it.
+struct ThicknessJump {
+  const std::vector<float>& radius;
+  double ratio = 0.0, min_mm = 0.0;
+  bool operator()(std::size_t a, std::size_t b) const {
+    if (ratio <= 0.0) return false;
+    const float lo = std::min(radius[a], radius[b]), hi = std::max(radius[a], radius[b]);
+    return lo < ratio * hi && hi - lo >= min_mm;
+  }
+};
+
+// 2a. Landmarks: the nearest kept voxel of each, within max_seed_distance_mm; a landmark farther away marks a
+// missing bone (`missing`) or, with strict_seeds, is an error.
+struct PlacedSeeds {
+  std::vector<BoneSeed> seeds;          // the landmarks placed
+  std::vector<std::size_t> voxel;       // per placed landmark: its voxel
+  std::vector<std::string> unplaced;    // names of the landmarks too far from the mask
+};
+
+PlacedSeeds place_seeds(const std::vector<BoneSeed>& seeds, const LabelMap& kept, const BoneSeparationOptions& o,
+                        std::vector<std::string>& missing) {
+  const ImageGeometry& g = kept.geometry;
+  PlacedSeeds out;
+  std::set<std::string> names;
+  for (const auto& s : seeds) {
+    if (s.name.empty())
+      throw InvalidInputError(fmt::format("bone separation: the landmark at {} has no name", fmt_point(s.position)));
+    if (!names.insert(s.name).second)
+      throw InvalidInputError(
+          fmt::format("bone separation: landmark '{}' is given twice (one landmark per bone)", s.name));
+    const dvec3 c = g.physical_to_index(s.position);
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t best_v = 0;
+    std::array<std::int64_t, 3> lo{}, hi{};
+    for (int a = 0; a < 3; ++a) {
+      const double reach = o.max_seed_distance_mm / g.spacing[a] + 1;
+      lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(c[a] - reach)));
+      hi[a] = std::min<std::int64_t>(g.dims[a] - 1, static_cast<std::int64_t>(std::ceil(c[a] + reach)));
+    }
+    for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+          const std::size_t v = g.linear_index(i, j, k);
+          if (!kept.voxels[v]) continue;
+          const double dd = glm::length(g.index_to_physical(dvec3(i, j, k)) - s.position);
+          if (dd < best) best = dd, best_v = v;
+        }
+    if (best > o.max_seed_distance_mm) {
+      const std::string why = fmt::format(
+          "its landmark at {} is {} from the bone mask (limit max_seed_distance_mm = {} mm): the bone is missing "
+          "from "
+          "the mask (too thin or faint for the bone threshold?) or the landmark belongs to another scan or pose",
+          fmt_point(s.position),
+          std::isfinite(best) ? fmt::format("{:.1f} mm", best) : std::string("farther than the limit"),
+          o.max_seed_distance_mm);
+      if (o.strict_seeds) throw InvalidInputError(fmt::format("bone separation: landmark '{}': {}", s.name, why));
+      missing.push_back(s.name + ": " + why);
+      out.unplaced.push_back(s.name);
+      continue;
+    }
+    out.seeds.push_back(s);
+    out.voxel.push_back(best_v);
+  }
+  return out;
+}
+
+// The pieces of step 2 while they are being split: per kept voxel its piece (−1: none yet), and per piece
+// the landmark it holds (−1: none) and whether a thickness jump alone split it off.
+struct PieceSplit {
+  std::vector<int> piece;
+  int count = 0;
+  std::vector<int> seed;
+  std::vector<char> from_jump;
+  int first_unseeded = 0;  // pieces below this hold landmarks
+};
+
+// Seeded flood: a geodesic Voronoi partition of the kept voxels reachable from `sources` (Dijkstra from all
+// of them at once), each step costing its length divided by the local half-width (the distance transform,
+// at least floor_mm), so that fronts crawl through a narrow joint and the partition boundary settles there;
+// between touching bones of equal width (the phantom's vertebrae) it lies midway between the seeds. `part`
+// holds the sources' piece numbers on entry; voxels not reachable from a source keep theirs (−1).
+void geodesic_flood(const LabelMap& kept, const std::vector<float>& dt, const Steps& st, double floor_mm,
+                    std::vector<int>& part, const std::vector<std::size_t>& sources) {
+  std::vector<double> cost(kept.voxels.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t v : sources) cost[v] = 0;
+  volume::grid_dijkstra(st.nb, cost, sources, [&](std::size_t v, double cv, std::size_t w, std::size_t n) {
+    if (!kept.voxels[w]) return false;
+    const double cw = cv + st.mm[n] / std::max<double>(dt[w], floor_mm);
+    if (cw >= cost[w]) return false;
+    cost[w] = cw;
+    part[w] = part[v];
+    return true;
+  });
+}
+
+// The landmarks' voxels start one piece each (two landmarks on one voxel are an error).
+void start_seed_pieces(const PlacedSeeds& placed, PieceSplit& s) {
+  for (std::size_t i = 0; i < placed.voxel.size(); ++i) {
+    const std::size_t v = placed.voxel[i];
+    if (s.piece[v] >= 0) {
+      const std::string other = placed.seeds[static_cast<std::size_t>(s.seed[static_cast<std::size_t>(s.piece[v])])].name;
+      throw InvalidInputError(
+          fmt::format("bone separation: landmarks '{}' and '{}' fall on the same voxel", other, placed.seeds[i].name));
+    }
+    s.piece[v] = s.count++;
+    s.seed.push_back(static_cast<int>(i));
+  }
+  s.first_unseeded = s.count;
+}
+
+// The merge-tree watershed of the distance transform over the voxels no landmark flood reached.
+struct MergeTree {
+  volume::UnionFind uf;
+  std::vector<int> basin;       // per voxel: its basin (a union-find index), −1: none
+  std::vector<float> peak;      // per basin root: the highest distance in it
+  std::vector<float> sep;       // per basin: the highest saddle at which it was kept apart from a neighbour
+  std::vector<char> jump_born;  // per basin: started beside another basin across a jump of thickness
+};
+
+// Floods from the distance maxima downward (voxels in `order`); two basins that meet stay apart when the
+// saddle is below constriction_ratio times the thinner one's peak and at least `depth` mm below it.
+MergeTree merge_tree(const std::vector<std::size_t>& order, const std::vector<int>& piece, const std::vector<float>& dt,
+                     const Steps& st, const ThicknessJump& jump, double constriction_ratio, double depth) {
+  MergeTree t;
+  t.basin.assign(piece.size(), -1);
+  std::vector<std::uint32_t> roots;
+  for (std::size_t v : order) {
+    if (piece[v] >= 0) continue;  // seeded
+    roots.clear();
+    bool cut = false;  // a neighbour in a basin lies across a jump of thickness
+    st.nb.for_each(v, [&](std::size_t w, std::size_t) {
+      if (t.basin[w] < 0) return;
+      if (jump(v, w))
+        cut = true;
+      else
+        roots.push_back(t.uf.find(static_cast<std::uint32_t>(t.basin[w])));
+    });
+    std::sort(roots.begin(), roots.end());
+    roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
+    if (roots.empty()) {
+      t.basin[v] = static_cast<int>(t.uf.add());
+      t.peak.push_back(dt[v]);
+      t.sep.push_back(0.0f);
+      t.jump_born.push_back(cut ? 1 : 0);
+      continue;
+    }
+    std::sort(roots.begin(), roots.end(), [&](std::uint32_t x, std::uint32_t y) { return t.peak[x] > t.peak[y]; });
+    std::uint32_t keep = roots[0];
+    const double saddle = dt[v];
+    for (std::size_t q = 1; q < roots.size(); ++q) {
+      const std::uint32_t other = t.uf.find(roots[q]);
+      const std::uint32_t main = t.uf.find(keep);
+      if (other == main) continue;
+      const double thinner = std::min(t.peak[main], t.peak[other]);
+      const bool joint = saddle < constriction_ratio * thinner && thinner - saddle >= depth;
+      if (!joint) {
+        t.uf.link(other, main);
+        t.peak[main] = std::max(t.peak[main], t.peak[other]);
+        t.sep[main] = std::max(t.sep[main], t.sep[other]);
+        t.jump_born[main] |= t.jump_born[other];
+      } else {
+        t.sep[main] = std::max<float>(t.sep[main], static_cast<float>(saddle));
+        t.sep[other] = std::max<float>(t.sep[other], static_cast<float>(saddle));
+      }
+      keep = t.uf.find(main);
+    }
+    t.basin[v] = static_cast<int>(keep);
+  }
+  return t;
+}
+
+// Basins -> pieces. Each basin's core (the voxels above the saddle it was separated at, i.e. not in the neck)
+// seeds the same flood as the landmarks: the merge tree decides how many bones there are, the flood where
+// the boundary between them runs (the tree alone hands a whole neck to whichever side reached it first).
+void pieces_from_basins(const std::vector<std::size_t>& order, MergeTree& t, const LabelMap& kept,
+                        const std::vector<float>& dt, const Steps& st, double floor_mm, PieceSplit& s) {
+  std::map<std::uint32_t, int> basin_piece;
+  s.from_jump.assign(static_cast<std::size_t>(s.count), 0);
+  std::vector<std::size_t> cores;
+  std::vector<int> part(kept.voxels.size(), -1);
+  for (std::size_t v : order) {
+    if (t.basin[v] < 0) continue;
+    const std::uint32_t root = t.uf.find(static_cast<std::uint32_t>(t.basin[v]));
+    auto it = basin_piece.find(root);
+    if (it == basin_piece.end()) {
+      it = basin_piece.emplace(root, s.count++).first;
+      s.seed.push_back(-1);
+      s.from_jump.push_back(t.jump_born[root]);
+    }
+    if (dt[v] > t.sep[root] || t.sep[root] == 0.0f) {
+      part[v] = it->second;
+      cores.push_back(v);
+    }
+  }
+  geodesic_flood(kept, dt, st, floor_mm, part, cores);
+  for (std::size_t v : order)
+    if (t.basin[v] >= 0) s.piece[v] = part[v];
+}
+
+// Split-off parts smaller than min_split_piece_mm3 (a part split off by a thickness jump alone: also smaller
+// than min_jump_piece_voxels) go back to the neighbouring piece they touch most; up to 8 rounds.
+void merge_small_parts(const std::vector<std::size_t>& order, const Steps& st, const BoneSeparationOptions& o,
+                       double voxel_mm3, PieceSplit& s) {
+  const int first_auto = s.first_unseeded;
+  for (int pass = 0; pass < 8; ++pass) {
+    std::vector<std::int64_t> size(static_cast<std::size_t>(s.count), 0);
+    for (std::size_t v : order) ++size[static_cast<std::size_t>(s.piece[v])];
+    std::map<std::pair<int, int>, std::int64_t> contact;
+    for (std::size_t v : order) {
+      const int p = s.piece[v];
+      // A part split off by a thickness jump alone must be a bone, not the ragged edge of one (a flat end's
+      // rim, patches of a thin-cortex mask on a thick bone): at least min_jump_piece_voxels voxels.
+      const double least = s.from_jump[static_cast<std::size_t>(p)]
+                               ? std::max(o.min_split_piece_mm3, o.min_jump_piece_voxels * voxel_mm3)
+                               : o.min_split_piece_mm3;
+      if (p < first_auto || static_cast<double>(size[static_cast<std::size_t>(p)]) * voxel_mm3 >= least) continue;
+      st.nb.for_each(v, [&](std::size_t w, std::size_t) {
+        if (s.piece[w] >= first_auto && s.piece[w] != p) ++contact[{p, s.piece[w]}];
+      });
+    }
+    if (contact.empty()) break;
+    std::map<int, std::pair<std::int64_t, int>> target;  // small piece -> (contact, neighbour)
+    for (const auto& [k, c] : contact) {
+      auto& t = target[k.first];
+      if (c > t.first) t = {c, k.second};
+    }
+    std::vector<int> remap(static_cast<std::size_t>(s.count));
+    std::iota(remap.begin(), remap.end(), 0);
+    for (const auto& [p, t] : target) {
+      // Merge into the neighbour unless the neighbour itself merges into p (keep the larger).
+      if (target.count(t.second) && target[t.second].second == p &&
+          size[static_cast<std::size_t>(p)] > size[static_cast<std::size_t>(t.second)])
+        continue;
+      remap[static_cast<std::size_t>(p)] = t.second;
+    }
+    for (std::size_t v : order) {
+      int p = s.piece[v];
+      for (int hop = 0; hop < 64 && remap[static_cast<std::size_t>(p)] != p; ++hop) p = remap[static_cast<std::size_t>(p)];
+      s.piece[v] = p;
+    }
+  }
+}
+
+// The non-empty pieces numbered 1 … n (landmark pieces first) into r.labels and r.bones with their
+// statistics; returns per bone the landmark it holds (−1: none).
+std::vector<int> number_bones(const Grid& grid, const std::vector<std::size_t>& order, const PieceSplit& s,
+                              double min_piece_mm3, BoneSeparationResult& r) {
+  std::vector<std::int64_t> psize(static_cast<std::size_t>(s.count), 0);
+  for (std::size_t v : order) ++psize[static_cast<std::size_t>(s.piece[v])];
+  std::vector<int> label_of(static_cast<std::size_t>(s.count), 0);
+  int labels = 0;
+  for (int p = 0; p < s.count; ++p)
+    if (psize[static_cast<std::size_t>(p)] > 0) label_of[static_cast<std::size_t>(p)] = ++labels;
+  if (labels > 255)
+    throw InvalidInputError(
+        fmt::format("bone separation: {} pieces of at least min_piece_mm3 = {} mm3; a label map holds 255 "
+                    "(raise min_piece_mm3 or clean the bone mask)",
+                    labels, min_piece_mm3));
+  r.split_pieces = labels;
+  r.bones.resize(static_cast<std::size_t>(labels));
+  std::vector<int> bone_seed(static_cast<std::size_t>(labels), -1);
+  for (int p = 0; p < s.count; ++p)
+    if (label_of[static_cast<std::size_t>(p)] > 0)
+      bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] = s.seed[static_cast<std::size_t>(p)];
+  for (std::size_t v : order)
+    r.labels.voxels[v] = static_cast<std::uint8_t>(label_of[static_cast<std::size_t>(s.piece[v])]);
+  gather_bone_statistics(grid, order, r);
+  return bone_seed;
+}
+
+// 2. Pieces: a seeded flood in the pieces holding landmarks, the merge-tree watershed elsewhere, then small
+// split-off parts merged back. `order`: the kept voxels by decreasing distance.
+PieceSplit split_pieces(const std::vector<std::size_t>& order, const LabelMap& kept, const std::vector<float>& dt,
+                        const ThicknessJump& jump, const PlacedSeeds& placed, const BoneSeparationOptions& o) {
+  const ImageGeometry& g = kept.geometry;
+  const double min_spacing = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  const double floor_mm = 0.5 * min_spacing;
+  const Steps st(g);
+  PieceSplit s;
+  s.piece.assign(kept.voxels.size(), -1);
+  start_seed_pieces(placed, s);
+  geodesic_flood(kept, dt, st, floor_mm, s.piece, placed.voxel);
+  MergeTree tree = merge_tree(order, s.piece, dt, st, jump, o.constriction_ratio, o.min_split_depth_voxels * min_spacing);
+  pieces_from_basins(order, tree, kept, dt, st, floor_mm, s);
+  merge_small_parts(order, st, o, g.voxel_volume_mm3(), s);
+  return s;
+}
+
+// 3a. The midsagittal plane when none is given: the principal plane (through centroid c, of covariance
+// `cov`) about which the mask mirrors best (the fraction of mirrored voxels on bone, every stride-th voxel).
+Plane mirror_plane(const Grid& grid, const std::vector<std::size_t>& order, const LabelMap& kept, const dvec3& c,
+                   const Eigen::Matrix3d& cov, std::size_t stride, std::vector<std::string>& warnings) {
+  const ImageGeometry& g = grid.g;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  double best = -1;
+  Plane plane;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d e = eig.eigenvectors().col(k);
+    const Plane cand{glm::normalize(dvec3(e.x(), e.y(), e.z())), c};
+    std::size_t hit = 0, tried = 0;
+    for (std::size_t q = 0; q < order.size(); q += stride) {
+      const dvec3 m = g.physical_to_index(cand.reflect(grid.point(order[q])));
+      const std::int64_t i = std::llround(m.x), j = std::llround(m.y), kk = std::llround(m.z);
+      ++tried;
+      if (i >= 0 && j >= 0 && kk >= 0 && i < g.dims[0] && j < g.dims[1] && kk < g.dims[2] &&
+          kept.voxels[g.linear_index(i, j, kk)])
+        ++hit;
+    }
+    const double score = static_cast<double>(hit) / static_cast<double>(std::max<std::size_t>(1, tried));
+    if (score > best) best = score, plane = cand;
+  }
+  // Left is +x of LPS when the specimen lies in the patient frame (surface/symmetry_plane.h).
+  if (plane.normal.x < 0) plane.normal = -plane.normal;
+  warnings.push_back(
+      fmt::format("midsagittal plane estimated from the bone mask (mirror overlap {:.2f}); pass the "
+                  "fitted symmetry plane for a better one",
+                  best));
+  return plane;
+}
+
+// 3b. Head or tail: the skull, the end piece of the head, outweighs the pygostyle, the end piece of the
+// tail. Compared: sizeable (0.2 % of the skeleton) midline connected pieces at the two ends of the axis,
+// taken before any splitting, so that a skull split at a thickness jump (thin braincase, thick bill) does
+// not turn the comparison around. Flips ax.anterior when the tail end is heavier; sets ax.evidence.
+void orient_anterior(const Grid& grid, const std::vector<std::size_t>& order, const ConnectedPieces& pieces,
+                     double midline_fraction, BodyAxes& ax, std::vector<std::string>& warnings) {
+  const double voxel_mm3 = grid.g.voxel_volume_mm3();
+  const std::size_t ncomp = pieces.size.size();
+  std::vector<dvec3> comp_centroid(ncomp, dvec3(0.0));
+  std::vector<double> comp_mm3(ncomp, 0.0);
+  for (std::size_t v : order) {
+    const auto c = static_cast<std::size_t>(pieces.piece[v]);
+    comp_centroid[c] += grid.point(v);
+    comp_mm3[c] += voxel_mm3;
+  }
+  double total = 0;
+  for (const double v : comp_mm3) total += v;
+  // Where a sizeable midline piece lies along the anterior axis; nullopt for any other piece.
+  auto midline_position = [&](std::size_t i) -> std::optional<double> {
+    if (comp_mm3[i] <= 0.0 || comp_mm3[i] < 0.002 * total) return std::nullopt;
+    const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
+    if (std::abs(ax.midsagittal.signed_distance(centroid)) > midline_fraction * ax.body_length_mm) return std::nullopt;
+    return glm::dot(centroid - ax.origin, ax.anterior);
+  };
+  int front = -1, back = -1;
+  double t_front = -1e300, t_back = 1e300;
+  for (std::size_t i = 0; i < ncomp; ++i) {
+    const std::optional<double> t = midline_position(i);
+    if (!t) continue;
+    if (*t > t_front) t_front = *t, front = static_cast<int>(i);
+    if (*t < t_back) t_back = *t, back = static_cast<int>(i);
+  }
+  if (front < 0 || front == back) {
+    warnings.push_back(
+        "fewer than two sizeable midline pieces: anterior cannot be told from posterior (taken as the principal "
+        "axis)");
+    ax.evidence = "no two sizeable midline end pieces";
+    return;
+  }
+  // The extreme piece itself can be a fragment of the end bone (a bill tip cut off by the threshold, a few mm
+  // beyond the skull): compare, at each end, the largest midline piece within 4 % of the body length of the
+  // extreme one (8 mm on the phantom; the next bone inward, a sternum behind a short tail, lies farther).
+  double head_mm3 = 0.0, tail_mm3 = 0.0;
+  const double window = 0.04 * ax.body_length_mm;
+  for (std::size_t i = 0; i < ncomp; ++i) {
+    const std::optional<double> t = midline_position(i);
+    if (!t) continue;
+    if (*t >= t_front - window) head_mm3 = std::max(head_mm3, comp_mm3[i]);
+    if (*t <= t_back + window) tail_mm3 = std::max(tail_mm3, comp_mm3[i]);
+  }
+  if (tail_mm3 > head_mm3) ax.anterior = -ax.anterior;
+  ax.evidence = fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)",
+                            std::max(head_mm3, tail_mm3), std::min(head_mm3, tail_mm3));
+  if (std::max(head_mm3, tail_mm3) < 2.0 * std::min(head_mm3, tail_mm3))
+    warnings.push_back("the midline end pieces differ little in volume (" + ax.evidence +
+                       "): anterior may be reversed; pass landmarks (skull, pygostyle) to be sure");
+}
+
+// 3. Body axes: left from the midsagittal plane, anterior the long principal axis within it (signed by
+// orient_anterior), dorsal = anterior x left.
+BodyAxes find_body_axes(const Grid& grid, const std::vector<std::size_t>& order, const ConnectedPieces& pieces,
+                        const std::optional<Plane>& midsagittal, double midline_fraction,
+                        std::vector<std::string>& warnings) {
+  const ImageGeometry& g = grid.g;
+  BodyAxes ax;
+  dvec3 c(0.0);
+  for (std::size_t v : order) c += grid.point(v);
+  c /= static_cast<double>(order.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  const std::size_t stride = std::max<std::size_t>(1, order.size() / 200000);
+  std::size_t used = 0;
+  for (std::size_t q = 0; q < order.size(); q += stride, ++used) {
+    const dvec3 d = grid.point(order[q]) - c;
+    const Eigen::Vector3d e(d.x, d.y, d.z);
+    cov += e * e.transpose();
+  }
+  cov /= static_cast<double>(used);
+  Plane plane;
+  if (midsagittal) {
+    plane = *midsagittal;
+    plane.normal = glm::normalize(plane.normal);
+    ax.plane_given = true;
+  } else {
+    plane = mirror_plane(grid, order, pieces.kept, c, cov, stride, warnings);
+  }
+  ax.midsagittal = plane;
+  ax.left = plane.normal;
+  ax.origin = plane.project(c);
+  const Eigen::Vector3d n(ax.left.x, ax.left.y, ax.left.z);
+  const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> in_plane(P * cov * P);
+  const Eigen::Vector3d e = in_plane.eigenvectors().col(2);
+  ax.anterior = glm::normalize(dvec3(e.x(), e.y(), e.z()));
+  std::vector<double> along;
+  along.reserve(order.size() / stride + 1);
+  for (std::size_t q = 0; q < order.size(); q += stride)
+    along.push_back(glm::dot(grid.point(order[q]) - ax.origin, ax.anterior));
+  std::sort(along.begin(), along.end());
+  const double lo = along[along.size() / 100], hi = along[along.size() - 1 - along.size() / 100];
+  ax.body_length_mm = std::max(hi - lo, std::min({g.spacing.x, g.spacing.y, g.spacing.z}));
+  orient_anterior(grid, order, pieces, midline_fraction, ax, warnings);
+  ax.dorsal = glm::cross(ax.anterior, ax.left);
+  return ax;
+}
+
+// 4. Gaps between bones: a multi-source Dijkstra over the grid (26-neighbour steps, mm) out to
+// max_joint_gap_mm; where two bones' fronts meet, their gap is at most the sum of the two distances and the
+// step between. Adjacent bones (a split) meet at distance 0 + one step. gap[a][b], a, b = label − 1.
+std::vector<std::vector<double>> bone_gaps(const std::vector<std::size_t>& order, const LabelMap& labels,
+                                           std::size_t nbones, double max_joint_gap_mm) {
+  const Steps st(labels.geometry);
+  std::vector<std::vector<double>> gap(nbones, std::vector<double>(nbones, std::numeric_limits<double>::infinity()));
+  const float reach = static_cast<float>(max_joint_gap_mm);  // each front goes this far: gaps up to 2x are seen
+  std::vector<float> dist(labels.voxels.size(), kInfF);
+  std::vector<std::uint8_t> owner(labels.voxels.size(), 0);
+  for (std::size_t v : order) {
+    dist[v] = 0;
+    owner[v] = labels.voxels[v];
+  }
+  volume::grid_dijkstra(st.nb, dist, order, [&](std::size_t v, float dv, std::size_t w, std::size_t n) {
+    if (owner[w] && owner[w] != owner[v]) {
+      double& gg = gap[owner[v] - 1u][owner[w] - 1u];
+      gg = std::min(gg, static_cast<double>(dv + st.mm[n] + dist[w]));
+      gap[owner[w] - 1u][owner[v] - 1u] = gg;
+      return false;
+    }
+    const float nd = dv + st.mm[n];
+    if (!(nd < dist[w] && nd <= reach)) return false;
+    dist[w] = nd;
+    owner[w] = owner[v];
+    return true;
+  });
+  return gap;
+}
+
+// 5. Names from the bones' features and gaps (bone_naming.h); landmark bones keep their landmark's name.
+BoneNaming name_bones(const std::vector<std::vector<double>>& gap, const std::vector<int>& bone_seed,
+                      const PlacedSeeds& placed, const BoneSeparationOptions& o, double min_spacing,
+                      BoneSeparationResult& r) {
+  const BodyAxes& ax = r.axes;
+  const std::size_t nbones = r.bones.size();
+  std::vector<PieceFeatures> features(nbones);
+  for (std::size_t i = 0; i < nbones; ++i) {
+    const auto& b = r.bones[i];
+    features[i].volume_mm3 = b.volume_mm3;
+    features[i].body = b.body;
+    features[i].axis_body = {glm::dot(b.main_axis, ax.anterior), glm::dot(b.main_axis, ax.left),
+                             glm::dot(b.main_axis, ax.dorsal)};
+    features[i].length_mm = b.length_mm;
+    if (bone_seed[i] >= 0) features[i].fixed_name = placed.seeds[static_cast<std::size_t>(bone_seed[i])].name;
+  }
+  // Separate 26-connected pieces lie at least two voxel steps apart; split parts of one piece one step.
+  BoneNamingOptions naming_options{o.midline_fraction, o.max_joint_gap_mm, o.cervical_count, placed.unplaced,
+                                   1.9 * min_spacing};
+  BoneNaming naming = name_bone_pieces(features, gap, ax.body_length_mm, naming_options);
+  for (std::size_t i = 0; i < nbones; ++i) {
+    r.bones[i].name = naming.names[i];
+    r.bones[i].reason = naming.reasons[i];
+    r.bones[i].from_seed = bone_seed[i] >= 0;
+  }
+  r.missing.insert(r.missing.end(), naming.missing.begin(), naming.missing.end());
+  return naming;
+}
+
+// 6. Fragments merged into the bone they belong to (naming.part_of); labels renumbered without gaps.
+void merge_fragments(const Grid& grid, const std::vector<std::size_t>& order, const BoneNaming& naming,
+                     BoneSeparationResult& r) {
+  if (std::none_of(naming.part_of.begin(), naming.part_of.end(), [](const std::string& n) { return !n.empty(); }))
+    return;
+  const std::size_t nbones = r.bones.size();
+  std::map<std::string, std::uint8_t> label_of_name;
+  for (const auto& b : r.bones)
+    if (!b.name.empty()) label_of_name[b.name] = b.label;
+  std::vector<std::uint8_t> into(nbones + 1, 0);
+  std::vector<std::string> merged_reason(nbones + 1);
+  for (std::size_t i = 0; i < nbones; ++i) {
+    into[i + 1] = static_cast<std::uint8_t>(i + 1);
+    if (const auto it = label_of_name.find(naming.part_of[i]); it != label_of_name.end()) {
+      into[i + 1] = it->second;
+      merged_reason[it->second] += fmt::format("{}piece {} ({:.0f} mm3)", merged_reason[it->second].empty() ? "" : ", ",
+                                               i + 1, r.bones[i].volume_mm3);
+    }
+  }
+  std::vector<std::uint8_t> renumber(nbones + 1, 0);
+  std::vector<SeparatedBone> kept;
+  for (std::size_t l = 1; l <= nbones; ++l)
+    if (into[l] == l) {
+      renumber[l] = static_cast<std::uint8_t>(kept.size() + 1);
+      kept.push_back(r.bones[l - 1]);
+      if (!merged_reason[l].empty()) kept.back().reason += "; joined by its fragments " + merged_reason[l];
+    }
+  for (std::size_t v : order) r.labels.voxels[v] = renumber[into[r.labels.voxels[v]]];
+  r.bones = std::move(kept);
+  gather_bone_statistics(grid, order, r);
+  for (auto& b : r.bones) b.body = r.axes.to_body(b.centroid);
+}
+
+}  // namespace
+
 BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Plane>& midsagittal,
                                     const std::vector<BoneSeed>& seeds, const BoneSeparationOptions& o,
                                     const ProgressCallback& progress) {
@@ -350,600 +847,47 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
     throw InvalidInputError(fmt::format("bone separation: the bone mask holds {} voxels, its geometry {}",
                                         mask.voxels.size(), g.voxel_count()));
   const Grid grid(g);
-  const Neighbours nb(g);
-  const double voxel_mm3 = g.voxel_volume_mm3();
   const double min_spacing = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   BoneSeparationResult r;
   r.labels.geometry = g;
   r.labels.voxels.assign(mask.voxels.size(), 0);
 
-  // 1. Connected pieces.
-  std::vector<int> comp(mask.voxels.size(), -1);
-  std::vector<std::int64_t> comp_size;
-  {
-    std::vector<std::size_t> queue;
-    for (std::size_t v0 = 0; v0 < mask.voxels.size(); ++v0) {
-      if (!mask.voxels[v0] || comp[v0] >= 0) continue;
-      const int c = static_cast<int>(comp_size.size());
-      comp_size.push_back(0);
-      queue.assign(1, v0);
-      comp[v0] = c;
-      for (std::size_t q = 0; q < queue.size(); ++q) {
-        const std::size_t v = queue[q];
-        ++comp_size.back();
-        const auto at = grid.ijk(v);
-        for (int n = 0; n < 26; ++n) {
-          if (!grid.inside(at, nb.off[n])) continue;
-          const auto w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + nb.step[n]);
-          if (mask.voxels[w] && comp[w] < 0) {
-            comp[w] = c;
-            queue.push_back(w);
-          }
-        }
-      }
-    }
-  }
-  if (comp_size.empty()) throw InvalidInputError("bone separation: the bone mask is empty (no nonzero voxel)");
-  std::vector<bool> comp_kept(comp_size.size());
-  for (std::size_t c = 0; c < comp_size.size(); ++c) {
-    comp_kept[c] = static_cast<double>(comp_size[c]) * voxel_mm3 >= o.min_piece_mm3;
-    if (comp_kept[c])
-      ++r.connected_pieces;
-    else
-      r.dropped_mm3 += static_cast<double>(comp_size[c]) * voxel_mm3;
-  }
-  if (r.connected_pieces == 0)
-    throw InvalidInputError(
-        fmt::format("bone separation: every piece of the bone mask is below min_piece_mm3 = {} mm3", o.min_piece_mm3));
+  // 1. Connected pieces, their small holes filled; the distance transform and the thickness.
+  ConnectedPieces pieces = connected_pieces(mask, o.min_piece_mm3, r);
   report_progress(progress, "bone separation", 0.1);
-
-  // Kept voxels and their distance to the background.
-  LabelMap kept = mask;
-  for (std::size_t v = 0; v < kept.voxels.size(); ++v)
-    kept.voxels[v] = (mask.voxels[v] && comp_kept[static_cast<std::size_t>(comp[v])]) ? 1 : 0;
-  // Holes: background enclosed by bone (6-connected, not reaching the volume's border) is the marrow or
-  // air inside a cortex whose wall the threshold kept; up to max_hole_mm3 it is bone, of the piece around it.
-  if (o.max_hole_mm3 > 0.0) {
-    std::vector<char> seen(kept.voxels.size(), 0);
-    std::vector<std::size_t> hole;
-    for (std::size_t v0 = 0; v0 < kept.voxels.size(); ++v0) {
-      if (kept.voxels[v0] || seen[v0]) continue;
-      hole.assign(1, v0);
-      seen[v0] = 1;
-      bool border = false;
-      int around = -1;
-      for (std::size_t q = 0; q < hole.size(); ++q) {
-        const auto at = grid.ijk(hole[q]);
-        for (int a = 0; a < 3; ++a)
-          for (const int d : {-1, 1}) {
-            std::array<int, 3> off{0, 0, 0};
-            off[a] = d;
-            if (!grid.inside(at, off)) {
-              border = true;
-              continue;
-            }
-            const std::size_t w = g.linear_index(at[0] + off[0], at[1] + off[1], at[2] + off[2]);
-            if (kept.voxels[w]) {
-              around = comp[w];
-              continue;
-            }
-            if (!seen[w]) seen[w] = 1, hole.push_back(w);
-          }
-      }
-      if (border || around < 0 || static_cast<double>(hole.size()) * voxel_mm3 > o.max_hole_mm3) continue;
-      for (const std::size_t v : hole) kept.voxels[v] = 1, comp[v] = around;
-      r.filled_holes_mm3 += static_cast<double>(hole.size()) * voxel_mm3;
-    }
-  }
-  const std::vector<float> dt = distance_to_background(kept);
-  // Local thickness (Hildebrand & Rueegsegger 1997): per voxel, the radius of the largest inscribed ball
-  // (centred anywhere) that covers it. Unlike the distance itself it does not fall toward a bone's surface, so
-  // it is a property of the bone: where a thin bone meets a thick one (a scapula's blade at the humeral head,
-  // a radius along the humerus of a folded wing) it jumps, while it varies smoothly along a tapering shaft.
-  std::vector<float> thick(mask.voxels.size(), 0.0f);
-  if (o.thickness_jump_ratio > 0.0) {
-    std::vector<std::size_t> centres;
-    for (std::size_t v = 0; v < kept.voxels.size(); ++v)
-      if (kept.voxels[v]) centres.push_back(v);
-    std::stable_sort(centres.begin(), centres.end(), [&](std::size_t x, std::size_t y) { return dt[x] > dt[y]; });
-    for (const std::size_t v : centres) {
-      const float r = dt[v];
-      if (thick[v] >= r) continue;  // covered by a ball at least as large (painted first): nothing new here
-      const auto at = grid.ijk(v);
-      // r is the distance to the nearest background voxel centre; the surface lies half a voxel nearer, and a
-      // ball of radius r leaves out outermost voxels that the discrete surface's bumps put beyond r. Half a
-      // voxel more covers them (it may reach one voxel into a touching thinner bone, which moves the jump by
-      // that voxel; background voxels painted are never read).
-      const float cover = r + static_cast<float>(0.5 * min_spacing);
-      std::array<std::int64_t, 3> reach{};
-      for (int a = 0; a < 3; ++a) reach[a] = static_cast<std::int64_t>(std::floor(cover / g.spacing[a]));
-      for (std::int64_t dk = -reach[2]; dk <= reach[2]; ++dk)
-        for (std::int64_t dj = -reach[1]; dj <= reach[1]; ++dj)
-          for (std::int64_t di = -reach[0]; di <= reach[0]; ++di) {
-            const std::int64_t i = at[0] + di, j = at[1] + dj, k = at[2] + dk;
-            if (i < 0 || j < 0 || k < 0 || i >= grid.ni || j >= grid.nj || k >= grid.nk) continue;
-            const double d = glm::length(dvec3(di, dj, dk) * g.spacing);
-            if (d >= cover) continue;
-            float& t = thick[g.linear_index(i, j, k)];
-            t = std::max(t, r);
-          }
-    }
-  }
-  // Neighbours across a jump of local thickness are no neighbours for the merge tree below.
-  const double jump_abs = o.min_jump_voxels * min_spacing;
-  auto jump = [&](std::size_t a, std::size_t b) {
-    if (o.thickness_jump_ratio <= 0.0) return false;
-    const float lo = std::min(thick[a], thick[b]), hi = std::max(thick[a], thick[b]);
-    return lo < o.thickness_jump_ratio * hi && hi - lo >= jump_abs;
-  };
+  if (o.max_hole_mm3 > 0.0) r.filled_holes_mm3 = fill_small_holes(pieces, o.max_hole_mm3);
+  const std::vector<float> dt = volume::distance_to_background_mm(pieces.kept);
+  // The thickness whose jumps cut bones is the inscribed-ball radius: a half voxel of margin covers the
+  // outermost voxels (it may reach one voxel into a touching thinner bone, which moves the jump by that voxel).
+  const std::vector<float> ball = o.thickness_jump_ratio > 0.0
+                                      ? volume::inscribed_ball_radius_mm(pieces.kept, dt, 0.5 * min_spacing)
+                                      : std::vector<float>(mask.voxels.size(), 0.0f);
+  const ThicknessJump jump{ball, o.thickness_jump_ratio, o.min_jump_voxels * min_spacing};
   report_progress(progress, "bone separation", 0.25);
 
-  // 2a. Landmarks: nearest kept voxel of each, within max_seed_distance_mm.
-  std::vector<std::size_t> seed_voxel;
-  std::set<int> seeded_comps;
-  std::vector<BoneSeed> placed_seeds;
-  std::vector<std::string> unplaced_seeds;
-  {
-    std::set<std::string> names;
-    for (const auto& s : seeds) {
-      if (s.name.empty())
-        throw InvalidInputError(fmt::format("bone separation: the landmark at {} has no name", fmt_point(s.position)));
-      if (!names.insert(s.name).second)
-        throw InvalidInputError(
-            fmt::format("bone separation: landmark '{}' is given twice (one landmark per bone)", s.name));
-      const dvec3 c = g.physical_to_index(s.position);
-      double best = std::numeric_limits<double>::infinity();
-      std::size_t best_v = 0;
-      std::array<std::int64_t, 3> lo{}, hi{};
-      for (int a = 0; a < 3; ++a) {
-        const double reach = o.max_seed_distance_mm / g.spacing[a] + 1;
-        lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(c[a] - reach)));
-        hi[a] = std::min<std::int64_t>(g.dims[a] - 1, static_cast<std::int64_t>(std::ceil(c[a] + reach)));
-      }
-      for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
-        for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-          for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-            const std::size_t v = g.linear_index(i, j, k);
-            if (!kept.voxels[v]) continue;
-            const double dd = glm::length(g.index_to_physical(dvec3(i, j, k)) - s.position);
-            if (dd < best) best = dd, best_v = v;
-          }
-      if (best > o.max_seed_distance_mm) {
-        const std::string why = fmt::format(
-            "its landmark at {} is {} from the bone mask (limit max_seed_distance_mm = {} mm): the bone is missing "
-            "from "
-            "the mask (too thin or faint for the bone threshold?) or the landmark belongs to another scan or pose",
-            fmt_point(s.position),
-            std::isfinite(best) ? fmt::format("{:.1f} mm", best) : std::string("farther than the limit"),
-            o.max_seed_distance_mm);
-        if (o.strict_seeds) throw InvalidInputError(fmt::format("bone separation: landmark '{}': {}", s.name, why));
-        r.missing.push_back(s.name + ": " + why);
-        unplaced_seeds.push_back(s.name);
-        continue;
-      }
-      placed_seeds.push_back(s);
-      seed_voxel.push_back(best_v);
-      seeded_comps.insert(comp[best_v]);
-    }
-  }
-
-  // 2b. Pieces: seeded flood in components holding landmarks, merge-tree watershed elsewhere.
-  std::vector<int> piece(mask.voxels.size(), -1);
+  // 2. Landmarks placed, pieces split, bones numbered.
+  const PlacedSeeds placed = place_seeds(seeds, pieces.kept, o, r.missing);
   std::vector<std::size_t> order;
-  for (std::size_t v = 0; v < kept.voxels.size(); ++v)
-    if (kept.voxels[v]) order.push_back(v);
+  for (std::size_t v = 0; v < pieces.kept.voxels.size(); ++v)
+    if (pieces.kept.voxels[v]) order.push_back(v);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return dt[x] > dt[y]; });
-  int piece_count = 0;
-  std::vector<int> piece_seed;  // landmark index or -1
-  // Seeded flood: a geodesic Voronoi partition of the pieces that hold seeds (Dijkstra from all seed voxels
-  // at once), each step costing its length divided by the local half-width (the distance transform), so
-  // that fronts crawl through a narrow joint and the partition boundary settles there; between touching
-  // bones of equal width (the phantom's vertebrae) it lies midway between the seeds. `piece` holds the
-  // seeds' piece numbers on entry (-1 elsewhere); voxels not reachable from a seed keep -1.
-  const double floor_mm = 0.5 * min_spacing;
-  auto flood = [&](std::vector<int>& part, const std::vector<std::size_t>& sources) {
-    using Item = std::pair<double, std::size_t>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
-    std::vector<double> cost(mask.voxels.size(), std::numeric_limits<double>::infinity());
-    for (std::size_t v : sources) {
-      cost[v] = 0;
-      pq.push({0.0, v});
-    }
-    while (!pq.empty()) {
-      const auto [cv, v] = pq.top();
-      pq.pop();
-      if (cv > cost[v]) continue;
-      const auto at = grid.ijk(v);
-      for (int n = 0; n < 26; ++n) {
-        if (!grid.inside(at, nb.off[n])) continue;
-        const auto w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + nb.step[n]);
-        if (!kept.voxels[w]) continue;
-        const double cw = cv + nb.mm[n] / std::max<double>(dt[w], floor_mm);
-        if (cw < cost[w]) {
-          cost[w] = cw;
-          part[w] = part[v];
-          pq.push({cw, w});
-        }
-      }
-    }
-  };
-  for (std::size_t s = 0; s < seed_voxel.size(); ++s) {
-    const std::size_t v = seed_voxel[s];
-    if (piece[v] >= 0) {
-      const std::string other =
-          placed_seeds[static_cast<std::size_t>(piece_seed[static_cast<std::size_t>(piece[v])])].name;
-      throw InvalidInputError(
-          fmt::format("bone separation: landmarks '{}' and '{}' fall on the same voxel", other, placed_seeds[s].name));
-    }
-    piece[v] = piece_count++;
-    piece_seed.push_back(static_cast<int>(s));
-  }
-  flood(piece, seed_voxel);
-  // Merge tree on the unseeded components.
-  {
-    UnionFind uf;
-    std::vector<float> peak;
-    std::vector<float> sep;       // per basin: the highest saddle at which it was kept apart from a neighbour
-    std::vector<char> jump_born;  // per basin: started beside another basin across a jump of local thickness
-    std::vector<int> basin(mask.voxels.size(), -1);
-    const double depth = o.min_split_depth_voxels * min_spacing;
-    std::vector<int> roots;
-    for (std::size_t v : order) {
-      if (piece[v] >= 0) continue;  // seeded
-      const auto at = grid.ijk(v);
-      roots.clear();
-      bool cut = false;  // a neighbour in a basin lies across a jump of local thickness
-      for (int n = 0; n < 26; ++n) {
-        if (!grid.inside(at, nb.off[n])) continue;
-        const auto w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + nb.step[n]);
-        if (basin[w] < 0) continue;
-        if (jump(v, w))
-          cut = true;
-        else
-          roots.push_back(uf.find(basin[w]));
-      }
-      std::sort(roots.begin(), roots.end());
-      roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
-      if (roots.empty()) {
-        basin[v] = uf.make();
-        peak.push_back(dt[v]);
-        sep.push_back(0.0f);
-        jump_born.push_back(cut ? 1 : 0);
-        continue;
-      }
-      std::sort(roots.begin(), roots.end(),
-                [&](int x, int y) { return peak[static_cast<std::size_t>(x)] > peak[static_cast<std::size_t>(y)]; });
-      int keep = roots[0];
-      const double saddle = dt[v];
-      for (std::size_t q = 1; q < roots.size(); ++q) {
-        const int other = uf.find(roots[q]);
-        const int main = uf.find(keep);
-        if (other == main) continue;
-        const double thinner = std::min(peak[static_cast<std::size_t>(main)], peak[static_cast<std::size_t>(other)]);
-        const bool joint = saddle < o.constriction_ratio * thinner && thinner - saddle >= depth;
-        if (!joint) {
-          uf.parent[static_cast<std::size_t>(other)] = main;
-          peak[static_cast<std::size_t>(main)] =
-              std::max(peak[static_cast<std::size_t>(main)], peak[static_cast<std::size_t>(other)]);
-          sep[static_cast<std::size_t>(main)] =
-              std::max(sep[static_cast<std::size_t>(main)], sep[static_cast<std::size_t>(other)]);
-          jump_born[static_cast<std::size_t>(main)] |= jump_born[static_cast<std::size_t>(other)];
-        } else {
-          sep[static_cast<std::size_t>(main)] =
-              std::max<float>(sep[static_cast<std::size_t>(main)], static_cast<float>(saddle));
-          sep[static_cast<std::size_t>(other)] =
-              std::max<float>(sep[static_cast<std::size_t>(other)], static_cast<float>(saddle));
-        }
-        keep = uf.find(main);
-      }
-      basin[v] = keep;
-    }
-    // Basins -> pieces, then small split-off parts back to the neighbour they touch most.
-    // Each basin's core (the voxels above the saddle it was separated at, i.e. not in the neck) seeds the
-    // same flood as the landmarks: the merge tree decides how many bones there are, the flood where the
-    // boundary between them runs (the tree alone hands a whole neck to whichever side reached it first).
-    std::map<int, int> basin_piece;
-    const int first_auto = piece_count;
-    std::vector<char> piece_jump(static_cast<std::size_t>(first_auto), 0);  // per piece: from a jump-born basin
-    std::vector<std::size_t> cores;
-    std::vector<int> part(mask.voxels.size(), -1);
-    for (std::size_t v : order) {
-      if (basin[v] < 0) continue;
-      const int root = uf.find(basin[v]);
-      auto it = basin_piece.find(root);
-      if (it == basin_piece.end()) {
-        it = basin_piece.emplace(root, piece_count++).first;
-        piece_seed.push_back(-1);
-        piece_jump.push_back(jump_born[static_cast<std::size_t>(root)]);
-      }
-      if (dt[v] > sep[static_cast<std::size_t>(root)] || sep[static_cast<std::size_t>(root)] == 0.0f) {
-        part[v] = it->second;
-        cores.push_back(v);
-      }
-    }
-    flood(part, cores);
-    for (std::size_t v : order)
-      if (basin[v] >= 0) piece[v] = part[v];
-    for (int pass = 0; pass < 8; ++pass) {
-      std::vector<std::int64_t> size(static_cast<std::size_t>(piece_count), 0);
-      for (std::size_t v : order) ++size[static_cast<std::size_t>(piece[v])];
-      std::map<std::pair<int, int>, std::int64_t> contact;
-      for (std::size_t v : order) {
-        const int p = piece[v];
-        // A part split off by a thickness jump alone must be a bone, not the ragged edge of one (a flat end's
-        // rim, patches of a thin-cortex mask on a thick bone): at least min_jump_piece_voxels voxels.
-        const double least = piece_jump[static_cast<std::size_t>(p)]
-                                 ? std::max(o.min_split_piece_mm3, o.min_jump_piece_voxels * voxel_mm3)
-                                 : o.min_split_piece_mm3;
-        if (p < first_auto || static_cast<double>(size[static_cast<std::size_t>(p)]) * voxel_mm3 >= least) continue;
-        const auto at = grid.ijk(v);
-        for (int n = 0; n < 26; ++n) {
-          if (!grid.inside(at, nb.off[n])) continue;
-          const auto w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + nb.step[n]);
-          if (piece[w] >= first_auto && piece[w] != p) ++contact[{p, piece[w]}];
-        }
-      }
-      if (contact.empty()) break;
-      std::map<int, std::pair<std::int64_t, int>> target;  // small piece -> (contact, neighbour)
-      for (const auto& [k, c] : contact) {
-        auto& t = target[k.first];
-        if (c > t.first) t = {c, k.second};
-      }
-      std::vector<int> remap(static_cast<std::size_t>(piece_count));
-      std::iota(remap.begin(), remap.end(), 0);
-      for (const auto& [p, t] : target) {
-        // Merge into the neighbour unless the neighbour itself merges into p (keep the larger).
-        if (target.count(t.second) && target[t.second].second == p &&
-            size[static_cast<std::size_t>(p)] > size[static_cast<std::size_t>(t.second)])
-          continue;
-        remap[static_cast<std::size_t>(p)] = t.second;
-      }
-      for (std::size_t v : order) {
-        int p = piece[v];
-        for (int hop = 0; hop < 64 && remap[static_cast<std::size_t>(p)] != p; ++hop)
-          p = remap[static_cast<std::size_t>(p)];
-        piece[v] = p;
-      }
-    }
-  }
+  const PieceSplit split = split_pieces(order, pieces.kept, dt, jump, placed, o);
   report_progress(progress, "bone separation", 0.5);
-
-  // Renumber the non-empty pieces (landmark pieces first) and gather their statistics.
-  std::vector<std::int64_t> psize(static_cast<std::size_t>(piece_count), 0);
-  for (std::size_t v : order) ++psize[static_cast<std::size_t>(piece[v])];
-  std::vector<int> label_of(static_cast<std::size_t>(piece_count), 0);
-  int labels = 0;
-  for (int p = 0; p < piece_count; ++p)
-    if (psize[static_cast<std::size_t>(p)] > 0) label_of[static_cast<std::size_t>(p)] = ++labels;
-  if (labels > 255)
-    throw InvalidInputError(
-        fmt::format("bone separation: {} pieces of at least min_piece_mm3 = {} mm3; a label map holds 255 "
-                    "(raise min_piece_mm3 or clean the bone mask)",
-                    labels, o.min_piece_mm3));
-  r.split_pieces = labels;
-  r.bones.resize(static_cast<std::size_t>(labels));
-  std::vector<int> bone_seed(static_cast<std::size_t>(labels), -1);
-  for (int p = 0; p < piece_count; ++p)
-    if (label_of[static_cast<std::size_t>(p)] > 0)
-      bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] =
-          piece_seed[static_cast<std::size_t>(p)];
-  for (std::size_t v : order) r.labels.voxels[v] = static_cast<std::uint8_t>(label_of[static_cast<std::size_t>(piece[v])]);
-  gather_bone_statistics(grid, order, r);
+  const std::vector<int> bone_seed = number_bones(grid, order, split, o.min_piece_mm3, r);
   report_progress(progress, "bone separation", 0.6);
 
   // 3. Body axes.
-  BodyAxes& ax = r.axes;
-  {
-    dvec3 c(0.0);
-    for (std::size_t v : order) c += grid.point(v);
-    c /= static_cast<double>(order.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    const std::size_t stride = std::max<std::size_t>(1, order.size() / 200000);
-    std::size_t used = 0;
-    for (std::size_t q = 0; q < order.size(); q += stride, ++used) {
-      const dvec3 d = grid.point(order[q]) - c;
-      const Eigen::Vector3d e(d.x, d.y, d.z);
-      cov += e * e.transpose();
-    }
-    cov /= static_cast<double>(used);
-    Plane plane;
-    if (midsagittal) {
-      plane = *midsagittal;
-      plane.normal = glm::normalize(plane.normal);
-      ax.plane_given = true;
-    } else {
-      // The principal plane about which the mask mirrors best (fraction of mirrored voxels on bone).
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-      double best = -1;
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector3d e = eig.eigenvectors().col(k);
-        const Plane cand{glm::normalize(dvec3(e.x(), e.y(), e.z())), c};
-        std::size_t hit = 0, tried = 0;
-        for (std::size_t q = 0; q < order.size(); q += stride) {
-          const dvec3 m = g.physical_to_index(cand.reflect(grid.point(order[q])));
-          const std::int64_t i = std::llround(m.x), j = std::llround(m.y), kk = std::llround(m.z);
-          ++tried;
-          if (i >= 0 && j >= 0 && kk >= 0 && i < g.dims[0] && j < g.dims[1] && kk < g.dims[2] &&
-              kept.voxels[g.linear_index(i, j, kk)])
-            ++hit;
-        }
-        const double score = static_cast<double>(hit) / static_cast<double>(std::max<std::size_t>(1, tried));
-        if (score > best) best = score, plane = cand;
-      }
-      // Left is +x of LPS when the specimen lies in the patient frame (surface/symmetry_plane.h).
-      if (plane.normal.x < 0) plane.normal = -plane.normal;
-      r.warnings.push_back(
-          fmt::format("midsagittal plane estimated from the bone mask (mirror overlap {:.2f}); pass the "
-                      "fitted symmetry plane for a better one",
-                      best));
-    }
-    ax.midsagittal = plane;
-    ax.left = plane.normal;
-    ax.origin = plane.project(c);
-    const Eigen::Vector3d n(ax.left.x, ax.left.y, ax.left.z);
-    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> in_plane(P * cov * P);
-    const Eigen::Vector3d e = in_plane.eigenvectors().col(2);
-    ax.anterior = glm::normalize(dvec3(e.x(), e.y(), e.z()));
-    std::vector<double> along;
-    along.reserve(order.size() / stride + 1);
-    for (std::size_t q = 0; q < order.size(); q += stride)
-      along.push_back(glm::dot(grid.point(order[q]) - ax.origin, ax.anterior));
-    std::sort(along.begin(), along.end());
-    const double lo = along[along.size() / 100], hi = along[along.size() - 1 - along.size() / 100];
-    ax.body_length_mm = std::max(hi - lo, min_spacing);
-    // Head or tail: the skull, the end piece of the head, outweighs the pygostyle, the end piece of the
-    // tail. Compared: sizeable (0.2 % of the skeleton) midline connected pieces at the two ends of the axis,
-    // taken before any splitting, so that a skull split at a thickness jump (thin braincase, thick bill) does
-    // not turn the comparison around.
-    const std::size_t ncomp = comp_size.size();
-    std::vector<dvec3> comp_centroid(ncomp, dvec3(0.0));
-    std::vector<double> comp_mm3(ncomp, 0.0);
-    for (std::size_t v : order) {
-      const auto c = static_cast<std::size_t>(comp[v]);
-      comp_centroid[c] += grid.point(v);
-      comp_mm3[c] += voxel_mm3;
-    }
-    double total = 0;
-    for (const double v : comp_mm3) total += v;
-    // Where a sizeable midline piece lies along the anterior axis; nullopt for any other piece.
-    auto midline_position = [&](std::size_t i) -> std::optional<double> {
-      if (comp_mm3[i] <= 0.0 || comp_mm3[i] < 0.002 * total) return std::nullopt;
-      const dvec3 centroid = comp_centroid[i] / (comp_mm3[i] / voxel_mm3);
-      if (std::abs(plane.signed_distance(centroid)) > o.midline_fraction * ax.body_length_mm) return std::nullopt;
-      return glm::dot(centroid - ax.origin, ax.anterior);
-    };
-    int front = -1, back = -1;
-    double t_front = -1e300, t_back = 1e300;
-    for (std::size_t i = 0; i < ncomp; ++i) {
-      const std::optional<double> t = midline_position(i);
-      if (!t) continue;
-      if (*t > t_front) t_front = *t, front = static_cast<int>(i);
-      if (*t < t_back) t_back = *t, back = static_cast<int>(i);
-    }
-    // The extreme piece itself can be a fragment of the end bone (a bill tip cut off by the threshold, a few mm
-    // beyond the skull): compare, at each end, the largest midline piece within 4 % of the body length of the
-    // extreme one (8 mm on the phantom; the next bone inward, a sternum behind a short tail, lies farther).
-    double head_mm3 = 0.0, tail_mm3 = 0.0;
-    if (front >= 0 && front != back) {
-      const double window = 0.04 * ax.body_length_mm;
-      for (std::size_t i = 0; i < ncomp; ++i) {
-        const std::optional<double> t = midline_position(i);
-        if (!t) continue;
-        if (*t >= t_front - window) head_mm3 = std::max(head_mm3, comp_mm3[i]);
-        if (*t <= t_back + window) tail_mm3 = std::max(tail_mm3, comp_mm3[i]);
-      }
-    }
-    if (front < 0 || front == back) {
-      r.warnings.push_back(
-          "fewer than two sizeable midline pieces: anterior cannot be told from posterior (taken as the principal "
-          "axis)");
-      ax.evidence = "no two sizeable midline end pieces";
-    } else {
-      const double vf = head_mm3, vb = tail_mm3;
-      if (vb > vf) ax.anterior = -ax.anterior;
-      ax.evidence = fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)",
-                                std::max(vf, vb), std::min(vf, vb));
-      if (std::max(vf, vb) < 2.0 * std::min(vf, vb))
-        r.warnings.push_back("the midline end pieces differ little in volume (" + ax.evidence +
-                             "): anterior may be reversed; pass landmarks (skull, pygostyle) to be sure");
-    }
-    ax.dorsal = glm::cross(ax.anterior, ax.left);
-  }
-  for (auto& b : r.bones) b.body = ax.to_body(b.centroid);
+  r.axes = find_body_axes(grid, order, pieces, midsagittal, o.midline_fraction, r.warnings);
+  for (auto& b : r.bones) b.body = r.axes.to_body(b.centroid);
   report_progress(progress, "bone separation", 0.7);
 
-  // 4. Gaps between pieces: a multi-source Dijkstra over the grid (26-neighbour steps, mm) out to
-  // max_joint_gap_mm; where two pieces' fronts meet, their gap is at most the sum of the two distances
-  // and the step between. Adjacent pieces (a split) meet at distance 0 + one step.
-  const std::size_t nbones = r.bones.size();
-  std::vector<std::vector<double>> gap(nbones, std::vector<double>(nbones, std::numeric_limits<double>::infinity()));
-  {
-    const float reach = static_cast<float>(o.max_joint_gap_mm);  // each front goes this far: gaps up to 2x are seen
-    std::vector<float> dist(mask.voxels.size(), kInfF);
-    std::vector<std::uint8_t> owner(mask.voxels.size(), 0);
-    using Item = std::pair<float, std::size_t>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
-    for (std::size_t v : order) {
-      dist[v] = 0;
-      owner[v] = r.labels.voxels[v];
-      pq.push({0.0f, v});
-    }
-    while (!pq.empty()) {
-      const auto [dv, v] = pq.top();
-      pq.pop();
-      if (dv > dist[v]) continue;
-      const auto at = grid.ijk(v);
-      for (int n = 0; n < 26; ++n) {
-        if (!grid.inside(at, nb.off[n])) continue;
-        const auto w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + nb.step[n]);
-        if (owner[w] && owner[w] != owner[v]) {
-          double& gg = gap[owner[v] - 1u][owner[w] - 1u];
-          gg = std::min(gg, static_cast<double>(dv + nb.mm[n] + dist[w]));
-          gap[owner[w] - 1u][owner[v] - 1u] = gg;
-          continue;
-        }
-        const float nd = dv + nb.mm[n];
-        if (nd < dist[w] && nd <= reach) {
-          dist[w] = nd;
-          owner[w] = owner[v];
-          pq.push({nd, w});
-        }
-      }
-    }
-  }
+  // 4. Gaps between bones.
+  const std::vector<std::vector<double>> gap = bone_gaps(order, r.labels, r.bones.size(), o.max_joint_gap_mm);
   report_progress(progress, "bone separation", 0.9);
 
-  // 5. Names.
-  std::vector<PieceFeatures> features(nbones);
-  for (std::size_t i = 0; i < nbones; ++i) {
-    const auto& b = r.bones[i];
-    features[i].volume_mm3 = b.volume_mm3;
-    features[i].body = b.body;
-    features[i].axis_body = {glm::dot(b.main_axis, ax.anterior), glm::dot(b.main_axis, ax.left),
-                             glm::dot(b.main_axis, ax.dorsal)};
-    features[i].length_mm = b.length_mm;
-    if (bone_seed[i] >= 0) features[i].fixed_name = placed_seeds[static_cast<std::size_t>(bone_seed[i])].name;
-  }
-  // Separate 26-connected pieces lie at least two voxel steps apart; split parts of one piece one step.
-  BoneNamingOptions naming_options{o.midline_fraction, o.max_joint_gap_mm, o.cervical_count, unplaced_seeds,
-                                   1.9 * min_spacing};
-  const BoneNaming naming = name_bone_pieces(features, gap, ax.body_length_mm, naming_options);
-  for (std::size_t i = 0; i < nbones; ++i) {
-    r.bones[i].name = naming.names[i];
-    r.bones[i].reason = naming.reasons[i];
-    r.bones[i].from_seed = bone_seed[i] >= 0;
-  }
-  r.missing.insert(r.missing.end(), naming.missing.begin(), naming.missing.end());
-
-  // 6. Fragments merged into the bone they belong to; labels renumbered without gaps.
-  if (std::any_of(naming.part_of.begin(), naming.part_of.end(), [](const std::string& n) { return !n.empty(); })) {
-    std::map<std::string, std::uint8_t> label_of_name;
-    for (const auto& b : r.bones)
-      if (!b.name.empty()) label_of_name[b.name] = b.label;
-    std::vector<std::uint8_t> into(nbones + 1, 0);
-    std::vector<std::string> merged_reason(nbones + 1);
-    for (std::size_t i = 0; i < nbones; ++i) {
-      into[i + 1] = static_cast<std::uint8_t>(i + 1);
-      if (const auto it = label_of_name.find(naming.part_of[i]); it != label_of_name.end()) {
-        into[i + 1] = it->second;
-        merged_reason[it->second] += fmt::format("{}piece {} ({:.0f} mm3)", merged_reason[it->second].empty() ? "" : ", ",
-                                                 i + 1, r.bones[i].volume_mm3);
-      }
-    }
-    std::vector<std::uint8_t> renumber(nbones + 1, 0);
-    std::vector<SeparatedBone> kept;
-    for (std::size_t l = 1; l <= nbones; ++l)
-      if (into[l] == l) {
-        renumber[l] = static_cast<std::uint8_t>(kept.size() + 1);
-        kept.push_back(r.bones[l - 1]);
-        if (!merged_reason[l].empty()) kept.back().reason += "; joined by its fragments " + merged_reason[l];
-      }
-    for (std::size_t v : order) r.labels.voxels[v] = renumber[into[r.labels.voxels[v]]];
-    r.bones = std::move(kept);
-    gather_bone_statistics(grid, order, r);
-    for (auto& b : r.bones) b.body = ax.to_body(b.centroid);
-  }
+  // 5. Names; 6. fragments merged; 7. a merged vertebral column partitioned.
+  const BoneNaming naming = name_bones(gap, bone_seed, placed, o, min_spacing, r);
+  merge_fragments(grid, order, naming, r);
   split_merged_column(grid, order, o.cervical_count, r);
   for (const auto& b : r.bones)
     if (b.name.empty())

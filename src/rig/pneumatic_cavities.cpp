@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "volume/connected_components.h"
 
 namespace ivorybill::rig {
 
@@ -33,6 +34,57 @@ nlohmann::json PneumaticCavityResult::to_json() const {
           {"added_mm3", added_mm3}};
 }
 
+namespace {
+
+// A cavity's wall: its 26-neighbours outside it (`shell`, with their HU in `hu_of_shell`), and beyond them out
+// to wall_voxels the voxels brighter than wall_hu (`outer`, a cortex straddling two voxels); `bone_near`
+// when a bone-mask voxel lies within wall_search_voxels (Chebyshev distance) of the cavity.
+struct CavityWall {
+  std::vector<std::size_t> shell, outer;
+  std::vector<std::int16_t> hu_of_shell;
+  bool bone_near = false;
+};
+
+CavityWall cavity_wall(const Volume& hu, const LabelMap& bone_mask, const std::vector<std::int32_t>& component,
+                       std::int32_t c, const std::vector<std::size_t>& cavity, const PneumaticCavityOptions& o,
+                       std::vector<std::uint8_t>& mark) {
+  const ImageGeometry& g = hu.geometry;
+  const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
+  enum : std::uint8_t { kUnmarked = 0, kShell = 1, kOuter = 2 };
+  CavityWall w;
+  const int reach = std::max({1, o.wall_search_voxels, o.wall_voxels});
+  for (const std::size_t v : cavity) {
+    const auto s = static_cast<std::int64_t>(v);
+    const std::int64_t i = s % ni, j = (s / ni) % nj, k = s / (ni * nj);
+    for (std::int64_t dk = -reach; dk <= reach; ++dk)
+      for (std::int64_t dj = -reach; dj <= reach; ++dj)
+        for (std::int64_t di = -reach; di <= reach; ++di) {
+          const std::int64_t a = i + di, b = j + dj, cc = k + dk;
+          if (a < 0 || b < 0 || cc < 0 || a >= ni || b >= nj || cc >= nk) continue;
+          const std::size_t q = g.linear_index(a, b, cc);
+          if (component[q] == c) continue;
+          const std::int64_t cheb = std::max({std::abs(di), std::abs(dj), std::abs(dk)});
+          if (bone_mask.voxels[q] && cheb <= o.wall_search_voxels) w.bone_near = true;
+          if (cheb > 1) {
+            // Beyond the first layer, only wall-bright voxels up to wall_voxels out (the cortex's blurred
+            // outer half, which the thin-cortex mask keeps in patches).
+            if (mark[q] == kUnmarked && cheb <= o.wall_voxels && hu.voxels[q] > o.wall_hu)
+              mark[q] = kOuter, w.outer.push_back(q);
+            continue;
+          }
+          if (mark[q] == kShell) continue;
+          mark[q] = kShell;
+          w.shell.push_back(q);
+          w.hu_of_shell.push_back(hu.voxels[q]);
+        }
+  }
+  for (const std::size_t q : w.shell) mark[q] = kUnmarked;
+  for (const std::size_t q : w.outer) mark[q] = kUnmarked;
+  return w;
+}
+
+}  // namespace
+
 PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& bone_mask,
                                               const PneumaticCavityOptions& o) {
   if (const std::string e = o.validate(); !e.empty()) throw ConfigError("pneumatic cavities: " + e);
@@ -43,87 +95,46 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
         fmt::format("pneumatic cavities: the bone mask ({}x{}x{}) and the HU volume ({}x{}x{}) differ in size",
                     bone_mask.geometry.dims[0], bone_mask.geometry.dims[1], bone_mask.geometry.dims[2], g.dims[0],
                     g.dims[1], g.dims[2]));
-  const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
   const double voxel_mm3 = g.voxel_volume_mm3();
   PneumaticCavityResult r;
   r.mask = bone_mask;
-  const std::size_t n = hu.voxels.size();
-  std::vector<int> comp(n, -1);
-  std::vector<std::size_t> queue, shell, outer;
-  std::vector<std::uint8_t> mark(n, 0);  // 1: in the current shell
-  std::vector<std::int16_t> wall;
-  int next = 0;
-  for (std::size_t v0 = 0; v0 < n; ++v0) {
-    if (comp[v0] >= 0 || !(hu.voxels[v0] < o.air_hu)) continue;
-    const int c = next++;
-    comp[v0] = c;
-    queue.assign(1, v0);
-    bool border = false;
-    for (std::size_t q = 0; q < queue.size(); ++q) {
-      const auto s = static_cast<std::int64_t>(queue[q]);
-      const std::int64_t i = s % ni, j = (s / ni) % nj, k = s / (ni * nj);
-      border |= i == 0 || j == 0 || k == 0 || i == ni - 1 || j == nj - 1 || k == nk - 1;
-      const std::int64_t nbr[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k},
-                                      {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
-      for (const auto& a : nbr) {
-        if (a[0] < 0 || a[1] < 0 || a[2] < 0 || a[0] >= ni || a[1] >= nj || a[2] >= nk) continue;
-        const std::size_t w = g.linear_index(a[0], a[1], a[2]);
-        if (comp[w] < 0 && hu.voxels[w] < o.air_hu) {
-          comp[w] = c;
-          queue.push_back(w);
-        }
-      }
-    }
-    if (border) continue;
+  if (hu.voxels.empty()) return r;
+  // Interior air: 6-connected components of voxels below air_hu that do not reach the volume's border.
+  LabelMap air;
+  air.geometry = g;
+  air.voxels.resize(hu.voxels.size());
+  for (std::size_t v = 0; v < hu.voxels.size(); ++v) air.voxels[v] = hu.voxels[v] < o.air_hu;
+  const volume::RunLabelling runs = volume::label_runs(air, true, volume::Connectivity::faces6);
+  std::vector<std::uint8_t>().swap(air.voxels);
+  const std::vector<std::uint8_t> open = volume::border_components(runs);
+  const std::vector<std::int64_t> size = volume::component_voxel_counts(runs);
+  std::vector<std::uint8_t> sized(size.size(), 0);  // interior air of a bone cavity's size
+  for (std::size_t c = 0; c < size.size(); ++c) {
+    if (open[c]) continue;
     ++r.interior_air_components;
-    const double mm3 = static_cast<double>(queue.size()) * voxel_mm3;
-    if (mm3 < o.min_cavity_mm3 || mm3 > o.max_cavity_mm3) continue;
-    // The wall: 26-neighbours outside the component; bone nearby: a mask voxel within wall_search_voxels.
-    shell.clear();
-    wall.clear();
-    bool bone_near = false;
-    const int reach = std::max({1, o.wall_search_voxels, o.wall_voxels});
-    outer.clear();
-    for (const std::size_t v : queue) {
-      const auto s = static_cast<std::int64_t>(v);
-      const std::int64_t i = s % ni, j = (s / ni) % nj, k = s / (ni * nj);
-      for (std::int64_t dk = -reach; dk <= reach; ++dk)
-        for (std::int64_t dj = -reach; dj <= reach; ++dj)
-          for (std::int64_t di = -reach; di <= reach; ++di) {
-            const std::int64_t a = i + di, b = j + dj, cc = k + dk;
-            if (a < 0 || b < 0 || cc < 0 || a >= ni || b >= nj || cc >= nk) continue;
-            const std::size_t w = g.linear_index(a, b, cc);
-            if (comp[w] == c) continue;
-            if (bone_mask.voxels[w] && std::max({std::abs(di), std::abs(dj), std::abs(dk)}) <= o.wall_search_voxels)
-              bone_near = true;
-            const std::int64_t cheb = std::max({std::abs(di), std::abs(dj), std::abs(dk)});
-            if (cheb > 1) {
-              // Beyond the first layer, only wall-bright voxels up to wall_voxels out (the cortex's blurred
-              // outer half, which the thin-cortex mask keeps in patches).
-              if (!mark[w] && cheb <= o.wall_voxels && hu.voxels[w] > o.wall_hu) mark[w] = 2, outer.push_back(w);
-              continue;
-            }
-            if (mark[w] == 1) continue;
-            mark[w] = 1;
-            shell.push_back(w);
-            wall.push_back(hu.voxels[w]);
-          }
-    }
-    for (const std::size_t w : shell) mark[w] = 0;
-    for (const std::size_t w : outer) mark[w] = 0;
-    std::nth_element(wall.begin(), wall.begin() + static_cast<std::ptrdiff_t>(wall.size() / 2), wall.end());
-    const double median = wall.empty() ? -1e9 : wall[wall.size() / 2];
-    if (!bone_near || !(median > o.wall_hu)) {
+    const double mm3 = static_cast<double>(size[c]) * voxel_mm3;
+    sized[c] = mm3 >= o.min_cavity_mm3 && mm3 <= o.max_cavity_mm3;
+  }
+  const std::vector<std::int32_t> component = volume::voxel_components(runs);
+  const std::vector<std::vector<std::size_t>> cavities = volume::component_voxels(runs, sized);
+  std::vector<std::uint8_t> mark(hu.voxels.size(), 0);
+  auto add = [&](std::size_t v) {
+    if (!r.mask.voxels[v]) r.mask.voxels[v] = 1, ++r.added_voxels;
+  };
+  for (std::size_t c = 0; c < cavities.size(); ++c) {
+    if (!sized[c]) continue;
+    CavityWall wall = cavity_wall(hu, bone_mask, component, static_cast<std::int32_t>(c), cavities[c], o, mark);
+    auto& w = wall.hu_of_shell;
+    std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2), w.end());
+    const double median = w.empty() ? -1e9 : w[w.size() / 2];
+    if (!wall.bone_near || !(median > o.wall_hu)) {
       ++r.rejected_flesh_wall;
       continue;
     }
     ++r.cavities_filled;
-    for (const std::size_t v : queue)
-      if (!r.mask.voxels[v]) r.mask.voxels[v] = 1, ++r.added_voxels;
-    for (const std::size_t w : shell)
-      if (!r.mask.voxels[w]) r.mask.voxels[w] = 1, ++r.added_voxels;
-    for (const std::size_t w : outer)
-      if (!r.mask.voxels[w]) r.mask.voxels[w] = 1, ++r.added_voxels;
+    for (const std::size_t v : cavities[c]) add(v);
+    for (const std::size_t v : wall.shell) add(v);
+    for (const std::size_t v : wall.outer) add(v);
   }
   r.added_mm3 = static_cast<double>(r.added_voxels) * voxel_mm3;
   return r;

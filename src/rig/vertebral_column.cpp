@@ -1,15 +1,17 @@
 #include "rig/vertebral_column.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <queue>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "core/error.h"
+#include "volume/grid_dijkstra.h"
+#include "volume/voxel_neighbours.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -86,26 +88,20 @@ ColumnLevels column_levels(const LabelMap& labels, std::uint8_t label, const dve
           dist[v] = std::numeric_limits<float>::infinity();
           if (const double a = glm::dot(point(v), anterior); a > tip_a) tip_a = a, tip = v;
         }
-  using Item = std::pair<float, std::size_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
-  dist[tip] = 0.0f;
-  pq.push({0.0f, tip});
-  while (!pq.empty()) {
-    const auto [d, v] = pq.top();
-    pq.pop();
-    if (d > dist[v]) continue;
-    const auto s = static_cast<std::int64_t>(v);
-    const std::int64_t i = s % ni, j = (s / ni) % nj, k = s / (ni * nj);
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          const std::int64_t a = i + di, b = j + dj, c = k + dk;
-          if ((di | dj | dk) == 0 || a < 0 || b < 0 || c < 0 || a >= ni || b >= nj || c >= nk) continue;
-          const auto w = static_cast<std::size_t>((c * nj + b) * ni + a);
-          const float nd = d + static_cast<float>(glm::length(g.direction * (dvec3(di, dj, dk) * g.spacing)));
-          if (dist[w] > nd) dist[w] = nd, pq.push({nd, w});
-        }
+  // Dijkstra from the tip over the box's grid, 26-neighbour steps of their physical length.
+  const volume::VoxelNeighbours nb(std::array<std::int64_t, 3>{ni, nj, nk}, volume::Connectivity::full26);
+  std::array<float, 26> step_length{};
+  for (std::size_t n = 0; n < nb.size(); ++n) {
+    const volume::NeighbourOffset& o = nb.offset(n);
+    step_length[n] = static_cast<float>(glm::length(g.direction * (dvec3(o.di, o.dj, o.dk) * g.spacing)));
   }
+  dist[tip] = 0.0f;
+  volume::grid_dijkstra(nb, dist, {tip}, [&](std::size_t, float d, std::size_t w, std::size_t n) {
+    const float nd = d + step_length[n];
+    if (!(dist[w] > nd)) return false;
+    dist[w] = nd;
+    return true;
+  });
   const double lateral_spacing = glm::length(glm::transpose(g.direction) * lateral * g.spacing);
   std::vector<double> lmin, lmax;
   for (std::size_t v = 0; v < dist.size(); ++v) {
