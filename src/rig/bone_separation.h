@@ -4,12 +4,14 @@
 // Method (every step deterministic, no fitting):
 //  1. 26-connected pieces of the mask. A bird skeleton in CT is mostly separate pieces (joints hold
 //     cartilage and soft tissue, which the bone threshold drops); pieces below min_piece_mm3 are specks.
+//     Holes the pieces enclose, up to max_hole_mm3, are filled as bone.
 //  2. Pieces holding several bones are split at constrictions of the Euclidean distance transform (mm):
 //     a merge-tree watershed floods from the distance maxima downward; two basins that meet are kept apart
 //     only when the distance at their meeting point (the saddle, the half-width of the neck) is below
 //     constriction_ratio times the smaller of their maxima (the half-width of the thinner bone) and at
-//     least a voxel below it (the distance is quantised by the voxel size). A joint is such a neck; the
-//     middle of a tapering bone is not.
+//     least min_split_depth_voxels below it (the distance is quantised by the voxel size). A joint is such a
+//     neck; the middle of a tapering bone is not. Neighbours across a jump of thickness (inscribed-ball
+//     radius, thickness_jump_ratio) are not joined: a thin bone meeting a thick one without a neck.
 //     Pieces that hold a landmark (BoneSeed) are split among their landmarks instead, by a seeded flood in
 //     the order of the distance transform (each voxel goes to the landmark whose flood reaches it first),
 //     and named after them: landmarks are trusted over the heuristics.
@@ -45,22 +47,31 @@ struct BoneSeed {
 
 struct BoneSeparationOptions {
   double min_piece_mm3 = 3.0;  // connected pieces smaller than this are specks, left unlabelled
+  // The three values below are the rig pipeline's, measured together on the sample phantom (tucked, thin-
+  // cortex mask with its pneumatic cavities filled; tests/rig/slow/wing_joints_automatic_phantom_slow_test.cpp,
+  // docs/rig.md): the humeri hold 98–100 % of their voxels, the scapulae come apart from them, and radii, ulnae,
+  // carpometacarpi and major digits are named right; with all three off the humerus is fragments and one piece
+  // holds distal humerus, radius and ulna.
   // Background enclosed by the mask (6-connected, away from the volume's border) up to this volume is bone:
-  // the marrow or air inside a cortex the threshold kept as a closed wall. 0: off.
-  double max_hole_mm3 = 0.0;
+  // the marrow or air inside a cortex the threshold kept as a closed wall. 100 mm³ (see above): a bone's
+  // marrow or the air the cavity filling left in it, well below the air sacs and lungs. 0: off.
+  double max_hole_mm3 = 100.0;
   // A saddle narrower than this fraction of the thinner bone's half-width is a joint. 0.75: the phantom's
   // neck joints narrow to about half the vertebra's radius; a tapering long bone never forms a saddle.
   double constriction_ratio = 0.75;
-  double min_split_depth_voxels = 0.9;  // the thinner maximum exceeds the saddle by this many voxel sizes
-                                        // (smallest spacing): distance values are quantised by the grid
+  // The thinner maximum exceeds the saddle by this many voxel sizes (smallest spacing): distance values are
+  // quantised by the grid, so a much shallower saddle is quantisation, not a neck. 0.6: see above.
+  double min_split_depth_voxels = 0.6;
   double min_split_piece_mm3 = 8.0;     // a split-off part smaller than this goes back to its neighbour
-  // Thin bone against thick bone: neighbouring voxels whose local thickness (radius of the largest inscribed
-  // ball covering each) differs by more than this ratio and by at least min_jump_voxels voxel sizes lie in
-  // different bones, constriction or not (a scapula's blade at the humeral head; a folded forearm along the
-  // humerus, which joins it without a neck). A tapering shaft changes thickness gradually. 0 (default): off —
-  // on the sample phantom 0.7 separates humerus, forearm and scapula once the pneumatic cavities are filled
-  // (pneumatic_cavities.h), but it also splits the skull (braincase vs bill) and the flat ends of test rods.
-  double thickness_jump_ratio = 0.0;
+  // Thin bone against thick bone: neighbouring voxels whose thickness (the inscribed-ball radius: the radius
+  // of the largest ball inside the mask covering each, volume/inscribed_ball_radius.h) differs by more than
+  // this ratio and by at least min_jump_voxels voxel sizes lie in different bones, constriction or not (a
+  // scapula's blade at the humeral head; a folded forearm along the humerus, which joins it without a neck).
+  // A tapering shaft changes thickness gradually. 0.7 (see above)
+  // separates humerus, forearm and scapula once the pneumatic cavities are filled (pneumatic_cavities.h); it
+  // also splits the skull (braincase vs bill), whose parts the naming joins again (bone_naming.h), and at fine
+  // voxels the rims of flat rod ends. 0: off.
+  double thickness_jump_ratio = 0.7;
   double min_jump_voxels = 0.8;
   // A part split off by a jump alone and smaller than this (voxels) goes back to its neighbour.
   double min_jump_piece_voxels = 150.0;

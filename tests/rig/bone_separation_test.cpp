@@ -41,6 +41,15 @@ LabelMap dumbbell(double neck) {
   });
 }
 
+// The constriction mechanism alone, without splits at thickness jumps: at these tests' fine voxels (0.5 mm) the
+// pipeline's jump ratio (0.7) also cuts the rims off the balls and rods (the dumbbell comes out in 5 pieces),
+// which would hide what the merge tree did.
+BoneSeparationOptions no_jump_splits() {
+  BoneSeparationOptions o;
+  o.thickness_jump_ratio = 0.0;
+  return o;
+}
+
 // Voxels of each label on the side z < 0 and z > 0.
 std::array<std::array<std::int64_t, 2>, 3> side_counts(const BoneSeparationResult& r) {
   std::array<std::array<std::int64_t, 2>, 3> n{};
@@ -55,7 +64,7 @@ std::array<std::array<std::int64_t, 2>, 3> side_counts(const BoneSeparationResul
 }
 
 TEST(BoneSeparation, SplitsTwoBallsAtANarrowNeck) {
-  const BoneSeparationResult r = separate_bones(dumbbell(1.5));
+  const BoneSeparationResult r = separate_bones(dumbbell(1.5), std::nullopt, {}, no_jump_splits());
   EXPECT_EQ(r.connected_pieces, 1);
   ASSERT_EQ(r.split_pieces, 2);
   // Each label holds one ball: nearly all of its voxels lie on one side of the neck's middle.
@@ -71,13 +80,13 @@ TEST(BoneSeparation, SplitsTwoBallsAtANarrowNeck) {
 
 TEST(BoneSeparation, KeepsOnePieceWhenTheNeckIsNoConstriction) {
   // A neck of 5 mm radius against balls of 6 mm: a saddle of 5/6 of the thinner maximum, above 0.75.
-  EXPECT_EQ(separate_bones(dumbbell(5.0)).split_pieces, 1);
+  EXPECT_EQ(separate_bones(dumbbell(5.0), std::nullopt, {}, no_jump_splits()).split_pieces, 1);
   // A tapering rod (radius 4 -> 2 mm over 40 mm) has no saddle at all.
   const LabelMap rod = make_mask({30, 30, 110}, dvec3(0.5), [](const dvec3& p) {
     const double t = std::clamp((p.z + 20) / 40, 0.0, 1.0);
     return std::abs(p.z) <= 20 && std::hypot(p.x, p.y) <= 4 - 2 * t;
   });
-  EXPECT_EQ(separate_bones(rod).split_pieces, 1);
+  EXPECT_EQ(separate_bones(rod, std::nullopt, {}, no_jump_splits()).split_pieces, 1);
 }
 
 TEST(BoneSeparation, SplitsTwoParallelShaftsMergedByPartialVolume) {
@@ -88,7 +97,7 @@ TEST(BoneSeparation, SplitsTwoParallelShaftsMergedByPartialVolume) {
   const LabelMap m = make_mask({20, 14, 44}, dvec3(1.0), [](const dvec3& p) {
     return std::abs(p.z) <= 20 && (std::hypot(p.x + 2.15, p.y) <= 2.2 || std::hypot(p.x - 2.15, p.y) <= 2.2);
   });
-  const BoneSeparationResult r = separate_bones(m);
+  const BoneSeparationResult r = separate_bones(m, std::nullopt, {}, no_jump_splits());
   EXPECT_EQ(r.connected_pieces, 1);
   ASSERT_EQ(r.split_pieces, 2);
   // Each label holds one shaft: its voxels lie on one side of x = 0 (the ridge voxels, x = +-0.5, go to
@@ -119,10 +128,8 @@ TEST(BoneSeparation, ThicknessJumpSplitsAThinBladeFromAThickBall) {
     return glm::length(p - dvec3(0, -6, 0)) <= 5 ||
            (std::abs(p.x) <= 0.75 && std::abs(p.z) <= 4 && p.y >= -6 && p.y <= 10);
   });
-  EXPECT_EQ(separate_bones(m).split_pieces, 1);  // default: off
-  BoneSeparationOptions o;
-  o.thickness_jump_ratio = 0.7;
-  const BoneSeparationResult r = separate_bones(m, std::nullopt, {}, o);
+  EXPECT_EQ(separate_bones(m, std::nullopt, {}, no_jump_splits()).split_pieces, 1);
+  const BoneSeparationResult r = separate_bones(m);  // the default ratio, 0.7
   ASSERT_EQ(r.split_pieces, 2);
   // The blade beyond the ball (y >= 1 mm) is one label, the ball's inside (within 4 mm of its centre) the
   // other; the boundary runs within a voxel or two of where the blade enters the ball's surface.
@@ -151,7 +158,7 @@ TEST(BoneSeparation, LandmarksSplitTouchingRodsMidwayAndNameThem) {
     return segment_distance(p, dvec3(0, 0, -20), dvec3(0, 0, -1)) <= 2.5 ||
            segment_distance(p, dvec3(0, 0, 1), dvec3(0, 0, 20)) <= 2.5;
   });
-  EXPECT_EQ(separate_bones(m).split_pieces, 1);
+  EXPECT_EQ(separate_bones(m, std::nullopt, {}, no_jump_splits()).split_pieces, 1);
   const BoneSeparationResult r =
       separate_bones(m, std::nullopt, {{"cervical_1", {0, 0, -10.5}}, {"cervical_2", {0.4, 0, 10.5}}});
   ASSERT_EQ(r.split_pieces, 2);
@@ -202,7 +209,7 @@ TEST(BoneSeparation, BadInputAndOptions) {
 }
 
 TEST(BoneSeparation, SingleBoneMaskKeepsPlacementAndVoxels) {
-  const BoneSeparationResult r = separate_bones(dumbbell(1.5));
+  const BoneSeparationResult r = separate_bones(dumbbell(1.5), std::nullopt, {}, no_jump_splits());
   ASSERT_EQ(r.bones.size(), 2u);
   for (const auto& b : r.bones) {
     const LabelMap one = single_bone_mask(r, b.label, 2);

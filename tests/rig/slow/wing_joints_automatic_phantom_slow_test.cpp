@@ -48,16 +48,18 @@ Measured run(phantom::Pose pose, bool experimental) {
   LabelMap mask = volume::thin_cortex_bone_mask(ph.ct, tc).mask;
   volume::remove_small_components(mask, 5.0);  // bone_mask.min_island_mm3
   Measured r;
-  BoneSeparationOptions so;
+  BoneSeparationOptions so;  // the defaults: holes filled, splits at thickness jumps (the rig stage's)
   if (experimental) {
     PneumaticCavityOptions co;
     co.wall_voxels = 3;
     const PneumaticCavityResult filled = fill_pneumatic_cavities(ph.ct, mask, co);
     r.fill_mm3 = filled.added_mm3;
     mask = filled.mask;
-    so.thickness_jump_ratio = 0.7;
-    so.min_split_depth_voxels = 0.6;
-    so.max_hole_mm3 = 100.0;
+  } else {
+    // The mask alone: no hole filling, no jump splits, the deeper split depth.
+    so.thickness_jump_ratio = 0.0;
+    so.min_split_depth_voxels = 0.9;
+    so.max_hole_mm3 = 0.0;
   }
   r.separation = separate_bones(mask, Plane{{1, 0, 0}, {0, 0, 0}}, {}, so);  // the phantom's midsagittal plane
   std::map<int, std::string> truth_name;
