@@ -5,3 +5,9 @@ set_target_properties(stock_vtk_reconstruct PROPERTIES RUNTIME_OUTPUT_DIRECTORY 
 add_executable(rig_registration_bench rig_registration_bench.cpp)
 target_link_libraries(rig_registration_bench PRIVATE ivorybill_rig ivorybill_phantom ivorybill_surface Eigen3::Eigen TBB::tbb fmt::fmt)
 set_target_properties(rig_registration_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+# The volume algorithms against VTK's image filters; the two VTK modules are needed by this benchmark only.
+find_package(VTK 9.1 REQUIRED COMPONENTS ImagingGeneral ImagingMorphological)
+add_executable(volume_algorithms_bench volume_algorithms_bench.cpp)
+target_link_libraries(volume_algorithms_bench PRIVATE ivorybill_volume ivorybill_phantom TBB::tbb
+  VTK::CommonCore VTK::CommonDataModel VTK::ImagingGeneral VTK::ImagingMorphological)
+set_target_properties(volume_algorithms_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
