@@ -5,5 +5,5 @@
 file(GLOB IVORYBILL_SURFACE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(ivorybill_surface ${IVORYBILL_SURFACE_SOURCES})
 target_link_libraries(ivorybill_surface PUBLIC ivorybill_core nlohmann_json::nlohmann_json
-  PRIVATE TBB::tbb fmt::fmt VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore
+  PRIVATE ivorybill_volume TBB::tbb fmt::fmt VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore
   VTK::FiltersGeneral OpenVDB::openvdb meshoptimizer::meshoptimizer Ceres::ceres CGAL::CGAL)

@@ -7,30 +7,15 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "volume/union_find.h"
 
 namespace ivorybill::surface {
-namespace {
-
-struct UnionFind {
-  std::vector<std::int32_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::int32_t find(std::int32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];  // path halving
-    return x;
-  }
-  void unite(std::int32_t a, std::int32_t b) {
-    a = find(a), b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
-
-}  // namespace
 
 ComponentLabels label_components(const TriMesh& mesh) {
-  UnionFind uf(mesh.vertices.size());
+  volume::UnionFind uf(mesh.vertices.size());
   for (const auto& t : mesh.triangles) {
-    uf.unite(t[0], t[1]);
-    uf.unite(t[0], t[2]);
+    uf.unite(static_cast<std::uint32_t>(t[0]), static_cast<std::uint32_t>(t[1]));
+    uf.unite(static_cast<std::uint32_t>(t[0]), static_cast<std::uint32_t>(t[2]));
   }
   std::vector<std::int32_t> root_id(mesh.vertices.size(), -1);
   ComponentLabels labels;
@@ -39,7 +24,7 @@ ComponentLabels label_components(const TriMesh& mesh) {
   std::vector<glm::dvec3> reference;  // a vertex per component: volumes relative to it lose fewer digits
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     const auto& t = mesh.triangles[f];
-    const std::int32_t r = uf.find(t[0]);
+    const auto r = static_cast<std::int32_t>(uf.find(static_cast<std::uint32_t>(t[0])));
     if (root_id[r] < 0) {
       root_id[r] = static_cast<std::int32_t>(comps.size());
       comps.emplace_back();
