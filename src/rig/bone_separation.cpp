@@ -117,8 +117,7 @@ void split_merged_column(const Grid& grid, const std::vector<std::size_t>& order
   ColumnPartitionOptions po;
   po.find_neck = want_neck;
   po.find_synsacrum = want_synsacrum;
-  const ColumnPartition part =
-      partition_column(column_levels(r.labels, spine_label, r.axes.anterior, r.axes.left), po);
+  const ColumnPartition part = partition_column(column_levels(r.labels, spine_label, r.axes.anterior, r.axes.left), po);
   const auto note = [&](const std::string& prefix, const std::string& text) {
     for (auto& m : r.missing)
       if (m.rfind(prefix, 0) == 0) m += "; " + text;
@@ -135,11 +134,15 @@ void split_merged_column(const Grid& grid, const std::vector<std::size_t>& order
     r.bones.push_back(b);
     return static_cast<std::uint8_t>(r.bones.size());
   };
-  const std::uint8_t neck = part.neck_end >= 0 ? add("neck", "anterior, narrower part of the vertebral column "
-                                                                 "(its vertebrae not separable): " + part.evidence)
+  const std::uint8_t neck = part.neck_end >= 0 ? add("neck",
+                                                     "anterior, narrower part of the vertebral column "
+                                                     "(its vertebrae not separable): " +
+                                                         part.evidence)
                                                : 0;
-  const std::uint8_t syn = part.synsacrum_begin >= 0 ? add("synsacrum", "posterior, wider part of the vertebral "
-                                                                        "column: " + part.evidence)
+  const std::uint8_t syn = part.synsacrum_begin >= 0 ? add("synsacrum",
+                                                           "posterior, wider part of the vertebral "
+                                                           "column: " +
+                                                               part.evidence)
                                                      : 0;
   const ColumnLevels& lv = part.levels;
   for (std::size_t i = 0; i < lv.voxel_index.size(); ++i) {
@@ -153,7 +156,8 @@ void split_merged_column(const Grid& grid, const std::vector<std::size_t>& order
   for (auto& b : r.bones) b.body = axes.to_body(b.centroid);
   r.bones[spine_label - 1u].reason += "; neck and synsacrum cut off by the width profile where found";
   if (neck) {
-    note("cervical_1:", fmt::format("the neck is labelled as one bone, 'neck' ({} vertebrae not separable)", cervical_count));
+    note("cervical_1:",
+         fmt::format("the neck is labelled as one bone, 'neck' ({} vertebrae not separable)", cervical_count));
     for (int k = 2; k <= cervical_count; ++k) note(fmt::format("cervical_{}:", k), "see cervical_1");
   }
   if (syn)
@@ -247,7 +251,6 @@ std::vector<std::string> expected_bone_names(int cervical_count) {
   return n;
 }
 
-
 namespace {
 
 // 1. The 26-connected pieces of the mask and the voxels of the pieces kept (at least min_piece_mm3).
@@ -332,9 +335,9 @@ struct ThicknessJump {
 // 2a. Landmarks: the nearest kept voxel of each, within max_seed_distance_mm; a landmark farther away marks a
 // missing bone (`missing`) or, with strict_seeds, is an error.
 struct PlacedSeeds {
-  std::vector<BoneSeed> seeds;          // the landmarks placed
-  std::vector<std::size_t> voxel;       // per placed landmark: its voxel
-  std::vector<std::string> unplaced;    // names of the landmarks too far from the mask
+  std::vector<BoneSeed> seeds;        // the landmarks placed
+  std::vector<std::size_t> voxel;     // per placed landmark: its voxel
+  std::vector<std::string> unplaced;  // names of the landmarks too far from the mask
 };
 
 PlacedSeeds place_seeds(const std::vector<BoneSeed>& seeds, const LabelMap& kept, const BoneSeparationOptions& o,
@@ -418,7 +421,8 @@ void start_seed_pieces(const PlacedSeeds& placed, PieceSplit& s) {
   for (std::size_t i = 0; i < placed.voxel.size(); ++i) {
     const std::size_t v = placed.voxel[i];
     if (s.piece[v] >= 0) {
-      const std::string other = placed.seeds[static_cast<std::size_t>(s.seed[static_cast<std::size_t>(s.piece[v])])].name;
+      const std::string other =
+          placed.seeds[static_cast<std::size_t>(s.seed[static_cast<std::size_t>(s.piece[v])])].name;
       throw InvalidInputError(
           fmt::format("bone separation: landmarks '{}' and '{}' fall on the same voxel", other, placed.seeds[i].name));
     }
@@ -555,7 +559,8 @@ void merge_small_parts(const std::vector<std::size_t>& order, const Steps& st, c
     }
     for (std::size_t v : order) {
       int p = s.piece[v];
-      for (int hop = 0; hop < 64 && remap[static_cast<std::size_t>(p)] != p; ++hop) p = remap[static_cast<std::size_t>(p)];
+      for (int hop = 0; hop < 64 && remap[static_cast<std::size_t>(p)] != p; ++hop)
+        p = remap[static_cast<std::size_t>(p)];
       s.piece[v] = p;
     }
   }
@@ -581,7 +586,8 @@ std::vector<int> number_bones(const Grid& grid, const std::vector<std::size_t>& 
   std::vector<int> bone_seed(static_cast<std::size_t>(labels), -1);
   for (int p = 0; p < s.count; ++p)
     if (label_of[static_cast<std::size_t>(p)] > 0)
-      bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] = s.seed[static_cast<std::size_t>(p)];
+      bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] =
+          s.seed[static_cast<std::size_t>(p)];
   for (std::size_t v : order)
     r.labels.voxels[v] = static_cast<std::uint8_t>(label_of[static_cast<std::size_t>(s.piece[v])]);
   gather_bone_statistics(grid, order, r);
@@ -600,7 +606,8 @@ PieceSplit split_pieces(const std::vector<std::size_t>& order, const LabelMap& k
   s.piece.assign(kept.voxels.size(), -1);
   start_seed_pieces(placed, s);
   geodesic_flood(kept, dt, st, floor_mm, s.piece, placed.voxel);
-  MergeTree tree = merge_tree(order, s.piece, dt, st, jump, o.constriction_ratio, o.min_split_depth_voxels * min_spacing);
+  MergeTree tree =
+      merge_tree(order, s.piece, dt, st, jump, o.constriction_ratio, o.min_split_depth_voxels * min_spacing);
   pieces_from_basins(order, tree, kept, dt, st, floor_mm, s);
   merge_small_parts(order, st, o, g.voxel_volume_mm3(), s);
   return s;

@@ -62,7 +62,7 @@ struct BoneSeparationOptions {
   // The thinner maximum exceeds the saddle by this many voxel sizes (smallest spacing): distance values are
   // quantised by the grid, so a much shallower saddle is quantisation, not a neck. 0.6: see above.
   double min_split_depth_voxels = 0.6;
-  double min_split_piece_mm3 = 8.0;     // a split-off part smaller than this goes back to its neighbour
+  double min_split_piece_mm3 = 8.0;  // a split-off part smaller than this goes back to its neighbour
   // Thin bone against thick bone: neighbouring voxels whose thickness (the inscribed-ball radius: the radius
   // of the largest ball inside the mask covering each, volume/inscribed_ball_radius.h) differs by more than
   // this ratio and by at least min_jump_voxels voxel sizes lie in different bones, constriction or not (a

@@ -78,8 +78,8 @@ SecondPoseTracking track_second_pose(const BoneSeparationResult& separation, con
   const auto t0 = clock_type::now();
   SecondPoseTracking out;
   const double voxel = surface::distance_voxel_size_mm(separation.labels.geometry);
-  out.registration_max_rms_mm = options.registration_max_rms_mm.value_or(
-      std::max(voxel, surface::distance_voxel_size_mm(second_mask.geometry)));
+  out.registration_max_rms_mm =
+      options.registration_max_rms_mm.value_or(std::max(voxel, surface::distance_voxel_size_mm(second_mask.geometry)));
   std::map<std::string, glm::dvec3> pivots;
   for (const JointRecord& r : records)
     if (r.geometric.identifiable) pivots[r.joint] = r.geometric.centre;
@@ -118,8 +118,8 @@ FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTra
   f.estimate.method = method;
   std::tie(f.parent_bone, f.child_bone) = moving_links(pose.chain, r.joint);
   if (f.parent_bone.empty() || f.child_bone.empty()) {
-    f.estimate.reason = fmt::format("{}: functional {} not possible: its bones are not tracked between the scans",
-                                    r.joint, method);
+    f.estimate.reason =
+        fmt::format("{}: functional {} not possible: its bones are not tracked between the scans", r.joint, method);
     return f;
   }
   if (const std::string p = link_problem(pose, f.parent_bone, second_pose_name); !p.empty()) {
@@ -253,8 +253,8 @@ std::string JointEstimationOptions::validate() const {
   if (registration_max_rms_mm && !(*registration_max_rms_mm > 0.0))
     return fmt::format("registration_max_rms_mm {} must be > 0", *registration_max_rms_mm);
   const std::pair<const char*, double> floors[] = {{"registration_sd_floor_mm", registration_sd_floor_mm},
-                                                    {"combine_sd_floor_mm", combine_sd_floor_mm},
-                                                    {"hinge_prior_sd_mm", hinge_prior_sd_mm}};
+                                                   {"combine_sd_floor_mm", combine_sd_floor_mm},
+                                                   {"hinge_prior_sd_mm", hinge_prior_sd_mm}};
   for (const auto& [name, v] : floors)
     if (!(v >= 0.0) || !std::isfinite(v)) return fmt::format("{} {} must be finite and >= 0", name, v);
   return "";

@@ -55,12 +55,12 @@ struct JointEstimationOptions {
 
 // The functional half of a fitted joint (a second pose was given).
 struct FunctionalEstimate {
-  bool ran = false;          // false: its bones were not both found in the second scan, or the fit failed
-  std::string parent_bone;   // the tracking links moving relative to each other ("" when the chain lacks one)
-  std::string child_bone;    // ("l_radius+l_ulna": one body)
-  std::string prior;         // what picked the reported point on a line: "geometric centre", ...
-  double pose_sd_mm = 0.0;   // the two registrations' sd at the joint, floored, in quadrature
-  CentreEstimate estimate;   // the line's point nearest the prior (identifiable false for a line), or a point
+  bool ran = false;         // false: its bones were not both found in the second scan, or the fit failed
+  std::string parent_bone;  // the tracking links moving relative to each other ("" when the chain lacks one)
+  std::string child_bone;   // ("l_radius+l_ulna": one body)
+  std::string prior;        // what picked the reported point on a line: "geometric centre", ...
+  double pose_sd_mm = 0.0;  // the two registrations' sd at the joint, floored, in quadrature
+  CentreEstimate estimate;  // the line's point nearest the prior (identifiable false for a line), or a point
   std::optional<glm::dvec3> line_direction;  // unit, when the estimate is a line
   double sd_across_mm = 0.0;                 // sd across the line (of the point when it is one)
   double fit_ms = 0.0;
@@ -80,13 +80,13 @@ enum class JointOrigin {
 struct JointRecord {
   std::string joint;  // as the phantom's truth and rig_model.h name joints: "l_elbow", "neck_2"
   JointOrigin origin = JointOrigin::fitted;
-  JointKind kind = JointKind::ball;   // fitted joints: ball or hinge
-  CentreEstimate geometric;           // the fit, or the rule's placement
-  std::optional<JointCentreDetail> fit;        // fitted joints: the patch and the fit made
+  JointKind kind = JointKind::ball;              // fitted joints: ball or hinge
+  CentreEstimate geometric;                      // the fit, or the rule's placement
+  std::optional<JointCentreDetail> fit;          // fitted joints: the patch and the fit made
   std::optional<FunctionalEstimate> functional;  // fitted joints with a second pose
-  CentreEstimate combined;            // the centre to use (= geometric without a functional estimate)
-  nlohmann::json combination;         // the inputs used, chi2, consistency
-  std::string kind_name() const;      // "ball", "hinge" or "rule"
+  CentreEstimate combined;                       // the centre to use (= geometric without a functional estimate)
+  nlohmann::json combination;                    // the inputs used, chi2, consistency
+  std::string kind_name() const;                 // "ball", "hinge" or "rule"
 };
 
 // A bone length between two combined centres: the humerus (shoulder to elbow) and radius (elbow to wrist) of
@@ -98,7 +98,7 @@ struct BoneLength {
 
 struct SecondPoseTracking {
   std::vector<TrackingLink> chain = default_wing_chain();  // the links, parents first
-  PoseTrackingResult tracking;       // each link's registration; the second scan's voxels per bone
+  PoseTrackingResult tracking;           // each link's registration; the second scan's voxels per bone
   double registration_max_rms_mm = 0.0;  // the limit applied
   double seconds = 0.0;
   const TrackedBone* bone(const std::string& link) const;  // nullptr when the chain has no such link
@@ -110,7 +110,7 @@ struct JointEstimation {
   // The rig's root, which no fit gives: the centroid of the sternum piece (of the thoracic spine's when the
   // sternum is not found), the torso's centre of bone mass. Unset when neither is found.
   std::optional<glm::dvec3> root;
-  std::string root_source;  // "centroid of the sternum piece"; "" without a root
+  std::string root_source;            // "centroid of the sternum piece"; "" without a root
   std::vector<std::string> warnings;  // inconsistent estimates, withdrawn wings
   double geometric_ms = 0.0, rule_ms = 0.0;
 

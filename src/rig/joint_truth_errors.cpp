@@ -10,7 +10,10 @@ nlohmann::json null_or(bool ok, double v) { return ok ? nlohmann::json(v) : nloh
 nlohmann::json error_entry(const CentreEstimate& e, const glm::dvec3& truth, double voxel_mm) {
   const double err = glm::length(e.centre - truth);
   const double sd = e.sd_mm();
-  return {{"error_mm", err}, {"error_voxels", err / voxel_mm}, {"sd_mm", sd}, {"error_over_sd", null_or(sd > 0.0, err / sd)}};
+  return {{"error_mm", err},
+          {"error_voxels", err / voxel_mm},
+          {"sd_mm", sd},
+          {"error_over_sd", null_or(sd > 0.0, err / sd)}};
 }
 
 // How far the functional estimate is from the truth: its point, and across its line when it is one.

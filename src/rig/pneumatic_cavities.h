@@ -24,15 +24,16 @@ namespace ivorybill::rig {
 
 struct PneumaticCavityOptions {
   double air_hu = -400.0;  // cavity voxels: well below flesh (+60) and above air's noise (-1000 +- 20)
-  // A cavity's wall median above this is bone: flesh is +40...+80 [REFERENCE_VALUES CT]; a 0.6 mm cortex
-  // averaged over a 1 mm voxel with air and flesh peaks at 150-300 HU.
+  // A cavity's wall median above this is bone: flesh is +40...+80 HU (thesis ch. 4; docs/references.md); a 0.6 mm
+  // cortex averaged over a 1 mm voxel with air and flesh peaks at 150-300 HU.
   double wall_hu = 120.0;
   double min_cavity_mm3 = 2.0;     // smaller interior air (noise, a partial-volume speck) is ignored
   double max_cavity_mm3 = 5000.0;  // larger interior air is an air sac or lung, not a bone cavity
   int wall_search_voxels = 2;      // a bone-mask voxel within this many voxels of the cavity ties it to bone
   // The wall added: the cavity's 26-neighbours, and beyond them out to this many voxels the ones brighter than
-  // wall_hu (a cortex straddling two voxels; without them the bone's outer layer stays a ragged patchwork).
-  int wall_voxels = 1;
+  // wall_hu. A cortex straddles voxels, its blur reaching up to three from the cavity at 1 mm voxels (sample
+  // phantom, docs/rig.md); without them the bone's outer layer stays a ragged patchwork.
+  int wall_voxels = 3;
   std::string validate() const;  // "" or what is wrong
 };
 

@@ -33,7 +33,8 @@ std::vector<int> best_split(const std::vector<double>& y, int k, int min_len) {
   std::vector<double> s(static_cast<std::size_t>(n) + 1, 0.0), s2(s);
   for (int i = 0; i < n; ++i) {
     s[static_cast<std::size_t>(i) + 1] = s[static_cast<std::size_t>(i)] + y[static_cast<std::size_t>(i)];
-    s2[static_cast<std::size_t>(i) + 1] = s2[static_cast<std::size_t>(i)] + y[static_cast<std::size_t>(i)] * y[static_cast<std::size_t>(i)];
+    s2[static_cast<std::size_t>(i) + 1] =
+        s2[static_cast<std::size_t>(i)] + y[static_cast<std::size_t>(i)] * y[static_cast<std::size_t>(i)];
   }
   const auto cost = [&](int a, int b) {  // squared deviation of y[a, b) from its mean
     const double m = s[static_cast<std::size_t>(b)] - s[static_cast<std::size_t>(a)];
@@ -183,24 +184,29 @@ ColumnPartition partition_column(ColumnLevels levels, const ColumnPartitionOptio
     if (neck && synsacrum) {
       // The thorax is a part of its own, not the widening into the synsacrum (the level sets fanning out into
       // a plate): its 10th and 90th percentile widths within min_width_ratio of each other.
-      std::vector<double> mid(w.begin() + static_cast<std::ptrdiff_t>(a + c0), w.begin() + static_cast<std::ptrdiff_t>(a + c1));
+      std::vector<double> mid(w.begin() + static_cast<std::ptrdiff_t>(a + c0),
+                              w.begin() + static_cast<std::ptrdiff_t>(a + c1));
       std::sort(mid.begin(), mid.end());
       const double p10 = mid[mid.size() / 10], p90 = mid[mid.size() - 1 - mid.size() / 10];
       if (p90 > o.min_width_ratio * p10) {
-        rejected.push_back(fmt::format("no narrower neck (the part before the synsacrum widens from {:.1f} to {:.1f} mm: "
-                                       "the column enters the synsacrum)", p10, p90));
+        rejected.push_back(
+            fmt::format("no narrower neck (the part before the synsacrum widens from {:.1f} to {:.1f} mm: "
+                        "the column enters the synsacrum)",
+                        p10, p90));
         neck = false;
         continue;
       }
       const bool neck_ok = w1 >= o.min_width_ratio * w0, syn_ok = w2 >= o.min_width_ratio * w1;
       if (neck_ok && syn_ok) {
-        out.neck_end = level_at(to_ramp_start(cut[0], 0, w0)), out.synsacrum_begin = level_at(to_ramp_start(cut[1], c0, w1));
+        out.neck_end = level_at(to_ramp_start(cut[0], 0, w0)),
+        out.synsacrum_begin = level_at(to_ramp_start(cut[1], c0, w1));
         out.neck_width_mm = w0, out.thorax_width_mm = w1, out.synsacrum_width_mm = w2;
         break;
       }
       // One boundary failed: fit the other alone.
       if (!neck_ok) rejected.push_back(fmt::format("no narrower neck ({:.1f} vs {:.1f} mm)", w0, w1)), neck = false;
-      if (!syn_ok) rejected.push_back(fmt::format("no wider synsacrum ({:.1f} vs {:.1f} mm)", w2, w1)), synsacrum = false;
+      if (!syn_ok)
+        rejected.push_back(fmt::format("no wider synsacrum ({:.1f} vs {:.1f} mm)", w2, w1)), synsacrum = false;
       again = true;
     } else if (neck) {
       if (w1 >= o.min_width_ratio * w0)
@@ -209,7 +215,8 @@ ColumnPartition partition_column(ColumnLevels levels, const ColumnPartitionOptio
         rejected.push_back(fmt::format("no narrower neck ({:.1f} vs {:.1f} mm)", w0, w1));
     } else {
       if (w1 >= o.min_width_ratio * w0)
-        out.synsacrum_begin = level_at(to_ramp_start(cut[0], 0, w0)), out.thorax_width_mm = w0, out.synsacrum_width_mm = w1;
+        out.synsacrum_begin = level_at(to_ramp_start(cut[0], 0, w0)), out.thorax_width_mm = w0,
+        out.synsacrum_width_mm = w1;
       else
         rejected.push_back(fmt::format("no wider synsacrum ({:.1f} vs {:.1f} mm)", w1, w0));
     }

@@ -1,4 +1,5 @@
-# Volume processing on HU images: statistics, windowing, thresholds, masks (ARCHITECTURE.md).
+# Volume processing on HU images: statistics, windowing, thresholds, masks, components, distances, morphology,
+# thickness, metal.
 # Sources are globbed: one concept per file.
 file(GLOB IVORYBILL_VOLUME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(ivorybill_volume ${IVORYBILL_VOLUME_SOURCES})

@@ -53,9 +53,13 @@ void join_rows(const RunLabelling& l, std::int64_t row_a, std::int64_t row_b, in
   while (a < a_end && b < b_end) {
     const VoxelRun& ra = l.runs[a];
     const VoxelRun& rb = l.runs[b];
-    if (ra.i0 < rb.i1 + reach && rb.i0 < ra.i1 + reach) uf.concurrent_unite(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
+    if (ra.i0 < rb.i1 + reach && rb.i0 < ra.i1 + reach)
+      uf.concurrent_unite(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
     // Advance the run that ends first; the other may still overlap the next run.
-    if (ra.i1 < rb.i1) ++a; else ++b;
+    if (ra.i1 < rb.i1)
+      ++a;
+    else
+      ++b;
   }
 }
 
@@ -172,7 +176,8 @@ std::vector<std::vector<std::size_t>> component_voxels(const RunLabelling& l, co
     for (std::int64_t r = l.row_first[row]; r < l.row_first[row + 1]; ++r) {
       const std::uint32_t c = l.component[r];
       if (!wanted[c]) continue;
-      for (std::int64_t i = l.runs[r].i0; i < l.runs[r].i1; ++i) out[c].push_back(static_cast<std::size_t>(row * l.ni + i));
+      for (std::int64_t i = l.runs[r].i0; i < l.runs[r].i1; ++i)
+        out[c].push_back(static_cast<std::size_t>(row * l.ni + i));
     }
   return out;
 }
@@ -219,7 +224,8 @@ std::vector<ComponentStats> stats_of(const RunLabelling& l, const ImageGeometry&
 }
 
 void sort_largest_first(std::vector<ComponentStats>& c) {
-  std::stable_sort(c.begin(), c.end(), [](const ComponentStats& a, const ComponentStats& b) { return a.voxel_count > b.voxel_count; });
+  std::stable_sort(c.begin(), c.end(),
+                   [](const ComponentStats& a, const ComponentStats& b) { return a.voxel_count > b.voxel_count; });
 }
 
 }  // namespace
@@ -233,10 +239,12 @@ std::vector<ComponentStats> component_stats(const LabelMap& mask, const Progress
 
 IslandRemoval remove_small_components(LabelMap& mask, double min_volume_mm3, const ProgressCallback& progress) {
   if (!std::isfinite(min_volume_mm3) || min_volume_mm3 < 0)
-    throw ConfigError(fmt::format("remove_small_components: min_volume_mm3 is {}; it must be a finite volume >= 0 mm³", min_volume_mm3));
+    throw ConfigError(fmt::format("remove_small_components: min_volume_mm3 is {}; it must be a finite volume >= 0 mm³",
+                                  min_volume_mm3));
   const RunLabelling l = label_runs(mask, true, Connectivity::full26, sub_progress(progress, 0, 0.8));
   if (l.component_count == 0)
-    throw InvalidInputError("remove_small_components: the mask is empty (no nonzero voxel): nothing to keep; check the threshold");
+    throw InvalidInputError(
+        "remove_small_components: the mask is empty (no nonzero voxel): nothing to keep; check the threshold");
   std::vector<ComponentStats> stats = stats_of(l, mask.geometry);
 
   IslandRemoval result;
@@ -279,11 +287,17 @@ nlohmann::json IslandRemoval::to_json() const {
   constexpr std::size_t kListedRemoved = 10;
   nlohmann::json kept_list = nlohmann::json::array(), removed_list = nlohmann::json::array();
   for (const ComponentStats& c : components) {
-    if (c.kept) kept_list.push_back(c.to_json());
-    else if (removed_list.size() < kListedRemoved) removed_list.push_back(c.to_json());
+    if (c.kept)
+      kept_list.push_back(c.to_json());
+    else if (removed_list.size() < kListedRemoved)
+      removed_list.push_back(c.to_json());
   }
-  return {{"min_volume_mm3", min_volume_mm3}, {"kept", kept},           {"removed", removed},
-          {"kept_mm3", kept_mm3},             {"removed_mm3", removed_mm3}, {"kept_components", kept_list},
+  return {{"min_volume_mm3", min_volume_mm3},
+          {"kept", kept},
+          {"removed", removed},
+          {"kept_mm3", kept_mm3},
+          {"removed_mm3", removed_mm3},
+          {"kept_components", kept_list},
           {"largest_removed_components", removed_list}};
 }
 

@@ -29,9 +29,9 @@ struct VoxelRun {
 // The runs of a label map and the component of each run.
 struct RunLabelling {
   std::int64_t ni = 0, nj = 0, nk = 0;
-  std::vector<std::int64_t> row_first;  // nj * nk + 1 offsets into runs; row index = k * nj + j
-  std::vector<VoxelRun> runs;           // row by row, increasing i within a row
-  std::vector<std::uint32_t> component; // per run: component 0 … component_count − 1, numbered in scan order
+  std::vector<std::int64_t> row_first;   // nj * nk + 1 offsets into runs; row index = k * nj + j
+  std::vector<VoxelRun> runs;            // row by row, increasing i within a row
+  std::vector<std::uint32_t> component;  // per run: component 0 … component_count − 1, numbered in scan order
   std::uint32_t component_count = 0;
 };
 
@@ -62,10 +62,10 @@ struct ComponentStats {
 std::vector<ComponentStats> component_stats(const LabelMap& mask, const ProgressCallback& progress = {});
 
 struct IslandRemoval {
-  int kept = 0, removed = 0;                // component counts
-  double kept_mm3 = 0, removed_mm3 = 0;     // total volume, mm³
-  double min_volume_mm3 = 0;                // the size limit used
-  std::vector<ComponentStats> components;   // every component, largest first, with its `kept` flag
+  int kept = 0, removed = 0;               // component counts
+  double kept_mm3 = 0, removed_mm3 = 0;    // total volume, mm³
+  double min_volume_mm3 = 0;               // the size limit used
+  std::vector<ComponentStats> components;  // every component, largest first, with its `kept` flag
   // Counts, volumes, every kept component and the largest removed ones (the full list can be thousands of
   // noise specks).
   nlohmann::json to_json() const;

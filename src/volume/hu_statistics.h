@@ -24,7 +24,7 @@ struct HuBand {
   int low_hu;   // inclusive
   int high_hu;  // exclusive
 };
-// Descriptive bands from the nominal HU of REFERENCE_VALUES.md (thesis ch. 4: air −1000, water 0, soft
+// Descriptive bands from the nominal HU of docs/references.md (thesis ch. 4: air −1000, water 0, soft
 // tissue +40…+80, bone up to about +1000; values at the top of the scale are metal). The boundaries are
 // midway-ish choices for reporting only; segmentation thresholds are chosen from the histogram later.
 const std::vector<HuBand>& reporting_bands();
@@ -34,11 +34,11 @@ struct HuStatistics {
   double voxel_volume_mm3 = 0;
   int min_hu = 0, max_hu = 0;
   double mean_hu = 0, std_hu = 0;
-  std::vector<std::pair<double, int>> percentiles;  // (percent, HU)
+  std::vector<std::pair<double, int>> percentiles;             // (percent, HU)
   std::vector<std::pair<std::string, double>> band_fractions;  // fraction of voxels per reporting band
-  int histogram_first_hu = 0;            // lower edge of bin 0, HU
+  int histogram_first_hu = 0;                                  // lower edge of bin 0, HU
   int bin_width_hu = 0;
-  std::vector<std::int64_t> histogram;   // voxel counts per bin
+  std::vector<std::int64_t> histogram;  // voxel counts per bin
 
   nlohmann::json to_json(bool with_histogram) const;
 };

@@ -22,9 +22,19 @@ std::string LocalThicknessOptions::validate() const {
 }
 
 std::array<std::array<int, 3>, 13> thickness_directions() {
-  return {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1},
-           {1, 1, 0}, {1, -1, 0}, {1, 0, 1}, {1, 0, -1}, {0, 1, 1}, {0, 1, -1},
-           {1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {1, -1, -1}}};
+  return {{{1, 0, 0},
+           {0, 1, 0},
+           {0, 0, 1},
+           {1, 1, 0},
+           {1, -1, 0},
+           {1, 0, 1},
+           {1, 0, -1},
+           {0, 1, 1},
+           {0, 1, -1},
+           {1, 1, 1},
+           {1, 1, -1},
+           {1, -1, 1},
+           {1, -1, -1}}};
 }
 
 namespace {
@@ -54,24 +64,28 @@ LocalThickness local_thickness(const Volume& hu, const LabelMap& mask, const Loc
   const glm::dvec3 first = g.physical_to_index(m.origin);
   for (int a = 0; a < 3; ++a)
     if (std::abs(first[a] - std::round(first[a])) > 1e-3)
-      throw InvalidInputError(fmt::format("local thickness: the mask's origin is not on a voxel of the volume "
-                                          "(index {:.4f} along axis {})", first[a], a));
+      throw InvalidInputError(
+          fmt::format("local thickness: the mask's origin is not on a voxel of the volume "
+                      "(index {:.4f} along axis {})",
+                      first[a], a));
   const IndexBox box = box_in(g, m);
   const std::array<std::int64_t, 3> off = box.lo;
 
   // Fill fraction per HU value.
   std::vector<float> lut(65536);
-  for (int v = -32768; v <= 32767; ++v)
-    lut[static_cast<std::size_t>(v + 32768)] =
+  for (int v = -32768; v <= 32767; ++v) {
+    const int index = v + 32768;  // widened before it is used as an index
+    lut[static_cast<std::size_t>(index)] =
         static_cast<float>(std::clamp((v - options.air_hu) / (options.tissue_hu - options.air_hu), 0.0, 1.0));
+  }
 
   const auto dirs = thickness_directions();
   struct Dir {
     std::array<int, 3> d;
     double step_mm;
-    int n;                  // samples each side
-    std::int64_t stride;    // linear stride in the volume
-    std::int64_t mstride;   // linear stride in the mask
+    int n;                 // samples each side
+    std::int64_t stride;   // linear stride in the volume
+    std::int64_t mstride;  // linear stride in the mask
     glm::dvec3 unit;
   };
   std::array<Dir, 13> D;
@@ -88,7 +102,8 @@ LocalThickness local_thickness(const Volume& hu, const LabelMap& mask, const Loc
   // Directions at least 70° from each other (|cos| <= cos 70°): the "cross" set of each direction.
   std::array<std::array<bool, 13>, 13> far{};
   for (int a = 0; a < 13; ++a)
-    for (int b = 0; b < 13; ++b) far[a][b] = std::abs(glm::dot(D[a].unit, D[b].unit)) <= std::cos(70.0 * M_PI / 180.0) + 1e-9;
+    for (int b = 0; b < 13; ++b)
+      far[a][b] = std::abs(glm::dot(D[a].unit, D[b].unit)) <= std::cos(70.0 * M_PI / 180.0) + 1e-9;
 
   const double fine_step = 0.5 * std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   const int fine_n = static_cast<int>(std::floor(W / fine_step));

@@ -28,12 +28,9 @@ std::string MetalOptions::validate() const {
 }
 
 nlohmann::json MetalPiece::to_json() const {
-  return {{"centre_mm", {centre_mm.x, centre_mm.y, centre_mm.z}},
-          {"volume_mm3", volume_mm3},
-          {"equivalent_radius_mm", equivalent_radius_mm},
-          {"voxels", voxels},
-          {"bbox_voxels", {{"min", bbox_min}, {"max", bbox_max}}},
-          {"max_hu", max_hu}};
+  return {{"centre_mm", {centre_mm.x, centre_mm.y, centre_mm.z}},  {"volume_mm3", volume_mm3},
+          {"equivalent_radius_mm", equivalent_radius_mm},          {"voxels", voxels},
+          {"bbox_voxels", {{"min", bbox_min}, {"max", bbox_max}}}, {"max_hu", max_hu}};
 }
 
 nlohmann::json MetalDetection::to_json() const {
@@ -107,7 +104,8 @@ MetalDetection detect_metal(const Volume& hu, const MetalOptions& options, const
     double wsum = 0;
     for (std::int64_t k = std::max<std::int64_t>(0, p.bbox_min[2] - 2); k <= std::min(nk - 1, p.bbox_max[2] + 2); ++k)
       for (std::int64_t j = std::max<std::int64_t>(0, p.bbox_min[1] - 2); j <= std::min(nj - 1, p.bbox_max[1] + 2); ++j)
-        for (std::int64_t i = std::max<std::int64_t>(0, p.bbox_min[0] - 2); i <= std::min(ni - 1, p.bbox_max[0] + 2); ++i) {
+        for (std::int64_t i = std::max<std::int64_t>(0, p.bbox_min[0] - 2); i <= std::min(ni - 1, p.bbox_max[0] + 2);
+             ++i) {
           const double w = hu.voxels[g.linear_index(i, j, k)] - options.centre_level_hu;
           if (w <= 0) continue;
           sum += w * glm::dvec3(i, j, k);
@@ -120,13 +118,15 @@ MetalDetection detect_metal(const Volume& hu, const MetalOptions& options, const
     std::int64_t at_half = 0;
     for (std::int64_t k = std::max<std::int64_t>(0, p.bbox_min[2] - 1); k <= std::min(nk - 1, p.bbox_max[2] + 1); ++k)
       for (std::int64_t j = std::max<std::int64_t>(0, p.bbox_min[1] - 1); j <= std::min(nj - 1, p.bbox_max[1] + 1); ++j)
-        for (std::int64_t i = std::max<std::int64_t>(0, p.bbox_min[0] - 1); i <= std::min(ni - 1, p.bbox_max[0] + 1); ++i)
+        for (std::int64_t i = std::max<std::int64_t>(0, p.bbox_min[0] - 1); i <= std::min(ni - 1, p.bbox_max[0] + 1);
+             ++i)
           at_half += hu.voxels[g.linear_index(i, j, k)] >= half;
     p.volume_mm3 = static_cast<double>(at_half) * voxel_mm3;
     p.equivalent_radius_mm = std::cbrt(3 * p.volume_mm3 / (4 * M_PI));
     out.pieces.push_back(p);
   }
-  std::sort(out.pieces.begin(), out.pieces.end(), [](const MetalPiece& a, const MetalPiece& b) { return a.voxels > b.voxels; });
+  std::sort(out.pieces.begin(), out.pieces.end(),
+            [](const MetalPiece& a, const MetalPiece& b) { return a.voxels > b.voxels; });
 
   // The region: union over pieces of (halo sphere) ∪ (streak disc in the piece's slices).
   out.region.geometry = g;

@@ -43,7 +43,7 @@ Box grown_bbox(const LabelMap& m, double radius_mm) {
             if (first == ni) continue;
             while (p[last] == 0) --last;
             acc = {std::min(acc[0], first), std::min(acc[1], j), std::min(acc[2], k),
-                   std::max(acc[3], last), std::max(acc[4], j), std::max(acc[5], k)};
+                   std::max(acc[3], last),  std::max(acc[4], j), std::max(acc[5], k)};
           }
         return acc;
       },

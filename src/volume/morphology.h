@@ -2,7 +2,7 @@
 // bones and closing pinholes in the skin before the surface is extracted).
 //
 // The structuring element is the ball of radius_mm in physical space: an ellipsoid in voxel index space for
-// anisotropic spacing (0.26 × 0.26 × 0.518 mm for the tucked scan, REFERENCE_VALUES.md). Erosion and
+// anisotropic spacing (0.26 × 0.26 × 0.518 mm for the tucked scan, thesis ch. 4; docs/references.md). Erosion and
 // dilation are thresholds of an exact Euclidean distance transform in mm (Felzenszwalb & Huttenlocher 2012,
 // "Distance transforms of sampled functions", Theory of Computing 8: separable, linear time), so the cost does
 // not grow with the radius, unlike a brute-force ball; it is computed only inside the mask's bounding box

@@ -27,17 +27,22 @@ std::string ThinStructureOptions::validate(const ImageGeometry* grid) const {
   if (!std::isfinite(min_thickness_mm) || min_thickness_mm <= 0)
     return fmt::format("min_thickness_mm is {} mm; it must be a positive length", min_thickness_mm);
   if (min_thickness_mm > cap)
-    return fmt::format("min_thickness_mm is {} mm; with window_mm {} mm it can be at most {} mm (1.6 × window); "
-                       "raise window_mm for thicker limits", min_thickness_mm, window_mm, cap);
+    return fmt::format(
+        "min_thickness_mm is {} mm; with window_mm {} mm it can be at most {} mm (1.6 × window); "
+        "raise window_mm for thicker limits",
+        min_thickness_mm, window_mm, cap);
   if (grid && min_thickness_mm < resolvable_thickness_mm(*grid))
-    return fmt::format("min_thickness_mm is {} mm, below the {:.3f} mm this grid resolves (5% of its smallest "
-                       "voxel spacing, {:.3f} mm): a limit that thin selects noise", min_thickness_mm,
-                       resolvable_thickness_mm(*grid),
-                       std::min({grid->spacing.x, grid->spacing.y, grid->spacing.z}));
+    return fmt::format(
+        "min_thickness_mm is {} mm, below the {:.3f} mm this grid resolves (5% of its smallest "
+        "voxel spacing, {:.3f} mm): a limit that thin selects noise",
+        min_thickness_mm, resolvable_thickness_mm(*grid),
+        std::min({grid->spacing.x, grid->spacing.y, grid->spacing.z}));
   if (!std::isfinite(rod_max_thickness_mm) || rod_max_thickness_mm < 0 || rod_max_thickness_mm > cap)
-    return fmt::format("rod_max_thickness_mm is {} mm; it must lie in [0, {}] mm (1.6 × window_mm)", rod_max_thickness_mm, cap);
+    return fmt::format("rod_max_thickness_mm is {} mm; it must lie in [0, {}] mm (1.6 × window_mm)",
+                       rod_max_thickness_mm, cap);
   if (!std::isfinite(grow_max_thickness_mm) || grow_max_thickness_mm < 0 || grow_max_thickness_mm > cap)
-    return fmt::format("grow_max_thickness_mm is {} mm; it must lie in [0, {}] mm (1.6 × window_mm)", grow_max_thickness_mm, cap);
+    return fmt::format("grow_max_thickness_mm is {} mm; it must lie in [0, {}] mm (1.6 × window_mm)",
+                       grow_max_thickness_mm, cap);
   if (!(low_fill_fraction >= 0 && low_fill_fraction < 1))
     return fmt::format("low_fill_fraction is {}; it must lie in [0, 1)", low_fill_fraction);
   if (seed_min_neighbours < 0 || seed_min_neighbours > 26)
@@ -47,7 +52,8 @@ std::string ThinStructureOptions::validate(const ImageGeometry* grid) const {
   if (!std::isfinite(air_hu) || !std::isfinite(tissue_hu) || tissue_hu <= air_hu)
     return fmt::format("tissue_hu ({} HU) must lie above air_hu ({} HU)", tissue_hu, air_hu);
   if (!std::isfinite(sheet_max_thickness_mm) || sheet_max_thickness_mm < 0 || sheet_max_thickness_mm > 2 * window_mm)
-    return fmt::format("sheet_max_thickness_mm is {} mm; it must lie in [0, {}] mm (2 × window_mm)", sheet_max_thickness_mm, 2 * window_mm);
+    return fmt::format("sheet_max_thickness_mm is {} mm; it must lie in [0, {}] mm (2 × window_mm)",
+                       sheet_max_thickness_mm, 2 * window_mm);
   if (!std::isfinite(stack_min_thickness_mm) || stack_min_thickness_mm < 0)
     return fmt::format("stack_min_thickness_mm is {} mm; it must be >= 0 mm (0: off)", stack_min_thickness_mm);
   if (!std::isfinite(min_attachment_mm2) || min_attachment_mm2 < 0)
@@ -62,10 +68,19 @@ std::string ThinStructureOptions::validate(const ImageGeometry* grid) const {
 }
 
 nlohmann::json ThinStructureResult::to_json() const {
-  return {{"removed_voxels", removed_voxels}, {"removed_mm3", removed_mm3},     {"thin_voxels", thin_voxels},
-          {"body_seed_voxels", body_seed_voxels}, {"sheet_pass_voxels", sheet_pass_voxels}, {"sheet_pieces", sheet_pieces}, {"added_voxels", added_voxels},       {"island_voxels", island_voxels}, {"islands", islands},
-          {"seed_voxels", seed_voxels},       {"boundary_voxels", boundary_voxels},
-          {"kept_voxels", kept_voxels},       {"kept_mm3", kept_mm3}};
+  return {{"removed_voxels", removed_voxels},
+          {"removed_mm3", removed_mm3},
+          {"thin_voxels", thin_voxels},
+          {"body_seed_voxels", body_seed_voxels},
+          {"sheet_pass_voxels", sheet_pass_voxels},
+          {"sheet_pieces", sheet_pieces},
+          {"added_voxels", added_voxels},
+          {"island_voxels", island_voxels},
+          {"islands", islands},
+          {"seed_voxels", seed_voxels},
+          {"boundary_voxels", boundary_voxels},
+          {"kept_voxels", kept_voxels},
+          {"kept_mm3", kept_mm3}};
 }
 
 namespace {
@@ -117,7 +132,8 @@ LabelMap search_mask(const Volume& hu, const LabelMap& mask, const ThinStructure
   return search;
 }
 
-SheetThickness quantised_thickness(const LocalThickness& lt, const LabelMap& search, const ThinStructureOptions& options) {
+SheetThickness quantised_thickness(const LocalThickness& lt, const LabelMap& search,
+                                   const ThinStructureOptions& options) {
   SheetThickness t;
   t.cap_mm = 2 * options.window_mm;
   t.qmin.assign(search.voxels.size(), 0);
@@ -230,7 +246,9 @@ std::vector<Front> grow_fronts(const ImageGeometry& grid, const std::vector<Sear
   std::vector<std::uint16_t> tentative(kind.size(), 0xFFFF);
   std::vector<Front> tentative_front(kind.size(), Front::none);
   std::vector<std::vector<std::int64_t>> buckets[2];  // [0] body, [1] feather, by distance
-  auto bucket_of = [&](Front f) -> std::vector<std::vector<std::int64_t>>& { return buckets[f == Front::body ? 0 : 1]; };
+  auto bucket_of = [&](Front f) -> std::vector<std::vector<std::int64_t>>& {
+    return buckets[f == Front::body ? 0 : 1];
+  };
   auto push = [&](std::int64_t n, int d, Front f) {
     auto& b = bucket_of(f);
     if (static_cast<std::size_t>(d) >= b.size()) b.resize(static_cast<std::size_t>(d) + 1);

@@ -5,7 +5,7 @@
 //  1. The exact 1-HU histogram (compute_hu_statistics) is smoothed with a Gaussian (smoothing_sigma_hu)
 //     so that noise and integer spikes (e.g. scanners that clamp outside the field of view to −1024) do not
 //     make false peaks.
-//  2. Air peak: the highest smoothed bin in air_search (REFERENCE_VALUES.md, CT [Q]: air −1000 HU).
+//  2. Air peak: the highest smoothed bin in air_search (thesis ch. 4 [Q]: air −1000 HU; docs/references.md).
 //     Soft-tissue peak: the highest smoothed bin in tissue_search (soft tissue +40…+80 HU [Q], widened for
 //     noise, fat and feathers, which have nearly the density of skin [Q]). It must be a local maximum (not the
 //     rising flank of the air or bone population at the edge of the window) and stand out: its height must be
@@ -34,8 +34,8 @@
 namespace ivorybill::volume {
 
 struct ThresholdSuggestionOptions {
-  double smoothing_sigma_hu = 10;      // Gaussian sigma of the histogram smoothing, HU, 0 … 200
-  double air_search_low_hu = -1100;    // air peak search window, HU (air −1000, thesis ch. 4)
+  double smoothing_sigma_hu = 10;    // Gaussian sigma of the histogram smoothing, HU, 0 … 200
+  double air_search_low_hu = -1100;  // air peak search window, HU (air −1000, thesis ch. 4)
   double air_search_high_hu = -700;
   double tissue_search_low_hu = -100;  // soft-tissue peak search window, HU (soft tissue +40…+80)
   double tissue_search_high_hu = 300;
@@ -49,13 +49,13 @@ struct ThresholdSuggestionOptions {
 };
 
 struct ThresholdSuggestion {
-  double air_tissue_hu = 0;   // skin threshold, HU
-  double tissue_bone_hu = 0;  // bone threshold, HU
-  double air_peak_hu = 0;     // HU
-  double tissue_peak_hu = 0;  // HU
-  double bone_level_hu = 0;   // HU
+  double air_tissue_hu = 0;      // skin threshold, HU
+  double tissue_bone_hu = 0;     // bone threshold, HU
+  double air_peak_hu = 0;        // HU
+  double tissue_peak_hu = 0;     // HU
+  double bone_level_hu = 0;      // HU
   std::int64_t bone_voxels = 0;  // voxels in the bone population
-  std::string method;         // how the values were found, in words
+  std::string method;            // how the values were found, in words
   nlohmann::json to_json() const;
 };
 

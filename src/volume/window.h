@@ -1,8 +1,9 @@
 // HU windowing (thesis ch. 4): an 8-bit image of one slice of a CT volume for display, and the matching
 // slice of a label map so that mask contours can be drawn over it.
 //
-// Window definition (REFERENCE_VALUES.md, CT, [Q]): level WL is the centre HU and width WW the span;
-// HU <= WL − WW/2 maps to 0 (black), HU >= WL + WW/2 to 255 (white), linear (rounded) in between.
+// Window definition (thesis ch. 4 [Q]; DICOM PS3.3 C.11.2.1.2; docs/references.md): level WL is the centre HU
+// and width WW the span; HU <= WL − WW/2 maps to 0 (black), HU >= WL + WW/2 to 255 (white), linear (rounded) in
+// between.
 //
 // Slice layout, in voxel index space (the direction matrix is not applied: for a scan stored in the usual
 // LPS order, i -> patient left, j -> posterior, k -> superior, this gives the radiological views):
@@ -33,9 +34,9 @@ struct WindowOptions {
 };
 
 struct Slice8 {
-  int width = 0, height = 0;                         // pixels along x and y
-  double spacing_x_mm = 1, spacing_y_mm = 1;         // mm per pixel along x and y
-  std::vector<std::uint8_t> pixels;                  // width * height, row-major, row 0 at the top
+  int width = 0, height = 0;                  // pixels along x and y
+  double spacing_x_mm = 1, spacing_y_mm = 1;  // mm per pixel along x and y
+  std::vector<std::uint8_t> pixels;           // width * height, row-major, row 0 at the top
 };
 
 // Width, height and pixel spacing of a slice along `axis` of an image with this geometry (layout above).

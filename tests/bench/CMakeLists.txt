@@ -1,4 +1,4 @@
-# Benchmarks (not part of ctest): tests/bench/run_reconstruct_bench.sh builds and runs them.
+# Benchmarks (not part of ctest): tests/bench/run_reconstruct_bench.py builds and runs them.
 add_executable(stock_vtk_reconstruct stock_vtk_reconstruct.cpp)
 target_link_libraries(stock_vtk_reconstruct PRIVATE VTK::IOImage VTK::FiltersCore VTK::IOXML VTK::CommonDataModel)
 set_target_properties(stock_vtk_reconstruct PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -22,14 +22,14 @@
 
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <vtkDataArray.h>
 #include <vtkImageConnectivityFilter.h>
 #include <vtkImageData.h>
 #include <vtkImageEuclideanDistance.h>
 #include <vtkMultiThreader.h>
 #include <vtkNew.h>
-#include <vtkUnsignedCharArray.h>
 #include <vtkPointData.h>
-#include <vtkDataArray.h>
+#include <vtkUnsignedCharArray.h>
 
 #include "phantom/phantom.h"
 #include "volume/connected_components.h"
@@ -82,9 +82,8 @@ void run_all(const LabelMap& mask, int repeats, int threads) {
   std::uint32_t ours6 = 0, ours26 = 0;
   int vtk_regions = 0;
   Row cc6{"components, 6-connected (label all)"};
-  cc6.ours_ms = median_ms(repeats, [&] {
-    ours6 = volume::label_runs(mask, true, volume::Connectivity::faces6).component_count;
-  });
+  cc6.ours_ms =
+      median_ms(repeats, [&] { ours6 = volume::label_runs(mask, true, volume::Connectivity::faces6).component_count; });
   cc6.vtk_ms = median_ms(repeats, [&] {
     vtkNew<vtkImageConnectivityFilter> f;
     f->SetInputData(img);
@@ -97,9 +96,8 @@ void run_all(const LabelMap& mask, int repeats, int threads) {
   });
   print(cc6);
   Row cc26{"components, 26-connected, ours vs vtk 6-conn."};
-  cc26.ours_ms = median_ms(repeats, [&] {
-    ours26 = volume::label_runs(mask, true, volume::Connectivity::full26).component_count;
-  });
+  cc26.ours_ms = median_ms(
+      repeats, [&] { ours26 = volume::label_runs(mask, true, volume::Connectivity::full26).component_count; });
   cc26.vtk_ms = cc6.vtk_ms;
   print(cc26);
   Row stats{"component statistics (26), ours vs vtk 6-conn."};
@@ -156,7 +154,8 @@ void run_all(const LabelMap& mask, int repeats, int threads) {
     for (std::size_t w = 0; w < mask.voxels.size(); ++w) {
       if (mask.voxels[w]) continue;
       const auto t = static_cast<std::int64_t>(w);
-      const glm::dvec3 d = (glm::dvec3(t % g.dims[0], (t / g.dims[0]) % g.dims[1], t / (g.dims[0] * g.dims[1])) - at) * g.spacing;
+      const glm::dvec3 d =
+          (glm::dvec3(t % g.dims[0], (t / g.dims[0]) % g.dims[1], t / (g.dims[0] * g.dims[1])) - at) * g.spacing;
       exact = std::min(exact, glm::dot(d, d));
     }
     std::printf(" (there: ours %.4f, vtk %.4f, exact %.4f mm2)", ours_d2[worst_v],
@@ -191,11 +190,12 @@ int main(int argc, char** argv) {
   std::int64_t bone = 0;
   for (const auto v : mask.voxels) bone += v != 0;
   const auto& g = mask.geometry;
-  std::printf("bone mask: %s phantom, %lld x %lld x %lld voxels (%.3g x %.3g x %.3g mm), %lld bone voxels (%.1f%%), "
-              "median of %d runs\n",
-              phantom::to_string(preset).c_str(), static_cast<long long>(g.dims[0]), static_cast<long long>(g.dims[1]),
-              static_cast<long long>(g.dims[2]), g.spacing.x, g.spacing.y, g.spacing.z, static_cast<long long>(bone),
-              100.0 * static_cast<double>(bone) / static_cast<double>(g.voxel_count()), repeats);
+  std::printf(
+      "bone mask: %s phantom, %lld x %lld x %lld voxels (%.3g x %.3g x %.3g mm), %lld bone voxels (%.1f%%), "
+      "median of %d runs\n",
+      phantom::to_string(preset).c_str(), static_cast<long long>(g.dims[0]), static_cast<long long>(g.dims[1]),
+      static_cast<long long>(g.dims[2]), g.spacing.x, g.spacing.y, g.spacing.z, static_cast<long long>(bone),
+      100.0 * static_cast<double>(bone) / static_cast<double>(g.voxel_count()), repeats);
   run_all(mask, repeats, static_cast<int>(tbb::info::default_concurrency()));
   run_all(mask, repeats, 1);
   return 0;

@@ -31,7 +31,7 @@ struct SamplePoses {
     spread = phantom::make_phantom(po);
     write_file_atomic(dir / "truth.json", tucked.truth.dump());
     rig_test::write_bone_landmarks(tucked, dir / "tucked.mrk.json", 250.0);
-        io::write_nrrd(dir / "spread_ct.nrrd", spread.ct);
+    io::write_nrrd(dir / "spread_ct.nrrd", spread.ct);
   }
 };
 const SamplePoses& sample() {
@@ -48,10 +48,11 @@ void print_table(const nlohmann::json& metrics, const char* what) {
     const auto& g = e.value("geometric", none);
     const auto& f = e.value("functional", none);
     const auto& c = e.value("combined", none);
-    std::printf("  %-10s geometric %5.2f mm sd %5.2f | functional line %5.2f mm sd %5.2f | combined %5.2f mm sd %5.2f "
-                "(%.2f voxel, err/sd %.2f)\n",
-                name.c_str(), num(g, "error_mm"), num(g, "sd_mm"), num(f, "line_distance_mm"), num(f, "sd_across_mm"),
-                num(c, "error_mm"), num(c, "sd_mm"), num(c, "error_voxels"), num(c, "error_over_sd"));
+    std::printf(
+        "  %-10s geometric %5.2f mm sd %5.2f | functional line %5.2f mm sd %5.2f | combined %5.2f mm sd %5.2f "
+        "(%.2f voxel, err/sd %.2f)\n",
+        name.c_str(), num(g, "error_mm"), num(g, "sd_mm"), num(f, "line_distance_mm"), num(f, "sd_across_mm"),
+        num(c, "error_mm"), num(c, "sd_mm"), num(c, "error_voxels"), num(c, "error_over_sd"));
   }
 }
 
@@ -90,7 +91,7 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
   for (const char* pose : {"tucked", "spread"}) {
     const auto r = ivorybill::testing::run_command(ivb + " phantom --preset tiny --pose " + pose + " --out " +
-                                                  (dir / pose).string());
+                                                   (dir / pose).string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   const auto r = ivorybill::testing::run_command(
@@ -116,23 +117,26 @@ TEST(RigStageSlow, CommandLineWithASecondPose) {
   const auto metrics = nlohmann::json::parse(read_file(dir / "run/metrics.json"));
   EXPECT_EQ(metrics["rig"]["functional_fits"]["poses"], 2);
   std::printf("tiny, CLI, tucked -> spread: rig stage %.2f s, %d joints with a functional line\n",
-              metrics["rig"]["seconds"].get<double>(), metrics["rig"]["functional_fits"]["joints_with_line"].get<int>());
+              metrics["rig"]["seconds"].get<double>(),
+              metrics["rig"]["functional_fits"]["joints_with_line"].get<int>());
 }
 
-// The rig's accuracy targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD` on
-// the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread
-// scan. Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.02-0.71 voxel from the true centres
-// (shoulders 0.07 / 0.02, elbows 0.02 / 0.39, wrists 0.48 / 0.71); combined shoulders 0.44 / 0.46, elbows
-// 0.73 / 0.53, wrists 0.66 / 0.36 voxel (the hands' spin taken by least twist; their best-fitting spin gives 1.16 / 1.60); error/sd
-// 0.33-1.47; rig stage 4.0 s.
+// The rig's accuracy targets, as a researcher runs it: `ivorybill run pipelines/rig.yaml --set rig.second_pose=SPREAD`
+// on the bundled sample scan (wings tucked, masks from the CT, automatic naming) with the sample phantom's spread scan.
+// Measured 2026-12-15 (1 voxel = 1.217 mm): functional lines 0.02-0.71 voxel from the true centres (shoulders 0.07 /
+// 0.02, elbows 0.02 / 0.39, wrists 0.48 / 0.71); combined shoulders 0.44 / 0.46, elbows 0.73 / 0.53, wrists 0.66 / 0.36
+// voxel (the hands' spin taken by least twist; their best-fitting spin gives 1.16 / 1.60); error/sd 0.33-1.47; rig
+// stage 4.0 s.
 TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   ivorybill::testing::ScratchDir dir;
   const std::string ivb = ivorybill::testing::ivorybill_bin().string();
-  const auto ph = ivorybill::testing::run_command(ivb + " phantom --preset sample --pose spread --out " + (dir / "spread").string());
+  const auto ph = ivorybill::testing::run_command(ivb + " phantom --preset sample --pose spread --out " +
+                                                  (dir / "spread").string());
   ASSERT_EQ(ph.exit_code, 0) << ph.output;
-  const auto r = ivorybill::testing::run_command(
-      ivb + " run " + (ivorybill::testing::source_dir() / "pipelines/rig.yaml").string() + " --set rig.second_pose=" +
-      (dir / "spread/ct.nrrd").string() + " --set qa_images.all_views=false --out " + (dir / "run").string());
+  const auto r = ivorybill::testing::run_command(ivb + " run " +
+                                                 (ivorybill::testing::source_dir() / "pipelines/rig.yaml").string() +
+                                                 " --set rig.second_pose=" + (dir / "spread/ct.nrrd").string() +
+                                                 " --set qa_images.all_views=false --out " + (dir / "run").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto metrics = nlohmann::json::parse(read_file(dir / "run/metrics.json"));
   const auto& rig = metrics["rig"];
@@ -144,14 +148,15 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
     const double ratio = t[name]["combined"]["error_over_sd"].get<double>();
     std::printf("  %-10s functional line %.2f voxel, combined %.2f voxel, error/sd %.2f\n", name.c_str(), line,
                 combined, ratio);
-    EXPECT_LT(line, 1.5) << name;                                                     // target: 1.5 voxels
-    EXPECT_LT(combined, 1.0) << name;                                                 // target: 1 voxel
+    EXPECT_LT(line, 1.5) << name;      // target: 1.5 voxels
+    EXPECT_LT(combined, 1.0) << name;  // target: 1 voxel
     EXPECT_GT(ratio, 0.3) << name;
     EXPECT_LT(ratio, 3.0) << name;
   }
   EXPECT_LT(rig["seconds"].get<double>(), 10.0);
   // Every wing bone found in the spread scan, and its voxels there written as a segmentation.
-  for (const auto& [bone, tb] : rig["functional_fits"]["tracking"].items()) EXPECT_TRUE(tb["ok"].get<bool>()) << bone << tb.dump();
+  for (const auto& [bone, tb] : rig["functional_fits"]["tracking"].items())
+    EXPECT_TRUE(tb["ok"].get<bool>()) << bone << tb.dump();
   // The hands are too round at these voxels to show their spin about their own axis (as the humeri); the forearms,
   // two bones side by side, show it. Each hand is given the least twist relative to its forearm.
   for (const std::string side : {"l_", "r_"}) {
@@ -175,9 +180,9 @@ TEST(RigStageSlow, SamplePipelineTwoPosesFromTheCt) {
   // 0.94 / 3.06 (the tibiotarsus's proximal end: the femurs' distal parts are not in the mask), ankles 2.45 / 2.64,
   // feet 1.20 / 1.20, the left hip 1.80; the right femur is a 6.4 mm fragment, so no right hip, with the reason.
   const auto joints = nlohmann::json::parse(read_file(dir / "run/joints.json"));
-  for (const std::string name : {"neck_1", "neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "tail_tip",
-                                 "l_digit", "r_digit", "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot",
-                                 "l_hip", "l_foot", "r_foot"}) {
+  for (const std::string name :
+       {"neck_1", "neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "tail_tip", "l_digit", "r_digit",
+        "l_wingtip", "r_wingtip", "l_scapula_tip", "r_coracoid_foot", "l_hip", "l_foot", "r_foot"}) {
     ASSERT_TRUE(t.contains(name)) << name << ": " << joints["joints"][name].dump();
     EXPECT_LT(t[name]["error_voxels"].get<double>(), name == "neck_3" || name == "neck_4" ? 3.0 : 2.0) << name;
   }
@@ -238,7 +243,7 @@ TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndScapulae) {
   auto run_seed = [&](int seed) {
     const std::filesystem::path scan = dir / ("seed" + std::to_string(seed));
     const auto ph = ivorybill::testing::run_command(ivb + " phantom --preset sample --seed " + std::to_string(seed) +
-                                                   " --out " + scan.string());
+                                                    " --out " + scan.string());
     EXPECT_EQ(ph.exit_code, 0) << ph.output;
     const auto r = ivorybill::testing::run_command(
         ivb + " run " + (ivorybill::testing::source_dir() / "pipelines/rig.yaml").string() + " --input " +
@@ -253,7 +258,8 @@ TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndScapulae) {
     const auto doc = nlohmann::json::parse(read_file(dir / "seed3/run/bones.json"));
     bool major = false;
     for (const auto& b : doc["bones"])
-      if (b["name"] == "l_carpometacarpus") major = b["reason"].get<std::string>().find("metacarpal pieces") != std::string::npos;
+      if (b["name"] == "l_carpometacarpus")
+        major = b["reason"].get<std::string>().find("metacarpal pieces") != std::string::npos;
     EXPECT_TRUE(major) << "the left hand of seed 3 is in two pieces";
     EXPECT_LT(bones["l_wrist"]["error_mm"].get<double>(), 3.5);
   }
@@ -262,7 +268,8 @@ TEST(RigStageSlow, OtherNoiseSeedsHandPiecesWristFallbackAndScapulae) {
     const auto& fit = joints["fits"]["r_wrist"];
     EXPECT_EQ(fit["fit"], "axes_crossing") << fit.dump();
     ASSERT_TRUE(fit["fit_report"].contains("contact_cylinder_sd_mm")) << fit.dump();
-    EXPECT_GT(fit["fit_report"]["contact_cylinder_sd_mm"].get<double>(), joints["joints"]["r_wrist"]["sd_mm"].get<double>());
+    EXPECT_GT(fit["fit_report"]["contact_cylinder_sd_mm"].get<double>(),
+              joints["joints"]["r_wrist"]["sd_mm"].get<double>());
     EXPECT_LT(rig["truth"]["joints"]["r_wrist"]["error_mm"].get<double>(), 3.5);
     EXPECT_LT(rig["truth"]["joints"]["l_shoulder"]["error_mm"].get<double>(), 1.5);
   }

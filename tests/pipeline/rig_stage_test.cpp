@@ -11,9 +11,9 @@
 #include "io/mesh_writer.h"
 #include "io/nrrd.h"
 #include "io/slicer_markups.h"
-#include "surface/mesh_metrics.h"
 #include "rig_stage_support.h"
 #include "support/test_support.h"
+#include "surface/mesh_metrics.h"
 
 namespace ivorybill::pipeline {
 namespace {
@@ -66,7 +66,8 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
     EXPECT_EQ(a.metrics["bones_found"].get<int>(),
               nlohmann::json::parse(read_file(dir / "auto" / "bones.json"))["bones"].size());
   }
-  const StageRun r = run_rig(mask, p.dir / "truth.json", dir / "run", {{"landmarks", (p.dir / "tucked.mrk.json").string()}});
+  const StageRun r =
+      run_rig(mask, p.dir / "truth.json", dir / "run", {{"landmarks", (p.dir / "tucked.mrk.json").string()}});
   EXPECT_GE(r.metrics["bones_named"].get<int>(), 30) << r.metrics.dump(1);
   const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
   EXPECT_EQ(joints["units"], "mm");
@@ -108,14 +109,16 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
                 kv["Segment" + std::to_string(i) + "_LabelValue"] == label;
     EXPECT_TRUE(listed) << "l_humerus is no segment of bones.seg.nrrd with label " << label;
     const TriMesh mesh = io::read_mesh(dir / "run" / "bones" / "l_humerus.vtp");
-    EXPECT_NEAR(surface::mesh_signed_volume_mm3(mesh), b["volume_mm3"].get<double>(), 0.25 * b["volume_mm3"].get<double>());
+    EXPECT_NEAR(surface::mesh_signed_volume_mm3(mesh), b["volume_mm3"].get<double>(),
+                0.25 * b["volume_mm3"].get<double>());
   }
 }
 
 TEST(RigStage, SecondPoseWritesFunctionalEntriesAndTheRig) {
   ivorybill::testing::ScratchDir dir;
   const Poses& p = poses();
-  const StageRun r = run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run", p.two_pose_options());
+  const StageRun r =
+      run_rig(rig_test::true_bone_mask(p.tucked), p.dir / "truth.json", dir / "run", p.two_pose_options());
   const auto joints = nlohmann::json::parse(read_file(dir / "run" / "joints.json"));
   const auto& truth = r.metrics["truth"]["joints"];
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow"}) {
@@ -133,7 +136,8 @@ TEST(RigStage, SecondPoseWritesFunctionalEntriesAndTheRig) {
   }
   EXPECT_EQ(r.metrics["functional_fits"]["poses"], 2);
   int lines = 0;
-  for (const auto& [name, j] : joints["joints"].items()) lines += j["functional"].is_object() && j["functional"]["determined"] == "line";
+  for (const auto& [name, j] : joints["joints"].items())
+    lines += j["functional"].is_object() && j["functional"]["determined"] == "line";
   EXPECT_EQ(r.metrics["functional_fits"]["joints_with_line"], lines);
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "second_pose_bones.seg.nrrd"));
   // The shoulders and elbows carried into the second scan (the tiny preset's hands are too small to track).
@@ -186,7 +190,8 @@ TEST(RigStage, MirrorsTheLeftFromTheRight) {
       EXPECT_EQ(j["source"], "mirror(r_elbow)");
       l = {j["centre"][0].get<double>(), j["centre"][1].get<double>(), j["centre"][2].get<double>()};
     }
-    if (j["name"] == "r_elbow") rr = {j["centre"][0].get<double>(), j["centre"][1].get<double>(), j["centre"][2].get<double>()};
+    if (j["name"] == "r_elbow")
+      rr = {j["centre"][0].get<double>(), j["centre"][1].get<double>(), j["centre"][2].get<double>()};
   }
   // The phantom's midsagittal plane is x = 0 (LPS): the mirrored left elbow is the right one with x negated.
   EXPECT_NEAR(l.x, -rr.x, 2.0);

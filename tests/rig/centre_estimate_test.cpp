@@ -26,7 +26,8 @@ TEST(CentreEstimate, SdFloorRaisesOnlyTheSmallDeterminedDirections) {
   // The 0.1 mm direction rises to 0.5 mm; the 2 mm one and the undetermined one keep their variance.
   const glm::dmat3 expected = turned_diagonal(0.25, 4.0, unidentified_variance_mm2);
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) EXPECT_NEAR(f.covariance[i][j], expected[i][j], 1e-6 * (1.0 + std::abs(expected[i][j])));
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(f.covariance[i][j], expected[i][j], 1e-6 * (1.0 + std::abs(expected[i][j])));
   // No floor: unchanged.
   EXPECT_EQ(with_sd_floor(e, 0.0).covariance, e.covariance);
 }

@@ -167,7 +167,8 @@ TEST(JointEstimation, RuleJointsOnTrueBones) {
   EXPECT_EQ(rules, 37);  // 5 neck joints, head, sacrum, tail base, 3 end sites; 13 per side
   // Joints between separate bones that meet (or, across a gap, at the child's end), and the knees at the femur's
   // condyles: measured 0.2-0.9 voxel.
-  for (const std::string name : {"neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "l_hip", "r_hip", "l_knee", "r_knee"})
+  for (const std::string name :
+       {"neck_2", "neck_3", "neck_4", "neck_5", "head", "tail_base", "l_hip", "r_hip", "l_knee", "r_knee"})
     EXPECT_LT(glm::length(e.find(name)->combined.centre - p.truth.at(name)), 1.0 * voxel) << name;
 }
 

@@ -70,7 +70,8 @@ TEST(ConnectedComponents, RunLabellingMatchesBreadthFirstSearchOnRandomMasks) {
   std::mt19937 rng(3);
   for (double density : {0.1, 0.3, 0.5, 0.7}) {
     // Widths of 13 and 37 exercise the 8-byte skipping with ragged tails.
-    for (std::array<std::int64_t, 3> dims : {std::array<std::int64_t, 3>{13, 9, 7}, std::array<std::int64_t, 3>{37, 11, 6}}) {
+    for (std::array<std::int64_t, 3> dims :
+         {std::array<std::int64_t, 3>{13, 9, 7}, std::array<std::int64_t, 3>{37, 11, 6}}) {
       LabelMap m = empty_mask(dims);
       std::bernoulli_distribution on(density);
       for (auto& v : m.voxels) v = on(rng) ? static_cast<std::uint8_t>(1 + rng() % 3) : 0;  // any nonzero is foreground

@@ -1,4 +1,4 @@
-// Timings at the thesis scan size (1024 x 1024 x 515 int16, 0.260 x 0.260 x 0.518 mm, REFERENCE_VALUES.md):
+// Timings at the thesis scan size (1024 x 1024 x 515 int16, 0.260 x 0.260 x 0.518 mm; docs/references.md):
 // threshold, hole filling and island removal must each stay well under 2 s on 2 cores. Slow: builds a
 // 1.08 GB volume and two 540 MB masks.
 #include <chrono>
@@ -41,12 +41,15 @@ Volume thesis_size_volume(const std::vector<Ellipsoid>& parts) {
         const double t = 1 - dy * dy - dz * dz;
         if (t <= 0) continue;
         const double half = e.semi_axes_mm.x * std::sqrt(t);
-        const auto i0 = std::max<std::int64_t>(0, std::llround(std::ceil((e.centre_mm.x - half - g.origin.x) / g.spacing.x)));
-        const auto i1 = std::min<std::int64_t>(g.dims[0] - 1, std::llround(std::floor((e.centre_mm.x + half - g.origin.x) / g.spacing.x)));
+        const auto i0 =
+            std::max<std::int64_t>(0, std::llround(std::ceil((e.centre_mm.x - half - g.origin.x) / g.spacing.x)));
+        const auto i1 = std::min<std::int64_t>(
+            g.dims[0] - 1, std::llround(std::floor((e.centre_mm.x + half - g.origin.x) / g.spacing.x)));
         for (std::int64_t i = i0; i <= i1; ++i) row[i] = e.hu;
       }
       for (std::int64_t i = 0; i < g.dims[0]; ++i) {
-        std::uint64_t h = (static_cast<std::uint64_t>(k) << 40) ^ (static_cast<std::uint64_t>(j) << 20) ^ static_cast<std::uint64_t>(i);
+        std::uint64_t h = (static_cast<std::uint64_t>(k) << 40) ^ (static_cast<std::uint64_t>(j) << 20) ^
+                          static_cast<std::uint64_t>(i);
         h = (h ^ (h >> 31)) * 0x7fb5d329728ea185ull;
         row[i] = static_cast<std::int16_t>(row[i] + static_cast<int>((h >> 40) % 41) - 20);
       }
@@ -68,13 +71,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 TEST(MasksLargeSlow, ThesisSizeTimings) {
   std::vector<Ellipsoid> parts = {
-      {{0, 0, 0}, {45, 60, 110}, 60},         // body, soft tissue
-      {{0, 10, 20}, {15, 20, 30}, -1000},     // an air sac: a hole for fill_holes
-      {{0, 0, -60}, {6, 6, 40}, 1000},        // vertebral column
-      {{-25, 0, 30}, {4, 4, 35}, 1000},       // humeri
-      {{25, 0, 30}, {4, 4, 35}, 1000},
-      {{0, -40, 60}, {12, 3, 25}, 1000},      // keel
-      {{0, 0, 95}, {15, 15, 12}, 1000},       // skull
+      {{0, 0, 0}, {45, 60, 110}, 60},                                         // body, soft tissue
+      {{0, 10, 20}, {15, 20, 30}, -1000},                                     // an air sac: a hole for fill_holes
+      {{0, 0, -60}, {6, 6, 40}, 1000},                                        // vertebral column
+      {{-25, 0, 30}, {4, 4, 35}, 1000},                                       // humeri
+      {{25, 0, 30}, {4, 4, 35}, 1000},    {{0, -40, 60}, {12, 3, 25}, 1000},  // keel
+      {{0, 0, 95}, {15, 15, 12}, 1000},                                       // skull
   };
   for (int s = 0; s < 40; ++s)  // sesamoid-sized bones and specks
     parts.push_back({{-30 + 1.5 * s, 30, -80 + 3.0 * s}, glm::dvec3(s % 2 ? 0.6 : 2.0), 1000});
@@ -107,9 +109,10 @@ TEST(MasksLargeSlow, ThesisSizeTimings) {
   EXPECT_EQ(bone_islands.kept, 5 + 20);
   EXPECT_EQ(bone_islands.removed, 20);
 
-  std::printf("thesis size 1024x1024x515: suggest_thresholds %.2f s, threshold_mask %.2f s, fill_holes %.2f s, "
-              "remove_small_components skin %.2f s, bone %.2f s\n",
-              t_suggest, t_threshold, t_fill, t_skin_islands, t_bone_islands);
+  std::printf(
+      "thesis size 1024x1024x515: suggest_thresholds %.2f s, threshold_mask %.2f s, fill_holes %.2f s, "
+      "remove_small_components skin %.2f s, bone %.2f s\n",
+      t_suggest, t_threshold, t_fill, t_skin_islands, t_bone_islands);
   // Regression guards, not the targets: the machine is shared (8.6 s was seen for the threshold while two
   // builds ran beside it); the line above prints the real numbers.
   EXPECT_LT(t_threshold, 15.0);

@@ -22,7 +22,7 @@ using phantom::Tissue;
 struct Scores {
   double dice_before = 0, dice_after = 0;
   double feather_left = 0, feather_left_before = 0;  // fraction of truth feather voxels in the mask
-  double patagium_kept = 0, patagium_before = 0;                          // fraction of truth patagium voxels in the mask
+  double patagium_kept = 0, patagium_before = 0;     // fraction of truth patagium voxels in the mask
   double removed_mm3 = 0, seconds = 0;
 };
 
@@ -82,32 +82,33 @@ Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample,
   s.feather_left = fraction_in(mask, Tissue::feather);
   s.patagium_kept = fraction_in(mask, Tissue::patagium);
   s.patagium_before = fraction_in(before, Tissue::patagium);
-  std::printf("pose %s: dice %.4f -> %.4f, feather voxels in mask %.2f%% -> %.2f%%, patagium kept %.2f%%, "
-              "removed %.0f mm3 (%d seeds, %d islands), %.2f s; %s\n",
-              phantom::to_string(pose).c_str(), s.dice_before, s.dice_after, 100 * s.feather_left_before,
-              100 * s.feather_left, 100 * s.patagium_kept, s.removed_mm3, static_cast<int>(r.seed_voxels), r.islands, s.seconds,
-              r.to_json().dump().c_str());
+  std::printf(
+      "pose %s: dice %.4f -> %.4f, feather voxels in mask %.2f%% -> %.2f%%, patagium kept %.2f%%, "
+      "removed %.0f mm3 (%d seeds, %d islands), %.2f s; %s\n",
+      phantom::to_string(pose).c_str(), s.dice_before, s.dice_after, 100 * s.feather_left_before, 100 * s.feather_left,
+      100 * s.patagium_kept, s.removed_mm3, static_cast<int>(r.seed_voxels), r.islands, s.seconds,
+      r.to_json().dump().c_str());
   return s;
 }
 
-// Targets of the issue: Dice >= 0.98, at most 2% of the truth feather voxels left, at least 95% of the
+// Accuracy targets: Dice >= 0.98, at most 2% of the truth feather voxels left, at least 95% of the
 // truth patagium kept. The skin threshold alone keeps only ~93% of the patagium (a 1.2 mm sheet in
 // 1.04 × 1.04 × 1.667 mm voxels falls below it in places); step 6 adds those voxels back. The bounds below
 // are regression bounds a little outside what the method reaches (measured: see the printed line).
 TEST(ThinStructurePhantom, SampleTucked) {
   const Scores s = run(phantom::Pose::tucked);
-  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9966 (0.9895 before)
+  EXPECT_GE(s.dice_after, 0.995);  // measured 0.9966 (0.9895 before)
   EXPECT_GT(s.dice_after, s.dice_before);
-  EXPECT_LE(s.feather_left, 0.015);        // measured 0.96% (from 60.0%; 37.5% before the second pass)
-  EXPECT_GE(s.patagium_kept, 0.98);        // measured 99.21% (the threshold kept 93.18%)
+  EXPECT_LE(s.feather_left, 0.015);  // measured 0.96% (from 60.0%; 37.5% before the second pass)
+  EXPECT_GE(s.patagium_kept, 0.98);  // measured 99.21% (the threshold kept 93.18%)
 }
 
 TEST(ThinStructurePhantom, SampleSpread) {
   const Scores s = run(phantom::Pose::spread);
-  EXPECT_GE(s.dice_after, 0.995);         // measured 0.9953 (0.9949 before; 0.9963 without step 6)
+  EXPECT_GE(s.dice_after, 0.995);  // measured 0.9953 (0.9949 before; 0.9963 without step 6)
   EXPECT_GT(s.dice_after, s.dice_before);
-  EXPECT_LE(s.feather_left, 0.02);         // measured 1.56% (from 11.9%; 5.75% before the second pass)
-  EXPECT_GE(s.patagium_kept, 0.975);       // measured 98.65% (the threshold kept 92.64%)
+  EXPECT_LE(s.feather_left, 0.02);    // measured 1.56% (from 11.9%; 5.75% before the second pass)
+  EXPECT_GE(s.patagium_kept, 0.975);  // measured 98.65% (the threshold kept 92.64%)
 }
 
 }  // namespace
@@ -142,4 +143,3 @@ TEST(ThinStructurePhantom, DISABLED_ThesisTucked) {
 }
 }  // namespace
 }  // namespace ivorybill::volume
-

@@ -35,7 +35,7 @@ TEST(VoxelNeighbours, CornerAndEdgeVoxelsKeepOnlyNeighboursOnTheGrid) {
   ImageGeometry g;
   g.dims = {3, 3, 3};
   const VoxelNeighbours full(g, Connectivity::full26), faces(g, Connectivity::faces6);
-  EXPECT_EQ(neighbours_of(full, 0).size(), 7u);   // corner: 2 x 2 x 2 − 1
+  EXPECT_EQ(neighbours_of(full, 0).size(), 7u);  // corner: 2 x 2 x 2 − 1
   EXPECT_EQ(neighbours_of(faces, 0).size(), 3u);
   EXPECT_EQ(neighbours_of(full, g.linear_index(1, 0, 0)).size(), 11u);  // edge: 3 x 2 x 2 − 1
   // A flat grid: no neighbour off the only slice, and none wraps around a row's end.
@@ -52,7 +52,7 @@ TEST(VoxelNeighbours, OffsetLengthsAndAnyOf) {
   g.spacing = {1.0, 2.0, 3.0};
   const VoxelNeighbours nb(g, Connectivity::full26);
   EXPECT_NEAR(nb.length_mm(0, g.spacing), std::sqrt(14.0), 1e-12);  // (−1, −1, −1)
-  EXPECT_NEAR(nb.length_mm(13, g.spacing), 1.0, 1e-12);              // (+1, 0, 0)
+  EXPECT_NEAR(nb.length_mm(13, g.spacing), 1.0, 1e-12);             // (+1, 0, 0)
   const std::size_t v = g.linear_index(1, 1, 1);
   EXPECT_TRUE(nb.any_of(v, [&](std::size_t w) { return w == g.linear_index(2, 2, 2); }));
   EXPECT_FALSE(nb.any_of(v, [&](std::size_t w) { return w == v || w == g.linear_index(3, 1, 1); }));

@@ -20,10 +20,9 @@ namespace {
 // (surface::voxel_set_surface: vertices where bone_surface_points puts the points).
 TriMesh label_mesh(const LabelMap& labels, std::uint8_t label, const std::array<std::int64_t, 3>& lo,
                    const std::array<std::int64_t, 3>& hi) {
-  return surface::voxel_set_surface(labels.geometry, {lo[0] - 2, lo[1] - 2, lo[2] - 2}, {hi[0] + 2, hi[1] + 2, hi[2] + 2},
-                                    [&](std::int64_t, std::int64_t, std::int64_t, std::size_t v) {
-                                      return labels.voxels[v] == label;
-                                    });
+  return surface::voxel_set_surface(
+      labels.geometry, {lo[0] - 2, lo[1] - 2, lo[2] - 2}, {hi[0] + 2, hi[1] + 2, hi[2] + 2},
+      [&](std::int64_t, std::int64_t, std::int64_t, std::size_t v) { return labels.voxels[v] == label; });
 }
 
 // A bone's name in pictures and segmentations: its own, or "unnamed_<label>".

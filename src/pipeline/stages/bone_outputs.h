@@ -19,7 +19,7 @@ struct NamedBoneMesh {
   std::uint8_t label = 0;
   std::string name;  // the bone's name, or "unnamed_<label>"
   glm::dvec3 colour{0.75};
-  TriMesh mesh;      // mm, LPS
+  TriMesh mesh;  // mm, LPS
 };
 
 // Each separated bone's surface (voxel faces, then lightly smoothed with its volume kept): named bones a

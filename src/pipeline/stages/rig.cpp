@@ -41,7 +41,9 @@ namespace ivorybill::pipeline::stages {
 namespace {
 
 using clock_type = std::chrono::steady_clock;
-double ms_since(clock_type::time_point t) { return std::chrono::duration<double, std::milli>(clock_type::now() - t).count(); }
+double ms_since(clock_type::time_point t) {
+  return std::chrono::duration<double, std::milli>(clock_type::now() - t).count();
+}
 
 std::vector<rig::BoneSeed> read_seeds(const std::string& file) {
   std::vector<rig::BoneSeed> seeds;
@@ -52,10 +54,9 @@ std::vector<rig::BoneSeed> read_seeds(const std::string& file) {
 
 // The bone mask with its pneumatic cavities filled (rig/pneumatic_cavities.h), over the mask's own (cropped) grid.
 LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, nlohmann::json& metrics) {
-  const Volume part = hu.geometry.same_grid(mask.geometry) ? hu : volume::crop(hu, volume::box_in(hu.geometry, mask.geometry));
-  rig::PneumaticCavityOptions o;
-  o.wall_voxels = 3;  // the cortex straddles voxels; measured on the sample phantom (docs/rig.md)
-  rig::PneumaticCavityResult r = rig::fill_pneumatic_cavities(part, mask, o);
+  const Volume part =
+      hu.geometry.same_grid(mask.geometry) ? hu : volume::crop(hu, volume::box_in(hu.geometry, mask.geometry));
+  rig::PneumaticCavityResult r = rig::fill_pneumatic_cavities(part, mask);
   metrics = r.to_json();
   return std::move(r.mask);
 }
@@ -99,7 +100,8 @@ SecondPoseMask read_second_pose_mask(StageContext& c, const std::string& file) {
   MaskSettings ms;
   ms.threshold_hu = c.artifacts.get<Thresholds>("thresholds").tissue_bone_hu;
   ms.min_island_mm3 = c.options.number("second_pose_min_island_mm3");
-  if (c.options.has("second_pose_thin_cortex_low_hu")) ms.thin_cortex_low_hu = c.options.number("second_pose_thin_cortex_low_hu");
+  if (c.options.has("second_pose_thin_cortex_low_hu"))
+    ms.thin_cortex_low_hu = c.options.number("second_pose_thin_cortex_low_hu");
   ms.artifact = "rig.second_pose bone mask";
   out.mask = compute_mask(scan.volume, ms, nullptr, out.metrics, {});
   nlohmann::json cavities;
@@ -145,7 +147,8 @@ void write_rig(StageContext& c, const rig::JointEstimation& est, const rig::Bone
   c.metrics["rig_root"] = est.root ? nlohmann::json(est.root_source) : nlohmann::json(nullptr);
   c.metrics["rig_built"] = false;
   if (!est.root) {
-    c.warnings.push_back("rig.json not written: neither the sternum nor the thoracic spine was found, so the rig has no root");
+    c.warnings.push_back(
+        "rig.json not written: neither the sternum nor the thoracic spine was found, so the rig has no root");
     return;
   }
   if (est.centres().empty()) {
@@ -215,16 +218,18 @@ void render_pictures(StageContext& c, const rig::JointEstimation& est, const rig
   jr.render.anterior = sep.axes.anterior, jr.render.left = sep.axes.left, jr.render.dorsal = sep.axes.dorsal;
   jr.render.title = "dorsal view: separated bones and joint centres";
   jr.render.margin = 0.12;  // room for the topmost joint's label below the title and legend lines
-  jr.legend = fmt::format("{} bones ({} named, unnamed grey); spheres of radius sd: {} fitted joint centres (red), {} placed "
-                          "by rules (orange)",
-                          bone_meshes.size(), sep.named_count(), fitted, placed);
+  jr.legend = fmt::format(
+      "{} bones ({} named, unnamed grey); spheres of radius sd: {} fitted joint centres (red), {} placed "
+      "by rules (orange)",
+      bone_meshes.size(), sep.named_count(), fitted, placed);
   render(bone_meshes, glyphs, jr, "rig_joints.png",
          fmt::format("dorsal view: bones coloured per bone, {} fitted joint centres ({}, red) and {} placed by rules "
                      "(neck, tail, digits, legs, end sites; orange) as spheres of radius sd (clamped to 1.5-6 mm)",
                      fitted, est.second_pose ? "geometric and functional combined" : "geometric", placed));
   if (est.second_pose && !est.second_pose->tracking.labels.voxels.empty()) {
     std::vector<qa::JointGlyph> carried;
-    for (const auto& [joint, p] : est.second_pose_centres()) carried.push_back({joint, p, est.find(joint)->combined.sd_mm(), red});
+    for (const auto& [joint, p] : est.second_pose_centres())
+      carried.push_back({joint, p, est.find(joint)->combined.sd_mm(), red});
     const std::vector<NamedBoneMesh> second = tracked_bone_meshes(est.second_pose->tracking.labels, bone_meshes);
     qa::JointRenderOptions jr2 = jr;
     jr2.render.title = "second pose: bones found by registration";
@@ -253,11 +258,12 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
   nlohmann::json registrations = nlohmann::json::object(), tracking = nlohmann::json::object();
   double total_ms = 0.0, max_ms = 0.0;
   for (const auto& [link, tb] : pose.tracking.bones) {
-    registrations[link] = tb.ok ? nlohmann::json{{"rms_mm", tb.registration.rms_mm},
-                                                 {"rotation_deg", tb.registration.rotation_deg},
-                                                 {"iterations", tb.registration.iterations},
-                                                 {"solve_ms", tb.registration.solve_ms}}
-                                : nlohmann::json{{"failed", fmt::format("{} not found in {}: {}", link, second_pose_name, tb.reason)}};
+    registrations[link] =
+        tb.ok ? nlohmann::json{{"rms_mm", tb.registration.rms_mm},
+                               {"rotation_deg", tb.registration.rotation_deg},
+                               {"iterations", tb.registration.iterations},
+                               {"solve_ms", tb.registration.solve_ms}}
+              : nlohmann::json{{"failed", fmt::format("{} not found in {}: {}", link, second_pose_name, tb.reason)}};
     tracking[link] = tb.to_json();
     total_ms += 1e3 * tb.seconds;
     if (tb.ok) max_ms = std::max(max_ms, tb.registration.solve_ms);
@@ -285,10 +291,12 @@ StageDefinition rig_stage() {
   s.version = 9;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
-      "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, rig.json, report/rig_joints.png";
+      "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
+      "rig.json, report/rig_joints.png";
   s.consumes = {"bone_mask", "thresholds", "volume"};
   s.optional_consumes = {"symmetry_plane"};  // the midsagittal plane when a symmetry stage ran
   s.produces = {};
+  const rig::BoneSeparationOptions sep;
   const rig::JointEstimationOptions est;
   s.options = {
       input_path_option("landmarks",
@@ -318,12 +326,12 @@ StageDefinition rig_stage() {
       boolean_option("pneumatic_cavities", true,
                      "fill enclosed air walled brighter than flesh and tied to bone into the bone mask (a pneumatized "
                      "humerus's 0.6 mm cortex is 150-300 HU at 1 mm voxels; without it the bone falls apart)"),
-      number_option("max_hole_mm3", 100.0, 0.0, 1e6, "mm3",
+      number_option("max_hole_mm3", sep.max_hole_mm3, 0.0, 1e6, "mm3",
                     "bone separation: enclosed holes of the bone mask up to this size are bone (0: none filled)"),
-      number_option("thickness_jump_ratio", 0.7, 0.0, 0.99, "",
+      number_option("thickness_jump_ratio", sep.thickness_jump_ratio, 0.0, 0.99, "",
                     "bone separation: split where the inscribed-ball thickness drops below this fraction of the "
                     "thicker side's (a thin blade or a folded forearm against the humerus; 0: no such split)"),
-      number_option("min_split_depth_voxels", 0.6, 0.0, 10.0, "voxels",
+      number_option("min_split_depth_voxels", sep.min_split_depth_voxels, 0.0, 10.0, "voxels",
                     "bone separation: a constriction splits when the thinner side's thickness exceeds the saddle's "
                     "by this many voxel sizes"),
       number_option("contact_mm", est.geometric.hinge_patch.contact_mm, 0.1, 50.0, "mm",
@@ -352,9 +360,10 @@ StageDefinition rig_stage() {
   s.run = [](StageContext& c) {
     const auto t0 = clock_type::now();
     const LabelMap& bone_mask = c.artifacts.get<LabelMap>("bone_mask");
-    const LabelMap mask = c.options.boolean("pneumatic_cavities")
-                              ? with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), bone_mask, c.metrics["pneumatic_cavities"])
-                              : bone_mask;
+    const LabelMap mask =
+        c.options.boolean("pneumatic_cavities")
+            ? with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), bone_mask, c.metrics["pneumatic_cavities"])
+            : bone_mask;
     std::optional<Plane> plane;
     if (c.artifacts.has("symmetry_plane")) plane = c.artifacts.get<Plane>("symmetry_plane");
 
@@ -375,19 +384,25 @@ StageDefinition rig_stage() {
     std::optional<SecondPoseMask> second;
     if (!second_file.empty()) second = read_second_pose_mask(c, second_file);
     const std::string second_name = fmt::format("the second pose ({})", second_file);
-    const rig::JointEstimation est = rig::estimate_joints(sep, second ? &second->mask : nullptr, estimation_options(c.options),
-                                                          sub_progress(c.progress, 0.5, 0.9), second_name);
+    const rig::JointEstimation est =
+        rig::estimate_joints(sep, second ? &second->mask : nullptr, estimation_options(c.options),
+                             sub_progress(c.progress, 0.5, 0.9), second_name);
     for (const auto& w : est.warnings) c.warnings.push_back(w);
-    if (est.second_pose) write_bone_segmentation(c.run_dir, est.second_pose->tracking.labels, sep, bone_meshes, "second_pose_bones.seg.nrrd");
+    if (est.second_pose)
+      write_bone_segmentation(c.run_dir, est.second_pose->tracking.labels, sep, bone_meshes,
+                              "second_pose_bones.seg.nrrd");
     write_joint_outputs(c, est, landmarks, second_file, plane.has_value());
     write_rig(c, est, sep, plane);
-    if (c.options.boolean("picture")) render_pictures(c, est, sep, bone_meshes, second_file);
-    else c.metrics["images"] = nlohmann::json::array();
+    if (c.options.boolean("picture"))
+      render_pictures(c, est, sep, bone_meshes, second_file);
+    else
+      c.metrics["images"] = nlohmann::json::array();
 
     // Metrics.
     c.metrics["second_pose"] = second_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(second_file);
-    c.metrics["functional_fits"] = second ? functional_metrics(est, *second, second_name)
-                                          : nlohmann::json("not run: one scan only (rig.second_pose empty); geometric fits only");
+    c.metrics["functional_fits"] =
+        second ? functional_metrics(est, *second, second_name)
+               : nlohmann::json("not run: one scan only (rig.second_pose empty); geometric fits only");
     c.metrics["geometric_ms"] = est.geometric_ms;
     c.metrics["rule_joints_ms"] = est.rule_ms;
     c.metrics["bones_found"] = sep.bones.size();
@@ -401,8 +416,9 @@ StageDefinition rig_stage() {
     c.metrics["midsagittal_plane"] = plane ? "symmetry_plane" : "estimated";
     c.metrics["truth"] = nullptr;
     if (!c.truth.empty()) {
-      nlohmann::json truth = rig::joint_errors_against_truth(
-          est, rig::truth_joint_centres(nlohmann::json::parse(read_file(c.truth))), surface::distance_voxel_size_mm(mask.geometry));
+      nlohmann::json truth =
+          rig::joint_errors_against_truth(est, rig::truth_joint_centres(nlohmann::json::parse(read_file(c.truth))),
+                                          surface::distance_voxel_size_mm(mask.geometry));
       c.metrics["root_offset_mm"] = truth["root_offset_mm"];
       truth["file"] = c.truth.string();
       c.metrics["truth"] = truth;

@@ -37,7 +37,8 @@ TEST(JointEstimationSlow, SampleTwoPosesOnTrueBones) {
   const JointEstimation e = estimate_joints(sep, &second);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const glm::dvec3 s = tucked.bones.geometry.spacing;
-  const nlohmann::json truth = joint_errors_against_truth(e, truth_joint_centres(tucked.truth), std::cbrt(s.x * s.y * s.z));
+  const nlohmann::json truth =
+      joint_errors_against_truth(e, truth_joint_centres(tucked.truth), std::cbrt(s.x * s.y * s.z));
   const auto& t = truth["joints"];
   std::printf("sample, true bones, tucked -> spread (separation and estimation %.2f s):\n", seconds);
   for (const std::string name : {"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"})

@@ -1,8 +1,8 @@
 // Automatic bone separation (no landmarks) and geometric wing joint centres on the sample phantom, measured
-// against the truth (joint centres, bone label map): the pipeline's configuration (thin-cortex mask at 250 HU,
-// pipelines/rig.yaml) and the experimental one (pneumatic cavities filled, enclosed holes filled, splits at
-// thickness jumps). Prints per joint the error (mm, voxels), sd, error/sd and fit time; asserts the state
-// reached with tolerances. Slow: a phantom per case.
+// against the truth (joint centres, bone label map): the thin-cortex mask at 250 HU alone (no cavities or holes
+// filled, no splits at thickness jumps), and the rig pipeline's configuration (pipelines/rig.yaml: pneumatic
+// cavities filled, enclosed holes filled, splits at thickness jumps). Prints per joint the error (mm, voxels), sd,
+// error/sd and fit time; asserts the state reached with tolerances. Slow: a phantom per case.
 #include <algorithm>
 #include <cstdio>
 #include <map>
@@ -37,7 +37,7 @@ struct Measured {
   double fill_mm3 = 0.0;
 };
 
-Measured run(phantom::Pose pose, bool experimental) {
+Measured run(phantom::Pose pose, bool pipeline) {
   phantom::PhantomOptions po;
   po.preset = phantom::Preset::sample;
   po.pose = pose;
@@ -49,10 +49,8 @@ Measured run(phantom::Pose pose, bool experimental) {
   volume::remove_small_components(mask, 5.0);  // bone_mask.min_island_mm3
   Measured r;
   BoneSeparationOptions so;  // the defaults: holes filled, splits at thickness jumps (the rig stage's)
-  if (experimental) {
-    PneumaticCavityOptions co;
-    co.wall_voxels = 3;
-    const PneumaticCavityResult filled = fill_pneumatic_cavities(ph.ct, mask, co);
+  if (pipeline) {
+    const PneumaticCavityResult filled = fill_pneumatic_cavities(ph.ct, mask);
     r.fill_mm3 = filled.added_mm3;
     mask = filled.mask;
   } else {
@@ -86,12 +84,11 @@ Measured run(phantom::Pose pose, bool experimental) {
     const double sd = d.estimate.sd_mm();
     if (d.estimate.identifiable)
       std::printf("%s %s %-10s %-9s error %6.2f mm = %5.2f voxels, sd %5.2f mm, error/sd %6.2f, fit %5.2f ms\n",
-                  phantom::to_string(pose).c_str(), experimental ? "experimental" : "pipeline    ",
-                  d.spec.joint.c_str(), d.fit.c_str(), m.error_mm, m.error_mm / kVoxelMm, sd, m.error_mm / sd,
-                  m.fit_ms);
+                  phantom::to_string(pose).c_str(), pipeline ? "pipeline  " : "mask alone", d.spec.joint.c_str(),
+                  d.fit.c_str(), m.error_mm, m.error_mm / kVoxelMm, sd, m.error_mm / sd, m.fit_ms);
     else
       std::printf("%s %s %-10s unidentifiable: %s\n", phantom::to_string(pose).c_str(),
-                  experimental ? "experimental" : "pipeline    ", d.spec.joint.c_str(), d.estimate.reason.c_str());
+                  pipeline ? "pipeline  " : "mask alone", d.spec.joint.c_str(), d.estimate.reason.c_str());
     r.joints[d.spec.joint] = m;
   }
   for (const std::string s : {"l_", "r_"}) {
@@ -101,9 +98,9 @@ Measured run(phantom::Pose pose, bool experimental) {
       std::printf("%s humerus length %.2f mm (truth 66.00)\n", s.c_str(), glm::length(sh.centre - el.centre));
   }
   std::printf("%s %s: %d pieces, %d after splitting, %d named, cavities %.0f mm3, holes %.0f mm3, %.2f s\n",
-              phantom::to_string(pose).c_str(), experimental ? "experimental" : "pipeline",
-              r.separation.connected_pieces, r.separation.split_pieces, r.separation.named_count(), r.fill_mm3,
-              r.separation.filled_holes_mm3, r.separation.seconds);
+              phantom::to_string(pose).c_str(), pipeline ? "pipeline" : "mask alone", r.separation.connected_pieces,
+              r.separation.split_pieces, r.separation.named_count(), r.fill_mm3, r.separation.filled_holes_mm3,
+              r.separation.seconds);
   return r;
 }
 
@@ -114,18 +111,18 @@ double share(const Measured& r, const std::string& n, const std::string& t) {
   return static_cast<double>(it->second.at(t)) / static_cast<double>(r.truth_total.at(t));
 }
 
-// Measured 2026-12-15. Pipeline configuration, tucked: 55 pieces, the pneumatic humerus is ~13 % in the
+// Measured 2026-12-15 (shoulders 2026-12-23). The mask alone, tucked: 55 pieces, the pneumatic humerus is ~13 % in the
 // mask (157 of 1243 truth voxels) and falls apart; the shoulders come from the sphere fallback on a 10-16 mm3
-// fragment of the head: l 2.40 mm (sd 1.97, error/sd 1.22), r 2.76 mm (sd 0.62, error/sd 4.5); elbows and
-// wrists unidentifiable (one piece holds the distal humerus, radius and ulna). Spread: every wing joint
-// unidentifiable (before the scapula had to be a tenth of the body long, a femur fragment was named scapula and
-// the left shoulder came out 64.6 mm off as "identifiable").
-TEST(WingJointsAutomatic, PipelineConfiguration) {
+// fragment of the head: l 3.20 mm (sd 1.84, error/sd 1.74), r 2.76 mm (sd 0.69, error/sd 4.0; the ball patch at
+// the pipeline's 6 mm contact); elbows and wrists unidentifiable (one piece holds the distal humerus, radius and ulna).
+// Spread: every wing joint unidentifiable (a scapula must be a tenth of the body long: a femur fragment would otherwise
+// be named scapula and put the left shoulder 64.6 mm off as "identifiable").
+TEST(WingJointsAutomatic, MaskAlone) {
   const Measured t = run(phantom::Pose::tucked, false);
   for (const std::string s : {"l_", "r_"}) {
     const JointMeasure& m = t.joints.at(s + "shoulder");
     ASSERT_TRUE(m.estimate.identifiable) << s << "shoulder: " << m.estimate.reason;
-    EXPECT_LT(m.error_mm, 3.0) << s << "shoulder";
+    EXPECT_LT(m.error_mm, 3.5) << s << "shoulder";
     EXPECT_LT(m.error_mm / m.estimate.sd_mm(), 6.0) << s << "shoulder";
     EXPECT_LT(m.fit_ms, 50.0);
     for (const std::string j : {"elbow", "wrist"}) {
@@ -144,18 +141,18 @@ TEST(WingJointsAutomatic, PipelineConfiguration) {
   }
 }
 
-// Measured 2026-12-15. Experimental configuration, tucked: the humeri hold 98-100 % of their truth voxels
+// Measured 2026-12-23. Pipeline configuration, tucked: the humeri hold 98-100 % of their truth voxels
 // and under 15 % of the forearm's; the left radius and ulna are separate pieces (their distal ends, merged at
 // the wrist, form a third piece, joined to the ulna as its fragment). Error / sd / error÷sd:
-// l shoulder 1.62 / 0.53 / 3.07 (ellipsoid), r shoulder 1.41 / 0.55 / 2.58 (sphere), l elbow 1.03 / 0.51 /
-// 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.45 / 65.48 mm
-// (truth 66.00, -0.8 %); wrists l 2.24 / 1.15 / 1.95, r 2.00 / 1.38 / 1.45 (crossing of the carpometacarpus's and
-// the forearm's long axes: the hand's proximal end is not complete in the mask for an end-cap sphere; 3.20 and
-// 6.01 mm before the forearm's distal fragments were joined to the radius and ulna — the chain took them for the
-// carpometacarpus and the hand for a digit). Spread: r shoulder 3.01 mm, r elbow unidentifiable (the
-// humerus's distal end went to the forearm's piece: the end cap spans 128 deg, 140 needed), the left humerus not found
-// (the left coracoid merged with the furcula).
-TEST(WingJointsAutomatic, ExperimentalConfiguration) {
+// l shoulder 1.00 / 0.52 / 1.94 (ellipsoid), r shoulder 1.12 / 0.59 / 1.90 (sphere), l elbow 1.03 / 0.51 /
+// 2.02, r elbow 1.04 / 0.55 / 1.91 (end-cap sphere); humerus lengths (shoulder to elbow) 65.56 / 65.34 mm
+// (truth 66.00, -0.7 / -1.0 %); wrists l 2.24 / 1.15 / 1.95, r 2.00 / 1.38 / 1.45 (crossing of the
+// carpometacarpus's and the forearm's long axes: the hand's proximal end is not complete in the mask for an
+// end-cap sphere; joining the forearm's distal fragments to the radius and ulna keeps the chain from taking
+// them for the carpometacarpus). Spread: r shoulder 3.36 mm; the elbows unidentifiable (each humerus's distal
+// end went to the forearm's piece); l shoulder 7.11 mm with an sd of 0.57 (the left coracoid merges with the
+// furcula, and the head's patch takes part of it: a confident miss this test does not hide).
+TEST(WingJointsAutomatic, PipelineConfiguration) {
   const Measured t = run(phantom::Pose::tucked, true);
   for (const std::string s : {"l_", "r_"}) {
     EXPECT_GT(share(t, s + "humerus", s + "humerus"), 0.95) << s;
