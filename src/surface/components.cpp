@@ -62,24 +62,28 @@ ComponentLabels label_components(const TriMesh& mesh) {
 
 namespace {
 
+// Appends triangle f of `mesh` to `out`, its vertices renumbered in first-use order through `remap` (-1: not yet
+// in `out`).
+void append_triangle(const TriMesh& mesh, std::size_t f, std::vector<std::int32_t>& remap, TriMesh& out) {
+  std::array<std::int32_t, 3> t;
+  for (int k = 0; k < 3; ++k) {
+    std::int32_t& r = remap[mesh.triangles[f][k]];
+    if (r < 0) {
+      r = static_cast<std::int32_t>(out.vertices.size());
+      out.vertices.push_back(mesh.vertices[mesh.triangles[f][k]]);
+    }
+    t[k] = r;
+  }
+  out.triangles.push_back(t);
+}
+
 // The triangles whose component is selected, vertices renumbered compactly in first-use order.
 TriMesh extract(const TriMesh& mesh, const std::vector<std::int32_t>& triangle_component,
                 const std::vector<char>& selected) {
   TriMesh out;
   std::vector<std::int32_t> remap(mesh.vertices.size(), -1);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    if (!selected[triangle_component[f]]) continue;
-    std::array<std::int32_t, 3> t;
-    for (int k = 0; k < 3; ++k) {
-      std::int32_t& r = remap[mesh.triangles[f][k]];
-      if (r < 0) {
-        r = static_cast<std::int32_t>(out.vertices.size());
-        out.vertices.push_back(mesh.vertices[mesh.triangles[f][k]]);
-      }
-      t[k] = r;
-    }
-    out.triangles.push_back(t);
-  }
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    if (selected[triangle_component[f]]) append_triangle(mesh, f, remap, out);
   return out;
 }
 
@@ -95,18 +99,7 @@ std::vector<TriMesh> split_components(const TriMesh& mesh) {
   for (std::size_t c = 0; c < parts.size(); ++c) {
     TriMesh& out = parts[c];
     out.triangles.reserve(triangles_of[c].size());
-    for (std::size_t f : triangles_of[c]) {
-      std::array<std::int32_t, 3> t;
-      for (int k = 0; k < 3; ++k) {
-        std::int32_t& r = remap[mesh.triangles[f][k]];
-        if (r < 0) {
-          r = static_cast<std::int32_t>(out.vertices.size());
-          out.vertices.push_back(mesh.vertices[mesh.triangles[f][k]]);
-        }
-        t[k] = r;
-      }
-      out.triangles.push_back(t);
-    }
+    for (std::size_t f : triangles_of[c]) append_triangle(mesh, f, remap, out);
     // Components share no vertices, so remap entries of this one are never read again by another.
   }
   return parts;
