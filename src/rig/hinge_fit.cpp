@@ -95,6 +95,229 @@ void coverage(const std::vector<dvec3>& points, const dvec3& x0, const dvec3& d,
   extent = at(0.95) - at(0.05);
 }
 
+// The axes to start from: the caller's hint, else the points' principal axes (the circle: the normal
+// of their plane only).
+std::vector<dvec3> start_axes(const HingeFitOptions& options, const PrincipalAxes& pa) {
+  std::vector<dvec3> starts;
+  if (glm::length(options.axis_hint) > 0.0)
+    starts.push_back(glm::normalize(options.axis_hint));
+  else if (options.model == HingeModel::circle)
+    starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(0))));
+  else
+    for (int k = 0; k < 3; ++k) starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(k))));
+  return starts;
+}
+
+// A start axis d with a basis (e1, e2) across it and the algebraic circle (c2, r0) of the points
+// projected onto that plane; rms: the circle's geometric RMS relative to its radius.
+struct ScreenedStart {
+  dvec3 d, e1, e2;
+  Eigen::Vector2d c2;
+  double r0 = 0.0, rms = 0.0;
+};
+
+// The starts whose projected points define a circle, most circular first. Refining only the best (the
+// others only when it fails) saves a slow solve from each wrong axis.
+std::vector<ScreenedStart> screen_starts(const std::vector<dvec3>& local, const std::vector<dvec3>& axes) {
+  std::vector<ScreenedStart> screened;
+  for (const dvec3& d0 : axes) {
+    ScreenedStart st;
+    st.d = d0;
+    perpendicular_basis(d0, st.e1, st.e2);
+    std::vector<Eigen::Vector2d> q;
+    q.reserve(local.size());
+    for (const auto& p : local) q.emplace_back(glm::dot(p, st.e1), glm::dot(p, st.e2));
+    if (!algebraic_circle(q, st.c2, st.r0)) continue;
+    double s2 = 0.0;
+    for (const auto& x : q) s2 += std::pow((x - st.c2).norm() - st.r0, 2);
+    st.rms = std::sqrt(s2 / static_cast<double>(q.size())) / st.r0;
+    screened.push_back(st);
+  }
+  std::sort(screened.begin(), screened.end(),
+            [](const ScreenedStart& a, const ScreenedStart& b) { return a.rms < b.rms; });
+  return screened;
+}
+
+// The parameter blocks of one refinement, set from its start; Ceres updates them in place. The
+// cylinder uses d, uv (the axis point in the start's (e1, e2) plane) and rad; the circle c, d and rad.
+struct HingeParameters {
+  double d[3], rad[1], uv[2], c[3];
+
+  explicit HingeParameters(const ScreenedStart& st) : d{st.d.x, st.d.y, st.d.z}, rad{st.r0}, uv{st.c2(0), st.c2(1)} {
+    const dvec3 c0 = st.c2(0) * st.e1 + st.c2(1) * st.e2;
+    c[0] = c0.x, c[1] = c0.y, c[2] = c0.z;
+  }
+};
+
+void add_residuals(ceres::Problem& problem, HingeParameters& x, const ScreenedStart& st,
+                   const std::vector<dvec3>& local, const HingeFitOptions& options) {
+  for (const auto& p : local) {
+    if (options.model == HingeModel::cylinder)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CylinderResidual, 1, 3, 2, 1>(
+                                   new CylinderResidual{p, dvec3(0.0), st.e1, st.e2}),
+                               make_loss(options.loss), x.d, x.uv, x.rad);
+    else
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CircleResidual, 2, 3, 3, 1>(new CircleResidual{p}),
+                               make_loss(options.loss), x.c, x.d, x.rad);
+  }
+  problem.SetManifold(x.d, new ceres::SphereManifold<3>());
+  problem.SetParameterLowerBound(x.rad, 0, 0.0);
+}
+
+// Sums over the residuals of a fit (the covariance's scale): all, within 3 loss scales, and weighted by
+// the loss; res1 and wts1 hold each point's cylinder residual (the circle's radial one) and its weight.
+struct ResidualStats {
+  double sum2 = 0.0, in2 = 0.0, wsum = 0.0, wr2 = 0.0;
+  int inliers = 0, count = 0;
+  std::vector<double> res1, wts1;
+};
+
+ResidualStats residual_stats(const std::vector<dvec3>& local, const dvec3& x0, const dvec3& axis, double radius,
+                             const HingeFitOptions& options) {
+  ResidualStats s;
+  for (const auto& p : local) {
+    const dvec3 v = p - x0;
+    double res[2];
+    int m = 1;
+    if (options.model == HingeModel::cylinder) {
+      res[0] = glm::length(glm::cross(v, axis)) - radius;
+    } else {
+      const double h = glm::dot(v, axis);
+      res[0] = h, res[1] = glm::length(v - h * axis) - radius, m = 2;
+    }
+    s.res1.push_back(res[m - 1]), s.wts1.push_back(loss_weight(options.loss, res[m - 1]));
+    for (int k = 0; k < m; ++k) {
+      const double e = res[k];
+      s.sum2 += e * e, ++s.count;
+      if (options.loss.kind == LossKind::none || std::abs(e) <= 3.0 * options.loss.scale_mm)
+        s.in2 += e * e, ++s.inliers;
+      const double w = loss_weight(options.loss, e);
+      s.wsum += w, s.wr2 += w * e * e;
+    }
+  }
+  return s;
+}
+
+// The covariances of the axis, the radius and the axis point, scaled by the residual variance; the
+// point's never below its cluster-robust covariance (fit_support.h).
+void set_covariances(ceres::Problem& problem, const ceres::Covariance& covariance, HingeParameters& x,
+                     const ScreenedStart& st, const std::vector<dvec3>& local, double variance,
+                     const HingeFitOptions& options, HingeFitResult& r) {
+  double dcov[9], rcov[1];
+  covariance.GetCovarianceBlock(x.d, x.d, dcov);
+  covariance.GetCovarianceBlock(x.rad, x.rad, rcov);
+  r.axis_covariance = variance * from_row_major(dcov);
+  r.radius_sd_mm = std::sqrt(std::max(0.0, variance * rcov[0]));
+  if (options.model == HingeModel::circle) {
+    double ccov[9];
+    covariance.GetCovarianceBlock(x.c, x.c, ccov);
+    r.point_covariance = variance * from_row_major(ccov);
+    if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {x.c, x.d, x.rad}, local, 2,
+                                                     options.correlation_length_mm, kMinClusters, 0, 3, v, r.clusters))
+      r.point_covariance = to_glm_mat(Eigen::Matrix3d(covariance_max(to_eigen(r.point_covariance), v)));
+    return;
+  }
+  // The cylinder's point moves in the (e1, e2) plane: its covariance there, carried into 3-D.
+  double uvcov[4];
+  covariance.GetCovarianceBlock(x.uv, x.uv, uvcov);
+  const dvec3 basis[2] = {st.e1, st.e2};
+  glm::dmat3 pc(0.0);
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) pc += uvcov[2 * a + b] * glm::outerProduct(basis[a], basis[b]);
+  Eigen::Matrix2d model;
+  model << uvcov[0], uvcov[1], uvcov[2], uvcov[3];
+  model *= variance;
+  if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {x.d, x.uv, x.rad}, local, 1, options.correlation_length_mm,
+                                                   kMinClusters, 2, 2, v, r.clusters)) {
+    const Eigen::MatrixXd m2 = covariance_max(model, v);
+    pc = glm::dmat3(0.0);
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) pc += m2(a, b) * glm::outerProduct(basis[a], basis[b]);
+    r.point_covariance = pc;
+  } else {
+    r.point_covariance = variance * pc;
+  }
+}
+
+// The Ceres fit from one start. On success fills r's fit (axis, point, radius, residuals, covariances,
+// coverage) and returns true; on failure returns false, with why in failure when there is a reason.
+bool refine_start(const ScreenedStart& st, const std::vector<dvec3>& local, const dvec3& mean,
+                  const HingeFitOptions& options, HingeFitResult& r, std::string& failure) {
+  HingeParameters x(st);
+  ceres::Problem problem;
+  add_residuals(problem, x, st, local, options);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // few unknowns, thousands of rows
+  so.logging_type = ceres::SILENT;
+  so.max_num_iterations = options.max_iterations;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) {
+    failure = "the Ceres solve failed: " + summary.message;
+    return false;
+  }
+  if (!(summary.final_cost < std::numeric_limits<double>::infinity())) return false;  // no finite cost: no fit
+
+  const dvec3 axis = glm::normalize(dvec3(x.d[0], x.d[1], x.d[2]));
+  const dvec3 x0 =
+      options.model == HingeModel::cylinder ? x.uv[0] * st.e1 + x.uv[1] * st.e2 : dvec3(x.c[0], x.c[1], x.c[2]);
+  const ResidualStats s = residual_stats(local, x0, axis, x.rad[0], options);
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = 0;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{x.d, x.d}, {x.rad, x.rad}};
+  if (options.model == HingeModel::cylinder)
+    blocks.push_back({x.uv, x.uv});
+  else
+    blocks.push_back({x.c, x.c});
+  if (!covariance.Compute(blocks, &problem)) {
+    failure = "the fit's Jacobian is rank-deficient: the points do not determine an axis";
+    return false;
+  }
+  r.iterations = static_cast<int>(summary.iterations.size());
+  const int n_params = options.model == HingeModel::cylinder ? 5 : 6;
+  double variance = s.wsum > n_params ? s.wr2 / (s.wsum - n_params) : 0.0;
+  r.residual_sd_mm = std::sqrt(variance);
+  r.correlation_inflation = correlation_inflation(local, s.res1, s.wts1, options.correlation_length_mm);
+  variance *= r.correlation_inflation;
+  r.rms_residual_all_mm = std::sqrt(s.sum2 / s.count);
+  r.rms_residual_mm = s.inliers ? std::sqrt(s.in2 / s.inliers) : 0.0;
+  r.inliers = options.model == HingeModel::cylinder ? s.inliers : s.inliers / 2;
+  set_covariances(problem, covariance, x, st, local, variance, options, r);
+  r.axis = canonical_sign(axis);
+  r.point = x0 + mean;
+  r.radius_mm = x.rad[0];
+  coverage(local, x0, axis, r.arc_deg, r.axial_extent_mm);
+  return true;
+}
+
+// Why a fitted hinge does not define an axis, or "": too short an arc, a ring for a cylinder, or sds
+// above the limits.
+std::string identifiability_problem(const HingeFitResult& r, const HingeFitOptions& options) {
+  if (r.arc_deg < options.min_arc_deg)
+    return fmt::format(
+        "the points span an arc of {:.1f} deg around the axis (radius {:.2f} mm), at least {:.1f} "
+        "deg needed: too flat to define an axis",
+        r.arc_deg, r.radius_mm, options.min_arc_deg);
+  if (options.model == HingeModel::cylinder && r.axial_extent_mm < options.min_axial_extent_fraction * r.radius_mm)
+    return fmt::format(
+        "the points extend {:.3g} mm along the axis, less than {:.3g} of the radius {:.3g} mm: a "
+        "ring defines no cylinder axis (use the circle model)",
+        r.axial_extent_mm, options.min_axial_extent_fraction, r.radius_mm);
+  if (!(r.axis_sd_deg <= options.max_axis_sd_deg))
+    return fmt::format(
+        "the axis direction's sd {:.3g} deg exceeds the limit {:.3g} deg (the points extend {:.3g} "
+        "mm along the axis{})",
+        r.axis_sd_deg, options.max_axis_sd_deg, r.axial_extent_mm,
+        options.model == HingeModel::cylinder ? "; for a ring of points use the circle model" : "");
+  if (!(r.point_sd_mm <= options.max_point_sd_mm))
+    return fmt::format("the axis point's sd {:.3g} mm exceeds the limit {:.3g} mm", r.point_sd_mm,
+                       options.max_point_sd_mm);
+  return "";
+}
+
 }  // namespace
 
 std::string to_string(HingeModel model) { return model == HingeModel::circle ? "circle" : "cylinder"; }
@@ -193,188 +416,20 @@ HingeFitResult fit_hinge(const std::vector<dvec3>& points, const HingeFitOptions
   local.reserve(points.size());
   for (const auto& p : points) local.push_back(p - mean);
 
-  std::vector<dvec3> starts;
-  if (glm::length(options.axis_hint) > 0.0)
-    starts.push_back(glm::normalize(options.axis_hint));
-  else if (options.model == HingeModel::circle)
-    starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(0))));
-  else
-    for (int k = 0; k < 3; ++k) starts.push_back(to_glm(Eigen::Vector3d(pa.axes.col(k))));
-
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // few unknowns, thousands of rows
-  so.logging_type = ceres::SILENT;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = 1;
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = 0;
-
-  double best_cost = std::numeric_limits<double>::infinity();
-  bool any = false;
-  double variance = 0.0;
-  std::string last_failure = "no start converged";
-  const int n_params = options.model == HingeModel::cylinder ? 5 : 6;
-  // Screen the starts by how well the points, projected along each, fit a circle (geometric RMS of the
-  // algebraic circle), and refine the best first; the others only when it fails. Refining every start
-  // costs a slow solve from each wrong axis.
-  struct Start {
-    dvec3 d, e1, e2;
-    Eigen::Vector2d c2;
-    double r0 = 0.0, rms = 0.0;
-  };
-  std::vector<Start> screened;
-  for (const dvec3& d0 : starts) {
-    Start st;
-    st.d = d0;
-    perpendicular_basis(d0, st.e1, st.e2);
-    std::vector<Eigen::Vector2d> q;
-    q.reserve(local.size());
-    for (const auto& p : local) q.emplace_back(glm::dot(p, st.e1), glm::dot(p, st.e2));
-    if (!algebraic_circle(q, st.c2, st.r0)) continue;
-    double s2 = 0.0;
-    for (const auto& x : q) s2 += std::pow((x - st.c2).norm() - st.r0, 2);
-    st.rms = std::sqrt(s2 / static_cast<double>(q.size())) / st.r0;
-    screened.push_back(st);
-  }
+  const std::vector<ScreenedStart> screened = screen_starts(local, start_axes(options, pa));
   if (screened.empty()) return fail("the projected points define no circle along any start axis");
-  std::sort(screened.begin(), screened.end(), [](const Start& a, const Start& b) { return a.rms < b.rms; });
-  for (const Start& st : screened) {
-    if (any) break;
-    const dvec3 &d0 = st.d, &e1 = st.e1, &e2 = st.e2;
-    const Eigen::Vector2d& c2 = st.c2;
-    const double r0 = st.r0;
-    double d[3] = {d0.x, d0.y, d0.z}, rad[1] = {r0};
-    double uv[2] = {c2(0), c2(1)};
-    dvec3 c0 = c2(0) * e1 + c2(1) * e2;
-    double c[3] = {c0.x, c0.y, c0.z};
-    ceres::Problem problem;
-    for (const auto& p : local) {
-      if (options.model == HingeModel::cylinder)
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<CylinderResidual, 1, 3, 2, 1>(new CylinderResidual{p, dvec3(0.0), e1, e2}),
-            make_loss(options.loss), d, uv, rad);
-      else
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CircleResidual, 2, 3, 3, 1>(new CircleResidual{p}),
-                                 make_loss(options.loss), c, d, rad);
-    }
-    problem.SetManifold(d, new ceres::SphereManifold<3>());
-    problem.SetParameterLowerBound(rad, 0, 0.0);
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    if (!summary.IsSolutionUsable()) {
-      last_failure = "the Ceres solve failed: " + summary.message;
-      continue;
-    }
-    if (!(summary.final_cost < best_cost)) continue;
-
-    const dvec3 axis = glm::normalize(dvec3(d[0], d[1], d[2]));
-    const dvec3 x0 = options.model == HingeModel::cylinder ? uv[0] * e1 + uv[1] * e2 : dvec3(c[0], c[1], c[2]);
-    // Residual statistics (the covariance's scale).
-    double sum2 = 0.0, in2 = 0.0, wsum = 0.0, wr2 = 0.0;
-    int inliers = 0, count = 0;
-    std::vector<double> res1, wts1;  // the cylinder's residual per point (the circle's radial one)
-    for (const auto& p : local) {
-      const dvec3 v = p - x0;
-      double res[2];
-      int m = 1;
-      if (options.model == HingeModel::cylinder) {
-        res[0] = glm::length(glm::cross(v, axis)) - rad[0];
-      } else {
-        const double h = glm::dot(v, axis);
-        res[0] = h, res[1] = glm::length(v - h * axis) - rad[0], m = 2;
-      }
-      res1.push_back(res[m - 1]), wts1.push_back(loss_weight(options.loss, res[m - 1]));
-      for (int k = 0; k < m; ++k) {
-        const double e = res[k];
-        sum2 += e * e, ++count;
-        if (options.loss.kind == LossKind::none || std::abs(e) <= 3.0 * options.loss.scale_mm) in2 += e * e, ++inliers;
-        const double w = loss_weight(options.loss, e);
-        wsum += w, wr2 += w * e * e;
-      }
-    }
-    ceres::Covariance covariance(co);
-    std::vector<std::pair<const double*, const double*>> blocks = {{d, d}, {rad, rad}};
-    if (options.model == HingeModel::cylinder)
-      blocks.push_back({uv, uv});
-    else
-      blocks.push_back({c, c});
-    if (!covariance.Compute(blocks, &problem)) {
-      last_failure = "the fit's Jacobian is rank-deficient: the points do not determine an axis";
-      continue;
-    }
-    best_cost = summary.final_cost;
-    any = true;
-    r.iterations = static_cast<int>(summary.iterations.size());
-    variance = wsum > n_params ? wr2 / (wsum - n_params) : 0.0;
-    r.residual_sd_mm = std::sqrt(variance);
-    r.correlation_inflation = correlation_inflation(local, res1, wts1, options.correlation_length_mm);
-    variance *= r.correlation_inflation;
-    r.rms_residual_all_mm = std::sqrt(sum2 / count);
-    r.rms_residual_mm = inliers ? std::sqrt(in2 / inliers) : 0.0;
-    r.inliers = options.model == HingeModel::cylinder ? inliers : inliers / 2;
-    double dcov[9], rcov[1];
-    covariance.GetCovarianceBlock(d, d, dcov);
-    covariance.GetCovarianceBlock(rad, rad, rcov);
-    r.axis_covariance = variance * from_row_major(dcov);
-    r.radius_sd_mm = std::sqrt(std::max(0.0, variance * rcov[0]));
-    if (options.model == HingeModel::cylinder) {
-      double uvcov[4];
-      covariance.GetCovarianceBlock(uv, uv, uvcov);
-      glm::dmat3 pc(0.0);
-      const dvec3 basis[2] = {e1, e2};
-      for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b) pc += uvcov[2 * a + b] * glm::outerProduct(basis[a], basis[b]);
-      // Never below the cluster-robust covariance of the axis point (fit_support.h), in the (e1, e2) plane.
-      Eigen::Matrix2d model;
-      model << uvcov[0], uvcov[1], uvcov[2], uvcov[3];
-      model *= variance;
-      if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {d, uv, rad}, local, 1, options.correlation_length_mm,
-                                                       kMinClusters, 2, 2, v, r.clusters)) {
-        const Eigen::MatrixXd m2 = covariance_max(model, v);
-        pc = glm::dmat3(0.0);
-        for (int a = 0; a < 2; ++a)
-          for (int b = 0; b < 2; ++b) pc += m2(a, b) * glm::outerProduct(basis[a], basis[b]);
-        r.point_covariance = pc;
-      } else {
-        r.point_covariance = variance * pc;
-      }
-    } else {
-      double ccov[9];
-      covariance.GetCovarianceBlock(c, c, ccov);
-      r.point_covariance = variance * from_row_major(ccov);
-      if (Eigen::MatrixXd v; cluster_robust_covariance(problem, {c, d, rad}, local, 2, options.correlation_length_mm,
-                                                       kMinClusters, 0, 3, v, r.clusters))
-        r.point_covariance = to_glm_mat(Eigen::Matrix3d(covariance_max(to_eigen(r.point_covariance), v)));
-    }
-    r.axis = canonical_sign(axis);
-    r.point = x0 + mean;
-    r.radius_mm = rad[0];
-    coverage(local, x0, axis, r.arc_deg, r.axial_extent_mm);
+  std::string last_failure = "no start converged";
+  bool fitted = false;
+  for (const ScreenedStart& st : screened) {
+    fitted = refine_start(st, local, mean, options, r, last_failure);
+    if (fitted) break;
   }
-  if (!any) return fail(last_failure);
+  if (!fitted) return fail(last_failure);
+
   r.axis_sd_deg = deg(largest_sd(r.axis_covariance));
   r.point_sd_mm = largest_sd(r.point_covariance);
   r.solve_ms = clock.ms();
-  if (r.arc_deg < options.min_arc_deg)
-    return fail(
-        fmt::format("the points span an arc of {:.1f} deg around the axis (radius {:.2f} mm), at least {:.1f} "
-                    "deg needed: too flat to define an axis",
-                    r.arc_deg, r.radius_mm, options.min_arc_deg));
-  if (options.model == HingeModel::cylinder && r.axial_extent_mm < options.min_axial_extent_fraction * r.radius_mm)
-    return fail(
-        fmt::format("the points extend {:.3g} mm along the axis, less than {:.3g} of the radius {:.3g} mm: a "
-                    "ring defines no cylinder axis (use the circle model)",
-                    r.axial_extent_mm, options.min_axial_extent_fraction, r.radius_mm));
-  if (!(r.axis_sd_deg <= options.max_axis_sd_deg))
-    return fail(
-        fmt::format("the axis direction's sd {:.3g} deg exceeds the limit {:.3g} deg (the points extend {:.3g} "
-                    "mm along the axis{})",
-                    r.axis_sd_deg, options.max_axis_sd_deg, r.axial_extent_mm,
-                    options.model == HingeModel::cylinder ? "; for a ring of points use the circle model" : ""));
-  if (!(r.point_sd_mm <= options.max_point_sd_mm))
-    return fail(fmt::format("the axis point's sd {:.3g} mm exceeds the limit {:.3g} mm", r.point_sd_mm,
-                            options.max_point_sd_mm));
+  if (std::string why = identifiability_problem(r, options); !why.empty()) return fail(std::move(why));
   r.identifiable = true;
   r.reason.clear();
   return r;
