@@ -369,37 +369,31 @@ std::string SweepConfig::hash() const {
   return sha256_hex(j.dump());
 }
 
-SweepConfig load_sweep(const fs::path& file, bool force) {
-  if (!fs::is_regular_file(file))
-    throw ConfigError(fmt::format("sweep file {} does not exist or is not a file", file.string()));
-  SweepConfig sweep;
-  sweep.file = fs::absolute(file).lexically_normal();
-  const fs::path base = sweep.file.parent_path();
-  ConfigProblems problems(file.string(), "sweep file");
+namespace {
 
+// A sweep file being read. Problems are gathered, not thrown one at a time, so that a user sees every
+// mistake in the file at once: each step adds what it finds and leaves out what it could not read.
+struct SweepFile {
+  SweepFile(const fs::path& file, const fs::path& base)
+      : file(file), base(base), problems(file.string(), "sweep file") {}
+
+  const fs::path& file;  // as given (messages name it so)
+  const fs::path base;   // relative paths in the file are relative to its folder
+  ConfigProblems problems;
   YAML::Node root;
-  try {
-    root = YAML::Load(read_file(file));
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", file.string(), e.mark.line + 1, e.msg));
-  }
-  if (!root.IsMap())
-    throw ConfigError(fmt::format("{}: a sweep file is a mapping with keys {}", file.string(),
-                                  join_alternatives(kTopLevelKeys, ", ")));
-  find_duplicate_keys(root, "", problems);
-  for (auto it = root.begin(); it != root.end(); ++it)
-    if (std::find(kTopLevelKeys.begin(), kTopLevelKeys.end(), it->first.Scalar()) == kTopLevelKeys.end())
-      problems.add_at(it->first, it->first.Scalar(), unknown_key_message(it->first.Scalar(), kTopLevelKeys, "key"));
+  // (stage, key) -> (key path, line) of the entry that sets it: see claim().
+  std::map<std::pair<std::string, std::string>, std::pair<std::string, int>> set_by;
 
-  auto text_at = [&](const YAML::Node& n, const std::string& key_path) -> std::optional<std::string> {
+  std::optional<std::string> text_at(const YAML::Node& n, const std::string& key_path) {
     if (!n.IsScalar()) {
       problems.add_at(n, key_path, "expected text");
       return std::nullopt;
     }
     return n.Scalar();
-  };
-  auto integer_at = [&](const YAML::Node& n, const std::string& key_path, std::int64_t min,
-                        std::int64_t max) -> std::optional<std::int64_t> {
+  }
+
+  std::optional<std::int64_t> integer_at(const YAML::Node& n, const std::string& key_path, std::int64_t min,
+                                         std::int64_t max) {
     std::int64_t v = 0;
     if (!n.IsScalar() || is_quoted(n) || !parse_plain_integer(n.Scalar(), v) || v < min || v > max) {
       problems.add_at(n, key_path,
@@ -408,8 +402,11 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
       return std::nullopt;
     }
     return v;
-  };
-  auto mapping_at = [&](const char* key, const std::vector<std::string>& allowed) -> YAML::Node {
+  }
+
+  // root[key] when it is a mapping (its unknown keys reported unless `allowed` is empty), else an undefined
+  // node.
+  YAML::Node mapping_at(const char* key, const std::vector<std::string>& allowed) {
     YAML::Node n = root[key];
     if (!n.IsDefined() || n.IsNull()) return YAML::Node();
     if (!n.IsMap()) {
@@ -422,128 +419,11 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
           problems.add_at(it->first, fmt::format("{}.{}", key, it->first.Scalar()),
                           unknown_key_message(it->first.Scalar(), allowed, "key"));
     return n;
-  };
-
-  // ---- name, pipeline, inputs ----
-  if (!root["sweep"].IsDefined())
-    problems.add(0, "sweep", "missing; give the sweep a name, e.g. sweep: thresholds");
-  else if (auto t = text_at(root["sweep"], "sweep"))
-    sweep.name = *t;
-  if (root["description"].IsDefined())
-    if (auto t = text_at(root["description"], "description")) sweep.description = *t;
-
-  if (!root["pipeline"].IsDefined()) {
-    problems.add(0, "pipeline", "missing; name the base pipeline, e.g. pipeline: ../pipelines/reconstruct.yaml");
-  } else if (auto t = text_at(root["pipeline"], "pipeline")) {
-    sweep.pipeline = resolve_relative(*t, base);
-    if (!fs::is_regular_file(sweep.pipeline)) {
-      problems.add_at(root["pipeline"], "pipeline",
-                      fmt::format("'{}' does not exist (looked for {})", *t, sweep.pipeline.string()));
-      sweep.pipeline.clear();
-    }
   }
 
-  if (YAML::Node in = root["inputs"]; in.IsDefined()) {
-    std::vector<YAML::Node> items;
-    if (in.IsScalar())
-      items.push_back(in);
-    else if (in.IsSequence())
-      for (const auto& i : in) items.push_back(i);
-    if (!in.IsScalar() && !in.IsSequence())
-      problems.add_at(in, "inputs", "expected a list of paths or globs");
-    else if (items.empty())
-      problems.add_at(in, "inputs", "the list is empty; leave inputs out to use the base pipeline's input");
-    std::set<fs::path> seen;
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      const std::string key_path = in.IsScalar() ? "inputs" : fmt::format("inputs[{}]", i);
-      auto t = text_at(items[i], key_path);
-      if (!t) continue;
-      std::string problem;
-      // Overlapping globs name a scan once: its first place decides its order.
-      for (auto& p : expand_input(*t, base, problem))
-        if (seen.insert(p).second) sweep.inputs.push_back(p);
-      if (!problem.empty()) problems.add_at(items[i], key_path, problem);
-    }
-  }
-
-  // ---- settings ----
-  if (root["max_runs"].IsDefined())
-    if (auto v = integer_at(root["max_runs"], "max_runs", 1, std::numeric_limits<std::int64_t>::max()))
-      sweep.max_runs = static_cast<std::size_t>(*v);
-  if (YAML::Node r = mapping_at("results", {"metrics"}); r.IsMap() && r["metrics"].IsDefined()) {
-    YAML::Node m = r["metrics"];
-    if (!m.IsSequence())
-      problems.add_at(m, "results.metrics",
-                      "expected a list of metric paths, e.g. [surface_metrics.truth.skin.distance.p95_mm]");
-    else
-      for (std::size_t i = 0; i < m.size(); ++i)
-        if (auto t = text_at(m[i], fmt::format("results.metrics[{}]", i))) {
-          if (t->empty())
-            problems.add_at(m[i], fmt::format("results.metrics[{}]", i), "empty metric path");
-          else
-            sweep.result_metrics.push_back(*t);
-        }
-  }
-  if (YAML::Node s = mapping_at("slurm", {"partition", "time", "mem_mb", "cpus", "throttle"}); s.IsMap()) {
-    if (s["partition"].IsDefined())
-      if (auto t = text_at(s["partition"], "slurm.partition")) sweep.slurm.partition = *t;
-    if (s["time"].IsDefined())
-      if (auto t = text_at(s["time"], "slurm.time")) {
-        // sbatch --time forms: M, M:S, H:M:S, D-H, D-H:M, D-H:M:S
-        static const std::regex slurm_time(R"(^(\d+|\d+:\d+|\d+:\d+:\d+|\d+-\d+|\d+-\d+:\d+|\d+-\d+:\d+:\d+)$)");
-        if (std::regex_match(*t, slurm_time))
-          sweep.slurm.time = *t;
-        else
-          problems.add_at(s["time"], "slurm.time",
-                          fmt::format("got '{}'; expected a Slurm time: MM, HH:MM:SS, D-HH or D-HH:MM:SS", *t));
-      }
-    if (s["mem_mb"].IsDefined())
-      if (auto v = integer_at(s["mem_mb"], "slurm.mem_mb", 0, std::int64_t{1} << 40))
-        sweep.slurm.mem_mb = static_cast<std::uint64_t>(*v);
-    if (s["cpus"].IsDefined())
-      if (auto v = integer_at(s["cpus"], "slurm.cpus", 1, 4096)) sweep.slurm.cpus = static_cast<int>(*v);
-    if (s["throttle"].IsDefined())
-      if (auto v = integer_at(s["throttle"], "slurm.throttle", 0, 1000000)) sweep.slurm.throttle = static_cast<int>(*v);
-  }
-  if (YAML::Node c = mapping_at("cache", {"dir", "max_gb"}); c.IsMap()) {
-    if (c["dir"].IsDefined())
-      if (auto t = text_at(c["dir"], "cache.dir"); t && !t->empty()) sweep.cache_dir = resolve_relative(*t, base);
-    if (c["max_gb"].IsDefined()) {
-      double gb = 0;
-      if (!c["max_gb"].IsScalar() || is_quoted(c["max_gb"]) || !parse_plain_double(c["max_gb"].Scalar(), gb) ||
-          gb <= 0 || gb > 1e6)
-        problems.add_at(c["max_gb"], "cache.max_gb",
-                        fmt::format("got '{}'; expected a number of GB (10^9 bytes) above 0 and at most 1e6",
-                                    c["max_gb"].IsScalar() ? c["max_gb"].Scalar() : "a list or mapping"));
-      else
-        sweep.cache_max_bytes = static_cast<std::uint64_t>(gb * 1e9);
-    }
-  }
-
-  // ---- the base pipeline: option paths are checked against its stages ----
-  std::optional<PipelineConfig> pipeline_config;
-  if (!sweep.pipeline.empty()) {
-    sweep.pipeline_sha256 = sha256_file(sweep.pipeline);
-    ConfigOverrides o;
-    if (!sweep.inputs.empty()) o.input = sweep.inputs.front();  // the base's own input need not exist then
-    try {
-      pipeline_config = load_pipeline(sweep.pipeline, o);
-    } catch (const ConfigError& e) {
-      problems.add_at(root["pipeline"], "pipeline", fmt::format("the base pipeline does not load: {}", e.what()));
-    }
-  }
-  if (!pipeline_config) {
-    problems.throw_if_any();
-    throw ConfigError(fmt::format("{}: no base pipeline", file.string()));  // unreachable: a problem was added
-  }
-  if (sweep.inputs.empty()) sweep.inputs.push_back(pipeline_config->input);
-
-  // ---- set, grid, zip ----
   // Each option is given once: a path in set and grid, or "surface.method" beside "skin_surface.method",
   // would leave the winner to the order of --set.
-  std::map<std::pair<std::string, std::string>, std::pair<std::string, int>>
-      set_by;  // (stage, key) -> (key path, line)
-  auto claim = [&](const std::vector<Target>& targets, const std::string& key_path, const YAML::Node& where) {
+  bool claim(const std::vector<Target>& targets, const std::string& key_path, const YAML::Node& where) {
     bool ok = true;
     for (const Target& t : targets) {
       auto [pos, inserted] = set_by.emplace(std::make_pair(t.stage->definition->name, t.spec->key),
@@ -556,98 +436,266 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
       }
     }
     return ok;
-  };
+  }
+};
 
-  if (YAML::Node s = mapping_at("set", {}); s.IsMap()) {
-    for (auto it = s.begin(); it != s.end(); ++it) {
-      const std::string path = it->first.Scalar();
-      const std::string key_path = "set." + path;
-      std::string problem;
-      std::vector<Target> targets = resolve_path(*pipeline_config, path, problem);
-      if (targets.empty()) {
-        problems.add_at(it->first, key_path, problem);
-        continue;
-      }
-      if (!claim(targets, key_path, it->first)) continue;
-      auto text = yaml_text(it->second);
-      if (!text) {
-        problems.add_at(it->second, key_path, "a mapping is no option's value");
-        continue;
-      }
-      if (auto v = checked_value(it->second, *text, targets, base, key_path, ConfigProblems::line_of(it->second), problems))
-        sweep.fixed_sets.push_back(path + "=" + *v);
+// Parses the file; not YAML or not a mapping ends the reading at once.
+void read_root(SweepFile& f) {
+  try {
+    f.root = YAML::Load(read_file(f.file));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", f.file.string(), e.mark.line + 1, e.msg));
+  }
+  if (!f.root.IsMap())
+    throw ConfigError(fmt::format("{}: a sweep file is a mapping with keys {}", f.file.string(),
+                                  join_alternatives(kTopLevelKeys, ", ")));
+  find_duplicate_keys(f.root, "", f.problems);
+  for (auto it = f.root.begin(); it != f.root.end(); ++it)
+    if (std::find(kTopLevelKeys.begin(), kTopLevelKeys.end(), it->first.Scalar()) == kTopLevelKeys.end())
+      f.problems.add_at(it->first, it->first.Scalar(), unknown_key_message(it->first.Scalar(), kTopLevelKeys, "key"));
+}
+
+void read_name_and_pipeline(SweepFile& f, SweepConfig& sweep) {
+  if (!f.root["sweep"].IsDefined())
+    f.problems.add(0, "sweep", "missing; give the sweep a name, e.g. sweep: thresholds");
+  else if (auto t = f.text_at(f.root["sweep"], "sweep"))
+    sweep.name = *t;
+  if (f.root["description"].IsDefined())
+    if (auto t = f.text_at(f.root["description"], "description")) sweep.description = *t;
+
+  if (!f.root["pipeline"].IsDefined()) {
+    f.problems.add(0, "pipeline", "missing; name the base pipeline, e.g. pipeline: ../pipelines/reconstruct.yaml");
+  } else if (auto t = f.text_at(f.root["pipeline"], "pipeline")) {
+    sweep.pipeline = resolve_relative(*t, f.base);
+    if (!fs::is_regular_file(sweep.pipeline)) {
+      f.problems.add_at(f.root["pipeline"], "pipeline",
+                        fmt::format("'{}' does not exist (looked for {})", *t, sweep.pipeline.string()));
+      sweep.pipeline.clear();
     }
   }
+}
 
-  std::vector<Axis> axes;  // grid axes in file order, then zip axes
+void read_inputs(SweepFile& f, SweepConfig& sweep) {
+  YAML::Node in = f.root["inputs"];
+  if (!in.IsDefined()) return;
+  std::vector<YAML::Node> items;
+  if (in.IsScalar())
+    items.push_back(in);
+  else if (in.IsSequence())
+    for (const auto& i : in) items.push_back(i);
+  if (!in.IsScalar() && !in.IsSequence())
+    f.problems.add_at(in, "inputs", "expected a list of paths or globs");
+  else if (items.empty())
+    f.problems.add_at(in, "inputs", "the list is empty; leave inputs out to use the base pipeline's input");
+  std::set<fs::path> seen;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::string key_path = in.IsScalar() ? "inputs" : fmt::format("inputs[{}]", i);
+    auto t = f.text_at(items[i], key_path);
+    if (!t) continue;
+    std::string problem;
+    // Overlapping globs name a scan once: its first place decides its order.
+    for (auto& p : expand_input(*t, f.base, problem))
+      if (seen.insert(p).second) sweep.inputs.push_back(p);
+    if (!problem.empty()) f.problems.add_at(items[i], key_path, problem);
+  }
+}
+
+void read_max_runs_and_results(SweepFile& f, SweepConfig& sweep) {
+  if (f.root["max_runs"].IsDefined())
+    if (auto v = f.integer_at(f.root["max_runs"], "max_runs", 1, std::numeric_limits<std::int64_t>::max()))
+      sweep.max_runs = static_cast<std::size_t>(*v);
+  YAML::Node r = f.mapping_at("results", {"metrics"});
+  if (!r.IsMap() || !r["metrics"].IsDefined()) return;
+  YAML::Node m = r["metrics"];
+  if (!m.IsSequence()) {
+    f.problems.add_at(m, "results.metrics",
+                      "expected a list of metric paths, e.g. [surface_metrics.truth.skin.distance.p95_mm]");
+    return;
+  }
+  for (std::size_t i = 0; i < m.size(); ++i)
+    if (auto t = f.text_at(m[i], fmt::format("results.metrics[{}]", i))) {
+      if (t->empty())
+        f.problems.add_at(m[i], fmt::format("results.metrics[{}]", i), "empty metric path");
+      else
+        sweep.result_metrics.push_back(*t);
+    }
+}
+
+void read_slurm(SweepFile& f, SweepConfig& sweep) {
+  YAML::Node s = f.mapping_at("slurm", {"partition", "time", "mem_mb", "cpus", "throttle"});
+  if (!s.IsMap()) return;
+  if (s["partition"].IsDefined())
+    if (auto t = f.text_at(s["partition"], "slurm.partition")) sweep.slurm.partition = *t;
+  if (s["time"].IsDefined())
+    if (auto t = f.text_at(s["time"], "slurm.time")) {
+      // sbatch --time forms: M, M:S, H:M:S, D-H, D-H:M, D-H:M:S
+      static const std::regex slurm_time(R"(^(\d+|\d+:\d+|\d+:\d+:\d+|\d+-\d+|\d+-\d+:\d+|\d+-\d+:\d+:\d+)$)");
+      if (std::regex_match(*t, slurm_time))
+        sweep.slurm.time = *t;
+      else
+        f.problems.add_at(s["time"], "slurm.time",
+                          fmt::format("got '{}'; expected a Slurm time: MM, HH:MM:SS, D-HH or D-HH:MM:SS", *t));
+    }
+  if (s["mem_mb"].IsDefined())
+    if (auto v = f.integer_at(s["mem_mb"], "slurm.mem_mb", 0, std::int64_t{1} << 40))
+      sweep.slurm.mem_mb = static_cast<std::uint64_t>(*v);
+  if (s["cpus"].IsDefined())
+    if (auto v = f.integer_at(s["cpus"], "slurm.cpus", 1, 4096)) sweep.slurm.cpus = static_cast<int>(*v);
+  if (s["throttle"].IsDefined())
+    if (auto v = f.integer_at(s["throttle"], "slurm.throttle", 0, 1000000)) sweep.slurm.throttle = static_cast<int>(*v);
+}
+
+void read_cache(SweepFile& f, SweepConfig& sweep) {
+  YAML::Node c = f.mapping_at("cache", {"dir", "max_gb"});
+  if (!c.IsMap()) return;
+  if (c["dir"].IsDefined())
+    if (auto t = f.text_at(c["dir"], "cache.dir"); t && !t->empty()) sweep.cache_dir = resolve_relative(*t, f.base);
+  if (c["max_gb"].IsDefined()) {
+    double gb = 0;
+    if (!c["max_gb"].IsScalar() || is_quoted(c["max_gb"]) || !parse_plain_double(c["max_gb"].Scalar(), gb) || gb <= 0 ||
+        gb > 1e6)
+      f.problems.add_at(c["max_gb"], "cache.max_gb",
+                        fmt::format("got '{}'; expected a number of GB (10^9 bytes) above 0 and at most 1e6",
+                                    c["max_gb"].IsScalar() ? c["max_gb"].Scalar() : "a list or mapping"));
+    else
+      sweep.cache_max_bytes = static_cast<std::uint64_t>(gb * 1e9);
+  }
+}
+
+// Option paths are checked against the base pipeline's stages, so nothing further can be read without it:
+// when it does not load, this throws the problems found so far.
+PipelineConfig load_base_pipeline(SweepFile& f, SweepConfig& sweep) {
+  std::optional<PipelineConfig> pipeline_config;
+  if (!sweep.pipeline.empty()) {
+    sweep.pipeline_sha256 = sha256_file(sweep.pipeline);
+    ConfigOverrides o;
+    if (!sweep.inputs.empty()) o.input = sweep.inputs.front();  // the base's own input need not exist then
+    try {
+      pipeline_config = load_pipeline(sweep.pipeline, o);
+    } catch (const ConfigError& e) {
+      f.problems.add_at(f.root["pipeline"], "pipeline", fmt::format("the base pipeline does not load: {}", e.what()));
+    }
+  }
+  if (!pipeline_config) {
+    f.problems.throw_if_any();
+    throw ConfigError(fmt::format("{}: no base pipeline", f.file.string()));  // unreachable: a problem was added
+  }
+  if (sweep.inputs.empty()) sweep.inputs.push_back(pipeline_config->input);
+  return std::move(*pipeline_config);
+}
+
+void read_fixed_sets(SweepFile& f, const PipelineConfig& pipeline, SweepConfig& sweep) {
+  YAML::Node s = f.mapping_at("set", {});
+  if (!s.IsMap()) return;
+  for (auto it = s.begin(); it != s.end(); ++it) {
+    const std::string path = it->first.Scalar();
+    const std::string key_path = "set." + path;
+    std::string problem;
+    std::vector<Target> targets = resolve_path(pipeline, path, problem);
+    if (targets.empty()) {
+      f.problems.add_at(it->first, key_path, problem);
+      continue;
+    }
+    if (!f.claim(targets, key_path, it->first)) continue;
+    auto text = yaml_text(it->second);
+    if (!text) {
+      f.problems.add_at(it->second, key_path, "a mapping is no option's value");
+      continue;
+    }
+    if (auto v = checked_value(it->second, *text, targets, f.base, key_path, ConfigProblems::line_of(it->second),
+                               f.problems))
+      sweep.fixed_sets.push_back(path + "=" + *v);
+  }
+}
+
+// An axis given as a list of values: into axis.texts and axis.nodes.
+bool read_listed_values(SweepFile& f, const YAML::Node& values, const std::string& key_path, Axis& axis) {
+  if (values.size() == 0) {
+    f.problems.add_at(values, key_path, "empty axis: give at least one value");
+    return false;
+  }
+  bool ok = true;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    auto text = yaml_text(values[i]);
+    if (!text) {
+      f.problems.add_at(values[i], fmt::format("{}[{}]", key_path, i), "a mapping is no option's value");
+      ok = false;
+      continue;
+    }
+    axis.texts.push_back(*text);
+    axis.nodes.push_back(values[i]);
+  }
+  return ok;
+}
+
+// Every value against the option's schema, with this file's line: a value out of range fails now, with the
+// option's own message, not when its run starts. Each text becomes the one to pass in --set.
+bool check_axis_values(SweepFile& f, const YAML::Node& values, const std::string& key_path, Axis& axis) {
+  bool ok = true;
+  std::set<std::string> distinct;
+  for (std::size_t i = 0; i < axis.texts.size(); ++i) {
+    if (!distinct.insert(axis.texts[i]).second) {
+      f.problems.add_at(axis.nodes.empty() ? values : axis.nodes[i], fmt::format("{}[{}]", key_path, i),
+                        fmt::format("value {} is given twice; each value once", axis.texts[i]));
+      ok = false;
+      continue;
+    }
+    const YAML::Node value = axis.nodes.empty() ? YAML::Load(axis.texts[i]) : axis.nodes[i];
+    const int line = ConfigProblems::line_of(axis.nodes.empty() ? values : axis.nodes[i]);
+    auto checked =
+        checked_value(value, axis.texts[i], axis.targets, f.base, fmt::format("{}[{}]", key_path, i), line, f.problems);
+    if (!checked)
+      ok = false;
+    else
+      axis.texts[i] = *checked;
+  }
+  return ok;
+}
+
+// One `path: values` entry of grid or zip; nullopt (problems added) when the path or any value is not valid.
+std::optional<Axis> read_axis(SweepFile& f, const PipelineConfig& pipeline, const char* section, const YAML::Node& path,
+                              const YAML::Node& values) {
+  Axis axis;
+  axis.section = section;
+  axis.path = path.Scalar();
+  axis.where = path;
+  const std::string key_path = std::string(section) + "." + axis.path;
+  std::string problem;
+  axis.targets = resolve_path(pipeline, axis.path, problem);
+  if (axis.targets.empty()) {
+    f.problems.add_at(path, key_path, problem);
+    return std::nullopt;
+  }
+  if (!f.claim(axis.targets, key_path, path)) return std::nullopt;
+  if (values.IsSequence()) {
+    if (!read_listed_values(f, values, key_path, axis)) return std::nullopt;
+  } else if (values.IsMap()) {
+    if (!expand_range(values, key_path, axis, f.problems)) return std::nullopt;
+  } else {
+    f.problems.add_at(values, key_path,
+                      "expected a list of values [a, b, c] or a range {from: 0, to: 30, step: 10}; a single value "
+                      "belongs in set:");
+    return std::nullopt;
+  }
+  if (!check_axis_values(f, values, key_path, axis)) return std::nullopt;
+  return axis;
+}
+
+// The grid axes in file order, then the zip axes.
+std::vector<Axis> read_axes(SweepFile& f, const PipelineConfig& pipeline) {
+  std::vector<Axis> axes;
   for (const char* section : {"grid", "zip"}) {
-    YAML::Node m = mapping_at(section, {});
+    YAML::Node m = f.mapping_at(section, {});
     if (!m.IsMap()) continue;
-    if (m.size() == 0) problems.add_at(m, section, "no axes; give at least one path: [values] or leave it out");
-    for (auto it = m.begin(); it != m.end(); ++it) {
-      Axis axis;
-      axis.section = section;
-      axis.path = it->first.Scalar();
-      axis.where = it->first;
-      const std::string key_path = std::string(section) + "." + axis.path;
-      std::string problem;
-      axis.targets = resolve_path(*pipeline_config, axis.path, problem);
-      if (axis.targets.empty()) {
-        problems.add_at(it->first, key_path, problem);
-        continue;
-      }
-      if (!claim(axis.targets, key_path, it->first)) continue;
-      const YAML::Node& values = it->second;
-      if (values.IsSequence()) {
-        if (values.size() == 0) {
-          problems.add_at(values, key_path, "empty axis: give at least one value");
-          continue;
-        }
-        bool ok = true;
-        for (std::size_t i = 0; i < values.size(); ++i) {
-          auto text = yaml_text(values[i]);
-          if (!text) {
-            problems.add_at(values[i], fmt::format("{}[{}]", key_path, i), "a mapping is no option's value");
-            ok = false;
-            continue;
-          }
-          axis.texts.push_back(*text);
-          axis.nodes.push_back(values[i]);
-        }
-        if (!ok) continue;
-      } else if (values.IsMap()) {
-        if (!expand_range(values, key_path, axis, problems)) continue;
-      } else {
-        problems.add_at(values, key_path,
-                        "expected a list of values [a, b, c] or a range {from: 0, to: 30, step: 10}; a single value "
-                        "belongs in set:");
-        continue;
-      }
-      // Every value against the option's schema, with this file's line: a value out of range fails now,
-      // with the option's own message, not when its run starts.
-      bool ok = true;
-      std::set<std::string> distinct;
-      for (std::size_t i = 0; i < axis.texts.size(); ++i) {
-        if (!distinct.insert(axis.texts[i]).second) {
-          problems.add_at(axis.nodes.empty() ? values : axis.nodes[i], fmt::format("{}[{}]", key_path, i),
-                          fmt::format("value {} is given twice; each value once", axis.texts[i]));
-          ok = false;
-          continue;
-        }
-        const YAML::Node value = axis.nodes.empty() ? YAML::Load(axis.texts[i]) : axis.nodes[i];
-        const int line = ConfigProblems::line_of(axis.nodes.empty() ? values : axis.nodes[i]);
-        auto checked =
-            checked_value(value, axis.texts[i], axis.targets, base, fmt::format("{}[{}]", key_path, i), line, problems);
-        if (!checked)
-          ok = false;
-        else
-          axis.texts[i] = *checked;
-      }
-      if (ok) axes.push_back(std::move(axis));
-    }
+    if (m.size() == 0) f.problems.add_at(m, section, "no axes; give at least one path: [values] or leave it out");
+    for (auto it = m.begin(); it != m.end(); ++it)
+      if (auto axis = read_axis(f, pipeline, section, it->first, it->second)) axes.push_back(std::move(*axis));
   }
+  return axes;
+}
 
-  // Zip axes vary together: equal lengths.
+// Zip axes vary together and need equal lengths. Returns the first zip axis's length (0 without a zip).
+std::size_t zip_length_of(SweepFile& f, const std::vector<Axis>& axes) {
   std::size_t zip_length = 0;
   std::string zip_first;
   for (const Axis& a : axes) {
@@ -656,18 +704,18 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
       zip_first = a.path;
       zip_length = a.texts.size();
     } else if (a.texts.size() != zip_length) {
-      problems.add_at(a.where, "zip." + a.path,
-                      fmt::format("has {} values but zip.{} has {}; zip axes vary together and need equal lengths",
-                                  a.texts.size(), zip_first, zip_length));
+      f.problems.add_at(a.where, "zip." + a.path,
+                        fmt::format("has {} values but zip.{} has {}; zip axes vary together and need equal lengths",
+                                    a.texts.size(), zip_first, zip_length));
     }
   }
+  return zip_length;
+}
 
-  for (const Axis& a : axes) {
-    sweep.parameter_paths.push_back(a.path);
-    if (a.section == "zip") sweep.zip_paths.push_back(a.path);
-  }
-
-  // ---- count before expanding ----
+// The run count, computed before anything is expanded (saturating at the largest size_t). Above max_runs it
+// is a problem unless `force`. Throws every problem found in the file.
+std::size_t count_runs(SweepFile& f, const SweepConfig& sweep, const std::vector<Axis>& axes, std::size_t zip_length,
+                       bool force) {
   std::size_t count = sweep.inputs.size();
   for (const Axis& a : axes)
     if (a.section == "grid") count = saturating_multiply(count, a.texts.size());
@@ -677,19 +725,22 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
     for (const Axis& a : axes)
       if (a.section == "grid") factors += fmt::format(" x {} ({})", a.texts.size(), a.path);
     if (zip_length > 0) factors += fmt::format(" x {} (zip)", zip_length);
-    problems.add_at(
-        root["max_runs"].IsDefined() ? root["max_runs"] : root, "max_runs",
+    f.problems.add_at(
+        f.root["max_runs"].IsDefined() ? f.root["max_runs"] : f.root, "max_runs",
         fmt::format(
             "the sweep expands to {} runs ({}), above max_runs {}; raise max_runs in the file or pass "
             "--force to run them all",
             count == std::numeric_limits<std::size_t>::max() ? std::string("more than 2^64") : std::to_string(count),
             factors, sweep.max_runs));
   }
-  problems.throw_if_any();
+  f.problems.throw_if_any();
   if (count == std::numeric_limits<std::size_t>::max())
-    throw ConfigError(fmt::format("{}: the sweep expands to more runs than can be counted", file.string()));
+    throw ConfigError(fmt::format("{}: the sweep expands to more runs than can be counted", f.file.string()));
+  return count;
+}
 
-  // ---- expand: inputs outermost, grid axes in file order (last fastest), then the zip ----
+// Inputs outermost, grid axes in file order (last fastest), then the zip.
+void expand_runs(const std::vector<Axis>& axes, std::size_t zip_length, std::size_t count, SweepConfig& sweep) {
   std::vector<const Axis*> grid, zip;
   for (const Axis& a : axes) (a.section == "grid" ? grid : zip).push_back(&a);
   std::size_t grid_count = 1;
@@ -714,14 +765,45 @@ SweepConfig load_sweep(const fs::path& file, bool force) {
         for (const Axis* a : zip) run.parameters.emplace_back(a->path, a->texts[z]);
         sweep.runs.push_back(std::move(run));
       }
+}
 
-  // The first run through the pipeline loader itself, so nothing the schema check missed waits for run time.
+// The first run through the pipeline loader itself, so nothing the schema check missed waits for run time.
+void load_first_run(const fs::path& file, const SweepConfig& sweep) {
   try {
     load_run_config(sweep, sweep.runs.front());
   } catch (const ConfigError& e) {
     throw ConfigError(fmt::format("{}: {} ({}) does not load: {}", file.string(), sweep.runs.front().id,
                                   sweep.runs.front().input.string(), e.what()));
   }
+}
+
+}  // namespace
+
+SweepConfig load_sweep(const fs::path& file, bool force) {
+  if (!fs::is_regular_file(file))
+    throw ConfigError(fmt::format("sweep file {} does not exist or is not a file", file.string()));
+  SweepConfig sweep;
+  sweep.file = fs::absolute(file).lexically_normal();
+  SweepFile f(file, sweep.file.parent_path());
+  read_root(f);
+  read_name_and_pipeline(f, sweep);
+  read_inputs(f, sweep);
+  read_max_runs_and_results(f, sweep);
+  read_slurm(f, sweep);
+  read_cache(f, sweep);
+
+  const PipelineConfig pipeline = load_base_pipeline(f, sweep);
+  read_fixed_sets(f, pipeline, sweep);
+  const std::vector<Axis> axes = read_axes(f, pipeline);
+  const std::size_t zip_length = zip_length_of(f, axes);
+  for (const Axis& a : axes) {
+    sweep.parameter_paths.push_back(a.path);
+    if (a.section == "zip") sweep.zip_paths.push_back(a.path);
+  }
+
+  const std::size_t count = count_runs(f, sweep, axes, zip_length, force);
+  expand_runs(axes, zip_length, count, sweep);
+  load_first_run(file, sweep);
   return sweep;
 }
 
