@@ -168,11 +168,10 @@ nlohmann::json specimen_json(const Specimen& sp, const PresetSpec& ps) {
 
 }  // namespace
 
-Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& progress) {
-  if (const std::string e = options.validate(); !e.empty()) throw ConfigError("phantom options: " + e);
-  const PresetSpec ps = preset_spec(options.preset, options.pose);
-  const ImageGeometry& g = ps.geometry;
+namespace {
 
+Specimen build_phantom_specimen(const PhantomOptions& options, const PresetSpec& ps) {
+  const ImageGeometry& g = ps.geometry;
   SpecimenOptions so;
   so.pose = options.pose;
   so.feathers = options.feathers;
@@ -180,8 +179,12 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   so.scale = ps.specimen_scale;
   so.shell_scale = ps.shell_scale;
   so.centre_lps = g.index_to_physical(0.5 * glm::dvec3(g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1));
-  const Specimen sp = build_specimen(so);
+  return build_specimen(so);
+}
 
+// The truth document up to the specimen itself: options, scan grid, body axes, joints, bones and parts.
+nlohmann::json specimen_truth(const PhantomOptions& options, const PresetSpec& ps, const Specimen& sp) {
+  const ImageGeometry& g = ps.geometry;
   nlohmann::json truth;
   truth["format"] = "ivorybill.phantom.truth";
   truth["version"] = 1;
@@ -206,49 +209,49 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
                    {"specimen_scale", ps.specimen_scale},
                    {"cortical_thickness_scale", ps.shell_scale}};
   truth.update(specimen_json(sp, ps));
+  return truth;
+}
 
-  // From here on everything is computed from the truth document, as a reader of truth.json would.
-  const SpecimenTruth st = SpecimenTruth::from_json(truth);
-  const PartSet& set = st.parts();
-  const Aabb field{g.origin - 0.5 * g.spacing,
-                   g.origin + (glm::dvec3(g.dims[0], g.dims[1], g.dims[2]) - 0.5) * g.spacing};
-  if (!field.contains(set.bounds()))
-    throw Error("phantom: the specimen does not fit the scan field of preset " + to_string(options.preset));
+// The scan field: from the outer face of the first voxel to that of the last.
+Aabb scan_field(const ImageGeometry& g) {
+  return Aabb{g.origin - 0.5 * g.spacing, g.origin + (glm::dvec3(g.dims[0], g.dims[1], g.dims[2]) - 0.5) * g.spacing};
+}
 
-  report_progress(progress, "truth volumes", 0.0);
-  const TissueVolumes tv = integrate_volumes(set, st.max_bone_id(), ps.integration, sub_progress(progress, 0.0, 0.3));
-  {
-    nlohmann::json vol;
-    const double field_volume = (field.hi.x - field.lo.x) * (field.hi.y - field.lo.y) * (field.hi.z - field.lo.z);
-    double non_air = 0.0, non_air_coarse = 0.0;
-    for (int t = 1; t < tissue_count; ++t) non_air += tv.tissue[t], non_air_coarse += tv.tissue_coarse[t];
-    nlohmann::json labels, errors;
-    labels["air"] = field_volume - non_air;
-    errors["air"] = std::abs(non_air - non_air_coarse);
-    for (int t = 1; t < tissue_count; ++t) {
-      labels[to_string(static_cast<Tissue>(t))] = tv.tissue[t];
-      errors[to_string(static_cast<Tissue>(t))] = std::abs(tv.tissue[t] - tv.tissue_coarse[t]);
-    }
-    vol["labels_mm3"] = labels;
-    vol["skin_enclosed_mm3"] = tv.skin_enclosed;
-    vol["skin_enclosed_tissue_mm3"] = tv.skin_enclosed - tv.tissue[0];
-    vol["bone_enclosed_mm3"] = tv.bone_enclosed;
-    vol["pneumatic_cavity_mm3"] = tv.tissue[0];
-    nlohmann::json per_bone;
-    for (const auto& b : st.bones()) per_bone[b.name] = tv.per_bone[b.id];
-    vol["bone_enclosed_per_bone_mm3"] = per_bone;
-    vol["field_mm3"] = field_volume;
-    errors["skin_enclosed"] = std::abs(tv.skin_enclosed - tv.skin_enclosed_coarse);
-    errors["bone_enclosed"] = std::abs(tv.bone_enclosed - tv.bone_enclosed_coarse);
-    vol["integration"] = {{"method", "adaptive octree over the SDFs, centre label of uniform cells and of leaves"},
-                          {"leaf_mm", tv.leaf_mm},
-                          {"root_cell_mm", ps.integration.leaf_mm * std::pow(2.0, ps.integration.levels)},
-                          {"leaf_cells", tv.leaf_cells},
-                          {"estimated_error_mm3", errors},
-                          {"error_estimate", "|V(leaf) - V(2 leaf)|"}};
-    truth["volumes"] = vol;
+// truth["volumes"]: the integrated volumes, with the difference to a twice-coarser leaf as their error.
+nlohmann::json volumes_json(const TissueVolumes& tv, const SpecimenTruth& st, const Aabb& field, const PresetSpec& ps) {
+  nlohmann::json vol;
+  const double field_volume = (field.hi.x - field.lo.x) * (field.hi.y - field.lo.y) * (field.hi.z - field.lo.z);
+  double non_air = 0.0, non_air_coarse = 0.0;
+  for (int t = 1; t < tissue_count; ++t) non_air += tv.tissue[t], non_air_coarse += tv.tissue_coarse[t];
+  nlohmann::json labels, errors;
+  labels["air"] = field_volume - non_air;
+  errors["air"] = std::abs(non_air - non_air_coarse);
+  for (int t = 1; t < tissue_count; ++t) {
+    labels[to_string(static_cast<Tissue>(t))] = tv.tissue[t];
+    errors[to_string(static_cast<Tissue>(t))] = std::abs(tv.tissue[t] - tv.tissue_coarse[t]);
   }
+  vol["labels_mm3"] = labels;
+  vol["skin_enclosed_mm3"] = tv.skin_enclosed;
+  vol["skin_enclosed_tissue_mm3"] = tv.skin_enclosed - tv.tissue[0];
+  vol["bone_enclosed_mm3"] = tv.bone_enclosed;
+  vol["pneumatic_cavity_mm3"] = tv.tissue[0];
+  nlohmann::json per_bone;
+  for (const auto& b : st.bones()) per_bone[b.name] = tv.per_bone[b.id];
+  vol["bone_enclosed_per_bone_mm3"] = per_bone;
+  vol["field_mm3"] = field_volume;
+  errors["skin_enclosed"] = std::abs(tv.skin_enclosed - tv.skin_enclosed_coarse);
+  errors["bone_enclosed"] = std::abs(tv.bone_enclosed - tv.bone_enclosed_coarse);
+  vol["integration"] = {{"method", "adaptive octree over the SDFs, centre label of uniform cells and of leaves"},
+                        {"leaf_mm", tv.leaf_mm},
+                        {"root_cell_mm", ps.integration.leaf_mm * std::pow(2.0, ps.integration.levels)},
+                        {"leaf_cells", tv.leaf_cells},
+                        {"estimated_error_mm3", errors},
+                        {"error_estimate", "|V(leaf) - V(2 leaf)|"}};
+  return vol;
+}
 
+// The three volumes on the scan grid, all air.
+Phantom blank_phantom(const ImageGeometry& g) {
   Phantom ph;
   ph.ct.geometry = g;
   ph.tissue.geometry = g;
@@ -257,15 +260,66 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   ph.ct.voxels.assign(nvox, static_cast<std::int16_t>(hu_air));
   ph.tissue.voxels.assign(nvox, 0);
   ph.bones.voxels.assign(nvox, 0);
+  return ph;
+}
 
-  // Rasterise: blocks of 8^3 voxels; parts are culled per block by bounding box and by their distance at
-  // the block centre, and a block no boundary crosses is filled from its centre.
+// Voxels [i0, i1) x [j0, j1) x [k0, k1) of one rasterisation block.
+struct VoxelBlock {
+  std::int64_t i0, j0, k0, i1, j1, k1;
+};
+
+// A block no boundary crosses: every voxel takes the tissue at the block centre, at nominal HU.
+void fill_block(const VoxelBlock& b, const PointInfo& info, const ImageGeometry& g, Phantom& ph) {
+  const auto hu = static_cast<std::int16_t>(std::lround(nominal_hu(info.tissue)));
+  for (std::int64_t k = b.k0; k < b.k1; ++k)
+    for (std::int64_t j = b.j0; j < b.j1; ++j)
+      for (std::int64_t i = b.i0; i < b.i1; ++i) {
+        const std::size_t n = g.linear_index(i, j, k);
+        ph.ct.voxels[n] = hu;
+        ph.tissue.voxels[n] = static_cast<std::uint8_t>(info.tissue);
+        ph.bones.voxels[n] = info.bone_id;
+      }
+}
+
+// A block a boundary may cross: each voxel from its centre, with partial volume where a part boundary is
+// within half a voxel diagonal. Returns the number of partial-volume voxels.
+long long rasterise_block(const VoxelBlock& b, const PartSet& set, const std::vector<int>& cand, const ImageGeometry& g,
+                          int ns, Phantom& ph) {
+  const double r_voxel = 0.5 * glm::length(g.spacing);
+  long long partial = 0;
+  for (std::int64_t k = b.k0; k < b.k1; ++k)
+    for (std::int64_t j = b.j0; j < b.j1; ++j)
+      for (std::int64_t i = b.i0; i < b.i1; ++i) {
+        const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
+        const PointInfo info = set.evaluate(cand, p, r_voxel);
+        const std::size_t n = g.linear_index(i, j, k);
+        ph.tissue.voxels[n] = static_cast<std::uint8_t>(info.tissue);
+        ph.bones.voxels[n] = info.bone_id;
+        double hu = nominal_hu(info.tissue);
+        if (info.near_surface) {
+          // Partial volume: mean HU of ns^3 sub-samples on a regular grid inside the voxel.
+          double sum = 0.0;
+          for (int c2 = 0; c2 < ns; ++c2)
+            for (int b2 = 0; b2 < ns; ++b2)
+              for (int a2 = 0; a2 < ns; ++a2) {
+                const glm::dvec3 off = (glm::dvec3(a2, b2, c2) + 0.5) / double(ns) - 0.5;
+                sum += nominal_hu(set.evaluate(cand, p + off * g.spacing).tissue);
+              }
+          hu = sum / (ns * ns * ns);
+          ++partial;
+        }
+        ph.ct.voxels[n] = static_cast<std::int16_t>(std::lround(hu));
+      }
+  return partial;
+}
+
+// Rasterise: blocks of 8^3 voxels; parts are culled per block by bounding box and by their distance at the
+// block centre, and a block no boundary crosses is filled from its centre. Returns the number of
+// partial-volume voxels.
+long long rasterise(const PartSet& set, const ImageGeometry& g, int ns, Phantom& ph) {
   constexpr int B = 8;
   const std::array<std::int64_t, 3> nb = {(g.dims[0] + B - 1) / B, (g.dims[1] + B - 1) / B, (g.dims[2] + B - 1) / B};
-  const double r_voxel = 0.5 * glm::length(g.spacing);
-  const int ns = ps.subsamples;
   std::atomic<long long> partial_voxels{0};
-  std::atomic<long long> blocks_done{0};
   const long long block_count = nb[0] * nb[1] * nb[2];
   tbb::parallel_for(tbb::blocked_range<long long>(0, block_count, 4), [&](const tbb::blocked_range<long long>& range) {
     std::vector<int> near_box, cand;
@@ -273,10 +327,10 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
     for (long long bi = range.begin(); bi != range.end(); ++bi) {
       const std::int64_t bx = bi % nb[0], by = (bi / nb[0]) % nb[1], bz = bi / (nb[0] * nb[1]);
       const std::int64_t i0 = bx * B, j0 = by * B, k0 = bz * B;
-      const std::int64_t i1 = std::min(i0 + B, g.dims[0]), j1 = std::min(j0 + B, g.dims[1]),
-                         k1 = std::min(k0 + B, g.dims[2]);
-      const glm::dvec3 lo = g.index_to_physical(glm::dvec3(i0, j0, k0)) - 0.5 * g.spacing;
-      const glm::dvec3 hi = g.index_to_physical(glm::dvec3(i1 - 1, j1 - 1, k1 - 1)) + 0.5 * g.spacing;
+      const VoxelBlock b{
+          i0, j0, k0, std::min(i0 + B, g.dims[0]), std::min(j0 + B, g.dims[1]), std::min(k0 + B, g.dims[2])};
+      const glm::dvec3 lo = g.index_to_physical(glm::dvec3(b.i0, b.j0, b.k0)) - 0.5 * g.spacing;
+      const glm::dvec3 hi = g.index_to_physical(glm::dvec3(b.i1 - 1, b.j1 - 1, b.k1 - 1)) + 0.5 * g.spacing;
       near_box.clear();
       set.overlapping(Aabb{lo, hi}, near_box);
       if (near_box.empty()) continue;
@@ -285,158 +339,139 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
       cand.clear();
       const bool uniform = set.prune(near_box, c, r, cand);
       if (cand.empty()) continue;
-      if (uniform) {
-        const PointInfo info = set.evaluate(cand, c);
-        const auto hu = static_cast<std::int16_t>(std::lround(nominal_hu(info.tissue)));
-        for (std::int64_t k = k0; k < k1; ++k)
-          for (std::int64_t j = j0; j < j1; ++j)
-            for (std::int64_t i = i0; i < i1; ++i) {
-              const std::size_t n = g.linear_index(i, j, k);
-              ph.ct.voxels[n] = hu;
-              ph.tissue.voxels[n] = static_cast<std::uint8_t>(info.tissue);
-              ph.bones.voxels[n] = info.bone_id;
-            }
-        continue;
-      }
-      for (std::int64_t k = k0; k < k1; ++k)
-        for (std::int64_t j = j0; j < j1; ++j)
-          for (std::int64_t i = i0; i < i1; ++i) {
-            const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
-            const PointInfo info = set.evaluate(cand, p, r_voxel);
-            const std::size_t n = g.linear_index(i, j, k);
-            ph.tissue.voxels[n] = static_cast<std::uint8_t>(info.tissue);
-            ph.bones.voxels[n] = info.bone_id;
-            double hu = nominal_hu(info.tissue);
-            if (info.near_surface) {
-              // Partial volume: mean HU of ns^3 sub-samples on a regular grid inside the voxel.
-              double sum = 0.0;
-              for (int c2 = 0; c2 < ns; ++c2)
-                for (int b2 = 0; b2 < ns; ++b2)
-                  for (int a2 = 0; a2 < ns; ++a2) {
-                    const glm::dvec3 off = (glm::dvec3(a2, b2, c2) + 0.5) / double(ns) - 0.5;
-                    sum += nominal_hu(set.evaluate(cand, p + off * g.spacing).tissue);
-                  }
-              hu = sum / (ns * ns * ns);
-              ++partial;
-            }
-            ph.ct.voxels[n] = static_cast<std::int16_t>(std::lround(hu));
-          }
+      if (uniform)
+        fill_block(b, set.evaluate(cand, c), g, ph);
+      else
+        partial += rasterise_block(b, set, cand, g, ns, ph);
     }
     partial_voxels += partial;
-    const long long d = blocks_done += static_cast<long long>(range.size());
-    (void)d;
   });
-  report_progress(progress, "rasterised", 0.6);
+  return partial_voxels.load();
+}
 
-  // PSF: separable Gaussian, sigma = psf_sigma_voxels voxels along each axis, edges replicated. Each pass
-  // rounds to int16 (<= 0.5 HU per pass, far below the noise).
-  const double sv = ps.psf_sigma_voxels;
-  const int kr = static_cast<int>(std::ceil(3.0 * sv));
-  std::vector<double> kernel(static_cast<std::size_t>(2 * kr + 1));
-  {
-    double sum = 0.0;
-    for (int t = -kr; t <= kr; ++t) sum += kernel[t + kr] = std::exp(-0.5 * t * t / (sv * sv));
-    for (auto& w : kernel) w /= sum;
-  }
-  auto blur_axis = [&](int axis) {
-    const std::int64_t n_axis = g.dims[axis];
-    const std::int64_t stride = axis == 0 ? 1 : (axis == 1 ? g.dims[0] : g.dims[0] * g.dims[1]);
-    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-    const std::int64_t lines = g.dims[a1] * g.dims[a2];
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 256), [&](const tbb::blocked_range<std::int64_t>& r) {
-      std::vector<double> line(static_cast<std::size_t>(n_axis));
-      std::array<std::int64_t, 3> idx{};
-      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
-        idx[axis] = 0;
-        idx[a1] = l % g.dims[a1];
-        idx[a2] = l / g.dims[a1];
-        const std::size_t base = g.linear_index(idx[0], idx[1], idx[2]);
-        std::int16_t mn = ph.ct.voxels[base], mx = mn;
-        for (std::int64_t t = 0; t < n_axis; ++t) {
-          const std::int16_t v = ph.ct.voxels[base + t * stride];
-          line[t] = v;
-          mn = std::min(mn, v);
-          mx = std::max(mx, v);
-        }
-        if (mn == mx) continue;  // constant line: the blur changes nothing
-        for (std::int64_t t = 0; t < n_axis; ++t) {
-          double s = 0.0;
-          for (int q = -kr; q <= kr; ++q) s += kernel[q + kr] * line[std::clamp<std::int64_t>(t + q, 0, n_axis - 1)];
-          ph.ct.voxels[base + t * stride] = static_cast<std::int16_t>(std::lround(s));
-        }
+// Normalised Gaussian weights for offsets -radius..radius voxels.
+std::vector<double> gaussian_kernel(double sigma_voxels, int radius) {
+  std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
+  double sum = 0.0;
+  for (int t = -radius; t <= radius; ++t)
+    sum += kernel[t + radius] = std::exp(-0.5 * t * t / (sigma_voxels * sigma_voxels));
+  for (auto& w : kernel) w /= sum;
+  return kernel;
+}
+
+// One pass of the separable blur along `axis`, edges replicated, rounded to int16.
+void blur_axis(Volume& ct, const ImageGeometry& g, const std::vector<double>& kernel, int kr, int axis) {
+  const std::int64_t n_axis = g.dims[axis];
+  const std::int64_t stride = axis == 0 ? 1 : (axis == 1 ? g.dims[0] : g.dims[0] * g.dims[1]);
+  const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+  const std::int64_t lines = g.dims[a1] * g.dims[a2];
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 256), [&](const tbb::blocked_range<std::int64_t>& r) {
+    std::vector<double> line(static_cast<std::size_t>(n_axis));
+    std::array<std::int64_t, 3> idx{};
+    for (std::int64_t l = r.begin(); l != r.end(); ++l) {
+      idx[axis] = 0;
+      idx[a1] = l % g.dims[a1];
+      idx[a2] = l / g.dims[a1];
+      const std::size_t base = g.linear_index(idx[0], idx[1], idx[2]);
+      std::int16_t mn = ct.voxels[base], mx = mn;
+      for (std::int64_t t = 0; t < n_axis; ++t) {
+        const std::int16_t v = ct.voxels[base + t * stride];
+        line[t] = v;
+        mn = std::min(mn, v);
+        mx = std::max(mx, v);
       }
-    });
-  };
-  if (sv > 0.0)
-    for (int axis = 0; axis < 3; ++axis) blur_axis(axis);
-  report_progress(progress, "blurred", 0.75);
-
-  // Metal streaks, in the slices through the pellet, outside the pellet.
-  const StreakModel streak;
-  nlohmann::json metal = {{"present", false}};
-  if (sp.pellet.present) {
-    const glm::dvec3 pc = sp.pellet.centre;
-    const double R = sp.pellet.radius_mm, ext = streak.extent_mm(R);
-    const glm::dvec3 ic = g.physical_to_index(pc);
-    const auto k_lo = static_cast<std::int64_t>(std::ceil(ic.z - R / g.spacing.z));
-    const auto k_hi = static_cast<std::int64_t>(std::floor(ic.z + R / g.spacing.z));
-    for (std::int64_t k = std::max<std::int64_t>(k_lo, 0); k <= std::min(k_hi, g.dims[2] - 1); ++k)
-      for (std::int64_t j = 0; j < g.dims[1]; ++j)
-        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
-          const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
-          const double dx = p.x - pc.x, dy = p.y - pc.y, rho = std::hypot(dx, dy);
-          if (rho <= R || rho > ext) continue;
-          const std::size_t n = g.linear_index(i, j, k);
-          if (ph.tissue.voxels[n] == static_cast<std::uint8_t>(Tissue::metal)) continue;
-          const double delta =
-              streak.amplitude_hu * std::cos(streak.rays * std::atan2(dy, dx)) * std::exp(-(rho - R) / streak.decay_mm);
-          ph.ct.voxels[n] =
-              static_cast<std::int16_t>(std::clamp<long>(std::lround(ph.ct.voxels[n] + delta), -32768, 32767));
-        }
-    metal = {{"present", true},
-             {"centre_mm", vec_json(pc)},
-             {"radius_mm", R},
-             {"hu", hu_metal},
-             {"label", "metal (the pellet only; streaks are not labelled)"},
-             {"streaks",
-              {{"model",
-                "amplitude_hu * cos(rays * theta) * exp(-(rho - radius_mm) / decay_mm), radius_mm < rho <= extent_mm"},
-               {"amplitude_hu", streak.amplitude_hu},
-               {"rays", streak.rays},
-               {"decay_mm", streak.decay_mm},
-               {"extent_mm", ext},
-               {"slices_k", {std::max<std::int64_t>(k_lo, 0), std::min(k_hi, g.dims[2] - 1)}},
-               {"applied", "after the PSF blur, before the noise"}}}};
-  }
-  truth["metal"] = metal;
-
-  // Noise, rounding and clamping to the CT range.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nvox, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t n = r.begin(); n != r.end(); ++n) {
-      const double v = ph.ct.voxels[n] + options.noise_hu * normal_deviate(options.seed, n);
-      ph.ct.voxels[n] = static_cast<std::int16_t>(std::clamp<long>(std::lround(v), hu_min, hu_max));
+      if (mn == mx) continue;  // constant line: the blur changes nothing
+      for (std::int64_t t = 0; t < n_axis; ++t) {
+        double s = 0.0;
+        for (int q = -kr; q <= kr; ++q) s += kernel[q + kr] * line[std::clamp<std::int64_t>(t + q, 0, n_axis - 1)];
+        ct.voxels[base + t * stride] = static_cast<std::int16_t>(std::lround(s));
+      }
     }
   });
+}
 
+// PSF: separable Gaussian, sigma = sigma_voxels voxels along each axis, edges replicated. Each pass rounds
+// to int16 (<= 0.5 HU per pass, far below the noise).
+void blur(Volume& ct, const ImageGeometry& g, double sigma_voxels) {
+  if (!(sigma_voxels > 0.0)) return;
+  const int kr = static_cast<int>(std::ceil(3.0 * sigma_voxels));
+  const std::vector<double> kernel = gaussian_kernel(sigma_voxels, kr);
+  for (int axis = 0; axis < 3; ++axis) blur_axis(ct, g, kernel, kr, axis);
+}
+
+// Metal streaks, in the slices through the pellet, outside the pellet. Returns truth["metal"].
+nlohmann::json add_metal_streaks(const PelletTruth& pellet, const ImageGeometry& g, Phantom& ph) {
+  const StreakModel streak;
+  if (!pellet.present) return {{"present", false}};
+  const glm::dvec3 pc = pellet.centre;
+  const double R = pellet.radius_mm, ext = streak.extent_mm(R);
+  const glm::dvec3 ic = g.physical_to_index(pc);
+  const auto k_lo = static_cast<std::int64_t>(std::ceil(ic.z - R / g.spacing.z));
+  const auto k_hi = static_cast<std::int64_t>(std::floor(ic.z + R / g.spacing.z));
+  for (std::int64_t k = std::max<std::int64_t>(k_lo, 0); k <= std::min(k_hi, g.dims[2] - 1); ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
+        const double dx = p.x - pc.x, dy = p.y - pc.y, rho = std::hypot(dx, dy);
+        if (rho <= R || rho > ext) continue;
+        const std::size_t n = g.linear_index(i, j, k);
+        if (ph.tissue.voxels[n] == static_cast<std::uint8_t>(Tissue::metal)) continue;
+        const double delta =
+            streak.amplitude_hu * std::cos(streak.rays * std::atan2(dy, dx)) * std::exp(-(rho - R) / streak.decay_mm);
+        ph.ct.voxels[n] =
+            static_cast<std::int16_t>(std::clamp<long>(std::lround(ph.ct.voxels[n] + delta), -32768, 32767));
+      }
+  return {{"present", true},
+          {"centre_mm", vec_json(pc)},
+          {"radius_mm", R},
+          {"hu", hu_metal},
+          {"label", "metal (the pellet only; streaks are not labelled)"},
+          {"streaks",
+           {{"model",
+             "amplitude_hu * cos(rays * theta) * exp(-(rho - radius_mm) / decay_mm), radius_mm < rho <= extent_mm"},
+            {"amplitude_hu", streak.amplitude_hu},
+            {"rays", streak.rays},
+            {"decay_mm", streak.decay_mm},
+            {"extent_mm", ext},
+            {"slices_k", {std::max<std::int64_t>(k_lo, 0), std::min(k_hi, g.dims[2] - 1)}},
+            {"applied", "after the PSF blur, before the noise"}}}};
+}
+
+// Noise, rounding and clamping to the CT range.
+void add_noise(Volume& ct, double noise_hu, std::uint64_t seed) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ct.voxels.size(), 1 << 16),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t n = r.begin(); n != r.end(); ++n) {
+                        const double v = ct.voxels[n] + noise_hu * normal_deviate(seed, n);
+                        ct.voxels[n] = static_cast<std::int16_t>(std::clamp<long>(std::lround(v), hu_min, hu_max));
+                      }
+                    });
+}
+
+nlohmann::json feathers_json(const PhantomOptions& options, const Specimen& sp) {
   nlohmann::json feathers = {{"present", options.feathers}};
-  if (options.feathers) {
-    nlohmann::json list = nlohmann::json::array();
-    for (const auto& f : sp.feathers)
-      list.push_back({{"name", f.name},
-                      {"kind", f.kind},
-                      {"index", f.index},
-                      {"bone", f.bone},
-                      {"root_mm", vec_json(f.root)},
-                      {"tip_mm", vec_json(f.tip)},
-                      {"length_mm", f.length_mm},
-                      {"vane_width_mm", f.vane_width_mm},
-                      {"vane_thickness_mm", f.vane_thickness_mm}});
-    feathers["list"] = list;
-    feathers["hu"] = hu_feather;
-    feathers["remiges_per_wing"] = 21;
-    feathers["rectrices"] = 12;
-  }
-  truth["feathers"] = feathers;
+  if (!options.feathers) return feathers;
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& f : sp.feathers)
+    list.push_back({{"name", f.name},
+                    {"kind", f.kind},
+                    {"index", f.index},
+                    {"bone", f.bone},
+                    {"root_mm", vec_json(f.root)},
+                    {"tip_mm", vec_json(f.tip)},
+                    {"length_mm", f.length_mm},
+                    {"vane_width_mm", f.vane_width_mm},
+                    {"vane_thickness_mm", f.vane_thickness_mm}});
+  feathers["list"] = list;
+  feathers["hu"] = hu_feather;
+  feathers["remiges_per_wing"] = 21;
+  feathers["rectrices"] = 12;
+  return feathers;
+}
+
+// The label values and rules and how the CT was rendered from the labels.
+void add_rendering_truth(const PhantomOptions& options, const PresetSpec& ps, long long partial_voxels,
+                         nlohmann::json& truth) {
   truth["labels"] = {{"air", 0}, {"soft_tissue", 1}, {"bone", 2}, {"feather", 3}, {"metal", 4}, {"patagium", 5}};
   truth["label_rule"] =
       "tissue of the voxel centre; priority metal > bone > pneumatic cavity (air) > soft tissue > patagium > feather > "
@@ -452,15 +487,47 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
                           {"metal", hu_metal},
                           {"patagium", hu_patagium}}},
                         {"partial_volume",
-                         {{"subsamples_per_axis", ns},
+                         {{"subsamples_per_axis", ps.subsamples},
                           {"applied_where", "a part boundary lies within half a voxel diagonal of the voxel centre"},
-                          {"voxels", partial_voxels.load()}}},
-                        {"psf_sigma_mm", vec_json(sv * g.spacing)},
+                          {"voxels", partial_voxels}}},
+                        {"psf_sigma_mm", vec_json(ps.psf_sigma_voxels * ps.geometry.spacing)},
                         {"noise_hu", options.noise_hu},
                         {"noise", "Gaussian, counter-based (splitmix64 + Box-Muller) on (seed, voxel index)"},
                         {"seed", options.seed},
                         {"clamp_hu", {hu_min, hu_max}},
                         {"order", "partial-volume HU -> PSF blur -> metal streaks -> noise -> round -> clamp"}};
+}
+
+}  // namespace
+
+Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& progress) {
+  if (const std::string e = options.validate(); !e.empty()) throw ConfigError("phantom options: " + e);
+  const PresetSpec ps = preset_spec(options.preset, options.pose);
+  const ImageGeometry& g = ps.geometry;
+  const Specimen sp = build_phantom_specimen(options, ps);
+  nlohmann::json truth = specimen_truth(options, ps, sp);
+
+  // From here on everything is computed from the truth document, as a reader of truth.json would.
+  const SpecimenTruth st = SpecimenTruth::from_json(truth);
+  const PartSet& set = st.parts();
+  const Aabb field = scan_field(g);
+  if (!field.contains(set.bounds()))
+    throw Error("phantom: the specimen does not fit the scan field of preset " + to_string(options.preset));
+
+  report_progress(progress, "truth volumes", 0.0);
+  const TissueVolumes tv = integrate_volumes(set, st.max_bone_id(), ps.integration, sub_progress(progress, 0.0, 0.3));
+  truth["volumes"] = volumes_json(tv, st, field, ps);
+
+  Phantom ph = blank_phantom(g);
+  const long long partial_voxels = rasterise(set, g, ps.subsamples, ph);
+  report_progress(progress, "rasterised", 0.6);
+  blur(ph.ct, g, ps.psf_sigma_voxels);
+  report_progress(progress, "blurred", 0.75);
+  truth["metal"] = add_metal_streaks(sp.pellet, g, ph);
+  add_noise(ph.ct, options.noise_hu, options.seed);
+
+  truth["feathers"] = feathers_json(options, sp);
+  add_rendering_truth(options, ps, partial_voxels, truth);
   ph.truth = std::move(truth);
   report_progress(progress, "done", 1.0);
   return ph;
