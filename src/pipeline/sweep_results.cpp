@@ -193,7 +193,8 @@ namespace {
 // the picture relative to OUT/report, or "" with `why` set.
 std::string run_thumbnail(const fs::path& out, const SweepRun& run, const SweepRunResult& r, std::string& why) {
   const fs::path dir = out / "runs" / run.id;
-  if (fs::is_regular_file(dir / "report" / "view_dorsal.png")) return fmt::format("../runs/{}/report/view_dorsal.png", run.id);
+  if (fs::is_regular_file(dir / "report" / "view_dorsal.png"))
+    return fmt::format("../runs/{}/report/view_dorsal.png", run.id);
   if (r.status != "complete") {
     why = "run " + r.status;
     return "";
@@ -201,11 +202,12 @@ std::string run_thumbnail(const fs::path& out, const SweepRun& run, const SweepR
   const fs::path png = out / "report" / "thumbnails" / (run.id + ".png");
   const std::string relative = "thumbnails/" + run.id + ".png";
   std::error_code ec;
-  if (fs::exists(png) && fs::last_write_time(png, ec) >= fs::last_write_time(dir / "manifest.json", ec)) return relative;
+  if (fs::exists(png) && fs::last_write_time(png, ec) >= fs::last_write_time(dir / "manifest.json", ec))
+    return relative;
   std::vector<TriMesh> meshes;
   std::vector<qa::MeshLayer> layers;
-  for (const auto& [name, colour, opacity] : {std::tuple{"skeleton", qa::kBoneColour, 1.0},
-                                              std::tuple{"skin", qa::kSkinColour, qa::kSkinOpacity}})
+  for (const auto& [name, colour, opacity] :
+       {std::tuple{"skeleton", qa::kBoneColour, 1.0}, std::tuple{"skin", qa::kSkinColour, qa::kSkinOpacity}})
     if (fs::is_regular_file(dir / (std::string(name) + ".vtp"))) {
       meshes.push_back(io::read_mesh(dir / (std::string(name) + ".vtp")));
       layers.push_back({nullptr, colour, opacity, name});
@@ -241,9 +243,20 @@ std::string run_thumbnail(const fs::path& out, const SweepRun& run, const SweepR
 
 }  // namespace
 
-SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path& out,
-                                        const std::set<std::size_t>& running) {
-  SweepResultsSummary summary;
+namespace {
+
+// The sweep's runs beside what each left in OUT/runs, as the tables, plots and captions show them.
+struct SweepRuns {
+  const SweepConfig& sweep;
+  const std::vector<SweepRunResult>& results;  // one per run, in run order
+  bool several_inputs;                         // then the input is one more thing that varies
+  fs::path base;                               // the sweep file's folder: inputs are shown relative to it
+
+  std::string input_text(const SweepRun& run) const { return run.input.lexically_relative(base).string(); }
+};
+
+std::vector<SweepRunResult> read_sweep_runs(const SweepConfig& sweep, const fs::path& out,
+                                            const std::set<std::size_t>& running, SweepResultsSummary& summary) {
   std::vector<SweepRunResult> results;
   results.reserve(sweep.runs.size());
   for (const auto& run : sweep.runs) {
@@ -260,21 +273,31 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
     else
       ++summary.pending;
   }
+  return results;
+}
 
-  // ---- results.csv ----
-  std::vector<std::string> stages;  // in the order the runs ran them
+// The stage names of every run's manifest, in the order the runs ran them.
+std::vector<std::string> stages_in_run_order(const std::vector<SweepRunResult>& results) {
+  std::vector<std::string> stages;
   for (const auto& r : results)
     if (r.manifest.is_object() && r.manifest.contains("stages") && r.manifest["stages"].is_array())
       for (const auto& s : r.manifest["stages"]) {
         const std::string name = s.value("name", "");
         if (!name.empty() && std::find(stages.begin(), stages.end(), name) == stages.end()) stages.push_back(name);
       }
+  return stages;
+}
+
+std::set<std::string> metric_names_of(const std::vector<SweepRunResult>& results) {
   std::set<std::string> metric_names;
   for (const auto& r : results)
     for (const auto& [k, v] : r.metrics) metric_names.insert(k);
+  return metric_names;
+}
 
-  std::vector<std::string>& columns = summary.columns;
-  columns = {"run_id", "status", "error", "input"};
+std::vector<std::string> results_columns(const SweepConfig& sweep, const std::vector<std::string>& stages,
+                                         const std::set<std::string>& metric_names) {
+  std::vector<std::string> columns = {"run_id", "status", "error", "input"};
   for (const auto& p : sweep.parameter_paths) columns.push_back(p);
   columns.push_back("wall_seconds");
   columns.push_back("peak_rss_bytes");
@@ -282,59 +305,69 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
   const std::set<std::string> taken(columns.begin(), columns.end());
   // A metric named like a column already there (thresholds.air_tissue_hu is both a swept option and what the
   // thresholds stage reports using) keeps its own column, prefixed.
-  std::map<std::string, std::string> metric_column;
-  for (const auto& m : metric_names) {
-    metric_column[m] = taken.count(m) ? "metrics." + m : m;
-    columns.push_back(metric_column[m]);
-  }
+  for (const auto& m : metric_names) columns.push_back(taken.count(m) ? "metrics." + m : m);
+  return columns;
+}
 
-  std::string csv;
-  for (std::size_t c = 0; c < columns.size(); ++c) csv += (c ? "," : "") + csv_field(columns[c]);
-  csv += "\n";
-  for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
-    const SweepRun& run = sweep.runs[i];
-    const SweepRunResult& r = results[i];
-    std::vector<std::string> cells = {run.id, r.status, r.error, run.input.string()};
-    for (const auto& p : sweep.parameter_paths) cells.push_back(display_value(run.parameter(p)));
-    const nlohmann::json& m = r.manifest;
-    const bool has = m.is_object();
-    cells.push_back(has && m.contains("wall_seconds") ? json_number_cell(m["wall_seconds"]) : "");
-    cells.push_back(has && m.contains("memory") && m["memory"].is_object() && m["memory"].contains("peak_rss_bytes")
-                        ? json_number_cell(m["memory"]["peak_rss_bytes"])
-                        : "");
-    for (const auto& s : stages) {
-      std::string cell;
-      if (has && m.contains("stages") && m["stages"].is_array())
-        for (const auto& rec : m["stages"])
-          if (rec.value("name", "") == s && rec.contains("seconds")) cell = json_number_cell(rec["seconds"]);
-      cells.push_back(cell);
-    }
-    for (const auto& name : metric_names) {
-      auto it = r.metrics.find(name);
-      cells.push_back(it == r.metrics.end() ? "" : number_cell(it->second));
-    }
-    for (std::size_t c = 0; c < cells.size(); ++c) csv += (c ? "," : "") + csv_field(cells[c]);
-    csv += "\n";
+// One run's row of results.csv, in the order of results_columns.
+std::vector<std::string> results_cells(const SweepConfig& sweep, const SweepRun& run, const SweepRunResult& r,
+                                       const std::vector<std::string>& stages,
+                                       const std::set<std::string>& metric_names) {
+  std::vector<std::string> cells = {run.id, r.status, r.error, run.input.string()};
+  for (const auto& p : sweep.parameter_paths) cells.push_back(display_value(run.parameter(p)));
+  const nlohmann::json& m = r.manifest;
+  const bool has = m.is_object();
+  cells.push_back(has && m.contains("wall_seconds") ? json_number_cell(m["wall_seconds"]) : "");
+  cells.push_back(has && m.contains("memory") && m["memory"].is_object() && m["memory"].contains("peak_rss_bytes")
+                      ? json_number_cell(m["memory"]["peak_rss_bytes"])
+                      : "");
+  for (const auto& s : stages) {
+    std::string cell;
+    if (has && m.contains("stages") && m["stages"].is_array())
+      for (const auto& rec : m["stages"])
+        if (rec.value("name", "") == s && rec.contains("seconds")) cell = json_number_cell(rec["seconds"]);
+    cells.push_back(cell);
   }
+  for (const auto& name : metric_names) {
+    auto it = r.metrics.find(name);
+    cells.push_back(it == r.metrics.end() ? "" : number_cell(it->second));
+  }
+  return cells;
+}
+
+std::string csv_line(const std::vector<std::string>& fields) {
+  std::string line;
+  for (std::size_t c = 0; c < fields.size(); ++c) line += (c ? "," : "") + csv_field(fields[c]);
+  return line + "\n";
+}
+
+// OUT/results.csv: one row per run; sets summary.columns and summary.csv.
+void write_results_csv(const SweepRuns& runs, const fs::path& out, SweepResultsSummary& summary) {
+  const std::vector<std::string> stages = stages_in_run_order(runs.results);
+  const std::set<std::string> metric_names = metric_names_of(runs.results);
+  summary.columns = results_columns(runs.sweep, stages, metric_names);
+  std::string csv = csv_line(summary.columns);
+  for (std::size_t i = 0; i < runs.sweep.runs.size(); ++i)
+    csv += csv_line(results_cells(runs.sweep, runs.sweep.runs[i], runs.results[i], stages, metric_names));
   fs::create_directories(out);
   summary.csv = out / "results.csv";
   write_file_atomic(summary.csv, csv);
+}
 
-  // ---- plots: each metric against each swept numeric parameter ----
-  const fs::path report_dir = out / "report";
-  const fs::path plots_dir = report_dir / "plots";
-  fs::create_directories(plots_dir);
-  std::vector<std::string> metrics = sweep.result_metrics;
-  if (metrics.empty()) {
-    metrics = default_plot_metrics(results, sweep.parameter_paths);
-  } else {
-    for (const auto& m : metrics)
-      if (!metric_names.count(m))
-        summary.notes.push_back(fmt::format("metric {} (results.metrics) is in no complete run's metrics.json", m));
-  }
-  summary.plotted_metrics = metrics;
+// The sweep's results.metrics, each noted when no run has it, or else the metrics that vary most usefully.
+std::vector<std::string> metrics_to_plot(const SweepRuns& runs, SweepResultsSummary& summary) {
+  std::vector<std::string> metrics = runs.sweep.result_metrics;
+  if (metrics.empty()) return default_plot_metrics(runs.results, runs.sweep.parameter_paths);
+  const std::set<std::string> metric_names = metric_names_of(runs.results);
+  for (const auto& m : metrics)
+    if (!metric_names.count(m))
+      summary.notes.push_back(fmt::format("metric {} (results.metrics) is in no complete run's metrics.json", m));
+  return metrics;
+}
 
-  // x values of each numeric parameter ("~" and text are not numbers; they are left out of its plots)
+// The swept parameters with two numeric values or more ("~" and text are not numbers; runs with them are left
+// out of the parameter's plots).
+std::vector<std::string> numeric_parameters(const SweepConfig& sweep) {
   std::vector<std::string> numeric_params;
   for (const auto& p : sweep.parameter_paths) {
     std::set<double> distinct;
@@ -344,55 +377,77 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
     }
     if (distinct.size() >= 2) numeric_params.push_back(p);
   }
-  const bool several_inputs = sweep.inputs.size() > 1;
-  const fs::path base = sweep.file.parent_path();
+  return numeric_params;
+}
 
-  struct Figure {
-    std::string stem, caption;
+// The other things that vary make the series of a plot against p; zip partners move with p, so they are no
+// series.
+std::vector<std::string> series_parameters(const SweepConfig& sweep, const std::string& p) {
+  const auto zipped = [&](const std::string& q) {
+    return std::find(sweep.zip_paths.begin(), sweep.zip_paths.end(), q) != sweep.zip_paths.end();
   };
+  std::vector<std::string> others;
+  for (const auto& q : sweep.parameter_paths) {
+    if (q == p) continue;
+    if (zipped(p) && zipped(q)) continue;
+    others.push_back(q);
+  }
+  return others;
+}
+
+// `metric` against `p` over the complete runs, one series per value of `others` (and of the input), each
+// sorted by x and in the order its first run comes. Empty when no complete run has both.
+qa::XyChart metric_chart(const SweepRuns& runs, const std::string& metric, const std::string& p,
+                         const std::vector<std::string>& others) {
+  std::vector<std::string> series_keys;
+  std::map<std::string, qa::XySeries> series;
+  for (std::size_t i = 0; i < runs.sweep.runs.size(); ++i) {
+    const SweepRun& run = runs.sweep.runs[i];
+    if (runs.results[i].status != "complete") continue;
+    auto y = runs.results[i].metrics.find(metric);
+    double x;
+    if (y == runs.results[i].metrics.end() || !parse_number(run.parameter(p), x)) continue;
+    std::string key = runs.several_inputs ? runs.input_text(run) : "";
+    for (const auto& q : others)
+      key += fmt::format("{}{}={}", key.empty() ? "" : ", ", q, display_value(run.parameter(q)));
+    if (!series.count(key)) {
+      series_keys.push_back(key);
+      series[key].name = key.empty() ? metric : key;
+    }
+    series[key].points.push_back({x, y->second, ""});
+  }
+  qa::XyChart chart;
+  // No title: the axis titles name both, and a full metric path would not fit above the plot.
+  chart.x_axis.title = p;
+  chart.y_axis.title = metric;
+  for (std::size_t s = 0; s < series_keys.size(); ++s) {
+    qa::XySeries xs = series[series_keys[s]];
+    std::stable_sort(xs.points.begin(), xs.points.end(),
+                     [](const qa::XyPoint& a, const qa::XyPoint& b) { return a.x < b.x; });
+    xs.colour_index = s;
+    chart.series.push_back(std::move(xs));
+  }
+  return chart;
+}
+
+struct Figure {
+  std::string stem, caption;
+};
+
+// OUT/report/plots/<metric>_vs_<parameter>.{png,svg} for each metric and numeric parameter; summary.plots
+// and summary.notes say what was drawn and what could not be. Returns the figures for the report.
+std::vector<Figure> write_plots(const SweepRuns& runs, const std::vector<std::string>& metrics,
+                                const fs::path& plots_dir, SweepResultsSummary& summary) {
   std::vector<Figure> figures;
   std::set<std::string> written;
+  const std::vector<std::string> numeric_params = numeric_parameters(runs.sweep);
   for (const auto& metric : metrics) {
     for (const auto& p : numeric_params) {
-      // The other things that vary make the series; zip partners move with p, so they are no series.
-      const bool zipped = std::find(sweep.zip_paths.begin(), sweep.zip_paths.end(), p) != sweep.zip_paths.end();
-      std::vector<std::string> others;
-      for (const auto& q : sweep.parameter_paths) {
-        if (q == p) continue;
-        if (zipped && std::find(sweep.zip_paths.begin(), sweep.zip_paths.end(), q) != sweep.zip_paths.end()) continue;
-        others.push_back(q);
-      }
-      std::vector<std::string> series_keys;
-      std::map<std::string, qa::XySeries> series;
-      for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
-        const SweepRun& run = sweep.runs[i];
-        if (results[i].status != "complete") continue;
-        auto y = results[i].metrics.find(metric);
-        double x;
-        if (y == results[i].metrics.end() || !parse_number(run.parameter(p), x)) continue;
-        std::string key = several_inputs ? run.input.lexically_relative(base).string() : "";
-        for (const auto& q : others)
-          key += fmt::format("{}{}={}", key.empty() ? "" : ", ", q, display_value(run.parameter(q)));
-        if (!series.count(key)) {
-          series_keys.push_back(key);
-          series[key].name = key.empty() ? metric : key;
-        }
-        series[key].points.push_back({x, y->second, ""});
-      }
-      if (series.empty()) {
+      const std::vector<std::string> others = series_parameters(runs.sweep, p);
+      const qa::XyChart chart = metric_chart(runs, metric, p, others);
+      if (chart.series.empty()) {
         summary.notes.push_back(fmt::format("no complete run has {}: no plot against {}", metric, p));
         continue;
-      }
-      qa::XyChart chart;
-      // No title: the axis titles name both, and a full metric path would not fit above the plot.
-      chart.x_axis.title = p;
-      chart.y_axis.title = metric;
-      for (std::size_t s = 0; s < series_keys.size(); ++s) {
-        qa::XySeries xs = series[series_keys[s]];
-        std::stable_sort(xs.points.begin(), xs.points.end(),
-                         [](const qa::XyPoint& a, const qa::XyPoint& b) { return a.x < b.x; });
-        xs.colour_index = s;
-        chart.series.push_back(std::move(xs));
       }
       const std::string stem = file_stem(metric + "_vs_" + p);
       qa::write_xy_chart_png(chart, plots_dir / (stem + ".png"));
@@ -401,7 +456,7 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
       written.insert(stem + ".svg");
       summary.plots.push_back(plots_dir / (stem + ".png"));
       std::vector<std::string> by = others;
-      if (several_inputs) by.insert(by.begin(), "input");
+      if (runs.several_inputs) by.insert(by.begin(), "input");
       figures.push_back(
           {stem, fmt::format("{} vs {}{}", metric, p,
                              by.empty() ? "" : "; one line per value of " + join_alternatives(by, " and "))});
@@ -413,9 +468,13 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
     const std::string name = entry.path().filename().string();
     if ((name.ends_with(".png") || name.ends_with(".svg")) && !written.count(name)) fs::remove(entry.path(), ec);
   }
+  return figures;
+}
 
-  // ---- report/index.html ----
-  using qa::html_escape;
+using qa::html_escape;
+
+// The report's head, the sweep's description and a table of what it is and how far it got.
+std::string html_overview(const SweepConfig& sweep, const SweepResultsSummary& summary) {
   const std::string title = fmt::format("ivorybill sweep - {}", sweep.name);
   std::string html = fmt::format(
       "<!doctype html>\n<html lang='en'><head><meta charset='utf-8'><title>{0}</title>\n<style>{1}</style>"
@@ -436,22 +495,27 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
       std::to_string(summary.pending) + (summary.running ? fmt::format(" ({} running)", summary.running) : ""));
   for (const auto& s : sweep.fixed_sets) row("set", s);
   html += "</table>\n<p><a href='../results.csv'>results.csv</a></p>\n";
+  return html;
+}
 
+// One row per run: its parameters, the first few plotted metrics and its error, linked to its own report.
+std::string html_runs_table(const SweepRuns& runs, const fs::path& out, const std::vector<std::string>& metrics) {
+  const SweepConfig& sweep = runs.sweep;
   const std::size_t key_metric_count = std::min<std::size_t>(metrics.size(), 6);
-  html += "<h2>Runs</h2>\n<table><tr><th>run</th><th>status</th>";
-  if (several_inputs) html += "<th>input</th>";
+  std::string html = "<h2>Runs</h2>\n<table><tr><th>run</th><th>status</th>";
+  if (runs.several_inputs) html += "<th>input</th>";
   for (const auto& p : sweep.parameter_paths) html += fmt::format("<th>{}</th>", html_escape(p));
   for (std::size_t k = 0; k < key_metric_count; ++k) html += fmt::format("<th>{}</th>", html_escape(metrics[k]));
   html += "<th>error</th></tr>\n";
   for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
     const SweepRun& run = sweep.runs[i];
-    const SweepRunResult& r = results[i];
+    const SweepRunResult& r = runs.results[i];
     const bool has_report = fs::is_regular_file(out / "runs" / run.id / "report" / "index.html");
     html += "<tr><td>" +
             (has_report ? fmt::format("<a href='../runs/{0}/report/index.html'>{0}</a>", html_escape(run.id))
                         : html_escape(run.id)) +
             fmt::format("</td><td class='{0}'>{0}</td>", html_escape(r.status));
-    if (several_inputs) html += fmt::format("<td>{}</td>", html_escape(run.input.lexically_relative(base).string()));
+    if (runs.several_inputs) html += fmt::format("<td>{}</td>", html_escape(runs.input_text(run)));
     for (const auto& p : sweep.parameter_paths)
       html += fmt::format("<td class='num'>{}</td>", html_escape(display_value(run.parameter(p))));
     for (std::size_t k = 0; k < key_metric_count; ++k) {
@@ -461,8 +525,11 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
     html += fmt::format("<td>{}</td></tr>\n", html_escape(r.error));
   }
   html += "</table>\n";
+  return html;
+}
 
-  html += "<h2>Plots</h2>\n";
+std::string html_plots(const std::vector<Figure>& figures, const std::vector<std::string>& notes) {
+  std::string html = "<h2>Plots</h2>\n";
   if (figures.empty())
     html += "<p>No plots: no complete run yet, or no numeric parameter with two values or more.</p>\n";
   html += "<div class='plots'>\n";
@@ -472,19 +539,23 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
         "alt='{1}'></a><figcaption>{1}</figcaption></figure>\n",
         html_escape(f.stem), html_escape(f.caption));
   html += "</div>\n";
-  if (!summary.notes.empty()) {
+  if (!notes.empty()) {
     html += "<ul>\n";
-    for (const auto& n : summary.notes) html += fmt::format("<li>{}</li>\n", html_escape(n));
+    for (const auto& n : notes) html += fmt::format("<li>{}</li>\n", html_escape(n));
     html += "</ul>\n";
   }
+  return html;
+}
 
-  html += "<h2>Dorsal views</h2>\n<div class='thumbs'>\n";
-  for (std::size_t i = 0; i < sweep.runs.size(); ++i) {
-    const SweepRun& run = sweep.runs[i];
-    const std::string caption =
-        fmt::format("{} ({}): {}", run.id, results[i].status, parameters_text(run, several_inputs, base));
+// A dorsal view of each run, or why there is none; renders the thumbnails that are missing.
+std::string html_thumbnails(const SweepRuns& runs, const fs::path& out) {
+  std::string html = "<h2>Dorsal views</h2>\n<div class='thumbs'>\n";
+  for (std::size_t i = 0; i < runs.sweep.runs.size(); ++i) {
+    const SweepRun& run = runs.sweep.runs[i];
+    const std::string caption = fmt::format("{} ({}): {}", run.id, runs.results[i].status,
+                                            parameters_text(run, runs.several_inputs, runs.base));
     std::string why;
-    const std::string picture = run_thumbnail(out, run, results[i], why);
+    const std::string picture = run_thumbnail(out, run, runs.results[i], why);
     if (!picture.empty()) {
       html += fmt::format("<figure><a href='{0}'><img src='{0}' alt='{1}'></a><figcaption>{1}</figcaption></figure>\n",
                           html_escape(picture), html_escape(caption));
@@ -493,7 +564,31 @@ SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path
                           html_escape(why), html_escape(caption));
     }
   }
-  html += "</div>\n</body></html>\n";
+  html += "</div>\n";
+  return html;
+}
+
+}  // namespace
+
+SweepResultsSummary write_sweep_results(const SweepConfig& sweep, const fs::path& out,
+                                        const std::set<std::size_t>& running) {
+  SweepResultsSummary summary;
+  const std::vector<SweepRunResult> results = read_sweep_runs(sweep, out, running, summary);
+  const SweepRuns runs{sweep, results, sweep.inputs.size() > 1, sweep.file.parent_path()};
+  write_results_csv(runs, out, summary);
+
+  const fs::path report_dir = out / "report";
+  const fs::path plots_dir = report_dir / "plots";
+  fs::create_directories(plots_dir);
+  const std::vector<std::string> metrics = metrics_to_plot(runs, summary);
+  summary.plotted_metrics = metrics;
+  const std::vector<Figure> figures = write_plots(runs, metrics, plots_dir, summary);
+
+  std::string html = html_overview(sweep, summary);
+  html += html_runs_table(runs, out, metrics);
+  html += html_plots(figures, summary.notes);
+  html += html_thumbnails(runs, out);
+  html += "</body></html>\n";
   summary.report = report_dir / "index.html";
   write_file_atomic(summary.report, html);
   return summary;
