@@ -163,15 +163,34 @@ std::string nrrd_unescape(const std::string& text) {
   return out;
 }
 
-NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
-  NrrdHeader h;
-  h.header_file = file;
-  const std::uint64_t size = file_size_of(file);
-  if (size == 0)
-    throw InvalidInputError(
-        fmt::format("{}: file is empty (0 bytes); a NRRD file starts with \"NRRD000x\"", file.string()));
-  std::ifstream in = open_binary(file);
+namespace {
 
+// The "field: value" lines of a header, by normalised name (lower case, spaces removed, as teem compares
+// them). Each field is taken once, so what is left at the end is what ivorybill did not read.
+struct HeaderFields {
+  std::map<std::string, std::string> values;   // normalised name -> value
+  std::map<std::string, std::string> written;  // normalised name -> name as written, for messages
+  bool blank_seen = false;                     // a blank line ends the header; attached data follow it
+
+  std::optional<std::string> take(const std::string& norm) {
+    auto it = values.find(norm);
+    if (it == values.end()) return std::nullopt;
+    std::string v = trim(it->second);
+    values.erase(it);
+    return v;
+  }
+
+  std::string require(const std::string& norm, const std::string& name, const std::filesystem::path& file) {
+    auto v = take(norm);
+    if (!v)
+      throw InvalidInputError(
+          fmt::format("{}: the NRRD header has no \"{}\" field, which is required", file.string(), name));
+    return *v;
+  }
+};
+
+// The x of the "NRRD000x" line.
+int read_magic(std::istream& in, const std::filesystem::path& file) {
   std::string line;
   read_header_line(in, line, file, 64);
   if (line.size() != 8 || line.compare(0, 7, "NRRD000") != 0 || line[7] < '1' || line[7] > '9')
@@ -179,17 +198,20 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
         fmt::format("{}: wrong magic: the file starts with \"{}\" but a NRRD file starts with "
                     "\"NRRD0001\" ... \"NRRD0005\"",
                     file.string(), line.substr(0, 16)));
-  h.version = line[7] - '0';
+  return line[7] - '0';
+}
 
-  std::map<std::string, std::string> fields;   // normalised name -> value
-  std::map<std::string, std::string> written;  // normalised name -> name as written, for messages
-  bool blank_seen = false;
+// The lines after the magic up to the blank line (or the end of the file): fields into the result,
+// key:=value lines into h.key_values, comments skipped.
+HeaderFields read_fields(std::istream& in, const std::filesystem::path& file, NrrdHeader& h) {
+  HeaderFields fields;
+  std::string line;
   while (read_header_line(in, line, file)) {
     if (stream_position(in) > max_header_bytes)
       throw InvalidInputError(fmt::format("{}: no blank line ends the NRRD header within the first {} bytes",
                                           file.string(), max_header_bytes));
     if (line.empty()) {
-      blank_seen = true;
+      fields.blank_seen = true;
       break;
     }
     if (line[0] == '#') continue;
@@ -205,37 +227,27 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     std::string name = line.substr(0, colon);
     std::string norm = to_lower(name);
     norm.erase(std::remove(norm.begin(), norm.end(), ' '), norm.end());
-    if (fields.count(norm))
+    if (fields.values.count(norm))
       throw InvalidInputError(fmt::format("{}: field \"{}\" appears twice in the header", file.string(), name));
-    fields[norm] = line.substr(colon + 2);
-    written[norm] = name;
+    fields.values[norm] = line.substr(colon + 2);
+    fields.written[norm] = name;
   }
-  h.header_bytes = blank_seen ? stream_position(in) : size;
+  return fields;
+}
 
-  auto take = [&](const std::string& norm) -> std::optional<std::string> {
-    auto it = fields.find(norm);
-    if (it == fields.end()) return std::nullopt;
-    std::string v = trim(it->second);
-    fields.erase(it);
-    return v;
-  };
-  auto require = [&](const std::string& norm, const std::string& name) {
-    auto v = take(norm);
-    if (!v)
-      throw InvalidInputError(
-          fmt::format("{}: the NRRD header has no \"{}\" field, which is required", file.string(), name));
-    return *v;
-  };
-
-  const std::string type = require("type", "type");
+void read_type(HeaderFields& fields, const std::filesystem::path& file, NrrdHeader& h) {
+  const std::string type = fields.require("type", "type", file);
   if (!parse_nrrd_type(type, h.type))
     throw InvalidInputError(
         fmt::format("{}: type is \"{}\"; supported types are signed/unsigned char, short, int, "
                     "float and double (64-bit integers and block are not)",
                     file.string(), type));
   h.type_name = type;
+}
 
-  const std::string dimension = require("dimension", "dimension");
+// "dimension" and "sizes"; needs the type to check the voxel bytes.
+void read_sizes(HeaderFields& fields, const std::filesystem::path& file, NrrdHeader& h) {
+  const std::string dimension = fields.require("dimension", "dimension", file);
   std::int64_t dim = parse_int(dimension, file, "dimension");
   if (dim != 3)
     throw InvalidInputError(fmt::format("{}: dimension is {}; ivorybill reads 3-D scalar volumes only (dimension: 3){}",
@@ -244,7 +256,7 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
                                                    "extract one 3-D scalar volume first"
                                                  : ""));
 
-  auto sizes = parse_doubles(require("sizes", "sizes"), 3, file, "sizes");
+  auto sizes = parse_doubles(fields.require("sizes", "sizes", file), 3, file, "sizes");
   for (int a = 0; a < 3; ++a) {
     if (sizes[a] != std::floor(sizes[a]) || sizes[a] < 1 || sizes[a] > 9e18)
       throw InvalidInputError(
@@ -253,8 +265,11 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
   }
   h.geometry.dims = h.sizes;
   checked_voxel_bytes(file, "sizes", h.sizes, bytes_per_voxel(h.type));
+}
 
-  const std::string encoding = to_lower(require("encoding", "encoding"));
+// "encoding" and "endian". Returns the encoding as written (lower case), which later messages quote.
+std::string read_encoding(HeaderFields& fields, const std::filesystem::path& file, NrrdHeader& h) {
+  const std::string encoding = to_lower(fields.require("encoding", "encoding", file));
   if (encoding == "raw")
     h.encoding = NrrdEncoding::raw;
   else if (encoding == "gzip" || encoding == "gz")
@@ -263,7 +278,7 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     throw InvalidInputError(
         fmt::format("{}: encoding is \"{}\"; supported encodings are raw, gzip and gz", file.string(), encoding));
 
-  if (auto endian = take("endian")) {
+  if (auto endian = fields.take("endian")) {
     std::string e = to_lower(*endian);
     if (e == "big")
       h.big_endian = true;
@@ -273,10 +288,15 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     throw InvalidInputError(
         fmt::format("{}: the NRRD header has no \"endian\" field, which type \"{}\" ({} bytes per "
                     "voxel) requires",
-                    file.string(), type, bytes_per_voxel(h.type)));
+                    file.string(), h.type_name, bytes_per_voxel(h.type)));
   }
+  return encoding;
+}
 
-  if (auto v = take("byteskip")) {
+// "byte skip", "line skip" and "data file": where the voxel data are.
+void read_data_place(HeaderFields& fields, const std::filesystem::path& file, const std::string& encoding,
+                     NrrdHeader& h) {
+  if (auto v = fields.take("byteskip")) {
     h.byte_skip = parse_int(*v, file, "byte skip");
     if (h.byte_skip < -1)
       throw InvalidInputError(fmt::format("{}: byte skip is {}; it must be -1 or >= 0", file.string(), h.byte_skip));
@@ -284,13 +304,13 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
       throw InvalidInputError(fmt::format(
           "{}: byte skip is -1, which is only allowed with raw encoding (encoding is {})", file.string(), encoding));
   }
-  if (auto v = take("lineskip")) {
+  if (auto v = fields.take("lineskip")) {
     h.line_skip = parse_int(*v, file, "line skip");
     if (h.line_skip < 0)
       throw InvalidInputError(fmt::format("{}: line skip is {}; it must be >= 0", file.string(), h.line_skip));
   }
 
-  if (auto v = take("datafile")) {
+  if (auto v = fields.take("datafile")) {
     const std::string& df = *v;
     if (df == "LIST" || df.rfind("LIST ", 0) == 0 || df.find('%') != std::string::npos)
       throw InvalidInputError(
@@ -301,20 +321,19 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     h.data_file = p.is_absolute() ? p : file.parent_path() / p;
     h.detached = true;
   } else {
-    if (!blank_seen)
+    if (!fields.blank_seen)
       throw InvalidInputError(
           fmt::format("{}: the header has no \"data file\" field and no blank line before attached "
                       "data; the file ends inside the header (truncated?)",
                       file.string()));
     h.data_file = file;
   }
+}
 
-  // Geometry. Physical point = space origin + sum_k index_k * space_direction_k (NRRD), the same model as
-  // ImageGeometry with spacing = |direction_k|.
-  double unit = 1.0;
-  if (auto v = take("spaceunits")) unit = space_unit_to_mm(*v, file);
+// "space": the axis flips from the file's space to LPS, with a warning when the space is absent or unknown.
+glm::dvec3 read_space(HeaderFields& fields, const std::filesystem::path& file, NrrdHeader& h) {
   glm::dvec3 signs{1, 1, 1};
-  if (auto v = take("space")) {
+  if (auto v = fields.take("space")) {
     h.space = *v;
     bool known = false;
     signs = space_to_lps_signs(*v, known);
@@ -324,7 +343,7 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     if (!known)
       h.warnings.push_back(fmt::format(
           "{}: space \"{}\" is not an anatomical frame; assumed left-posterior-superior (LPS)", file.string(), *v));
-  } else if (fields.count("spacedimension")) {
+  } else if (fields.values.count("spacedimension")) {
     h.warnings.push_back(
         fmt::format("{}: the header gives \"space dimension\" but no anatomical space; assumed "
                     "left-posterior-superior (LPS)",
@@ -333,9 +352,14 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
     h.warnings.push_back(
         fmt::format("{}: the header has no \"space\" field; assumed left-posterior-superior (LPS)", file.string()));
   }
-  const glm::dmat3 flip(glm::dvec3(signs.x, 0, 0), glm::dvec3(0, signs.y, 0), glm::dvec3(0, 0, signs.z));
-  auto directions = take("spacedirections");
-  auto spacings = take("spacings");
+  return signs;
+}
+
+// Voxel size and axes from "space directions" (preferred) or "spacings", in mm and LPS.
+void read_axes(HeaderFields& fields, const std::filesystem::path& file, const glm::dmat3& flip, double unit,
+               NrrdHeader& h) {
+  auto directions = fields.take("spacedirections");
+  auto spacings = fields.take("spacings");
   if (directions) {
     auto vs = parse_vectors(*directions, 3, file, "space directions");
     for (int a = 0; a < 3; ++a) {
@@ -360,15 +384,52 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
                     "voxels",
                     file.string()));
   }
-  if (auto v = take("spaceorigin")) {
+}
+
+// Physical point = space origin + sum_k index_k * space_direction_k (NRRD), the same model as ImageGeometry
+// with spacing = |direction_k|.
+void read_geometry(HeaderFields& fields, const std::filesystem::path& file, NrrdHeader& h) {
+  double unit = 1.0;
+  if (auto v = fields.take("spaceunits")) unit = space_unit_to_mm(*v, file);
+  const glm::dvec3 signs = read_space(fields, file, h);
+  const glm::dmat3 flip(glm::dvec3(signs.x, 0, 0), glm::dvec3(0, signs.y, 0), glm::dvec3(0, 0, signs.z));
+  read_axes(fields, file, flip, unit, h);
+  if (auto v = fields.take("spaceorigin")) {
     auto o = parse_vectors(*v, 1, file, "space origin");
     h.geometry.origin = flip * o[0] * unit;
   }
-  if (auto v = take("content")) h.content = *v;
-  for (const auto& [norm, value] : fields) {
+}
+
+void warn_unread_fields(const HeaderFields& fields, const std::filesystem::path& file, NrrdHeader& h) {
+  for (const auto& [norm, value] : fields.values) {
     if (!ignored_fields.count(norm))
-      h.warnings.push_back(fmt::format("{}: unknown NRRD field \"{}\" ignored", file.string(), written[norm]));
+      h.warnings.push_back(
+          fmt::format("{}: unknown NRRD field \"{}\" ignored", file.string(), fields.written.at(norm)));
   }
+}
+
+}  // namespace
+
+NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
+  NrrdHeader h;
+  h.header_file = file;
+  const std::uint64_t size = file_size_of(file);
+  if (size == 0)
+    throw InvalidInputError(
+        fmt::format("{}: file is empty (0 bytes); a NRRD file starts with \"NRRD000x\"", file.string()));
+  std::ifstream in = open_binary(file);
+  h.version = read_magic(in, file);
+  HeaderFields fields = read_fields(in, file, h);
+  h.header_bytes = fields.blank_seen ? stream_position(in) : size;
+
+  // In this order: the sizes check needs the type, the endian check the type, byte skip the encoding.
+  read_type(fields, file, h);
+  read_sizes(fields, file, h);
+  const std::string encoding = read_encoding(fields, file, h);
+  read_data_place(fields, file, encoding, h);
+  read_geometry(fields, file, h);
+  if (auto v = fields.take("content")) h.content = *v;
+  warn_unread_fields(fields, file, h);
   check_geometry(file, h.geometry);
   return h;
 }
