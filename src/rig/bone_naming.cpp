@@ -141,15 +141,16 @@ class Namer {
     column_ = column;
     const double mid_d = sternum >= 0 ? 0.5 * (d(column) + sternum_d) : d(column) - 0.1 * L_;
     if (!taken("furcula")) {
-      const int fu =
-          best([&](int i) {
-                 return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)) &&
-                        (sternum < 0 || skull < 0 || dist(i, sternum) < dist(i, skull));
-               },
-               [&](int i) { return -vol(i); });
+      const int fu = best(
+          [&](int i) {
+            return i != column && midline(i) && d(i) < mid_d && (sternum < 0 || a(i) > a(sternum)) &&
+                   (sternum < 0 || skull < 0 || dist(i, sternum) < dist(i, skull));
+          },
+          [&](int i) { return -vol(i); });
       if (fu >= 0)
-        give(fu, "furcula", "midline piece anterior of the sternum, ventral of the column, nearer to the sternum than to "
-                            "the skull");
+        give(fu, "furcula",
+             "midline piece anterior of the sternum, ventral of the column, nearer to the sternum than to "
+             "the skull");
       else
         miss("furcula", "no midline piece anterior of the sternum and ventral of the column");
     }
@@ -210,7 +211,15 @@ class Namer {
     }
   }
 
+  // One side's girdle, wing and leg, each a chain outward from the body.
   void limbs(int side) {
+    girdle(side);
+    wing(side);
+    leg(side);
+  }
+
+  // The coracoid (beside the sternum, anterior of it) and the scapula (a blade along the vertebral column).
+  void girdle(int side) {
     const std::string s = side > 0 ? "l_" : "r_";
     const int sternum = at("sternum");
     const auto lateral = [&](int i) { return on_side(i, side); };
@@ -248,14 +257,19 @@ class Namer {
       if (c >= 0)
         give(c, s + "scapula", "lateral piece along the vertebral column nearest to it");
       else
-        miss(s + "scapula", fmt::format("no lateral piece along the vertebral column within {} mm of it",
-                                        2 * o_.max_joint_gap_mm));
+        miss(s + "scapula",
+             fmt::format("no lateral piece along the vertebral column within {} mm of it", 2 * o_.max_joint_gap_mm));
     }
+  }
+
+  // Humerus, forearm, hand and digits outward from the shoulder (the girdle's coracoid and scapula).
+  void wing(int side) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const auto lateral = [&](int i) { return on_side(i, side); };
     std::vector<int> shoulder;
     for (const char* b : {"coracoid", "scapula"})
       if (at(s + b) >= 0) shoulder.push_back(at(s + b));
     const double g = o_.max_joint_gap_mm;
-    // Wing: humerus, forearm, hand, digits outward from the shoulder.
     const char* wing_beyond[] = {"radius", "ulna", "carpometacarpus", "major_digit", "alular_digit"};
     int humerus = at(s + "humerus");
     if (humerus < 0) {
@@ -282,32 +296,7 @@ class Namer {
       const double humerus_reach = glm::length(f(humerus).body - girdle);
       chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)", false,
                  [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
-      // Fragments: unnamed pieces touching the radius or ulna (split from their connected piece, no joint
-      // gap between: the thin shafts narrow and their distal ends merge at the wrist) are joined to the bone
-      // they touch (the nearer of the two; a tie goes to the bone whose long axis passes closer), so the
-      // hand is looked for beyond them.
-      std::map<std::string, std::vector<int>> parts;
-      for (const char* b : {"radius", "ulna"})
-        if (at(s + b) >= 0) parts[s + b].push_back(at(s + b));
-      std::vector<int> forearm;
-      for (const auto& [name, set] : parts) forearm.insert(forearm.end(), set.begin(), set.end());
-      if (o_.touch_mm > 0.0 && !forearm.empty()) {
-        for (bool grew = true; grew;) {
-          grew = false;
-          for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
-            if (!free(i) || !lateral(i) || gap_to(i, forearm) >= o_.touch_mm) continue;
-            std::string to;
-            double best_gap = kInf, best_line = kInf;
-            for (const auto& [name, set] : parts) {
-              const double gp = gap_to(i, set), ln = axis_distance(i, at(name));
-              if (gp < best_gap - 1e-6 || (gp < best_gap + 1e-6 && ln < best_line)) to = name, best_gap = gp, best_line = ln;
-            }
-            out_.part_of[static_cast<std::size_t>(i)] = to;
-            out_.reasons[static_cast<std::size_t>(i)] = "fragment of " + to + " (touches it beyond the elbow)";
-            parts[to].push_back(i), forearm.push_back(i), grew = true;
-          }
-        }
-      }
+      const std::vector<int> forearm = forearm_with_fragments(side);
       int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
         cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g && gap_to(i, forearm) >= o_.touch_mm; },
@@ -324,15 +313,22 @@ class Namer {
         digits(side, cmc, forearm);
       }
     }
-    // Leg. Anchored on the tibiotarsus, the longest leg bone of a bird and the one a 1 mm scan keeps whole: the
-    // femur's thin cortex around its marrow falls apart (sample phantom: 39 % of it in the mask, in pieces of 6-18 mm
-    // of its 38), so a chain from the hip took a femur fragment and found nothing beyond it. The tibiotarsus is
-    // the longest free piece on the side ventral of the sternum's centre (the legs hang below the breastbone; the
-    // folded wings lie above it) and at least min_leg_bone_fraction of the body long; the femur the largest piece
-    // within 2 g of the synsacrum, ventral of it and posterior of the sternum's centre (the hip is behind the
-    // breastbone in every bird; the hip joint is a deep socket, a wider gap in CT); the tarsometatarsus the longest
-    // piece within g of the tibiotarsus beyond it (farther from the hip by a quarter of its length, so a fragment
-    // beside it is not taken; a speck of the tibiotarsus's end is nearer than the tarsometatarsus).
+  }
+
+  // Leg. Anchored on the tibiotarsus, the longest leg bone of a bird and the one a 1 mm scan keeps whole: the
+  // femur's thin cortex around its marrow falls apart (sample phantom: 39 % of it in the mask, in pieces of 6-18 mm
+  // of its 38), so a chain from the hip took a femur fragment and found nothing beyond it. The tibiotarsus is
+  // the longest free piece on the side ventral of the sternum's centre (the legs hang below the breastbone; the
+  // folded wings lie above it) and at least min_leg_bone_fraction of the body long; the femur the largest piece
+  // within 2 g of the synsacrum, ventral of it and posterior of the sternum's centre (the hip is behind the
+  // breastbone in every bird; the hip joint is a deep socket, a wider gap in CT); the tarsometatarsus the longest
+  // piece within g of the tibiotarsus beyond it (farther from the hip by a quarter of its length, so a fragment
+  // beside it is not taken; a speck of the tibiotarsus's end is nearer than the tarsometatarsus).
+  void leg(int side) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const int sternum = at("sternum");
+    const auto lateral = [&](int i) { return on_side(i, side); };
+    const double g = o_.max_joint_gap_mm;
     const double hip_d = hip_ >= 0 ? d(hip_) : kInf;
     const double sternum_a = sternum >= 0 ? a(sternum) : kInf;
     const double sternum_d = sternum >= 0 ? d(sternum) : kInf;
@@ -343,14 +339,16 @@ class Namer {
       if (femur >= 0)
         give(femur, s + "femur", "largest lateral piece within reach of the synsacrum, ventral of it");
       else
-        miss(s + "femur", fmt::format("no piece within {} mm of the synsacrum (ventral of it, posterior of the sternum)", 2 * g));
+        miss(s + "femur",
+             fmt::format("no piece within {} mm of the synsacrum (ventral of it, posterior of the sternum)", 2 * g));
     } else if (femur < 0) {
       miss(s + "femur", "no synsacrum (or thoracic spine) to find the hip");
     }
     int tibio = at(s + "tibiotarsus");
     if (tibio < 0) {
-      tibio = best([&](int i) { return lateral(i) && d(i) < sternum_d && f(i).length_mm >= o_.min_leg_bone_fraction * L_; },
-                   [&](int i) { return -f(i).length_mm; });
+      tibio =
+          best([&](int i) { return lateral(i) && d(i) < sternum_d && f(i).length_mm >= o_.min_leg_bone_fraction * L_; },
+               [&](int i) { return -f(i).length_mm; });
       if (tibio >= 0)
         give(tibio, s + "tibiotarsus", "longest lateral piece ventral of the sternum");
       else
@@ -368,23 +366,34 @@ class Namer {
         for (int i = 0; i < static_cast<int>(p_.size()); ++i)
           if (free(i) && lateral(i) && gap(i, tibio) <= g) end.push_back(i);
         const double reach = hip_ >= 0 ? dist(tibio, hip_) + 0.25 * f(tibio).length_mm : -kInf;
-        const int t = best([&](int i) { return lateral(i) && gap_to(i, end) <= g && (hip_ < 0 || dist(i, hip_) > reach); },
-                           [&](int i) { return -f(i).length_mm; });
+        const int t =
+            best([&](int i) { return lateral(i) && gap_to(i, end) <= g && (hip_ < 0 || dist(i, hip_) > reach); },
+                 [&](int i) { return -f(i).length_mm; });
         if (t >= 0)
           give(t, s + "tarsometatarsus", "longest piece of the leg chain beyond the tibiotarsus");
+        else
+          miss(s + "tarsometatarsus",
+               fmt::format("no piece within {} mm of the tibiotarsus and farther from the hip", g));
         for (std::size_t k = 1; k < end.size(); ++k)
           if (free(end[k]) && o_.touch_mm > 0.0 && gap(end[k], tibio) < o_.touch_mm) {
             out_.part_of[static_cast<std::size_t>(end[k])] = s + "tibiotarsus";
             out_.reasons[static_cast<std::size_t>(end[k])] = "fragment of " + s + "tibiotarsus (touches it)";
           }
-        else
-          miss(s + "tarsometatarsus", fmt::format("no piece within {} mm of the tibiotarsus and farther from the hip", g));
       }
     }
+    toes(side);
+  }
+
+  // The toes beyond the tarsometatarsus: the hallux the most posterior piece, the others medial to lateral; when
+  // the pieces at the foot are not as many as the toes sought, none is named.
+  void toes(int side) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const auto lateral = [&](int i) { return on_side(i, side); };
+    const double g = o_.max_joint_gap_mm;
     const int prev = at(s + "tarsometatarsus");
-    const std::string toes[] = {s + "toe_1", s + "toe_2", s + "toe_3", s + "toe_4"};
+    const std::string toe_names[] = {s + "toe_1", s + "toe_2", s + "toe_3", s + "toe_4"};
     if (prev < 0) {
-      for (const auto& t : toes) miss(t, "the leg chain stops before it: no tarsometatarsus");
+      for (const auto& t : toe_names) miss(t, "the leg chain stops before it: no tarsometatarsus");
       return;
     }
     const double toe_reach = hip_ >= 0 ? dist(prev, hip_) : -kInf;
@@ -392,25 +401,56 @@ class Namer {
         ranked([&](int i) { return lateral(i) && gap(i, prev) <= g && (hip_ < 0 || dist(i, hip_) > toe_reach); },
                [&](int i) { return gap(i, prev); });
     int wanted = 0;
-    for (const auto& t : toes) wanted += !taken(t);
+    for (const auto& t : toe_names) wanted += !taken(t);
     if (wanted == 0) return;
     if (static_cast<int>(near.size()) != wanted) {
       for (int i : near)
         out_.reasons[static_cast<std::size_t>(i)] =
             fmt::format("toe piece, but {} pieces lie at the foot and {} toes are expected", near.size(), wanted);
-      for (const auto& t : toes)
+      for (const auto& t : toe_names)
         miss(t, fmt::format("{} pieces at the foot, {} toes expected (toes merged or missing)", near.size(), wanted));
       return;
     }
     // Hallux: the one pointing back (most posterior centroid); the others medial to lateral.
     std::stable_sort(near.begin(), near.end(), [&](int x, int y) { return a(x) < a(y); });
     std::size_t k = 0;
-    if (!taken(toes[0])) give(near[k++], toes[0], "most posterior toe piece (hallux)");
+    if (!taken(toe_names[0])) give(near[k++], toe_names[0], "most posterior toe piece (hallux)");
     std::vector<int> rest(near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
     std::stable_sort(rest.begin(), rest.end(), [&](int x, int y) { return std::abs(l(x)) < std::abs(l(y)); });
     std::size_t r = 0;
     for (int t = 1; t < 4; ++t)
-      if (!taken(toes[t])) give(rest[r++], toes[t], "forward toe, medial to lateral");
+      if (!taken(toe_names[t])) give(rest[r++], toe_names[t], "forward toe, medial to lateral");
+  }
+
+  // The radius and ulna with their fragments: unnamed pieces touching either (split from their connected piece, no
+  // joint gap between: the thin shafts narrow and their distal ends merge at the wrist) join the bone they touch
+  // (the nearer of the two; a tie goes to the bone whose long axis passes closer), so that the hand is looked for
+  // beyond them.
+  std::vector<int> forearm_with_fragments(int side) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    std::map<std::string, std::vector<int>> parts;
+    for (const char* b : {"radius", "ulna"})
+      if (at(s + b) >= 0) parts[s + b].push_back(at(s + b));
+    std::vector<int> forearm;
+    for (const auto& [name, set] : parts) forearm.insert(forearm.end(), set.begin(), set.end());
+    if (o_.touch_mm <= 0.0 || forearm.empty()) return forearm;
+    for (bool grew = true; grew;) {
+      grew = false;
+      for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
+        if (!free(i) || !on_side(i, side) || gap_to(i, forearm) >= o_.touch_mm) continue;
+        std::string to;
+        double best_gap = kInf, best_line = kInf;
+        for (const auto& [name, set] : parts) {
+          const double gp = gap_to(i, set), ln = axis_distance(i, at(name));
+          if (gp < best_gap - 1e-6 || (gp < best_gap + 1e-6 && ln < best_line))
+            to = name, best_gap = gp, best_line = ln;
+        }
+        out_.part_of[static_cast<std::size_t>(i)] = to;
+        out_.reasons[static_cast<std::size_t>(i)] = "fragment of " + to + " (touches it beyond the elbow)";
+        parts[to].push_back(i), forearm.push_back(i), grew = true;
+      }
+    }
+    return forearm;
   }
 
   // The hand from the piece nearest the wrist: the major and minor metacarpals run side by side, fused only at
@@ -433,8 +473,7 @@ class Namer {
          group.size() == 1 ? "piece nearest to the wrist (radius, ulna)"
                            : "largest of the metacarpal pieces side by side nearest to the wrist (radius, ulna)");
     for (int i : group)
-      if (i != main)
-        out_.reasons[static_cast<std::size_t>(i)] = "metacarpal piece beside " + name + ", left out of it";
+      if (i != main) out_.reasons[static_cast<std::size_t>(i)] = "metacarpal piece beside " + name + ", left out of it";
     return main;
   }
 
@@ -477,13 +516,16 @@ class Namer {
     }
     if (!taken(s + "alular_digit")) {
       const double cos_max = std::cos(25.0 * 3.14159265358979323846 / 180.0);
-      const int m = best([&](int i) { return near(i) && t(i) < -0.25 && std::abs(glm::dot(f(i).axis_body, axis)) >= cos_max; },
-                         [&](int i) { return gap(i, cmc); });
+      const int m =
+          best([&](int i) { return near(i) && t(i) < -0.25 && std::abs(glm::dot(f(i).axis_body, axis)) >= cos_max; },
+               [&](int i) { return gap(i, cmc); });
       if (m >= 0)
         give(m, s + "alular_digit", "piece at the wrist end of the hand (carpometacarpus), along it");
       else
-        miss(s + "alular_digit", fmt::format("no piece within {} mm of the hand's wrist end lying along the hand (below "
-                                             "the resolution, or merged)", g));
+        miss(s + "alular_digit",
+             fmt::format("no piece within {} mm of the hand's wrist end lying along the hand (below "
+                         "the resolution, or merged)",
+                         g));
     }
   }
 

@@ -117,6 +117,24 @@ TEST(BoneNaming, AMissingHumerusStopsTheWingChainWithReasons) {
   }
 }
 
+// A leg whose tarsometatarsus and toes are absent: the chain stops at the tibiotarsus and says so for each bone
+// beyond it.
+TEST(BoneNaming, AMissingTarsometatarsusIsListedWithItsReason) {
+  auto rods = skeleton();
+  rods.erase(
+      std::remove_if(rods.begin(), rods.end(),
+                     [](const Rod& r) { return r.name == "l_tarsometatarsus" || r.name.rfind("l_toe_", 0) == 0; }),
+      rods.end());
+  const BoneNaming n = name_rods(rods);
+  const auto has = [&](const std::string& prefix) {
+    return std::any_of(n.missing.begin(), n.missing.end(),
+                       [&](const std::string& m) { return m.rfind(prefix, 0) == 0; });
+  };
+  EXPECT_TRUE(has("l_tarsometatarsus: no piece within 8 mm of the tibiotarsus")) << ::testing::PrintToString(n.missing);
+  EXPECT_TRUE(has("l_toe_1: the leg chain stops before it: no tarsometatarsus"));
+  EXPECT_EQ(n.missing.size(), 5u) << ::testing::PrintToString(n.missing);
+}
+
 TEST(BoneNaming, MergedNeckVertebraeAreReportedNotGuessed) {
   auto rods = skeleton();
   // cervical_2 and cervical_3 as one piece.
@@ -289,7 +307,8 @@ TEST(BoneNaming, AHandInTwoMetacarpalPiecesIsNamedByTheMajorOne) {
 // scapulae are 47 deg off its long axis, 12 off the column, and are found.
 TEST(BoneNaming, TheScapulaLiesAlongTheVertebralColumnNotTheBodyAxis) {
   auto rods = skeleton();
-  const double c = std::cos(-40.0 * 3.14159265358979323846 / 180.0), sn = std::sin(-40.0 * 3.14159265358979323846 / 180.0);
+  const double c = std::cos(-40.0 * 3.14159265358979323846 / 180.0),
+               sn = std::sin(-40.0 * 3.14159265358979323846 / 180.0);
   const dvec3 pivot(0.0, 0.0, 14.0);
   auto tilt = [&](dvec3 p) {
     p -= pivot;
