@@ -25,19 +25,13 @@
 #include "io/slicer_markups.h"
 #include "phantom/bone_landmarks.h"
 #include "phantom/phantom.h"
+#include "phantom/true_bone_mask.h"
 #include "rig/bone_separation.h"
 #include "rig/joint_estimation.h"
 #include "rig/joint_truth_errors.h"
 #include "rig/rig_model.h"
 
 using namespace ivorybill;
-
-// The true bone labels as a 0/1 mask (every bone whole, cavities filled).
-static LabelMap bone_mask(const phantom::Phantom& ph) {
-  LabelMap m = ph.bones;
-  for (auto& v : m.voxels) v = v ? 1 : 0;
-  return m;
-}
 
 int main(int argc, char** argv) {
   const std::filesystem::path out = argc > 2 ? argv[2] : "notebook_04_out";
@@ -56,12 +50,12 @@ int main(int argc, char** argv) {
   std::vector<io::MarkupPoint> marks;
   for (const auto& [name, p] : phantom::bone_landmarks(tucked)) seeds.push_back({name, p}), marks.push_back({name, p});
   io::write_mrk_json(out / "tucked_bones.mrk.json", marks, "bones");
-  const LabelMap first = bone_mask(tucked);
+  const LabelMap first = phantom::true_bone_mask(tucked);
   const rig::BoneSeparationResult sep = rig::separate_bones(first, std::nullopt, seeds);
 
   // 3. Every joint: geometric fits, the second pose's bones tracked and the functional lines, combined; then the
   //    joints placed by rules.
-  const LabelMap second = bone_mask(spread);
+  const LabelMap second = phantom::true_bone_mask(spread);
   const rig::JointEstimation est = rig::estimate_joints(sep, &second);
   write_file_atomic(out / "joints.json", est.to_json().dump(2) + "\n");
   const rig::Rig built = rig::build_rig(est.rig_centres(), {sep.axes.anterior, sep.axes.left, sep.axes.dorsal});

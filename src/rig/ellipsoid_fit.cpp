@@ -162,11 +162,7 @@ EllipsoidFitResult fit_ellipsoid(const std::vector<dvec3>& points, const Ellipso
   problem.SetManifold(quat, new ceres::EigenQuaternionManifold());
   const double a_min = 1e-3 * sd(2);
   for (int k = 0; k < 3; ++k) problem.SetParameterLowerBound(a, k, a_min);
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 9 unknowns, thousands of rows
-  so.logging_type = ceres::SILENT;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = 1;
+  const ceres::Solver::Options so = small_problem_options(options.max_iterations);  // 9 unknowns
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   r.iterations = static_cast<int>(summary.iterations.size());

@@ -98,6 +98,17 @@ inline constexpr int kMinClusters = 6;
 
 Eigen::MatrixXd covariance_max(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
 
+// Ceres settings for the fits' small problems (a handful of unknowns, thousands of residual rows): dense normal
+// equations, silent, one thread (the callers run in parallel themselves).
+inline ceres::Solver::Options small_problem_options(int max_iterations) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  so.logging_type = ceres::SILENT;
+  so.max_num_iterations = max_iterations;
+  so.num_threads = 1;
+  return so;
+}
+
 class Stopwatch {
  public:
   double ms() const {

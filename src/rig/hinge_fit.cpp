@@ -246,11 +246,7 @@ bool refine_start(const ScreenedStart& st, const std::vector<dvec3>& local, cons
   HingeParameters x(st);
   ceres::Problem problem;
   add_residuals(problem, x, st, local, options);
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // few unknowns, thousands of rows
-  so.logging_type = ceres::SILENT;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = 1;
+  const ceres::Solver::Options so = small_problem_options(options.max_iterations);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable()) {

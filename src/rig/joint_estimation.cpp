@@ -1,7 +1,6 @@
 #include "rig/joint_estimation.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <tuple>
 #include <utility>
@@ -9,17 +8,13 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "rig/fit_support.h"
 #include "rig/functional_joints.h"
 #include "rig/wing_plausibility.h"
 #include "surface/surface_distance.h"
 
 namespace ivorybill::rig {
 namespace {
-
-using clock_type = std::chrono::steady_clock;
-double ms_since(clock_type::time_point t) {
-  return std::chrono::duration<double, std::milli>(clock_type::now() - t).count();
-}
 
 nlohmann::json vec_json(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 
@@ -74,9 +69,11 @@ std::vector<JointRecord> fitted_records(const std::vector<JointCentreDetail>& de
 // Each wing bone found in the second scan's whole bone surface, from starts about its joint's geometric centre
 // carried by its parent's motion (the bone's end nearest to the parent when the centre is not identifiable).
 SecondPoseTracking track_second_pose(const BoneSeparationResult& separation, const LabelMap& second_mask,
-                                     const std::vector<JointRecord>& records, const JointEstimationOptions& options) {
-  const auto t0 = clock_type::now();
+                                     const std::vector<JointRecord>& records, const JointEstimationOptions& options,
+                                     const std::string& second_pose_name) {
+  const detail::Stopwatch clock;
   SecondPoseTracking out;
+  out.name = second_pose_name;
   const double voxel = surface::distance_voxel_size_mm(separation.labels.geometry);
   out.registration_max_rms_mm =
       options.registration_max_rms_mm.value_or(std::max(voxel, surface::distance_voxel_size_mm(second_mask.geometry)));
@@ -86,7 +83,7 @@ SecondPoseTracking track_second_pose(const BoneSeparationResult& separation, con
   PoseTrackingOptions to;
   to.registration = bone_registration_options(voxel, out.registration_max_rms_mm);
   out.tracking = track_bones(separation, second_mask, out.chain, pivots, default_rigid_with_torso(), to);
-  out.seconds = ms_since(t0) / 1e3;
+  out.seconds = clock.ms() / 1e3;
   return out;
 }
 
@@ -100,18 +97,10 @@ std::pair<std::string, std::string> moving_links(const std::vector<TrackingLink>
   return {};
 }
 
-// Why a link is not usable for a functional fit, or "" when it is.
-std::string link_problem(const SecondPoseTracking& pose, const std::string& link, const std::string& second_pose_name) {
-  const TrackedBone* b = pose.bone(link);
-  if (!b) return "its bones are not tracked between the scans";
-  if (b->ok) return "";
-  return fmt::format("{} not found in {}: {}", link, second_pose_name, b->reason);
-}
-
 // SCoRE (ball) or SARA (hinge) from the two bones' motions between the scans, the prior being the geometric
 // centre (it picks the point on a two-pose line), else the midpoint of the bones' centroids.
 FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTracking& pose,
-                                       const JointEstimationOptions& options, const std::string& second_pose_name) {
+                                       const JointEstimationOptions& options) {
   FunctionalEstimate f;
   const std::string method = r.kind == JointKind::ball ? "score" : "sara";
   f.estimate.joint = r.joint;
@@ -122,11 +111,11 @@ FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTra
         fmt::format("{}: functional {} not possible: its bones are not tracked between the scans", r.joint, method);
     return f;
   }
-  if (const std::string p = link_problem(pose, f.parent_bone, second_pose_name); !p.empty()) {
+  if (const std::string p = pose.problem(f.parent_bone); !p.empty()) {
     f.estimate.reason = fmt::format("{}: functional {} not possible: parent bone: {}", r.joint, method, p);
     return f;
   }
-  if (const std::string p = link_problem(pose, f.child_bone, second_pose_name); !p.empty()) {
+  if (const std::string p = pose.problem(f.child_bone); !p.empty()) {
     f.estimate.reason = fmt::format("{}: functional {} not possible: child bone: {}", r.joint, method, p);
     return f;
   }
@@ -142,7 +131,7 @@ FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTra
   fo.pose_sd_mm = f.pose_sd_mm = std::sqrt(sd_p * sd_p + sd_c * sd_c);
   const std::vector<RigidTransform> pa = {RigidTransform{}, parent.registration.transform};
   const std::vector<RigidTransform> pb = {RigidTransform{}, child.registration.transform};
-  const auto t0 = clock_type::now();
+  const detail::Stopwatch clock;
   try {
     if (r.kind == JointKind::ball) {
       const ScoreResult sc = score_centre(pa, pb, fo);
@@ -169,7 +158,7 @@ FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTra
     f.estimate.identifiable = false;
     f.estimate.reason = fmt::format("{}: functional {} failed: {}", r.joint, method, e.what());
   }
-  f.fit_ms = ms_since(t0);
+  f.fit_ms = clock.ms();
   f.estimate.joint = r.joint;
   f.estimate.method = method;
   if (f.line_direction)
@@ -290,6 +279,13 @@ nlohmann::json FunctionalEstimate::to_json(const PoseTrackingResult& tracking) c
 
 std::string JointRecord::kind_name() const { return origin == JointOrigin::rule ? "rule" : to_string(kind); }
 
+std::string SecondPoseTracking::problem(const std::string& link) const {
+  const TrackedBone* b = bone(link);
+  if (!b) return "its bones are not tracked between the scans";
+  if (b->ok) return "";
+  return fmt::format("{} not found in {}: {}", link, name, b->reason);
+}
+
 const TrackedBone* SecondPoseTracking::bone(const std::string& link) const {
   const auto it = tracking.bones.find(link);
   return it == tracking.bones.end() ? nullptr : &it->second;
@@ -378,16 +374,15 @@ JointEstimation estimate_joints(const BoneSeparationResult& separation, const La
     throw ConfigError("joint estimation: " + problem);
   JointEstimation out;
 
-  const auto tg = clock_type::now();
+  const detail::Stopwatch geometric_clock;
   out.joints = fitted_records(geometric_joint_centre_details(separation, options.geometric));
-  out.geometric_ms = ms_since(tg);
+  out.geometric_ms = geometric_clock.ms();
   report_progress(progress, "geometric joint centres", 0.2);
 
   if (second_pose_mask) {
-    out.second_pose = track_second_pose(separation, *second_pose_mask, out.joints, options);
+    out.second_pose = track_second_pose(separation, *second_pose_mask, out.joints, options, second_pose_name);
     report_progress(progress, "bones tracked into the second pose", 0.9);
-    for (JointRecord& r : out.joints)
-      r.functional = functional_estimate(r, *out.second_pose, options, second_pose_name);
+    for (JointRecord& r : out.joints) r.functional = functional_estimate(r, *out.second_pose, options);
   }
 
   std::vector<CentreEstimate*> combined;
@@ -399,7 +394,7 @@ JointEstimation estimate_joints(const BoneSeparationResult& separation, const La
   for (std::string& w : withdraw_implausible_wings(combined, separation.axes.body_length_mm))
     out.warnings.push_back(std::move(w));
 
-  const auto tr = clock_type::now();
+  const detail::Stopwatch rule_clock;
   for (CentreEstimate& e : rule_joint_centres(separation, options.rules)) {
     JointRecord r;
     r.joint = e.joint;
@@ -408,7 +403,7 @@ JointEstimation estimate_joints(const BoneSeparationResult& separation, const La
     r.combination = {{"inputs", {"rule"}}};
     out.joints.push_back(std::move(r));
   }
-  out.rule_ms = ms_since(tr);
+  out.rule_ms = rule_clock.ms();
 
   for (const char* torso : {"sternum", "thoracic_spine"})
     if (const SeparatedBone* b = separation.find(torso)) {

@@ -97,11 +97,14 @@ struct BoneLength {
 };
 
 struct SecondPoseTracking {
+  std::string name;  // names the second scan in reasons ("the second pose (spread.nrrd)")
   std::vector<TrackingLink> chain = default_wing_chain();  // the links, parents first
   PoseTrackingResult tracking;           // each link's registration; the second scan's voxels per bone
   double registration_max_rms_mm = 0.0;  // the limit applied
   double seconds = 0.0;
   const TrackedBone* bone(const std::string& link) const;  // nullptr when the chain has no such link
+  // Why a link cannot serve a functional fit ("l_humerus not found in <name>: <reason>"), "" when it can.
+  std::string problem(const std::string& link) const;
 };
 
 struct JointEstimation {

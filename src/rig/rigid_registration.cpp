@@ -339,11 +339,7 @@ void Registration::solve_ceres(const Level& lv, State& s, int used, bool with_co
                              make_loss(options_.loss), quat, t);
   }
   problem.SetManifold(quat, new ceres::EigenQuaternionManifold());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 6 unknowns, thousands of rows
-  so.max_num_iterations = 10;
-  so.logging_type = ceres::SILENT;
-  so.num_threads = 1;
+  const ceres::Solver::Options so = small_problem_options(10);  // 6 unknowns
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable()) {

@@ -114,11 +114,7 @@ SphereFitResult fit_sphere(const std::vector<dvec3>& points, const SphereFitOpti
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SphereResidual, 1, 3, 1>(new SphereResidual{p - mean}),
                              make_loss(options.loss), c, rad);
   problem.SetParameterLowerBound(rad, 0, 0.0);
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // few unknowns, thousands of rows
-  so.logging_type = ceres::SILENT;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = 1;
+  const ceres::Solver::Options so = small_problem_options(options.max_iterations);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   r.iterations = static_cast<int>(summary.iterations.size());

@@ -72,7 +72,9 @@ void print(const Row& r) {
               r.vtk_ms / r.ours_ms);
 }
 
-void run_all(const LabelMap& mask, int repeats, int threads) {
+// Times every algorithm and compares the answers; false when ours and VTK disagree on the regions, or when our
+// distance differs from the exact one where ours and VTK's differ most.
+bool run_all(const LabelMap& mask, int repeats, int threads) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   vtkMultiThreader::SetGlobalMaximumNumberOfThreads(threads);
   std::printf("threads: %d\n", threads);
@@ -104,8 +106,9 @@ void run_all(const LabelMap& mask, int repeats, int threads) {
   stats.ours_ms = median_ms(repeats, [&] { (void)volume::component_stats(mask); });
   stats.vtk_ms = cc6.vtk_ms;
   print(stats);
+  const bool regions_agree = static_cast<int>(ours6) == vtk_regions;
   std::printf("    regions: ours %u (6-conn.), %u (26-conn.); vtk %d (6-conn.)%s\n", ours6, ours26, vtk_regions,
-              static_cast<int>(ours6) == vtk_regions ? "" : "  MISMATCH");
+              regions_agree ? "" : "  MISMATCH");
 
   // Distance transform: squared distance to the nearest zero voxel, mm² (anisotropic spacing).
   volume::IndexBox all;
@@ -146,6 +149,7 @@ void run_all(const LabelMap& mask, int repeats, int threads) {
   }
   std::printf("    squared distances over the %zu mask voxels: %zu differ by more than 0.001 mm2, the most by %.3g mm2",
               inside, differ, worst);
+  bool ours_exact = true;
   if (worst > 1e-3) {
     const auto& g = mask.geometry;
     const auto s = static_cast<std::int64_t>(worst_v);
@@ -158,10 +162,12 @@ void run_all(const LabelMap& mask, int repeats, int threads) {
           (glm::dvec3(t % g.dims[0], (t / g.dims[0]) % g.dims[1], t / (g.dims[0] * g.dims[1])) - at) * g.spacing;
       exact = std::min(exact, glm::dot(d, d));
     }
-    std::printf(" (there: ours %.4f, vtk %.4f, exact %.4f mm2)", ours_d2[worst_v],
-                vtk_unit_mm2 * vd->GetTuple1(static_cast<vtkIdType>(worst_v)), exact);
+    ours_exact = std::abs(ours_d2[worst_v] - exact) <= 1e-3 * std::max(1.0, exact);
+    std::printf(" (there: ours %.4f, vtk %.4f, exact %.4f mm2)%s", ours_d2[worst_v],
+                vtk_unit_mm2 * vd->GetTuple1(static_cast<vtkIdType>(worst_v)), exact, ours_exact ? "" : "  OURS WRONG");
   }
   std::printf("\n");
+  return regions_agree && ours_exact;
 }
 
 }  // namespace
@@ -196,7 +202,10 @@ int main(int argc, char** argv) {
       phantom::to_string(preset).c_str(), static_cast<long long>(g.dims[0]), static_cast<long long>(g.dims[1]),
       static_cast<long long>(g.dims[2]), g.spacing.x, g.spacing.y, g.spacing.z, static_cast<long long>(bone),
       100.0 * static_cast<double>(bone) / static_cast<double>(g.voxel_count()), repeats);
-  run_all(mask, repeats, static_cast<int>(tbb::info::default_concurrency()));
-  run_all(mask, repeats, 1);
+  const bool agree = run_all(mask, repeats, static_cast<int>(tbb::info::default_concurrency()));
+  if (!run_all(mask, repeats, 1) || !agree) {
+    std::fprintf(stderr, "volume_algorithms_bench: the answers disagree (see MISMATCH / OURS WRONG above)\n");
+    return 1;
+  }
   return 0;
 }

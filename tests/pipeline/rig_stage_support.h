@@ -14,6 +14,7 @@
 #include "io/slicer_markups.h"
 #include "phantom/bone_landmarks.h"
 #include "phantom/phantom.h"
+#include "phantom/true_bone_mask.h"
 #include "pipeline/artifact_store.h"
 #include "pipeline/run_directory.h"
 #include "pipeline/stages/stages.h"
@@ -49,34 +50,22 @@ inline StageRun run_rig(const LabelMap& mask, const std::filesystem::path& truth
   return r;
 }
 
-// The true bone labels as a 0/1 mask (every bone present, cavities filled).
-inline LabelMap true_bone_mask(const phantom::Phantom& ph) {
-  LabelMap m = ph.bones;
-  for (auto& v : m.voxels) v = v ? 1 : 0;
-  return m;
-}
+using phantom::true_bone_mask;
 
 // The true bone labels as a scan (bone 1000 HU, the rest 0 HU), without the bones named in `drop`: the
 // second pose read from a file, with exactly the true bones.
 inline void write_true_bone_scan(const phantom::Phantom& ph, const std::filesystem::path& file,
                                  const std::vector<std::string>& drop = {}) {
-  std::vector<int> dropped;
-  for (const auto& b : ph.truth["bones"])
-    for (const auto& d : drop)
-      if (b["name"] == d) dropped.push_back(b["id"].get<int>());
+  const LabelMap mask = true_bone_mask(ph, drop);
   Volume v;
-  v.geometry = ph.bones.geometry;
-  v.voxels.resize(ph.bones.voxels.size());
-  for (std::size_t i = 0; i < v.voxels.size(); ++i) {
-    const int id = ph.bones.voxels[i];
-    v.voxels[i] = id && std::find(dropped.begin(), dropped.end(), id) == dropped.end() ? 1000 : 0;
-  }
+  v.geometry = mask.geometry;
+  v.voxels.resize(mask.voxels.size());
+  for (std::size_t i = 0; i < v.voxels.size(); ++i) v.voxels[i] = mask.voxels[i] ? 1000 : 0;
   io::write_nrrd(file, v);
 }
 
 // The phantom's bone landmarks (phantom/bone_landmarks.h) written as 3D Slicer markups named as the bones.
-inline void write_bone_landmarks(const phantom::Phantom& ph, const std::filesystem::path& file,
-                                 double min_hu = -1e9) {
+inline void write_bone_landmarks(const phantom::Phantom& ph, const std::filesystem::path& file, double min_hu = -1e9) {
   std::vector<io::MarkupPoint> marks;
   for (const auto& [name, p] : phantom::bone_landmarks(ph, min_hu)) marks.push_back({name, p});
   io::write_mrk_json(file, marks, "bones");

@@ -11,21 +11,13 @@
 #include "core/error.h"
 #include "phantom/bone_landmarks.h"
 #include "phantom/phantom.h"
+#include "phantom/true_bone_mask.h"
 #include "rig/joint_truth_errors.h"
 
 namespace ivorybill::rig {
 namespace {
 
-// The true bone labels as a 0/1 mask, without the bones named in `drop`.
-LabelMap bone_mask(const phantom::Phantom& ph, const std::vector<std::string>& drop = {}) {
-  std::vector<int> dropped;
-  for (const auto& b : ph.truth["bones"])
-    for (const auto& d : drop)
-      if (b["name"] == d) dropped.push_back(b["id"].get<int>());
-  LabelMap m = ph.bones;
-  for (auto& v : m.voxels) v = v && std::find(dropped.begin(), dropped.end(), v) == dropped.end() ? 1 : 0;
-  return m;
-}
+using phantom::true_bone_mask;
 
 // The tiny phantom in both poses and the first pose's bones separated with a landmark in each (made once).
 struct Poses {
@@ -41,7 +33,7 @@ struct Poses {
     spread = phantom::make_phantom(po);
     std::vector<BoneSeed> seeds;
     for (const auto& [name, p] : phantom::bone_landmarks(tucked)) seeds.push_back({name, p});
-    separation = separate_bones(bone_mask(tucked), std::nullopt, seeds);
+    separation = separate_bones(true_bone_mask(tucked), std::nullopt, seeds);
     truth = truth_joint_centres(tucked.truth);
     const glm::dvec3 s = tucked.bones.geometry.spacing;
     voxel_mm = std::cbrt(s.x * s.y * s.z);  // 1.95 mm
@@ -87,7 +79,7 @@ TEST(JointEstimation, OneScanGivesGeometricCentresNearTheTruth) {
 
 TEST(JointEstimation, TwoPosesGiveFunctionalLinesAndCombinedCentresNearTheTruth) {
   const Poses& p = poses();
-  const LabelMap second = bone_mask(p.spread);
+  const LabelMap second = true_bone_mask(p.spread);
   const JointEstimation e = estimate_joints(p.separation, &second);
   ASSERT_TRUE(e.second_pose);
   const nlohmann::json t = joint_errors_against_truth(e, p.truth, p.voxel_mm)["joints"];
@@ -127,7 +119,7 @@ TEST(JointEstimation, TwoPosesGiveFunctionalLinesAndCombinedCentresNearTheTruth)
 
 TEST(JointEstimation, ABoneMissingInTheSecondPoseLeavesTheGeometricCentre) {
   const Poses& p = poses();
-  const LabelMap second = bone_mask(p.spread, {"l_humerus"});
+  const LabelMap second = true_bone_mask(p.spread, {"l_humerus"});
   const JointEstimation e = estimate_joints(p.separation, &second, {}, {}, "spread.nrrd");
   for (const std::string name : {"l_shoulder", "l_elbow"}) {
     const JointRecord* r = e.find(name);
@@ -189,7 +181,7 @@ TEST(JointEstimation, BoneLengthsAreTheDistancesBetweenCombinedCentres) {
 
 TEST(JointEstimation, JsonHasEveryJointWithCentreNullWhenNotIdentifiable) {
   const Poses& p = poses();
-  const LabelMap second = bone_mask(p.spread, {"r_carpometacarpus"});
+  const LabelMap second = true_bone_mask(p.spread, {"r_carpometacarpus"});
   const JointEstimation e = estimate_joints(p.separation, &second);
   const nlohmann::json j = e.to_json();
   ASSERT_EQ(j["joints"].size(), e.joints.size());

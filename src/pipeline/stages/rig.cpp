@@ -244,8 +244,7 @@ void render_pictures(StageContext& c, const rig::JointEstimation& est, const rig
 }
 
 // The functional fits' summary: lines found, fits not run, timings, and each bone's registration and tracking.
-nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondPoseMask& second,
-                                  const std::string& second_pose_name) {
+nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondPoseMask& second) {
   const rig::SecondPoseTracking& pose = *est.second_pose;
   int lines = 0, not_run = 0;
   double fit_max = 0.0;
@@ -258,12 +257,11 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
   nlohmann::json registrations = nlohmann::json::object(), tracking = nlohmann::json::object();
   double total_ms = 0.0, max_ms = 0.0;
   for (const auto& [link, tb] : pose.tracking.bones) {
-    registrations[link] =
-        tb.ok ? nlohmann::json{{"rms_mm", tb.registration.rms_mm},
-                               {"rotation_deg", tb.registration.rotation_deg},
-                               {"iterations", tb.registration.iterations},
-                               {"solve_ms", tb.registration.solve_ms}}
-              : nlohmann::json{{"failed", fmt::format("{} not found in {}: {}", link, second_pose_name, tb.reason)}};
+    registrations[link] = tb.ok ? nlohmann::json{{"rms_mm", tb.registration.rms_mm},
+                                                 {"rotation_deg", tb.registration.rotation_deg},
+                                                 {"iterations", tb.registration.iterations},
+                                                 {"solve_ms", tb.registration.solve_ms}}
+                                : nlohmann::json{{"failed", pose.problem(link)}};
     tracking[link] = tb.to_json();
     total_ms += 1e3 * tb.seconds;
     if (tb.ok) max_ms = std::max(max_ms, tb.registration.solve_ms);
@@ -401,7 +399,7 @@ StageDefinition rig_stage() {
     // Metrics.
     c.metrics["second_pose"] = second_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(second_file);
     c.metrics["functional_fits"] =
-        second ? functional_metrics(est, *second, second_name)
+        second ? functional_metrics(est, *second)
                : nlohmann::json("not run: one scan only (rig.second_pose empty); geometric fits only");
     c.metrics["geometric_ms"] = est.geometric_ms;
     c.metrics["rule_joints_ms"] = est.rule_ms;

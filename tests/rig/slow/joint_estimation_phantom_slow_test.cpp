@@ -10,17 +10,12 @@
 
 #include "phantom/bone_landmarks.h"
 #include "phantom/phantom.h"
+#include "phantom/true_bone_mask.h"
 #include "rig/joint_estimation.h"
 #include "rig/joint_truth_errors.h"
 
 namespace ivorybill::rig {
 namespace {
-
-LabelMap bone_mask(const phantom::Phantom& ph) {
-  LabelMap m = ph.bones;
-  for (auto& v : m.voxels) v = v ? 1 : 0;
-  return m;
-}
 
 TEST(JointEstimationSlow, SampleTwoPosesOnTrueBones) {
   phantom::PhantomOptions po;
@@ -32,8 +27,8 @@ TEST(JointEstimationSlow, SampleTwoPosesOnTrueBones) {
   std::vector<BoneSeed> seeds;
   for (const auto& [name, p] : phantom::bone_landmarks(tucked, 250.0)) seeds.push_back({name, p});
   const auto t0 = std::chrono::steady_clock::now();
-  const BoneSeparationResult sep = separate_bones(bone_mask(tucked), std::nullopt, seeds);
-  const LabelMap second = bone_mask(spread);
+  const BoneSeparationResult sep = separate_bones(phantom::true_bone_mask(tucked), std::nullopt, seeds);
+  const LabelMap second = phantom::true_bone_mask(spread);
   const JointEstimation e = estimate_joints(sep, &second);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const glm::dvec3 s = tucked.bones.geometry.spacing;
