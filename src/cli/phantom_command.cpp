@@ -1,6 +1,7 @@
-// ivorybill phantom --preset tiny|sample|thesis [--pose tucked|spread] [--feathers] [--metal] --out DIR
+// ivorybill phantom --preset tiny|sample|thesis [--pose tucked|spread] [--feathers] [--metal]
+//                   [--vary SEED | --variation FILE.json] [--voxel-mm MM] --out DIR
 // Writes ct.nrrd (HU), labels_tissue.nrrd, labels_bones.nrrd and truth.json (last, so a folder with a
-// truth file is complete).
+// truth file is complete). --vary draws a member of the phantom family (src/phantom/variation.h).
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -25,8 +26,28 @@ struct PhantomFlags {
   bool metal = false;
   std::uint64_t seed = 1;
   bool raw = false;
+  std::uint64_t vary = 0;
+  std::string variation_file;
+  double voxel_mm = 0.0;
   std::string out;
 };
+
+phantom::Variation variation_from(const PhantomFlags& f, phantom::Pose pose) {
+  if (f.vary != 0 && !f.variation_file.empty()) throw ConfigError("phantom: give --vary or --variation, not both");
+  phantom::Variation v;
+  if (f.vary != 0) v = phantom::draw_variation(f.vary, pose);
+  if (!f.variation_file.empty()) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(read_file(f.variation_file));
+    } catch (const nlohmann::json::exception& e) {
+      throw ConfigError(fmt::format("phantom: {} is not valid JSON: {}", f.variation_file, e.what()));
+    }
+    v = phantom::Variation::from_json(j, f.variation_file);
+  }
+  if (f.voxel_mm > 0.0) v.voxel_mm = f.voxel_mm;
+  return v;
+}
 
 }  // namespace
 
@@ -42,6 +63,11 @@ Command add_phantom_command(CLI::App& app) {
   sub->add_flag("--metal", f->metal, "add a lead pellet with streaks in the left wing");
   sub->add_option("--seed", f->seed, "noise seed (same seed, same volume)")->capture_default_str();
   sub->add_flag("--raw", f->raw, "write uncompressed NRRD (much faster for the thesis preset)");
+  sub->add_option("--vary", f->vary,
+                  "draw a member of the phantom family from this seed (>= 1): proportions, thicknesses, joint spaces, "
+                  "bone interiors, angles, one wing posed differently, voxel size");
+  sub->add_option("--variation", f->variation_file, "a variation as JSON (the truth's \"variation\" block)");
+  sub->add_option("--voxel-mm", f->voxel_mm, "voxel size in mm (0.3 ... 1.2): a grid framing the specimen");
   sub->add_option("--out", f->out, "output folder")->required();
 
   return [f]() -> int {
@@ -51,6 +77,7 @@ Command add_phantom_command(CLI::App& app) {
     o.feathers = f->feathers;
     o.metal = f->metal;
     o.seed = f->seed;
+    o.variation = variation_from(*f, o.pose);
     if (std::string why = o.validate(); !why.empty()) throw ConfigError("phantom: " + why);
 
     std::filesystem::path out(f->out);
@@ -70,8 +97,10 @@ Command add_phantom_command(CLI::App& app) {
 
     io::NrrdWriteOptions w;
     w.gzip = !f->raw;
-    w.key_values = {{"ivorybill_phantom", fmt::format("preset={} pose={} feathers={} metal={} seed={}", f->preset, f->pose,
-                                                      o.feathers, o.metal, o.seed)}};
+    std::string made =
+        fmt::format("preset={} pose={} feathers={} metal={} seed={}", f->preset, f->pose, o.feathers, o.metal, o.seed);
+    if (o.variation.seed != 0) made += fmt::format(" vary={}", o.variation.seed);
+    w.key_values = {{"ivorybill_phantom", made}};
     w.content = "ivorybill phantom CT (HU)";
     io::write_nrrd(out / "ct.nrrd", p.ct, w);
     w.content = "tissue labels: 0 air, 1 soft tissue, 2 bone, 3 feather, 4 metal, 5 patagium";
@@ -82,8 +111,17 @@ Command add_phantom_command(CLI::App& app) {
 
     const auto& g = p.ct.geometry;
     std::printf("phantom %s, %s: %lld x %lld x %lld voxels at %.3g x %.3g x %.3g mm, made in %.2f s\nwritten to %s\n",
-                f->preset.c_str(), f->pose.c_str(), static_cast<long long>(g.dims[0]), static_cast<long long>(g.dims[1]),
-                static_cast<long long>(g.dims[2]), g.spacing.x, g.spacing.y, g.spacing.z, seconds, out.string().c_str());
+                f->preset.c_str(), f->pose.c_str(), static_cast<long long>(g.dims[0]),
+                static_cast<long long>(g.dims[1]), static_cast<long long>(g.dims[2]), g.spacing.x, g.spacing.y,
+                g.spacing.z, seconds, out.string().c_str());
+    if (o.variation.seed != 0 || o.variation.voxel_mm) {
+      const auto& v = o.variation;
+      std::printf("variant %llu: size x%.2f, bones %s, joint space %s, forearm %s, wings %s/%s\n",
+                  static_cast<unsigned long long>(v.seed), v.size_scale, phantom::to_string(v.interior).c_str(),
+                  v.joint_space_mm ? fmt::format("{:.2f} mm", *v.joint_space_mm).c_str() : "as built",
+                  v.fused_forearm ? "one piece" : "two bones", phantom::to_string(v.wing_pose(1, o.pose)).c_str(),
+                  phantom::to_string(v.wing_pose(-1, o.pose)).c_str());
+    }
     return 0;
   };
 }

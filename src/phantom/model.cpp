@@ -10,23 +10,34 @@ namespace ivorybill::phantom {
 
 std::string to_string(Tissue t) {
   switch (t) {
-    case Tissue::air: return "air";
-    case Tissue::soft_tissue: return "soft_tissue";
-    case Tissue::bone: return "bone";
-    case Tissue::feather: return "feather";
-    case Tissue::metal: return "metal";
-    case Tissue::patagium: return "patagium";
+    case Tissue::air:
+      return "air";
+    case Tissue::soft_tissue:
+      return "soft_tissue";
+    case Tissue::bone:
+      return "bone";
+    case Tissue::feather:
+      return "feather";
+    case Tissue::metal:
+      return "metal";
+    case Tissue::patagium:
+      return "patagium";
   }
   return "?";
 }
 
 std::string to_string(PartRole r) {
   switch (r) {
-    case PartRole::soft_tissue: return "soft_tissue";
-    case PartRole::bone: return "bone";
-    case PartRole::patagium: return "patagium";
-    case PartRole::feather: return "feather";
-    case PartRole::metal: return "metal";
+    case PartRole::soft_tissue:
+      return "soft_tissue";
+    case PartRole::bone:
+      return "bone";
+    case PartRole::patagium:
+      return "patagium";
+    case PartRole::feather:
+      return "feather";
+    case PartRole::metal:
+      return "metal";
   }
   return "?";
 }
@@ -92,13 +103,23 @@ bool PartSet::prune(std::span<const int> in, const glm::dvec3& c, double r, std:
     near.emplace_back(i, d);
     if (d > -r) continue;  // does not fill the ball
     switch (p.role) {
-      case PartRole::metal: full_metal = i; break;
-      case PartRole::soft_tissue: full_soft = i; break;
-      case PartRole::patagium: full_patagium = i; break;
-      case PartRole::feather: full_feather = i; break;
+      case PartRole::metal:
+        full_metal = i;
+        break;
+      case PartRole::soft_tissue:
+        full_soft = i;
+        break;
+      case PartRole::patagium:
+        full_patagium = i;
+        break;
+      case PartRole::feather:
+        full_feather = i;
+        break;
       case PartRole::bone:
-        if (p.shell_mm <= 0.0 || d + p.shell_mm >= r) full_bone = i;          // all material
-        else if (d + p.shell_mm <= -r && !p.pneumatic) full_soft = i;          // all marrow
+        if (p.shell_mm <= 0.0 || d + p.shell_mm >= r)
+          full_bone = i;  // all material
+        else if (d + p.shell_mm <= -r && !p.pneumatic)
+          full_soft = i;  // all marrow
         break;
     }
   }
@@ -147,10 +168,18 @@ PointInfo PartSet::evaluate(std::span<const int> candidates, const glm::dvec3& p
     if (d >= 0.0) continue;
     if (part.role != PartRole::feather) info.inside_skin = true;
     switch (part.role) {
-      case PartRole::metal: metal = true; break;
-      case PartRole::soft_tissue: soft = true; break;
-      case PartRole::patagium: patagium = true; break;
-      case PartRole::feather: feather = true; break;
+      case PartRole::metal:
+        metal = true;
+        break;
+      case PartRole::soft_tissue:
+        soft = true;
+        break;
+      case PartRole::patagium:
+        patagium = true;
+        break;
+      case PartRole::feather:
+        feather = true;
+        break;
       case PartRole::bone: {
         info.inside_bone = true;
         if (best_id == 0 || d < best_outer || (d == best_outer && part.bone_id < best_id)) {
@@ -158,7 +187,10 @@ PointInfo PartSet::evaluate(std::span<const int> candidates, const glm::dvec3& p
           best_id = part.bone_id;
         }
         if (part.shell_mm > 0.0 && d < -part.shell_mm) {  // in the cavity
-          if (part.pneumatic) cavity_air = true; else soft = true;
+          if (part.pneumatic)
+            cavity_air = true;
+          else
+            soft = true;
         } else {
           bone_material = true;
         }
@@ -168,12 +200,18 @@ PointInfo PartSet::evaluate(std::span<const int> candidates, const glm::dvec3& p
   }
   info.near_surface = near;
   info.bone_id = static_cast<std::uint8_t>(best_id);
-  if (metal) info.tissue = Tissue::metal;
-  else if (bone_material) info.tissue = Tissue::bone;
-  else if (cavity_air) info.tissue = Tissue::air;
-  else if (soft) info.tissue = Tissue::soft_tissue;
-  else if (patagium) info.tissue = Tissue::patagium;
-  else if (feather) info.tissue = Tissue::feather;
+  if (metal)
+    info.tissue = Tissue::metal;
+  else if (bone_material)
+    info.tissue = Tissue::bone;
+  else if (cavity_air)
+    info.tissue = Tissue::air;
+  else if (soft)
+    info.tissue = Tissue::soft_tissue;
+  else if (patagium)
+    info.tissue = Tissue::patagium;
+  else if (feather)
+    info.tissue = Tissue::feather;
   return info;
 }
 

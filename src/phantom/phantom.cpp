@@ -55,7 +55,18 @@ double nominal_hu(Tissue t) {
 std::string PhantomOptions::validate() const {
   if (!std::isfinite(noise_hu) || noise_hu < 0.0 || noise_hu > 1000.0)
     return "noise_hu must be within 0...1000 HU (got " + std::to_string(noise_hu) + ")";
+  if (const std::string why = variation.validate(); !why.empty()) return "variation: " + why;
   return "";
+}
+
+ImageGeometry framing_geometry(const Aabb& specimen, double voxel_mm, double slice_ratio) {
+  ImageGeometry g;
+  g.spacing = glm::dvec3(voxel_mm, voxel_mm, voxel_mm * slice_ratio);
+  const glm::dvec3 margin = glm::max(glm::dvec3(6.0), 4.0 * g.spacing);
+  const glm::dvec3 lo = specimen.lo - margin, hi = specimen.hi + margin, centre = 0.5 * (lo + hi);
+  for (int a = 0; a < 3; ++a) g.dims[a] = static_cast<std::int64_t>(std::ceil((hi[a] - lo[a]) / g.spacing[a])) + 1;
+  g.origin = centre - 0.5 * glm::dvec3(g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1) * g.spacing;
+  return g;
 }
 
 PresetSpec preset_spec(Preset preset, Pose pose) {
@@ -170,7 +181,11 @@ nlohmann::json specimen_json(const Specimen& sp, const PresetSpec& ps) {
 
 namespace {
 
-Specimen build_phantom_specimen(const PhantomOptions& options, const PresetSpec& ps) {
+using TissueHu = std::array<double, tissue_count>;  // CT value per Tissue
+
+// The specimen in the preset's scan field; a variant with its own voxel size gets a grid framing it (ps.geometry is
+// replaced).
+Specimen build_phantom_specimen(const PhantomOptions& options, PresetSpec& ps) {
   const ImageGeometry& g = ps.geometry;
   SpecimenOptions so;
   so.pose = options.pose;
@@ -179,7 +194,23 @@ Specimen build_phantom_specimen(const PhantomOptions& options, const PresetSpec&
   so.scale = ps.specimen_scale;
   so.shell_scale = ps.shell_scale;
   so.centre_lps = g.index_to_physical(0.5 * glm::dvec3(g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1));
-  return build_specimen(so);
+  so.variation = options.variation;
+  Specimen sp = build_specimen(so);
+  if (options.variation.voxel_mm) {
+    Aabb box;
+    for (const Part& part : sp.parts)
+      for (const Primitive& q : part.primitives) box.extend(bounds(q));
+    ps.geometry = framing_geometry(box, *options.variation.voxel_mm, options.variation.slice_ratio);
+  }
+  return sp;
+}
+
+// CT value of each tissue: the nominal ones, with the variation's bone density.
+TissueHu tissue_hu(const PhantomOptions& options) {
+  TissueHu hu{};
+  for (int t = 0; t < tissue_count; ++t) hu[t] = nominal_hu(static_cast<Tissue>(t));
+  hu[static_cast<int>(Tissue::bone)] = options.variation.bone_hu;
+  return hu;
 }
 
 // The truth document up to the specimen itself: options, scan grid, body axes, joints, bones and parts.
@@ -196,6 +227,14 @@ nlohmann::json specimen_truth(const PhantomOptions& options, const PresetSpec& p
                       {"metal", options.metal},
                       {"seed", options.seed},
                       {"noise_hu", options.noise_hu}};
+  truth["variation"] = options.variation.to_json();
+  nlohmann::json spaces = nlohmann::json::array();
+  for (const JointSpaceTruth& js : sp.joint_spaces)
+    spaces.push_back({{"joint", js.joint},
+                      {"proximal_bone", js.proximal_bone},
+                      {"distal_bone", js.distal_bone},
+                      {"gap_mm", js.gap_mm}});
+  truth["joint_spaces"] = spaces;
   truth["scan"] = {{"dims", {g.dims[0], g.dims[1], g.dims[2]}},
                    {"spacing_mm", vec_json(g.spacing)},
                    {"origin_mm", vec_json(g.origin)},
@@ -206,7 +245,7 @@ nlohmann::json specimen_truth(const PhantomOptions& options, const PresetSpec& p
                    {"anterior", vec_json(sp.body_to_lps[0])},
                    {"left", vec_json(sp.body_to_lps[1])},
                    {"dorsal", vec_json(sp.body_to_lps[2])},
-                   {"specimen_scale", ps.specimen_scale},
+                   {"specimen_scale", ps.specimen_scale * options.variation.size_scale},
                    {"cortical_thickness_scale", ps.shell_scale}};
   truth.update(specimen_json(sp, ps));
   return truth;
@@ -269,8 +308,9 @@ struct VoxelBlock {
 };
 
 // A block no boundary crosses: every voxel takes the tissue at the block centre, at nominal HU.
-void fill_block(const VoxelBlock& b, const PointInfo& info, const ImageGeometry& g, Phantom& ph) {
-  const auto hu = static_cast<std::int16_t>(std::lround(nominal_hu(info.tissue)));
+void fill_block(const VoxelBlock& b, const PointInfo& info, const ImageGeometry& g, const TissueHu& tissue_hu,
+                Phantom& ph) {
+  const auto hu = static_cast<std::int16_t>(std::lround(tissue_hu[static_cast<int>(info.tissue)]));
   for (std::int64_t k = b.k0; k < b.k1; ++k)
     for (std::int64_t j = b.j0; j < b.j1; ++j)
       for (std::int64_t i = b.i0; i < b.i1; ++i) {
@@ -284,7 +324,7 @@ void fill_block(const VoxelBlock& b, const PointInfo& info, const ImageGeometry&
 // A block a boundary may cross: each voxel from its centre, with partial volume where a part boundary is
 // within half a voxel diagonal. Returns the number of partial-volume voxels.
 long long rasterise_block(const VoxelBlock& b, const PartSet& set, const std::vector<int>& cand, const ImageGeometry& g,
-                          int ns, Phantom& ph) {
+                          int ns, const TissueHu& tissue_hu, Phantom& ph) {
   const double r_voxel = 0.5 * glm::length(g.spacing);
   long long partial = 0;
   for (std::int64_t k = b.k0; k < b.k1; ++k)
@@ -295,7 +335,7 @@ long long rasterise_block(const VoxelBlock& b, const PartSet& set, const std::ve
         const std::size_t n = g.linear_index(i, j, k);
         ph.tissue.voxels[n] = static_cast<std::uint8_t>(info.tissue);
         ph.bones.voxels[n] = info.bone_id;
-        double hu = nominal_hu(info.tissue);
+        double hu = tissue_hu[static_cast<int>(info.tissue)];
         if (info.near_surface) {
           // Partial volume: mean HU of ns^3 sub-samples on a regular grid inside the voxel.
           double sum = 0.0;
@@ -303,7 +343,7 @@ long long rasterise_block(const VoxelBlock& b, const PartSet& set, const std::ve
             for (int b2 = 0; b2 < ns; ++b2)
               for (int a2 = 0; a2 < ns; ++a2) {
                 const glm::dvec3 off = (glm::dvec3(a2, b2, c2) + 0.5) / double(ns) - 0.5;
-                sum += nominal_hu(set.evaluate(cand, p + off * g.spacing).tissue);
+                sum += tissue_hu[static_cast<int>(set.evaluate(cand, p + off * g.spacing).tissue)];
               }
           hu = sum / (ns * ns * ns);
           ++partial;
@@ -316,7 +356,7 @@ long long rasterise_block(const VoxelBlock& b, const PartSet& set, const std::ve
 // Rasterise: blocks of 8^3 voxels; parts are culled per block by bounding box and by their distance at the
 // block centre, and a block no boundary crosses is filled from its centre. Returns the number of
 // partial-volume voxels.
-long long rasterise(const PartSet& set, const ImageGeometry& g, int ns, Phantom& ph) {
+long long rasterise(const PartSet& set, const ImageGeometry& g, int ns, const TissueHu& tissue_hu, Phantom& ph) {
   constexpr int B = 8;
   const std::array<std::int64_t, 3> nb = {(g.dims[0] + B - 1) / B, (g.dims[1] + B - 1) / B, (g.dims[2] + B - 1) / B};
   std::atomic<long long> partial_voxels{0};
@@ -340,9 +380,9 @@ long long rasterise(const PartSet& set, const ImageGeometry& g, int ns, Phantom&
       const bool uniform = set.prune(near_box, c, r, cand);
       if (cand.empty()) continue;
       if (uniform)
-        fill_block(b, set.evaluate(cand, c), g, ph);
+        fill_block(b, set.evaluate(cand, c), g, tissue_hu, ph);
       else
-        partial += rasterise_block(b, set, cand, g, ns, ph);
+        partial += rasterise_block(b, set, cand, g, ns, tissue_hu, ph);
     }
     partial_voxels += partial;
   });
@@ -482,7 +522,7 @@ void add_rendering_truth(const PhantomOptions& options, const PresetSpec& ps, lo
   truth["rendering"] = {{"hu_per_tissue",
                          {{"air", hu_air},
                           {"soft_tissue", hu_soft_tissue},
-                          {"bone", hu_bone},
+                          {"bone", options.variation.bone_hu},
                           {"feather", hu_feather},
                           {"metal", hu_metal},
                           {"patagium", hu_patagium}}},
@@ -502,9 +542,9 @@ void add_rendering_truth(const PhantomOptions& options, const PresetSpec& ps, lo
 
 Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& progress) {
   if (const std::string e = options.validate(); !e.empty()) throw ConfigError("phantom options: " + e);
-  const PresetSpec ps = preset_spec(options.preset, options.pose);
-  const ImageGeometry& g = ps.geometry;
+  PresetSpec ps = preset_spec(options.preset, options.pose);
   const Specimen sp = build_phantom_specimen(options, ps);
+  const ImageGeometry& g = ps.geometry;
   nlohmann::json truth = specimen_truth(options, ps, sp);
 
   // From here on everything is computed from the truth document, as a reader of truth.json would.
@@ -519,7 +559,8 @@ Phantom make_phantom(const PhantomOptions& options, const ProgressCallback& prog
   truth["volumes"] = volumes_json(tv, st, field, ps);
 
   Phantom ph = blank_phantom(g);
-  const long long partial_voxels = rasterise(set, g, ps.subsamples, ph);
+  const TissueHu hu = tissue_hu(options);
+  const long long partial_voxels = rasterise(set, g, ps.subsamples, hu, ph);
   report_progress(progress, "rasterised", 0.6);
   blur(ph.ct, g, ps.psf_sigma_voxels);
   report_progress(progress, "blurred", 0.75);

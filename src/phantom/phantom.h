@@ -43,6 +43,10 @@ struct PhantomOptions {
   // soft tissue (+60) stays ~50 sigma from air, so thresholds behave as on the real scan, while the noise
   // is large enough that smoothing and threshold choices matter.
   double noise_hu = 20.0;
+  // A member of the phantom family (variation.h); the default is the bundled specimen. With a voxel size, the scan
+  // grid is that size, framing the specimen with a margin, instead of the preset's grid; the preset still sets the
+  // partial-volume sampling and the truth integration.
+  Variation variation;
   std::string validate() const;  // "" when valid, else what is wrong
 };
 
@@ -56,6 +60,10 @@ struct PresetSpec {
   VolumeIntegrationOptions integration;
 };
 PresetSpec preset_spec(Preset preset, Pose pose);
+
+// The scan grid of a variant with its own voxel size: in-plane `voxel_mm`, slices `slice_ratio` times that, covering
+// `specimen` (mm LPS) with a margin of 6 mm or 4 voxels, whichever is larger.
+ImageGeometry framing_geometry(const Aabb& specimen, double voxel_mm, double slice_ratio);
 
 struct Phantom {
   Volume ct;             // HU, int16

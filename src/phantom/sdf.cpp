@@ -69,8 +69,7 @@ glm::dvec3 vec_from(const nlohmann::json& j, const char* key, const std::string&
 }
 
 double num_from(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.contains(key) || !j[key].is_number())
-    throw InvalidInputError(where + "." + key + ": expected a number (mm)");
+  if (!j.contains(key) || !j[key].is_number()) throw InvalidInputError(where + "." + key + ": expected a number (mm)");
   const double v = j[key].get<double>();
   if (!(v >= 0.0) || !std::isfinite(v)) throw InvalidInputError(where + "." + key + ": expected a finite value >= 0");
   return v;
@@ -210,10 +209,14 @@ Primitive transformed(const Primitive& p, const glm::dmat3& m, const glm::dvec3&
 
 std::string to_string(PrimitiveType t) {
   switch (t) {
-    case PrimitiveType::sphere: return "sphere";
-    case PrimitiveType::round_cone: return "round_cone";
-    case PrimitiveType::round_box: return "round_box";
-    case PrimitiveType::round_triangle: return "round_triangle";
+    case PrimitiveType::sphere:
+      return "sphere";
+    case PrimitiveType::round_cone:
+      return "round_cone";
+    case PrimitiveType::round_box:
+      return "round_box";
+    case PrimitiveType::round_triangle:
+      return "round_triangle";
   }
   return "?";
 }
@@ -223,7 +226,8 @@ PrimitiveType parse_primitive_type(const std::string& s) {
   if (s == "round_cone") return PrimitiveType::round_cone;
   if (s == "round_box") return PrimitiveType::round_box;
   if (s == "round_triangle") return PrimitiveType::round_triangle;
-  throw InvalidInputError("unknown primitive type '" + s + "' (allowed: sphere, round_cone, round_box, round_triangle)");
+  throw InvalidInputError("unknown primitive type '" + s +
+                          "' (allowed: sphere, round_cone, round_box, round_triangle)");
 }
 
 nlohmann::json to_json(const Primitive& p) {

@@ -16,8 +16,16 @@ struct Aabb {
   glm::dvec3 lo{1e300};
   glm::dvec3 hi{-1e300};
   bool empty() const { return lo.x > hi.x || lo.y > hi.y || lo.z > hi.z; }
-  void extend(const glm::dvec3& p) { lo = glm::min(lo, p); hi = glm::max(hi, p); }
-  void extend(const Aabb& b) { if (!b.empty()) { extend(b.lo); extend(b.hi); } }
+  void extend(const glm::dvec3& p) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  void extend(const Aabb& b) {
+    if (!b.empty()) {
+      extend(b.lo);
+      extend(b.hi);
+    }
+  }
   Aabb expanded(double r) const { return {lo - glm::dvec3(r), hi + glm::dvec3(r)}; }
   bool overlaps(const Aabb& b) const {
     return lo.x <= b.hi.x && b.lo.x <= hi.x && lo.y <= b.hi.y && b.lo.y <= hi.y && lo.z <= b.hi.z && b.lo.z <= hi.z;

@@ -14,9 +14,11 @@
 #include "phantom/specimen.h"
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 
 #include "core/error.h"
+#include "phantom/joint_space.h"
 
 namespace ivorybill::phantom {
 
@@ -46,6 +48,12 @@ dmat3 rot_y(double a) {
   m[2] = dvec3(std::sin(a), 0.0, std::cos(a));
   return m;
 }
+dmat3 rot_x(double a) {
+  dmat3 m(1.0);
+  m[1] = dvec3(0.0, std::cos(a), std::sin(a));
+  m[2] = dvec3(0.0, -std::sin(a), std::cos(a));
+  return m;
+}
 // Orthonormal frame with x along x_dir and z as close as possible to z_hint (right-handed).
 dmat3 frame_from_x(dvec3 x_dir, dvec3 z_hint) {
   const dvec3 x = glm::normalize(x_dir);
@@ -68,7 +76,7 @@ constexpr double cranium_cortex = 0.9;
 
 class Builder {
  public:
-  explicit Builder(const SpecimenOptions& o) : o_(o) {
+  explicit Builder(const SpecimenOptions& o) : o_(o), scale_(o.scale * o.variation.size_scale) {
     // anterior -> +z (S), left -> +x (L), dorsal -> +y (P)
     spec_.body_to_lps = dmat3(dvec3(0, 0, 1), dvec3(1, 0, 0), dvec3(0, 1, 0));
   }
@@ -76,9 +84,37 @@ class Builder {
   // Side: +1 left (as written), -1 right (mirrored y -> -y in the body frame).
   dvec3 to_lps(const dvec3& body, int side) const {
     const dvec3 m(body.x, side * body.y, body.z);
-    return spec_.body_to_lps * (o_.scale * (m + body_shift)) + o_.centre_lps;
+    return spec_.body_to_lps * (scale_ * (m + body_shift)) + o_.centre_lps;
   }
-  double len(double mm) const { return o_.scale * mm; }
+  double len(double mm) const { return scale_ * mm; }
+  // Radius of a limb bone: the bundled specimen's, times the variation's thickness scale.
+  double bone_r(double mm) const { return mm * o_.variation.bone_thickness_scale; }
+  const Variation& variation() const { return o_.variation; }
+
+  // A long bone's cortex and cavity under the variation's interior (the bundled specimen's when as_built).
+  struct Interior {
+    double cortex;
+    bool pneumatic;
+  };
+  Interior long_bone_interior(double cortex, bool pneumatic) const {
+    const double c = cortex * o_.variation.cortex_scale;
+    switch (o_.variation.interior) {
+      case BoneInterior::as_built:
+        return {c, pneumatic};
+      case BoneInterior::hollow:
+        return {c, true};
+      case BoneInterior::marrow:
+        return {c, false};
+      case BoneInterior::solid:
+        return {0.0, false};
+    }
+    return {c, pneumatic};
+  }
+  int part_index(const std::string& name) const {
+    for (std::size_t i = 0; i < spec_.parts.size(); ++i)
+      if (spec_.parts[i].name == name) return static_cast<int>(i);
+    throw Error("phantom: no part named " + name);
+  }
 
   int joint(const std::string& name, int parent, const Frame& f, int side, bool articulation = true) {
     spec_.joints.push_back({name, parent, to_lps(f.p, side), articulation});
@@ -92,7 +128,7 @@ class Builder {
     b.proximal_joint = proximal;
     b.distal_joint = distal;
     if (distal >= 0) b.length_mm = glm::length(spec_.joints[distal].centre - spec_.joints[proximal].centre);
-    b.cortical_mm = cortex * o_.scale * o_.shell_scale;
+    b.cortical_mm = cortex * scale_ * o_.shell_scale;
     b.pneumatic = pneumatic;
     b.long_bone = long_bone;
     spec_.bones.push_back(b);
@@ -105,7 +141,7 @@ class Builder {
     p.name = name;
     p.role = role;
     p.bone_id = bone_id;
-    p.shell_mm = cortex * o_.scale * o_.shell_scale;
+    p.shell_mm = cortex * scale_ * o_.shell_scale;
     p.pneumatic = pneumatic;
     spec_.parts.push_back(std::move(p));
     return spec_.parts.back();
@@ -121,7 +157,7 @@ class Builder {
     dmat3 m = spec_.body_to_lps;
     dmat3 a = axes;
     for (int i = 0; i < 3; ++i) a[i].y *= side;
-    last().primitives.push_back(make_round_box(to_lps(c, side), m * a, half * o_.scale, len(round)));
+    last().primitives.push_back(make_round_box(to_lps(c, side), m * a, half * scale_, len(round)));
   }
   void triangle(const dvec3& a, const dvec3& b, const dvec3& c, double half_thickness, int side) {
     last().primitives.push_back(
@@ -130,6 +166,7 @@ class Builder {
 
   Specimen spec_;
   const SpecimenOptions& o_;
+  double scale_;
   // Shift of the body frame so that the union of the bounding boxes of both poses with feathers is
   // centred on centre_lps (measured once from this model; tests check the fit in every preset).
   dvec3 body_shift{3.5, 0.0, -12.5};
@@ -178,17 +215,38 @@ WingPose wing_pose(Pose pose) {
   return w;
 }
 
-int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool metal) {
+// The pose's rotations with a variation's extra angles. Flexing the tucked fold further than a few degrees would
+// push the folded bones through each other, so closing the fold is damped there.
+WingPose varied_wing_pose(Pose pose, const WingVariation& v) {
+  WingPose w = wing_pose(pose);
+  w.shoulder =
+      w.shoulder * rot_x(v.shoulder_deg.x * deg) * rot_y(v.shoulder_deg.y * deg) * rot_z(v.shoulder_deg.z * deg);
+  const double closing = pose == Pose::tucked ? 0.4 : 1.0;
+  const double elbow = v.elbow_deg < 0.0 ? closing * v.elbow_deg : v.elbow_deg;
+  const double wrist = v.wrist_deg < 0.0 ? closing * v.wrist_deg : v.wrist_deg;
+  w.elbow = rot_z(elbow * deg) * w.elbow;   // the elbow flexes toward -z rotation: + opens it
+  w.wrist = rot_z(-wrist * deg) * w.wrist;  // the wrist toward +z: - opens it
+  return w;
+}
+
+int build_wing(Builder& b, int root, Pose specimen_pose, int side, bool feathers, bool metal) {
   const std::string s = side > 0 ? "l_" : "r_";
-  const WingPose wp = wing_pose(pose);
+  const Pose pose = b.variation().wing_pose(side, specimen_pose);
+  const WingVariation& wv = b.variation().wing(side);
+  const WingPose wp = varied_wing_pose(pose, wv);
+  // Positions along a bone scale with its length: H along the humerus, F the forearm, D the hand.
+  const auto H = [&](double x) { return x * wv.humerus_scale; };
+  const auto F = [&](double x) { return x * wv.forearm_scale; };
+  const auto D = [&](double x) { return x * wv.hand_scale; };
+  const auto r = [&](double mm) { return b.bone_r(mm); };
   const Frame fs{dvec3(32.0, 21.0, 14.0), wp.shoulder};
-  const Frame fe = fs.child(dvec3(66.0, 0.0, 0.0), wp.elbow);  // humerus 66 mm
-  const Frame fw = fe.child(dvec3(70.0, 0.0, 0.0), wp.wrist);  // radius 70 mm (elbow -> wrist)
-  const Frame fo = fe.child(dvec3(-1.8, 5.4, 0.0));            // olecranon: |wrist - olecranon| = 72 mm
-  const Frame fd = fw.child(dvec3(37.0, 0.0, 0.0), wp.digit);  // carpometacarpus 37 mm
-  const Frame ft = fd.child(dvec3(20.0, 0.0, 0.0));            // major digit 20 mm
-  const Frame fa = fw.child(dvec3(5.0, -3.2, 0.0));            // alula on the leading edge
-  const Frame fat = fa.child(dvec3(10.0, -1.2, 0.0));
+  const Frame fe = fs.child(dvec3(H(66.0), 0.0, 0.0), wp.elbow);  // humerus 66 mm
+  const Frame fw = fe.child(dvec3(F(70.0), 0.0, 0.0), wp.wrist);  // radius 70 mm (elbow -> wrist)
+  const Frame fo = fe.child(dvec3(-1.8, 5.4, 0.0));               // olecranon: |wrist - olecranon| = 72 mm
+  const Frame fd = fw.child(dvec3(D(37.0), 0.0, 0.0), wp.digit);  // carpometacarpus 37 mm
+  const Frame ft = fd.child(dvec3(D(20.0), 0.0, 0.0));            // major digit 20 mm
+  const Frame fa = fw.child(dvec3(D(5.0), -3.2, 0.0));            // alula on the leading edge
+  const Frame fat = fa.child(dvec3(D(10.0), -1.2, 0.0));
 
   const int j_s = b.joint(s + "shoulder", root, fs, side);
   const int j_e = b.joint(s + "elbow", j_s, fe, side);
@@ -201,45 +259,58 @@ int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool me
 
   // Humerus: egg-shaped head (thesis 2.3.3) centred on the shoulder joint, shaft, condyles as a capsule
   // along the elbow's hinge axis (local z) centred on the elbow joint. Pneumatized: the cavity is air.
-  const int humerus = b.bone(s + "humerus", j_s, j_e, humerus_cortex, true, true);
-  b.part(s + "humerus", PartRole::bone, humerus, humerus_cortex, true);
-  b.cone(fs.at(dvec3(0.0, 0.0, -1.4)), fs.at(dvec3(0.0, 0.0, 1.8)), 4.2, 3.0, side);
-  shaft(b, fs, dvec3(3.5, 0, 0), dvec3(60.0, 0, 0), 3.4, 2.7, side);
-  b.cone(fs.at(dvec3(66.0, 0.0, -2.3)), fs.at(dvec3(66.0, 0.0, 2.3)), 2.6, 2.6, side);
+  const auto [h_cortex, h_pneumatic] = b.long_bone_interior(humerus_cortex, true);
+  const int humerus = b.bone(s + "humerus", j_s, j_e, h_cortex, h_pneumatic, true);
+  b.part(s + "humerus", PartRole::bone, humerus, h_cortex, h_pneumatic);
+  b.cone(fs.at(dvec3(0.0, 0.0, -1.4)), fs.at(dvec3(0.0, 0.0, 1.8)), r(4.2), r(3.0), side);
+  shaft(b, fs, dvec3(3.5, 0, 0), dvec3(H(66.0) - 6.0, 0, 0), r(3.4), r(2.7), side);
+  b.cone(fs.at(dvec3(H(66.0), 0.0, -2.3)), fs.at(dvec3(H(66.0), 0.0, 2.3)), r(2.6), r(2.6), side);
 
-  const int radius = b.bone(s + "radius", j_e, j_w, radius_cortex, false, true);
-  b.part(s + "radius", PartRole::bone, radius, radius_cortex);
-  shaft(b, fe, dvec3(4.2, -2.6, 0), dvec3(67.2, -2.1, 0), 1.9, 1.5, side);
+  const auto [r_cortex, r_pneumatic] = b.long_bone_interior(radius_cortex, false);
+  const int radius = b.bone(s + "radius", j_e, j_w, r_cortex, r_pneumatic, true);
+  b.part(s + "radius", PartRole::bone, radius, r_cortex, r_pneumatic);
+  shaft(b, fe, dvec3(4.2, -2.6, 0), dvec3(F(70.0) - 2.8, -2.1, 0), r(1.9), r(1.5), side);
 
-  const int ulna = b.bone(s + "ulna", j_o, j_w, ulna_cortex, false, true);
-  b.part(s + "ulna", PartRole::bone, ulna, ulna_cortex);
-  shaft(b, fe, dvec3(-1.8, 5.4, 0), dvec3(67.6, 2.0, 0), 2.3, 1.8, side);
+  const auto [u_cortex, u_pneumatic] = b.long_bone_interior(ulna_cortex, false);
+  const int ulna = b.bone(s + "ulna", j_o, j_w, u_cortex, u_pneumatic, true);
+  b.part(s + "ulna", PartRole::bone, ulna, u_cortex, u_pneumatic);
+  shaft(b, fe, dvec3(-1.8, 5.4, 0), dvec3(F(70.0) - 2.4, 2.0, 0), r(2.3), r(1.8), side);
+  if (b.variation().fused_forearm) {
+    // Radius and ulna joined by bony bridges along the shaft: one piece at any resolution, as when they touch
+    // or have fused. The bridges belong to the ulna (solid).
+    b.part(s + "forearm_bridges", PartRole::bone, ulna);
+    for (double t : {0.25, 0.5, 0.75}) {
+      const double x = 4.2 + t * (F(70.0) - 7.0);
+      b.cone(fe.at(dvec3(x, -2.6 + 0.5 * t, 0)), fe.at(dvec3(x, 5.4 - 3.4 * t, 0)), r(1.1), r(1.1), side);
+    }
+  }
 
-  const int cmc = b.bone(s + "carpometacarpus", j_w, j_d, cmc_cortex, false, true);
-  b.part(s + "carpometacarpus", PartRole::bone, cmc, cmc_cortex);
-  shaft(b, fw, dvec3(3.2, 0, 0), dvec3(35.3, 0, 0), 2.0, 1.4, side);
+  const auto [c_cortex, c_pneumatic] = b.long_bone_interior(cmc_cortex, false);
+  const int cmc = b.bone(s + "carpometacarpus", j_w, j_d, c_cortex, c_pneumatic, true);
+  b.part(s + "carpometacarpus", PartRole::bone, cmc, c_cortex, c_pneumatic);
+  shaft(b, fw, dvec3(3.2, 0, 0), dvec3(D(37.0) - 1.7, 0, 0), r(2.0), r(1.4), side);
   b.part(s + "carpometacarpus_minor", PartRole::bone, cmc);  // minor metacarpal, solid
-  shaft(b, fw, dvec3(9.0, 3.4, 0), dvec3(33.0, 2.0, 0), 0.9, 0.8, side);
+  shaft(b, fw, dvec3(D(9.0), 3.4, 0), dvec3(D(33.0), 2.0, 0), r(0.9), r(0.8), side);
 
   const int digit = b.bone(s + "major_digit", j_d, j_t, 0.0, false, false);
   b.part(s + "major_digit", PartRole::bone, digit);
-  shaft(b, fd, dvec3(1.4, 0, 0), dvec3(19.0, 0, 0), 1.3, 0.6, side);
+  shaft(b, fd, dvec3(1.4, 0, 0), dvec3(D(20.0) - 1.0, 0, 0), r(1.3), r(0.6), side);
 
   const int alula = b.bone(s + "alular_digit", j_a, j_at, 0.0, false, false);
   b.part(s + "alular_digit", PartRole::bone, alula);
-  b.cone(fa.at(dvec3(0.8, -0.1, 0)), fa.at(dvec3(9.4, -1.1, 0)), 0.9, 0.5, side);
+  b.cone(fa.at(dvec3(0.8, -0.1, 0)), fa.at(dvec3(D(9.4), -1.1, 0)), r(0.9), r(0.5), side);
 
   // Flesh of the wing.
   b.part(s + "upper_arm", PartRole::soft_tissue);
-  b.cone(fs.at(dvec3(0, 0, 0)), fs.at(dvec3(62, 0, 0)), 8.5, 5.5, side);
+  b.cone(fs.at(dvec3(0, 0, 0)), fs.at(dvec3(H(62), 0, 0)), 8.5, 5.5, side);
   b.part(s + "forearm", PartRole::soft_tissue);
-  b.cone(fe.at(dvec3(0, 1.5, 0)), fe.at(dvec3(68, 0, 0)), 6.5, 4.2, side);
+  b.cone(fe.at(dvec3(0, 1.5, 0)), fe.at(dvec3(F(68), 0, 0)), 6.5, 4.2, side);
   b.part(s + "hand", PartRole::soft_tissue);
-  b.cone(fw.at(dvec3(0, 0.5, 0)), fw.at(dvec3(36, 1.0, 0)), 4.2, 3.0, side);
+  b.cone(fw.at(dvec3(0, 0.5, 0)), fw.at(dvec3(D(36), 1.0, 0)), 4.2, 3.0, side);
   b.part(s + "digit_flesh", PartRole::soft_tissue);
-  b.cone(fd.at(dvec3(0, 0, 0)), fd.at(dvec3(20, 0, 0)), 2.8, 1.6, side);
+  b.cone(fd.at(dvec3(0, 0, 0)), fd.at(dvec3(D(20), 0, 0)), 2.8, 1.6, side);
   b.part(s + "alula_flesh", PartRole::soft_tissue);
-  b.cone(fa.at(dvec3(0, 0, 0)), fa.at(dvec3(10, -1.2, 0)), 1.8, 1.0, side);
+  b.cone(fa.at(dvec3(0, 0, 0)), fa.at(dvec3(D(10), -1.2, 0)), 1.8, 1.0, side);
 
   // Patagium: a skin fold 1.2 mm thick [E] spanning shoulder, elbow and wrist, i.e. the triangle in
   // front of the elbow whose leading edge runs from the shoulder to the wrist (thesis 2.3.3, ch. 7).
@@ -266,20 +337,20 @@ int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool me
     double length, width;
     if (i <= 11) {
       bone_frame = fe;
-      const double u = 4.0 + (i - 1) * 6.0;
-      root_local = dvec3(u, 5.4 - 3.4 * (u + 1.8) / 69.4 + 1.2, 0.0);
+      const double u = 4.0 + (i - 1) * F(6.0);
+      root_local = dvec3(u, 5.4 - 3.4 * (u + 1.8) / (F(70.0) - 0.6) + 1.2, 0.0);
       bone_name = s + "ulna";
       length = 52.0 + 0.5 * i;
       width = 15.0;
     } else if (i <= 17) {
       bone_frame = fw;
-      root_local = dvec3(4.0 + (i - 12) * 6.0, 2.4, 0.0);
+      root_local = dvec3(4.0 + (i - 12) * D(6.0), 2.4, 0.0);
       bone_name = s + "carpometacarpus";
       length = 60.0 + 2.0 * (i - 12);
       width = 13.0;
     } else {
       bone_frame = fd;
-      root_local = dvec3(2.0 + (i - 18) * 5.5, 1.0, 0.0);
+      root_local = dvec3(2.0 + (i - 18) * D(5.5), 1.0, 0.0);
       bone_name = s + "major_digit";
       length = 70.0 + 1.5 * (i - 18);
       width = 12.0;
@@ -320,33 +391,41 @@ int build_wing(Builder& b, int root, Pose pose, int side, bool feathers, bool me
 
 void build_leg(Builder& b, int sacrum, int side) {
   const std::string s = side > 0 ? "l_" : "r_";
+  const LegVariation& lv = b.variation().leg(side);
+  const auto r = [&](double mm) { return b.bone_r(mm); };
   const Frame hip{dvec3(-32.0, 13.0, 0.0), dmat3(1.0)};
-  const dvec3 d_femur = glm::normalize(dvec3(0.55, 0.15, -0.8));
-  const dvec3 d_tibia = glm::normalize(dvec3(-0.62, 0.05, -0.78));
-  const dvec3 d_tmt = glm::normalize(dvec3(0.45, 0.0, -0.89));
+  // Flexion in the leg's sagittal plane (about the lateral axis), each joint carrying the segments beyond it.
+  const dmat3 at_hip = rot_y(lv.hip_deg * deg), at_knee = at_hip * rot_y(lv.knee_deg * deg);
+  const dmat3 at_ankle = at_knee * rot_y(lv.ankle_deg * deg);
+  const dvec3 d_femur = at_hip * glm::normalize(dvec3(0.55, 0.15, -0.8));
+  const dvec3 d_tibia = at_knee * glm::normalize(dvec3(-0.62, 0.05, -0.78));
+  const dvec3 d_tmt = at_ankle * glm::normalize(dvec3(0.45, 0.0, -0.89));
   const dvec3 lateral(0.0, 1.0, 0.0);
-  const dvec3 knee = hip.p + 38.0 * d_femur;  // femur 38 mm [E]
-  const dvec3 ankle = knee + 58.0 * d_tibia;  // tibiotarsus 58 mm [E]
-  const dvec3 foot = ankle + 30.0 * d_tmt;    // tarsometatarsus 30 mm [E]
+  const dvec3 knee = hip.p + 38.0 * lv.femur_scale * d_femur;          // femur 38 mm [E]
+  const dvec3 ankle = knee + 58.0 * lv.tibiotarsus_scale * d_tibia;    // tibiotarsus 58 mm [E]
+  const dvec3 foot = ankle + 30.0 * lv.tarsometatarsus_scale * d_tmt;  // tarsometatarsus 30 mm [E]
   const int j_h = b.joint(s + "hip", sacrum, hip, side);
   const int j_k = b.joint(s + "knee", j_h, {knee, dmat3(1.0)}, side);
   const int j_a = b.joint(s + "ankle", j_k, {ankle, dmat3(1.0)}, side);
   const int j_f = b.joint(s + "foot", j_a, {foot, dmat3(1.0)}, side);
 
-  const int femur = b.bone(s + "femur", j_h, j_k, femur_cortex, false, true);
-  b.part(s + "femur", PartRole::bone, femur, femur_cortex);
-  b.sphere(hip.p, 3.0, side);
-  b.cone(hip.p + 3.5 * d_femur, knee - 4.0 * d_femur, 2.4, 2.3, side);
-  b.cone(knee - 2.2 * lateral, knee + 2.2 * lateral, 2.5, 2.5, side);
+  const auto [f_cortex, f_pneumatic] = b.long_bone_interior(femur_cortex, false);
+  const int femur = b.bone(s + "femur", j_h, j_k, f_cortex, f_pneumatic, true);
+  b.part(s + "femur", PartRole::bone, femur, f_cortex, f_pneumatic);
+  b.sphere(hip.p, r(3.0), side);
+  b.cone(hip.p + 3.5 * d_femur, knee - 4.0 * d_femur, r(2.4), r(2.3), side);
+  b.cone(knee - 2.2 * lateral, knee + 2.2 * lateral, r(2.5), r(2.5), side);
 
-  const int tibio = b.bone(s + "tibiotarsus", j_k, j_a, tibiotarsus_cortex, false, true);
-  b.part(s + "tibiotarsus", PartRole::bone, tibio, tibiotarsus_cortex);
-  b.cone(knee + 5.4 * d_tibia, ankle - 4.0 * d_tibia, 2.6, 1.9, side);
-  b.cone(ankle - 2.0 * lateral, ankle + 2.0 * lateral, 2.2, 2.2, side);
+  const auto [t_cortex, t_pneumatic] = b.long_bone_interior(tibiotarsus_cortex, false);
+  const int tibio = b.bone(s + "tibiotarsus", j_k, j_a, t_cortex, t_pneumatic, true);
+  b.part(s + "tibiotarsus", PartRole::bone, tibio, t_cortex, t_pneumatic);
+  b.cone(knee + 5.4 * d_tibia, ankle - 4.0 * d_tibia, r(2.6), r(1.9), side);
+  b.cone(ankle - 2.0 * lateral, ankle + 2.0 * lateral, r(2.2), r(2.2), side);
 
-  const int tmt = b.bone(s + "tarsometatarsus", j_a, j_f, tarsometatarsus_cortex, false, true);
-  b.part(s + "tarsometatarsus", PartRole::bone, tmt, tarsometatarsus_cortex);
-  b.cone(ankle + 4.8 * d_tmt, foot - 2.6 * d_tmt, 2.2, 2.0, side);
+  const auto [m_cortex, m_pneumatic] = b.long_bone_interior(tarsometatarsus_cortex, false);
+  const int tmt = b.bone(s + "tarsometatarsus", j_a, j_f, m_cortex, m_pneumatic, true);
+  b.part(s + "tarsometatarsus", PartRole::bone, tmt, m_cortex, m_pneumatic);
+  b.cone(ankle + 4.8 * d_tmt, foot - 2.6 * d_tmt, r(2.2), r(2.0), side);
 
   b.part(s + "thigh", PartRole::soft_tissue);
   b.cone(hip.p, knee, 10.0, 6.5, side);
@@ -378,10 +457,100 @@ void build_leg(Builder& b, int sacrum, int side) {
   }
 }
 
+// A requested joint space of 0 is bones in contact: the articular surfaces overlap by this much, so the two bones
+// are one piece at any resolution (a gap of exactly 0 would be a single touching point).
+constexpr double contact_overlap_mm = 0.2;
+
+// The joint spaces of one side, measured between the articular ends: at the shoulder the humeral head to the
+// coracoid and the scapula, at the elbow the humeral condyles to the radius and the ulna, at the wrist the distal
+// ends of radius and ulna to the proximal end of the carpometacarpus. (In the tucked pose the folded bones also
+// touch beside the joints, as in a folded wing; that contact is not a joint space.) With a wanted space each is set
+// by moving or sizing one articular end: the coracoid's and scapula's shoulder ends along their axes, the condyles'
+// radius (to the nearer forearm bone) and then the radius's head along its axis, the carpometacarpus's proximal end
+// along its axis. Every gap is measured and recorded, set or not.
+class JointSpaces {
+ public:
+  JointSpaces(Builder& b, const std::string& side) : b_(b), s_(side) {}
+
+  void set(double space_mm) {
+    const double target = space_mm > 0.0 ? space_mm : -contact_overlap_mm;
+    const double mm = b_.len(1.0);
+    Primitive& condyle = prim("humerus", 2);
+    const double r0 = condyle.ra;
+    const double grow = solve_for_gap(
+        [&](double d) {
+          condyle.ra = condyle.rb = r0 + d;
+          return std::min(elbow_gap("radius"), elbow_gap("ulna"));
+        },
+        target, -0.5 * r0, r0);
+    condyle.ra = condyle.rb = r0 + grow;
+    move_end_to_gap(
+        prim("radius", 0), [&] { return elbow_gap("radius"); }, target, 3.0 * mm);
+    // The wrist: the carpometacarpus's end first; where the fold leaves it beside rather than before the forearm
+    // bones, the radius's distal end then reaches for it.
+    const auto wrist = [&] { return wrist_gap("radius", "ulna"); };
+    move_end_to_gap(prim("carpometacarpus", 0), wrist, target, 4.0 * mm);
+    if (std::abs(wrist() - target) > 0.01) move_end_to_gap(prim("radius", 0), wrist, target, 3.0 * mm, End::b);
+    move_end_to_gap(
+        prim("coracoid", 0), [&] { return shoulder_gap("coracoid"); }, target, 8.0 * mm);
+    move_end_to_gap(
+        prim("scapula", 0), [&] { return shoulder_gap("scapula"); }, target, 8.0 * mm);
+  }
+
+  void record() {
+    record_gap("shoulder", "humerus", "coracoid", shoulder_gap("coracoid"));
+    record_gap("shoulder", "humerus", "scapula", shoulder_gap("scapula"));
+    record_gap("elbow", "humerus", "radius", elbow_gap("radius"));
+    record_gap("elbow", "humerus", "ulna", elbow_gap("ulna"));
+    record_gap("wrist", "radius", "carpometacarpus", wrist_gap("radius"));
+    record_gap("wrist", "ulna", "carpometacarpus", wrist_gap("ulna"));
+  }
+
+ private:
+  Primitive& prim(const std::string& bone, int index) {
+    return b_.spec_.parts[b_.part_index(s_ + bone)].primitives.at(static_cast<std::size_t>(index));
+  }
+  double shoulder_gap(const std::string& girdle_bone) {
+    return gap_between({prim("humerus", 0)}, {prim(girdle_bone, 0)});
+  }
+  double elbow_gap(const std::string& forearm_bone) {
+    return gap_between({prim("humerus", 2)}, {prim(forearm_bone, 0)});
+  }
+  // The carpometacarpus's proximal end to the distal ends of the named forearm bones.
+  double wrist_gap(const std::string& bone, const std::string& other = "") {
+    std::vector<Primitive> ends;
+    for (const std::string& name : {bone, other})
+      if (!name.empty()) ends.push_back(make_sphere(prim(name, 0).b, prim(name, 0).rb));
+    const Primitive& cmc = prim("carpometacarpus", 0);
+    return gap_between(ends, {make_sphere(cmc.a, cmc.ra)});
+  }
+  // Moves one end of the cone `q` along its axis (outward extends it) until `gap` is the target.
+  enum class End { a, b };
+  static void move_end_to_gap(Primitive& q, const std::function<double()>& gap, double target, double reach_mm,
+                              End end = End::a) {
+    glm::dvec3& moved = end == End::a ? q.a : q.b;
+    const glm::dvec3 p0 = moved, out = glm::normalize(end == End::a ? q.a - q.b : q.b - q.a);
+    const double t = solve_for_gap(
+        [&](double d) {
+          moved = p0 + d * out;
+          return gap();
+        },
+        target, -reach_mm, reach_mm);
+    moved = p0 + t * out;
+  }
+  void record_gap(const std::string& joint, const std::string& proximal, const std::string& distal, double gap_mm) {
+    b_.spec_.joint_spaces.push_back({s_ + joint, s_ + proximal, s_ + distal, gap_mm});
+  }
+
+  Builder& b_;
+  std::string s_;
+};
+
 }  // namespace
 
 Specimen build_specimen(const SpecimenOptions& o) {
   if (!(o.scale > 0.0) || !(o.shell_scale > 0.0)) throw ConfigError("specimen scale and shell_scale must be > 0");
+  if (const std::string why = o.variation.validate(); !why.empty()) throw ConfigError("phantom variation: " + why);
   Builder b(o);
   const int L = 1;
   const Frame origin{dvec3(0.0), dmat3(1.0)};
@@ -471,6 +640,9 @@ Specimen build_specimen(const SpecimenOptions& o) {
     const int scapula = b.bone(s + "scapula", j_sh, j_st, 0.0, false, false);
     b.part(s + "scapula", PartRole::bone, scapula);
     b.cone(dvec3(29, 15, 17), dvec3(-22, 12, 23), 1.8, 1.0, side);
+    JointSpaces spaces(b, s);
+    if (o.variation.joint_space_mm) spaces.set(*o.variation.joint_space_mm);
+    spaces.record();
     build_leg(b, sacrum, side);
   }
 

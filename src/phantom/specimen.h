@@ -13,12 +13,10 @@
 #include <vector>
 
 #include "phantom/model.h"
+#include "phantom/pose.h"
+#include "phantom/variation.h"
 
 namespace ivorybill::phantom {
-
-enum class Pose { tucked, spread };
-std::string to_string(Pose p);
-Pose parse_pose(const std::string& s);  // throws ConfigError listing allowed values
 
 struct SpecimenOptions {
   Pose pose = Pose::tucked;
@@ -28,6 +26,7 @@ struct SpecimenOptions {
   double shell_scale = 1.0;    // scale of the cortical thicknesses (kept apart so a scaled-down
                                // specimen can keep resolvable shells)
   glm::dvec3 centre_lps{0.0};  // where the body-frame origin goes, mm LPS
+  Variation variation;         // the bundled specimen when default
 };
 
 struct JointTruth {
@@ -35,6 +34,12 @@ struct JointTruth {
   int parent = -1;           // index into joints, -1 for the root
   glm::dvec3 centre{0.0};    // mm, LPS
   bool articulation = true;  // false for end sites (bone tips that are not joints)
+};
+
+// The gap left between two bones that meet at a joint (the joint space), as built.
+struct JointSpaceTruth {
+  std::string joint, proximal_bone, distal_bone;
+  double gap_mm = 0.0;  // < 0: the bones overlap (one piece at any resolution)
 };
 
 struct BoneTruth {
@@ -69,7 +74,8 @@ struct Specimen {
   std::vector<Part> parts;
   std::vector<FeatherTruth> feathers;
   PelletTruth pellet;
-  glm::dmat3 body_to_lps{1.0};  // columns: anterior, left, dorsal in LPS
+  std::vector<JointSpaceTruth> joint_spaces;  // shoulders, elbows and wrists
+  glm::dmat3 body_to_lps{1.0};                // columns: anterior, left, dorsal in LPS
 };
 
 Specimen build_specimen(const SpecimenOptions& options);

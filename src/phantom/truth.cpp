@@ -40,8 +40,7 @@ SpecimenTruth SpecimenTruth::from_json(const nlohmann::json& truth) {
   const std::string format = text(field(truth, "format", ""), "format");
   if (format != "ivorybill.phantom.truth")
     throw InvalidInputError("truth: format is '" + format + "', expected 'ivorybill.phantom.truth'");
-  if (number(field(truth, "version", ""), "version") != 1.0)
-    throw InvalidInputError("truth: version must be 1");
+  if (number(field(truth, "version", ""), "version") != 1.0) throw InvalidInputError("truth: version must be 1");
 
   SpecimenTruth t;
   const auto& scan = field(truth, "scan", "");
@@ -66,7 +65,8 @@ SpecimenTruth SpecimenTruth::from_json(const nlohmann::json& truth) {
     JointTruth j;
     j.name = text(field(joints[i], "name", w), w + "name");
     const auto& parent = field(joints[i], "parent", w);
-    if (parent.is_null()) j.parent = -1;
+    if (parent.is_null())
+      j.parent = -1;
     else {
       const std::string p = text(parent, w + "parent");
       if (!joint_index.count(p)) throw InvalidInputError("truth: " + w + "parent: unknown joint '" + p + "'");
@@ -120,7 +120,8 @@ SpecimenTruth SpecimenTruth::from_json(const nlohmann::json& truth) {
       p.pneumatic = text(field(parts[i], "cavity", w), w + "cavity") == "air";
     }
     const auto& prims = field(parts[i], "primitives", w);
-    if (!prims.is_array() || prims.empty()) throw InvalidInputError("truth: " + w + "primitives: expected a non-empty array");
+    if (!prims.is_array() || prims.empty())
+      throw InvalidInputError("truth: " + w + "primitives: expected a non-empty array");
     for (std::size_t k = 0; k < prims.size(); ++k)
       p.primitives.push_back(primitive_from_json(prims[k], "truth: " + w + "primitives[" + std::to_string(k) + "]"));
     list.push_back(std::move(p));

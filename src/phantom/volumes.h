@@ -14,8 +14,8 @@
 namespace ivorybill::phantom {
 
 struct VolumeIntegrationOptions {
-  double leaf_mm = 0.125;   // edge of the smallest cells (mm); root cells are leaf_mm * 2^levels
-  int levels = 5;           // root cell edge = leaf_mm * 2^levels (4 mm by default)
+  double leaf_mm = 0.125;  // edge of the smallest cells (mm); root cells are leaf_mm * 2^levels
+  int levels = 5;          // root cell edge = leaf_mm * 2^levels (4 mm by default)
 };
 
 struct TissueVolumes {
