@@ -193,4 +193,11 @@ double PartSet::bone_distance(const glm::dvec3& p) const {
   return d;
 }
 
+double PartSet::bone_envelope_distance(const glm::dvec3& p) const {
+  double d = 1e300;
+  for (const auto& part : parts_)
+    if (part.role == PartRole::bone) d = std::min(d, part.distance(p));
+  return d;
+}
+
 }  // namespace ivorybill::phantom

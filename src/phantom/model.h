@@ -78,6 +78,8 @@ class PartSet {
   double skin_distance(const glm::dvec3& p) const;
   // Bone material: min over bone parts of the material distance (cortical shells of hollow parts).
   double bone_distance(const glm::dvec3& p) const;
+  // Bone envelope (cortex and cavity, a bone as a solid): min over bone parts of the outer distance.
+  double bone_envelope_distance(const glm::dvec3& p) const;
 
  private:
   std::vector<Part> parts_;

@@ -77,6 +77,9 @@ class SpecimenTruth {
   double skin_signed_distance(const glm::dvec3& p_mm) const { return parts_.skin_distance(p_mm); }
   // Signed distance to bone material (cortical shells of hollow bones, whole solid bones), mm.
   double bone_signed_distance(const glm::dvec3& p_mm) const { return parts_.bone_distance(p_mm); }
+  // Signed distance to the bones' envelope (outer surfaces: cortex and cavity inside), mm; the surface whose
+  // inside the `bones` label map and volumes.bone_enclosed_mm3 describe.
+  double bone_envelope_signed_distance(const glm::dvec3& p_mm) const { return parts_.bone_envelope_distance(p_mm); }
   // Tissue label and bone id at a point (the rule of model.h), as in the label maps.
   PointInfo classify(const glm::dvec3& p_mm) const { return parts_.evaluate(p_mm); }
 

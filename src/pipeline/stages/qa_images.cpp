@@ -22,6 +22,7 @@
 #include "surface/mesh_distance.h"
 #include "surface/mirror_mesh.h"
 #include "surface/surface_distance.h"
+#include "volume/bone_cavity_fill.h"
 #include "volume/crop.h"
 #include "volume/hu_statistics.h"
 #include "volume/window.h"
@@ -198,9 +199,14 @@ StageDefinition qa_images_stage() {
         if (mesh->empty()) continue;
         std::vector<double> distance(mesh->vertices.size());
         const bool is_skin = name == "skin";
+        // A solid skeleton (filled interior voxels in the bone mask) is the bones' envelope, shells their material.
+        const bool solid_bones = std::find(bone_mask.voxels.begin(), bone_mask.voxels.end(), volume::kBoneInterior) !=
+                                 bone_mask.voxels.end();
         tbb::parallel_for(std::size_t{0}, mesh->vertices.size(), [&](std::size_t v) {
           const glm::dvec3& p = mesh->vertices[v];
-          distance[v] = std::abs(is_skin ? truth.skin_signed_distance(p) : truth.bone_signed_distance(p));
+          distance[v] = std::abs(is_skin       ? truth.skin_signed_distance(p)
+                                 : solid_bones ? truth.bone_envelope_signed_distance(p)
+                                               : truth.bone_signed_distance(p));
         });
         distance_map(name, *mesh, distance, "truth", "the true surface");
       }

@@ -1,0 +1,222 @@
+#include "volume/bone_cavity_fill.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "volume/connected_components.h"
+#include "volume/distance_transform.h"
+#include "volume/fill_holes.h"
+
+namespace ivorybill::volume {
+
+std::string BoneCavityFillOptions::validate() const {
+  if (!std::isfinite(max_gap_mm) || max_gap_mm < 0.0 || max_gap_mm > 100.0)
+    return fmt::format("max_gap_mm = {} is outside [0, 100] mm", max_gap_mm);
+  if (!std::isfinite(min_enclosure) || min_enclosure < 0.0 || min_enclosure > 1.0)
+    return fmt::format("min_enclosure = {} is outside [0, 1]", min_enclosure);
+  return "";
+}
+
+nlohmann::json BoneCavityFill::to_json(double voxel_mm3) const {
+  return {{"pieces", pieces},
+          {"radii_mm", radii_mm},
+          {"input_mm3", static_cast<double>(material_voxels) * voxel_mm3},
+          {"enclosed_filled_mm3", static_cast<double>(enclosed_voxels) * voxel_mm3},
+          {"perforated_filled_mm3", static_cast<double>(perforated_voxels) * voxel_mm3},
+          {"cavities_accepted", cavities_accepted},
+          {"cavities_rejected", cavities_rejected}};
+}
+
+namespace {
+
+// One piece of the mask on its own grid: the piece's bounding box grown by a margin that holds the largest
+// ball outside it, so the grid's border is exterior at every radius. The grid may reach beyond the mask's.
+struct PieceGrid {
+  LabelMap piece;                    // 1 on the piece's voxels
+  std::array<std::int64_t, 3> lo{};  // the grid's first voxel in the mask's index
+};
+
+PieceGrid piece_grid(const LabelMap& mask, const std::vector<std::size_t>& voxels,
+                     const std::array<std::int64_t, 3>& margin) {
+  const ImageGeometry& g = mask.geometry;
+  std::array<std::int64_t, 3> lo{g.dims[0], g.dims[1], g.dims[2]}, hi{-1, -1, -1};
+  const std::int64_t ni = g.dims[0], nj = g.dims[1];
+  for (const std::size_t v : voxels) {
+    const auto s = static_cast<std::int64_t>(v);
+    const std::array<std::int64_t, 3> ijk{s % ni, (s / ni) % nj, s / (ni * nj)};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], ijk[a]), hi[a] = std::max(hi[a], ijk[a]);
+  }
+  PieceGrid p;
+  p.piece.geometry = g;
+  for (int a = 0; a < 3; ++a) {
+    p.lo[a] = lo[a] - margin[a];
+    p.piece.geometry.dims[a] = hi[a] - lo[a] + 1 + 2 * margin[a];
+  }
+  p.piece.geometry.origin = g.index_to_physical(glm::dvec3(p.lo[0], p.lo[1], p.lo[2]));
+  p.piece.voxels.assign(static_cast<std::size_t>(p.piece.geometry.voxel_count()), 0);
+  const std::int64_t li = p.piece.geometry.dims[0], lj = p.piece.geometry.dims[1];
+  for (const std::size_t v : voxels) {
+    const auto s = static_cast<std::int64_t>(v);
+    const std::int64_t i = s % ni - p.lo[0], j = (s / ni) % nj - p.lo[1], k = s / (ni * nj) - p.lo[2];
+    p.piece.voxels[static_cast<std::size_t>((k * lj + j) * li + i)] = 1;
+  }
+  return p;
+}
+
+LabelMap like(const LabelMap& grid) {
+  LabelMap m;
+  m.geometry = grid.geometry;
+  m.voxels.assign(grid.voxels.size(), 0);
+  return m;
+}
+
+struct RadiusOutcome {
+  int accepted = 0, rejected = 0;
+};
+
+// Step 2 at one radius: marks the accepted cavity voxels of the piece in `cavity`.
+RadiusOutcome cavities_at_radius(const LabelMap& piece, const std::vector<float>& d2_to_piece, double radius_mm,
+                                 double min_enclosure, LabelMap& cavity) {
+  const IndexBox whole{{0, 0, 0}, piece.geometry.dims};
+  const float r2 = static_cast<float>(radius_mm * radius_mm);
+  const std::size_t n = piece.voxels.size();
+  // Ball centres (background farther than r from the piece) and, among them, the ones reachable from outside.
+  LabelMap centres = like(piece);
+  for (std::size_t v = 0; v < n; ++v) centres.voxels[v] = d2_to_piece[v] > r2;
+  const RunLabelling centre_runs = label_runs(centres, true, Connectivity::faces6);
+  const std::vector<std::uint8_t> outside_component = border_components(centre_runs);
+  const std::vector<std::int32_t> centre_component = voxel_components(centre_runs);
+  LabelMap outside_centres = like(piece);
+  for (std::size_t v = 0; v < n; ++v)
+    outside_centres.voxels[v] =
+        centre_component[v] >= 0 && outside_component[static_cast<std::size_t>(centre_component[v])];
+  // The exterior at scale r: every voxel within r of an outside ball centre.
+  const std::vector<float> d2_to_outside =
+      squared_distance_mm2(outside_centres, DistanceSites::foreground, whole, BeyondBox::no_sites);
+  LabelMap exterior = like(piece);
+  LabelMap leftover = like(piece);
+  for (std::size_t v = 0; v < n; ++v) {
+    exterior.voxels[v] = d2_to_outside[v] <= r2;
+    leftover.voxels[v] = !piece.voxels[v] && !exterior.voxels[v];
+  }
+  const RunLabelling left_runs = label_runs(leftover, true, Connectivity::faces6);
+  const std::vector<std::int32_t> left_component = voxel_components(left_runs);
+  const std::size_t count = left_runs.component_count;
+  std::vector<std::uint8_t> has_centre(count, 0);
+  std::vector<std::int64_t> faces_bone(count, 0), faces_open(count, 0);
+  const ImageGeometry& g = piece.geometry;
+  const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
+  const std::int64_t step[3] = {1, ni, ni * nj};
+  for (std::int64_t k = 0; k < nk; ++k)
+    for (std::int64_t j = 0; j < nj; ++j)
+      for (std::int64_t i = 0; i < ni; ++i) {
+        const std::size_t v = g.linear_index(i, j, k);
+        const std::int32_t c = left_component[v];
+        if (c < 0) continue;
+        if (centres.voxels[v]) has_centre[static_cast<std::size_t>(c)] = 1;
+        const std::int64_t at[3] = {i, j, k};
+        for (int a = 0; a < 3; ++a)
+          for (int sign : {-1, 1}) {
+            const std::int64_t x = at[a] + sign;
+            if (x < 0 || x >= g.dims[a]) continue;
+            const std::size_t w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + sign * step[a]);
+            if (piece.voxels[w])
+              ++faces_bone[static_cast<std::size_t>(c)];
+            else if (exterior.voxels[w])
+              ++faces_open[static_cast<std::size_t>(c)];
+          }
+      }
+  RadiusOutcome out;
+  std::vector<std::uint8_t> accept(count, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    if (!has_centre[c]) continue;  // a crevice: no ball fits in it
+    const double total = static_cast<double>(faces_bone[c] + faces_open[c]);
+    const double enclosure = total > 0 ? static_cast<double>(faces_bone[c]) / total : 1.0;
+    if (enclosure >= min_enclosure)
+      accept[c] = 1, ++out.accepted;
+    else
+      ++out.rejected;
+  }
+  for (std::size_t v = 0; v < n; ++v)
+    if (left_component[v] >= 0 && accept[static_cast<std::size_t>(left_component[v])]) cavity.voxels[v] = 1;
+  return out;
+}
+
+// The ball radii: from one voxel (the smallest spacing; a ball that narrow bridges a single missing voxel
+// across the finest axis) up to max_gap_mm / 2, each 1.4 times the one before, the last one exactly half the gap.
+std::vector<double> ball_radii(const glm::dvec3& spacing, double max_gap_mm) {
+  std::vector<double> radii;
+  const double first = std::min({spacing.x, spacing.y, spacing.z});
+  const double last = 0.5 * max_gap_mm;
+  for (double r = first; r < last * 0.999; r *= 1.4) radii.push_back(r);
+  if (last >= first) radii.push_back(last);
+  return radii;
+}
+
+}  // namespace
+
+BoneCavityFill fill_bone_cavities(const LabelMap& material, const BoneCavityFillOptions& o,
+                                  const ProgressCallback& progress) {
+  if (const std::string e = o.validate(); !e.empty()) throw ConfigError("bone cavity fill: " + e);
+  const ImageGeometry& g = material.geometry;
+  BoneCavityFill r;
+  r.radii_mm = ball_radii(g.spacing, o.max_gap_mm);
+  r.solid.geometry = g;
+  r.solid.voxels.resize(material.voxels.size());
+  for (std::size_t v = 0; v < material.voxels.size(); ++v) {
+    r.solid.voxels[v] = material.voxels[v];
+    r.material_voxels += material.voxels[v] != 0;
+  }
+  if (r.material_voxels == 0) throw InvalidInputError("bone cavity fill: the bone mask has no voxels");
+  const RunLabelling pieces = label_runs(material, true, Connectivity::full26, sub_progress(progress, 0.0, 0.05));
+  r.pieces = static_cast<int>(pieces.component_count);
+  const std::vector<std::vector<std::size_t>> voxels =
+      component_voxels(pieces, std::vector<std::uint8_t>(pieces.component_count, 1));
+  const double largest_radius = r.radii_mm.empty() ? 0.0 : r.radii_mm.back();
+  std::array<std::int64_t, 3> margin{};
+  for (int a = 0; a < 3; ++a) margin[a] = static_cast<std::int64_t>(std::ceil(largest_radius / g.spacing[a])) + 2;
+  std::int64_t done_voxels = 0;
+  for (std::size_t c = 0; c < voxels.size(); ++c) {
+    PieceGrid p = piece_grid(material, voxels[c], margin);
+    const LabelMap& piece = p.piece;
+    LabelMap enclosed = piece;
+    fill_holes(enclosed);
+    LabelMap cavity = like(piece);
+    if (!r.radii_mm.empty()) {
+      const std::vector<float> d2 = squared_distance_mm2(piece, DistanceSites::foreground,
+                                                         IndexBox{{0, 0, 0}, piece.geometry.dims}, BeyondBox::no_sites);
+      for (const double radius : r.radii_mm) {
+        const RadiusOutcome out = cavities_at_radius(piece, d2, radius, o.min_enclosure, cavity);
+        r.cavities_accepted += out.accepted;
+        r.cavities_rejected += out.rejected;
+      }
+    }
+    // Back onto the mask's grid; voxels of other pieces keep their material value.
+    const ImageGeometry& lg = piece.geometry;
+    for (std::int64_t k = 0; k < lg.dims[2]; ++k)
+      for (std::int64_t j = 0; j < lg.dims[1]; ++j)
+        for (std::int64_t i = 0; i < lg.dims[0]; ++i) {
+          const std::size_t lv = lg.linear_index(i, j, k);
+          const bool hole = enclosed.voxels[lv] && !piece.voxels[lv];
+          if (!hole && !cavity.voxels[lv]) continue;
+          const std::int64_t x = i + p.lo[0], y = j + p.lo[1], z = k + p.lo[2];
+          if (x < 0 || y < 0 || z < 0 || x >= g.dims[0] || y >= g.dims[1] || z >= g.dims[2]) continue;
+          std::uint8_t& out = r.solid.voxels[g.linear_index(x, y, z)];
+          if (out != 0) continue;
+          out = kBoneInterior;
+          if (hole)
+            ++r.enclosed_voxels;
+          else
+            ++r.perforated_voxels;
+        }
+    done_voxels += static_cast<std::int64_t>(voxels[c].size());
+    report_progress(progress, "bone cavities",
+                    0.05 + 0.95 * static_cast<double>(done_voxels) / static_cast<double>(r.material_voxels));
+  }
+  return r;
+}
+
+}  // namespace ivorybill::volume
