@@ -95,6 +95,65 @@ std::string surface_summary(const nlohmann::json& metrics) {
   return html;
 }
 
+// The skeleton's bones as solids (bone_mask.solid): envelope, material and cavity, against the truth when there is
+// one, and the table of the bone mask's pieces (named by the truth when there is one).
+std::string skeleton_summary(const nlohmann::json& metrics) {
+  if (!metrics.contains("bone_mask") || !metrics["bone_mask"].is_object()) return "";
+  const nlohmann::json& bm = metrics["bone_mask"];
+  const nlohmann::json pieces = bm.value("pieces", nlohmann::json::array());
+  if (!bm.contains("material_mm3") && pieces.empty()) return "";
+  const nlohmann::json truth = metrics.contains("surface_metrics") && metrics["surface_metrics"].is_object()
+                                   ? metrics["surface_metrics"].value("truth", nlohmann::json())
+                                   : nlohmann::json();
+  const nlohmann::json skeleton = truth.is_object() ? truth.value("skeleton", nlohmann::json()) : nlohmann::json();
+  auto number = [](const nlohmann::json& j, const char* key, const char* format) -> std::string {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return "–";
+    return fmt::format(fmt::runtime(format), j[key].get<double>());
+  };
+  std::string html = "<h2>Skeleton</h2>\n";
+  if (skeleton.is_object() && skeleton.contains("envelope")) {
+    html += fmt::format("<p>skeleton.vtp is compared with the bones' {} surface.</p>\n",
+                        html_escape(skeleton.value("compared_with", "?")));
+    html += "<table><tr><th>volume</th><th>measured mm³</th><th>true mm³</th><th>error %</th></tr>\n";
+    for (const char* name : {"envelope", "material", "cavity"}) {
+      const nlohmann::json v = skeleton.value(name, nlohmann::json());
+      html += fmt::format("<tr><th>{}</th><td class='num'>{}</td><td class='num'>{}</td><td class='num'>{}</td></tr>\n",
+                          name, number(v, "measured_mm3", "{:.0f}"), number(v, "true_mm3", "{:.0f}"),
+                          number(v, "error_percent", "{:+.2f}"));
+    }
+    html += "</table>\n";
+  } else {
+    html += fmt::format(
+        "<p>Bone mask: envelope {} mm³, material {} mm³, cavity {} mm³ (air {} mm³, soft tissue {} mm³).</p>\n",
+        number(bm, "mask_mm3", "{:.0f}"), number(bm, "material_mm3", "{:.0f}"), number(bm, "cavity_mm3", "{:.0f}"),
+        number(bm, "cavity_air_mm3", "{:.0f}"), number(bm, "cavity_soft_tissue_mm3", "{:.0f}"));
+  }
+  if (pieces.is_array() && !pieces.empty()) {
+    html +=
+        "<table><tr><th>piece</th><th>true bones</th><th>voxels</th><th>envelope mm³</th><th>material mm³</th>"
+        "<th>cavity air mm³</th><th>cavity soft tissue mm³</th><th>centroid mm (LPS)</th></tr>\n";
+    int n = 0;
+    for (const auto& p : pieces) {
+      std::string bones;
+      for (const auto& b : p.value("true_bones", nlohmann::json::array()))
+        bones += fmt::format("{}{} {:.0f} %", bones.empty() ? "" : ", ", b.value("name", "?"),
+                             100.0 * b.value("share", 0.0));
+      std::string centroid = "–";
+      if (p.contains("centroid_mm_lps") && p["centroid_mm_lps"].is_array() && p["centroid_mm_lps"].size() == 3)
+        centroid = fmt::format("{:.1f}, {:.1f}, {:.1f}", p["centroid_mm_lps"][0].get<double>(),
+                               p["centroid_mm_lps"][1].get<double>(), p["centroid_mm_lps"][2].get<double>());
+      html += fmt::format(
+          "<tr><th>{}</th><td>{}</td><td class='num'>{}</td><td class='num'>{}</td><td class='num'>{}</td>"
+          "<td class='num'>{}</td><td class='num'>{}</td><td>{}</td></tr>\n",
+          ++n, html_escape(bones.empty() ? "–" : bones), number(p, "voxels", "{:.0f}"),
+          number(p, "envelope_mm3", "{:.1f}"), number(p, "material_mm3", "{:.1f}"),
+          number(p, "cavity_air_mm3", "{:.1f}"), number(p, "cavity_soft_tissue_mm3", "{:.1f}"), centroid);
+    }
+    html += "</table>\n";
+  }
+  return html;
+}
+
 }  // namespace
 
 namespace {
@@ -290,7 +349,7 @@ std::string render_run_report(const RunReportInput& in) {
     html += "</table>\n";
   }
 
-  if (in.metrics) html += surface_summary(*in.metrics) + figures("surfaces");
+  if (in.metrics) html += surface_summary(*in.metrics) + figures("surfaces") + skeleton_summary(*in.metrics);
 
   if (!in.images.empty()) {
     html += "<h2>Pictures</h2>\n<div class='pictures'>\n";
