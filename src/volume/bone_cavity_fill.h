@@ -35,6 +35,9 @@ namespace ivorybill::volume {
 // Values of a solid bone mask.
 inline constexpr std::uint8_t kBoneMaterial = 1;  // the mask as thresholded: cortex, solid bone
 inline constexpr std::uint8_t kBoneInterior = 2;  // filled: cavity, marrow, a perforation's plug
+// Material below the threshold, found as the wall of a pneumatic cavity (the bone_mask stage): counted as
+// material, but not part of the thresholded mask (value kBoneMaterial alone gives that back).
+inline constexpr std::uint8_t kBoneWall = 3;
 
 struct BoneCavityFillOptions {
   // The widest perforation of a cortical shell that is bridged, mm. Balls of radius up to half of it are

@@ -25,7 +25,7 @@ TEST(BoneSolidPhantomSlow, MediumEnvelopeMaterialAndCavities) {
   pipeline::stages::MaskSettings ms;
   ms.threshold_hu = 530.0;  // midway between soft tissue (+60) and bone (+1000), as the thresholds stage suggests
   nlohmann::json shell_metrics, solid_metrics;
-  ms.solid = false;
+  ms.solid = false;  // the default of MaskSettings
   pipeline::stages::compute_mask(p.ct, ms, nullptr, shell_metrics);
   ms.solid = true;
   const LabelMap solid = pipeline::stages::compute_mask(p.ct, ms, nullptr, solid_metrics);

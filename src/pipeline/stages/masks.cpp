@@ -27,15 +27,15 @@ namespace {
 // Pneumatized bones first (rig/pneumatic_cavities.h): their cortex against air is the faintest bone of a scan
 // (bone averaged with -1000 HU air falls below the threshold first), so the threshold keeps little of a
 // pneumatic shell; the air it walls is unmistakable. The cavity (below the cavity's air level) becomes interior,
-// its wall (the cavity's 26-neighbours: the cortex's inner half, inside the envelope) material. The wider wall
-// the rig takes (voxels brighter than the wall level up to three out) would grow the outer surface.
+// its wall (the cavity's 26-neighbours: the cortex's inner half, inside the envelope) material (kBoneWall). The wider
+// wall the rig takes (voxels brighter than the wall level up to three out) would grow the outer surface.
 nlohmann::json with_pneumatic_cavities(const Volume& hu, LabelMap& mask) {
   rig::PneumaticCavityOptions o;
   o.wall_voxels = 1;
   rig::PneumaticCavityResult r = rig::fill_pneumatic_cavities(hu, mask, o);
   for (std::size_t v = 0; v < mask.voxels.size(); ++v)
     if (!mask.voxels[v] && r.mask.voxels[v])
-      mask.voxels[v] = hu.voxels[v] < o.air_hu ? volume::kBoneInterior : volume::kBoneMaterial;
+      mask.voxels[v] = hu.voxels[v] < o.air_hu ? volume::kBoneInterior : volume::kBoneWall;
   return r.to_json();
 }
 
@@ -106,7 +106,7 @@ LabelMap compute_mask(const Volume& hu, const MaskSettings& settings, const Labe
   metrics["solid"]["pneumatic_cavities"] = pneumatic;
   std::int64_t material = 0, interior = 0;
   for (const std::uint8_t v : solid.solid.voxels) {
-    material += v == volume::kBoneMaterial;
+    material += v == volume::kBoneMaterial || v == volume::kBoneWall;
     interior += v == volume::kBoneInterior;
   }
   metrics["material_mm3"] = static_cast<double>(material) * voxel_mm3;

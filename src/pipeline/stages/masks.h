@@ -19,9 +19,10 @@ struct MaskSettings {
   double open_radius_mm = 0.0;               // morphological opening radius (0: none)
   double close_radius_mm = 0.0;              // morphological closing radius (0: none)
   std::optional<double> thin_cortex_low_hu;  // bone only: hysteresis low threshold (below threshold_hu)
-  // Bone only: each bone's cavities filled (volume/bone_cavity_fill.h), values kBoneMaterial / kBoneInterior;
-  // false leaves the cortical shells as thresholded. The default is the bone_mask stage's.
-  bool solid = true;
+  // Bone only: each bone's cavities filled (volume/bone_cavity_fill.h), values kBoneMaterial (thresholded),
+  // kBoneWall (a pneumatic cavity's wall) and kBoneInterior; false leaves the cortical shells as thresholded.
+  // The bone_mask stage's option `solid` (default true) sets it.
+  bool solid = false;
   double solid_max_gap_mm = volume::BoneCavityFillOptions{}.max_gap_mm;
   double solid_min_enclosure = volume::BoneCavityFillOptions{}.min_enclosure;
   const char* artifact = "bone_mask";  // named in errors ("bone_mask.thin_cortex_low_hu ...")

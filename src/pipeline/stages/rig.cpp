@@ -33,6 +33,7 @@
 #include "rig/joint_estimation.h"
 #include "rig/joint_truth_errors.h"
 #include "rig/pneumatic_cavities.h"
+#include "volume/bone_cavity_fill.h"
 #include "rig/rig_model.h"
 #include "surface/surface_distance.h"
 #include "volume/crop.h"
@@ -357,7 +358,10 @@ StageDefinition rig_stage() {
   };
   s.run = [](StageContext& c) {
     const auto t0 = clock_type::now();
-    const LabelMap& bone_mask = c.artifacts.get<LabelMap>("bone_mask");
+    // The thresholded bone (bone_mask.solid's filled interior and pneumatic walls left out): bone separation and
+    // the fits are tuned on it, and the pneumatic cavities are filled below as before.
+    LabelMap bone_mask = c.artifacts.get<LabelMap>("bone_mask");
+    for (std::uint8_t& v : bone_mask.voxels) v = v == volume::kBoneMaterial ? 1 : 0;
     const LabelMap mask =
         c.options.boolean("pneumatic_cavities")
             ? with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), bone_mask, c.metrics["pneumatic_cavities"])

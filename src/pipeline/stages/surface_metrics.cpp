@@ -52,14 +52,14 @@ nlohmann::json bones_found(const TriMesh& skeleton, const phantom::SpecimenTruth
 // The skeleton against the truth. A solid skeleton (the bone mask holds filled interior voxels) is the bones'
 // envelope: its surface is compared with the outer bone surfaces and its volume with bone_enclosed_mm3. A shell
 // skeleton is the bone material: compared with the material surface and labels_mm3.bone. Both volumes are
-// reported either way, with the mask's material (its kBoneMaterial voxels) against the true material and the
-// cavity (envelope minus material) against the true cavity.
+// reported either way, with the mask's material (its kBoneMaterial and kBoneWall voxels) against the true material and
+// the cavity (envelope minus material) against the true cavity.
 nlohmann::json skeleton_against_truth(const TriMesh& skeleton, double mesh_volume_mm3, const LabelMap& bone_mask,
                                       const phantom::SpecimenTruth& truth, const nlohmann::json& volumes,
                                       double voxel_mm, int samples) {
   std::int64_t material_voxels = 0, interior_voxels = 0;
   for (const std::uint8_t v : bone_mask.voxels) {
-    material_voxels += v == volume::kBoneMaterial;
+    material_voxels += v == volume::kBoneMaterial || v == volume::kBoneWall;
     interior_voxels += v == volume::kBoneInterior;
   }
   const bool solid = interior_voxels > 0;
