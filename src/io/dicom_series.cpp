@@ -701,6 +701,11 @@ Series scan_series(const fs::path& folder, const ReadOptions& options) {
   h.description = fmt::format("DICOM series {}, {} × {} × {} {}, {}{}", series_line(first.series_uid, slices),
                               first.cols, first.rows, slices.size(), h.scalar_type, first.transfer_syntax,
                               per_slice_rescale ? ", rescale slope/intercept vary per slice" : "");
+  if (options.keep_stored_values)
+    throw ConfigError(
+        fmt::format("{}: a DICOM series is read in its own RescaleSlope/RescaleIntercept, which may "
+                    "change per slice; its stored values cannot be kept",
+                    folder.string()));
   if (options.rescale_slope || options.rescale_intercept)
     series.warnings.push_back(
         fmt::format("{}: load.rescale_slope / load.rescale_intercept are ignored for DICOM, "

@@ -270,6 +270,7 @@ VolumeHeader to_volume_header(const NiftiHeader& h, std::uint64_t file_bytes, co
   v.rescale_slope = h.slope;
   v.rescale_intercept = h.intercept;
   if (h.slope == 1.0 && h.intercept == 0.0) apply_rescale_options(v, options);
+  keep_stored_values_if_asked(v, options);
   v.description = fmt::format("NIfTI-1 datatype {} {}×{}×{}{}", h.datatype, h.geometry.dims[0], h.geometry.dims[1],
                               h.geometry.dims[2], h.gzip ? " gzip" : "");
   return v;

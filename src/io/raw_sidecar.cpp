@@ -184,6 +184,7 @@ VolumeHeader to_volume_header(const RawSidecar& s, std::uint64_t file_bytes, con
   apply_rescale_options(v, options);
   if (s.rescale_slope) v.rescale_slope = *s.rescale_slope;
   if (s.rescale_intercept) v.rescale_intercept = *s.rescale_intercept;
+  keep_stored_values_if_asked(v, options);
   v.description = fmt::format("raw {} {}×{}×{} ({})", v.scalar_type, s.geometry.dims[0], s.geometry.dims[1],
                               s.geometry.dims[2], s.json_file.filename().string());
   return v;

@@ -145,6 +145,22 @@ void apply_spacing_option(ImageGeometry& geometry, const ReadOptions& options) {
 void apply_rescale_options(VolumeHeader& header, const ReadOptions& options) {
   if (options.rescale_slope) header.rescale_slope = *options.rescale_slope;
   if (options.rescale_intercept) header.rescale_intercept = *options.rescale_intercept;
+  keep_stored_values_if_asked(header, options);
+}
+
+int stored_value_offset(const std::string& scalar_type, const std::filesystem::path& file) {
+  if (scalar_type == "uint16") return -32768;
+  if (scalar_type == "int8" || scalar_type == "uint8" || scalar_type == "int16") return 0;
+  throw ConfigError(
+      fmt::format("{}: stored values of type {} do not fit int16 exactly; keeping stored values needs "
+                  "integers of at most 16 bits",
+                  file.string(), scalar_type));
+}
+
+void keep_stored_values_if_asked(VolumeHeader& header, const ReadOptions& options) {
+  if (!options.keep_stored_values) return;
+  header.rescale_slope = 1.0;
+  header.rescale_intercept = stored_value_offset(header.scalar_type, header.path);
 }
 
 void check_read_memory(const VolumeHeader& header, const ReadOptions& options) {

@@ -80,8 +80,15 @@ std::uint64_t streamed_read_peak_bytes(std::uint64_t voxel_count, int stored_byt
 
 // Applies ReadOptions::spacing to `geometry` (mm) when set.
 void apply_spacing_option(ImageGeometry& geometry, const ReadOptions& options);
-// The slope and intercept to apply: the options' values when set, else the file's.
+// The slope and intercept to apply: the options' values when set, else the file's; then, with
+// ReadOptions::keep_stored_values, those of keep_stored_values_if_asked.
 void apply_rescale_options(VolumeHeader& header, const ReadOptions& options);
+// With ReadOptions::keep_stored_values: slope 1 and the stored type's offset (stored_value_offset), for
+// readers that set the file's own rescale after apply_rescale_options. Idempotent.
+void keep_stored_values_if_asked(VolumeHeader& header, const ReadOptions& options);
+// The offset that puts every value of `scalar_type` (VolumeHeader::scalar_type) into int16 exactly:
+// −32768 for uint16, 0 for int8, uint8 and int16. ConfigError naming `file` for wider types.
+int stored_value_offset(const std::string& scalar_type, const std::filesystem::path& file);
 
 // The memory check every reader makes before allocating: dims against overflow, then the peak estimate
 // against ReadOptions::memory_limit_bytes (0: the memory available now).

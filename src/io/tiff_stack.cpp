@@ -13,6 +13,7 @@
 #include <tiffio.h>
 
 #include "core/error.h"
+#include "io/reader_support.h"
 #include "io/voxel_conversion.h"
 
 namespace ivorybill::io {
@@ -377,9 +378,10 @@ Stack scan_stack(const fs::path& folder_or_pattern, const ReadOptions& options) 
   h.files = files;
   h.rescale_slope = options.rescale_slope.value_or(1.0);
   h.rescale_intercept = options.rescale_intercept.value_or(0.0);
+  keep_stored_values_if_asked(h, options);
   h.description = fmt::format("TIFF stack of {} slices ({}), {} × {} {}{}", files.size(), range, f.width, f.height,
                               h.scalar_type, h.compressed ? ", compressed" : "");
-  if (!options.rescale_slope && !options.rescale_intercept)
+  if (!options.rescale_slope && !options.rescale_intercept && !options.keep_stored_values)
     stack.warnings.push_back(
         fmt::format("{}: no load.rescale_slope / load.rescale_intercept given; TIFF values were "
                     "taken as HU",

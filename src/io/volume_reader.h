@@ -35,26 +35,32 @@ struct ReadOptions {
   // without sidecar values). DICOM and NIfTI use the slope and intercept stored in the file.
   std::optional<double> rescale_slope;
   std::optional<double> rescale_intercept;
+  // Write the stored values themselves, not HU: voxel = stored value + an offset that fits the stored type
+  // into int16 exactly (−32768 for uint16, 0 for int8, uint8 and int16), and VolumeHeader::rescale_slope /
+  // rescale_intercept say so (1 and the offset). For calibrating a scan from its own values without losing
+  // any (io/stored_value_read.h). Stored types of more than 16 bits and DICOM series (whose rescale may
+  // change per slice) are a ConfigError.
+  bool keep_stored_values = false;
   // Refuse volumes whose reading would need more than this many bytes; 0 = available_memory_bytes().
   std::uint64_t memory_limit_bytes = 0;
 };
 
 struct VolumeHeader {
-  std::filesystem::path path;   // what the user named (file, folder or pattern)
+  std::filesystem::path path;  // what the user named (file, folder or pattern)
   VolumeFormat format = VolumeFormat::automatic;
-  ImageGeometry geometry;       // as the volume will be returned (mm, LPS)
-  std::string scalar_type;      // stored type: "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"
-  int bytes_per_voxel = 0;      // of the stored type
-  bool compressed = false;      // gzip/zlib or a compressed DICOM transfer syntax
-  std::uint64_t file_bytes = 0; // sum over every file that holds voxel data
+  ImageGeometry geometry;   // as the volume will be returned (mm, LPS)
+  std::string scalar_type;  // stored type: "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"
+  int bytes_per_voxel = 0;  // of the stored type
+  bool compressed = false;  // gzip/zlib or a compressed DICOM transfer syntax
+  std::uint64_t file_bytes = 0;              // sum over every file that holds voxel data
   std::vector<std::filesystem::path> files;  // files that hold voxel data (DICOM: sorted slices)
-  double rescale_slope = 1.0;   // stored -> HU, as the reader will apply it
+  double rescale_slope = 1.0;                // stored -> HU, as the reader will apply it
   double rescale_intercept = 0.0;
-  std::string description;      // one line for humans: series UID and description, modality, ...
+  std::string description;  // one line for humans: series UID and description, modality, ...
 };
 
 struct ReadResult {
-  Volume volume;                      // HU
+  Volume volume;  // HU
   VolumeHeader header;
   std::vector<std::string> warnings;  // things the user should know (assumed orientation, clamping, ...)
 };

@@ -1,5 +1,6 @@
 #include "pipeline/option_schema.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -38,18 +39,64 @@ std::string describe(const YAML::Node& node) {
   return fmt::format("'{}'", node.Scalar());
 }
 
+// A mapping for a choice_or_fields option: every field once, each a plain number within the range.
+std::optional<OptionValue> parse_fields(const YAML::Node& node, const OptionSpec& spec, std::string& problem) {
+  NumberFields out;
+  for (const auto& entry : node) {
+    const YAML::Node& key = entry.first;
+    const std::string name = key.IsScalar() ? key.Scalar() : "";
+    if (std::find(spec.fields.begin(), spec.fields.end(), name) == spec.fields.end()) {
+      std::string near = nearest_word(name, spec.fields);
+      problem = fmt::format("field '{}' is unknown{}; expected {}", name,
+                            near.empty() ? "" : fmt::format(" (did you mean '{}'?)", near), spec.allowed());
+      return std::nullopt;
+    }
+    if (out.count(name)) {
+      problem = fmt::format("field '{}' is given twice; expected {}", name, spec.allowed());
+      return std::nullopt;
+    }
+    double v;
+    const YAML::Node& value = entry.second;
+    if (!value.IsScalar() || value.Tag() == "!" || !parse_plain_double(value.Scalar(), v) ||
+        !(v >= spec.min && v <= spec.max)) {
+      problem = fmt::format("field '{}' is {}; expected a number{}", name, describe(value), range_text(spec));
+      return std::nullopt;
+    }
+    out[name] = v;
+  }
+  for (const auto& f : spec.fields)
+    if (!out.count(f)) {
+      problem = fmt::format("field '{}' is missing; expected {}", f, spec.allowed());
+      return std::nullopt;
+    }
+  return OptionValue{out};
+}
+
 }  // namespace
 
 std::string OptionSpec::allowed() const {
   switch (type) {
-    case OptionType::boolean: return "true or false";
-    case OptionType::integer: return "a whole number" + range_text(*this);
-    case OptionType::number: return "a number" + range_text(*this);
-    case OptionType::text: return "text";
-    case OptionType::choice: return "one of " + join_alternatives(choices);
-    case OptionType::input_path: return "the path of an existing file or folder";
-    case OptionType::output_file: return "a file name inside the run directory";
-    case OptionType::number_triplet: return "a list of three numbers" + range_text(*this) + ", e.g. [0.26, 0.26, 0.518]";
+    case OptionType::boolean:
+      return "true or false";
+    case OptionType::integer:
+      return "a whole number" + range_text(*this);
+    case OptionType::number:
+      return "a number" + range_text(*this);
+    case OptionType::text:
+      return "text";
+    case OptionType::choice:
+      return "one of " + join_alternatives(choices);
+    case OptionType::input_path:
+      return "the path of an existing file or folder";
+    case OptionType::output_file:
+      return "a file name inside the run directory";
+    case OptionType::number_triplet:
+      return "a list of three numbers" + range_text(*this) + ", e.g. [0.26, 0.26, 0.518]";
+    case OptionType::choice_or_fields: {
+      std::string mapping;
+      for (const auto& f : fields) mapping += (mapping.empty() ? "" : ", ") + f + ": number";
+      return "one of " + join_alternatives(choices) + ", or a mapping {" + mapping + "} of numbers" + range_text(*this);
+    }
   }
   return "";
 }
@@ -57,7 +104,8 @@ std::string OptionSpec::allowed() const {
 OptionSpec boolean_option(std::string key, bool def, std::string help) {
   return {std::move(key), OptionType::boolean, def, -INFINITY, INFINITY, {}, "", std::move(help)};
 }
-OptionSpec integer_option(std::string key, std::int64_t def, double min, double max, std::string unit, std::string help) {
+OptionSpec integer_option(std::string key, std::int64_t def, double min, double max, std::string unit,
+                          std::string help) {
   return {std::move(key), OptionType::integer, def, min, max, {}, std::move(unit), std::move(help)};
 }
 OptionSpec number_option(std::string key, double def, double min, double max, std::string unit, std::string help) {
@@ -70,13 +118,27 @@ OptionSpec text_option(std::string key, std::string def, std::string help) {
   return {std::move(key), OptionType::text, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
 }
 OptionSpec choice_option(std::string key, std::string def, std::vector<std::string> choices, std::string help) {
-  return {std::move(key), OptionType::choice, std::move(def), -INFINITY, INFINITY, std::move(choices), "", std::move(help)};
+  return {std::move(key), OptionType::choice, std::move(def), -INFINITY, INFINITY, std::move(choices), "",
+          std::move(help)};
 }
 OptionSpec input_path_option(std::string key, std::string help) {
   return {std::move(key), OptionType::input_path, std::string(), -INFINITY, INFINITY, {}, "", std::move(help)};
 }
 OptionSpec output_file_option(std::string key, std::string def, std::string help) {
   return {std::move(key), OptionType::output_file, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
+}
+OptionSpec choice_or_fields_option(std::string key, std::string def, std::vector<std::string> choices,
+                                   std::vector<std::string> fields, double min, double max, std::string unit,
+                                   std::string help) {
+  return {std::move(key),
+          OptionType::choice_or_fields,
+          std::move(def),
+          min,
+          max,
+          std::move(choices),
+          std::move(unit),
+          std::move(help),
+          std::move(fields)};
 }
 OptionSpec optional_triplet_option(std::string key, double min, double max, std::string unit, std::string help) {
   return {std::move(key), OptionType::number_triplet, std::monostate{}, min, max, {}, std::move(unit), std::move(help)};
@@ -102,9 +164,7 @@ std::optional<OptionValue> parse_option_value(const YAML::Node& node, const Opti
     problem = fmt::format("got {}; expected {}{}", describe(node), spec.allowed(), extra);
     return std::nullopt;
   };
-  auto check_range = [&](double v) {
-    return v >= spec.min && v <= spec.max;
-  };
+  auto check_range = [&](double v) { return v >= spec.min && v <= spec.max; };
 
   if (spec.type == OptionType::number_triplet) {
     if (!node.IsSequence() || node.size() != 3) return fail();
@@ -117,6 +177,7 @@ std::optional<OptionValue> parse_option_value(const YAML::Node& node, const Opti
     }
     return OptionValue{values};
   }
+  if (spec.type == OptionType::choice_or_fields && node.IsMap()) return parse_fields(node, spec, problem);
   if (!node.IsScalar()) return fail();
   const std::string& s = node.Scalar();
   const bool quoted = node.Tag() == "!";
@@ -139,10 +200,10 @@ std::optional<OptionValue> parse_option_value(const YAML::Node& node, const Opti
     }
     case OptionType::text:
     case OptionType::input_path:
-      if (!quoted && is_yaml11_boolean_word(s))
-        return fail("; quote it if you mean the text");
+      if (!quoted && is_yaml11_boolean_word(s)) return fail("; quote it if you mean the text");
       return OptionValue{s};
-    case OptionType::choice: {
+    case OptionType::choice:
+    case OptionType::choice_or_fields: {
       for (const auto& c : spec.choices)
         if (s == c) return OptionValue{s};
       std::string near = nearest_word(s, spec.choices);
@@ -156,7 +217,8 @@ std::optional<OptionValue> parse_option_value(const YAML::Node& node, const Opti
       }
       return OptionValue{s};
     }
-    case OptionType::number_triplet: break;
+    case OptionType::number_triplet:
+      break;
   }
   return fail();
 }

@@ -13,15 +13,19 @@
 
 namespace ivorybill::pipeline {
 
+// Named numbers, for an option given as a mapping ({air: 1200, tissue: 2260}).
+using NumberFields = std::map<std::string, double>;
+
 // std::monostate = an optional option left unset.
-using OptionValue = std::variant<std::monostate, bool, std::int64_t, double, std::string, std::vector<double>>;
+using OptionValue =
+    std::variant<std::monostate, bool, std::int64_t, double, std::string, std::vector<double>, NumberFields>;
 
 nlohmann::json to_json(const OptionValue& value);
 std::string to_text(const OptionValue& value);  // as a user would write it in YAML
 
 struct SourceLocation {
-  std::string file;  // the YAML file, or "--set" for command-line overrides
-  int line = 0;      // 1-based; 0 when not known
+  std::string file;          // the YAML file, or "--set" for command-line overrides
+  int line = 0;              // 1-based; 0 when not known
   std::string text() const;  // "pipelines/reconstruct.yaml:12" or "--set stage.key=value"
 };
 
@@ -37,6 +41,8 @@ class ResolvedOptions {
   double number(const std::string& key) const { return std::get<double>(get(key)); }
   const std::string& text(const std::string& key) const { return std::get<std::string>(get(key)); }
   glm::dvec3 triplet(const std::string& key) const;
+  bool is_fields(const std::string& key) const { return std::holds_alternative<NumberFields>(get(key)); }
+  const NumberFields& fields(const std::string& key) const { return std::get<NumberFields>(get(key)); }
 
   const std::vector<std::pair<std::string, OptionValue>>& entries() const { return entries_; }
   nlohmann::json to_json() const;  // key order preserved; the canonical form used for hashing

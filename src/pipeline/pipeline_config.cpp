@@ -35,7 +35,8 @@ void apply_option(StageConfig& stage, const std::string& key, const YAML::Node& 
       !std::get<std::string>(*v).empty()) {
     auto resolved = resolve_relative(std::get<std::string>(*v), base);
     if (!input_exists(resolved)) {
-      problems.add(where, path, fmt::format("'{}' does not exist (looked for {})", std::get<std::string>(*v), resolved.string()));
+      problems.add(where, path,
+                   fmt::format("'{}' does not exist (looked for {})", std::get<std::string>(*v), resolved.string()));
       return;
     }
     *v = resolved.string();
@@ -74,7 +75,8 @@ void apply_set(PipelineConfig& config, const std::string& assignment, ConfigProb
   try {
     value = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    problems.add(where, fmt::format("stages.{}.{}", stage_name, key), fmt::format("value '{}' is not valid YAML: {}", text, e.msg));
+    problems.add(where, fmt::format("stages.{}.{}", stage_name, key),
+                 fmt::format("value '{}' is not valid YAML: {}", text, e.msg));
     return;
   }
   // --set paths are relative to where the user typed the command.
@@ -91,6 +93,10 @@ void emit(YAML::Emitter& out, const OptionValue& v) {
           out << YAML::Flow << YAML::BeginSeq;
           for (double d : x) out << d;
           out << YAML::EndSeq;
+        } else if constexpr (std::is_same_v<T, NumberFields>) {
+          out << YAML::Flow << YAML::BeginMap;
+          for (const auto& [name, d] : x) out << YAML::Key << name << YAML::Value << d;
+          out << YAML::EndMap;
         } else if constexpr (std::is_same_v<T, std::string>) {
           out << YAML::DoubleQuoted << x;
         } else {
@@ -116,8 +122,9 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
   } catch (const YAML::Exception& e) {
     throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", file.string(), e.mark.line + 1, e.msg));
   }
-  if (!root.IsMap()) throw ConfigError(fmt::format("{}: a pipeline file is a mapping with keys {}", file.string(),
-                                                   join_alternatives(kTopLevelKeys, ", ")));
+  if (!root.IsMap())
+    throw ConfigError(fmt::format("{}: a pipeline file is a mapping with keys {}", file.string(),
+                                  join_alternatives(kTopLevelKeys, ", ")));
   find_duplicate_keys(root, "", problems);
 
   for (auto it = root.begin(); it != root.end(); ++it) {
@@ -152,8 +159,7 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
     }
   }
   if (!config.input.empty() && !input_exists(config.input))
-    problems.add(config.input_location, "input",
-                 fmt::format("{} does not exist", config.input.string()));
+    problems.add(config.input_location, "input", fmt::format("{} does not exist", config.input.string()));
 
   // Ground truth (a phantom's truth.json): given, or found beside the input as `ivorybill phantom` writes it.
   if (overrides.truth) {
@@ -199,8 +205,9 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
       }
       for (const auto& need : def->consumes)
         if (!produced.count(need))
-          problems.add(stage.location, "stages." + name,
-                       fmt::format("needs '{}', which no earlier stage produces; put a stage that makes it first", need));
+          problems.add(
+              stage.location, "stages." + name,
+              fmt::format("needs '{}', which no earlier stage produces; put a stage that makes it first", need));
       for (const auto& made : def->produces) produced.insert(made);
       config.stages.push_back(std::move(stage));
     }
@@ -216,8 +223,8 @@ nlohmann::json PipelineConfig::resolved_json() const {
   j["input"] = input.string();
   j["truth"] = truth.string();
   nlohmann::json st = nlohmann::json::array();
-  for (const auto& s : stages) st.push_back({{"stage", s.definition->name}, {"version", s.definition->version},
-                                             {"options", s.options.to_json()}});
+  for (const auto& s : stages)
+    st.push_back({{"stage", s.definition->name}, {"version", s.definition->version}, {"options", s.options.to_json()}});
   j["stages"] = st;
   return j;
 }

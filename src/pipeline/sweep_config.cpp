@@ -83,7 +83,7 @@ std::string double_quoted(const std::string& s) {
 }
 
 // A value node as YAML text that reads back to the same node (plain stays plain, quoted stays quoted), so
-// `--set path=<text>` parses exactly what the sweep file said. Mappings are no option's value.
+// `--set path=<text>` parses exactly what the sweep file said (mappings as flow mappings).
 std::optional<std::string> yaml_text(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "~";
   if (n.IsScalar()) {
@@ -105,6 +105,17 @@ std::optional<std::string> yaml_text(const YAML::Node& n) {
       out += (i ? ", " : "") + *e;
     }
     return out + "]";
+  }
+  if (n.IsMap()) {
+    std::string out = "{";
+    bool first = true;
+    for (const auto& entry : n) {
+      auto k = yaml_text(entry.first), v = yaml_text(entry.second);
+      if (!k || !v) return std::nullopt;
+      out += (first ? "" : ", ") + *k + ": " + *v;
+      first = false;
+    }
+    return out + "}";
   }
   return std::nullopt;
 }

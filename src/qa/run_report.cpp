@@ -79,18 +79,20 @@ std::string surface_summary(const nlohmann::json& metrics) {
     const nlohmann::json m = sm.value(name, nlohmann::json());
     const nlohmann::json t = truth.is_object() ? truth.value(name, nlohmann::json()) : nlohmann::json();
     const nlohmann::json d = t.is_object() ? t.value("distance", nlohmann::json()) : nlohmann::json();
-    html += fmt::format("<tr><th>{}</th>", name) + cell(m, "triangles", "{:.0f}") + cell(m, "enclosed_volume_mm3", "{:.0f}") +
-            cell(m, "area_mm2", "{:.0f}") + cell(m, "closed", "") + cell(m, "edge_manifold", "") +
-            cell(m, "components", "{:.0f}") + cell(d, "mean_voxels", "{:.3f}") + cell(d, "p95_voxels", "{:.3f}") +
-            cell(d, "max_mm", "{:.2f}") + cell(t, "volume_error_percent", "{:+.2f}") + "</tr>\n";
+    html += fmt::format("<tr><th>{}</th>", name) + cell(m, "triangles", "{:.0f}") +
+            cell(m, "enclosed_volume_mm3", "{:.0f}") + cell(m, "area_mm2", "{:.0f}") + cell(m, "closed", "") +
+            cell(m, "edge_manifold", "") + cell(m, "components", "{:.0f}") + cell(d, "mean_voxels", "{:.3f}") +
+            cell(d, "p95_voxels", "{:.3f}") + cell(d, "max_mm", "{:.2f}") + cell(t, "volume_error_percent", "{:+.2f}") +
+            "</tr>\n";
   }
   html += "</table>\n";
   if (truth.is_object() && truth.contains("skeleton") && truth["skeleton"].contains("bones_found")) {
     const auto& b = truth["skeleton"]["bones_found"];
     std::string missing;
-    for (const auto& n : b.value("missing", nlohmann::json::array())) missing += (missing.empty() ? "" : ", ") + n.get<std::string>();
-    html += fmt::format("<p>Bones found by the skeleton surface: {} of {}{}.</p>\n", b.value("found", 0), b.value("bones", 0),
-                        missing.empty() ? "" : " (missing: " + html_escape(missing) + ")");
+    for (const auto& n : b.value("missing", nlohmann::json::array()))
+      missing += (missing.empty() ? "" : ", ") + n.get<std::string>();
+    html += fmt::format("<p>Bones found by the skeleton surface: {} of {}{}.</p>\n", b.value("found", 0),
+                        b.value("bones", 0), missing.empty() ? "" : " (missing: " + html_escape(missing) + ")");
   }
   return html;
 }
@@ -138,7 +140,8 @@ BarMeasure measure(std::string axis_title, std::string unit, std::string format,
 std::string chart_figure(const ReportChart& c, bool links) {
   std::string html = fmt::format("<figure class='chart' id='chart-{}'>\n{}<figcaption>{}", html_escape(c.stem),
                                  bar_chart_svg(c.chart), html_escape(c.caption));
-  if (links) html += fmt::format(" — <a href='{0}.png'>{0}.png</a> · <a href='{0}.svg'>{0}.svg</a>", html_escape(c.stem));
+  if (links)
+    html += fmt::format(" — <a href='{0}.png'>{0}.png</a> · <a href='{0}.svg'>{0}.svg</a>", html_escape(c.stem));
   return html + "</figcaption></figure>\n";
 }
 
@@ -147,7 +150,8 @@ std::string chart_figure(const ReportChart& c, bool links) {
 std::vector<ReportChart> report_charts(const nlohmann::json& manifest, const nlohmann::json* metrics) {
   std::vector<ReportChart> charts;
   if (manifest.contains("stages") && manifest["stages"].is_array() && !manifest["stages"].empty()) {
-    ReportChart c{"stages", "stages", "Time and memory per stage (peak RSS is the process's peak when the stage ended)", {}};
+    ReportChart c{
+        "stages", "stages", "Time and memory per stage (peak RSS is the process's peak when the stage ended)", {}};
     BarSeries seconds{"run", {}}, rss{"run", {}};
     for (const auto& st : manifest["stages"]) {
       c.chart.labels.push_back(st.value("name", "?"));
@@ -188,8 +192,10 @@ std::vector<ReportChart> report_charts(const nlohmann::json& manifest, const nlo
     any_volume = any_volume || volume.values.back();
   }
   if (any_distance) {
-    ReportChart d{"surface_distances", "surfaces",
-                  "Distance from each surface to the truth, in voxels (dashed: the accuracy targets of the skin)", {}};
+    ReportChart d{"surface_distances",
+                  "surfaces",
+                  "Distance from each surface to the truth, in voxels (dashed: the accuracy targets of the skin)",
+                  {}};
     d.chart.title = "Surface distances to the truth";
     d.chart.labels = names;
     d.chart.measures = {measure("mean distance (voxels)", "", "{:.3g}", mean,
@@ -199,13 +205,16 @@ std::vector<ReportChart> report_charts(const nlohmann::json& manifest, const nlo
     charts.push_back(std::move(d));
   }
   if (any_volume) {
-    ReportChart v{"surface_volume_errors", "surfaces",
-                  "Enclosed volume against the truth's (dashed: the ±1 % target of the skin)", {}};
+    ReportChart v{"surface_volume_errors",
+                  "surfaces",
+                  "Enclosed volume against the truth's (dashed: the ±1 % target of the skin)",
+                  {}};
     v.chart.title = "Surface volume errors";
     v.chart.labels = names;
-    v.chart.measures = {measure("volume error (%)", " %", "{:+.2f}", volume,
-                                {{-kTargetVolumeErrorPercent, ""},
-                                 {kTargetVolumeErrorPercent, fmt::format("target -{0:g}..+{0:g} %", kTargetVolumeErrorPercent)}})};
+    v.chart.measures = {
+        measure("volume error (%)", " %", "{:+.2f}", volume,
+                {{-kTargetVolumeErrorPercent, ""},
+                 {kTargetVolumeErrorPercent, fmt::format("target -{0:g}..+{0:g} %", kTargetVolumeErrorPercent)}})};
     charts.push_back(std::move(v));
   }
   return charts;
@@ -225,6 +234,27 @@ std::vector<std::string> write_report_charts(const std::vector<ReportChart>& cha
   return written;
 }
 
+namespace {
+
+// The load stage's calibration record in one line: taken as HU, or the map from stored values to HU.
+std::string calibration_line(const nlohmann::json& c) {
+  const std::string mode = c.value("mode", "");
+  if (c.value("calibrated", false)) {
+    std::string line = fmt::format(
+        "{}: HU = {:.6g} × stored value {:+.6g}", mode,
+        c.contains("stored_to_hu") ? c["stored_to_hu"].value("slope", 0.0) : c.value("slope", 0.0),
+        c.contains("stored_to_hu") ? c["stored_to_hu"].value("intercept_hu", 0.0) : c.value("intercept_hu", 0.0));
+    if (c.contains("air_stored") && c["air_stored"].is_number() && c["tissue_stored"].is_number())
+      line += fmt::format(" (air at {:.6g} → −1000 HU, soft tissue at {:.6g} → +60 HU)", c["air_stored"].get<double>(),
+                          c["tissue_stored"].get<double>());
+    return line;
+  }
+  if (c.value("detected_hu", false)) return mode + ": the values are HU — " + c.value("method", "");
+  return mode + ": " + c.value("method", "");
+}
+
+}  // namespace
+
 std::string render_run_report(const RunReportInput& in) {
   const nlohmann::json& m = *in.manifest;
   std::string title = fmt::format("ivorybill — {}", m["pipeline"].value("name", "run"));
@@ -237,7 +267,8 @@ std::string render_run_report(const RunReportInput& in) {
       ".pictures{{display:grid;grid-template-columns:repeat(auto-fill,minmax(300px,1fr));gap:1em}}"
       "figure{{margin:0}}figure img{{width:100%;border:1px solid #ddd}}"
       "td.num{{text-align:right;font-variant-numeric:tabular-nums}}"
-      "figcaption{{font-size:13px;color:#444}}figure.chart{{margin:.5em 0 1em}}figure.chart svg{{max-width:100%;height:auto}}"
+      "figcaption{{font-size:13px;color:#444}}figure.chart{{margin:.5em 0 1em}}figure.chart "
+      "svg{{max-width:100%;height:auto}}"
       ".missing{{width:400px;height:120px;display:flex;align-items:center;justify-content:center;text-align:center;"
       "border:1px dashed #b55;color:#a33;background:#fbf3f3;font-size:14px;padding:0 1em}}"
       "</style></head><body>\n<h1>{}</h1>\n",
@@ -259,6 +290,8 @@ std::string render_run_report(const RunReportInput& in) {
     html += fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", html_escape(k), html_escape(v));
   };
   row("input", m.contains("input") ? m["input"].value("path", "") : "");
+  if (in.metrics && in.metrics->contains("load") && (*in.metrics)["load"].contains("calibration"))
+    row("HU calibration", calibration_line((*in.metrics)["load"]["calibration"]));
   row("started (UTC)", m.value("started_utc", ""));
   row("config hash", m.value("config_hash", ""));
   row("host", m.value("host", ""));
@@ -296,8 +329,9 @@ std::string render_run_report(const RunReportInput& in) {
     html += "<h2>Pictures</h2>\n<div class='pictures'>\n";
     for (const auto& im : in.images) {
       if (im.missing.empty() && !im.file.empty())
-        html += fmt::format("<figure><a href='{0}'><img src='{0}' alt='{1}'></a><figcaption>{1}</figcaption></figure>\n",
-                            html_escape(im.file), html_escape(im.caption));
+        html +=
+            fmt::format("<figure><a href='{0}'><img src='{0}' alt='{1}'></a><figcaption>{1}</figcaption></figure>\n",
+                        html_escape(im.file), html_escape(im.caption));
       else
         html +=
             fmt::format("<figure><div class='missing'>missing: {}</div><figcaption>{}</figcaption></figure>\n",

@@ -29,8 +29,17 @@ StageDefinition thresholds_stage() {
     t.window_width_hu = c.options.number("window_width_hu");
     const bool set_air = c.options.has("air_tissue_hu"), set_bone = c.options.has("tissue_bone_hu");
     if (!set_air || !set_bone) {
-      volume::ThresholdSuggestion suggestion =
-          volume::suggest_thresholds(c.artifacts.get<Volume>("volume"), volume::ThresholdSuggestionOptions{});
+      volume::ThresholdSuggestion suggestion;
+      try {
+        suggestion =
+            volume::suggest_thresholds(c.artifacts.get<Volume>("volume"), volume::ThresholdSuggestionOptions{});
+      } catch (const InvalidInputError& e) {
+        // A scan that is not in HU is the usual cause; the load stage can calibrate it.
+        throw InvalidInputError(
+            fmt::format("{} (if the scan's values are not HU, let load.calibrate calibrate them: "
+                        "auto, or two points {{air: V, tissue: V}})",
+                        e.what()));
+      }
       c.metrics["suggested"] = suggestion.to_json();
       t.air_tissue_hu = suggestion.air_tissue_hu;
       t.tissue_bone_hu = suggestion.tissue_bone_hu;
