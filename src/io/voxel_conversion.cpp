@@ -14,27 +14,39 @@ namespace ivorybill::io {
 int bytes_per_voxel(ScalarType type) {
   switch (type) {
     case ScalarType::int8:
-    case ScalarType::uint8: return 1;
+    case ScalarType::uint8:
+      return 1;
     case ScalarType::int16:
-    case ScalarType::uint16: return 2;
+    case ScalarType::uint16:
+      return 2;
     case ScalarType::int32:
     case ScalarType::uint32:
-    case ScalarType::float32: return 4;
-    case ScalarType::float64: return 8;
+    case ScalarType::float32:
+      return 4;
+    case ScalarType::float64:
+      return 8;
   }
   return 0;
 }
 
 std::string to_string(ScalarType type) {
   switch (type) {
-    case ScalarType::int8: return "int8";
-    case ScalarType::uint8: return "uint8";
-    case ScalarType::int16: return "int16";
-    case ScalarType::uint16: return "uint16";
-    case ScalarType::int32: return "int32";
-    case ScalarType::uint32: return "uint32";
-    case ScalarType::float32: return "float32";
-    case ScalarType::float64: return "float64";
+    case ScalarType::int8:
+      return "int8";
+    case ScalarType::uint8:
+      return "uint8";
+    case ScalarType::int16:
+      return "int16";
+    case ScalarType::uint16:
+      return "uint16";
+    case ScalarType::int32:
+      return "int32";
+    case ScalarType::uint32:
+      return "uint32";
+    case ScalarType::float32:
+      return "float32";
+    case ScalarType::float64:
+      return "float64";
   }
   return "?";
 }
@@ -65,14 +77,16 @@ void check_geometry(const std::filesystem::path& file, const ImageGeometry& g) {
       throw InvalidInputError(
           fmt::format("{}: spacing along axis {} is {} mm; it must be finite and > 0", file.string(), a, g.spacing[a]));
     if (!std::isfinite(g.origin[a]))
-      throw InvalidInputError(fmt::format("{}: origin coordinate {} is {}; it must be finite", file.string(), a, g.origin[a]));
+      throw InvalidInputError(
+          fmt::format("{}: origin coordinate {} is {}; it must be finite", file.string(), a, g.origin[a]));
   }
   glm::dmat3 should_be_identity = glm::transpose(g.direction) * g.direction;
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r)
       if (!(std::abs(should_be_identity[c][r] - (c == r ? 1.0 : 0.0)) < 1e-3))
-        throw InvalidInputError(fmt::format("{}: the direction matrix is not orthonormal (column {} · column {} = {:.4f})",
-                                            file.string(), c, r, should_be_identity[c][r]));
+        throw InvalidInputError(
+            fmt::format("{}: the direction matrix is not orthonormal (column {} · column {} = {:.4f})", file.string(),
+                        c, r, should_be_identity[c][r]));
 }
 
 namespace {
@@ -103,13 +117,14 @@ void convert(const unsigned char* src, bool swap, std::size_t count, double slop
     }
     double v = static_cast<double>(raw);
     if (!std::isfinite(v))
-      throw InvalidInputError(fmt::format("{}: voxel {} is {}; CT voxels must be finite numbers", file.string(),
-                                          first_index + n, v));
+      throw InvalidInputError(
+          fmt::format("{}: voxel {} is {}; CT voxels must be finite numbers", file.string(), first_index + n, v));
     double hu = std::nearbyint(slope * v + intercept);
     if (hu < lo || hu > hi)
       throw InvalidInputError(fmt::format(
           "{}: voxel {} holds {} which maps to {} HU (slope {}, intercept {}); HU must lie within {} ... {} — "
-          "set load.rescale_slope / load.rescale_intercept if the file is not in HU",
+          "if the file is not in HU, let load.calibrate calibrate it (auto, or two points) or set "
+          "load.rescale_slope / load.rescale_intercept",
           file.string(), first_index + n, v, hu, slope, intercept, lo, hi));
     dst[n] = static_cast<std::int16_t>(hu);
   }
@@ -121,14 +136,22 @@ void convert_to_hu(const void* src, ScalarType type, bool swap, std::size_t coun
                    std::int16_t* dst, const std::filesystem::path& file, std::size_t first_index) {
   const auto* s = static_cast<const unsigned char*>(src);
   switch (type) {
-    case ScalarType::int8: return convert<std::int8_t>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::uint8: return convert<std::uint8_t>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::int16: return convert<std::int16_t>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::uint16: return convert<std::uint16_t>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::int32: return convert<std::int32_t>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::uint32: return convert<std::uint32_t>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::float32: return convert<float>(s, swap, count, slope, intercept, dst, file, first_index);
-    case ScalarType::float64: return convert<double>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::int8:
+      return convert<std::int8_t>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::uint8:
+      return convert<std::uint8_t>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::int16:
+      return convert<std::int16_t>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::uint16:
+      return convert<std::uint16_t>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::int32:
+      return convert<std::int32_t>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::uint32:
+      return convert<std::uint32_t>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::float32:
+      return convert<float>(s, swap, count, slope, intercept, dst, file, first_index);
+    case ScalarType::float64:
+      return convert<double>(s, swap, count, slope, intercept, dst, file, first_index);
   }
 }
 

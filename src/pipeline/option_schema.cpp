@@ -95,7 +95,9 @@ std::string OptionSpec::allowed() const {
     case OptionType::choice_or_fields: {
       std::string mapping;
       for (const auto& f : fields) mapping += (mapping.empty() ? "" : ", ") + f + ": number";
-      return "one of " + join_alternatives(choices) + ", or a mapping {" + mapping + "} of numbers" + range_text(*this);
+      const std::string range = range_text(*this);
+      return "one of " + join_alternatives(choices) + ", or a mapping {" + mapping + "}" +
+             (range.empty() ? "" : ", each" + range);
     }
   }
   return "";

@@ -249,7 +249,6 @@ std::string calibration_line(const nlohmann::json& c) {
                           c["tissue_stored"].get<double>());
     return line;
   }
-  if (c.value("detected_hu", false)) return mode + ": the values are HU — " + c.value("method", "");
   return mode + ": " + c.value("method", "");
 }
 

@@ -207,6 +207,26 @@ TEST(TiffStack, RescaleMapsMicroCtValues) {
   EXPECT_FALSE(has_warning(r, "taken as HU"));
 }
 
+// For calibration from the histogram: uint16 grey values kept exactly (shifted by −32768), no HU warning.
+TEST(TiffStack, KeepStoredValuesHoldsUint16GreyValuesExactly) {
+  ScratchDir dir;
+  TiffSpec s = reference_slice(0);
+  std::vector<std::uint16_t> v(12, 50000);
+  v[5] = 0;
+  v[6] = 65535;
+  s.data = bytes_of(v);
+  write_tiff(dir / "a.tif", s);
+  ReadOptions o = with_spacing();
+  o.keep_stored_values = true;
+  ReadResult r = read_tiff_stack(dir.path(), o, {});
+  EXPECT_EQ(r.volume.at(0, 0, 0), 50000 - 32768);
+  EXPECT_EQ(r.volume.at(1, 1, 0), -32768);
+  EXPECT_EQ(r.volume.at(2, 1, 0), 32767);
+  EXPECT_DOUBLE_EQ(r.header.rescale_slope, 1.0);
+  EXPECT_DOUBLE_EQ(r.header.rescale_intercept, -32768.0);
+  EXPECT_FALSE(has_warning(r, "taken as HU"));
+}
+
 TEST(TiffStack, TiledFloatAndCompressedSignedSlices) {
   ScratchDir dir;
   // 20 × 18 float32 in 16 × 16 tiles: partial tiles on the right and bottom.

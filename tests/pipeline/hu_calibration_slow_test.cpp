@@ -1,4 +1,4 @@
-// Calibration end to end: the tiny phantom in HU, and the same scan stored under two affine maps of its
+// Calibration end to end: the sample phantom in HU, and the same scan stored under two affine maps of its
 // values (a uint16 micro-CT-like stack, 12.5 grey levels per HU from 0 at −1024 HU, reaching 51187, and an
 // int16 with a negative offset and a coarser slope, 0.75 HU − 2000). Each goes through load (calibrate:
 // auto), thresholds (suggested), skin_mask and skin_surface; the skin surfaces of the stored scans must lie
@@ -66,13 +66,13 @@ SkinRun run_skin(const std::filesystem::path& dir, const std::string& input, con
 TEST(HuCalibrationSlow, AffinelyStoredPhantomGivesTheSameSkin) {
   ivorybill::testing::ScratchDir dir;
   phantom::PhantomOptions po;
-  po.preset = phantom::Preset::tiny;
+  po.preset = phantom::Preset::sample;
   const phantom::Phantom p = phantom::make_phantom(po);
   io::write_nrrd(dir / "hu.nrrd", p.ct);
   write_mapped<std::uint16_t>(dir / "grey.raw", p.ct, 12.5, 12.5 * 1024, "uint16");
   write_mapped<std::int16_t>(dir / "offset.raw", p.ct, 0.75, -2000, "int16");
 
-  const SkinRun hu = run_skin(dir, "hu.nrrd", "hu");
+  const SkinRun hu = run_skin(dir.path(), "hu.nrrd", "hu");
   EXPECT_EQ(hu.metrics["load"]["calibration"]["detected_hu"], true);
   EXPECT_EQ(hu.metrics["load"]["calibration"]["calibrated"], false);
   const surface::MeshDistanceField hu_skin(hu.skin);
@@ -84,7 +84,7 @@ TEST(HuCalibrationSlow, AffinelyStoredPhantomGivesTheSameSkin) {
     double a, b;
   };
   for (const Case& c : {Case{"grey", "grey.raw", 12.5, 12.5 * 1024}, Case{"offset", "offset.raw", 0.75, -2000}}) {
-    const SkinRun run = run_skin(dir, c.input, c.name);
+    const SkinRun run = run_skin(dir.path(), c.input, c.name);
     const nlohmann::json& cal = run.metrics["load"]["calibration"];
     EXPECT_EQ(cal["calibrated"], true) << c.name;
     EXPECT_EQ(cal["detected_hu"], false) << c.name;

@@ -99,7 +99,7 @@ StageDefinition load_stage() {
                              "HU = slope * value + intercept for TIFF and raw data"),
       optional_number_option("rescale_intercept", -1e6, 1e6, "HU",
                              "HU = slope * value + intercept for TIFF and raw data"),
-      choice_or_fields_option("calibrate", "auto", {"auto", "none"}, {"air", "tissue"}, -1e9, 1e9, "file values",
+      choice_or_fields_option("calibrate", "auto", {"auto", "none"}, {"air", "tissue"}, -1e9, 1e9, "",
                               "auto: values that are not HU are calibrated from the histogram's air and soft-tissue "
                               "peaks (-1000 and +60 HU); none: values taken as they are; {air: V, tissue: V}: those "
                               "two values (after the file's rescale) are air and soft tissue"),
