@@ -22,6 +22,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/plane.h"
+#include "io/nrrd.h"
 #include "io/slicer_markups.h"
 #include "io/volume_reader.h"
 #include "pipeline/stages/bone_outputs.h"
@@ -32,6 +33,7 @@
 #include "rig/bone_separation.h"
 #include "rig/joint_estimation.h"
 #include "rig/joint_truth_errors.h"
+#include "rig/naming_truth_errors.h"
 #include "rig/pneumatic_cavities.h"
 #include "rig/rig_model.h"
 #include "surface/surface_distance.h"
@@ -414,11 +416,18 @@ StageDefinition rig_stage() {
     c.metrics["midsagittal_plane"] = plane ? "symmetry_plane" : "estimated";
     c.metrics["truth"] = nullptr;
     if (!c.truth.empty()) {
-      nlohmann::json truth =
-          rig::joint_errors_against_truth(est, rig::truth_joint_centres(nlohmann::json::parse(read_file(c.truth))),
-                                          surface::distance_voxel_size_mm(mask.geometry));
+      const nlohmann::json truth_doc = nlohmann::json::parse(read_file(c.truth));
+      nlohmann::json truth = rig::joint_errors_against_truth(est, rig::truth_joint_centres(truth_doc),
+                                                             surface::distance_voxel_size_mm(mask.geometry));
       c.metrics["root_offset_mm"] = truth["root_offset_mm"];
       truth["file"] = c.truth.string();
+      // The names, when the truth's bone label map lies beside it (the phantom writes labels_bones.nrrd).
+      const auto bone_labels = c.truth.parent_path() / "labels_bones.nrrd";
+      truth["naming"] = nullptr;
+      if (std::filesystem::exists(bone_labels))
+        truth["naming"] =
+            rig::check_names_against_truth(sep, io::read_label_map(bone_labels), rig::truth_bone_names(truth_doc))
+                .to_json();
       c.metrics["truth"] = truth;
     }
     c.metrics["seconds"] = std::chrono::duration<double>(clock_type::now() - t0).count();
