@@ -67,15 +67,49 @@ class Namer {
     return g;
   }
 
-  // Names piece i (if the name is not a landmark's already).
+  // Names piece i (if the name is not a landmark's already) when its shape allows it (plausible_as); otherwise the
+  // piece keeps no name, says why, and the bone is missing with that reason: a chain stops rather than go on from
+  // a fragment or a merged piece.
   void give(int i, const std::string& name, const std::string& reason) {
     if (i < 0 || taken(name)) return;
+    if (const std::string why = implausible_as(i, name); !why.empty()) {
+      out_.reasons[static_cast<std::size_t>(i)] = reason + ", but " + why;
+      miss(name, reason + " is " + why);
+      where_[name] = -1;
+      return;
+    }
     out_.names[static_cast<std::size_t>(i)] = name;
     out_.reasons[static_cast<std::size_t>(i)] = reason;
     where_[name] = i;
   }
   void miss(const std::string& name, const std::string& reason) {
     if (!taken(name)) out_.missing.push_back(name + ": " + reason);
+  }
+  // "" when piece i's length and build allow it to be bone `name`, else why not. Lengths are fractions of the body
+  // length: a limb bone is named only when its piece is at least half and at most 1.8 times its proportion in a
+  // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, femur 0.19, tibiotarsus 0.29,
+  // tarsometatarsus 0.15 of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"):
+  // a shorter piece is a fragment, a longer one holds more than one bone. The scapula is a blade: its volume is
+  // at most 0.22 of its length squared (0.12 in the specimen; a humerus lying along the column is 0.39).
+  std::string implausible_as(int i, const std::string& name) const {
+    static const std::map<std::string, double> proportion = {
+        {"humerus", 0.33}, {"radius", 0.35},      {"ulna", 0.36},           {"carpometacarpus", 0.19},
+        {"femur", 0.19},   {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}};
+    const std::string bone = name.size() > 2 && name[1] == '_' ? name.substr(2) : name;
+    const double length = f(i).length_mm, fraction = length / L_;
+    if (const auto it = proportion.find(bone); it != proportion.end()) {
+      if (fraction < 0.5 * it->second)
+        return fmt::format("{:.0f} mm long, {:.2f} of the body: a fragment (a {} is at least {:.2f})", length, fraction,
+                           bone, 0.5 * it->second);
+      if (fraction > 1.8 * it->second)
+        return fmt::format("{:.0f} mm long, {:.2f} of the body: more than one bone (a {} is at most {:.2f})", length,
+                           fraction, bone, 1.8 * it->second);
+    }
+    if (bone == "scapula" && vol(i) > 0.22 * length * length)
+      return fmt::format(
+          "{:.0f} mm3 over {:.0f} mm is no blade (volume / length^2 {:.2f}, a scapula's is at most 0.22)", vol(i),
+          length, vol(i) / (length * length));
+    return "";
   }
   // The free piece minimising key among those passing keep; -1 when none.
   int best(const std::function<bool(int)>& keep, const std::function<double(int)>& key) const {
@@ -179,7 +213,19 @@ class Namer {
         ranked([&](int i) { return midline(i) && d(i) >= mid_d && a(i) > neck_start && a(i) < neck_end; },
                [&](int i) { return a(i); });
     const int n = o_.cervical_count;
-    if (static_cast<int>(neck.size()) == n) {
+    // Vertebrae of one neck are alike: pieces whose volumes differ more than 4 times hold fragments of other bones
+    // (a skull split in three) or merged vertebrae, and are not numbered.
+    double smallest = kInf, largest = 0.0;
+    for (int i : neck) smallest = std::min(smallest, vol(i)), largest = std::max(largest, vol(i));
+    if (static_cast<int>(neck.size()) == n && largest > 4.0 * smallest) {
+      for (int i : neck)
+        out_.reasons[static_cast<std::size_t>(i)] =
+            fmt::format("neck piece, but the {} neck pieces differ {:.0f} times in volume", n, largest / smallest);
+      for (int k = 1; k <= n; ++k)
+        miss(fmt::format("cervical_{}", k), fmt::format("the {} neck pieces differ {:.0f} times in volume (vertebrae "
+                                                        "are alike: fragments of other bones among them)",
+                                                        n, largest / smallest));
+    } else if (static_cast<int>(neck.size()) == n) {
       for (int k = 0; k < n; ++k)
         give(neck[static_cast<std::size_t>(k)], fmt::format("cervical_{}", k + 1),
              fmt::format("neck piece {} of {} from the thoracic spine", k + 1, n));

@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 
 #include "core/error.h"
+#include "rig/bend_split.h"
 #include "rig/bone_naming.h"
 #include "rig/vertebral_column.h"
 #include "volume/connected_components.h"
@@ -183,6 +184,7 @@ std::string BoneSeparationOptions::validate() const {
     return fmt::format("min_jump_piece_voxels = {} is outside [0, 1e9]", min_jump_piece_voxels);
   if (bad(min_split_piece_mm3, 0, 1e6))
     return fmt::format("min_split_piece_mm3 = {} is outside [0, 1e6] mm3", min_split_piece_mm3);
+  if (bad(bend_turn_deg, 0, 180)) return fmt::format("bend_turn_deg = {} is outside [0, 180] deg", bend_turn_deg);
   if (bad(midline_fraction, 0, 0.5)) return fmt::format("midline_fraction = {} is outside [0, 0.5]", midline_fraction);
   if (bad(max_joint_gap_mm, 0, 1000))
     return fmt::format("max_joint_gap_mm = {} is outside [0, 1000] mm", max_joint_gap_mm);
@@ -613,6 +615,39 @@ PieceSplit split_pieces(const std::vector<std::size_t>& order, const LabelMap& k
   return s;
 }
 
+// 2b. Limb pieces bent at a joint with no gap (bend_split.h): the unseeded pieces lying off the midline (the
+// midline bones — a V-shaped furcula, the column's curve — bend without joints). Cuts are listed in warnings.
+void split_lateral_bends(const Grid& grid, const std::vector<std::size_t>& order, const std::vector<float>& dt,
+                         const BoneSeparationOptions& o, BoneSeparationResult& r, PieceSplit& s) {
+  std::vector<std::vector<std::size_t>> voxels(static_cast<std::size_t>(s.count));
+  for (std::size_t v : order)
+    if (s.piece[v] >= 0) voxels[static_cast<std::size_t>(s.piece[v])].push_back(v);
+  const double min_volume = 4.0 * o.min_split_piece_mm3, voxel_mm3 = grid.g.voxel_volume_mm3();
+  BendSplitOptions bo;
+  bo.min_turn_deg = o.bend_turn_deg;
+  const int pieces_before = s.count;
+  for (int p = s.first_unseeded; p < pieces_before; ++p) {
+    const auto& vox = voxels[static_cast<std::size_t>(p)];
+    if (static_cast<double>(vox.size()) * voxel_mm3 < min_volume) continue;
+    dvec3 c(0.0);
+    for (std::size_t v : vox) c += grid.point(v);
+    c /= static_cast<double>(vox.size());
+    if (std::abs(r.axes.midsagittal.signed_distance(c)) <= o.midline_fraction * r.axes.body_length_mm) continue;
+    // A chain of bones is long: a piece shorter than 0.15 of the body holds one bone or a fragment.
+    double reach = 0.0;
+    for (std::size_t v : vox) reach = std::max(reach, glm::length(grid.point(v) - c));
+    if (2.0 * reach < 0.15 * r.axes.body_length_mm) continue;
+    for (const BendCut& cut : split_at_bends(grid.g, dt, vox, p, s.piece, s.count, bo)) {
+      s.seed.push_back(-1);
+      s.from_jump.push_back(0);
+      r.warnings.push_back(
+          fmt::format("a limb piece is cut where its centreline turns {:.0f} deg at {} (bones that "
+                      "touch at a joint)",
+                      cut.turn_deg, fmt_point(cut.where)));
+    }
+  }
+}
+
 // 3a. The midsagittal plane when none is given: the principal plane (through centroid c, of covariance
 // `cov`) about which the mask mirrors best (the fraction of mirrored voxels on bone, every stride-th voxel).
 Plane mirror_plane(const Grid& grid, const std::vector<std::size_t>& order, const LabelMap& kept, const dvec3& c,
@@ -878,13 +913,12 @@ BoneSeparationResult separate_bones(const LabelMap& mask, const std::optional<Pl
   for (std::size_t v = 0; v < pieces.kept.voxels.size(); ++v)
     if (pieces.kept.voxels[v]) order.push_back(v);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return dt[x] > dt[y]; });
-  const PieceSplit split = split_pieces(order, pieces.kept, dt, jump, placed, o);
+  // 3. Body axes (from the connected pieces: the splits do not change them).
+  r.axes = find_body_axes(grid, order, pieces, midsagittal, o.midline_fraction, r.warnings);
+  PieceSplit split = split_pieces(order, pieces.kept, dt, jump, placed, o);
+  if (o.bend_turn_deg > 0.0) split_lateral_bends(grid, order, dt, o, r, split);
   report_progress(progress, "bone separation", 0.5);
   const std::vector<int> bone_seed = number_bones(grid, order, split, o.min_piece_mm3, r);
-  report_progress(progress, "bone separation", 0.6);
-
-  // 3. Body axes.
-  r.axes = find_body_axes(grid, order, pieces, midsagittal, o.midline_fraction, r.warnings);
   for (auto& b : r.bones) b.body = r.axes.to_body(b.centroid);
   report_progress(progress, "bone separation", 0.7);
 

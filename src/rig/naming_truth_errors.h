@@ -15,9 +15,9 @@ namespace ivorybill::rig {
 
 struct NamingCheck {
   struct Entry {
-    std::string name;        // the name given
-    std::string truth;       // the true bone most of its voxels lie in ("" when none: outside every true bone)
-    double fraction = 0.0;   // share of its voxels (within true bones) in that bone
+    std::string name;       // the name given
+    std::string truth;      // the true bone most of its voxels lie in ("" when none: outside every true bone)
+    double fraction = 0.0;  // share of its voxels (within true bones) in that bone
   };
   std::vector<Entry> right, wrong, unverified;
   nlohmann::json to_json() const;  // {"named", "right", "wrong": [{name, truth, fraction}], "unverified": [...]}

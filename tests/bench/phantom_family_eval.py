@@ -39,15 +39,10 @@ def run(cmd, log):
         return subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT).returncode
 
 
-def failed_stage(run_dir):
-    manifest = run_dir / "manifest.json"
-    if not manifest.exists():
-        return "no manifest"
-    m = json.loads(manifest.read_text())
-    for st in m.get("stages", []):
-        if isinstance(st, dict) and st.get("status") not in (None, "done", "cached", "ok", "completed"):
-            return f"{st.get('name')}: {st.get('error', st.get('status'))}"
-    return m.get("error", m.get("status", "failed"))
+def failed_stage(log):
+    """The run's last error line (`ivorybill: <stage>: <message>`)."""
+    lines = [l for l in log.read_text().splitlines() if l.startswith("ivorybill:")]
+    return lines[-1][len("ivorybill:"):].strip() if lines else "failed"
 
 
 def evaluate(args, seed):
@@ -72,15 +67,17 @@ def evaluate(args, seed):
     row["dims"] = truth["scan"]["dims"]
     row["phantom_seconds"] = round(time.time() - t0, 1)
     t1 = time.time()
-    code = run([args.ivorybill, "run", args.pipeline, "--input", str(variant / "ct.nrrd"), "--out", str(run_dir)],
-               args.out / f"run{seed}.log")
+    cmd = [args.ivorybill, "run", args.pipeline, "--input", str(variant / "ct.nrrd"), "--out", str(run_dir), "--force"]
+    if args.cache:
+        cmd += ["--cache", str(args.cache)]
+    for s in args.set or []:
+        cmd += ["--set", s]
+    code = run(cmd, args.out / f"run{seed}.log")
     row["run_seconds"] = round(time.time() - t1, 1)
     metrics_file = run_dir / "metrics.json"
     metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {}
     if code != 0:
-        row["failed"] = failed_stage(run_dir)
-        log_tail = (args.out / f"run{seed}.log").read_text().strip().splitlines()[-3:]
-        row["failed_log"] = log_tail
+        row["failed"] = failed_stage(args.out / f"run{seed}.log")
     rig = metrics.get("rig", {})
     rig_truth = rig.get("truth") or {}
     joints = rig_truth.get("joints", {})
@@ -158,6 +155,8 @@ def main():
     p.add_argument("--voxel-range", type=float, nargs=2, default=[0.6, 1.2], metavar=("LO", "HI"))
     p.add_argument("--tolerance-voxels", type=float, default=1.5)
     p.add_argument("--out", type=Path, default=Path("runs/family"))
+    p.add_argument("--cache", type=Path, help="stage cache: reruns recompute only the stages whose options changed")
+    p.add_argument("--set", action="append", help="stage.key=value passed to ivorybill run (repeatable)")
     args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []

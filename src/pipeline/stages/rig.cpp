@@ -68,6 +68,7 @@ rig::BoneSeparationOptions separation_options(const ResolvedOptions& o) {
   s.max_hole_mm3 = o.number("max_hole_mm3");
   s.thickness_jump_ratio = o.number("thickness_jump_ratio");
   s.min_split_depth_voxels = o.number("min_split_depth_voxels");
+  s.bend_turn_deg = o.number("bend_turn_deg");
   return s;
 }
 
@@ -288,7 +289,7 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 9;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 10;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
@@ -334,6 +335,9 @@ StageDefinition rig_stage() {
       number_option("min_split_depth_voxels", sep.min_split_depth_voxels, 0.0, 10.0, "voxels",
                     "bone separation: a constriction splits when the thinner side's thickness exceeds the saddle's "
                     "by this many voxel sizes"),
+      number_option("bend_turn_deg", sep.bend_turn_deg, 0.0, 180.0, "deg",
+                    "bone separation: cut a limb piece where its centreline turns sharper than this (bones touching "
+                    "at a joint without a gap; 0: no such cut)"),
       number_option("contact_mm", est.geometric.hinge_patch.contact_mm, 0.1, 50.0, "mm",
                     "hinges: a bone surface point within this distance of the adjacent bone faces the joint"),
       number_option("ball_contact_mm", est.geometric.ball_patch.contact_mm, 0.1, 50.0, "mm",
