@@ -87,14 +87,15 @@ class Namer {
   }
   // "" when piece i's length and build allow it to be bone `name`, else why not. Lengths are fractions of the body
   // length: a limb bone is named only when its piece is at least half and at most 1.8 times its proportion in a
-  // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, femur 0.19, tibiotarsus 0.29,
-  // tarsometatarsus 0.15 of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"):
-  // a shorter piece is a fragment, a longer one holds more than one bone. The scapula is a blade: its volume is
+  // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, tibiotarsus 0.29, tarsometatarsus 0.15
+  // of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"): a shorter piece is a
+  // fragment, a longer one holds more than one bone. (The femur is exempt: its rule takes the largest piece at the
+  // hip, and a fragment there is the femur's head, which places the hip.) The scapula is a blade: its volume is
   // at most 0.22 of its length squared (0.12 in the specimen; a humerus lying along the column is 0.39).
   std::string implausible_as(int i, const std::string& name) const {
-    static const std::map<std::string, double> proportion = {
-        {"humerus", 0.33}, {"radius", 0.35},      {"ulna", 0.36},           {"carpometacarpus", 0.19},
-        {"femur", 0.19},   {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}};
+    static const std::map<std::string, double> proportion = {{"humerus", 0.33},     {"radius", 0.35},
+                                                             {"ulna", 0.36},        {"carpometacarpus", 0.19},
+                                                             {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}};
     const std::string bone = name.size() > 2 && name[1] == '_' ? name.substr(2) : name;
     const double length = f(i).length_mm, fraction = length / L_;
     if (const auto it = proportion.find(bone); it != proportion.end()) {
@@ -276,7 +277,9 @@ class Namer {
       } else {
         const int c = best(
             [&](int i) {
-              return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm;
+              // A strut from the shoulder down to the sternum: its axis runs mostly dorso-ventral.
+              return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm &&
+                     std::abs(f(i).axis_body.z) >= 0.5;
             },
             [&](int i) { return gap(i, sternum); });
         if (c >= 0)
@@ -364,8 +367,9 @@ class Namer {
   // Leg. Anchored on the tibiotarsus, the longest leg bone of a bird and the one a 1 mm scan keeps whole: the
   // femur's thin cortex around its marrow falls apart (sample phantom: 39 % of it in the mask, in pieces of 6-18 mm
   // of its 38), so a chain from the hip took a femur fragment and found nothing beyond it. The tibiotarsus is
-  // the longest free piece on the side ventral of the sternum's centre (the legs hang below the breastbone; the
-  // folded wings lie above it) and at least min_leg_bone_fraction of the body long; the femur the largest piece
+  // the longest free piece on the side ventral and posterior of the sternum's centre (the legs hang below and behind
+  // the breastbone; a folded wing can reach below it, but its forearm lies forward of the shoulder's fold) and at
+  // least min_leg_bone_fraction of the body long; the femur the largest piece
   // within 2 g of the synsacrum, ventral of it and posterior of the sternum's centre (the hip is behind the
   // breastbone in every bird; the hip joint is a deep socket, a wider gap in CT); the tarsometatarsus the longest
   // piece within g of the tibiotarsus beyond it (farther from the hip by a quarter of its length, so a fragment
@@ -392,11 +396,14 @@ class Namer {
     }
     int tibio = at(s + "tibiotarsus");
     if (tibio < 0) {
-      tibio =
-          best([&](int i) { return lateral(i) && d(i) < sternum_d && f(i).length_mm >= o_.min_leg_bone_fraction * L_; },
-               [&](int i) { return -f(i).length_mm; });
+      tibio = best(
+          [&](int i) {
+            return lateral(i) && d(i) < sternum_d && a(i) < sternum_a &&
+                   f(i).length_mm >= o_.min_leg_bone_fraction * L_;
+          },
+          [&](int i) { return -f(i).length_mm; });
       if (tibio >= 0)
-        give(tibio, s + "tibiotarsus", "longest lateral piece ventral of the sternum");
+        give(tibio, s + "tibiotarsus", "longest lateral piece ventral and posterior of the sternum's centre");
       else
         miss(s + "tibiotarsus", fmt::format("no lateral piece ventral of the sternum {:.0f} mm long or more",
                                             o_.min_leg_bone_fraction * L_));
@@ -575,9 +582,9 @@ class Namer {
     }
   }
 
-  // The two bones that follow `from` in a chain: the smaller and the larger of the (up to two) nearest
-  // pieces. One piece alone is the larger bone only when `single_is_larger` (a digit whose small neighbour
-  // is below the resolution); otherwise both are reported missing (not told apart).
+  // The two bones that follow `from` in a chain: the thinner and the thicker of the (up to two) nearest
+  // pieces (the radius and the ulna). One piece alone is the larger bone only when `single_is_larger` (a digit whose
+  // small neighbour is below the resolution); otherwise both are reported missing (not told apart).
   void chain_pair(int side, const std::vector<int>& from, const char* smaller, const char* larger, const char* where,
                   bool single_is_larger = false, const std::function<bool(int)>& also = {}) {
     const std::string s = side > 0 ? "l_" : "r_";
@@ -609,9 +616,12 @@ class Namer {
       }
       return;
     }
-    const bool first_larger = vol(near[0]) >= vol(near[1]);
-    give(first_larger ? near[1] : near[0], s + smaller, std::string("smaller of two pieces at ") + where);
-    give(first_larger ? near[0] : near[1], s + larger, std::string("larger of two pieces at ") + where);
+    // Thicker rather than larger: a mean cross-section (volume over length) is the same for a bone and its
+    // fragments, while a fragment of the ulna can hold less volume than the whole radius.
+    const auto section = [&](int i) { return vol(i) / std::max(f(i).length_mm, 1e-9); };
+    const bool first_larger = section(near[0]) >= section(near[1]);
+    give(first_larger ? near[1] : near[0], s + smaller, std::string("thinner of two pieces at ") + where);
+    give(first_larger ? near[0] : near[1], s + larger, std::string("thicker of two pieces at ") + where);
   }
 
   const std::vector<PieceFeatures>& p_;

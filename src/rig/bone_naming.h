@@ -10,16 +10,18 @@
 //    largest dorsal ones the posterior is the synsacrum and the anterior the thoracic spine; the pieces
 //    between the thoracic spine and the skull are the cervical vertebrae, named 1 (posterior) to N only
 //    when there are exactly N of them.
-//  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column
-//    closest to the sternum; the scapula the piece along the anterior axis closest to the column and
+//  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column, its axis
+//    mostly dorso-ventral, closest to the sternum; the scapula the piece along the anterior axis closest to the column and
 //    dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the
-//    smallest gaps: humerus, then the forearm (the larger of two pieces the ulna, the smaller the radius),
+//    smallest gaps: humerus, then the forearm (the thicker of two pieces the ulna, the thinner the radius),
 //    the carpometacarpus, the digits (the major digit beyond the hand's distal end, the alular digit at its
 //    wrist end); the leg a chain from the
 //    synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4
 //    from medial to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
-// missing with that reason rather than guessed from fragments.
+// missing with that reason rather than guessed from fragments. A limb bone is named only when its piece's length
+// is half to 1.8 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
+// the cervical vertebrae only when their pieces are alike: a fragment or a merged piece keeps no name, and says why.
 #pragma once
 
 #include <string>
