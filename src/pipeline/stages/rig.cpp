@@ -22,6 +22,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/plane.h"
+#include "io/nrrd.h"
 #include "io/slicer_markups.h"
 #include "io/volume_reader.h"
 #include "pipeline/stages/bone_outputs.h"
@@ -32,6 +33,7 @@
 #include "rig/bone_separation.h"
 #include "rig/joint_estimation.h"
 #include "rig/joint_truth_errors.h"
+#include "rig/naming_truth_errors.h"
 #include "rig/pneumatic_cavities.h"
 #include "volume/bone_cavity_fill.h"
 #include "rig/rig_model.h"
@@ -67,6 +69,7 @@ rig::BoneSeparationOptions separation_options(const ResolvedOptions& o) {
   s.max_hole_mm3 = o.number("max_hole_mm3");
   s.thickness_jump_ratio = o.number("thickness_jump_ratio");
   s.min_split_depth_voxels = o.number("min_split_depth_voxels");
+  s.bend_turn_deg = o.number("bend_turn_deg");
   return s;
 }
 
@@ -287,7 +290,7 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 9;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 10;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
@@ -333,6 +336,9 @@ StageDefinition rig_stage() {
       number_option("min_split_depth_voxels", sep.min_split_depth_voxels, 0.0, 10.0, "voxels",
                     "bone separation: a constriction splits when the thinner side's thickness exceeds the saddle's "
                     "by this many voxel sizes"),
+      number_option("bend_turn_deg", sep.bend_turn_deg, 0.0, 180.0, "deg",
+                    "bone separation: cut a limb piece where its centreline turns sharper than this (bones touching "
+                    "at a joint without a gap; 0: no such cut)"),
       number_option("contact_mm", est.geometric.hinge_patch.contact_mm, 0.1, 50.0, "mm",
                     "hinges: a bone surface point within this distance of the adjacent bone faces the joint"),
       number_option("ball_contact_mm", est.geometric.ball_patch.contact_mm, 0.1, 50.0, "mm",
@@ -418,11 +424,18 @@ StageDefinition rig_stage() {
     c.metrics["midsagittal_plane"] = plane ? "symmetry_plane" : "estimated";
     c.metrics["truth"] = nullptr;
     if (!c.truth.empty()) {
-      nlohmann::json truth =
-          rig::joint_errors_against_truth(est, rig::truth_joint_centres(nlohmann::json::parse(read_file(c.truth))),
-                                          surface::distance_voxel_size_mm(mask.geometry));
+      const nlohmann::json truth_doc = nlohmann::json::parse(read_file(c.truth));
+      nlohmann::json truth = rig::joint_errors_against_truth(est, rig::truth_joint_centres(truth_doc),
+                                                             surface::distance_voxel_size_mm(mask.geometry));
       c.metrics["root_offset_mm"] = truth["root_offset_mm"];
       truth["file"] = c.truth.string();
+      // The names, when the truth's bone label map lies beside it (the phantom writes labels_bones.nrrd).
+      const auto bone_labels = c.truth.parent_path() / "labels_bones.nrrd";
+      truth["naming"] = nullptr;
+      if (std::filesystem::exists(bone_labels))
+        truth["naming"] =
+            rig::check_names_against_truth(sep, io::read_label_map(bone_labels), rig::truth_bone_names(truth_doc))
+                .to_json();
       c.metrics["truth"] = truth;
     }
     c.metrics["seconds"] = std::chrono::duration<double>(clock_type::now() - t0).count();
