@@ -6,6 +6,11 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
+# libdeflate 1.14 (whole-buffer inflation of gzip volumes, about twice zlib's speed; zlib still writes and
+# takes the streams libdeflate cannot, src/io/gzip.h). Debian ships a pkg-config file but no CMake package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate>=1.14)
+add_library(libdeflate::libdeflate ALIAS PkgConfig::LIBDEFLATE)
 find_package(TIFF REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)

@@ -16,8 +16,9 @@ packages=(
   libmeshoptimizer-dev
   # configuration, command line, JSON manifests, formatting
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-  # file formats: gzip (NRRD, NIfTI), TIFF stacks, DICOM series, sha256 of outputs
-  zlib1g-dev libtiff-dev libgdcm-dev libssl-dev
+  # file formats: gzip (NRRD, NIfTI; libdeflate reads whole volumes ~2x faster than zlib, zlib writes and is
+  # the fallback), TIFF stacks, DICOM series, sha256 of outputs
+  zlib1g-dev libdeflate-dev libtiff-dev libgdcm-dev libssl-dev
   # style checks (scripts/check_format.sh, scripts/lint.sh)
   clang-format clang-tidy
   # tests and benchmarks

@@ -3,4 +3,4 @@ file(GLOB IVORYBILL_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c
 add_library(ivorybill_io ${IVORYBILL_IO_SOURCES})
 target_link_libraries(ivorybill_io
   PUBLIC ivorybill_core nlohmann_json::nlohmann_json
-  PRIVATE ZLIB::ZLIB TIFF::TIFF gdcmMSFF gdcmDSED gdcmCommon VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOGeometry VTK::IOPLY)
+  PRIVATE ZLIB::ZLIB libdeflate::libdeflate TIFF::TIFF gdcmMSFF gdcmDSED gdcmCommon VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOGeometry VTK::IOPLY)

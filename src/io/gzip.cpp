@@ -1,14 +1,18 @@
 #include "io/gzip.h"
 
+#include <libdeflate.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "io/mapped_file.h"
 
 namespace ivorybill::io {
 namespace {
@@ -21,11 +25,23 @@ std::string zlib_text(const z_stream& z, int code) {
   return fmt::format("zlib error {}", code);
 }
 
-// Owns an inflate stream over an istream with a byte budget for the compressed input.
+// Owns an inflate stream over an istream with a byte budget for the compressed input, or over compressed
+// bytes already in memory.
 class Inflater {
  public:
   Inflater(std::istream& in, std::uint64_t max_compressed, const std::filesystem::path& file)
-      : in_(in), budget_(max_compressed), file_(file), input_(input_chunk) {
+      : in_(&in), budget_(max_compressed), file_(file), input_(input_chunk) {
+    start();
+  }
+  Inflater(const unsigned char* compressed, std::size_t bytes, const std::filesystem::path& file)
+      : memory_(compressed), budget_(bytes), file_(file) {
+    start();
+  }
+  ~Inflater() { inflateEnd(&z_); }
+  Inflater(const Inflater&) = delete;
+  Inflater& operator=(const Inflater&) = delete;
+
+  void start() {
     z_.zalloc = Z_NULL;
     z_.zfree = Z_NULL;
     z_.opaque = Z_NULL;
@@ -33,11 +49,8 @@ class Inflater {
     z_.avail_in = 0;
     // 15 + 32: zlib or gzip header, detected automatically.
     if (inflateInit2(&z_, 15 + 32) != Z_OK)
-      throw Error(fmt::format("{}: zlib could not start inflating", file.string()));
+      throw Error(fmt::format("{}: zlib could not start inflating", file_.string()));
   }
-  ~Inflater() { inflateEnd(&z_); }
-  Inflater(const Inflater&) = delete;
-  Inflater& operator=(const Inflater&) = delete;
 
   // Decompresses into out[0, capacity); returns the bytes produced (0 only at the end of the stream).
   std::size_t read(unsigned char* out, std::size_t capacity) {
@@ -83,21 +96,31 @@ class Inflater {
  private:
   void refill() {
     if (eof_) return;
+    if (memory_) {  // hand zlib the next piece of the buffer (avail_in is 32-bit)
+      const auto n = static_cast<uInt>(std::min<std::uint64_t>(budget_, 1u << 30));
+      z_.next_in = const_cast<unsigned char*>(memory_);
+      z_.avail_in = n;
+      memory_ += n;
+      budget_ -= n;
+      eof_ = budget_ == 0;
+      return;
+    }
     std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(input_.size(), budget_));
     if (want == 0) {
       eof_ = true;
       return;
     }
-    in_.read(reinterpret_cast<char*>(input_.data()), static_cast<std::streamsize>(want));
-    std::size_t got = static_cast<std::size_t>(in_.gcount());
-    if (in_.bad()) throw IOError(fmt::format("cannot read {}", file_.string()));
+    in_->read(reinterpret_cast<char*>(input_.data()), static_cast<std::streamsize>(want));
+    std::size_t got = static_cast<std::size_t>(in_->gcount());
+    if (in_->bad()) throw IOError(fmt::format("cannot read {}", file_.string()));
     budget_ -= got;
     if (got < want || budget_ == 0) eof_ = true;
     z_.next_in = input_.data();
     z_.avail_in = static_cast<uInt>(got);
   }
 
-  std::istream& in_;
+  std::istream* in_ = nullptr;
+  const unsigned char* memory_ = nullptr;  // the rest of an in-memory stream
   std::uint64_t budget_;
   const std::filesystem::path& file_;
   std::vector<unsigned char> input_;
@@ -107,11 +130,10 @@ class Inflater {
   bool truncated_ = false;
 };
 
-}  // namespace
-
-void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::uint64_t expected_bytes,
-                     const ByteSink& sink, const std::filesystem::path& file, std::string_view field) {
-  Inflater inflater(in, max_compressed_bytes, file);
+// Hands exactly `expected_bytes` from `inflater` to `sink`, or names what is wrong: truncated, or more
+// than declared (checked by asking for one byte more, so a bomb is stopped at the first extra byte).
+void inflate_with(Inflater& inflater, std::uint64_t expected_bytes, const ByteSink& sink,
+                  const std::filesystem::path& file, std::string_view field) {
   std::vector<unsigned char> out(
       static_cast<std::size_t>(std::min<std::uint64_t>(output_chunk, std::max<std::uint64_t>(expected_bytes, 1))));
   std::uint64_t done = 0;
@@ -133,6 +155,67 @@ void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::
         "{}: compressed data inflates past its declared size: {} declares {} bytes but the stream holds more; "
         "refusing to inflate beyond the limit of {} bytes",
         file.string(), field, expected_bytes, expected_bytes));
+}
+
+struct DecompressorDeleter {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+// libdeflate over the whole stream: true when it holds exactly `expected_bytes` (every gzip member
+// followed), now in `out`. False for anything else — corrupt, truncated, more than declared — left to
+// zlib, which names the fault; libdeflate never writes past out + expected_bytes.
+bool libdeflate_inflate(const unsigned char* in, std::size_t in_bytes, unsigned char* out, std::size_t expected_bytes) {
+  std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> d(libdeflate_alloc_decompressor());
+  if (!d) return false;
+  if (!looks_like_gzip({reinterpret_cast<const char*>(in), std::min<std::size_t>(in_bytes, 2)})) {
+    std::size_t used_out = 0;
+    return libdeflate_zlib_decompress(d.get(), in, in_bytes, out, expected_bytes, &used_out) == LIBDEFLATE_SUCCESS &&
+           used_out == expected_bytes;
+  }
+  std::size_t in_at = 0, out_at = 0;
+  do {
+    std::size_t used_in = 0, used_out = 0;
+    if (libdeflate_gzip_decompress_ex(d.get(), in + in_at, in_bytes - in_at, out + out_at, expected_bytes - out_at,
+                                      &used_in, &used_out) != LIBDEFLATE_SUCCESS)
+      return false;
+    in_at += used_in;
+    out_at += used_out;
+    // Another member follows when the next bytes are a gzip header (as zlib's path decides).
+  } while (in_bytes - in_at >= 2 && in[in_at] == 0x1f && in[in_at + 1] == 0x8b);
+  return out_at == expected_bytes;
+}
+
+}  // namespace
+
+void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::uint64_t expected_bytes,
+                     const ByteSink& sink, const std::filesystem::path& file, std::string_view field) {
+  Inflater inflater(in, max_compressed_bytes, file);
+  inflate_with(inflater, expected_bytes, sink, file, field);
+}
+
+InflateMethod inflate_buffer_exactly(const unsigned char* compressed, std::size_t compressed_bytes, unsigned char* out,
+                                     std::uint64_t expected_bytes, const std::filesystem::path& file,
+                                     std::string_view field) {
+  if (expected_bytes <= std::numeric_limits<std::size_t>::max() &&
+      libdeflate_inflate(compressed, compressed_bytes, out, static_cast<std::size_t>(expected_bytes)))
+    return InflateMethod::libdeflate;
+  Inflater inflater(compressed, compressed_bytes, file);
+  std::uint64_t at = 0;
+  inflate_with(
+      inflater, expected_bytes,
+      [&](const unsigned char* d, std::size_t n) {
+        std::memcpy(out + at, d, n);
+        at += n;
+      },
+      file, field);
+  return InflateMethod::zlib;
+}
+
+InflateMethod inflate_file_exactly(const std::filesystem::path& file, std::uint64_t offset,
+                                   std::uint64_t compressed_bytes, unsigned char* out, std::uint64_t expected_bytes,
+                                   std::string_view field) {
+  const MappedFileRange compressed(file, offset, compressed_bytes);
+  return inflate_buffer_exactly(compressed.data(), compressed.size(), out, expected_bytes, file, field);
 }
 
 std::string inflate_prefix(std::istream& in, std::size_t bytes, const std::filesystem::path& file) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <set>
@@ -9,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/memory.h"
 #include "io/gzip.h"
 #include "io/reader_support.h"
 
@@ -496,6 +498,10 @@ VolumeHeader to_volume_header(const NrrdHeader& h, const DataLocation& loc, cons
   return v;
 }
 
+std::string gzip_field(const NrrdHeader& h) {
+  return fmt::format("the header ({}, sizes {} {} {})", h.type_name, h.sizes[0], h.sizes[1], h.sizes[2]);
+}
+
 // Streams the voxel data of `h` into `sink`.
 void read_nrrd_data(const NrrdHeader& h, const DataLocation& loc, VoxelSink& sink) {
   std::ifstream in = open_binary(h.data_file);
@@ -508,8 +514,32 @@ void read_nrrd_data(const NrrdHeader& h, const DataLocation& loc, VoxelSink& sin
   sink.skip(static_cast<std::uint64_t>(h.byte_skip));
   inflate_exactly(
       in, loc.file_bytes - loc.offset, static_cast<std::uint64_t>(h.byte_skip) + sink.stored_bytes(),
-      [&sink](const unsigned char* d, std::size_t n) { sink.consume(d, n); }, h.data_file,
-      fmt::format("the header ({}, sizes {} {} {})", h.type_name, h.sizes[0], h.sizes[1], h.sizes[2]));
+      [&sink](const unsigned char* d, std::size_t n) { sink.consume(d, n); }, h.data_file, gzip_field(h));
+}
+
+// Whole-buffer inflation straight into the result's memory (`dest`, `stored_bytes` long: the stored voxels
+// are as wide as the result's), when it applies: gzip data without a byte skip, and memory for the mapped
+// compressed bytes beside the streamed read's peak (`streamed_peak`). False: use read_nrrd_data.
+bool inflate_in_place(const NrrdHeader& h, const DataLocation& loc, unsigned char* dest, std::uint64_t stored_bytes,
+                      std::uint64_t streamed_peak, std::uint64_t memory_limit) {
+  if (h.encoding != NrrdEncoding::gzip || h.byte_skip != 0) return false;
+  const std::uint64_t compressed = loc.file_bytes - loc.offset;
+  const std::uint64_t limit = memory_limit ? memory_limit : available_memory_bytes();
+  if (streamed_peak + compressed > limit) return false;  // zlib's streamed path needs no room for them
+  inflate_file_exactly(h.data_file, loc.offset, compressed, dest, stored_bytes, gzip_field(h));
+  return true;
+}
+
+// Passes stored voxels already in the result's memory through `sink`'s conversion, a piece at a time
+// through a copy (the conversion writes where it reads).
+void convert_in_place(unsigned char* stored, std::uint64_t stored_bytes, VoxelSink& sink) {
+  std::vector<unsigned char> piece(
+      static_cast<std::size_t>(std::min<std::uint64_t>(read_chunk_bytes, std::max<std::uint64_t>(stored_bytes, 1))));
+  for (std::uint64_t at = 0; at < stored_bytes; at += piece.size()) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(piece.size(), stored_bytes - at));
+    std::memcpy(piece.data(), stored + at, n);
+    sink.consume(piece.data(), n);
+  }
 }
 
 }  // namespace
@@ -533,10 +563,27 @@ ReadResult read_nrrd(const std::filesystem::path& file, const ReadOptions& optio
   check_read_memory(result.header, options);
 
   result.volume = allocate_volume(result.header.geometry);
+  const bool swap = h.big_endian && bytes_per_voxel(h.type) > 1;
   VoxelSink sink(static_cast<std::uint64_t>(h.geometry.voxel_count()), bytes_per_voxel(h.type),
-                 hu_converter(result.volume, h.type, h.big_endian && bytes_per_voxel(h.type) > 1,
-                              result.header.rescale_slope, result.header.rescale_intercept, h.data_file),
+                 hu_converter(result.volume, h.type, swap, result.header.rescale_slope, result.header.rescale_intercept,
+                              h.data_file),
                  progress, h.data_file);
+  // 16-bit stored voxels (what CT scanners and 3D Slicer write) fit the int16 result exactly, so gzip data
+  // inflate whole into it; stored int16 HU are then the result as they are, others are converted in place.
+  auto* dest = reinterpret_cast<unsigned char*>(result.volume.voxels.data());
+  report_progress(progress, read_task(h.data_file), 0.0);
+  if (bytes_per_voxel(h.type) == sizeof(std::int16_t) &&
+      inflate_in_place(h, loc, dest, stored,
+                       streamed_read_peak_bytes(static_cast<std::uint64_t>(h.geometry.voxel_count()), 2, true),
+                       options.memory_limit_bytes)) {
+    const bool as_stored = h.type == ScalarType::int16 && !swap && result.header.rescale_slope == 1.0 &&
+                           result.header.rescale_intercept == 0.0;
+    if (as_stored)
+      report_progress(progress, read_task(h.data_file), 1.0);
+    else
+      convert_in_place(dest, stored, sink);
+    return result;
+  }
   read_nrrd_data(h, loc, sink);
   return result;
 }
@@ -557,6 +604,7 @@ LabelMap read_label_map(const std::filesystem::path& file, const ReadOptions& op
   labels.geometry = h.geometry;
   apply_spacing_option(labels.geometry, options);
   labels.voxels.resize(static_cast<std::size_t>(count));
+  if (inflate_in_place(h, loc, labels.voxels.data(), count, peak + count, options.memory_limit_bytes)) return labels;
   VoxelSink sink(count, 1, label_copier(labels), progress, h.data_file);
   read_nrrd_data(h, loc, sink);
   return labels;

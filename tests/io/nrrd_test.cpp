@@ -222,14 +222,17 @@ TEST(NrrdWriter, LargeVolumeStreamsInChunks) {
   v.voxels.resize(256 * 256 * 40);
   for (std::size_t n = 0; n < v.voxels.size(); ++n) v.voxels[n] = static_cast<std::int16_t>((n * 7919) % 4000 - 1000);
   write_nrrd(dir / "big.nrrd", v);
-  int reports = 0;
-  ReadResult r = read_nrrd(dir / "big.nrrd", {}, [&](std::string_view task, double) {
+  std::vector<double> reports;
+  ReadResult r = read_nrrd(dir / "big.nrrd", {}, [&](std::string_view task, double f) {
     EXPECT_EQ(task, "read big.nrrd");
-    ++reports;
+    reports.push_back(f);
     return true;
   });
   EXPECT_EQ(r.volume.voxels, v.voxels);
-  EXPECT_GT(reports, 1);
+  // Whole-buffer inflation (libdeflate) reports its start and its end.
+  ASSERT_GE(reports.size(), 2u);
+  EXPECT_EQ(reports.front(), 0.0);
+  EXPECT_EQ(reports.back(), 1.0);
 }
 
 TEST(NrrdWriter, BadKeyIsConfigError) {
