@@ -74,6 +74,7 @@ nlohmann::json ThinStructureResult::to_json() const {
           {"body_seed_voxels", body_seed_voxels},
           {"sheet_pass_voxels", sheet_pass_voxels},
           {"sheet_pieces", sheet_pieces},
+          {"shell_layers_peeled", shell_layers_peeled},
           {"added_voxels", added_voxels},
           {"island_voxels", island_voxels},
           {"islands", islands},
@@ -284,50 +285,171 @@ std::vector<Front> grow_fronts(const ImageGeometry& grid, const std::vector<Sear
   return front;
 }
 
+// Whole voxel layers of a thick body's surface that read as sheets (step 5). A line tangent to the surface of
+// a body of radius R, at depth d below it, crosses a chord of 2 sqrt(2 R d): thinner than
+// sheet_max_thickness_mm down to d = sheet_max² / (8 R). With R = window_mm (a part thinner than the window
+// has no deep voxels to start the body front; thicker parts have a thinner such layer) that is 0.28 mm at the
+// defaults. A layer covered in part (1.04 mm voxels: 27% of the outermost voxels read thin, 0.52 mm: 54%)
+// is spotty and joins nothing; a whole one (the thesis scan's 0.26 mm voxels) wraps the arm in a connected
+// sheet that joins the patagium to the feather stacks rooted beside it, so it is peeled.
+int body_shell_layers(const ImageGeometry& grid, const ThinStructureOptions& options) {
+  const double depth_mm = options.sheet_max_thickness_mm * options.sheet_max_thickness_mm / (8.0 * options.window_mm);
+  const double spacing = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
+  return static_cast<int>(std::floor(depth_mm / spacing + 1e-9));
+}
+
+// The sheet normal of measured voxels (the direction of their minimum line integral), by linear index.
+class SheetNormals {
+ public:
+  SheetNormals(const LocalThickness& lt, const ImageGeometry& grid) : samples_(lt.samples), offsets_(offsets_of(grid)) {
+    const auto dirs = thickness_directions();
+    for (std::size_t q = 0; q < dirs.size(); ++q)
+      unit_[q] = glm::normalize(glm::dvec3(dirs[q][0], dirs[q][1], dirs[q][2]) * grid.spacing);
+  }
+  // |cos| of the angle between voxel n's sheet normal and neighbour offset `offset` (VoxelNeighbours
+  // order); 1 when n was not measured (no normal: every side counts as across).
+  double abs_cos(std::size_t n, std::size_t offset) const {
+    const auto it = std::lower_bound(samples_.begin(), samples_.end(), static_cast<std::int64_t>(n),
+                                     [](const ThicknessSample& s, std::int64_t v) { return s.index < v; });
+    if (it == samples_.end() || it->index != static_cast<std::int64_t>(n)) return 1.0;
+    return std::abs(glm::dot(unit_[it->direction], offsets_[offset]));
+  }
+
+ private:
+  static std::vector<glm::dvec3> offsets_of(const ImageGeometry& grid) {
+    const VoxelNeighbours nb(grid, Connectivity::full26);
+    std::vector<glm::dvec3> out;
+    for (std::size_t k = 0; k < nb.size(); ++k) {
+      const auto& o = nb.offset(k);
+      out.push_back(glm::normalize(glm::dvec3(o.di, o.dj, o.dk) * grid.spacing));
+    }
+    return out;
+  }
+  const std::vector<ThicknessSample>& samples_;
+  std::vector<glm::dvec3> offsets_;  // unit vectors of the 26 neighbour offsets, mm
+  std::array<glm::dvec3, 13> unit_{};
+};
+
+// Peels `layers` voxel layers off the sheet voxels from the side of the thick body (`body`: the mask voxels
+// that are not sheet) and returns
+// them: the body's own surface layer, which reads thin along its tangent lines, would otherwise join every
+// sheet attached to the body (the patagium, feather stacks rooted in the arm) into one piece. A surface
+// voxel's thin direction runs along the surface, so the body lies beside it, within its sheet plane (at
+// least 60° from its sheet normal); a sheet lying on the body has the body across its normal instead, and
+// is not peeled.
+std::vector<std::size_t> peel_body_shell(std::vector<std::uint8_t> body, LabelMap& sheet, int layers,
+                                         const VoxelNeighbours& nb, const SheetNormals& normals) {
+  constexpr double beside_cos = 0.5;  // cos 60°
+  std::vector<std::size_t> peeled;
+  for (int layer = 0; layer < layers; ++layer) {
+    const std::size_t before = peeled.size();
+    for (std::size_t n = 0; n < sheet.voxels.size(); ++n) {
+      if (!sheet.voxels[n]) continue;
+      bool beside_body = false;
+      nb.for_each(n, [&](std::size_t q, std::size_t offset) {
+        beside_body = beside_body || (body[q] != 0 && normals.abs_cos(n, offset) <= beside_cos);
+      });
+      if (beside_body) peeled.push_back(n);
+    }
+    for (std::size_t e = before; e < peeled.size(); ++e) {
+      sheet.voxels[peeled[e]] = 0;
+      body[peeled[e]] = 1;  // the next layer is peeled from this one
+    }
+  }
+  return peeled;
+}
+
+// What becomes of a sheet voxel in step 5: it goes with its piece, or stays with a loose piece or with a
+// surface layer; none: not in a piece (the peeled body surface).
+enum class SheetOwner : std::uint8_t { none, goes, loose_stays, surface_stays };
+
+// Gives each peeled voxel the owner of the nearest piece (breadth-first through peeled voxels, at most
+// `layers` steps; owners that keep their voxels go first, so they win ties). Peeled voxels no piece
+// reaches keep owner 0: they are the body's surface.
+void give_back_peeled(std::vector<SheetOwner>& owner, const std::vector<std::size_t>& peeled, int layers,
+                      const VoxelNeighbours& nb) {
+  if (peeled.empty()) return;
+  std::vector<std::uint8_t> is_peeled(owner.size(), 0);
+  for (const std::size_t n : peeled) is_peeled[n] = 1;
+  // The first frontier: piece voxels beside a peeled voxel, those that keep their voxels first.
+  std::vector<std::size_t> frontier, next;
+  for (const bool keeping : {true, false})
+    for (std::size_t n = 0; n < owner.size(); ++n)
+      if (owner[n] != SheetOwner::none && (owner[n] != SheetOwner::goes) == keeping &&
+          nb.any_of(n, [&](std::size_t q) { return is_peeled[q] != 0; }))
+        frontier.push_back(n);
+  for (int step = 0; step < layers && !frontier.empty(); ++step) {
+    next.clear();
+    for (const std::size_t n : frontier)
+      nb.for_each(n, [&](std::size_t q, std::size_t) {
+        if (!is_peeled[q] || owner[q] != SheetOwner::none) return;
+        owner[q] = owner[n];
+        next.push_back(q);
+      });
+    frontier.swap(next);
+  }
+}
+
 // Step 5, the second pass: the loose sheet pieces the fronts left. Sheet voxels are mask voxels thinner than
-// sheet_max_thickness_mm; a piece is a 26-connected component of them. Removes the pieces that are stacks of
-// vanes or hang by a root from `mask`, marks them in `removed`, counts them in `pieces` and returns their
-// voxel count; `loose_kept` gets 1 on the loose pieces that stay (the others 0).
-std::int64_t remove_loose_sheets(LabelMap& mask, const SheetThickness& t, const ThinStructureOptions& options,
-                                 LabelMap& removed, int& pieces, std::vector<std::uint8_t>& loose_kept) {
+// sheet_max_thickness_mm, less the body's surface layer (peel_body_shell); a piece is a 26-connected
+// component of them. Removes the pieces that are stacks of vanes or hang by a root from `mask`, marks them in
+// `removed`, counts them in `pieces` and returns their voxel count; `loose_kept` gets 1 on the loose pieces
+// that stay (the others 0). The peeled voxels go back to the pieces they were peeled from (the nearest piece
+// within as many steps as layers were peeled, through peeled voxels; a piece that stays wins a tie), so a
+// stack lying along the arm goes whole, while the arm's surface away from it stays.
+std::int64_t remove_loose_sheets(LabelMap& mask, const LocalThickness& lt, const SheetThickness& t,
+                                 const ThinStructureOptions& options, LabelMap& removed, int& pieces,
+                                 int& layers_peeled, std::vector<std::uint8_t>& loose_kept) {
   const auto& m = mask.geometry;
   const std::uint8_t q_sheet = t.quantise(options.sheet_max_thickness_mm);
   LabelMap sheet;
   sheet.geometry = m;
   sheet.voxels.resize(mask.voxels.size());
   for (std::size_t n = 0; n < mask.voxels.size(); ++n) sheet.voxels[n] = mask.voxels[n] != 0 && t.qmin[n] < q_sheet;
+  const VoxelNeighbours nb(m, Connectivity::full26);
+  const int layers = options.peel_body_shell ? body_shell_layers(m, options) : 0;
+  layers_peeled = layers;
+  std::vector<std::size_t> peeled;
+  if (layers > 0) {
+    std::vector<std::uint8_t> body(mask.voxels.size());
+    for (std::size_t n = 0; n < mask.voxels.size(); ++n) body[n] = mask.voxels[n] != 0 && !sheet.voxels[n];
+    peeled = peel_body_shell(std::move(body), sheet, layers, nb, SheetNormals(lt, m));
+  }
   const RunLabelling runs = label_runs(sheet, true, Connectivity::full26);
   const std::vector<std::vector<std::size_t>> piece_voxels =
       component_voxels(runs, std::vector<std::uint8_t>(runs.component_count, 1));
-  const VoxelNeighbours nb(m, Connectivity::full26);
   // A contact voxel touches the thick body; its share of the piece's voxels tells a surface layer (nearly
   // all contact) from a sheet reaching out; their face area (voxel volume^(2/3) each) is the attachment.
   const double face_mm2 = std::cbrt(m.voxel_volume_mm3()) * std::cbrt(m.voxel_volume_mm3());
-  loose_kept.assign(mask.voxels.size(), 0);
+  std::vector<SheetOwner> owner(mask.voxels.size(), SheetOwner::none);
   std::vector<std::uint8_t> codes;
-  std::int64_t taken = 0;
   for (const std::vector<std::size_t>& piece : piece_voxels) {
     std::int64_t contact = 0;
     for (const std::size_t n : piece)
       contact += nb.any_of(n, [&](std::size_t q) { return mask.voxels[q] != 0 && !sheet.voxels[q]; });
     const double n_voxels = static_cast<double>(piece.size());
-    if (static_cast<double>(contact) >= options.max_attached_fraction * n_voxels) continue;  // a surface layer
-    codes.clear();
-    for (const std::size_t n : piece) codes.push_back(t.qmin[n]);
-    std::nth_element(codes.begin(), codes.begin() + static_cast<std::ptrdiff_t>(codes.size() / 2), codes.end());
-    const double median_mm = codes[codes.size() / 2] * t.mm_per_code();
-    const bool stack_of_vanes = options.stack_min_thickness_mm > 0 && median_mm >= options.stack_min_thickness_mm;
-    const bool hanging = static_cast<double>(contact) * face_mm2 < options.min_attachment_mm2;
-    if (!stack_of_vanes && !hanging) {
-      for (const std::size_t n : piece) loose_kept[n] = 1;
-      continue;
+    SheetOwner verdict = SheetOwner::surface_stays;
+    if (static_cast<double>(contact) < options.max_attached_fraction * n_voxels) {  // else a surface layer
+      codes.clear();
+      for (const std::size_t n : piece) codes.push_back(t.qmin[n]);
+      std::nth_element(codes.begin(), codes.begin() + static_cast<std::ptrdiff_t>(codes.size() / 2), codes.end());
+      const double median_mm = codes[codes.size() / 2] * t.mm_per_code();
+      const bool stack_of_vanes = options.stack_min_thickness_mm > 0 && median_mm >= options.stack_min_thickness_mm;
+      const bool hanging = static_cast<double>(contact) * face_mm2 < options.min_attachment_mm2;
+      verdict = stack_of_vanes || hanging ? SheetOwner::goes : SheetOwner::loose_stays;
+      pieces += verdict == SheetOwner::goes;
     }
-    ++pieces;
-    for (const std::size_t n : piece) {
-      mask.voxels[n] = 0;
-      removed.voxels[n] = 1;
-    }
-    taken += static_cast<std::int64_t>(piece.size());
+    for (const std::size_t n : piece) owner[n] = verdict;
+  }
+  give_back_peeled(owner, peeled, layers, nb);
+  loose_kept.assign(mask.voxels.size(), 0);
+  std::int64_t taken = 0;
+  for (std::size_t n = 0; n < mask.voxels.size(); ++n) {
+    if (owner[n] == SheetOwner::loose_stays) loose_kept[n] = 1;
+    if (owner[n] != SheetOwner::goes) continue;
+    mask.voxels[n] = 0;
+    removed.voxels[n] = 1;
+    ++taken;
   }
   return taken;
 }
@@ -440,7 +562,8 @@ ThinStructureResult remove_thin_structures(const Volume& hu, LabelMap& mask, con
   std::vector<std::uint8_t> loose_kept;
   if (options.second_pass) {
     report_progress(progress, "thin-structure removal: sheets left", 0.85);
-    r.sheet_pass_voxels = remove_loose_sheets(mask, thickness, options, r.removed, r.sheet_pieces, loose_kept);
+    r.sheet_pass_voxels =
+        remove_loose_sheets(mask, lt, thickness, options, r.removed, r.sheet_pieces, r.shell_layers_peeled, loose_kept);
     r.thin_voxels += r.sheet_pass_voxels;
   }
   if (options.fill_sheet_gaps && !loose_kept.empty())

@@ -11,3 +11,11 @@ add_executable(volume_algorithms_bench volume_algorithms_bench.cpp)
 target_link_libraries(volume_algorithms_bench PRIVATE ivorybill_volume ivorybill_phantom TBB::tbb
   VTK::CommonCore VTK::CommonDataModel VTK::ImagingGeneral VTK::ImagingMorphological)
 set_target_properties(volume_algorithms_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+# Reading gzip volumes: zlib streamed against libdeflate over the whole buffer (src/io/gzip.h).
+add_executable(gzip_read_bench gzip_read_bench.cpp)
+target_link_libraries(gzip_read_bench PRIVATE ivorybill_io)
+set_target_properties(gzip_read_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+# Feather removal on a phantom's files, any preset, scored against its tissue labels.
+add_executable(feather_removal_bench feather_removal_bench.cpp)
+target_link_libraries(feather_removal_bench PRIVATE ivorybill_io ivorybill_volume ivorybill_phantom)
+set_target_properties(feather_removal_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -133,13 +133,16 @@ TEST(ThinStructurePhantom, DISABLED_MediumTuckedAndSpread) {
 
 namespace ivorybill::volume {
 namespace {
-// The thesis preset (1024 × 1024 × 515): run by hand with --gtest_also_run_disabled_tests (~2 min, ~5 GB).
-// Measured: Dice 0.9861 -> 0.9975, feathers in the mask 92.1% -> 11.2%, patagium kept 99.6%, removal 27 s
-// (2 cores; before the second pass: 0.9971, 14.7%, 40 s). The second pass takes only 4 pieces here; why
-// the remaining feathers are neither stacks nor hanging pieces at this resolution is not studied yet.
+// The thesis preset (1024 × 1024 × 515): run by hand with --gtest_also_run_disabled_tests (~3 min, ~5 GB), or
+// on the files of `ivorybill phantom --preset thesis --feathers` with build/bench/feather_removal_bench.
+// Measured: Dice 0.9861 -> 0.9991, feathers in the mask 92.1% -> 0.48%, patagium kept 99.62% (without peeling
+// the body's surface layer in step 5: Dice 0.9975, feathers 11.2%: the arm's surface, sheet-thin along its
+// tangents at 0.26 mm voxels, joined the stacked remiges to the patagium in one kept piece).
 TEST(ThinStructurePhantom, DISABLED_ThesisTucked) {
   const Scores s = run(phantom::Pose::tucked, phantom::Preset::thesis);
-  EXPECT_GE(s.dice_after, 0.98);
+  EXPECT_GE(s.dice_after, 0.995);
+  EXPECT_LE(s.feather_left, 0.02);
+  EXPECT_GE(s.patagium_kept, 0.95);
 }
 }  // namespace
 }  // namespace ivorybill::volume

@@ -5,6 +5,7 @@
 #include "volume/thin_structure_removal.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -35,9 +36,11 @@ struct Scene {
   LabelMap truth;  // Part of the voxel centre
 };
 
-Scene scene() {
+// Partial-volume HU of the parts `part_at` places (n³ sub-samples per voxel), blurred by the phantom's PSF.
+Scene render(Part (*part_at)(const glm::dvec3&), const std::array<std::int64_t, 3>& dims, const glm::dvec3& spacing,
+             int n = 4) {
   Scene s;
-  s.hu.geometry = testing::centred_grid({72, 40, 24}, {1.04, 1.04, 1.667});
+  s.hu.geometry = testing::centred_grid(dims, spacing);
   const auto& g = s.hu.geometry;
   s.hu.voxels.resize(static_cast<std::size_t>(g.voxel_count()));
   s.truth.geometry = g;
@@ -46,12 +49,12 @@ Scene scene() {
     for (std::int64_t j = 0; j < g.dims[1]; ++j)
       for (std::int64_t i = 0; i < g.dims[0]; ++i) {
         int hits = 0;
-        for (int c = 0; c < 4; ++c)
-          for (int b = 0; b < 4; ++b)
-            for (int a = 0; a < 4; ++a)
-              hits += part_at(g.index_to_physical(glm::dvec3(i + (a + 0.5) / 4 - 0.5, j + (b + 0.5) / 4 - 0.5,
-                                                              k + (c + 0.5) / 4 - 0.5))) != none;
-        s.hu.at(i, j, k) = static_cast<std::int16_t>(std::lround(kAir + (kTissue - kAir) * hits / 64.0));
+        for (int c = 0; c < n; ++c)
+          for (int b = 0; b < n; ++b)
+            for (int a = 0; a < n; ++a)
+              hits += part_at(g.index_to_physical(glm::dvec3(i + (a + 0.5) / n - 0.5, j + (b + 0.5) / n - 0.5,
+                                                             k + (c + 0.5) / n - 0.5))) != none;
+        s.hu.at(i, j, k) = static_cast<std::int16_t>(std::lround(kAir + (kTissue - kAir) * hits / double(n * n * n)));
         s.truth.at(i, j, k) = static_cast<std::uint8_t>(part_at(g.index_to_physical(glm::dvec3(i, j, k))));
       }
   // The phantom's PSF: a Gaussian of sigma 0.5 voxel along each axis (docs/phantom.md).
@@ -75,6 +78,8 @@ Scene scene() {
   }
   return s;
 }
+
+Scene scene() { return render(part_at, {72, 40, 24}, {1.04, 1.04, 1.667}); }
 
 // The mask a low threshold gives (10% of the contrast), so the 0.3 mm vane is in it.
 LabelMap low_mask(const Volume& hu) {
@@ -103,7 +108,8 @@ TEST(ThinStructureRemoval, RemovesTheVaneKeepsBodyAndPatagium) {
     if (!before.voxels[n]) continue;
     // By region: beyond the arm's surface (x > 9.5 mm: feather; x < -9.5 mm: patagium), inside it: body.
     const auto& g = s.hu.geometry;
-    const std::int64_t i = static_cast<std::int64_t>(n) % g.dims[0], j = (static_cast<std::int64_t>(n) / g.dims[0]) % g.dims[1],
+    const std::int64_t i = static_cast<std::int64_t>(n) % g.dims[0],
+                       j = (static_cast<std::int64_t>(n) / g.dims[0]) % g.dims[1],
                        k = static_cast<std::int64_t>(n) / (g.dims[0] * g.dims[1]);
     const glm::dvec3 p = g.index_to_physical(glm::dvec3(i, j, k));
     const int t = p.x > 9.5 ? vane : p.x < -9.5 ? patagium : std::hypot(p.x, p.z) < 7 ? body : none;
@@ -130,7 +136,8 @@ TEST(ThinStructureRemoval, ThicknessBelowTheResolvableLimitIsAConfigError) {
     remove_thin_structures(s.hu, mask, o);
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("min_thickness_mm is 0.01 mm, below the 0.052 mm"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("min_thickness_mm is 0.01 mm, below the 0.052 mm"), std::string::npos)
+        << e.what();
   }
   o.min_thickness_mm = 7;  // beyond what a 3 mm window measures
   EXPECT_THROW(remove_thin_structures(s.hu, mask, o), ConfigError);
@@ -196,6 +203,56 @@ TEST(ThinStructureRemoval, SecondPassTakesLooseSheetsThickerThanTheStackLimit) {
   EXPECT_GE(static_cast<double>(count(taken, false)), 0.995 * static_cast<double>(count(before, false)));
   o.stack_min_thickness_mm = -1;
   EXPECT_THROW(remove_thin_structures(s.hu, taken, o), ConfigError);
+}
+
+}  // namespace
+}  // namespace ivorybill::volume
+
+namespace ivorybill::volume {
+namespace {
+
+// At the thesis scan's 0.26 × 0.26 × 0.518 mm voxels: an arm (radius 4.5 mm along y) with the 1.2 mm patagium
+// attached along it on one side and, on the other, a stack of vanes (1.8 mm, as the tucked remiges read)
+// rooted in the arm over 8 mm. The arm's partly filled surface voxels read thinner than sheet_max along the
+// surface there, a connected sheet that joins the two into one loose piece, kept for the patagium's long
+// attachment; peeling that layer (one at this spacing) parts them, and the stack, hanging by its root, goes.
+Part arm_patagium_stack(const glm::dvec3& p) {
+  if (std::hypot(p.x, p.z) <= 4.5) return body;
+  const glm::dvec3 n = glm::normalize(glm::dvec3(0.0, 0.2, 1.0));
+  const double h = glm::dot(p, n);
+  if (p.x >= 3 && p.x <= 20 && std::abs(p.y) <= 4 && std::abs(h) <= 0.9) return vane;
+  if (p.x <= -3 && p.x >= -20 && std::abs(p.y) <= 10 && std::abs(h) <= 0.6) return patagium;
+  return none;
+}
+
+TEST(ThinStructureRemoval, FineVoxelsPeelTheArmsSurfaceLayerSoAStackBesideThePatagiumGoes) {
+  const Scene s = render(arm_patagium_stack, {170, 92, 32}, {0.26, 0.26, 0.518}, 3);
+  const LabelMap before = low_mask(s.hu);
+  auto left = [&](const LabelMap& m, Part part) {
+    std::int64_t in = 0, kept = 0;
+    for (std::size_t n = 0; n < m.voxels.size(); ++n)
+      if (s.truth.voxels[n] == part && before.voxels[n]) {
+        ++in;
+        kept += m.voxels[n] != 0;
+      }
+    return static_cast<double>(kept) / static_cast<double>(std::max<std::int64_t>(in, 1));
+  };
+  ThinStructureOptions o = options();
+  o.peel_body_shell = false;
+  LabelMap unpeeled = before;
+  const ThinStructureResult ru = remove_thin_structures(s.hu, unpeeled, o);
+  EXPECT_EQ(ru.shell_layers_peeled, 0);
+  EXPECT_GE(left(unpeeled, vane), 0.5);  // joined to the patagium: kept with it
+
+  LabelMap peeled = before;
+  const ThinStructureResult r = remove_thin_structures(s.hu, peeled, options());
+  EXPECT_EQ(r.shell_layers_peeled, 1);  // 2.6² / (8 × 3) = 0.28 mm: one whole 0.26 mm layer
+  EXPECT_GE(r.sheet_pieces, 1);
+  EXPECT_LE(left(peeled, vane), 0.05);
+  EXPECT_GE(left(peeled, patagium), 0.95);
+  EXPECT_GE(left(peeled, body), 0.995);
+  std::printf("stack left %.3f without the peel, %.3f with it; patagium %.3f, arm %.4f\n", left(unpeeled, vane),
+              left(peeled, vane), left(peeled, patagium), left(peeled, body));
 }
 
 }  // namespace
