@@ -1,5 +1,7 @@
 // A read-only view of a byte range of a file, mapped rather than copied: whole-buffer decompression of a
 // CT volume reads its compressed bytes once, straight from the page cache, without a second copy in memory.
+// The file must not shrink while it is mapped (another process truncating it would fault the read); the
+// readers map only for the one call that inflates.
 #pragma once
 
 #include <cstddef>

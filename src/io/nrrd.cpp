@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -12,6 +13,7 @@
 #include "core/error.h"
 #include "core/memory.h"
 #include "io/gzip.h"
+#include "io/mapped_file.h"
 #include "io/reader_support.h"
 
 namespace ivorybill::io {
@@ -526,7 +528,13 @@ bool inflate_in_place(const NrrdHeader& h, const DataLocation& loc, unsigned cha
   const std::uint64_t compressed = loc.file_bytes - loc.offset;
   const std::uint64_t limit = memory_limit ? memory_limit : available_memory_bytes();
   if (streamed_peak + compressed > limit) return false;  // zlib's streamed path needs no room for them
-  inflate_file_exactly(h.data_file, loc.offset, compressed, dest, stored_bytes, gzip_field(h));
+  std::optional<MappedFileRange> mapped;
+  try {
+    mapped.emplace(h.data_file, loc.offset, compressed);
+  } catch (const IOError&) {
+    return false;  // a file system that cannot map files: the streamed read reads it
+  }
+  inflate_buffer_exactly(mapped->data(), mapped->size(), dest, stored_bytes, h.data_file, gzip_field(h));
   return true;
 }
 
