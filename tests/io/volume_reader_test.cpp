@@ -186,8 +186,9 @@ TEST(VolumeReader, MemoryLimitRefusesBeforeAllocating) {
 }
 
 // The reconstruct pipeline reads the thesis's tucked scan, 1024 × 1024 × 515 int16 (1.08 GB), and must not
-// double memory while doing so. Disabled by default (it writes 1 GB twice); run alone, since peak RSS is
-// per process: --gtest_also_run_disabled_tests --gtest_filter='*ThesisSize*'.
+// double memory while doing so (a gzip file adds its compressed bytes, mapped while they inflate). Disabled by default
+// (it writes 1 GB twice); run alone, since peak RSS is per process: --gtest_also_run_disabled_tests
+// --gtest_filter='*ThesisSize*'.
 TEST(VolumeReader, DISABLED_ReadsThesisSizeWithoutDoublingMemory) {
   testing::ScratchDir dir;
   const std::uint64_t bytes = 1024ull * 1024 * 515 * 2;
@@ -213,10 +214,13 @@ TEST(VolumeReader, DISABLED_ReadsThesisSizeWithoutDoublingMemory) {
               format_bytes(grown).c_str());
   EXPECT_EQ(r.volume.voxels[1024 * 1024 * 3 + 5], static_cast<std::int16_t>((5 + 3) % 3000 - 1000));
   EXPECT_LT(grown, bytes + (64u << 20));
-  // The gzip path, through the writer (which streams too): the peak must not grow past one volume.
+  // The gzip path, through the writer (which streams too). The read inflates the whole stream into the
+  // result with libdeflate, the compressed bytes mapped beside it: the peak may grow by one volume plus
+  // the compressed file, no more.
   NrrdWriteOptions o;
   o.gzip_level = 1;
   write_nrrd(dir / "tucked.nrrd", r.volume, o);
+  const std::uint64_t compressed = std::filesystem::file_size(dir / "tucked.nrrd");
   r = ReadResult{};
   start = std::chrono::steady_clock::now();
   ReadResult g = read_volume(dir / "tucked.nrrd");
@@ -224,7 +228,7 @@ TEST(VolumeReader, DISABLED_ReadsThesisSizeWithoutDoublingMemory) {
   std::printf("gzip: read in %.2f s, peak RSS now %s above the start\n", seconds,
               format_bytes(peak_rss_bytes() - before).c_str());
   EXPECT_EQ(g.volume.voxels[1024 * 1024 * 3 + 5], static_cast<std::int16_t>((5 + 3) % 3000 - 1000));
-  EXPECT_LT(peak_rss_bytes() - before, bytes + (64u << 20));
+  EXPECT_LT(peak_rss_bytes() - before, bytes + compressed + (64u << 20));
 }
 
 }  // namespace
