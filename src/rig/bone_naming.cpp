@@ -86,7 +86,7 @@ class Namer {
     if (!taken(name)) out_.missing.push_back(name + ": " + reason);
   }
   // "" when piece i's length and build allow it to be bone `name`, else why not. Lengths are fractions of the body
-  // length: a limb bone is named only when its piece is at least half and at most 1.8 times its proportion in a
+  // length: a limb bone is named only when its piece is at least half and at most 1.5 times its proportion in a
   // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, tibiotarsus 0.29, tarsometatarsus 0.15
   // of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"): a shorter piece is a
   // fragment, a longer one holds more than one bone. (The femur is exempt: its rule takes the largest piece at the
@@ -102,9 +102,9 @@ class Namer {
       if (fraction < 0.5 * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: a fragment (a {} is at least {:.2f})", length, fraction,
                            bone, 0.5 * it->second);
-      if (fraction > 1.8 * it->second)
+      if (fraction > 1.5 * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: more than one bone (a {} is at most {:.2f})", length,
-                           fraction, bone, 1.8 * it->second);
+                           fraction, bone, 1.5 * it->second);
     }
     if (bone == "scapula" && vol(i) > 0.22 * length * length)
       return fmt::format(
@@ -163,11 +163,16 @@ class Namer {
     // sample phantom, 1573 mm3 beside its 4205 left unnamed), before the column is sought dorsal of it.
     absorb_touching("sternum");
     const int sternum = at("sternum");
-    // The vertebral column: the largest remaining midline piece dorsal of the sternum.
+    // The vertebral column: the largest remaining midline piece dorsal of the sternum and posterior of the skull that
+    // is long beside its bulk (length^3 / volume at least 5: a thoracic spine is about 100, a synsacrum's plate 15,
+    // a braincase split from the bill, a ball, 2).
     const double sternum_d = sternum >= 0 ? d(sternum) : -kInf;
+    const auto column_like = [&](int i) {
+      return midline(i) && d(i) > sternum_d && (skull < 0 || a(i) < a(skull)) &&
+             std::pow(f(i).length_mm, 3.0) >= 5.0 * vol(i);
+    };
     int column = at("thoracic_spine");
-    if (column < 0)
-      column = best([&](int i) { return midline(i) && d(i) > sternum_d; }, [&](int i) { return -vol(i); });
+    if (column < 0) column = best(column_like, [&](int i) { return -vol(i); });
     if (column < 0) {
       miss("thoracic_spine", "no midline piece dorsal of the sternum");
       miss("synsacrum", "no midline piece dorsal of the sternum");
@@ -191,7 +196,7 @@ class Namer {
     }
     // The second large dorsal midline piece: thoracic spine and synsacrum told apart by position.
     const int other =
-        best([&](int i) { return i != column && midline(i) && d(i) >= mid_d && vol(i) >= 0.25 * vol(column); },
+        best([&](int i) { return i != column && column_like(i) && d(i) >= mid_d && vol(i) >= 0.25 * vol(column); },
              [&](int i) { return -vol(i); });
     if (free(column)) {
       if (other >= 0) {
@@ -408,6 +413,7 @@ class Namer {
         miss(s + "tibiotarsus", fmt::format("no lateral piece ventral of the sternum {:.0f} mm long or more",
                                             o_.min_leg_bone_fraction * L_));
     }
+    tibio = at(s + "tibiotarsus");  // -1 when the piece found was refused (implausible_as)
     if (at(s + "tarsometatarsus") < 0) {
       if (tibio < 0) {
         miss(s + "tarsometatarsus", "the leg chain stops before it: no tibiotarsus");
@@ -491,6 +497,9 @@ class Namer {
       grew = false;
       for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
         if (!free(i) || !on_side(i, side) || gap_to(i, forearm) >= o_.touch_mm) continue;
+        // A fragment is smaller than the bone it would join: a piece larger than both is a bone of its own.
+        if (std::all_of(parts.begin(), parts.end(), [&](const auto& kv) { return vol(i) > vol(at(kv.first)); }))
+          continue;
         std::string to;
         double best_gap = kInf, best_line = kInf;
         for (const auto& [name, set] : parts) {
@@ -590,8 +599,13 @@ class Namer {
     const std::string s = side > 0 ? "l_" : "r_";
     const double g = o_.max_joint_gap_mm;
     if (taken(s + smaller) && taken(s + larger)) return;
+    // Only pieces whose length fits one of the two bones: a short thick fragment at the joint (an olecranon cut off
+    // by a thickness jump) would otherwise be taken for the thicker bone, and the bone itself for its fragment.
+    const auto fits = [&](int i) {
+      return implausible_as(i, s + smaller).empty() || implausible_as(i, s + larger).empty();
+    };
     std::vector<int> near =
-        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g && (!also || also(i)); },
+        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g && (!also || also(i)) && fits(i); },
                [&](int i) { return gap_to(i, from); });
     const int want = !taken(s + smaller) + !taken(s + larger);
     if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));

@@ -20,7 +20,7 @@
 //    from medial to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
 // missing with that reason rather than guessed from fragments. A limb bone is named only when its piece's length
-// is half to 1.8 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
+// is half to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
 // the cervical vertebrae only when their pieces are alike: a fragment or a merged piece keeps no name, and says why.
 #pragma once
 

@@ -64,7 +64,9 @@ NamingCheck check_names_against_truth(const BoneSeparationResult& separation, co
     }
     e.truth = truth_names.at(best_id);
     e.fraction = static_cast<double>(best) / static_cast<double>(total);
-    (e.truth == bone.name ? check.right : check.wrong).push_back(e);
+    // "neck" is the name of a neck whose vertebrae could not be separated: right when it is mostly vertebrae.
+    const bool right = e.truth == bone.name || (bone.name == "neck" && e.truth.rfind("cervical_", 0) == 0);
+    (right ? check.right : check.wrong).push_back(e);
   }
   return check;
 }
