@@ -77,8 +77,9 @@ MeshDistanceField::MeshDistanceField(const TriMesh& mesh) {
   for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k)
       if (mesh.triangles[f][k] < 0 || static_cast<std::size_t>(mesh.triangles[f][k]) >= nv)
-        throw InvalidInputError(fmt::format("mesh distance: triangle {} refers to vertex {}, but the mesh has {} vertices",
-                                            f, mesh.triangles[f][k], nv));
+        throw InvalidInputError(
+            fmt::format("mesh distance: triangle {} refers to vertex {}, but the mesh has {} vertices", f,
+                        mesh.triangles[f][k], nv));
   triangles_ = mesh.triangles;
 
   // Pseudo-normals: faces, angle-weighted vertex sums, and edge sums of the two adjacent faces.
@@ -104,7 +105,8 @@ MeshDistanceField::MeshDistanceField(const TriMesh& mesh) {
   uses.reserve(3 * nf);
   for (std::size_t f = 0; f < nf; ++f)
     for (int e = 0; e < 3; ++e) {
-      std::uint64_t i = static_cast<std::uint32_t>(mesh.triangles[f][e]), j = static_cast<std::uint32_t>(mesh.triangles[f][(e + 1) % 3]);
+      std::uint64_t i = static_cast<std::uint32_t>(mesh.triangles[f][e]),
+                    j = static_cast<std::uint32_t>(mesh.triangles[f][(e + 1) % 3]);
       if (i > j) std::swap(i, j);
       uses.push_back({(i << 32) | j, static_cast<std::int32_t>(f), e});
     }
@@ -178,9 +180,9 @@ std::int32_t MeshDistanceField::build(std::vector<std::int32_t>& order, const st
   return 0;
 }
 
-MeshDistanceField::Closest MeshDistanceField::closest_with_feature(const dvec3& p, int& feature) const {
+MeshDistanceField::Closest MeshDistanceField::closest_with_feature(const dvec3& p, int& feature, double bound2) const {
   Closest best;
-  double best2 = std::numeric_limits<double>::infinity();
+  double best2 = bound2;
   std::int32_t stack[96];
   int sp = 0;
   stack[sp++] = 0;
@@ -217,9 +219,15 @@ MeshDistanceField::Closest MeshDistanceField::closest(const dvec3& p) const {
   return closest_with_feature(p, feature);
 }
 
+MeshDistanceField::Closest MeshDistanceField::closest_within(const dvec3& p, double max_distance_mm) const {
+  int feature = 0;
+  return closest_with_feature(p, feature, max_distance_mm * max_distance_mm);
+}
+
 double MeshDistanceField::signed_distance(const dvec3& p) const {
   if (!closed_)
-    throw InvalidInputError("mesh distance: a signed distance needs a closed target mesh (every edge in two triangles)");
+    throw InvalidInputError(
+        "mesh distance: a signed distance needs a closed target mesh (every edge in two triangles)");
   int feature = 0;
   const Closest c = closest_with_feature(p, feature);
   dvec3 n;
@@ -252,18 +260,20 @@ MeshDistanceResult mesh_distance(const TriMesh& a, const MeshDistanceField& b, c
   MeshDistanceResult r;
   r.is_signed = options.signed_distance;
   r.vertex_distance_mm.resize(a.vertices.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, a.vertices.size(), 512), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t v = range.begin(); v != range.end(); ++v)
-      r.vertex_distance_mm[v] =
-          options.signed_distance ? b.signed_distance(a.vertices[v]) : b.unsigned_distance(a.vertices[v]);
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, a.vertices.size(), 512), [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t v = range.begin(); v != range.end(); ++v)
+          r.vertex_distance_mm[v] =
+              options.signed_distance ? b.signed_distance(a.vertices[v]) : b.unsigned_distance(a.vertices[v]);
+      });
   report_progress(progress, "mesh distance", 0.4);
-  r.summary = distance_to_sdf(a, [&](const dvec3& p) { return b.unsigned_distance(p); }, options.voxel_size_mm,
-                              options.samples_per_triangle);
+  r.summary = distance_to_sdf(
+      a, [&](const dvec3& p) { return b.unsigned_distance(p); }, options.voxel_size_mm, options.samples_per_triangle);
   // Vertex extremes and the area-weighted signed mean (a third of each triangle's area to each corner).
   std::vector<double> weight(a.vertices.size(), 0.0);
   for (const auto& t : a.triangles) {
-    const double area = 0.5 * glm::length(glm::cross(a.vertices[t[1]] - a.vertices[t[0]], a.vertices[t[2]] - a.vertices[t[0]]));
+    const double area =
+        0.5 * glm::length(glm::cross(a.vertices[t[1]] - a.vertices[t[0]], a.vertices[t[2]] - a.vertices[t[0]]));
     for (int k = 0; k < 3; ++k) weight[t[k]] += area / 3.0;
   }
   double ws = 0.0, wd = 0.0;
@@ -289,8 +299,12 @@ MeshDistanceResult mesh_distance(const TriMesh& a, const TriMesh& b, const MeshD
 }
 
 nlohmann::json SymmetricMeshDistance::to_json() const {
-  return {{"a_to_b", a_to_b.to_json()}, {"b_to_a", b_to_a.to_json()}, {"hausdorff_mm", hausdorff_mm},
-          {"hausdorff_voxels", hausdorff_mm / voxel_size_mm}, {"mean_mm", mean_mm}, {"p95_mm", p95_mm},
+  return {{"a_to_b", a_to_b.to_json()},
+          {"b_to_a", b_to_a.to_json()},
+          {"hausdorff_mm", hausdorff_mm},
+          {"hausdorff_voxels", hausdorff_mm / voxel_size_mm},
+          {"mean_mm", mean_mm},
+          {"p95_mm", p95_mm},
           {"voxel_size_mm", voxel_size_mm}};
 }
 

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -30,6 +31,9 @@ class MeshDistanceField {
     std::int32_t triangle = -1;
   };
   Closest closest(const glm::dvec3& p) const;
+  // The closest point when it lies within max_distance_mm (a bounded search, much faster far from the
+  // surface); otherwise triangle -1 and distance_mm = max_distance_mm.
+  Closest closest_within(const glm::dvec3& p, double max_distance_mm) const;
   double unsigned_distance(const glm::dvec3& p) const { return closest(p).distance_mm; }
   // Negative inside. Meaningful only for a closed, consistently oriented mesh: InvalidInputError when
   // some edge does not have exactly two triangles (see closed()).
@@ -50,7 +54,8 @@ class MeshDistanceField {
     std::int32_t id;
   };
   // Closest point and the feature it lies on: 0 face, 1..3 vertex a/b/c, 4..6 edge ab/bc/ca.
-  Closest closest_with_feature(const glm::dvec3& p, int& feature) const;
+  Closest closest_with_feature(const glm::dvec3& p, int& feature,
+                               double bound2 = std::numeric_limits<double>::infinity()) const;
   std::int32_t build(std::vector<std::int32_t>& order, const std::vector<glm::dvec3>& centroid, std::int32_t begin,
                      std::int32_t end, const TriMesh& mesh);
 
@@ -58,7 +63,7 @@ class MeshDistanceField {
   std::vector<LeafTriangle> tris_;
   std::vector<std::array<std::int32_t, 3>> triangles_;  // original indices, for pseudo-normals
   std::vector<glm::dvec3> face_normal_;
-  std::vector<glm::dvec3> vertex_normal_;                // angle-weighted
+  std::vector<glm::dvec3> vertex_normal_;               // angle-weighted
   std::vector<std::array<glm::dvec3, 3>> edge_normal_;  // per triangle, edges ab, bc, ca: sum of both faces
   bool closed_ = false;
 };
@@ -70,10 +75,10 @@ struct MeshDistanceOptions {
 };
 
 struct MeshDistanceResult {
-  std::vector<double> vertex_distance_mm;  // #V of A: distance of each vertex to B (signed when asked), mm
-  SurfaceDistanceStats summary;            // of |distance|, area-weighted over A (distance_to_sdf)
-  nlohmann::json to_json() const;          // the summary plus signed mean/min/max when signed
-  double signed_mean_mm = 0.0;             // area-weighted mean of the signed vertex values (signed only)
+  std::vector<double> vertex_distance_mm;    // #V of A: distance of each vertex to B (signed when asked), mm
+  SurfaceDistanceStats summary;              // of |distance|, area-weighted over A (distance_to_sdf)
+  nlohmann::json to_json() const;            // the summary plus signed mean/min/max when signed
+  double signed_mean_mm = 0.0;               // area-weighted mean of the signed vertex values (signed only)
   double min_mm = 0.0, max_signed_mm = 0.0;  // extremes of the vertex values
   bool is_signed = false;
 };
@@ -89,13 +94,14 @@ MeshDistanceResult mesh_distance(const TriMesh& a, const TriMesh& b, const MeshD
 // and interior samples), so hausdorff_mm is a close lower bound of the true Hausdorff distance.
 struct SymmetricMeshDistance {
   MeshDistanceResult a_to_b, b_to_a;
-  double hausdorff_mm = 0.0;    // max of both maxima
-  double mean_mm = 0.0;         // average of both area-weighted means
-  double p95_mm = 0.0;          // max of both 95th percentiles
+  double hausdorff_mm = 0.0;  // max of both maxima
+  double mean_mm = 0.0;       // average of both area-weighted means
+  double p95_mm = 0.0;        // max of both 95th percentiles
   double voxel_size_mm = 1.0;
   nlohmann::json to_json() const;
 };
-SymmetricMeshDistance symmetric_mesh_distance(const TriMesh& a, const TriMesh& b, const MeshDistanceOptions& options = {},
+SymmetricMeshDistance symmetric_mesh_distance(const TriMesh& a, const TriMesh& b,
+                                              const MeshDistanceOptions& options = {},
                                               const ProgressCallback& progress = {});
 
 }  // namespace ivorybill::surface
