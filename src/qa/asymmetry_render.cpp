@@ -157,6 +157,7 @@ void add_colour_bar(vtkRenderer* renderer, const RenderOptions& o, double thresh
   for (int k = 0; k < 3; ++k) {
     const double x = x0 + width * ticks[k] / max_mm;
     renderer->AddActor2D(detail::rect_actor(x - 0.5, y0 - 4, x + 0.5, y0, kInk));
+    if (k == 1 && (x - x0 < 30.0 || x1 - x < 40.0)) continue;  // the threshold's label would run into an end's
     const std::string text = fmt::format("{:.3g}{}", ticks[k], k == 2 ? " mm" : "");
     const int hjust = k == 0 ? VTK_TEXT_LEFT : k == 1 ? VTK_TEXT_CENTERED : VTK_TEXT_RIGHT;
     renderer->AddActor2D(detail::text_actor(text, 12, kInk,

@@ -3,21 +3,25 @@
 //
 // The plane is fitted to what is symmetric, so that one wing posed differently or a damaged side does not
 // tilt it (docs/symmetry.md has the method and the criteria in full):
-//  1. Starts: the principal axes of the whole surface, those of its central part (the half of the samples
-//     nearest the centre: body and head, without the wings' lever arm) and a Fibonacci set of directions
-//     over the hemisphere, each with the median offset. Each is scored by the mean mirror distance of the
-//     better half of the samples (a least-trimmed-squares-like score: up to half the surface may disagree).
-//  2. The best distinct starts are refined by a pattern search on that score, then by a trimmed ICP with
-//     Ceres: the mirrored samples are matched to their closest points on the surface; a pair counts only
-//     while its distance is within a threshold that shrinks each round to `inlier_distance_voxels` and
-//     the surface normals agree (within 45 deg, Rusinkiewicz & Levoy 2001); the plane minimises the
-//     Cauchy-robust sum of point-to-plane residuals of those pairs (Chen & Medioni 1992), normal on
-//     ceres::SphereManifold<3>.
-//  3. The plane with the largest inlier fraction wins; it is refined once more on all samples, and
-//     restarted from four starts turned a few degrees away to measure its stability.
+//  0. Samples: points spread evenly by area over all meshes, each weighted by centrality (1 within the
+//     central half of the samples, falling as (R / r)^2 beyond), so that body and head dominate.
+//  1. Starts: the principal axes of the whole surface, those of its central half (without the wings'
+//     lever arm) and a Fibonacci set of directions over the hemisphere, each with the offsets about which
+//     the samples' projections are most nearly symmetric. Each is scored by the mean mirror distance of the
+//     best third of the samples (a least-trimmed-squares-like score: most of the surface may disagree).
+//  2. The best distinct starts and every principal axis are refined by a pattern search on that score,
+//     then by a trimmed ICP with Ceres: the mirrored samples are matched to their closest points on the
+//     surface; a pair counts only while its distance is within a threshold that shrinks each round to
+//     `inlier_distance_voxels` and the surface normals agree (within 45 deg, Rusinkiewicz & Levoy 2001);
+//     the plane minimises the Cauchy-robust, centrality-weighted sum of point-to-plane residuals of those
+//     pairs (Chen & Medioni 1992), normal on ceres::SphereManifold<3>.
+//  3. The plane with the largest support (inliers counted by how closely they agree, weighted by
+//     centrality) wins; it is refined on all samples and restarted from eight starts turned 3 and 8 deg
+//     away: one that finds more support replaces it, the 3 deg ones measure its stability.
 //
-// Failure (SolverError) only when no plane can be found: flat input, no plane that mirrors at least
-// `min_inlier_fraction` of the surface onto itself, or several distinct planes that do (a sphere, a box).
+// Failure (SolverError) only when no plane can be found: flat input, no plane whose support reaches
+// `min_inlier_fraction`, inliers that agree only loosely (`max_inlier_spread`: a smooth blob), or several
+// distinct planes that fit about as well (a sphere, a box).
 // An asymmetric specimen is not a failure: its plane comes with the inlier figures, the trust verdict and
 // per-vertex asymmetry (surface/asymmetry_regions.h summarises it into disagreeing patches).
 //

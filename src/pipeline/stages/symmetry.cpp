@@ -141,6 +141,7 @@ surface::SymmetryPlaneOptions fit_options(const StageContext& c, const Volume& h
 StageDefinition symmetry_stage() {
   StageDefinition s;
   s.name = "symmetry";
+  s.version = 2;  // 2: fitted to the symmetric part, trust, asymmetry regions, the picture
   s.summary =
       "bilateral symmetry plane fitted to the symmetric part (multi-start, trimmed robust Ceres ICP), its trust, the "
       "asymmetry and its regions; optionally mirror one side -> symmetry.json, report/symmetry_asymmetry.png";
