@@ -81,7 +81,8 @@ std::array<glm::dvec3, 2> bone_ends(const SeparatedBone& b) {
 namespace {
 
 std::vector<glm::dvec3> surface_points_in_box(const LabelMap& labels, std::uint8_t label,
-                                              const std::array<std::int64_t, 3>& lo, const std::array<std::int64_t, 3>& hi) {
+                                              const std::array<std::int64_t, 3>& lo,
+                                              const std::array<std::int64_t, 3>& hi) {
   const ImageGeometry& g = labels.geometry;
   std::vector<glm::dvec3> out;
   if (label == 0) return out;
@@ -107,8 +108,8 @@ std::vector<glm::dvec3> surface_points_in_box(const LabelMap& labels, std::uint8
 }  // namespace
 
 std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label) {
-  return surface_points_in_box(labels, label, {0, 0, 0}, {labels.geometry.dims[0] - 1, labels.geometry.dims[1] - 1,
-                                                          labels.geometry.dims[2] - 1});
+  return surface_points_in_box(labels, label, {0, 0, 0},
+                               {labels.geometry.dims[0] - 1, labels.geometry.dims[1] - 1, labels.geometry.dims[2] - 1});
 }
 
 std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, const SeparatedBone& bone) {

@@ -5,22 +5,21 @@
 // Coordinates are body coordinates (anterior, left, dorsal) in mm relative to a point on the midsagittal
 // plane. The rules follow a bird's skeleton (thesis 2.3; the phantom, src/phantom/specimen.cpp):
 //  - midline pieces (centroid within midline_fraction x body length of the plane): the skull is the most
-//    anterior sizeable one, the pygostyle the most posterior; the sternum the most ventral of the large ones; the furcula the
-//    one anterior of the sternum, ventral of the vertebral column and nearer to the sternum than to the skull; of the two
-//    largest dorsal ones the posterior is the synsacrum and the anterior the thoracic spine; the pieces
-//    between the thoracic spine and the skull are the cervical vertebrae, named 1 (posterior) to N only
-//    when there are exactly N of them.
+//    anterior sizeable one, the pygostyle the most posterior; the sternum the most ventral of the large ones; the
+//    furcula the one anterior of the sternum, ventral of the vertebral column and nearer to the sternum than to the
+//    skull; of the two largest dorsal ones the posterior is the synsacrum and the anterior the thoracic spine; the
+//    pieces between the thoracic spine and the skull are the cervical vertebrae, named 1 (posterior) to N only when
+//    there are exactly N of them.
 //  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column, its axis
-//    mostly dorso-ventral, closest to the sternum; the scapula the piece along the anterior axis closest to the column and
-//    dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the
-//    smallest gaps: humerus, then the forearm (the thicker of two pieces the ulna, the thinner the radius),
-//    the carpometacarpus, the digits (the major digit beyond the hand's distal end, the alular digit at its
-//    wrist end); the leg a chain from the
-//    synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4
-//    from medial to lateral).
+//    mostly dorso-ventral, closest to the sternum; the scapula the piece along the anterior axis closest to the column
+//    and dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the smallest
+//    gaps: humerus, then the forearm (the thicker of two pieces the ulna, the thinner the radius), the carpometacarpus,
+//    the digits (the major digit beyond the hand's distal end, the alular digit at its wrist end); the leg a chain from
+//    the synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4 from medial
+//    to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
 // missing with that reason rather than guessed from fragments. A limb bone is named only when its piece's length
-// is half to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
+// is 0.4 to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
 // the cervical vertebrae only when their pieces are alike: a fragment or a merged piece keeps no name, and says why.
 #pragma once
 
@@ -56,7 +55,7 @@ struct BoneNamingOptions {
 };
 
 struct BoneNaming {
-  std::vector<std::string> names;    // per piece, "" when unnamed
+  std::vector<std::string> names;  // per piece, "" when unnamed
   // Per piece: the named bone it is a fragment of ("" for none): a piece touching the radius or ulna beyond
   // the elbow (their distal ends, split off where the thin shafts narrow), or a midline piece touching the
   // skull or the sternum, belongs to that bone, so the separation merges it into its label.

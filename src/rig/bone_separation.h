@@ -76,8 +76,9 @@ struct BoneSeparationOptions {
   // A part split off by a jump alone and smaller than this (voxels) goes back to its neighbour.
   double min_jump_piece_voxels = 150.0;
   // A limb piece whose centreline turns sharper than this is cut there (bend_split.h): bones that touch at a
-  // joint with no gap at the scan's resolution. 0: off.
-  double bend_turn_deg = 40.0;
+  // joint with no gap at the scan's resolution. 70: a tucked wing's folds turn about 150 deg, knee and ankle 50-90;
+  // at 40 a cut through the sample phantom's right shoulder took 9 % of the humerus. 0: off.
+  double bend_turn_deg = 70.0;
   double midline_fraction = 0.05;     // a piece whose centroid is within this fraction of the body length
                                       // of the midsagittal plane is a midline (axial) bone
   double max_joint_gap_mm = 8.0;      // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)

@@ -165,7 +165,8 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
   const glm::dvec3 axis = glm::normalize(largest->main_axis);
   const double cap_mm = fraction * length;
   double hi = -1e300, lo = 1e300;
-  for (const auto& p : own) hi = std::max(hi, glm::dot(p - centroid, axis)), lo = std::min(lo, glm::dot(p - centroid, axis));
+  for (const auto& p : own)
+    hi = std::max(hi, glm::dot(p - centroid, axis)), lo = std::min(lo, glm::dot(p - centroid, axis));
   // Which end (+1: along the axis). With far_from: the end away from those bones' centroid. Otherwise the end
   // whose cap comes closest to the adjacent bones' surface: the joint's contact (a bone's centroid can mislead:
   // a folded hand points its far end back toward the forearm's middle).
@@ -177,7 +178,8 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
       if (const SeparatedBone* r = sep.find(n))
         ref += std::max(1.0, r->volume_mm3) * r->centroid, w += std::max(1.0, r->volume_mm3);
     if (!(w > 0.0)) {
-      patch.reason = fmt::format("no bone of {} found to tell the joint's end of {}", fmt::join(spec.far_from, "/"), names);
+      patch.reason =
+          fmt::format("no bone of {} found to tell the joint's end of {}", fmt::join(spec.far_from, "/"), names);
       return;
     }
     sign = glm::dot(ref / w - centroid, axis) >= 0.0 ? -1.0 : 1.0;

@@ -86,7 +86,8 @@ nlohmann::json TrackedBone::to_json() const {
   nlohmann::json j = {{"bone", bone}, {"ok", ok}, {"starts_scored", starts}, {"seconds", seconds}};
   if (ok) {
     j["registration"] = registration.to_json();
-    j["spin"] = {{"contrast_mm", spin_contrast_mm}, {"determined", spin_determined}, {"least_twist_turn_deg", spin_turn_deg}};
+    j["spin"] = {
+        {"contrast_mm", spin_contrast_mm}, {"determined", spin_determined}, {"least_twist_turn_deg", spin_turn_deg}};
   } else {
     j["reason"] = reason;
   }
@@ -162,7 +163,8 @@ TriMesh unexplained_surface(const LabelMap& second_mask, const std::vector<std::
     }
   }
   return surface::voxel_set_surface(g, lo, hi, [&](std::int64_t i, std::int64_t j, std::int64_t k, std::size_t w) {
-    return second_mask.voxels[w] && !explained[w] && glm::length(g.index_to_physical(glm::dvec3(i, j, k)) - centre) <= radius;
+    return second_mask.voxels[w] && !explained[w] &&
+           glm::length(g.index_to_physical(glm::dvec3(i, j, k)) - centre) <= radius;
   });
 }
 
@@ -195,8 +197,10 @@ double rms_distance(const RigidTransform& motion, const std::vector<glm::dvec3>&
 
 // The starts_refined starts whose moved points (score_points of them, strided) lie closest to the surface:
 // truncated mean squared distance, truncated at the registration's max_correspondence_mm.
-std::vector<RigidTransform> closest_starts(const std::vector<RigidTransform>& starts, const std::vector<glm::dvec3>& points,
-                                           const surface::MeshDistanceField& field, const PoseTrackingOptions& options) {
+std::vector<RigidTransform> closest_starts(const std::vector<RigidTransform>& starts,
+                                           const std::vector<glm::dvec3>& points,
+                                           const surface::MeshDistanceField& field,
+                                           const PoseTrackingOptions& options) {
   const std::size_t stride = std::max<std::size_t>(1, points.size() / static_cast<std::size_t>(options.score_points));
   std::vector<std::pair<double, std::size_t>> score;
   for (std::size_t c = 0; c < starts.size(); ++c)
@@ -211,8 +215,9 @@ std::vector<RigidTransform> closest_starts(const std::vector<RigidTransform>& st
 // Measures how well the surface fixes the bone's spin about its long axis and, for a least-twist link whose spin
 // it does not fix, turns the found motion about that axis (in the second scan) to the spin that twists it least
 // relative to its parent's motion P: the turn phi maximising trace(P^T Rot(a, phi) R), in closed form.
-void settle_spin(const TrackingLink& link, const std::vector<glm::dvec3>& source, const surface::MeshDistanceField& field,
-                 const RigidTransform& P, double voxel_mm, const PoseTrackingOptions& options, TrackedBone& t) {
+void settle_spin(const TrackingLink& link, const std::vector<glm::dvec3>& source,
+                 const surface::MeshDistanceField& field, const RigidTransform& P, double voxel_mm,
+                 const PoseTrackingOptions& options, TrackedBone& t) {
   const detail::PrincipalAxes pa = detail::principal_axes(source);
   const glm::dvec3 c(pa.mean.x(), pa.mean.y(), pa.mean.z()), axis(pa.axes(0, 2), pa.axes(1, 2), pa.axes(2, 2));
   RigidTransform& T = t.registration.transform;
@@ -221,12 +226,12 @@ void settle_spin(const TrackingLink& link, const std::vector<glm::dvec3>& source
     const glm::dmat3 r = axis_angle_rotation(a2, phi) * T.rotation;
     return RigidTransform{r, c2 - r * c};
   };
-  const std::size_t stride =
-      std::max<std::size_t>(1, source.size() / static_cast<std::size_t>(std::max(1, options.registration.coarse_points)));
+  const std::size_t stride = std::max<std::size_t>(
+      1, source.size() / static_cast<std::size_t>(std::max(1, options.registration.coarse_points)));
   double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
   for (int k = 0; k < 72; ++k) {
-    const double rms = rms_distance(turned(k * 5.0 * kPi / 180.0), source, stride, field,
-                                    options.registration.max_correspondence_mm);
+    const double rms =
+        rms_distance(turned(k * 5.0 * kPi / 180.0), source, stride, field, options.registration.max_correspondence_mm);
     lo = std::min(lo, rms), hi = std::max(hi, rms);
   }
   t.spin_contrast_mm = hi - lo;
@@ -265,7 +270,8 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
       out[link.name()] = std::move(tb);
     };
     if (!link.parent.empty() && !out.count(link.parent)) {
-      const bool listed = std::any_of(chain.begin(), chain.end(), [&](const TrackingLink& l) { return l.name() == link.parent; });
+      const bool listed =
+          std::any_of(chain.begin(), chain.end(), [&](const TrackingLink& l) { return l.name() == link.parent; });
       throw InvalidInputError(fmt::format("pose tracking: {} hangs from {}, which {}", t.bone, link.parent,
                                           listed ? "comes later in the chain" : "is not in the chain"));
     }
@@ -359,10 +365,10 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
       const double gap = glm::length(t.registration.transform.apply(pivot) - reach_centre);
       if (gap > options.max_dislocation_mm) {
         t.ok = false;
-        t.reason = fmt::format("the registration that fits best ({:.2f} mm RMS) takes it {:.1f} mm away from {} (at most "
-                               "{:.1f} mm): a wrong match, not the bone",
-                               t.registration.rms_mm, gap, link.joint.empty() ? link.parent : link.joint,
-                               options.max_dislocation_mm);
+        t.reason = fmt::format(
+            "the registration that fits best ({:.2f} mm RMS) takes it {:.1f} mm away from {} (at most "
+            "{:.1f} mm): a wrong match, not the bone",
+            t.registration.rms_mm, gap, link.joint.empty() ? link.parent : link.joint, options.max_dislocation_mm);
       }
     }
     if (t.ok)

@@ -55,7 +55,7 @@ struct TrackingLink {
   // axis (PoseTrackingOptions::min_spin_contrast_voxels), the spin that twists it least relative to its parent
   // is taken instead of whichever the surface happens to favour.
   bool least_twist = false;
-  std::string name() const;        // the bones joined by '+': "l_radius+l_ulna"
+  std::string name() const;  // the bones joined by '+': "l_radius+l_ulna"
 };
 
 // The torso (sternum), and per wing humerus (shoulder), radius+ulna (elbow), carpometacarpus (wrist); the forearm and
@@ -101,7 +101,7 @@ struct PoseTrackingOptions {
 struct TrackedBone {
   std::string bone;  // TrackingLink::name()
   bool ok = false;
-  std::string reason;  // why not
+  std::string reason;                    // why not
   RigidRegistrationResult registration;  // first scan -> second scan
   glm::dvec3 centroid{0.0};              // first scan, mm
   int starts = 0;                        // starts scored

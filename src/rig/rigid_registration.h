@@ -117,6 +117,7 @@ RigidRegistrationResult register_rigid(const std::vector<glm::dvec3>& source, co
 // The same against a distance field built once (a whole skeleton's surface that many bones are registered
 // to), from the given starts (at least one; the starts_kept closest are run as above). ConfigError without a start.
 RigidRegistrationResult register_rigid(const std::vector<glm::dvec3>& source, const surface::MeshDistanceField& target,
-                                       const RigidRegistrationOptions& options, const std::vector<RigidTransform>& starts);
+                                       const RigidRegistrationOptions& options,
+                                       const std::vector<RigidTransform>& starts);
 
 }  // namespace ivorybill::rig

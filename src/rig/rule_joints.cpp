@@ -13,8 +13,8 @@
 namespace ivorybill::rig {
 namespace {
 
-using glm::dvec3;
 using glm::dmat3;
+using glm::dvec3;
 
 // Voxel centres of one bone (mm LPS), from its bounding box.
 std::vector<dvec3> voxel_centres(const BoneSeparationResult& sep, const SeparatedBone& b) {
@@ -84,9 +84,10 @@ class Placer {
     // a fragment of another bone lying along it).
     const double t = glm::dot(mean - b->centroid, b->main_axis) / std::max(b->length_mm, voxel_);
     if (std::abs(t) < 0.25)
-      return missing(joint, fmt::format("{} meets {} at its middle ({:.2f} of its length from its centre, 0.25 needed): "
-                                        "no joint end; the pieces may be misnamed",
-                                        parent, child, std::abs(t)));
+      return missing(joint,
+                     fmt::format("{} meets {} at its middle ({:.2f} of its length from its centre, 0.25 needed): "
+                                 "no joint end; the pieces may be misnamed",
+                                 parent, child, std::abs(t)));
     // Across a gap, the joint is anywhere within it.
     const double r = condyle ? std::min(radius(*a), radius(*b)) : 0.0;
     return at(joint, fmt::format("meeting of {} and {}", parent, child), mean,
@@ -153,13 +154,15 @@ class Placer {
     const SeparatedBone* b = sep_.find(bone);
     if (!b) return missing(joint, bone + " not found in the bone mask");
     if (b->length_mm < 3.0 * voxel_)
-      return missing(joint, fmt::format("{} is {:.1f} mm long, under 3 voxels: no tip at this resolution", bone, b->length_mm));
+      return missing(
+          joint, fmt::format("{} is {:.1f} mm long, under 3 voxels: no tip at this resolution", bone, b->length_mm));
     dvec3 best(0.0);
     double far = -std::numeric_limits<double>::infinity();
     for (const dvec3& p : voxel_centres(sep_, *b))
       if (const double d = glm::dot(p, direction); d > far) far = d, best = p;
     const double along = 2.0 * voxel_;
-    return at(joint, fmt::format("extreme voxel of {}", bone), best, along * along * glm::outerProduct(direction, direction));
+    return at(joint, fmt::format("extreme voxel of {}", bone), best,
+              along * along * glm::outerProduct(direction, direction));
   }
   // Bone b's main axis signed to point away from bone o (from o's centroid past b's).
   static dvec3 away_from(const SeparatedBone& b, const SeparatedBone& o) {
@@ -186,10 +189,14 @@ class Placer {
     const SeparatedBone* hand = sep_.find(s + "carpometacarpus");
     const SeparatedBone* ulna = sep_.find(s + "ulna");
     if (!digit || !hand || !ulna) {
-      why = fmt::format("{} not found in the bone mask", !digit ? s + "alular_digit" : !hand ? s + "carpometacarpus" : s + "ulna");
+      why = fmt::format("{} not found in the bone mask", !digit  ? s + "alular_digit"
+                                                         : !hand ? s + "carpometacarpus"
+                                                                 : s + "ulna");
       return std::nullopt;
     }
-    const auto end = [](const SeparatedBone& b, double sign) { return b.centroid + sign * 0.5 * b.length_mm * b.main_axis; };
+    const auto end = [](const SeparatedBone& b, double sign) {
+      return b.centroid + sign * 0.5 * b.length_mm * b.main_axis;
+    };
     double best = std::numeric_limits<double>::infinity(), wrist_sign = 1.0;
     for (double hs : {-1.0, 1.0})
       for (double us : {-1.0, 1.0})
@@ -224,8 +231,9 @@ class Placer {
         (from_femur.identifiable && glm::length(from_femur.centre - from_tibiotarsus.centre) <= max_gap))
       return from_femur;
     if (from_femur.identifiable)
-      from_tibiotarsus.method += fmt::format(" (the femur's distal end cap lies {:.1f} mm from it: its distal part is not in the mask)",
-                                             glm::length(from_femur.centre - from_tibiotarsus.centre));
+      from_tibiotarsus.method +=
+          fmt::format(" (the femur's distal end cap lies {:.1f} mm from it: its distal part is not in the mask)",
+                      glm::length(from_femur.centre - from_tibiotarsus.centre));
     return from_tibiotarsus;
   }
 
@@ -258,8 +266,9 @@ class Placer {
     var_d /= static_cast<double>(slab.size());
     const dvec3 l = glm::cross(a, d);
     const double lateral = 0.5 * voxel_;
-    return at("sacrum", fmt::format("synsacrum level with the hip{} along its axis", found.size() > 1 ? "s" : ""), mean,
-              var * glm::outerProduct(a, a) + var_d * glm::outerProduct(d, d) + lateral * lateral * glm::outerProduct(l, l));
+    return at(
+        "sacrum", fmt::format("synsacrum level with the hip{} along its axis", found.size() > 1 ? "s" : ""), mean,
+        var * glm::outerProduct(a, a) + var_d * glm::outerProduct(d, d) + lateral * lateral * glm::outerProduct(l, l));
   }
 
   // neck_1 ... neck_n and the head along a one-piece neck.
@@ -272,7 +281,8 @@ class Placer {
       if (lv.voxels[l] > 0) idx.push_back(static_cast<int>(l)), widths.push_back(lv.width_mm[l]);
     std::vector<CentreEstimate> out;
     if (idx.size() < 4) {
-      for (int i = 1; i <= n; ++i) out.push_back(missing(fmt::format("neck_{}", i), "the neck bone is too short for a centreline"));
+      for (int i = 1; i <= n; ++i)
+        out.push_back(missing(fmt::format("neck_{}", i), "the neck bone is too short for a centreline"));
       out.push_back(missing("head", "the neck bone is too short for a centreline"));
       return out;
     }
@@ -285,13 +295,16 @@ class Placer {
       double w = 0.0;
       for (int l : idx) {
         const double d = std::abs(lv.arc_mm[static_cast<std::size_t>(l)] - s);
-        if (d <= lv.step_mm) sum += lv.centre[static_cast<std::size_t>(l)] * (lv.step_mm - d + 1e-9), w += lv.step_mm - d + 1e-9;
+        if (d <= lv.step_mm)
+          sum += lv.centre[static_cast<std::size_t>(l)] * (lv.step_mm - d + 1e-9), w += lv.step_mm - d + 1e-9;
       }
       if (tangent) {
         const auto nearest = [&](double t) {
           int best = idx.front();
           for (int l : idx)
-            if (std::abs(lv.arc_mm[static_cast<std::size_t>(l)] - t) < std::abs(lv.arc_mm[static_cast<std::size_t>(best)] - t)) best = l;
+            if (std::abs(lv.arc_mm[static_cast<std::size_t>(l)] - t) <
+                std::abs(lv.arc_mm[static_cast<std::size_t>(best)] - t))
+              best = l;
           return lv.centre[static_cast<std::size_t>(best)];
         };
         const dvec3 d = nearest(s + 2.0 * lv.step_mm) - nearest(s - 2.0 * lv.step_mm);
@@ -300,7 +313,8 @@ class Placer {
       return sum / w;
     };
     const double s_head = std::min(neck_radius, lv.arc_mm[static_cast<std::size_t>(idx.back())]);
-    const double s_base = lv.arc_mm[static_cast<std::size_t>(idx.back())] + 0.5 * lv.step_mm;  // where the thorax begins
+    const double s_base =
+        lv.arc_mm[static_cast<std::size_t>(idx.back())] + 0.5 * lv.step_mm;  // where the thorax begins
     const double spacing = (s_base - s_head) / n;
     const double across = 0.5 * lv.step_mm;
     const auto cov = [&](const dvec3& t, double along) {
@@ -345,9 +359,10 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
     out.push_back(place.meeting("head", fmt::format("cervical_{}", n), "skull"));
   } else {
     for (int i = 1; i <= n; ++i)
-      out.push_back(place.missing(fmt::format("neck_{}", i),
-                                  fmt::format("no 'neck' bone, and {} separate cervical vertebrae cannot carry {} neck joints",
-                                              o.cervical_count, n)));
+      out.push_back(
+          place.missing(fmt::format("neck_{}", i),
+                        fmt::format("no 'neck' bone, and {} separate cervical vertebrae cannot carry {} neck joints",
+                                    o.cervical_count, n)));
     out.push_back(place.missing("head", "no 'neck' bone and no separate cervical vertebrae"));
   }
   const BodyAxes& ax = sep.axes;
@@ -359,14 +374,17 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
       if (!sep.find(b)) return place.missing(joint, b + " not found in the bone mask");
     for (const std::string& b : bones)
       if (const SeparatedBone* f = sep.find(b); f->length_mm < o.min_long_bone_fraction * ax.body_length_mm)
-        return place.missing(joint, fmt::format("{} is {:.1f} mm long, under {:.0f} % of the body ({:.1f} mm): a fragment, "
-                                                "not the whole bone",
-                                                b, f->length_mm, 100.0 * o.min_long_bone_fraction,
-                                                o.min_long_bone_fraction * ax.body_length_mm));
+        return place.missing(joint,
+                             fmt::format("{} is {:.1f} mm long, under {:.0f} % of the body ({:.1f} mm): a fragment, "
+                                         "not the whole bone",
+                                         b, f->length_mm, 100.0 * o.min_long_bone_fraction,
+                                         o.min_long_bone_fraction * ax.body_length_mm));
     return rule();
   };
-  const CentreEstimate l_hip = leg("l_hip", {"l_femur"}, [&] { return place.meeting("l_hip", "synsacrum", "l_femur", true); });
-  const CentreEstimate r_hip = leg("r_hip", {"r_femur"}, [&] { return place.meeting("r_hip", "synsacrum", "r_femur", true); });
+  const CentreEstimate l_hip =
+      leg("l_hip", {"l_femur"}, [&] { return place.meeting("l_hip", "synsacrum", "l_femur", true); });
+  const CentreEstimate r_hip =
+      leg("r_hip", {"r_femur"}, [&] { return place.meeting("r_hip", "synsacrum", "r_femur", true); });
   out.push_back(place.sacrum({&l_hip, &r_hip}));
   out.push_back(place.meeting("tail_base", "synsacrum", "pygostyle"));
   out.push_back(place.tip("bill_tip", "skull", ax.anterior));
@@ -382,9 +400,10 @@ std::vector<CentreEstimate> rule_joint_centres(const BoneSeparationResult& sep, 
     out.push_back(place.tip(s + "scapula_tip", s + "scapula", -ax.anterior));  // the blade points back
     const std::string femur = s + "femur", tibio = s + "tibiotarsus", tmt = s + "tarsometatarsus";
     out.push_back(s == "l_" ? l_hip : r_hip);
-    out.push_back(place.knee(leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }),
-                             leg(s + "knee", {tibio}, [&] { return place.end_away(s + "knee", tibio, "synsacrum", true, true); }),
-                             o.max_knee_gap_mm));
+    out.push_back(
+        place.knee(leg(s + "knee", {femur, tibio}, [&] { return place.end_away(s + "knee", femur, "synsacrum"); }),
+                   leg(s + "knee", {tibio}, [&] { return place.end_away(s + "knee", tibio, "synsacrum", true, true); }),
+                   o.max_knee_gap_mm));
     out.push_back(leg(s + "ankle", {tibio, tmt}, [&] { return place.meeting(s + "ankle", tibio, tmt, true); }));
     out.push_back(leg(s + "foot", {tibio, tmt}, [&] { return place.end_away(s + "foot", tmt, tibio); }));
     for (int t = 1; t <= 4; ++t)

@@ -27,12 +27,12 @@ namespace ivorybill::rig {
 
 struct ColumnLevels {
   double step_mm = 0.0;
-  std::vector<glm::dvec3> centre;       // per level: centroid of its voxels, mm LPS
-  std::vector<double> arc_mm;           // per level: geodesic distance of its middle from the anterior tip
-  std::vector<double> width_mm;         // per level: extent along the lateral axis, plus one spacing along it
-  std::vector<std::int64_t> voxels;     // per level: voxel count (0: no voxel at that distance)
-  std::vector<std::size_t> voxel_index; // the piece's voxels (linear index into the label map)
-  std::vector<int> level_of;            // per voxel_index entry: its level
+  std::vector<glm::dvec3> centre;        // per level: centroid of its voxels, mm LPS
+  std::vector<double> arc_mm;            // per level: geodesic distance of its middle from the anterior tip
+  std::vector<double> width_mm;          // per level: extent along the lateral axis, plus one spacing along it
+  std::vector<std::int64_t> voxels;      // per level: voxel count (0: no voxel at that distance)
+  std::vector<std::size_t> voxel_index;  // the piece's voxels (linear index into the label map)
+  std::vector<int> level_of;             // per voxel_index entry: its level
 };
 
 // Levels of the voxels labelled `label`, from the one farthest along `anterior`, widths along `lateral`.
@@ -54,7 +54,7 @@ struct ColumnPartition {
   int neck_end = -1;         // levels [0, neck_end) are the neck; -1: none found
   int synsacrum_begin = -1;  // levels [synsacrum_begin, end) are the synsacrum; -1: none found
   double neck_width_mm = 0.0, thorax_width_mm = 0.0, synsacrum_width_mm = 0.0;  // segment medians
-  std::string evidence;      // the widths and where the boundaries fell, for bones.json
+  std::string evidence;  // the widths and where the boundaries fell, for bones.json
 };
 
 ColumnPartition partition_column(ColumnLevels levels, const ColumnPartitionOptions& options = {});

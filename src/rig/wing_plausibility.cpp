@@ -6,7 +6,8 @@
 
 namespace ivorybill::rig {
 
-std::vector<std::string> withdraw_implausible_wings(const std::vector<CentreEstimate*>& centres, double body_length_mm) {
+std::vector<std::string> withdraw_implausible_wings(const std::vector<CentreEstimate*>& centres,
+                                                    double body_length_mm) {
   std::map<std::string, CentreEstimate*> by_name;
   for (CentreEstimate* e : centres) by_name[e->joint] = e;
   const double min_mm = min_wing_bone_fraction * body_length_mm;
