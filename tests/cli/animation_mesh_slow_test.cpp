@@ -123,8 +123,9 @@ TEST(AnimationMeshPipeline, PelletLeavesTheSkeletonElsewhereUnchanged) {
 }
 
 // The thin-cortex bone mask (hysteresis) finds the wing bones whose sub-voxel shells the half-maximum
-// threshold misses at the sample's 1 mm voxels (measured: 41/41 bones found, skeleton volume -10.3 %
-// against 38/41 and -34 % with the threshold alone).
+// threshold misses at the sample's 1 mm voxels (measured: 41/41 bones found against 38/41 with the threshold
+// alone). The skeleton is solid (bone_mask.solid), so its volume is compared with the bones' envelope: -19.5 %
+// at these voxels, where the threshold loses hollow cortices before any filling (docs/surfaces.md).
 TEST(AnimationMeshPipeline, ThinCortexBoneMaskFindsEveryBone) {
   testing::ScratchDir dir;
   auto r = run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
@@ -134,7 +135,7 @@ TEST(AnimationMeshPipeline, ThinCortexBoneMaskFindsEveryBone) {
   const auto metrics = json_of(dir / "run/metrics.json");
   const auto& truth = metrics["surface_metrics"]["truth"]["skeleton"];
   EXPECT_EQ(truth["bones_found"]["found"], 41);
-  EXPECT_LT(std::abs(truth["volume_error_percent"].get<double>()), 15.0);
+  EXPECT_LT(std::abs(truth["volume_error_percent"].get<double>()), 25.0);
   auto bad = run_command(ivb() + " run " + pipeline("reconstruct.yaml") +
                          " --set bone_mask.thin_cortex_low_hu=900 --out " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
