@@ -11,8 +11,8 @@
 #include "core/atomic_file.h"
 #include "core/plane.h"
 #include "io/mesh_writer.h"
-#include "pipeline/stages/stages.h"
 #include "phantom/phantom.h"
+#include "pipeline/stages/stages.h"
 #include "qa/distance_map.h"
 #include "qa/headless_display.h"
 #include "qa/histogram_plot.h"
@@ -53,8 +53,7 @@ std::vector<std::uint8_t> full_mask_slice(const LabelMap& mask, const ImageGeome
   const std::int64_t x0 = axis == volume::SliceAxis::sagittal ? box.lo[1] : box.lo[0];
   const std::int64_t y0 = axis == volume::SliceAxis::axial ? box.lo[1] : full.dims[2] - box.hi[2];
   for (std::int64_t y = 0; y < part_layout.height; ++y)
-    std::copy_n(part.begin() + y * part_layout.width, part_layout.width,
-                out.begin() + (y0 + y) * layout.width + x0);
+    std::copy_n(part.begin() + y * part_layout.width, part_layout.width, out.begin() + (y0 + y) * layout.width + x0);
   return out;
 }
 
@@ -94,8 +93,9 @@ StageDefinition qa_images_stage() {
       boolean_option("distance_maps", true,
                      "surfaces coloured by their distance to the truth (when there is one), to the reference run "
                      "and to their mirror image (after a symmetry stage)"),
-      input_path_option("reference_run", "an earlier run directory: skin and skeleton coloured by their signed "
-                                         "distance to its skin.vtp and skeleton.vtp"),
+      input_path_option("reference_run",
+                        "an earlier run directory: skin and skeleton coloured by their signed "
+                        "distance to its skin.vtp and skeleton.vtp"),
   };
   s.estimate = [](EstimateContext&) { return MemoryEstimate{400ull << 20, 0}; };
   s.run = [](StageContext& c) {
@@ -112,8 +112,9 @@ StageDefinition qa_images_stage() {
     // Histogram: needs no display.
     qa::write_histogram_png({stats.histogram_first_hu, stats.bin_width_hu, stats.histogram}, histogram_marks(t),
                             c.run_dir.output_path("report/histogram.png"), {});
-    add("histogram.png", fmt::format("HU histogram, window {:.0f}/{:.0f} HU, thresholds skin {:.0f} HU and bone {:.0f} HU",
-                                     t.window_level_hu, t.window_width_hu, t.air_tissue_hu, t.tissue_bone_hu));
+    add("histogram.png",
+        fmt::format("HU histogram, window {:.0f}/{:.0f} HU, thresholds skin {:.0f} HU and bone {:.0f} HU",
+                    t.window_level_hu, t.window_width_hu, t.air_tissue_hu, t.tissue_bone_hu));
 
     // Slices through the specimen along each axis, evenly spaced inside its box, with both outlines.
     const LabelMap& skin_mask = c.artifacts.get<LabelMap>("skin_mask");
@@ -121,10 +122,12 @@ StageDefinition qa_images_stage() {
     const volume::IndexBox box = volume::box_in(hu.geometry, skin_mask.geometry);
     const int per_axis = static_cast<int>(c.options.integer("slices_per_axis"));
     std::vector<std::tuple<std::string, glm::dvec3, std::string>> optional_outlines;
-    if (c.artifacts.has("feather_mask")) optional_outlines.emplace_back("feather_mask", kFeatherOutline, "feathers removed");
+    if (c.artifacts.has("feather_mask"))
+      optional_outlines.emplace_back("feather_mask", kFeatherOutline, "feathers removed");
     if (c.artifacts.has("metal_mask")) optional_outlines.emplace_back("metal_mask", kMetalOutline, "metal");
     std::string outline_names = "skin";
-    for (std::size_t i = 0; i < optional_outlines.size(); ++i) outline_names += ", " + std::get<2>(optional_outlines[i]);
+    for (std::size_t i = 0; i < optional_outlines.size(); ++i)
+      outline_names += ", " + std::get<2>(optional_outlines[i]);
     outline_names += " and bone";
     for (auto axis : {volume::SliceAxis::axial, volume::SliceAxis::coronal, volume::SliceAxis::sagittal}) {
       const int fixed = axis == volume::SliceAxis::axial ? 2 : axis == volume::SliceAxis::coronal ? 1 : 0;
@@ -140,9 +143,9 @@ StageDefinition qa_images_stage() {
         for (const auto& [artifact, colour, label] : optional_outlines)
           outlines.push_back(
               {full_mask_slice(c.artifacts.get<LabelMap>(artifact), hu.geometry, axis, index), colour, label});
-        qa::write_slice_overlay_png(g, outlines, c.run_dir.output_path("report/" + file),
-                                    fmt::format("{} slice {} (window {:.0f}/{:.0f} HU)", name, index, t.window_level_hu,
-                                                t.window_width_hu));
+        qa::write_slice_overlay_png(
+            g, outlines, c.run_dir.output_path("report/" + file),
+            fmt::format("{} slice {} (window {:.0f}/{:.0f} HU)", name, index, t.window_level_hu, t.window_width_hu));
         add(file, fmt::format("{} slice {} with the {} outlines", name, index, outline_names));
       }
     }
@@ -217,7 +220,8 @@ StageDefinition qa_images_stage() {
       for (const auto& [name, mesh] : surfaces) {
         const std::filesystem::path file = std::filesystem::path(reference) / (name + ".vtp");
         if (mesh->empty() || !std::filesystem::exists(file)) {
-          c.warnings.push_back(fmt::format("qa_images: reference_run {} has no {}.vtp; no distance map to it", reference, name));
+          c.warnings.push_back(
+              fmt::format("qa_images: reference_run {} has no {}.vtp; no distance map to it", reference, name));
           continue;
         }
         const surface::MeshDistanceField field(io::read_mesh(file));
@@ -235,7 +239,8 @@ StageDefinition qa_images_stage() {
         if (mesh->empty()) continue;
         surface::MeshDistanceOptions o;
         o.voxel_size_mm = surface::distance_voxel_size_mm(hu.geometry);
-        const surface::MeshDistanceResult r = surface::mesh_distance(*mesh, surface::reflect_mesh(*mesh, plane), o, c.progress);
+        const surface::MeshDistanceResult r =
+            surface::mesh_distance(*mesh, surface::reflect_mesh(*mesh, plane), o, c.progress);
         c.metrics["distance_to_mirror"][name] = r.to_json();
         distance_map(name, *mesh, r.vertex_distance_mm, "mirror", "its mirror image across the symmetry plane");
       }

@@ -35,9 +35,9 @@
 #include "rig/joint_truth_errors.h"
 #include "rig/naming_truth_errors.h"
 #include "rig/pneumatic_cavities.h"
-#include "volume/bone_cavity_fill.h"
 #include "rig/rig_model.h"
 #include "surface/surface_distance.h"
+#include "volume/bone_cavity_fill.h"
 #include "volume/crop.h"
 
 namespace ivorybill::pipeline::stages {
