@@ -86,15 +86,14 @@ class Namer {
     if (!taken(name)) out_.missing.push_back(name + ": " + reason);
   }
   // "" when piece i's length and build allow it to be bone `name`, else why not. Lengths are fractions of the body
-  // length: a limb bone is named only when its piece is at least 0.25 and at most 1.5 times its proportion in a
+  // length: a limb bone is named only when its piece is at least 0.4 and at most 1.5 times its proportion in a
   // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, femur 0.19, tibiotarsus 0.29,
   // tarsometatarsus 0.15 of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"): a
-  // shorter piece is a fragment (an olecranon cut off, 0.05), a longer one holds more than one bone. A quarter keeps
-  // a thin radius broken at 1 mm voxels (18 of its 70 mm on the sample phantom, 0.09). The ball joints' bones have no
-  // shortest length: their rules take the piece at the shoulder or the largest at the hip, and a fragment there is
-  // the humeral or femoral head, which places the joint. The scapula is a blade: its volume is
-  // at most 0.22 of its length squared (0.12 in the specimen; a humerus lying along the column is 0.39).
-  // at most 0.22 of its length squared (0.12 in the specimen; a humerus lying along the column is 0.39).
+  // shorter piece is a fragment, a longer one holds more than one bone. The humerus, femur, radius and ulna have no
+  // shortest length: their rules take the piece at the shoulder, the largest at the hip and the pieces at the elbow,
+  // and a fragment there is that bone's (the humeral or femoral head, which places the ball joint; a radius broken to
+  // 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5; an olecranon cut off the ulna). The scapula is a
+  // blade: its volume is at most 0.22 of its length squared (0.12 in the specimen; a humerus along the column 0.39).
   std::string implausible_as(int i, const std::string& name) const {
     static const std::map<std::string, double> proportion = {
         {"humerus", 0.33}, {"radius", 0.35},      {"ulna", 0.36},           {"carpometacarpus", 0.19},
@@ -102,10 +101,11 @@ class Namer {
     const std::string bone = name.size() > 2 && name[1] == '_' ? name.substr(2) : name;
     const double length = f(i).length_mm, fraction = length / L_;
     if (const auto it = proportion.find(bone); it != proportion.end()) {
-      const bool ball_joint_bone = bone == "humerus" || bone == "femur";
-      if (!ball_joint_bone && fraction < 0.25 * it->second)
+      // Bones whose rules take the piece at their joint have no shortest length (see above).
+      const bool any_length = bone == "humerus" || bone == "femur" || bone == "radius" || bone == "ulna";
+      if (!any_length && fraction < 0.4 * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: a fragment (a {} is at least {:.2f})", length, fraction,
-                           bone, 0.25 * it->second);
+                           bone, 0.4 * it->second);
       if (fraction > 1.5 * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: more than one bone (a {} is at most {:.2f})", length,
                            fraction, bone, 1.5 * it->second);
@@ -603,13 +603,8 @@ class Namer {
     const std::string s = side > 0 ? "l_" : "r_";
     const double g = o_.max_joint_gap_mm;
     if (taken(s + smaller) && taken(s + larger)) return;
-    // Only pieces whose length fits one of the two bones: a short thick fragment at the joint (an olecranon cut off
-    // by a thickness jump) would otherwise be taken for the thicker bone, and the bone itself for its fragment.
-    const auto fits = [&](int i) {
-      return implausible_as(i, s + smaller).empty() || implausible_as(i, s + larger).empty();
-    };
     std::vector<int> near =
-        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g && (!also || also(i)) && fits(i); },
+        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g && (!also || also(i)); },
                [&](int i) { return gap_to(i, from); });
     const int want = !taken(s + smaller) + !taken(s + larger);
     if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));

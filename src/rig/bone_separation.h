@@ -76,9 +76,12 @@ struct BoneSeparationOptions {
   // A part split off by a jump alone and smaller than this (voxels) goes back to its neighbour.
   double min_jump_piece_voxels = 150.0;
   // A limb piece whose centreline turns sharper than this is cut there (bend_split.h): bones that touch at a
-  // joint with no gap at the scan's resolution. 70: a tucked wing's folds turn about 150 deg, knee and ankle 50-90;
-  // at 40 a cut through the sample phantom's right shoulder took 9 % of the humerus. 0: off.
-  double bend_turn_deg = 70.0;
+  // joint with no gap at the scan's resolution. Off (0) by default: on the phantom family's true bone masks it
+  // doubles the wing bones named (20 -> 35 of 48 at 70 deg), but on the sample phantom's CT a cut across the right
+  // shoulder moves the right wrist's functional line from 0.8 to 1.7 voxels; the cut lies across the geodesic
+  // level set, not yet at the articular constriction. 70 is the value measured (a tucked wing's folds turn about
+  // 150 deg, knee and ankle 50-90).
+  double bend_turn_deg = 0.0;
   double midline_fraction = 0.05;     // a piece whose centroid is within this fraction of the body length
                                       // of the midsagittal plane is a midline (axial) bone
   double max_joint_gap_mm = 8.0;      // bones of a chain (shoulder-humerus-forearm-hand-digits, hip-...-toes)
