@@ -94,7 +94,13 @@ INSTANTIATE_TEST_SUITE_P(
         WingCase{phantom::Pose::spread, Axis::dorsal, 45.0}, WingCase{phantom::Pose::spread, Axis::dorsal, 70.0},
         WingCase{phantom::Pose::tucked, Axis::anterior, 20.0}, WingCase{phantom::Pose::tucked, Axis::anterior, 45.0},
         WingCase{phantom::Pose::tucked, Axis::anterior, 70.0}, WingCase{phantom::Pose::tucked, Axis::dorsal, 20.0},
-        WingCase{phantom::Pose::tucked, Axis::dorsal, 45.0}, WingCase{phantom::Pose::tucked, Axis::dorsal, 70.0}));
+        WingCase{phantom::Pose::tucked, Axis::dorsal, 45.0}, WingCase{phantom::Pose::tucked, Axis::dorsal, 70.0}),
+    [](const ::testing::TestParamInfo<WingCase>& info) {
+      std::string name = case_name(info.param);  // "spread raised 20 deg" -> "spread_raised_20_deg"
+      for (char& ch : name)
+        if (ch == ' ') ch = '_';
+      return name;
+    });
 
 TEST(SymmetryAsymmetric, WingRemovedLeavesThePlaneAndShowsTheIntactWing) {
   for (auto pose : {phantom::Pose::spread, phantom::Pose::tucked}) {
