@@ -104,30 +104,37 @@ std::string OptionSpec::allowed() const {
 }
 
 OptionSpec boolean_option(std::string key, bool def, std::string help) {
-  return {std::move(key), OptionType::boolean, def, -INFINITY, INFINITY, {}, "", std::move(help)};
+  return {std::move(key), OptionType::boolean, def, -INFINITY, INFINITY, {}, "", std::move(help), {}};
 }
 OptionSpec integer_option(std::string key, std::int64_t def, double min, double max, std::string unit,
                           std::string help) {
-  return {std::move(key), OptionType::integer, def, min, max, {}, std::move(unit), std::move(help)};
+  return {std::move(key), OptionType::integer, def, min, max, {}, std::move(unit), std::move(help), {}};
 }
 OptionSpec number_option(std::string key, double def, double min, double max, std::string unit, std::string help) {
-  return {std::move(key), OptionType::number, def, min, max, {}, std::move(unit), std::move(help)};
+  return {std::move(key), OptionType::number, def, min, max, {}, std::move(unit), std::move(help), {}};
 }
 OptionSpec optional_number_option(std::string key, double min, double max, std::string unit, std::string help) {
-  return {std::move(key), OptionType::number, std::monostate{}, min, max, {}, std::move(unit), std::move(help)};
+  return {std::move(key), OptionType::number, std::monostate{}, min, max, {}, std::move(unit), std::move(help), {}};
 }
 OptionSpec text_option(std::string key, std::string def, std::string help) {
-  return {std::move(key), OptionType::text, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
+  return {std::move(key), OptionType::text, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help), {}};
 }
 OptionSpec choice_option(std::string key, std::string def, std::vector<std::string> choices, std::string help) {
-  return {std::move(key), OptionType::choice, std::move(def), -INFINITY, INFINITY, std::move(choices), "",
-          std::move(help)};
+  return {std::move(key),
+          OptionType::choice,
+          std::move(def),
+          -INFINITY,
+          INFINITY,
+          std::move(choices),
+          "",
+          std::move(help),
+          {}};
 }
 OptionSpec input_path_option(std::string key, std::string help) {
-  return {std::move(key), OptionType::input_path, std::string(), -INFINITY, INFINITY, {}, "", std::move(help)};
+  return {std::move(key), OptionType::input_path, std::string(), -INFINITY, INFINITY, {}, "", std::move(help), {}};
 }
 OptionSpec output_file_option(std::string key, std::string def, std::string help) {
-  return {std::move(key), OptionType::output_file, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help)};
+  return {std::move(key), OptionType::output_file, std::move(def), -INFINITY, INFINITY, {}, "", std::move(help), {}};
 }
 OptionSpec choice_or_fields_option(std::string key, std::string def, std::vector<std::string> choices,
                                    std::vector<std::string> fields, double min, double max, std::string unit,
@@ -143,7 +150,8 @@ OptionSpec choice_or_fields_option(std::string key, std::string def, std::vector
           std::move(fields)};
 }
 OptionSpec optional_triplet_option(std::string key, double min, double max, std::string unit, std::string help) {
-  return {std::move(key), OptionType::number_triplet, std::monostate{}, min, max, {}, std::move(unit), std::move(help)};
+  return {
+      std::move(key), OptionType::number_triplet, std::monostate{}, min, max, {}, std::move(unit), std::move(help), {}};
 }
 
 std::string output_file_problem(const std::string& name) {
