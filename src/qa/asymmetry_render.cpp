@@ -123,35 +123,9 @@ void add_colour_bar(vtkRenderer* renderer, const RenderOptions& o, double thresh
   const double width = std::min(260.0, 0.35 * o.width), height = 12;
   const double x1 = o.width - 20, x0 = x1 - width, y0 = 36, y1 = y0 + height;
   renderer->AddActor2D(detail::rect_actor(x0 - 8, y0 - 21, x1 + 6, y1 + 20, o.background));
-  vtkNew<vtkPoints> pts;
-  vtkNew<vtkCellArray> quads;
-  vtkNew<vtkUnsignedCharArray> colours;
-  colours->SetNumberOfComponents(3);
-  for (int i = 0; i < kTableSize; ++i) {
-    const double a = x0 + width * i / kTableSize, b = x0 + width * (i + 1) / kTableSize;
-    const vtkIdType base = pts->GetNumberOfPoints();
-    pts->InsertNextPoint(a, y0, 0);
-    pts->InsertNextPoint(b, y0, 0);
-    pts->InsertNextPoint(b, y1, 0);
-    pts->InsertNextPoint(a, y1, 0);
-    vtkIdType ids[4] = {base, base + 1, base + 2, base + 3};
-    quads->InsertNextCell(4, ids);
-    const Rgb8 c = to_rgb8(asymmetry_colour(max_mm * (i + 0.5) / kTableSize, threshold, max_mm));
-    const unsigned char rgb[3] = {c.r, c.g, c.b};
-    colours->InsertNextTypedTuple(rgb);
-  }
-  vtkNew<vtkPolyData> poly;
-  poly->SetPoints(pts);
-  poly->SetPolys(quads);
-  poly->GetCellData()->SetScalars(colours);
-  vtkNew<vtkPolyDataMapper2D> mapper;
-  mapper->SetInputData(poly);
-  mapper->SetScalarModeToUseCellData();
-  mapper->SetColorModeToDirectScalars();
-  mapper->ScalarVisibilityOn();
-  vtkNew<vtkActor2D> bar;
-  bar->SetMapper(mapper);
-  renderer->AddActor2D(bar);
+  renderer->AddActor2D(detail::colour_strips_actor(x0, y0, x1, y1, kTableSize, [&](int i) {
+    return asymmetry_colour(max_mm * (i + 0.5) / kTableSize, threshold, max_mm);
+  }));
   using detail::kInk;
   const double ticks[3] = {0.0, threshold, max_mm};
   for (int k = 0; k < 3; ++k) {

@@ -71,36 +71,10 @@ void add_colour_bar(vtkRenderer* renderer, const RenderOptions& o, bool signed_m
   // A backdrop in the background colour keeps the bar and its labels readable where the mesh reaches
   // the corner (small pictures).
   renderer->AddActor2D(detail::rect_actor(x0 - 8, y0 - 21, x1 + 6, y1 + 20, o.background));
-  vtkNew<vtkPoints> pts;
-  vtkNew<vtkCellArray> quads;
-  vtkNew<vtkUnsignedCharArray> colours;
-  colours->SetNumberOfComponents(3);
-  for (int i = 0; i < kTableSize; ++i) {
-    const double a = x0 + width * i / kTableSize, b = x0 + width * (i + 1) / kTableSize;
-    const vtkIdType base = pts->GetNumberOfPoints();
-    pts->InsertNextPoint(a, y0, 0);
-    pts->InsertNextPoint(b, y0, 0);
-    pts->InsertNextPoint(b, y1, 0);
-    pts->InsertNextPoint(a, y1, 0);
-    vtkIdType ids[4] = {base, base + 1, base + 2, base + 3};
-    quads->InsertNextCell(4, ids);
+  renderer->AddActor2D(detail::colour_strips_actor(x0, y0, x1, y1, kTableSize, [&](int i) {
     const double t = static_cast<double>(i) / (kTableSize - 1);
-    const Rgb8 c = to_rgb8(signed_map ? cool_warm(t) : viridis(t));
-    const unsigned char rgb[3] = {c.r, c.g, c.b};
-    colours->InsertNextTypedTuple(rgb);
-  }
-  vtkNew<vtkPolyData> poly;
-  poly->SetPoints(pts);
-  poly->SetPolys(quads);
-  poly->GetCellData()->SetScalars(colours);
-  vtkNew<vtkPolyDataMapper2D> mapper;
-  mapper->SetInputData(poly);
-  mapper->SetScalarModeToUseCellData();
-  mapper->SetColorModeToDirectScalars();
-  mapper->ScalarVisibilityOn();
-  vtkNew<vtkActor2D> bar;
-  bar->SetMapper(mapper);
-  renderer->AddActor2D(bar);
+    return signed_map ? cool_warm(t) : viridis(t);
+  }));
 
   using detail::kInk;
   using detail::text_actor;

@@ -11,6 +11,7 @@
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
 #include <vtkCommand.h>
 #include <vtkImageData.h>
 #include <vtkLight.h>
@@ -21,6 +22,7 @@
 #include <vtkProperty2D.h>
 #include <vtkRenderWindow.h>
 #include <vtkTextProperty.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
 
 #include "qa/scale_bar.h"
@@ -216,6 +218,39 @@ vtkSmartPointer<vtkActor2D> rect_actor(double x0, double y0, double x1, double y
   a->SetMapper(mapper);
   a->GetProperty()->SetColor(rgb.r, rgb.g, rgb.b);
   return a;
+}
+
+vtkSmartPointer<vtkActor2D> colour_strips_actor(double x0, double y0, double x1, double y1, int strips,
+                                                const std::function<glm::dvec3(int)>& colour) {
+  vtkNew<vtkPoints> pts;
+  vtkNew<vtkCellArray> quads;
+  vtkNew<vtkUnsignedCharArray> colours;
+  colours->SetNumberOfComponents(3);
+  for (int i = 0; i < strips; ++i) {
+    const double a = x0 + (x1 - x0) * i / strips, b = x0 + (x1 - x0) * (i + 1) / strips;
+    const vtkIdType base = pts->GetNumberOfPoints();
+    pts->InsertNextPoint(a, y0, 0);
+    pts->InsertNextPoint(b, y0, 0);
+    pts->InsertNextPoint(b, y1, 0);
+    pts->InsertNextPoint(a, y1, 0);
+    vtkIdType ids[4] = {base, base + 1, base + 2, base + 3};
+    quads->InsertNextCell(4, ids);
+    const Rgb8 c = to_rgb8(colour(i));
+    const unsigned char rgb[3] = {c.r, c.g, c.b};
+    colours->InsertNextTypedTuple(rgb);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(pts);
+  poly->SetPolys(quads);
+  poly->GetCellData()->SetScalars(colours);
+  vtkNew<vtkPolyDataMapper2D> mapper;
+  mapper->SetInputData(poly);
+  mapper->SetScalarModeToUseCellData();
+  mapper->SetColorModeToDirectScalars();
+  mapper->ScalarVisibilityOn();
+  auto bar = vtkSmartPointer<vtkActor2D>::New();
+  bar->SetMapper(mapper);
+  return bar;
 }
 
 void add_orientation_and_scale(vtkRenderer* renderer, const RenderOptions& o, const Framing& f) {

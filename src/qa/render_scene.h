@@ -3,6 +3,7 @@
 // lights, orientation words and scale bar and can be laid side by side or differenced.
 #pragma once
 
+#include <functional>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -47,6 +48,9 @@ vtkSmartPointer<vtkTextActor> text_actor(const std::string& text, int font_px, g
                                          int vjust, bool bold = false);
 // A filled rectangle in display pixels (origin bottom-left, as VTK's 2D overlay counts).
 vtkSmartPointer<vtkActor2D> rect_actor(double x0, double y0, double x1, double y1, glm::dvec3 rgb);
+// A colour bar's ramp: `strips` flat strips side by side from x0 to x1, strip i coloured colour(i) (RGB in 0...1).
+vtkSmartPointer<vtkActor2D> colour_strips_actor(double x0, double y0, double x1, double y1, int strips,
+                                                const std::function<glm::dvec3(int)>& colour);
 
 inline constexpr glm::dvec3 kInk{0.13, 0.13, 0.13}, kMutedInk{0.40, 0.40, 0.40};
 
