@@ -17,6 +17,7 @@
 #include "volume/connected_components.h"
 #include "volume/crop.h"
 #include "volume/fill_holes.h"
+#include "volume/mask_overlap.h"
 #include "volume/thin_structure_removal.h"
 #include "volume/threshold_mask.h"
 #include "volume/threshold_suggestion.h"
@@ -84,14 +85,9 @@ int main(int argc, char** argv) {
   }
   volume::fill_holes(truth_full);
   const LabelMap truth = volume::crop(truth_full, box);
-  auto dice = [&](const LabelMap& m) {
-    long long a = 0, b = 0, ab = 0;
-    for (std::size_t n = 0; n < m.voxels.size(); ++n) {
-      a += m.voxels[n] != 0;
-      b += truth.voxels[n] != 0;
-      ab += m.voxels[n] != 0 && truth.voxels[n] != 0;
-    }
-    return 2.0 * static_cast<double>(ab) / static_cast<double>(a + b);
+  auto dice = [&](const LabelMap& m) { return volume::dice_coefficient(m, truth); };
+  auto fraction_in = [&](const LabelMap& m, Tissue label) {
+    return volume::fraction_of_label_in(m, tissue, static_cast<std::uint8_t>(label));
   };
 
   o.air_hu = th.air_peak_hu;
@@ -99,15 +95,6 @@ int main(int argc, char** argv) {
   t = now();
   const volume::ThinStructureResult r = volume::remove_thin_structures(ct.volume, mask, o);
   const double removal_s = now() - t;
-  auto fraction_in = [&](const LabelMap& m, Tissue label) {
-    long long all = 0, in = 0;
-    for (std::size_t n = 0; n < m.voxels.size(); ++n)
-      if (tissue.voxels[n] == static_cast<std::uint8_t>(label)) {
-        ++all;
-        in += m.voxels[n] != 0;
-      }
-    return all ? static_cast<double>(in) / static_cast<double>(all) : 0.0;
-  };
   const auto& g = ct.volume.geometry;
   std::printf(
       "{\"dims\": [%lld, %lld, %lld], \"spacing_mm\": [%.4f, %.4f, %.4f], \"dice_before\": %.4f, "

@@ -10,6 +10,7 @@
 #include "volume/connected_components.h"
 #include "volume/crop.h"
 #include "volume/fill_holes.h"
+#include "volume/mask_overlap.h"
 #include "volume/thin_structure_removal.h"
 #include "volume/threshold_mask.h"
 #include "volume/threshold_suggestion.h"
@@ -58,23 +59,9 @@ Scores run(phantom::Pose pose, phantom::Preset preset = phantom::Preset::sample,
   Scores s;
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.removed_mm3 = r.removed_mm3;
-  auto dice = [&](const LabelMap& m) {
-    long long a = 0, b = 0, ab = 0;
-    for (std::size_t n = 0; n < m.voxels.size(); ++n) {
-      a += m.voxels[n] != 0;
-      b += truth.voxels[n] != 0;
-      ab += m.voxels[n] != 0 && truth.voxels[n] != 0;
-    }
-    return 2.0 * ab / static_cast<double>(a + b);
-  };
+  auto dice = [&](const LabelMap& m) { return volume::dice_coefficient(m, truth); };
   auto fraction_in = [&](const LabelMap& m, Tissue label) {
-    long long all = 0, in = 0;
-    for (std::size_t n = 0; n < m.voxels.size(); ++n)
-      if (tissue.voxels[n] == static_cast<std::uint8_t>(label)) {
-        ++all;
-        in += m.voxels[n] != 0;
-      }
-    return all ? static_cast<double>(in) / static_cast<double>(all) : 0.0;
+    return volume::fraction_of_label_in(m, tissue, static_cast<std::uint8_t>(label));
   };
   s.dice_before = dice(before);
   s.dice_after = dice(mask);

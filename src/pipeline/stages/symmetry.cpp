@@ -147,33 +147,38 @@ StageDefinition symmetry_stage() {
       "asymmetry and its regions; optionally mirror one side -> symmetry.json, report/symmetry_asymmetry.png";
   s.consumes = {"volume", "skin_mesh", "skeleton_mesh"};
   s.produces = {"symmetry_plane", "skin_mesh", "skeleton_mesh"};  // the meshes are replaced only when mirroring
+  // Defaults are the library's (one place for them).
+  const surface::SymmetryPlaneOptions d;
   s.options = {
       choice_option("meshes", "both", {"both", "skin", "skeleton"}, "which meshes the plane is fitted to"),
-      integer_option("iterations", 40, 1, 1000, "", "ICP rounds at most (closest points found again each round)"),
-      integer_option("max_points", 20000, 100, 1e7, "", "sample vertices in the fit"),
-      number_option("robust_loss_scale_voxels", 1.0, 0.01, 100.0, "voxels",
+      integer_option("iterations", d.max_iterations, 1, 1000, "",
+                     "ICP rounds at most (closest points found again each round)"),
+      integer_option("max_points", d.max_points, 100, 1e7, "", "sample vertices in the fit"),
+      number_option("robust_loss_scale_voxels", d.robust_loss_scale_voxels, 0.01, 100.0, "voxels",
                     "Cauchy loss scale of the inliers' residuals"),
       number_option(
-          "inlier_distance_voxels", 2.0, 0.1, 100.0, "voxels",
+          "inlier_distance_voxels", d.inlier_distance_voxels, 0.1, 100.0, "voxels",
           "a sample is symmetric when its mirror image lies this close to the surface (normals within 45 deg)"),
-      number_option("min_inlier_fraction", 0.25, 0.01, 1.0, "",
+      number_option("min_inlier_fraction", d.min_inlier_fraction, 0.01, 1.0, "",
                     "no detectable symmetry (the run fails) when fewer samples than this are symmetric"),
       number_option(
-          "max_inlier_spread", 0.4, 0.01, 1.0, "",
+          "max_inlier_spread", d.max_inlier_spread, 0.01, 1.0, "",
           "no detectable symmetry (the run fails) when the symmetric samples' RMS mirror distance exceeds this "
           "fraction of inlier_distance_voxels"),
       number_option(
-          "ambiguity_ratio", 0.85, 0.01, 1.0, "",
+          "ambiguity_ratio", d.ambiguity_ratio, 0.01, 1.0, "",
           "ambiguous (the run fails) when a second plane > 15 deg away has this fraction of the best's inliers"),
-      number_option("min_body_inlier_fraction", 0.5, 0.0, 1.0, "",
+      number_option("min_body_inlier_fraction", d.min_body_inlier_fraction, 0.0, 1.0, "",
                     "trust: symmetric samples among the central half of the surface (body and head)"),
-      number_option("max_inlier_rms_voxels", 0.5, 0.01, 100.0, "voxels", "trust: RMS mirror distance of the inliers"),
-      number_option("max_instability_deg", 0.25, 0.001, 45.0, "deg",
+      number_option("max_inlier_rms_voxels", d.max_inlier_rms_voxels, 0.01, 100.0, "voxels",
+                    "trust: RMS mirror distance of the inliers"),
+      number_option("max_instability_deg", d.max_instability_deg, 0.001, 45.0, "deg",
                     "trust: largest turn of the plane when the fit is restarted 3 deg away"),
-      boolean_option("asymmetry", true, "distance of each mesh's vertices to its mirror image, and its regions"),
-      number_option("asymmetry_threshold_voxels", 2.0, 0.1, 100.0, "voxels",
+      boolean_option("asymmetry", d.compute_asymmetry,
+                     "distance of each mesh's vertices to its mirror image, and its regions"),
+      number_option("asymmetry_threshold_voxels", d.regions.threshold_voxels, 0.1, 100.0, "voxels",
                     "a vertex disagrees with its mirror image beyond this distance"),
-      number_option("asymmetry_min_region_voxels", 10.0, 0.0, 1e9, "voxel faces",
+      number_option("asymmetry_min_region_voxels", d.regions.min_area_voxels, 0.0, 1e9, "voxel faces",
                     "disagreeing regions smaller than this area are counted, not listed"),
       number_option("asymmetry_warning_fraction", 0.02, 0.0, 1.0, "",
                     "warn when more than this fraction of a mesh's area disagrees with its mirror image"),
