@@ -34,6 +34,13 @@ add_library(tetgen::tetgen UNKNOWN IMPORTED)
 set_target_properties(tetgen::tetgen PROPERTIES
   IMPORTED_LOCATION ${TETGEN_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES ${TETGEN_INCLUDE_DIR}
   INTERFACE_COMPILE_DEFINITIONS TETLIBRARY)
+# CHOLMOD (SuiteSparse, Debian libsuitesparse-dev, which Ceres already needs): the supernodal Cholesky of the
+# FEM solver's tangent. Its headers live in include/suitesparse.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+add_library(suitesparse::cholmod UNKNOWN IMPORTED)
+set_target_properties(suitesparse::cholmod PROPERTIES
+  IMPORTED_LOCATION ${CHOLMOD_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES ${CHOLMOD_INCLUDE_DIR})
 # meshoptimizer ships no CMake config on Debian 12.
 find_path(MESHOPTIMIZER_INCLUDE_DIR meshoptimizer.h REQUIRED)
 find_library(MESHOPTIMIZER_LIBRARY meshoptimizer REQUIRED)

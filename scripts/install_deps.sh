@@ -11,7 +11,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   # geometry and numerics: VTK, OpenVDB (+ Boost iostreams, TBB), CGAL (+ Eigen), TetGen, Ceres, GLM
   libvtk9-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
-  libcgal-dev libeigen3-dev libtet1.5-dev libceres-dev libglm-dev
+  libcgal-dev libeigen3-dev libtet1.5-dev libceres-dev libsuitesparse-dev libglm-dev
   # the tetgen command checks animation meshes for self-intersections (tetgen -d)
   tetgen
   # CalculiX (ccx 2.20) solves the FEM exports in tests/fem (skipped without it)

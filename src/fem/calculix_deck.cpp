@@ -64,10 +64,6 @@ std::string calculix_deck(const FemModel& m, const CalculixOptions& o) {
   for (const NeoHookean& mat : m.materials) check_name("material", mat.name, material_names);
   std::map<std::string, const NodeSet*> node_set;
   for (const NodeSet& s : m.node_sets) node_set[s.name] = &s;
-  for (const auto& [name, mask] : o.prescribed_components)
-    if (!node_set.count(name))
-      throw ConfigError(
-          fmt::format("CalculiX options: prescribed_components names node set '{}', which is not defined", name));
 
   std::string d;
   d.reserve(64 * (m.nodes.size() + m.tets.size()) + 4096);
@@ -118,9 +114,7 @@ std::string calculix_deck(const FemModel& m, const CalculixOptions& o) {
     if (k > 0 || !step.displacement_mm.empty()) {
       d += k == 0 ? "*BOUNDARY\n" : "*BOUNDARY, OP=NEW\n";
       for (const auto& [name, u] : step.displacement_mm) {
-        const auto mask_it = o.prescribed_components.find(name);
-        const std::array<bool, 3> mask =
-            mask_it == o.prescribed_components.end() ? std::array<bool, 3>{true, true, true} : mask_it->second;
+        const std::array<bool, 3> mask = m.components_of(name);
         const NodeSet& s = *node_set.at(name);
         for (std::size_t i = 0; i < s.nodes.size(); ++i)
           for (int c = 0; c < 3; ++c)

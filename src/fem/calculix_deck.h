@@ -26,10 +26,6 @@ struct CalculixOptions {
   // 0.005 and 0.01; the export's are tight so that ccx's answer can be compared with an analytic one.
   double residual_ratio = 1e-6;
   double correction_ratio = 1e-6;
-  // Which displacement components (x, y, z) the steps prescribe for a node set; a set not listed here has
-  // all three prescribed. A component that is not prescribed is left free (its value in the step is not
-  // written), e.g. {true, false, false} for a face held in x only, free to contract sideways.
-  std::map<std::string, std::array<bool, 3>> prescribed_components;
 };
 
 // Validates the model (fem::validate) and the options (ConfigError naming the field), and rejects names

@@ -1,6 +1,7 @@
 #include "fem/febio_feb.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <vector>
 
@@ -58,7 +59,9 @@ StepText step_conditions(const FemModel& m, std::size_t k, int load_controller, 
       if (it != previous->displacement_mm.end())
         for (std::size_t i = 0; i < value.size(); ++i) value[i] -= it->second[i];
     }
+    const std::array<bool, 3> prescribed = m.components_of(set);
     for (int a = 0; a < 3; ++a) {
+      if (!prescribed[static_cast<std::size_t>(a)]) continue;  // a free component gets no condition
       const std::string name = xml_escape(fmt::format("{}_{}_u{}", step.name, set, axes[a]));
       bool uniform = true;
       for (const glm::dvec3& u : value) uniform = uniform && u[a] == value.front()[a];

@@ -63,6 +63,10 @@ void validate(const FemModel& m) {
         throw InvalidInputError(fmt::format("FEM model: node set {} names node {} of {}", s.name, v, n));
     node_sets[s.name] = s.nodes.size();
   }
+  for (const auto& [set, mask] : m.prescribed_components)
+    if (!node_sets.count(set))
+      throw InvalidInputError(
+          fmt::format("FEM model: prescribed_components names node set '{}', which is not defined", set));
   for (const LoadStep& step : m.steps)
     for (const auto& [set, d] : step.displacement_mm) {
       const auto it = node_sets.find(set);

@@ -54,12 +54,21 @@ struct FemModel {
   std::vector<NodeSet> node_sets;
   std::vector<NeoHookean> materials;
   std::vector<LoadStep> steps;
+  // Which displacement components (x, y, z) the steps prescribe for a node set; a set not listed has all three
+  // prescribed. A component not prescribed is free, e.g. {true, false, false} for a face held in x only, free
+  // to contract sideways. Every exporter and the built-in solver read it.
+  std::map<std::string, std::array<bool, 3>> prescribed_components;
+  // The components a step prescribes for node set `name`.
+  std::array<bool, 3> components_of(const std::string& name) const {
+    const auto it = prescribed_components.find(name);
+    return it == prescribed_components.end() ? std::array<bool, 3>{true, true, true} : it->second;
+  }
 };
 
 // Throws InvalidInputError naming what is wrong: a tetrahedron with an index out of range or a non-positive
 // signed volume (its index and volume), an element in no set or in two, a set naming an unknown material,
-// a node set with a node out of range, a material with a non-positive C10 or D1, a step naming an unknown
-// node set or giving the wrong number of displacements, non-finite numbers.
+// a node set with a node out of range, prescribed components for an unknown node set, a material with a non-positive
+// C10 or D1, a step naming an unknown node set or giving the wrong number of displacements, non-finite numbers.
 void validate(const FemModel& model);
 
 // Signed volume of tetrahedron t (mm^3).

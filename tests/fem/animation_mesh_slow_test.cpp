@@ -50,11 +50,12 @@ TEST(AnimationMeshSample, SmoothDecimateRepairPassesTetgen) {
     EXPECT_TRUE(t.detect_ran) << t.error;
     EXPECT_TRUE(t.self_intersection_free) << t.intersecting_triangles.size() << " intersecting triangles";
     RecordProperty(std::string(k.name) + "_smoothing_change", std::to_string(s.relative_change));
-    std::printf("%s: smoothing %+.4f %%, %lld comps (%lld corrected); repair %s; total %+.4f %%; repair %.2f s, "
-                "tetgen -d %.2f s, %zu intersecting\n",
-                k.name, 100 * s.relative_change, static_cast<long long>(s.components),
-                static_cast<long long>(s.corrected_components), rep.report.to_json().dump().c_str(), 100 * change,
-                rep.report.seconds, t.detect_seconds, t.intersecting_triangles.size());
+    std::printf(
+        "%s: smoothing %+.4f %%, %lld comps (%lld corrected); repair %s; total %+.4f %%; repair %.2f s, "
+        "tetgen -d %.2f s, %zu intersecting\n",
+        k.name, 100 * s.relative_change, static_cast<long long>(s.components),
+        static_cast<long long>(s.corrected_components), rep.report.to_json().dump().c_str(), 100 * change,
+        rep.report.seconds, t.detect_seconds, t.intersecting_triangles.size());
   }
 }
 

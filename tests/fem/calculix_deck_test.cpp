@@ -51,11 +51,11 @@ std::string error_of(const FemModel& m, const CalculixOptions& o = {}) {
 }
 
 TEST(CalculixDeck, WritesTheKeywordsInOrderWithOneBasedIds) {
-  const FemModel m = one_cube();
+  FemModel m = one_cube();
   CalculixOptions o;
   o.heading = "cube";
   o.max_increments = 50;
-  o.prescribed_components["XMAX"] = {true, false, false};
+  m.prescribed_components["XMAX"] = {true, false, false};
   const std::string deck = calculix_deck(m, o);
   const std::vector<std::string> keywords = {"*HEADING",
                                              "*NODE, NSET=NALL",
@@ -133,9 +133,9 @@ TEST(CalculixDeck, RefusesNamesCalculixCannotReadAndBadOptions) {
   o.min_increment = 0.5;
   EXPECT_THAT(error_of(m, o), HasSubstr("increments min 0.5 <= initial 0.1"));
   o = {};
-  o.prescribed_components["TIP"] = {true, true, true};
-  EXPECT_THAT(error_of(m, o), HasSubstr("node set 'TIP', which is not defined"));
-  o = {};
+  bad = m;
+  bad.prescribed_components["TIP"] = {true, true, true};
+  EXPECT_THAT(error_of(bad, o), HasSubstr("node set 'TIP', which is not defined"));
   o.max_increments = 0;
   EXPECT_THAT(error_of(m, o), HasSubstr("max_increments is 0"));
 }

@@ -112,9 +112,9 @@ TEST(CalculixRun, FreeUniaxialStretchContractsAsTheNeoHookeanLaw) {
                {"PIN", {glm::dvec3(0.0)}},
                {"ROLL", {glm::dvec3(0.0)}}}}};
   CalculixOptions o;
-  o.prescribed_components["XMIN"] = {true, false, false};
-  o.prescribed_components["XMAX"] = {true, false, false};
-  o.prescribed_components["ROLL"] = {false, false, true};
+  m.prescribed_components["XMIN"] = {true, false, false};
+  m.prescribed_components["XMAX"] = {true, false, false};
+  m.prescribed_components["ROLL"] = {false, false, true};
 
   CalculixResults r;
   try {

@@ -63,9 +63,11 @@ TEST(TetgenCheck, BadInput) {
 int tetgen_command_pairs(const TriMesh& mesh, const ivorybill::testing::ScratchDir& dir, const std::string& name) {
   const auto off = dir / (name + ".off");
   io::write_mesh(off, mesh, io::MeshFormat::off, {{"units", "mm"}});
-  const auto r = ivorybill::testing::run_command("cd '" + dir.path().string() + "' && tetgen -d '" + off.string() + "' 2>&1");
+  const auto r =
+      ivorybill::testing::run_command("cd '" + dir.path().string() + "' && tetgen -d '" + off.string() + "' 2>&1");
   std::smatch m;
-  if (std::regex_search(r.output, m, std::regex("Found ([0-9]+) pairs of faces are intersecting"))) return std::stoi(m[1]);
+  if (std::regex_search(r.output, m, std::regex("Found ([0-9]+) pairs of faces are intersecting")))
+    return std::stoi(m[1]);
   if (r.output.find("No faces are intersecting") != std::string::npos) return 0;
   ADD_FAILURE() << "unexpected tetgen output (exit " << r.exit_code << "):\n" << r.output;
   return -1;
