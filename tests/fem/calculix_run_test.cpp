@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "fem/calculix_deck.h"
 #include "fem/calculix_results.h"
+#include "fem/static_solver.h"
 #include "support/test_support.h"
 #include "tet_box.h"
 
@@ -145,6 +146,74 @@ TEST(CalculixRun, FreeUniaxialStretchContractsAsTheNeoHookeanLaw) {
   EXPECT_NEAR(corner.y, expected, 1e-3 * std::abs(expected));
   EXPECT_NEAR(corner.z, expected, 1e-3 * std::abs(expected));
   EXPECT_NEAR(force, expected_force, 1e-5 * expected_force);
+}
+
+}  // namespace
+}  // namespace ivorybill::fem
+
+namespace ivorybill::fem {
+namespace {
+
+// The same non-homogeneous model solved by ccx and by the built-in solver: a two-material bar (TetGen's
+// irregular mesh would do as well; the Kuhn mesh keeps node sets exact), one end held, the other pulled,
+// lifted and turned 30 degrees in two steps, the sides free. Both minimise the same energy on the same
+// C3D4 elements, so they agree to their convergence tolerances and ccx's 7 printed digits.
+TEST(CalculixRun, BuiltInSolverMatchesCalculixOnANonHomogeneousModel) {
+  if (!have_ccx()) GTEST_SKIP() << "ccx (CalculiX, Debian package calculix-ccx) is not on PATH";
+  const glm::ivec3 cells(8, 3, 2);
+  FemModel m = testing::tet_box({4.0, 1.5, 1.0}, cells, kMaterial);
+  // The far half is a stiffer material: the field is not homogeneous even without the turn.
+  m.materials.push_back({"STIFF", 5.0 * kMaterial.c10_mpa, kMaterial.d1_per_mpa / 5.0, "[E] test material"});
+  ElementSet stiff{"STIFFHALF", {}, "STIFF"}, soft{"SOFTHALF", {}, kMaterial.name};
+  for (std::int32_t e : m.element_sets[0].elements) {
+    glm::dvec3 c(0.0);
+    for (std::int32_t n : m.tets[static_cast<std::size_t>(e)]) c += 0.25 * m.nodes[static_cast<std::size_t>(n)];
+    (c.x > 2.0 ? stiff : soft).elements.push_back(e);
+  }
+  m.element_sets = {soft, stiff};
+  const NodeSet held = testing::nodes_where(m, "HELD", 0, 0.0), moved = testing::nodes_where(m, "MOVED", 0, 4.0);
+  m.node_sets = {held, moved};
+  const glm::dvec3 centre(4.0, 0.75, 0.5);
+  for (int k = 1; k <= 2; ++k) {
+    const double angle = k * 15.0 * M_PI / 180.0, c = std::cos(angle), s = std::sin(angle);
+    std::vector<glm::dvec3> u;
+    for (std::int32_t n : moved.nodes) {
+      const glm::dvec3 r = m.nodes[static_cast<std::size_t>(n)] - centre;  // turned about the bar's axis
+      const glm::dvec3 turned(r.x, c * r.y - s * r.z, s * r.y + c * r.z);
+      u.push_back(turned - r + static_cast<double>(k) * glm::dvec3(0.4, 0.0, 0.3));
+    }
+    m.steps.push_back({"turn" + std::to_string(k),
+                       {{"HELD", std::vector<glm::dvec3>(held.nodes.size(), glm::dvec3(0.0))}, {"MOVED", u}}});
+  }
+  CalculixResults ccx;
+  try {
+    ccx = solve(calculix_deck(m));
+  } catch (const std::exception& e) {
+    FAIL() << e.what();
+  }
+  const StaticSolution ours = solve_static(m);
+  for (int step = 1; step <= 2; ++step) {
+    const CalculixFrame& theirs = ccx.end_of_step(step);
+    const StaticStepResult& mine = ours.steps[static_cast<std::size_t>(step - 1)];
+    double diff = 0.0, norm = 0.0;
+    for (std::size_t n = 0; n < m.nodes.size(); ++n) {
+      const glm::dvec3 d = mine.displacement_mm[n] - theirs.displacement_mm[n];
+      diff += glm::dot(d, d);
+      norm += glm::dot(theirs.displacement_mm[n], theirs.displacement_mm[n]);
+    }
+    const double relative_l2 = std::sqrt(diff / norm);
+    std::printf("[ vs ccx ] step %d: relative L2 displacement difference %.2e;", step, relative_l2);
+    EXPECT_LT(relative_l2, 1e-5);
+    for (const NodeSet& set : m.node_sets) {
+      glm::dvec3 f_mine(0.0), f_theirs = force_on(theirs, set);
+      for (std::int32_t n : set.nodes) f_mine += mine.reaction_force_n[static_cast<std::size_t>(n)];
+      const double relative = glm::length(f_mine - f_theirs) / glm::length(f_theirs);
+      std::printf(" %s force (%.5g, %.5g, %.5g) N, relative difference %.2e;", set.name.c_str(), f_theirs.x, f_theirs.y,
+                  f_theirs.z, relative);
+      EXPECT_LT(relative, 1e-4) << set.name;
+    }
+    std::printf("\n");
+  }
 }
 
 }  // namespace
