@@ -5,4 +5,4 @@
 file(GLOB IVORYBILL_FEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(ivorybill_fem ${IVORYBILL_FEM_SOURCES})
 target_link_libraries(ivorybill_fem PUBLIC ivorybill_core nlohmann_json::nlohmann_json Eigen3::Eigen
-  PRIVATE tetgen::tetgen suitesparse::cholmod fmt::fmt)
+  PRIVATE ivorybill_volume tetgen::tetgen suitesparse::cholmod fmt::fmt)

@@ -173,6 +173,8 @@ nlohmann::json TetMeshQuality::to_json() const {
           {"total_volume_mm3", total_volume_mm3},
           {"worst_radius_edge", worst_radius_edge},
           {"worst_min_dihedral_deg", worst_min_dihedral_deg},
+          {"above_radius_edge_bound", above_radius_edge_bound},
+          {"below_dihedral_bound", below_dihedral_bound},
           {"dihedral_histogram_10deg", dihedral_histogram},
           {"flipped", flipped},
           {"tetgen_seconds", tetgen_seconds},
@@ -180,7 +182,8 @@ nlohmann::json TetMeshQuality::to_json() const {
 }
 
 TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::vector<RegionSeed>& regions,
-                                     const TetMeshOptions& options) {
+                                     const TetMeshOptions& options,
+                                     const std::vector<std::array<std::int32_t, 3>>& interior_triangles) {
   const auto t_start = std::chrono::steady_clock::now();
   check_options(options);
   check_surface(closed_surface);
@@ -202,11 +205,21 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
                       seed.name, seed.point.x, seed.point.y, seed.point.z));
   }
 
+  // The piecewise linear complex TetGen meshes: the closed surface and the interior facets.
+  TriMesh plc = closed_surface;
+  for (const auto& t : interior_triangles) {
+    for (std::int32_t v : t)
+      if (v < 0 || static_cast<std::size_t>(v) >= plc.vertices.size())
+        throw InvalidInputError(
+            fmt::format("tet meshing: an interior triangle refers to vertex {} of {}", v, plc.vertices.size()));
+    plc.triangles.push_back(t);
+  }
+
   TetMeshResult result;
   result.switches = build_switches(options, regions);
   // TetGen 1.5's refinement ("pq") can crash on a self-intersecting surface instead of throwing its error 3, so
   // its intersection detection (-d), which does report, runs first.
-  const TetgenCheckResult check = tetgen_check(closed_surface);
+  const TetgenCheckResult check = tetgen_check(plc);
   if (!check.detect_ran)
     throw InvalidInputError(fmt::format("tet meshing: TetGen's intersection check failed: {} (switches \"{}\" not run)",
                                         check.error, result.switches));
@@ -214,10 +227,10 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
     throw InvalidInputError(fmt::format(
         "tet meshing: the surface intersects itself: TetGen -d finds {} of its {} triangles crossing or overlapping "
         "another (first: triangle {}); switches \"{}\" not run",
-        check.intersecting_triangles.size(), closed_surface.triangle_count(), check.intersecting_triangles.front(),
+        check.intersecting_triangles.size(), plc.triangle_count(), check.intersecting_triangles.front(),
         result.switches));
   tetgenio in, out;
-  fill_input(closed_surface, regions, in);
+  fill_input(plc, regions, in);
   const auto t_tetgen = std::chrono::steady_clock::now();
   try {
     tetrahedralize(result.switches.data(), &in, &out);
@@ -279,6 +292,9 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
     volumes[t] = volume;
     q.total_volume_mm3 += volume;
     q.worst_radius_edge = std::max(q.worst_radius_edge, shape.radius_edge);
+    q.above_radius_edge_bound += shape.radius_edge > options.max_radius_edge;
+    q.below_dihedral_bound +=
+        *std::min_element(shape.dihedral_deg.begin(), shape.dihedral_deg.end()) < options.min_dihedral_deg;
     for (double d : shape.dihedral_deg) {
       q.worst_min_dihedral_deg = std::min(q.worst_min_dihedral_deg, d);
       ++q.dihedral_histogram[static_cast<std::size_t>(std::clamp(static_cast<int>(d / 10.0), 0, kHistogramBins - 1))];

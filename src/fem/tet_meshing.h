@@ -4,6 +4,7 @@
 // with quality statistics computed from the tetrahedra themselves. TetGen stays inside this target.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -38,6 +39,9 @@ struct TetMeshQuality {
   double min_volume_mm3 = 0.0, max_volume_mm3 = 0.0, median_volume_mm3 = 0.0, total_volume_mm3 = 0.0;
   double worst_radius_edge = 0.0;       // the largest circumradius / shortest edge over the tetrahedra
   double worst_min_dihedral_deg = 0.0;  // the smallest dihedral angle over the tetrahedra
+  // Tetrahedra past the bounds asked (TetGen's bounds hold only where the input's angles allow: small angles
+  // between input segments, as a thin slab's rim walls have, leave a few worse tetrahedra near them).
+  std::int64_t above_radius_edge_bound = 0, below_dihedral_bound = 0;
   // Counts of all 6 dihedral angles of every tetrahedron in 10-degree bins: [0,10), [10,20), ..., [170,180].
   std::vector<std::int64_t> dihedral_histogram;
   std::int64_t flipped = 0;  // tetrahedra TetGen returned negatively oriented (their nodes 0 and 1 swapped)
@@ -60,7 +64,11 @@ struct TetMeshResult {
 // an open or non-manifold surface (an edge not shared by exactly two triangles), a seed outside the surface, or
 // TetGen's refusal (the reason in words and the switch string), or a tetrahedron of ~zero volume in the output;
 // ConfigError for options out of range; ResourceError when TetGen runs out of memory.
+// interior_triangles: facets inside the solid (indices into closed_surface.vertices) the mesh must conform to,
+// e.g. a membrane's mid-surface, so that no tetrahedron crosses them; they are not part of the closedness check,
+// but of the self-intersection check.
 TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::vector<RegionSeed>& regions,
-                                     const TetMeshOptions& options = {});
+                                     const TetMeshOptions& options = {},
+                                     const std::vector<std::array<std::int32_t, 3>>& interior_triangles = {});
 
 }  // namespace ivorybill::fem
