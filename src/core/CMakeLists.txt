@@ -1,5 +1,6 @@
 add_library(ivorybill_core
   atomic_file.cpp
+  contained_path.cpp
   hash.cpp
   label_boxes.cpp
   memory.cpp

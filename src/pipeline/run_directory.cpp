@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
+#include "core/contained_path.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/text.h"
@@ -76,7 +77,8 @@ RunDirectory::RunDirectory(std::filesystem::path dir, const std::string& config_
   if (!previous.is_null()) {
     for (const auto& o : previous.value("outputs", nlohmann::json::array())) {
       std::string rel = o.value("path", "");
-      if (!rel.empty() && output_file_problem(rel).empty()) std::filesystem::remove(dir_ / rel, ec);
+      if (!rel.empty() && output_file_problem(rel).empty() && lies_within((dir_ / rel).parent_path(), dir_))
+        std::filesystem::remove(dir_ / rel, ec);
     }
   }
 }
@@ -89,7 +91,20 @@ std::filesystem::path RunDirectory::output_path(const std::string& relative) con
   std::string why = output_file_problem(relative);
   if (!why.empty()) throw ConfigError(why);
   std::filesystem::path p = (dir_ / relative).lexically_normal();
+  // The name is inside lexically; a symlink on the way ("link/h.csv" with link -> /elsewhere), or the file
+  // itself being one, would still put the output elsewhere. Checked before its folder is made (which
+  // would follow the link) and again after, so a link made in between is caught as well.
+  auto check_inside = [&] {
+    if (!lies_within(p, dir_))
+      throw ConfigError(
+          fmt::format("output '{}' would be written to {}, outside the run directory {}, through a "
+                      "symlink; outputs stay inside the run directory (remove the link or choose "
+                      "another name)",
+                      relative, resolved_path(p).string(), resolved_path(dir_).string()));
+  };
+  check_inside();
   std::filesystem::create_directories(p.parent_path());
+  check_inside();
   return p;
 }
 

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
+#include "core/contained_path.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "pipeline/option_schema.h"
@@ -30,7 +31,10 @@ std::optional<qa::HistogramSeries> read_histogram(const std::filesystem::path& d
   for (const auto& s : manifest.value("config", nlohmann::json::object()).value("stages", nlohmann::json::array())) {
     if (s.value("stage", "") != "hu_statistics") continue;
     const std::string file = s["options"].value("histogram_file", "");
-    if (file.empty() || !output_file_problem(file).empty() || !std::filesystem::exists(dir / file)) return std::nullopt;
+    // A manifest is a file like any other: its names are held to the rule outputs were written by.
+    if (file.empty() || !output_file_problem(file).empty() || !lies_within(dir / file, dir) ||
+        !std::filesystem::exists(dir / file))
+      return std::nullopt;
     std::istringstream in(read_file(dir / file));
     std::string line;
     std::getline(in, line);  // header

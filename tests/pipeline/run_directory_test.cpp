@@ -89,6 +89,36 @@ TEST(RunDirectory, OutputPathsCannotEscape) {
   EXPECT_EQ(rd.output_path("a/../b.txt"), (dir.path() / "run/b.txt").lexically_normal());
 }
 
+// "link/h.csv" is inside lexically; with `link` a symlink out of the run directory it is not.
+TEST(RunDirectory, OutputPathsCannotEscapeThroughASymlink) {
+  ivorybill::testing::ScratchDir dir;
+  RunDirectory rd(dir / "run", "hash-a", "t", false);
+  std::filesystem::create_directories(dir / "elsewhere");
+  std::filesystem::create_directory_symlink(dir / "elsewhere", dir / "run/link");
+  try {
+    rd.write_output("link/h.csv", "bins\n");
+    ADD_FAILURE() << "wrote through the symlink";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("output 'link/h.csv' would be written to " +
+                                               std::filesystem::canonical(dir / "elsewhere").string() + "/h.csv"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("outside the run directory"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "elsewhere/h.csv"));
+  // A deeper folder under the link, which output_path would otherwise create outside, is refused too.
+  EXPECT_THROW(rd.output_path("link/new/h.csv"), ConfigError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "elsewhere/new"));
+  // The output file itself a symlink out.
+  ivorybill::testing::write_text(dir / "elsewhere/target.csv", "theirs\n");
+  std::filesystem::create_symlink(dir / "elsewhere/target.csv", dir / "run/h.csv");
+  EXPECT_THROW(rd.write_output("h.csv", "bins\n"), ConfigError);
+  EXPECT_EQ(read_file(dir / "elsewhere/target.csv"), "theirs\n");
+  // A symlink that stays inside the run directory is fine.
+  std::filesystem::create_directories(dir / "run/real");
+  std::filesystem::create_directory_symlink("real", dir / "run/inner");
+  rd.write_output("inner/h.csv", "bins\n");
+  EXPECT_EQ(read_file(dir / "run/real/h.csv"), "bins\n");
+}
+
 TEST(RunDirectory, InvalidManifestIsNotAFinishedRun) {
   ivorybill::testing::ScratchDir dir;
   ivorybill::testing::write_text(dir / "run/manifest.json", "{ truncated");
