@@ -5,9 +5,14 @@
 #include <cstdlib>
 #include <map>
 #include <regex>
+#include <sstream>
+#include <unordered_map>
+#include <vector>
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text.h"
 
@@ -22,6 +27,101 @@ void ConfigProblems::throw_if_any() const {
   std::string msg = fmt::format("{} problem{} in the {}:", items_.size(), items_.size() == 1 ? "" : "s", what_);
   for (const auto& i : items_) msg += "\n  " + i;
   throw ConfigError(msg);
+}
+
+namespace {
+
+// Counts the nodes of a document as they arrive from the parser, an alias as the size of the node it
+// names (kept per anchor when that node ends), and stops at the first event past a bound.
+class ExpansionCounter : public YAML::EventHandler {
+ public:
+  explicit ExpansionCounter(std::string source) : source_(std::move(source)) {}
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override { leaf(mark, anchor); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    auto it = sizes_.find(anchor);
+    add(mark, it == sizes_.end() ? 1 : it->second, true);
+  }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor, const std::string&) override {
+    leaf(mark, anchor);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    open(mark, anchor);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value) override {
+    open(mark, anchor);
+  }
+  void OnMapEnd() override { close(); }
+
+ private:
+  struct Open {
+    YAML::anchor_t anchor;
+    std::uint64_t nodes_before;
+  };
+  void leaf(const YAML::Mark& mark, YAML::anchor_t anchor) {
+    add(mark, 1, false);
+    if (anchor != YAML::NullAnchor) sizes_[anchor] = 1;
+  }
+  void open(const YAML::Mark& mark, YAML::anchor_t anchor) {
+    if (static_cast<int>(open_.size()) >= kMaxConfigDepth)
+      throw ConfigError(
+          fmt::format("{}:{}: mappings and lists are nested more than {} deep; a configuration is "
+                      "refused past that limit",
+                      source_, mark.line + 1, kMaxConfigDepth));
+    open_.push_back({anchor, nodes_});
+    add(mark, 1, false);
+  }
+  void close() {
+    if (open_.empty()) return;
+    const Open o = open_.back();
+    open_.pop_back();
+    if (o.anchor != YAML::NullAnchor) sizes_[o.anchor] = nodes_ - o.nodes_before;
+  }
+  void add(const YAML::Mark& mark, std::uint64_t n, bool alias) {
+    nodes_ += n;
+    if (nodes_ > kMaxConfigNodes)
+      throw ConfigError(fmt::format(
+          "{}:{}: the document expands to more than {} nodes{}; a configuration is refused past that limit (YAML "
+          "aliases that refer to each other multiply the nodes: write the values out, or alias less)",
+          source_, mark.line + 1, kMaxConfigNodes,
+          alias ? " with the alias here counted as the nodes it repeats" : ""));
+  }
+
+  std::string source_;
+  std::vector<Open> open_;
+  std::unordered_map<YAML::anchor_t, std::uint64_t> sizes_;
+  std::uint64_t nodes_ = 0;
+};
+
+}  // namespace
+
+YAML::Node load_config_yaml(const std::string& text, const std::string& source) {
+  if (text.size() > kMaxConfigBytes)
+    throw ConfigError(fmt::format("{}: {} bytes; a configuration is refused past the limit of {} bytes", source,
+                                  text.size(), kMaxConfigBytes));
+  try {
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    ExpansionCounter counter(source);
+    parser.HandleNextDocument(counter);
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", source, e.mark.line + 1, e.msg));
+  }
+}
+
+YAML::Node load_config_file(const std::filesystem::path& file) {
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(file, ec);
+  if (!ec && bytes > kMaxConfigBytes)
+    throw ConfigError(fmt::format("{}: {} bytes; a configuration is refused past the limit of {} bytes", file.string(),
+                                  bytes, kMaxConfigBytes));
+  return load_config_yaml(read_file(file), file.string());
 }
 
 void find_duplicate_keys(const YAML::Node& node, const std::string& path, ConfigProblems& problems) {

@@ -37,6 +37,21 @@ class ConfigProblems {
   std::vector<std::string> items_;
 };
 
+// Bounds on a configuration document, far above any real one (the bundled pipelines are under 5 kB and
+// 300 nodes) and far below what would keep the reader busy: YAML aliases copy a node by reference, so ten
+// anchors that each alias the one before nine times expand to 9^10 nodes from 300 bytes, and every walk
+// over the document (duplicate keys, options) then visits each of them.
+inline constexpr std::uint64_t kMaxConfigBytes = 1u << 20;  // bytes of the file
+inline constexpr std::uint64_t kMaxConfigNodes = 100000;    // nodes, every alias counted as what it expands to
+inline constexpr int kMaxConfigDepth = 64;                  // nested mappings and lists
+
+// Parses the first YAML document of `text` (read from `source`, named in messages) after checking it
+// against the bounds above in one pass over its events, aliases counted by the size of what they name.
+// ConfigError naming the source, the line and the limit when a bound is passed or the text is not YAML.
+YAML::Node load_config_yaml(const std::string& text, const std::string& source);
+// The same for a file, whose size is checked before it is read.
+YAML::Node load_config_file(const std::filesystem::path& file);
+
 // A key given twice in one map is a problem (first line named); recurses into maps and lists.
 void find_duplicate_keys(const YAML::Node& node, const std::string& path, ConfigProblems& problems);
 

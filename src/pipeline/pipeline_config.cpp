@@ -120,12 +120,7 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
   const std::filesystem::path base = config.file.parent_path();
   ConfigProblems problems(file.string(), "pipeline configuration");
 
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_file(file));
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", file.string(), e.mark.line + 1, e.msg));
-  }
+  YAML::Node root = load_config_file(file);
   if (!root.IsMap())
     throw ConfigError(fmt::format("{}: a pipeline file is a mapping with keys {}", file.string(),
                                   join_alternatives(kTopLevelKeys, ", ")));

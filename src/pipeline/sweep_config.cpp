@@ -452,11 +452,7 @@ struct SweepFile {
 
 // Parses the file; not YAML or not a mapping ends the reading at once.
 void read_root(SweepFile& f) {
-  try {
-    f.root = YAML::Load(read_file(f.file));
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", f.file.string(), e.mark.line + 1, e.msg));
-  }
+  f.root = load_config_file(f.file);
   if (!f.root.IsMap())
     throw ConfigError(fmt::format("{}: a sweep file is a mapping with keys {}", f.file.string(),
                                   join_alternatives(kTopLevelKeys, ", ")));

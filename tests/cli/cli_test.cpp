@@ -119,6 +119,45 @@ TEST_F(CliRun, InputOverrideAndOtherConfigNeedsForce) {
   EXPECT_THAT(missing.output, HasSubstr("nope.nrrd does not exist"));
 }
 
+// Ten anchors aliasing each other nine times (9^10 nodes) once kept `run` busy for good: now refused at
+// once as a configuration error naming the file and the limit. `timeout` ends a reader that hangs.
+TEST_F(CliRun, AliasBombIsRefusedAtOnce) {
+  std::string yaml =
+      "pipeline: reconstruct\ninput: phantom/ct.nrrd\nstages:\n  load: {}\n  hu_statistics: {}\n"
+      "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int n = 1; n < 10; ++n) {
+    yaml += "a" + std::to_string(n) + ": &a" + std::to_string(n) + " [";
+    for (int m = 0; m < 9; ++m) yaml += std::string(m ? ", " : "") + "*a" + std::to_string(n - 1);
+    yaml += "]\n";
+  }
+  testing::write_text(dir_ / "bomb.yaml", yaml);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = run_command("timeout -k 2 20 " + ivb() + " run " + (dir_ / "bomb.yaml").string() + " --out " +
+                       (dir_ / "run").string());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_LT(seconds, 5.0);
+  EXPECT_THAT(r.output, HasSubstr("bomb.yaml:"));
+  EXPECT_THAT(r.output, HasSubstr("expands to more than 100000 nodes"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "run/manifest.json"));
+}
+
+// An output named through a symlink out of the run directory is refused; nothing is written outside and
+// the run's manifest says it failed.
+TEST_F(CliRun, OutputThroughASymlinkOutOfTheRunDirectoryIsRefused) {
+  std::filesystem::create_directories(dir_ / "run");
+  std::filesystem::create_directories(dir_ / "elsewhere");
+  std::filesystem::create_directory_symlink(dir_ / "elsewhere", dir_ / "run/link");
+  auto r = run_command(ivb() + " run " + (dir_ / "p.yaml").string() +
+                       " --set hu_statistics.histogram_file=link/h.csv --out " + (dir_ / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("output 'link/h.csv' would be written to"));
+  EXPECT_THAT(r.output, HasSubstr("outside the run directory"));
+  EXPECT_TRUE(std::filesystem::is_empty(dir_ / "elsewhere"));
+  auto m = nlohmann::json::parse(read_file(dir_ / "run/manifest.json"));
+  EXPECT_EQ(m["status"], "failed");
+}
+
 // `plan` reads headers only: a 1024 x 1024 x 1125 int16 volume (2.4 GB, the thesis head scan's size)
 // as a sparse file, planned in under a second.
 TEST(CliPlan, ThesisHeadScanHeaderPlansQuickly) {

@@ -1,5 +1,7 @@
 #include "pipeline/pipeline_config.h"
 
+#include <chrono>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -52,6 +54,46 @@ TEST_F(PipelineConfigTest, ReadsStagesInOrderWithDefaultsFilledIn) {
   EXPECT_EQ(c.stages[1].options.text("histogram_file"), "hu_histogram.csv");
 }
 
+// Ten anchors, each a list of nine aliases of the one before: 300 bytes that expand to 9^10 nodes. Every
+// walk over the document would visit each of them; the reader counts them first and stops at the bound.
+std::string alias_bomb() {
+  std::string yaml = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int n = 1; n < 10; ++n) {
+    yaml += "a" + std::to_string(n) + ": &a" + std::to_string(n) + " [";
+    for (int m = 0; m < 9; ++m) yaml += std::string(m ? ", " : "") + "*a" + std::to_string(n - 1);
+    yaml += "]\n";
+  }
+  return yaml;
+}
+
+TEST_F(PipelineConfigTest, AliasExpansionIsBounded) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string e = error_of(std::string(kGood) + alias_bomb());
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
+  EXPECT_THAT(e, HasSubstr("p.yaml:"));
+  EXPECT_THAT(e, HasSubstr("expands to more than 100000 nodes"));
+  // The same aliases as options: refused at the same bound, not walked.
+  EXPECT_THAT(error_of(alias_bomb() + "pipeline: r\ninput: scan.nrrd\nstages:\n  load: *a9\n"),
+              HasSubstr("expands to more than 100000 nodes"));
+  // Aliases that stay small are YAML as usual.
+  PipelineConfig c =
+      load_pipeline(write("pipeline: &n reconstruct\ndescription: *n\ninput: scan.nrrd\nstages:\n"
+                          "  load: {format: nrrd}\n  hu_statistics: {bin_width_hu: 7}\n"));
+  EXPECT_EQ(c.description, "reconstruct");
+  EXPECT_EQ(c.stages[1].options.integer("bin_width_hu"), 7);
+}
+
+TEST_F(PipelineConfigTest, DocumentSizeAndNestingAreBounded) {
+  // 1 MiB and more: refused before it is parsed, naming the size and the limit.
+  std::string big = kGood;
+  big += "description: \"" + std::string(1u << 20, 'x') + "\"\n";
+  const std::string e = error_of(big);
+  EXPECT_THAT(e, HasSubstr("p.yaml: " + std::to_string(big.size()) + " bytes"));
+  EXPECT_THAT(e, HasSubstr("limit of 1048576 bytes"));
+  EXPECT_THAT(error_of(std::string(kGood) + "description: " + std::string(100, '[') + std::string(100, ']') + "\n"),
+              HasSubstr("nested more than 64 deep"));
+}
+
 TEST_F(PipelineConfigTest, HashIsStableAndFollowsOptions) {
   std::string h1 = load_pipeline(write(kGood)).hash();
   EXPECT_EQ(load_pipeline(write(kGood)).hash(), h1);
@@ -68,8 +110,12 @@ TEST_F(PipelineConfigTest, ResolvedYamlReadsBackToTheSameConfig) {
 }
 
 TEST_F(PipelineConfigTest, UnknownKeySuggestsTheNearestWithFileAndLine) {
-  std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  hu_statistics:\n    bin_widht_hu: 5\n  load: {}\n");
-  EXPECT_THAT(e, HasSubstr("p.yaml:5: stages.hu_statistics.bin_widht_hu: unknown option 'bin_widht_hu' (did you mean bin_width_hu?)"));
+  std::string e =
+      error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  hu_statistics:\n    bin_widht_hu: 5\n  load: {}\n");
+  EXPECT_THAT(
+      e,
+      HasSubstr(
+          "p.yaml:5: stages.hu_statistics.bin_widht_hu: unknown option 'bin_widht_hu' (did you mean bin_width_hu?)"));
   // The stage order problem is reported in the same message.
   EXPECT_THAT(e, HasSubstr("needs 'volume'"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  lod: {}\n"), HasSubstr("did you mean load?"));
@@ -77,8 +123,11 @@ TEST_F(PipelineConfigTest, UnknownKeySuggestsTheNearestWithFileAndLine) {
 }
 
 TEST_F(PipelineConfigTest, WrongTypesAreNotCoerced) {
-  std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: \"5\"\n");
-  EXPECT_THAT(e, HasSubstr("p.yaml:6: stages.hu_statistics.bin_width_hu: got the quoted string \"5\"; expected a whole number"));
+  std::string e =
+      error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: \"5\"\n");
+  EXPECT_THAT(
+      e,
+      HasSubstr("p.yaml:6: stages.hu_statistics.bin_width_hu: got the quoted string \"5\"; expected a whole number"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_width_hu: 2.5}\n"),
               HasSubstr("got '2.5'; expected a whole number between 1 and 4096 HU"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {spacing: \"0.5\"}\n"),
@@ -89,15 +138,19 @@ TEST_F(PipelineConfigTest, WrongTypesAreNotCoerced) {
 
 TEST_F(PipelineConfigTest, OutOfRangeValuesNameTheLimits) {
   std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_width_hu: 0}\n");
-  EXPECT_THAT(e, HasSubstr("stages.hu_statistics.bin_width_hu: got '0'; expected a whole number between 1 and 4096 HU"));
+  EXPECT_THAT(e,
+              HasSubstr("stages.hu_statistics.bin_width_hu: got '0'; expected a whole number between 1 and 4096 HU"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {spacing: [0.2, -1, 0.5]}\n"),
               HasSubstr("between 0.0001 and 100 mm"));
 }
 
 TEST_F(PipelineConfigTest, DuplicateKeysAreErrors) {
-  std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: 5\n    bin_width_hu: 6\n");
+  std::string e = error_of(
+      "pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: 5\n    bin_width_hu: "
+      "6\n");
   EXPECT_THAT(e, HasSubstr("p.yaml:7: stages.hu_statistics.bin_width_hu: duplicate key (first given on line 6)"));
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\ninput: other.nrrd\nstages:\n  load: {}\n"), HasSubstr("duplicate key"));
+  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\ninput: other.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("duplicate key"));
 }
 
 TEST_F(PipelineConfigTest, MissingInputAndMissingFields) {
@@ -111,10 +164,13 @@ TEST_F(PipelineConfigTest, MissingInputAndMissingFields) {
 }
 
 TEST_F(PipelineConfigTest, OutputFileMustStayInsideTheRunDirectory) {
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: ../../etc/h.csv}\n"),
-              HasSubstr("leaves the run directory"));
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: /var/h.csv}\n"),
-              HasSubstr("is an absolute path"));
+  EXPECT_THAT(
+      error_of(
+          "pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: ../../etc/h.csv}\n"),
+      HasSubstr("leaves the run directory"));
+  EXPECT_THAT(
+      error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: /var/h.csv}\n"),
+      HasSubstr("is an absolute path"));
 }
 
 TEST_F(PipelineConfigTest, SetOverridesAndInputOverride) {
@@ -129,7 +185,9 @@ TEST_F(PipelineConfigTest, SetOverridesAndInputOverride) {
   EXPECT_EQ(c.stages[1].set_at.at("bin_width_hu").text(), "--set hu_statistics.bin_width_hu=20");
 
   o.sets = {"hu_statistics.bin_width_hu=\"5\""};
-  EXPECT_THAT(error_of(kGood, o), HasSubstr("--set hu_statistics.bin_width_hu=\"5\": stages.hu_statistics.bin_width_hu: got the quoted string"));
+  EXPECT_THAT(
+      error_of(kGood, o),
+      HasSubstr("--set hu_statistics.bin_width_hu=\"5\": stages.hu_statistics.bin_width_hu: got the quoted string"));
   o.sets = {"hu_stats.bin_width_hu=5"};
   EXPECT_THAT(error_of(kGood, o), HasSubstr("did you mean hu_statistics?"));
   o.sets = {"no_equals_sign"};
