@@ -68,7 +68,7 @@ const std::set<std::string> ignored_keys = {"comment",    "objectsubtype", "tran
 
 }  // namespace
 
-MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
+MetaImageHeader parse_metaimage_header(const std::filesystem::path& file, bool allow_data_outside_header_folder) {
   MetaImageHeader h;
   h.header_file = file;
   const std::uint64_t size = file_size_of(file);
@@ -255,8 +255,7 @@ MetaImageHeader parse_metaimage_header(const std::filesystem::path& file) {
                     "supported, give one data file or LOCAL",
                     file.string(), data));
   } else {
-    std::filesystem::path p(data);
-    h.data_file = p.is_absolute() ? p : file.parent_path() / p;
+    h.data_file = detached_data_file(file, data, "ElementDataFile", allow_data_outside_header_folder);
   }
   for (const auto& [norm, value] : values)
     if (!ignored_keys.count(norm))
@@ -329,14 +328,14 @@ VolumeHeader to_volume_header(const MetaImageHeader& h, const DataLocation& loc,
 }  // namespace
 
 VolumeHeader read_metaimage_header(const std::filesystem::path& file, const ReadOptions& options) {
-  MetaImageHeader h = parse_metaimage_header(file);
+  MetaImageHeader h = parse_metaimage_header(file, options.allow_data_outside_header_folder);
   std::vector<std::string> warnings;
   return to_volume_header(h, locate_data(h, warnings), options);
 }
 
 ReadResult read_metaimage(const std::filesystem::path& file, const ReadOptions& options,
                           const ProgressCallback& progress) {
-  MetaImageHeader h = parse_metaimage_header(file);
+  MetaImageHeader h = parse_metaimage_header(file, options.allow_data_outside_header_folder);
   ReadResult result;
   result.warnings = h.warnings;
   DataLocation loc = locate_data(h, result.warnings);

@@ -33,7 +33,9 @@ struct MetaImageHeader {
 };
 
 // Parses and validates the header only. Throws InvalidInputError naming the file, the key and the value.
-MetaImageHeader parse_metaimage_header(const std::filesystem::path& file);
+// A data file outside the header's folder is refused unless `allow_data_outside_header_folder`.
+MetaImageHeader parse_metaimage_header(const std::filesystem::path& file,
+                                       bool allow_data_outside_header_folder = false);
 
 VolumeHeader read_metaimage_header(const std::filesystem::path& file, const ReadOptions& options = {});
 

@@ -299,7 +299,7 @@ std::string read_encoding(HeaderFields& fields, const std::filesystem::path& fil
 
 // "byte skip", "line skip" and "data file": where the voxel data are.
 void read_data_place(HeaderFields& fields, const std::filesystem::path& file, const std::string& encoding,
-                     NrrdHeader& h) {
+                     bool allow_outside, NrrdHeader& h) {
   if (auto v = fields.take("byteskip")) {
     h.byte_skip = parse_int(*v, file, "byte skip");
     if (h.byte_skip < -1)
@@ -321,8 +321,7 @@ void read_data_place(HeaderFields& fields, const std::filesystem::path& file, co
           fmt::format("{}: data file is \"{}\"; a volume split over several data files is not "
                       "supported, give one data file",
                       file.string(), df));
-    std::filesystem::path p(df);
-    h.data_file = p.is_absolute() ? p : file.parent_path() / p;
+    h.data_file = detached_data_file(file, df, "data file", allow_outside);
     h.detached = true;
   } else {
     if (!fields.blank_seen)
@@ -414,7 +413,7 @@ void warn_unread_fields(const HeaderFields& fields, const std::filesystem::path&
 
 }  // namespace
 
-NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
+NrrdHeader parse_nrrd_header(const std::filesystem::path& file, bool allow_data_outside_header_folder) {
   NrrdHeader h;
   h.header_file = file;
   const std::uint64_t size = file_size_of(file);
@@ -430,7 +429,7 @@ NrrdHeader parse_nrrd_header(const std::filesystem::path& file) {
   read_type(fields, file, h);
   read_sizes(fields, file, h);
   const std::string encoding = read_encoding(fields, file, h);
-  read_data_place(fields, file, encoding, h);
+  read_data_place(fields, file, encoding, allow_data_outside_header_folder, h);
   read_geometry(fields, file, h);
   if (auto v = fields.take("content")) h.content = *v;
   warn_unread_fields(fields, file, h);
@@ -553,7 +552,7 @@ void convert_in_place(unsigned char* stored, std::uint64_t stored_bytes, VoxelSi
 }  // namespace
 
 VolumeHeader read_nrrd_header(const std::filesystem::path& file, const ReadOptions& options) {
-  NrrdHeader h = parse_nrrd_header(file);
+  NrrdHeader h = parse_nrrd_header(file, options.allow_data_outside_header_folder);
   std::vector<std::string> warnings;
   std::uint64_t stored = static_cast<std::uint64_t>(h.geometry.voxel_count()) * bytes_per_voxel(h.type);
   DataLocation loc = locate_data(h, stored, warnings);
@@ -561,7 +560,7 @@ VolumeHeader read_nrrd_header(const std::filesystem::path& file, const ReadOptio
 }
 
 ReadResult read_nrrd(const std::filesystem::path& file, const ReadOptions& options, const ProgressCallback& progress) {
-  NrrdHeader h = parse_nrrd_header(file);
+  NrrdHeader h = parse_nrrd_header(file, options.allow_data_outside_header_folder);
   ReadResult result;
   result.warnings = h.warnings;
   std::uint64_t stored = static_cast<std::uint64_t>(h.geometry.voxel_count()) * bytes_per_voxel(h.type);
@@ -598,7 +597,7 @@ ReadResult read_nrrd(const std::filesystem::path& file, const ReadOptions& optio
 
 LabelMap read_label_map(const std::filesystem::path& file, const ReadOptions& options,
                         const ProgressCallback& progress) {
-  NrrdHeader h = parse_nrrd_header(file);
+  NrrdHeader h = parse_nrrd_header(file, options.allow_data_outside_header_folder);
   if (h.type != ScalarType::uint8)
     throw InvalidInputError(
         fmt::format("{}: type is \"{}\"; a label map must be uchar (unsigned 8-bit)", file.string(), h.type_name));

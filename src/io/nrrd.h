@@ -43,7 +43,8 @@ struct NrrdHeader {
 
 // Parses and validates the header only (never the voxel data). Throws InvalidInputError naming the file,
 // the field and the value for anything malformed or unsupported (a 2-D or 4-D file, ascii encoding, ...).
-NrrdHeader parse_nrrd_header(const std::filesystem::path& file);
+// A detached data file outside the header's folder is refused unless `allow_data_outside_header_folder`.
+NrrdHeader parse_nrrd_header(const std::filesystem::path& file, bool allow_data_outside_header_folder = false);
 
 // The header as read_volume() reports it (checks that the data file exists and, for raw data, its size).
 VolumeHeader read_nrrd_header(const std::filesystem::path& file, const ReadOptions& options = {});

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "core/contained_path.h"
 #include "core/error.h"
 #include "core/memory.h"
 
@@ -266,6 +267,20 @@ std::string trim(const std::string& text) {
   if (b == std::string::npos) return {};
   std::size_t e = text.find_last_not_of(" \t\r\n");
   return text.substr(b, e - b + 1);
+}
+
+std::filesystem::path detached_data_file(const std::filesystem::path& header_file, const std::string& value,
+                                         const std::string& field, bool allow_outside) {
+  const std::filesystem::path given(value);
+  const std::filesystem::path folder = header_file.parent_path();
+  std::filesystem::path data = given.is_absolute() ? given : folder / given;
+  if (allow_outside || lies_within(data, folder.empty() ? "." : folder)) return data;
+  throw InvalidInputError(fmt::format(
+      "{}: {} is \"{}\", which is {} (symlinks followed), outside the header's folder {}; a detached data file "
+      "must lie in the header's folder or below it. Move the data beside the header, or set the load option "
+      "allow_data_outside_header_folder: true if you trust this header",
+      header_file.string(), field, value, resolved_path(data).string(),
+      resolved_path(folder.empty() ? "." : folder).string()));
 }
 
 bool has_suffix(const std::filesystem::path& path, const std::string& suffix) {

@@ -74,6 +74,15 @@ void check_raw_data_size(const std::filesystem::path& file, std::uint64_t file_b
                          std::uint64_t expected, std::uint64_t slice_bytes, const std::string& field,
                          std::vector<std::string>& warnings);
 
+// The data file a detached header names (NRRD "data file", MetaImage ElementDataFile): `value` taken
+// relative to the header's folder unless absolute. Unless `allow_outside` (ReadOptions::
+// allow_data_outside_header_folder), the file, with symlinks followed, must lie in the header's folder or
+// below it: a header is often downloaded or shared on its own, and one that names ../x or /etc/passwd
+// would make a read of it read (and report on) a file the user never named. InvalidInputError naming
+// the header, the field, the value and the folder otherwise.
+std::filesystem::path detached_data_file(const std::filesystem::path& header_file, const std::string& value,
+                                         const std::string& field, bool allow_outside);
+
 // Peak bytes of a streamed read: the int16 result, one chunk of stored voxels and, for compressed data,
 // zlib's input and output buffers.
 std::uint64_t streamed_read_peak_bytes(std::uint64_t voxel_count, int stored_bytes_per_voxel, bool compressed);

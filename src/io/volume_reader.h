@@ -43,6 +43,9 @@ struct ReadOptions {
   bool keep_stored_values = false;
   // Refuse volumes whose reading would need more than this many bytes; 0 = available_memory_bytes().
   std::uint64_t memory_limit_bytes = 0;
+  // NRRD "data file" and MetaImage ElementDataFile may name a file outside the header's own folder (or
+  // reach one through a symlink). Off: such a header is refused (io/reader_support.h, docs/security.md).
+  bool allow_data_outside_header_folder = false;
 };
 
 struct VolumeHeader {

@@ -70,12 +70,18 @@ TEST(Nrrd, DetachedHeaderWithByteSkipAndRelativeDataFile) {
   testing::ScratchDir dir;
   write_file(dir / "hdr" / "scan.nhdr", known_header("raw", "LPS", "byte skip: 6\ndata file: ../data/scan.raw\n"));
   write_file(dir / "data" / "scan.raw", "HEADER" + encode<std::int16_t>(known_voxels()));
-  ReadResult r = read_nrrd(dir / "hdr" / "scan.nhdr");
+  // A data file outside the header's folder is read only when the option allows it (docs/security.md).
+  ReadOptions outside;
+  outside.allow_data_outside_header_folder = true;
+  ReadResult r = read_nrrd(dir / "hdr" / "scan.nhdr", outside);
   expect_known_voxels(r.volume);
   EXPECT_EQ(r.header.files.at(0), dir / "hdr" / "../data/scan.raw");
   // byte skip -1: the data are the last bytes of the file.
   write_file(dir / "hdr" / "end.nhdr", known_header("raw", "LPS", "byte skip: -1\ndata file: ../data/scan.raw\n"));
-  expect_known_voxels(read_nrrd(dir / "hdr" / "end.nhdr").volume);
+  expect_known_voxels(read_nrrd(dir / "hdr" / "end.nhdr", outside).volume);
+  write_file(dir / "hdr" / "data" / "scan.raw", "HEADER" + encode<std::int16_t>(known_voxels()));
+  write_file(dir / "hdr" / "in.nhdr", known_header("raw", "LPS", "byte skip: 6\ndata file: data/scan.raw\n"));
+  expect_known_voxels(read_nrrd(dir / "hdr" / "in.nhdr").volume);
 }
 
 TEST(Nrrd, LineSkipAndSpaceUnits) {

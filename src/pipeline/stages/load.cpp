@@ -18,6 +18,7 @@ io::ReadOptions read_options(const ResolvedOptions& o) {
   if (o.has("spacing")) r.spacing = o.triplet("spacing");
   if (o.has("rescale_slope")) r.rescale_slope = o.number("rescale_slope");
   if (o.has("rescale_intercept")) r.rescale_intercept = o.number("rescale_intercept");
+  r.allow_data_outside_header_folder = o.boolean("allow_data_outside_header_folder");
   return r;
 }
 
@@ -103,6 +104,9 @@ StageDefinition load_stage() {
                               "auto: values that are not HU are calibrated from the histogram's air and soft-tissue "
                               "peaks (-1000 and +60 HU); none: values taken as they are; {air: V, tissue: V}: those "
                               "two values (after the file's rescale) are air and soft tissue"),
+      boolean_option("allow_data_outside_header_folder", false,
+                     "let a NRRD .nhdr or MetaImage .mhd header read a data file outside its own folder (\"..\", an "
+                     "absolute path or a symlink out); off, such a header is refused"),
   };
   s.estimate = [](EstimateContext& c) {
     calibration_request(c.options);  // two points in the wrong order are refused before any work
