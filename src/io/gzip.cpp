@@ -67,10 +67,13 @@ class Inflater {
         // Another gzip member may follow (files written by `cat a.gz b.gz`).
         if (z_.avail_in == 0) refill();
         if (z_.avail_in >= 2 && z_.next_in[0] == 0x1f && z_.next_in[1] == 0x8b) {
+          member_start_ += z_.total_in;
           inflateReset(&z_);
           continue;
         }
         ended_ = true;
+        end_offset_ = member_start_ + z_.total_in;
+        trailing_ = z_.avail_in + (eof_ ? 0 : budget_);
         break;
       }
       if (rc == Z_BUF_ERROR || (rc == Z_OK && before == z_.avail_out && in_before == z_.avail_in)) {
@@ -92,6 +95,9 @@ class Inflater {
   }
 
   bool truncated() const { return truncated_; }
+  // After the end of the last member: the bytes of the budget that follow it, and where it ended.
+  std::uint64_t trailing_bytes() const { return trailing_; }
+  std::uint64_t end_offset() const { return end_offset_; }
 
  private:
   void refill() {
@@ -128,6 +134,9 @@ class Inflater {
   bool eof_ = false;
   bool ended_ = false;
   bool truncated_ = false;
+  std::uint64_t member_start_ = 0;  // compressed bytes before the current gzip member
+  std::uint64_t end_offset_ = 0;
+  std::uint64_t trailing_ = 0;
 };
 
 // Hands exactly `expected_bytes` from `inflater` to `sink`, or names what is wrong: truncated, or more
@@ -155,6 +164,17 @@ void inflate_with(Inflater& inflater, std::uint64_t expected_bytes, const ByteSi
         "{}: compressed data inflates past its declared size: {} declares {} bytes but the stream holds more; "
         "refusing to inflate beyond the limit of {} bytes",
         file.string(), field, expected_bytes, expected_bytes));
+  // Bytes after the last member that do not start another one. gzip allows members one after another, and
+  // those are read; anything else is not part of the data the header describes: a file another file was
+  // appended to, a botched transfer, or a stream hiding something. A user would rather hear of it than have
+  // a scan read as if nothing were there, and nothing tells us the stream itself is the right one, so it is
+  // an error (GNU gzip, too, reports "trailing garbage" and exits with a failure status).
+  if (inflater.trailing_bytes() != 0)
+    throw InvalidInputError(fmt::format(
+        "{}: {} bytes follow the end of the compressed data (which ends after {} compressed bytes) and are not "
+        "another gzip member; {} is complete without them. Refusing a file with trailing junk; cut the file to "
+        "its compressed stream if the data are otherwise right",
+        file.string(), inflater.trailing_bytes(), inflater.end_offset(), field));
 }
 
 struct DecompressorDeleter {
@@ -168,9 +188,10 @@ bool libdeflate_inflate(const unsigned char* in, std::size_t in_bytes, unsigned 
   std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> d(libdeflate_alloc_decompressor());
   if (!d) return false;
   if (!looks_like_gzip({reinterpret_cast<const char*>(in), std::min<std::size_t>(in_bytes, 2)})) {
-    std::size_t used_out = 0;
-    return libdeflate_zlib_decompress(d.get(), in, in_bytes, out, expected_bytes, &used_out) == LIBDEFLATE_SUCCESS &&
-           used_out == expected_bytes;
+    std::size_t used_in = 0, used_out = 0;
+    return libdeflate_zlib_decompress_ex(d.get(), in, in_bytes, out, expected_bytes, &used_in, &used_out) ==
+               LIBDEFLATE_SUCCESS &&
+           used_in == in_bytes && used_out == expected_bytes;
   }
   std::size_t in_at = 0, out_at = 0;
   do {
@@ -182,7 +203,8 @@ bool libdeflate_inflate(const unsigned char* in, std::size_t in_bytes, unsigned 
     out_at += used_out;
     // Another member follows when the next bytes are a gzip header (as zlib's path decides).
   } while (in_bytes - in_at >= 2 && in[in_at] == 0x1f && in[in_at + 1] == 0x8b);
-  return out_at == expected_bytes;
+  // Trailing bytes that start no member are left to zlib's path, which refuses them by name.
+  return out_at == expected_bytes && in_at == in_bytes;
 }
 
 }  // namespace

@@ -26,8 +26,9 @@ using ByteSink = std::function<void(const unsigned char* data, std::size_t bytes
 // Inflates the gzip or zlib stream (detected from its first bytes) that starts at the current position of
 // `in`, reading at most `max_compressed_bytes` from it, and hands exactly `expected_bytes` decompressed
 // bytes to `sink`. Concatenated gzip members are followed. Throws InvalidInputError naming `file` and
-// `field` when the stream is corrupt, ends short ("truncated", with expected and actual byte counts) or
-// inflates past `expected_bytes`.
+// `field` when the stream is corrupt, ends short ("truncated", with expected and actual byte counts),
+// inflates past `expected_bytes`, or is followed (within `max_compressed_bytes`) by bytes that start no
+// further gzip member: trailing junk.
 void inflate_exactly(std::istream& in, std::uint64_t max_compressed_bytes, std::uint64_t expected_bytes,
                      const ByteSink& sink, const std::filesystem::path& file, std::string_view field);
 
@@ -35,7 +36,7 @@ enum class InflateMethod { libdeflate, zlib };  // which library produced the by
 
 // Inflates the gzip or zlib stream in compressed[0, compressed_bytes) into out[0, expected_bytes), which the
 // caller sized from its header. Concatenated gzip members are followed; bytes after the last member that
-// do not start another are ignored, as on the streamed path. Throws InvalidInputError as inflate_exactly
+// do not start another are an error, as on the streamed path. Throws InvalidInputError as inflate_exactly
 // does (naming `file` and `field`). `out` may be written even when it throws, but never past expected_bytes.
 InflateMethod inflate_buffer_exactly(const unsigned char* compressed, std::size_t compressed_bytes, unsigned char* out,
                                      std::uint64_t expected_bytes, const std::filesystem::path& file,

@@ -63,19 +63,30 @@ TEST(Gzip, WholeBufferGivesTheStreamedBytesWithLibdeflate) {
 TEST(Gzip, ConcatenatedMembersAndTrailingBytesAsOnTheStreamedPath) {
   const std::string data = ct_like_bytes(100'000);
   const std::size_t cut = 77'777;
-  // `cat a.gz b.gz c.gz`, the last member empty, then bytes that do not start a member (ignored).
-  const std::string gz = compress(data.substr(0, cut)) + compress(data.substr(cut)) + compress("") + "trailer";
+  // `cat a.gz b.gz c.gz`, the last member empty: one stream.
+  const std::string gz = compress(data.substr(0, cut)) + compress(data.substr(cut)) + compress("");
   InflateMethod m{};
   EXPECT_EQ(inflate_guarded(gz, data.size(), &m), data);
   EXPECT_EQ(m, InflateMethod::libdeflate);
   // The streamed path reads the same stream to the same bytes.
-  std::istringstream in(gz);
-  std::string streamed;
-  inflate_exactly(
-      in, gz.size(), data.size(),
-      [&](const unsigned char* d, std::size_t n) { streamed.append(reinterpret_cast<const char*>(d), n); }, "s.gz",
-      "f");
-  EXPECT_EQ(streamed, data);
+  auto streamed = [&](const std::string& stream) {
+    std::istringstream in(stream);
+    std::string out;
+    inflate_exactly(
+        in, stream.size(), data.size(),
+        [&](const unsigned char* d, std::size_t n) { out.append(reinterpret_cast<const char*>(d), n); }, "s.gz", "f");
+    return out;
+  };
+  EXPECT_EQ(streamed(gz), data);
+  // Bytes after the last member that start no other are refused on both paths, with their count.
+  const std::string trailed = gz + "trailer";
+  expect_error<InvalidInputError>([&] { inflate_guarded(trailed, data.size()); },
+                                  {"s.gz", "7 bytes follow the end of the compressed data", "sizes 1 2 3"});
+  expect_error<InvalidInputError>([&] { streamed(trailed); }, {"s.gz", "7 bytes follow the end"});
+  // The same after a zlib stream (MetaImage).
+  expect_error<InvalidInputError>(
+      [&] { inflate_guarded(compress(data, DeflateWriter::Wrapper::zlib) + "xy", data.size()); },
+      {"s.gz", "2 bytes follow the end"});
 }
 
 TEST(Gzip, BombIsRefusedWithoutWritingPastTheDeclaredSize) {
