@@ -171,10 +171,28 @@ NiftiHeader parse_nifti_header(const std::filesystem::path& file) {
                                         file.string(), vox_offset));
   h.vox_offset = static_cast<std::uint64_t>(vox_offset);
 
+  // scl_slope 0 means "no scaling" (NIfTI-1 standard, nifti1.h). NaN means the same in practice: nibabel
+  // writes NaN into both fields of every image it saves unscaled, and nifti1_io reads a non-finite slope as
+  // 0; refusing NaN would refuse those files, so it is read as no scaling, with a warning that names it.
+  // An infinite slope, or a slope with a non-finite intercept, is no scaling anyone wrote: an error.
   const double slope = f.f32(112), inter = f.f32(116);
-  if (slope != 0.0 && std::isfinite(slope)) {
+  if (std::isinf(slope))
+    throw InvalidInputError(
+        fmt::format("{}: scl_slope is {}; it must be a finite number (0 or NaN: no scaling)", file.string(), slope));
+  if (std::isnan(slope)) {
+    h.warnings.push_back(
+        fmt::format("{}: scl_slope is NaN; read as no scaling (value = stored value), as nifti1_io "
+                    "and nibabel read it; set load.rescale_slope and rescale_intercept if the "
+                    "stored values are not HU",
+                    file.string()));
+  } else if (slope != 0.0) {
+    if (!std::isfinite(inter))
+      throw InvalidInputError(
+          fmt::format("{}: scl_slope is {:g} but scl_inter is {}; with a slope the intercept must "
+                      "be a finite number (HU = scl_slope × value + scl_inter)",
+                      file.string(), slope, inter));
     h.slope = slope;
-    h.intercept = std::isfinite(inter) ? inter : 0.0;
+    h.intercept = inter;
   }
 
   // xyzt_units & 7: 1 metre, 2 mm, 3 micron; 0 (unknown) is taken as mm, as ITK and nibabel do.
