@@ -20,6 +20,7 @@
 #include <gdcmStringFilter.h>
 #include <gdcmTrace.h>
 #include <gdcmTransferSyntax.h>
+#include <gdcmUIDs.h>
 
 #include "core/error.h"
 #include "io/voxel_conversion.h"
@@ -485,7 +486,28 @@ std::optional<Slice> read_slice_header(const fs::path& file, std::uint64_t size)
       throw InvalidInputError(fmt::format("{}: Pixel Data (7FE0,0010) is missing (truncated file?)", file.string()));
     const std::uint64_t pixel_bytes = static_cast<std::uint64_t>(s.rows) * static_cast<std::uint64_t>(s.cols) *
                                       static_cast<std::uint64_t>(s.bits_allocated / 8);
-    if (layout.pixel_length != 0xFFFFFFFFu && layout.pixel_length < pixel_bytes)
+    // The transfer syntax decides how GDCM decodes Pixel Data, so one that disagrees with the element (a
+    // compressed syntax over plain pixels, as an editor that changed the header alone leaves it, or a plain
+    // syntax over compressed fragments) would be decoded as what it is not, or rejected by GDCM with no reason.
+    const bool fragments = layout.pixel_length == 0xFFFFFFFFu;
+    if (fragments != ts.IsEncapsulated()) {
+      gdcm::UIDs uid;
+      const char* name = uid.SetFromUID(s.transfer_syntax.c_str()) ? uid.GetName() : nullptr;
+      throw InvalidInputError(
+          fragments ? fmt::format("{}: Transfer Syntax UID (0002,0010) is {} ({}), an uncompressed syntax, but Pixel "
+                                  "Data (7FE0,0010) holds compressed (encapsulated) fragments; the header disagrees "
+                                  "with the pixel data. Re-export the slice, or rewrite it with a tool that reads "
+                                  "the fragments (gdcmconv --raw, dcmdjpeg)",
+                                  file.string(), s.transfer_syntax, name ? name : "unknown")
+                    : fmt::format("{}: Transfer Syntax UID (0002,0010) is {} ({}), a compressed syntax, but Pixel "
+                                  "Data (7FE0,0010) holds {} plain bytes, not compressed fragments; the header "
+                                  "disagrees with the pixel data, which would be decoded as what they are not. If "
+                                  "the pixels are really uncompressed, set the transfer syntax to Explicit VR Little "
+                                  "Endian (dcmodify -m \"(0002,0010)=1.2.840.10008.1.2.1\"); otherwise re-export "
+                                  "the slice (gdcmconv --raw or dcmdjpeg give an uncompressed copy of a sound file)",
+                                  file.string(), s.transfer_syntax, name ? name : "unknown", layout.pixel_length));
+    }
+    if (!fragments && layout.pixel_length < pixel_bytes)
       throw InvalidInputError(
           fmt::format("{}: truncated pixel data: Pixel Data (7FE0,0010) holds {} bytes but Rows {} × "
                       "Columns {} × {} bytes = {} bytes",

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include <gdcmImageChangeTransferSyntax.h>
 #include <gdcmImageReader.h>
 #include <gdcmImageWriter.h>
+#include <gdcmReader.h>
 #include <gdcmWriter.h>
 #include <gtest/gtest.h>
 
@@ -256,6 +258,31 @@ TEST(DicomSeries, ReadsCompressedTransferSyntax) {
   ReadResult r = read_dicom_series(dir.path(), {}, {});
   EXPECT_TRUE(r.header.compressed);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(r.volume.at(1, 2, k), 100 * k + 21);
+}
+
+// A header edited without its pixels: the transfer syntax says JPEG Baseline, the pixel data are plain.
+TEST(DicomSeries, CompressedTransferSyntaxOverPlainPixelsIsRefused) {
+  ScratchDir dir;
+  write_series(dir.path(), {0, 1, 2});
+  const fs::path middle = dir / "im02.dcm";
+  {
+    gdcm::Reader reader;
+    reader.SetFileName(middle.string().c_str());
+    ASSERT_TRUE(reader.Read());
+    reader.GetFile().GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::JPEGBaselineProcess1);
+    gdcm::Writer writer;
+    writer.SetFile(reader.GetFile());
+    writer.SetFileName(middle.string().c_str());
+    ASSERT_TRUE(writer.Write());
+  }
+  for (auto read : {std::function<void()>([&] { read_dicom_series(dir.path(), {}, {}); }),
+                    std::function<void()>([&] { read_dicom_series_header(dir.path(), {}); })}) {
+    const std::string e = error_of<InvalidInputError>(read);
+    EXPECT_CONTAINS(e, "im02.dcm");
+    EXPECT_CONTAINS(e, "1.2.840.10008.1.2.4.50 (JPEG Baseline");
+    EXPECT_CONTAINS(e, "holds 24 plain bytes, not compressed fragments");
+    EXPECT_CONTAINS(e, "dcmodify");
+  }
 }
 
 TEST(DicomSeries, DuplicatedPositionNamesBothFiles) {
