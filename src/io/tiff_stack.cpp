@@ -291,6 +291,50 @@ class FilePattern {
   bool zero_pad_ = false;
 };
 
+// A folder's slices named by number (s_0001.tif ... s_0020.tif) must be numbered without a gap: stacked
+// as they are, a lost file would join the slices either side as if they were neighbours, and every length
+// along the stack would be wrong with nothing to show it. The number is the last run of digits of the file
+// name; the check applies when every file has one and the names agree around it, since names of no common
+// form (top.tif, bottom.tif) carry no order to check.
+void check_numbering(const std::vector<fs::path>& sorted, const fs::path& folder) {
+  if (sorted.size() < 2) return;
+  std::string form;
+  std::vector<std::int64_t> numbers;
+  for (const auto& f : sorted) {
+    const std::string name = f.filename().string();
+    const std::size_t end = name.find_last_of("0123456789");
+    if (end == std::string::npos) return;
+    std::size_t begin = end;
+    while (begin > 0 && std::isdigit(static_cast<unsigned char>(name[begin - 1]))) --begin;
+    if (end + 1 - begin > 15) return;  // not a slice number
+    const std::string this_form = lower(name.substr(0, begin)) + "#" + lower(name.substr(end + 1));
+    if (numbers.empty()) form = this_form;
+    if (this_form != form) return;
+    numbers.push_back(std::stoll(name.substr(begin, end + 1 - begin)));
+  }
+  std::vector<std::string> missing;
+  std::int64_t missing_count = 0;
+  for (std::size_t n = 1; n < numbers.size(); ++n) {
+    if (numbers[n] == numbers[n - 1])
+      throw InvalidInputError(fmt::format("{}: {} and {} both carry slice number {}; keep one of them", folder.string(),
+                                          sorted[n - 1].filename().string(), sorted[n].filename().string(),
+                                          numbers[n]));
+    for (std::int64_t m = numbers[n - 1] + 1; m < numbers[n]; ++m, ++missing_count)
+      if (missing.size() < 10) missing.push_back(std::to_string(m));
+  }
+  if (missing_count == 0) return;
+  std::string listed;
+  for (const auto& m : missing) listed += (listed.empty() ? "" : ", ") + m;
+  throw InvalidInputError(fmt::format(
+      "{}: missing slice{} {}{} in the numbered series {} … {} ({} files); stacked without {}, the slices either "
+      "side of a gap would be taken as neighbours and the geometry along the stack would be wrong. Restore the "
+      "missing file{}, or move the slices on one side of the gap out of the folder",
+      folder.string(), missing_count == 1 ? "" : "s", listed,
+      missing_count > static_cast<std::int64_t>(missing.size()) ? fmt::format(" and {} more", missing_count - 10) : "",
+      sorted.front().filename().string(), sorted.back().filename().string(), sorted.size(),
+      missing_count == 1 ? "it" : "them", missing_count == 1 ? "" : "s"));
+}
+
 std::vector<fs::path> folder_files(const fs::path& folder, std::string& range) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec))
@@ -316,6 +360,7 @@ std::vector<fs::path> folder_files(const fs::path& folder, std::string& range) {
   if (files.size() > static_cast<std::size_t>(max_slices))
     throw InvalidInputError(
         fmt::format("{}: {} TIFF files; at most {} slices are supported", folder.string(), files.size(), max_slices));
+  check_numbering(files, folder);
   range = fmt::format("{} … {} in {}", files.front().filename().string(), files.back().filename().string(),
                       folder.string());
   return files;

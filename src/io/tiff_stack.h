@@ -21,7 +21,8 @@ namespace ivorybill::io {
 // height and sample type and that the strips/tiles they declare lie within each file.
 // Throws ConfigError (no load.spacing; a pattern with other than one %d conversion), InvalidInputError
 // (no slices, unreadable or truncated file, RGB/palette/unsupported sample type, slices that differ,
-// a missing index inside a pattern range), IOError (missing folder).
+// a missing index inside a pattern range or a missing number in a folder of numbered slices), IOError
+// (missing folder).
 VolumeHeader read_tiff_stack_header(const std::filesystem::path& folder_or_pattern, const ReadOptions& options);
 
 // Header pass as above, memory check, then every slice decoded and converted to HU.

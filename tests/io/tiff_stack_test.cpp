@@ -173,6 +173,39 @@ TEST(TiffStack, PatternWithAHoleIsAMissingSlice) {
   EXPECT_CONTAINS(msg, "s005.tif");
 }
 
+TEST(TiffStack, FolderWithAMissingSliceNumberIsRefused) {
+  ScratchDir dir;
+  // s_0001 ... s_0020 without s_0006: stacked as they are, slices 5 and 7 would be taken as neighbours.
+  for (int k = 1; k <= 20; ++k)
+    if (k != 6) write_tiff(dir / fmt::format("s_{:04d}.tif", k), reference_slice(k));
+  const std::string e = error_of<InvalidInputError>([&] { read_tiff_stack(dir.path(), with_spacing(), {}); });
+  EXPECT_CONTAINS(e, dir.path().string());
+  EXPECT_CONTAINS(e, "missing slice 6 in the numbered series s_0001.tif … s_0020.tif (19 files)");
+  EXPECT_EQ(error_of<InvalidInputError>([&] { read_tiff_stack_header(dir.path(), with_spacing()); }), e);
+  // Two gaps are both named; restoring every file reads all 20 slices in order.
+  std::filesystem::remove(dir / "s_0012.tif");
+  std::filesystem::remove(dir / "s_0013.tif");
+  EXPECT_CONTAINS(error_of<InvalidInputError>([&] { read_tiff_stack(dir.path(), with_spacing(), {}); }),
+                  "missing slices 6, 12, 13 in");
+  for (int k : {6, 12, 13}) write_tiff(dir / fmt::format("s_{:04d}.tif", k), reference_slice(k));
+  ReadResult r = read_tiff_stack(dir.path(), with_spacing(), {});
+  ASSERT_EQ(r.volume.geometry.dims[2], 20);
+  for (int k = 0; k < 20; ++k) EXPECT_EQ(r.volume.at(1, 2, k), 1000 + 100 * (k + 1) + 21) << k;
+}
+
+TEST(TiffStack, FolderNumbersThatRepeatOrNamesWithoutACommonFormAreHandled) {
+  ScratchDir dir;
+  write_tiff(dir / "s_6.tif", reference_slice(0));
+  write_tiff(dir / "s_006.tif", reference_slice(1));
+  EXPECT_CONTAINS(error_of<InvalidInputError>([&] { read_tiff_stack(dir.path(), with_spacing(), {}); }),
+                  "both carry slice number 6");
+  // Names of no common numbered form carry no order to check: read in natural order.
+  ScratchDir other;
+  write_tiff(other / "top.tif", reference_slice(0));
+  write_tiff(other / "bottom2.tif", reference_slice(1));
+  EXPECT_EQ(read_tiff_stack(other.path(), with_spacing(), {}).volume.geometry.dims[2], 2);
+}
+
 TEST(TiffStack, PatternWithoutMatchesOrConversions) {
   ScratchDir dir;
   std::string msg = error_of<InvalidInputError>([&] { read_tiff_stack_header(dir / "x_%02d.tif", with_spacing()); });
