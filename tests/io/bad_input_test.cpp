@@ -211,5 +211,112 @@ TEST(BadInput, DetachedDataFileMissing) {
   expect_error<IOError>([&] { read_volume_header(dir / "d.nhdr"); }, {"gone.raw", "does not exist"});
 }
 
+// Detached data files stay in the header's folder (symlinks followed) unless the load option allows more.
+// Each fixture has a data file of the right size outside, so only the folder rule stops the read.
+TEST(BadInput, DetachedDataFileOutsideTheHeadersFolderIsRefused) {
+  testing::ScratchDir dir;
+  const std::string voxels = encode<std::int16_t>(known_voxels());
+  std::filesystem::create_directories(dir / "in/sub");
+  std::filesystem::create_directories(dir / "other");
+  write_file(dir / "outside.raw", voxels);
+  write_file(dir / "other/abs.raw", voxels);
+  std::filesystem::create_symlink(dir / "outside.raw", dir / "in/link.raw");
+  std::filesystem::create_directory_symlink(dir / "other", dir / "in/linkdir");
+  const std::string nhdr =
+      "NRRD0004\ntype: short\ndimension: 3\nspace: LPS\nsizes: 4 3 2\nspace directions: (1,0,0) (0,1,0) (0,0,1)\n"
+      "endian: little\nencoding: raw\ndata file: ";
+  const std::string mhd = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementType = MET_SHORT\nElementDataFile = ";
+  const std::string abs = (dir / "other/abs.raw").string();
+  struct Case {
+    std::string header, field, value;
+  };
+  const std::vector<Case> cases = {
+      {"up.nhdr", "data file", "../outside.raw"},         {"abs.nhdr", "data file", abs},
+      {"etc.nhdr", "data file", "/etc/passwd"},           {"link.nhdr", "data file", "link.raw"},
+      {"up.mhd", "ElementDataFile", "../outside.raw"},    {"deep.mhd", "ElementDataFile", "sub/../../outside.raw"},
+      {"link.mhd", "ElementDataFile", "linkdir/abs.raw"}, {"abs.mhd", "ElementDataFile", abs},
+      {"etc.mhd", "ElementDataFile", "/etc/passwd"},
+  };
+  const std::string folder = std::filesystem::canonical(dir / "in").string();
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.header);
+    const bool nrrd = c.header.ends_with(".nhdr");
+    write_file(dir / "in" / c.header, (nrrd ? nhdr : mhd) + c.value + "\n");
+    const std::string field_value = c.field + " is \"" + c.value + "\"";
+    expect_error<InvalidInputError>(
+        [&] { read_volume_header(dir / "in" / c.header); },
+        {c.header, field_value, "outside the header's folder " + folder, "allow_data_outside_header_folder"});
+    expect_error<InvalidInputError>([&] { read_volume(dir / "in" / c.header); }, {c.header, field_value});
+    if (c.value == "/etc/passwd") continue;
+    // The documented option lets a trusted header read it; the voxels are the ones outside.
+    ReadOptions allow;
+    allow.allow_data_outside_header_folder = true;
+    expect_known_voxels(read_volume(dir / "in" / c.header, allow).volume);
+  }
+  // Inside the folder, also below it and through a symlink that stays inside, is read as before.
+  write_file(dir / "in/sub/data.raw", voxels);
+  std::filesystem::create_symlink("sub/data.raw", dir / "in/near.raw");
+  write_file(dir / "in/ok.nhdr", nhdr + "sub/data.raw\n");
+  write_file(dir / "in/ok.mhd", mhd + "near.raw\n");
+  expect_known_voxels(read_volume(dir / "in/ok.nhdr").volume);
+  expect_known_voxels(read_volume(dir / "in/ok.mhd").volume);
+}
+
+// Junk after a gzip stream is an error; another gzip member after it is data, as gzip defines.
+TEST(BadInput, JunkAfterTheGzipStreamIsRefused) {
+  testing::ScratchDir dir;
+  const std::string voxels = encode<std::int16_t>(known_voxels());
+  const std::string junk(5000, '\x42');
+  write_file(dir / "j.nrrd", nrrd_header("short", "4 3 2", "gzip") + compress(voxels) + junk);
+  expect_error<InvalidInputError>([&] { read_volume(dir / "j.nrrd"); },
+                                  {"j.nrrd", "5000 bytes follow the end of the compressed data", "sizes 4 3 2"});
+  // 8-bit voxels take the streamed path (whole-buffer inflation is for 16-bit ones): refused the same.
+  std::string bytes;
+  for (std::int16_t v : known_voxels()) bytes += static_cast<char>(v & 0x7f);
+  write_file(dir / "u8.nrrd", nrrd_header("uchar", "4 3 2", "gzip") + compress(bytes) + junk);
+  expect_error<InvalidInputError>([&] { read_volume(dir / "u8.nrrd"); },
+                                  {"u8.nrrd", "5000 bytes follow the end of the compressed data"});
+  write_file(dir / "j.nii.gz", compress(nifti_header(4, 16) + voxels) + junk);
+  expect_error<InvalidInputError>([&] { read_volume(dir / "j.nii.gz"); }, {"j.nii.gz", "5000 bytes follow"});
+  write_file(dir / "j.mha",
+             mha_header("CompressedData = True\n") + compress(voxels, DeflateWriter::Wrapper::zlib) + junk);
+  expect_error<InvalidInputError>([&] { read_volume(dir / "j.mha"); }, {"j.mha", "5000 bytes follow"});
+  // Two members (`cat a.gz b.gz`) are one stream.
+  write_file(dir / "two.nrrd",
+             nrrd_header("short", "4 3 2", "gzip") + compress(voxels.substr(0, 20)) + compress(voxels.substr(20)));
+  expect_known_voxels(read_volume(dir / "two.nrrd").volume);
+}
+
+// scl_slope: 0 and NaN are no scaling (NaN with a warning naming it, as nibabel writes it); infinity, or
+// a slope with an intercept that is not a number, is an error naming the field and the value.
+TEST(BadInput, NiftiSlopeThatIsNotANumber) {
+  testing::ScratchDir dir;
+  auto nifti = [&](float slope, float inter) {
+    std::string h = nifti_header(16, 32);  // float32
+    std::memcpy(h.data() + 112, &slope, 4);
+    std::memcpy(h.data() + 116, &inter, 4);
+    std::vector<float> v;
+    for (std::int16_t x : known_voxels()) v.push_back(static_cast<float>(x));
+    return h + encode<float>(v);
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  write_file(dir / "nan.nii", nifti(nan, nan));
+  ReadResult r = read_volume(dir / "nan.nii");
+  EXPECT_EQ(r.header.rescale_slope, 1.0);
+  EXPECT_EQ(r.header.rescale_intercept, 0.0);
+  EXPECT_EQ(r.volume.at(3, 2, 1), known_value(3, 2, 1));
+  EXPECT_THAT(r.warnings, ::testing::Contains(HasSubstr("nan.nii: scl_slope is NaN; read as no scaling")));
+  write_file(dir / "inf.nii", nifti(inf, 0));
+  expect_error<InvalidInputError>([&] { read_volume(dir / "inf.nii"); }, {"inf.nii", "scl_slope is inf", "finite"});
+  write_file(dir / "ninf.nii", nifti(-inf, 0));
+  expect_error<InvalidInputError>([&] { read_volume_header(dir / "ninf.nii"); }, {"ninf.nii", "scl_slope is -inf"});
+  write_file(dir / "inter.nii", nifti(2, nan));
+  expect_error<InvalidInputError>([&] { read_volume(dir / "inter.nii"); },
+                                  {"inter.nii", "scl_slope is 2 but scl_inter is nan"});
+  // A real slope still applies: HU = 2 × value + 10.
+  write_file(dir / "two.nii", nifti(2, 10));
+  EXPECT_EQ(read_volume(dir / "two.nii").volume.at(1, 1, 1), 2 * known_value(1, 1, 1) + 10);
+}
+
 }  // namespace
 }  // namespace ivorybill::io
