@@ -1,10 +1,15 @@
 #include "cli/progress_display.h"
 
+#include <semaphore.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -12,14 +17,50 @@ namespace ivorybill::cli {
 namespace {
 
 std::atomic<bool> g_interrupted{false};
+std::atomic<int> g_signal{0};
+sem_t g_wake;  // posted by the handler (sem_post is async-signal-safe), awaited by the watchdog
 
-void on_signal(int) { g_interrupted = true; }
+// Work that reports progress stops within a report or two. Work that does not (a library call with no
+// callback, a loop nobody gave a cancellation point) would otherwise keep a signalled process alive until
+// SIGKILL; past this grace, or at a second signal, the process ends at once. A run's directory then has no
+// complete manifest (it is removed when a run starts), so it does not look finished. 30 s leaves a sweep
+// the time to stop its children (SIGTERM, SIGKILL 2 s later) and cancel its Slurm jobs.
+constexpr int kGraceSeconds = 30;
+
+void say(const char* text) {
+  ssize_t ignored = ::write(STDERR_FILENO, text, std::strlen(text));
+  (void)ignored;
+}
+
+void on_signal(int signal) {
+  if (g_interrupted.exchange(true)) {
+    say("\nivorybill: interrupted again; stopping at once\n");
+    ::_exit(128 + signal);
+  }
+  g_signal = signal;
+  ::sem_post(&g_wake);
+}
+
+void watchdog() {
+  while (::sem_wait(&g_wake) != 0) {
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(kGraceSeconds));
+  std::fprintf(stderr, "\nivorybill: the work in progress did not stop within %d s of the signal; stopping at once\n",
+               kGraceSeconds);
+  ::_exit(128 + g_signal.load());
+}
 
 }  // namespace
 
 void install_interrupt_handler() {
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  ::sem_init(&g_wake, 0, 0);
+  std::thread(watchdog).detach();
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
 }
 
 bool interrupted() { return g_interrupted; }

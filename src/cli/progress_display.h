@@ -24,7 +24,9 @@ class ProgressDisplay {
   bool bar_open_ = false;
 };
 
-// Installs a SIGINT/SIGTERM handler that makes every ProgressDisplay callback return false.
+// Installs a SIGINT/SIGTERM handler that makes every ProgressDisplay callback return false, so work stops
+// cleanly at its next progress report; a second signal, or work still running 30 s after the first, ends
+// the process at once (exit status 128 + the signal).
 void install_interrupt_handler();
 bool interrupted();
 
