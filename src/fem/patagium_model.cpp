@@ -51,6 +51,8 @@ std::string PatagiumModelOptions::validate() const {
     return fmt::format("max_attachment_gap_mm is {}; it must be > 0", max_attachment_gap_mm);
   if (!(leading_edge_band_mm >= 0.0))
     return fmt::format("leading_edge_band_mm is {}; it must be >= 0", leading_edge_band_mm);
+  if (!(ligament_insertion_mm >= 0.0))
+    return fmt::format("ligament_insertion_mm is {}; it must be >= 0", ligament_insertion_mm);
   if (!(ligament_width_mm >= 0.0)) return fmt::format("ligament_width_mm is {}; it must be >= 0", ligament_width_mm);
   if (!(collagen_end_fraction >= 0.0 && collagen_end_fraction < 0.5))
     return fmt::format("collagen_end_fraction is {}; it must be in [0, 0.5)", collagen_end_fraction);
@@ -105,6 +107,10 @@ PatagiumModel patagium_model(const FemModel& mesh, const WingJointCentres& rest,
   for (std::size_t v = 0; v < n; ++v)
     for (std::size_t b = 0; b < 3; ++b) {
       distance[v][b] = segment_distance(m.nodes[v], bones[b].rest_start, bones[b].rest_end);
+      // The hand holds only membrane past the wrist: at the wrist's corner its turn (the largest of the wing's
+      // between tucked and spread) would drag the corner through the forearm's part of the membrane.
+      const glm::dvec3 along = bones[b].rest_end - bones[b].rest_start;
+      if (b == 2 && glm::dot(m.nodes[v] - bones[b].rest_start, along) <= 0.0) distance[v][b] = 1e300;
       closest[b] = std::min(closest[b], distance[v][b]);
     }
   std::vector<int> owner(n, -1);
@@ -137,6 +143,52 @@ PatagiumModel patagium_model(const FemModel& mesh, const WingJointCentres& rest,
     for (std::size_t v = 0; v < n; ++v)
       if (contested[v]) owner[v] = -1;
   }
+  // The leading edge: along the shoulder-wrist line, in bins of 2 mm, the free boundary nodes that reach
+  // farthest forward (away from the elbow) within the band.
+  const glm::dvec3 s0 = rest.shoulder, s1 = rest.wrist;
+  const glm::dvec3 along = glm::normalize(s1 - s0);
+  glm::dvec3 forward = (s0 - rest.elbow) - glm::dot(s0 - rest.elbow, along) * along;
+  forward = glm::normalize(forward -
+                           glm::dot(forward, glm::normalize(wing_normal(rest))) * glm::normalize(wing_normal(rest)));
+  // Only nodes over the shoulder-wrist segment: past its ends the foremost rim is the arm's edge (the joint
+  // triangle of a folded wing is obtuse at the shoulder or the wrist).
+  const double chord = glm::length(s1 - s0);
+  const auto over_chord = [&](std::int32_t v) {
+    const double t = glm::dot(m.nodes[static_cast<std::size_t>(v)] - s0, along);
+    return t >= 0.0 && t <= chord;
+  };
+  std::map<int, double> reach;
+  const std::vector<std::int32_t> rim = boundary_nodes(m);
+  for (std::int32_t v : rim) {
+    if (owner[static_cast<std::size_t>(v)] >= 0 || !over_chord(v)) continue;
+    const glm::dvec3 d = m.nodes[static_cast<std::size_t>(v)] - s0;
+    const int bin = static_cast<int>(std::floor(glm::dot(d, along) / 2.0));
+    const double f = glm::dot(d, forward);
+    const auto [it, fresh] = reach.try_emplace(bin, f);
+    if (!fresh) it->second = std::max(it->second, f);
+  }
+  NodeSet leading{"LEADING_EDGE", {}};
+  double t_min = 1e300, t_max = -1e300;
+  for (std::int32_t v : rim) {
+    if (owner[static_cast<std::size_t>(v)] >= 0 || !over_chord(v)) continue;
+    const glm::dvec3 d = m.nodes[static_cast<std::size_t>(v)] - s0;
+    const double t = glm::dot(d, along);
+    if (glm::dot(d, forward) < reach[static_cast<int>(std::floor(t / 2.0))] - o.leading_edge_band_mm) continue;
+    leading.nodes.push_back(v);
+    if (t < t_min) t_min = t, out.chord_start = v;
+    if (t > t_max) t_max = t, out.chord_end = v;
+  }
+  if (leading.nodes.empty())
+    throw InvalidInputError("patagium model: the membrane has no free boundary in front of the arm: no leading edge");
+  // The ligament's ends insert on the bones: the leading edge's first millimetres move with the humerus, its
+  // last with the forearm, so that the ligament spans shoulder to wrist as the wing opens.
+  for (std::int32_t v : leading.nodes) {
+    const double t = glm::dot(m.nodes[static_cast<std::size_t>(v)] - s0, along);
+    if (t <= t_min + o.ligament_insertion_mm && closest[0] <= o.max_attachment_gap_mm)
+      owner[static_cast<std::size_t>(v)] = 0;
+    else if (t >= t_max - o.ligament_insertion_mm && closest[1] <= o.max_attachment_gap_mm)
+      owner[static_cast<std::size_t>(v)] = 1;
+  }
   std::vector<std::size_t> attached_bones;
   for (std::size_t b = 0; b < 3; ++b) {
     NodeSet s{bones[b].set, {}};
@@ -153,36 +205,6 @@ PatagiumModel patagium_model(const FemModel& mesh, const WingJointCentres& rest,
         "{:.1f}, forearm {:.1f}, hand {:.1f} mm); a membrane held by fewer than two bones only moves rigidly",
         o.max_attachment_gap_mm, attached_bones.size(), closest[0], closest[1], closest[2]));
 
-  // The leading edge: along the shoulder-wrist line, in bins of 2 mm, the free boundary nodes that reach
-  // farthest forward (away from the elbow) within the band.
-  const glm::dvec3 s0 = rest.shoulder, s1 = rest.wrist;
-  const glm::dvec3 along = glm::normalize(s1 - s0);
-  glm::dvec3 forward = (s0 - rest.elbow) - glm::dot(s0 - rest.elbow, along) * along;
-  forward = glm::normalize(forward -
-                           glm::dot(forward, glm::normalize(wing_normal(rest))) * glm::normalize(wing_normal(rest)));
-  std::map<int, double> reach;
-  const std::vector<std::int32_t> rim = boundary_nodes(m);
-  for (std::int32_t v : rim) {
-    if (owner[static_cast<std::size_t>(v)] >= 0) continue;
-    const glm::dvec3 d = m.nodes[static_cast<std::size_t>(v)] - s0;
-    const int bin = static_cast<int>(std::floor(glm::dot(d, along) / 2.0));
-    const double f = glm::dot(d, forward);
-    const auto [it, fresh] = reach.try_emplace(bin, f);
-    if (!fresh) it->second = std::max(it->second, f);
-  }
-  NodeSet leading{"LEADING_EDGE", {}};
-  double t_min = 1e300, t_max = -1e300;
-  for (std::int32_t v : rim) {
-    if (owner[static_cast<std::size_t>(v)] >= 0) continue;
-    const glm::dvec3 d = m.nodes[static_cast<std::size_t>(v)] - s0;
-    const double t = glm::dot(d, along);
-    if (glm::dot(d, forward) < reach[static_cast<int>(std::floor(t / 2.0))] - o.leading_edge_band_mm) continue;
-    leading.nodes.push_back(v);
-    if (t < t_min) t_min = t, out.chord_start = v;
-    if (t > t_max) t_max = t, out.chord_end = v;
-  }
-  if (leading.nodes.empty())
-    throw InvalidInputError("patagium model: the membrane has no free boundary in front of the arm: no leading edge");
   m.node_sets.push_back(leading);
 
   // Element sets: the ligament's band behind the leading edge, its ends collagen, its middle elastic.

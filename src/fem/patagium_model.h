@@ -8,7 +8,10 @@
 // bones; the flesh between is taken as carried rigidly with its bone: a node is attached to the nearest bone
 // axis when it lies within `attachment_band_mm` of the membrane's closest approach to that axis, except where
 // two bones' attachments meet: nodes of tetrahedra reaching both are left free (two layers of them), since a
-// tetrahedron moved by two rigid motions at once is crushed as the joint between them turns.
+// tetrahedron moved by two rigid motions at once is crushed as the joint between them turns. The hand holds
+// only membrane past the wrist (its turn, the wing's largest between tucked and spread, would drag the wrist's
+// corner through the forearm's part). The ligament's ends insert on the bones: the leading edge's first
+// `ligament_insertion_mm` move with the humerus, its last with the forearm.
 // Each bone's motion is the rigid transform of a frame built from the joint centres (origin at the proximal
 // joint, x along the bone, z normal to the plane of the bone and its neighbour) in each pose; the spin about
 // the bone's own axis is the plane's. Large motions are split into load steps of at most `max_step_deg`,
@@ -44,9 +47,10 @@ struct PatagiumMaterials {
 struct PatagiumModelOptions {
   double attachment_band_mm = 1.5;      // nodes within this of the membrane's closest approach to a bone axis
   double max_attachment_gap_mm = 20.0;  // a bone axis farther than this from the membrane is not attached
-  double leading_edge_band_mm = 1.0;    // boundary nodes this close to the membrane's most leading ones
-  double ligament_width_mm = 2.0;       // the ligament's band behind the leading edge
-  double collagen_end_fraction = 0.2;   // of the leading edge's length, at each end
+  double leading_edge_band_mm = 1.0;   // free boundary nodes over the shoulder-wrist segment this close to the foremost
+  double ligament_width_mm = 2.0;      // the ligament's band behind the leading edge
+  double ligament_insertion_mm = 3.0;  // the leading edge's length at each end that moves with its bone
+  double collagen_end_fraction = 0.2;  // of the leading edge's length, at each end
   double max_step_deg = 15.0;
   PatagiumMaterials materials;
   std::string validate() const;

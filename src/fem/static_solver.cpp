@@ -96,19 +96,32 @@ class Assembly {
       const double volume = refs_[e].volume;
       energy += volume * neo_hookean_energy_density(mat, F);
       if (!force && !tangent) continue;
-      // B maps the element's 12 displacements (node a, axis k at 3 a + k) to F's 9 entries (i + 3 J):
-      // dF_iJ / du_ak = delta_ik grad N_a,J.
-      Eigen::Matrix<double, 9, 12> B = Eigen::Matrix<double, 9, 12>::Zero();
-      for (int a = 0; a < 4; ++a)
-        for (int J = 0; J < 3; ++J)
-          for (int i = 0; i < 3; ++i) B(i + 3 * J, 3 * a + i) = refs_[e].shape_gradient(a, J);
+      // With dF_iJ / du_ak = delta_ik grad N_a,J (node a, axis k at 3 a + k): the force f_ai = V P_iJ G_aJ and
+      // the stiffness K_(ai)(bk) = V A_iJkL G_aJ G_bL, contracted by hand (Eigen's general products on these
+      // small fixed sizes go through its blocked kernel and its threads, several times slower).
+      const Eigen::Matrix<double, 4, 3>& G = refs_[e].shape_gradient;
       if (force) {
         const Eigen::Matrix3d P = neo_hookean_first_piola(mat, F);
-        const Vector12d f = volume * B.transpose() * Eigen::Map<const Eigen::Matrix<double, 9, 1>>(P.data());
-        for (int a = 0; a < 12; ++a) (*force)[dof(t, a)] += f[a];
+        const Eigen::Matrix<double, 4, 3> f = volume * G * P.transpose();  // f(a, i) = V G_aJ P_iJ
+        for (int a = 0; a < 4; ++a)
+          for (int i = 0; i < 3; ++i) (*force)[dof(t, 3 * a + i)] += f(a, i);
       }
       if (tangent) {
-        const Matrix12d k = volume * B.transpose() * neo_hookean_tangent(mat, F) * B;
+        const Matrix9d A = neo_hookean_tangent(mat, F);
+        // C(i + 3 a, k + 3 L) = sum_J A(i + 3 J, k + 3 L) G_aJ, then k(ai, bk) = V sum_L C(i + 3 a, k + 3 L) G_bL.
+        Eigen::Matrix<double, 12, 9> C = Eigen::Matrix<double, 12, 9>::Zero();
+        for (int a = 0; a < 4; ++a)
+          for (int i = 0; i < 3; ++i)
+            for (int J = 0; J < 3; ++J) C.row(i + 3 * a) += G(a, J) * A.row(i + 3 * J);
+        Matrix12d k;
+        for (int a = 0; a < 4; ++a)
+          for (int i = 0; i < 3; ++i)
+            for (int b = 0; b < 4; ++b)
+              for (int kk = 0; kk < 3; ++kk) {
+                double sum = 0.0;
+                for (int L = 0; L < 3; ++L) sum += C(i + 3 * a, kk + 3 * L) * G(b, L);
+                k(3 * a + i, 3 * b + kk) = volume * sum;
+              }
         const int* slot = &slot_[e * 144];
         for (int a = 0; a < 12; ++a)
           for (int b = 0; b < 12; ++b)
@@ -138,36 +151,52 @@ class Assembly {
   std::vector<int> slot_;
 };
 
-// The tangent's factorisation: CHOLMOD's supernodal Cholesky, which uses dense BLAS kernels on the
-// supernodes and is several times faster than a simplicial one on 3D meshes; Eigen's LDL^T when the tangent is
-// not positive definite (a buckling or strongly compressed state). Either way the symmetric lower triangle.
+// The Newton direction's factorisation: CHOLMOD's supernodal Cholesky of the tangent, which uses dense BLAS
+// kernels on the supernodes and is several times faster than a simplicial one on 3D meshes. Where the tangent
+// is not positive definite (a thin membrane compressed past buckling has negative directions), its Newton step
+// need not go downhill in energy and the line search stalls: the tangent is then shifted by a multiple of its
+// largest diagonal entry, growing tenfold until Cholesky succeeds (modified Newton: always a descent direction,
+// converging linearly while the shift is on). Before shifting, an LDL^T of the unshifted tangent tells a
+// singular tangent (a zero pivot to rounding: a rigid motion nothing prescribed stops) from an indefinite one.
 class TangentFactor {
  public:
+  TangentFactor() {
+    // An indefinite tangent is expected and handled: CHOLMOD's own warning about it would only be noise.
+    cholesky_.cholmod().print = 0;
+  }
   void analyze(const Sparse& k) {
     cholesky_.analyzePattern(k);
     ldlt_analyzed_ = false;
   }
-  // False when the tangent is singular: a zero pivot (to rounding) is a rigid motion nothing prescribed stops.
+  // False when the tangent is singular.
   bool factorize(const Sparse& k) {
+    shift_ = 0.0;
+    cholesky_.setShift(0.0);
     cholesky_.factorize(k);
-    use_ldlt_ = cholesky_.info() != Eigen::Success;
-    if (!use_ldlt_) return true;
+    if (cholesky_.info() == Eigen::Success) return true;
     if (!ldlt_analyzed_) ldlt_.analyzePattern(k);
     ldlt_analyzed_ = true;
     ldlt_.factorize(k);
     if (ldlt_.info() != Eigen::Success) return false;
     const Eigen::VectorXd pivots = ldlt_.vectorD().cwiseAbs();
-    return pivots.minCoeff() > 1e-12 * pivots.maxCoeff();
+    if (!(pivots.minCoeff() > 1e-12 * pivots.maxCoeff())) return false;
+    const double largest = k.diagonal().cwiseAbs().maxCoeff();
+    for (double f = 1e-8; f <= 1.0; f *= 10.0) {
+      shift_ = f * largest;
+      cholesky_.setShift(shift_);
+      cholesky_.factorize(k);
+      if (cholesky_.info() == Eigen::Success) return true;
+    }
+    return false;
   }
-  Eigen::VectorXd solve(const Eigen::VectorXd& b) const {
-    if (use_ldlt_) return ldlt_.solve(b);
-    return cholesky_.solve(b);
-  }
+  double shift() const { return shift_; }  // 0: the exact Newton step
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const { return cholesky_.solve(b); }
 
  private:
   Eigen::CholmodSupernodalLLT<Sparse, Eigen::Lower> cholesky_;
   Eigen::SimplicialLDLT<Sparse, Eigen::Lower> ldlt_;
-  bool use_ldlt_ = false, ldlt_analyzed_ = false;
+  bool ldlt_analyzed_ = false;
+  double shift_ = 0.0;
 };
 
 // The value each prescribed degree of freedom reaches at the end of step k (NaN where it is free); two
@@ -270,8 +299,11 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
     const auto solve = [&](const Eigen::VectorXd& b) {
       if (!factor.factorize(assembly.tangent())) throw singular();
       const Eigen::VectorXd x = factor.solve(b);
-      const Eigen::VectorXd check = assembly.tangent().selfadjointView<Eigen::Lower>() * x - b;
-      if (!x.allFinite() || check.norm() > 1e-8 * std::max(b.norm(), 1e-300)) throw singular();
+      if (!x.allFinite()) throw singular();
+      if (factor.shift() == 0.0) {
+        const Eigen::VectorXd check = assembly.tangent().selfadjointView<Eigen::Lower>() * x - b;
+        if (check.norm() > 1e-8 * std::max(b.norm(), 1e-300)) throw singular();
+      }
       return x;
     };
 
@@ -288,6 +320,7 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
       bool converged = false;
       int iterations = 0;
       double measure = 0.0;
+      int shifted = 0;
       if (n_free > 0) {
         Eigen::VectorXd coupling;
         assembly.evaluate(u, &force, true, &du_p, &coupling);
@@ -335,6 +368,7 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
         if (!accepted) break;
         trial = std::move(*accepted);
         last_correction = alpha * max_abs(d);
+        shifted += factor.shift() > 0.0;
       }
       if (o.time_limit_s > 0.0 && seconds() > o.time_limit_s)
         throw SolverError(fmt::format("FEM solver: the time limit of {} s passed in step {} at {:.0f} % of it",
@@ -355,7 +389,8 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
       ++result.increments;
       result.iterations += iterations;
       result.residual_ratio = measure;
-      if (iterations <= 4) dt = std::min(dt * 1.5, o.max_increment);
+      result.shifted_iterations += shifted;
+      if (iterations <= 5) dt = std::min(dt * 1.5, o.max_increment);
       report_progress(progress, "solving the FEM model",
                       (static_cast<double>(k) + t) / static_cast<double>(m.steps.size()));
     }
@@ -364,6 +399,7 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
     result.reaction_force_n.assign(m.nodes.size(), glm::dvec3(0.0));
     for (std::size_t d = 0; d < n_dofs; ++d)
       if (free[d] < 0) result.reaction_force_n[d / 3][static_cast<int>(d % 3)] = force[static_cast<Eigen::Index>(d)];
+    result.seconds = seconds();
     solution.steps.push_back(std::move(result));
   }
   solution.seconds = seconds();

@@ -26,9 +26,10 @@ struct StaticSolverOptions {
   int max_iterations = 20;
   // Convergence: the largest residual force at a free component / the largest reaction force (ccx's R_n
   // compares with the average force instead), and the largest Newton correction / the largest displacement
-  // change of the increment (ccx's C_n). Both must hold.
-  double residual_tolerance = 1e-9;
-  double correction_tolerance = 1e-9;
+  // change of the increment (ccx's C_n). Both must hold. The defaults are the CalculiX export's (calculix_deck.h),
+  // so that both programs stop alike; Newton's quadratic convergence usually lands far below them.
+  double residual_tolerance = 1e-6;
+  double correction_tolerance = 1e-6;
   // Wall-clock limit of the whole solve in seconds (0: none); passing it is a SolverError.
   double time_limit_s = 0.0;
 };
@@ -40,6 +41,8 @@ struct StaticStepResult {
   int increments = 0;
   int iterations = 0;           // Newton iterations over the step's increments
   double residual_ratio = 0.0;  // the converged residual measure of the last increment
+  int shifted_iterations = 0;   // Newton iterations whose tangent needed a shift (not positive definite)
+  double seconds = 0.0;         // since the solve began, at the step's end
 };
 
 struct StaticSolution {

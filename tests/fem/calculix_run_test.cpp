@@ -191,7 +191,9 @@ TEST(CalculixRun, BuiltInSolverMatchesCalculixOnANonHomogeneousModel) {
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }
-  const StaticSolution ours = solve_static(m);
+  StaticSolverOptions tight;
+  tight.residual_tolerance = tight.correction_tolerance = 1e-10;
+  const StaticSolution ours = solve_static(m, tight);
   for (int step = 1; step <= 2; ++step) {
     const CalculixFrame& theirs = ccx.end_of_step(step);
     const StaticStepResult& mine = ours.steps[static_cast<std::size_t>(step - 1)];

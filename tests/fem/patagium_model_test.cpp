@@ -4,6 +4,7 @@
 // ends and middle are tagged, and the last load step moves every attachment by its bone's rigid motion.
 #include "fem/patagium_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -83,9 +84,12 @@ TEST(PatagiumModel, AttachmentsLeadingEdgeLigamentAndRigidBoneLoads) {
     double closest = 1e300;
     for (const glm::dvec3& x : pm.model.nodes) closest = std::min(closest, axis_distance(x, a, b));
     EXPECT_NEAR(closest, 3.0, 0.7);  // the membrane's inner edge, 3 mm off the axis up to the voxel outline
+    const std::vector<std::int32_t>& leading = set_named(pm.model, "LEADING_EDGE").nodes;
     for (std::int32_t n : set_named(pm.model, pm.attached[static_cast<std::size_t>(bone)]).nodes) {
-      EXPECT_LE(axis_distance(pm.model.nodes[static_cast<std::size_t>(n)], a, b), closest + 1.5 + 1e-9);
       bone_of[static_cast<std::size_t>(n)] = bone;
+      // The ligament's insertions (the leading edge's ends) are attached wherever they lie; the rest within the band.
+      if (std::find(leading.begin(), leading.end(), n) != leading.end()) continue;
+      EXPECT_LE(axis_distance(pm.model.nodes[static_cast<std::size_t>(n)], a, b), closest + 1.5 + 1e-9);
     }
   }
   int mixed = 0;
@@ -99,6 +103,9 @@ TEST(PatagiumModel, AttachmentsLeadingEdgeLigamentAndRigidBoneLoads) {
 
   const NodeSet& leading = set_named(pm.model, "LEADING_EDGE");
   ASSERT_FALSE(leading.nodes.empty());
+  // The chord's ends are the ligament's insertions: on the humerus at the shoulder, on the forearm at the wrist.
+  EXPECT_EQ(bone_of[static_cast<std::size_t>(pm.chord_start)], 0);
+  EXPECT_EQ(bone_of[static_cast<std::size_t>(pm.chord_end)], 1);
   for (std::int32_t n : leading.nodes) EXPECT_GT(pm.model.nodes[static_cast<std::size_t>(n)].y, 0.0);  // in front
   std::map<std::string, std::size_t> elements;
   for (const ElementSet& s : pm.model.element_sets) elements[s.name] = s.elements.size();

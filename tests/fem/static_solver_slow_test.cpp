@@ -30,7 +30,9 @@ std::vector<glm::dvec3> solve_refined(int n, double amplitude) {
   for (std::int32_t b : m.node_sets[0].nodes)
     u.push_back(harmonic_field(m.nodes[static_cast<std::size_t>(b)], amplitude));
   m.steps = {{"bend", {{"BOUNDARY", u}}}};
-  return solve_static(m).steps[0].displacement_mm;
+  StaticSolverOptions o;
+  o.residual_tolerance = o.correction_tolerance = 1e-10;
+  return solve_static(m, o).steps[0].displacement_mm;
 }
 
 struct Orders {

@@ -22,6 +22,13 @@
 namespace ivorybill::fem {
 namespace {
 
+// The verification asks more than the defaults (the CalculiX export's 1e-6): the closed forms hold to rounding.
+StaticSolverOptions tight() {
+  StaticSolverOptions o;
+  o.residual_tolerance = o.correction_tolerance = 1e-10;
+  return o;
+}
+
 using ::testing::HasSubstr;
 
 const NeoHookean kRubber{"RUBBER", 0.5, 0.02, "[E] test material"};  // mu 1 MPa, K 100 MPa
@@ -64,7 +71,7 @@ TEST(StaticSolver, AffinePatchTestOnAnIrregularMeshIsExact) {
   Eigen::Matrix3d F;
   F << 1.4, 0.25, -0.1, 0.05, 0.85, 0.2, -0.15, 0.1, 1.2;  // det 1.47: stretch, shear and volume change
   prescribe_affine(m, boundary, F, 1);
-  const StaticSolution s = solve_static(m);
+  const StaticSolution s = solve_static(m, tight());
   ASSERT_EQ(s.steps.size(), 1u);
   const std::vector<glm::dvec3>& u = s.steps[0].displacement_mm;
   double worst_u = 0.0, scale = 0.0;
@@ -99,7 +106,7 @@ TEST(StaticSolver, RigidRotationGivesNoStress) {
       u.push_back(apply(R, m.nodes[static_cast<std::size_t>(n)]) - m.nodes[static_cast<std::size_t>(n)]);
     m.steps.push_back({"turn" + std::to_string(k), {{boundary.name, u}}});
   }
-  const StaticSolution s = solve_static(m);
+  const StaticSolution s = solve_static(m, tight());
   double worst = 0.0, worst_j = 0.0;
   for (const ElementField& f : element_fields(m, s.steps.back().displacement_mm)) {
     worst = std::max(worst, f.cauchy_stress_mpa.cwiseAbs().maxCoeff());
@@ -130,7 +137,7 @@ TEST(StaticSolver, FreeUniaxialStretchContractsAsTheLaw) {
                {"XMAX", std::vector<glm::dvec3>(xmax.nodes.size(), glm::dvec3((l - 1.0) * 2.0, 0, 0))},
                {"PIN", {glm::dvec3(0.0)}},
                {"ROLL", {glm::dvec3(0.0)}}}}};
-  const StaticSolution sol = solve_static(m);
+  const StaticSolution sol = solve_static(m, tight());
   double lo = 0.5, hi = 1.0;
   for (int i = 0; i < 200 && hi - lo > 1e-15; ++i)
     (lateral_stress(0.5 * (lo + hi), l) < 0.0 ? lo : hi) = 0.5 * (lo + hi);
