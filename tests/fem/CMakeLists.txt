@@ -5,4 +5,4 @@ ivorybill_add_tests(MODULE fem SOURCES ${IVORYBILL_FEM_TESTS}
   LIBS ivorybill_fem ivorybill_surface ivorybill_io ivorybill_phantom fmt::fmt)
 target_include_directories(ivorybill_fem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../surface)
 ivorybill_add_tests(MODULE fem NAME fem_slow SLOW SOURCES animation_mesh_slow_test.cpp static_solver_slow_test.cpp
-  LIBS ivorybill_fem ivorybill_surface ivorybill_phantom)
+  patagium_fem_slow_test.cpp LIBS ivorybill_fem ivorybill_surface ivorybill_phantom)
