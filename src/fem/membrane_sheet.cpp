@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/error.h"
+#include "fem/tetgen_check.h"
 
 namespace ivorybill::fem {
 
@@ -113,10 +114,8 @@ double signed_area(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c
   return 0.5 * ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y));
 }
 
-}  // namespace
-
-MembraneSheet membrane_sheet(const std::vector<glm::dvec3>& points, const glm::dvec3& preferred_normal,
-                             const MembraneSheetOptions& o) {
+MembraneSheet build_sheet(const std::vector<glm::dvec3>& points, const glm::dvec3& preferred_normal,
+                          const MembraneSheetOptions& o) {
   if (!(o.thickness_mm > 0.0) || !(o.cell_mm > 0.0) || !(o.edge_mm >= o.cell_mm) || o.smoothing_iterations < 0)
     throw InvalidInputError(fmt::format(
         "membrane sheet: thickness {} mm, cell {} mm and edge {} mm must be positive with the edge at least the "
@@ -413,6 +412,33 @@ MembraneSheet membrane_sheet(const std::vector<glm::dvec3>& points, const glm::d
   for (std::size_t v = 0; v < nv; ++v)
     if (on_rim[v]) out.rim.push_back(static_cast<std::int32_t>(v));
   return out;
+}
+
+}  // namespace
+
+MembraneSheet membrane_sheet(const std::vector<glm::dvec3>& points, const glm::dvec3& preferred_normal,
+                             const MembraneSheetOptions& options) {
+  // Where the mid-surface bends tighter than half the thickness, the offset sides cross: TetGen's -d check
+  // finds it, and the height field is smoothed more (fourfold, three times at most) until they do not.
+  MembraneSheetOptions o = options;
+  for (int attempt = 0;; ++attempt) {
+    MembraneSheet sheet = build_sheet(points, preferred_normal, o);
+    TriMesh plc = sheet.surface;
+    plc.triangles.insert(plc.triangles.end(), sheet.interior_triangles.begin(), sheet.interior_triangles.end());
+    const TetgenCheckResult check = tetgen_check(plc);
+    if (check.detect_ran && check.self_intersection_free) {
+      sheet.smoothing_iterations = o.smoothing_iterations;
+      return sheet;
+    }
+    if (attempt == 3 || !check.detect_ran)
+      throw InvalidInputError(fmt::format(
+          "membrane sheet: the slab intersects itself ({} of its triangles, TetGen -d{}) after {} smoothing "
+          "iterations of its mid-surface: the membrane folds tighter than half its thickness ({} mm); give a "
+          "smaller thickness or edge",
+          check.intersecting_triangles.size(), check.error.empty() ? "" : ": " + check.error, o.smoothing_iterations,
+          0.5 * o.thickness_mm));
+    o.smoothing_iterations = std::max(4, 4 * o.smoothing_iterations);
+  }
 }
 
 }  // namespace ivorybill::fem

@@ -10,6 +10,9 @@
 //   3. lifted onto the height field (the mid-surface) and offset by half the thickness along the vertex normals
 //      each way: top and bottom, joined by a rim wall. The mid-surface stays inside as interior facets, so TetGen
 //      puts at least two tetrahedra through the thickness (none can cross the mid-surface).
+// The slab is checked for self-intersections (TetGen -d, with the interior facets); where the mid-surface bends
+// tighter than half the thickness the sides cross, and the height field is smoothed fourfold more, up to three
+// times, until they do not.
 #pragma once
 
 #include <array>
@@ -38,13 +41,15 @@ struct MembraneSheet {
   std::vector<std::array<std::int32_t, 3>> interior_triangles;
   std::vector<std::int32_t> rim;  // mid-surface vertices on its boundary (indices into mid_surface.vertices)
   glm::dvec3 centroid{0.0}, normal{0.0, 0.0, 1.0};
-  double area_mm2 = 0.0;  // of the mid-surface
+  double area_mm2 = 0.0;         // of the mid-surface
+  int smoothing_iterations = 0;  // of the height field, as many as the self-intersection check needed
 };
 
 // points: the membrane's voxel centres (mm); preferred_normal picks the normal's sign (e.g. the joint triangle's).
 // InvalidInputError when there are too few points for a sheet (fewer than 10), the outline holds no triangle of
-// the target edge (the membrane is smaller than its mesh can resolve: the message gives both sizes), or the
-// options are out of range (non-positive sizes, an edge below the cell).
+// the target edge (the membrane is smaller than its mesh can resolve: the message gives both sizes), the slab
+// still intersects itself after the extra smoothing, or the options are out of range (non-positive sizes, an
+// edge below the cell).
 MembraneSheet membrane_sheet(const std::vector<glm::dvec3>& points, const glm::dvec3& preferred_normal,
                              const MembraneSheetOptions& options);
 

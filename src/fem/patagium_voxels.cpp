@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "volume/crop.h"
 #include "volume/local_thickness.h"
 
 namespace ivorybill::fem {
@@ -70,8 +71,25 @@ PatagiumVoxels patagium_voxels(const Volume& hu, const LabelMap& skin, const Lab
                                const PatagiumVoxelOptions& o, const ProgressCallback& progress) {
   if (const std::string bad = o.validate(); !bad.empty()) throw ConfigError("patagium: " + bad);
   const ImageGeometry& g = hu.geometry;
-  if (!g.same_grid(skin.geometry) || !g.same_grid(bone.geometry))
-    throw InvalidInputError("patagium: the CT, the skin mask and the bone mask are not on one grid");
+  // The masks may be crops of the CT's grid (the pipeline keeps them over the specimen's box): same spacing and
+  // direction, the origin on one of the CT's voxels.
+  const auto placement = [&](const LabelMap& mask, const char* what) {
+    if (mask.geometry.spacing != g.spacing || mask.geometry.direction != g.direction)
+      throw InvalidInputError(
+          fmt::format("patagium: the {} mask is not on the CT's grid (other spacing or axes)", what));
+    const volume::IndexBox box = volume::box_in(g, mask.geometry);
+    const glm::dvec3 back = g.index_to_physical(glm::dvec3(box.lo[0], box.lo[1], box.lo[2]));
+    if (glm::length(back - mask.geometry.origin) > 1e-3 * glm::length(g.spacing))
+      throw InvalidInputError(fmt::format("patagium: the {} mask's origin is not on a voxel of the CT", what));
+    return box;
+  };
+  const volume::IndexBox skin_box = placement(skin, "skin"), bone_box = placement(bone, "bone");
+  const auto in = [](const LabelMap& mask, const volume::IndexBox& box, std::int64_t i, std::int64_t j,
+                     std::int64_t k) {
+    if (i < box.lo[0] || j < box.lo[1] || k < box.lo[2] || i >= box.hi[0] || j >= box.hi[1] || k >= box.hi[2])
+      return false;
+    return mask.at(i - box.lo[0], j - box.lo[1], k - box.lo[2]) != 0;
+  };
   const glm::dvec3 normal_raw = glm::cross(e - s, w - s);
   // The smallest angle's sine: a triangle thinner than ~3 degrees has no plane to speak of.
   const double sine = glm::length(normal_raw) /
@@ -114,11 +132,12 @@ PatagiumVoxels patagium_voxels(const Volume& hu, const LabelMap& skin, const Lab
   for (std::int64_t k = 0; k < cg.dims[2]; ++k)
     for (std::int64_t j = 0; j < cg.dims[1]; ++j)
       for (std::int64_t i = 0; i < cg.dims[0]; ++i) {
-        const std::size_t full = g.linear_index(i + b0[0], j + b0[1], k + b0[2]);
-        if (!skin.voxels[full] && !(hu.voxels[full] > fill_hu)) continue;
+        const std::int64_t gi = i + b0[0], gj = j + b0[1], gk = k + b0[2];
+        const std::size_t full = g.linear_index(gi, gj, gk);
+        if (!in(skin, skin_box, gi, gj, gk) && !(hu.voxels[full] > fill_hu)) continue;
         const std::size_t c = cg.linear_index(i, j, k);
         crop.voxels[c] = 1;
-        if (bone.voxels[full]) continue;
+        if (in(bone, bone_box, gi, gj, gk)) continue;
         const glm::dvec3 p = cg.index_to_physical(glm::dvec3(i, j, k));
         const double offset = glm::dot(p - s, n);
         if (std::abs(offset) > o.plane_reach_mm) continue;

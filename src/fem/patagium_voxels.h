@@ -48,10 +48,10 @@ struct PatagiumVoxels {
   nlohmann::json to_json() const;
 };
 
-// hu, skin and bone share one grid (non-zero labels: inside). InvalidInputError when the grids differ, when
-// the three centres are (nearly) collinear (a fully folded or straightened wing has no triangle), or when
-// fewer than min_voxels thin voxels are found (the message gives the candidates and the thickness limit);
-// ConfigError for bad options.
+// skin and bone are on the CT's grid or crops of it (non-zero labels: inside). InvalidInputError when they are not,
+// when the three centres are (nearly) collinear (a fully folded or straightened wing has no triangle), or when fewer
+// than min_voxels thin voxels are found (the message gives the candidates and the thickness limit); ConfigError for bad
+// options.
 PatagiumVoxels patagium_voxels(const Volume& hu, const LabelMap& skin, const LabelMap& bone, const std::string& wing,
                                const glm::dvec3& shoulder, const glm::dvec3& elbow, const glm::dvec3& wrist,
                                const PatagiumVoxelOptions& options = {}, const ProgressCallback& progress = {});

@@ -36,6 +36,9 @@ StageDefinition rig_stage();  // "bone_mask", "thresholds" (+ "symmetry_plane"; 
 StageDefinition wingbeat_stage();
 // "motion_cycle", "skin_mesh" (+ "bone_meshes") -> wingbeat/skin_weights.vtp, skin.pvd, specimen.glb, report pictures
 StageDefinition skinning_stage();
+// "volume", "skin_mask", "bone_mask", "rig" (+ a second pose's joint centres) -> patagium/<side>.inp, .msh, .feb,
+// _membrane.vtp, _mesh.vtu, _solved.vtu
+StageDefinition patagium_stage();
 // "skin_mesh", "skeleton_mesh" -> decimated, repaired, TetGen-checked; *_animation.vtp/.off
 StageDefinition animation_mesh_stage();
 StageDefinition surface_metrics_stage();  // meshes (+ truth) -> metrics

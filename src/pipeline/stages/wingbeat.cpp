@@ -25,6 +25,7 @@
 #include "motion/wingbeat.h"
 #include "motion/wingbeat_cycles.h"
 #include "pipeline/stages/bone_outputs.h"
+#include "pipeline/stages/rig_input.h"
 #include "pipeline/stages/stages.h"
 #include "pipeline/stages/wingbeat_report.h"
 
@@ -42,27 +43,6 @@ const std::vector<std::string>& marker_roles() {
   static const std::vector<std::string> roles = {"l_shoulder", "l_elbow", "l_wrist",   "l_wingtip", "r_shoulder",
                                                  "r_elbow",    "r_wrist", "r_wingtip", "dorsal"};
   return roles;
-}
-
-rig::Rig read_rig(StageContext& c) {
-  const std::string file = c.options.text("rig_file");
-  if (file.empty()) {
-    if (!c.artifacts.has("rig"))
-      throw InvalidInputError(
-          "wingbeat: no rig: the rig stage built none (see its warnings) and wingbeat.rig_file is empty; run the rig "
-          "stage first or give a rig.json");
-    return c.artifacts.get<rig::Rig>("rig");
-  }
-  const auto j = nlohmann::json::parse(read_file(file), nullptr, false);
-  if (j.is_discarded()) throw InvalidInputError(fmt::format("{}: rig_file is not valid JSON", file));
-  if (j.value("schema", "") != "ivorybill.rig/1")
-    throw InvalidInputError(fmt::format("{}: schema {} is not \"ivorybill.rig/1\"", file,
-                                        j.contains("schema") ? j.at("schema").dump() : "(missing)"));
-  try {
-    return rig::rig_from_json(j);
-  } catch (const InvalidInputError& e) {
-    throw InvalidInputError(fmt::format("{}: {}", file, e.what()));
-  }
 }
 
 motion::LengthUnit units_option(const StageContext& c) {
@@ -470,8 +450,7 @@ StageDefinition wingbeat_stage() {
   s.produces = {"motion_cycle"};  // the skinning moves the skin with it
   const motion::CycleIkOptions ik;
   s.options = {
-      input_path_option("rig_file",
-                        "a rig.json (edited, or made from a phantom's truth) instead of the rig stage's rig"),
+      rig_file_option(),
       input_path_option("curves",
                         "joint-angle curves (YAML, docs/kinematics_curves.md), e.g. "
                         "data_samples/kinematics/dial1991_starling.yaml"),
@@ -514,7 +493,7 @@ StageDefinition wingbeat_stage() {
   s.estimate = [](EstimateContext&) { return MemoryEstimate{128ull << 20, 0}; };
   s.run = [](StageContext& c) {
     const auto t0 = clock_type::now();
-    const rig::Rig rig = read_rig(c);
+    const rig::Rig rig = read_rig(c, "wingbeat");
     const std::string curves_file = c.options.text("curves");
     if (curves_file.empty())
       throw ConfigError(
