@@ -19,6 +19,31 @@ endif()
 
 option(IVORYBILL_BUILD_TESTS "Build the test suite" ON)
 option(IVORYBILL_BUILD_BENCHMARKS "Build tests/bench" ON)
+# The libFuzzer targets of tests/fuzz (scripts/fuzz.sh, build-fuzz/): clang only; every ivorybill source is
+# compiled with the fuzzer's coverage instrumentation, ASan and UBSan. Tests, benchmarks, notebooks and the
+# command are left out of such a build.
+option(IVORYBILL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
+# ASan + UBSan for the whole build (scripts/sanitize.sh, build-asan/): any report stops the program, so a
+# test with one fails. Debian's VTK, OpenVDB and TBB are not instrumented (docs/building.md, "Sanitizers").
+option(IVORYBILL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(IVORYBILL_FUZZ AND IVORYBILL_SANITIZE)
+  message(FATAL_ERROR "IVORYBILL_FUZZ already sanitizes; use a build folder for each")
+endif()
+if(IVORYBILL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "IVORYBILL_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  set(IVORYBILL_BUILD_TESTS OFF)
+  set(IVORYBILL_BUILD_BENCHMARKS OFF)
+  # -Wno-unknown-warning-option: the gcc-only warning flags some targets pass.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer -Wno-unknown-warning-option)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(IVORYBILL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(IvorybillDependencies)
@@ -40,6 +65,11 @@ add_subdirectory(src/motion)
 add_subdirectory(src/fem)
 add_subdirectory(src/qa)
 add_subdirectory(src/pipeline)
+if(IVORYBILL_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(src/cli)
 
 if(IVORYBILL_BUILD_TESTS)

@@ -30,9 +30,14 @@ function(ivorybill_add_tests)
     DISCOVERY_TIMEOUT 60)
   # gtest_discover_tests flattens list-valued properties, so the two labels are set by a script that
   # ctest includes after the discovered tests.
+  # A sanitized build (IVORYBILL_SANITIZE, scripts/sanitize.sh) labels its tests "sanitize" as well.
+  set(labels "${T_MODULE};${speed}")
+  if(IVORYBILL_SANITIZE)
+    set(labels "${labels};sanitize")
+  endif()
   set(labels_script ${CMAKE_CURRENT_BINARY_DIR}/${exe}_labels.cmake)
   file(WRITE ${labels_script}
-    "if(${exe}_TESTS)\n  set_tests_properties(\${${exe}_TESTS} PROPERTIES LABELS \"${T_MODULE};${speed}\")\nendif()\n")
+    "if(${exe}_TESTS)\n  set_tests_properties(\${${exe}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
   if(T_RESOURCE_LOCK)
     file(APPEND ${labels_script}
       "if(${exe}_TESTS)\n  set_tests_properties(\${${exe}_TESTS} PROPERTIES RESOURCE_LOCK ${T_RESOURCE_LOCK})\nendif()\n")

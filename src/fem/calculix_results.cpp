@@ -14,6 +14,9 @@
 namespace ivorybill::fem {
 namespace {
 
+// Largest |time| a results block may give; step numbers (the time's ceiling) stay far inside an int.
+constexpr double max_step_time = 1e9;
+
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
@@ -78,6 +81,10 @@ CalculixResults parse_calculix_dat(const std::string& text, const std::string& s
       if (!parse_real(m[4].str(), b.time))
         throw InvalidInputError(fmt::format("{} line {}: the time '{}' of the {} block is not a number", source,
                                             line_no, m[4].str(), kind));
+      // The step number is the time's ceiling, an int: a time past any step count is a damaged file.
+      if (!(std::abs(b.time) <= max_step_time))
+        throw InvalidInputError(fmt::format("{} line {}: the time {} of the {} block is out of range (|time| <= {:g})",
+                                            source, line_no, b.time, kind, max_step_time));
       blocks.push_back(std::move(b));
       in_nall_block = true;
       continue;

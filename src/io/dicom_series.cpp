@@ -228,7 +228,14 @@ class ElementWalker {
       std::string transfer_syntax;
       const Encoding meta{true, false};
       while (off + 2 <= size_ && peek_group(off) == 0x0002) {
-        Header h = header_at(off, meta);
+        Header h;
+        try {
+          h = header_at(off, meta);
+        } catch (const NotWalkable& e) {
+          // GDCM stops the process on an assertion ("Should not happen") for such a file meta element.
+          broken(fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X})",
+                             off, e.vr[0], e.vr[1]));
+        }
         check_fits(h);
         if (h.element == 0x0010) {
           transfer_syntax.resize(h.length);
@@ -240,7 +247,24 @@ class ElementWalker {
       if (off >= size_) broken("the file ends after the file meta information; it holds no data set");
       if (transfer_syntax == "1.2.840.10008.1.2.1.99") return layout;  // deflated: the walker cannot follow
       Encoding enc{transfer_syntax != "1.2.840.10008.1.2", transfer_syntax == "1.2.840.10008.1.2.2"};
-      walk_elements(off, size_, false, enc, 0, &layout);
+      try {
+        walk_elements(off, size_, false, enc, 0, &layout);
+      } catch (const NotWalkable& e) {
+        if (!enc.explicit_vr || e.vr_offset == 0) throw;
+        // A data set written implicit although its transfer syntax says explicit is read by GDCM; one that is
+        // neither is corrupt, and left to GDCM it may allocate what garbage lengths declare (gigabytes).
+        layout = ElementLayout{};
+        try {
+          walk_elements(off, size_, false, Encoding{false, enc.big_endian}, 0, &layout);
+        } catch (const InvalidInputError& implicit) {
+          const std::string why = implicit.what();
+          const std::size_t after_file = why.find("): ");  // past "<file>: truncated or corrupt ... (N bytes)"
+          broken(fmt::format(
+              "the data element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X}), and read as "
+              "implicit VR the data set is not valid either ({})",
+              e.vr_offset - 4, e.vr[0], e.vr[1], after_file == std::string::npos ? why : why.substr(after_file + 3)));
+        }
+      }
       layout.validated = true;
     } catch (const NotWalkable&) {
       layout = ElementLayout{};
@@ -249,7 +273,10 @@ class ElementWalker {
   }
 
  private:
-  struct NotWalkable {};
+  struct NotWalkable {
+    std::uint64_t vr_offset = 0;  // an explicit VR that is not two upper-case letters: where, and its bytes
+    unsigned char vr[2]{};
+  };
   struct Encoding {
     bool explicit_vr;
     bool big_endian;
@@ -302,7 +329,7 @@ class ElementWalker {
       h.length = get(b + 4, 4, enc.big_endian);
       return h;
     }
-    if (!std::isupper(b[4]) || !std::isupper(b[5])) throw NotWalkable{};
+    if (!std::isupper(b[4]) || !std::isupper(b[5])) throw NotWalkable{off + 4, {b[4], b[5]}};
     h.vr = {static_cast<char>(b[4]), static_cast<char>(b[5])};
     if (!long_form(h.vr)) {
       h.length = get(b + 6, 2, enc.big_endian);
@@ -337,6 +364,11 @@ class ElementWalker {
       if (!until_delimiter && off == end) return off;
       if (!until_delimiter && off > end) broken(fmt::format("a data element overruns its item ending at byte {}", end));
       Header h = header_at(off, enc);
+      // PS3.5 7.1: groups 0001, 0003, 0005, 0007 and FFFF shall not be used; GDCM, given one, may go on to
+      // allocate a length read from the wrong bytes.
+      if (h.group == 0xFFFF || h.group == 0x0001 || h.group == 0x0003 || h.group == 0x0005 || h.group == 0x0007)
+        broken(fmt::format("data element ({:04X},{:04X}) at byte {} is in group {:04X}, which DICOM reserves", h.group,
+                           h.element, h.offset, h.group));
       if (h.group == 0xFFFE) {
         if (until_delimiter && h.element == 0xE00D) return h.value_offset;
         throw NotWalkable{};  // a stray delimiter: leave the judgement to GDCM

@@ -405,6 +405,7 @@ TriMesh read_mesh(const std::filesystem::path& path, MeshMetadata* metadata) {
     if (metadata) *metadata = read_text_metadata(path, format);
     return read_off(path);
   }
+  if (format == MeshFormat::vtp) detail::check_vtk_xml_array_types(path);
   vtkSmartPointer<vtkAlgorithm> reader;
   switch (format) {
     case MeshFormat::vtp: {
@@ -475,6 +476,7 @@ TriMesh read_vtp_with_arrays(const std::filesystem::path& path, VertexArrays& ar
   if (!std::filesystem::is_regular_file(path, ec)) throw IOError(fmt::format("{}: no such mesh file", path.string()));
   if (mesh_format_from_path(path) != MeshFormat::vtp)
     throw InvalidInputError(fmt::format("{}: vertex arrays are read from a .vtp file", path.string()));
+  detail::check_vtk_xml_array_types(path);
   auto reader = vtkSmartPointer<vtkXMLPolyDataReader>::New();
   reader->SetFileName(path.c_str());
   detail::VtkMessages messages(reader);

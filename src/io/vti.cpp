@@ -23,6 +23,7 @@
 
 #include "core/error.h"
 #include "io/reader_support.h"
+#include "io/vtk_xml_io.h"
 
 namespace ivorybill::io {
 namespace {
@@ -344,6 +345,7 @@ VolumeHeader read_vti_header(const std::filesystem::path& file, const ReadOption
 
 ReadResult read_vti(const std::filesystem::path& file, const ReadOptions& options, const ProgressCallback& progress) {
   VtiHeader h = parse_vti_header(file);
+  detail::check_vtk_xml_array_types(file);
   ReadResult result;
   result.header = to_volume_header(h, options);
   check_geometry(file, result.header.geometry);

@@ -5,9 +5,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
+#include <optional>
 #include <random>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <vtkAlgorithm.h>
@@ -20,6 +25,77 @@
 #include "core/error.h"
 
 namespace ivorybill::io::detail {
+
+namespace {
+
+// The value of attribute `name` in the text of a start tag (between "<" and ">"), either quote.
+std::optional<std::string> attribute(std::string_view tag, std::string_view name) {
+  for (std::size_t pos = tag.find(name); pos != std::string_view::npos; pos = tag.find(name, pos + 1)) {
+    if (pos == 0 || !std::isspace(static_cast<unsigned char>(tag[pos - 1]))) continue;
+    std::size_t i = pos + name.size();
+    while (i < tag.size() && std::isspace(static_cast<unsigned char>(tag[i]))) ++i;
+    if (i >= tag.size() || tag[i] != '=') continue;
+    ++i;
+    while (i < tag.size() && std::isspace(static_cast<unsigned char>(tag[i]))) ++i;
+    if (i >= tag.size() || (tag[i] != '"' && tag[i] != '\'')) continue;
+    const std::size_t end = tag.find(tag[i], i + 1);
+    if (end == std::string_view::npos) return std::string(tag.substr(i + 1));
+    return std::string(tag.substr(i + 1, end - i - 1));
+  }
+  return std::nullopt;
+}
+
+// The type names vtkXMLDataElement::GetWordTypeAttribute accepts (VTK 9.1).
+bool is_vtk_xml_type(const std::string& type) {
+  static const std::array<const char*, 12> types = {"Int8",  "UInt8",  "Int16",   "UInt16",  "Int32",  "UInt32",
+                                                    "Int64", "UInt64", "Float32", "Float64", "String", "Bit"};
+  return std::any_of(types.begin(), types.end(), [&](const char* t) { return type == t; });
+}
+
+}  // namespace
+
+void check_vtk_xml_array_types(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;
+  // Tags are read in chunks so that a large ASCII file is not held in memory; `pending` keeps the start of a
+  // tag cut by a chunk's end.
+  constexpr std::size_t chunk_bytes = 1u << 16, max_tag_bytes = 1u << 20;
+  std::string pending;
+  std::uint64_t pending_offset = 0;  // file offset of pending[0]
+  std::vector<char> chunk(chunk_bytes);
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    pending.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+    std::size_t pos = 0;
+    while (true) {
+      const std::size_t lt = pending.find('<', pos);
+      if (lt == std::string::npos) {
+        pos = pending.size();
+        break;
+      }
+      const std::size_t gt = pending.find('>', lt);
+      if (gt == std::string::npos) {
+        pos = pending.size() - lt > max_tag_bytes ? pending.size() : lt;  // an endless "tag" is VTK's to refuse
+        break;
+      }
+      const std::string_view tag(pending.data() + lt + 1, gt - lt - 1);
+      const std::size_t name_end = tag.find_first_of(" \t\r\n/");
+      const std::string_view element = tag.substr(0, name_end);
+      if (element == "AppendedData") return;  // raw binary from here on
+      if (element == "DataArray" || element == "Array") {
+        const std::optional<std::string> type = attribute(tag, "type");
+        if (!type || !is_vtk_xml_type(*type))
+          throw InvalidInputError(fmt::format(
+              "{}: the <{}> at byte {} has {}; VTK XML types are Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, "
+              "UInt64, Float32, Float64, String and Bit",
+              path.string(), element, pending_offset + lt, type ? fmt::format("type=\"{}\"", *type) : "no type"));
+      }
+      pos = gt + 1;
+    }
+    pending.erase(0, pos);
+    pending_offset += pos;
+  }
+}
 
 VtkMessages::VtkMessages(vtkAlgorithm* algorithm) {
   callback->SetClientData(this);

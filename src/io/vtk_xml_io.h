@@ -24,6 +24,13 @@ struct VtkMessages {
   std::string joined() const;  // "unknown error" when VTK said nothing
 };
 
+// VTK 9.1's XML readers crash (a null array dereferenced in vtkXMLReader::ReadXMLInformation) on a field-data
+// Array or a DataArray whose type attribute is missing or names no VTK type, so the readers of .vtp, .vtu and .vti
+// files check the types first: every <DataArray> and <Array> of the XML part (up to <AppendedData>) must say one
+// of Int8 ... UInt64, Float32, Float64, String or Bit. InvalidInputError naming the file, the element, its byte
+// offset and the type otherwise. A file that cannot be opened is left to the reader to report.
+void check_vtk_xml_array_types(const std::filesystem::path& path);
+
 // Writes `data` with `writer` atomically (see above). IOError naming the path, with VTK's messages (`what` names
 // the data in them: "the PolyData", "the unstructured grid").
 void write_vtk_xml_atomic(const std::filesystem::path& path, vtkXMLWriter* writer, vtkDataObject* data,

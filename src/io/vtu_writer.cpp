@@ -88,6 +88,7 @@ void write_vtu(const std::filesystem::path& path, const TetGrid& g) {
 TetGrid read_vtu(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw IOError(fmt::format("{}: no such file", path.string()));
+  detail::check_vtk_xml_array_types(path);
   vtkNew<vtkXMLUnstructuredGridReader> reader;
   detail::VtkMessages messages(reader);
   reader->SetFileName(path.c_str());

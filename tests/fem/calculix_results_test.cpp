@@ -74,5 +74,18 @@ TEST(CalculixResults, NamesTheFileAndLineOfWhatIsWrong) {
   EXPECT_THAT(error_of(""), HasSubstr("CalculiX stopped before its first converged increment"));
 }
 
+// Found by fuzzing (tests/fuzz/fuzz_calculix_dat.cpp): the step number is the time's ceiling as an int, and a
+// time of 5e14 overflowed it (undefined behaviour) instead of being refused.
+TEST(CalculixResults, TimeBeyondAnyStepIsRefused) {
+  std::string t = kDat;
+  t.replace(t.find("time  0.5000000E+00"), 19, "time  0.5000000E+15");
+  EXPECT_THAT(error_of(t),
+              HasSubstr("job.dat line 2: the time 500000000000000 of the displacements block is out of range "
+                        "(|time| <= 1e+09)"));
+  t = kDat;
+  t.replace(t.find("time  0.2000000E+01"), 19, "time  0.1000000E+10");  // 1e9 itself is accepted
+  EXPECT_EQ(parse_calculix_dat(t, "job.dat").frames.back().step, 1000000000);
+}
+
 }  // namespace
 }  // namespace ivorybill::fem

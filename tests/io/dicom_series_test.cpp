@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -377,6 +378,65 @@ TEST(DicomSeries, FileCutAtAnyByteIsAnErrorNotACrash) {
     std::string msg = error_of<InvalidInputError>([&] { read_dicom_series(dir.path(), {}, {}); });
     EXPECT_CONTAINS(msg, "cut.dcm");
   }
+}
+
+std::string read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Offset of the explicit VR little endian element (group, element) in a file's bytes.
+std::size_t element_offset(const std::string& bytes, std::uint16_t group, std::uint16_t element) {
+  const char tag[4] = {static_cast<char>(group & 0xff), static_cast<char>(group >> 8),
+                       static_cast<char>(element & 0xff), static_cast<char>(element >> 8)};
+  const std::size_t at = bytes.find(std::string(tag, 4), 132);
+  EXPECT_NE(at, std::string::npos);
+  return at;
+}
+
+// Found by fuzzing (tests/fuzz/fuzz_dicom.cpp): a data set whose VR bytes are neither a VR nor, read as implicit
+// VR, valid lengths was left to GDCM, which allocated what the garbage declared (1 GB for a 710-byte file, 20 s).
+TEST(DicomSeries, GarbageVrIsAnErrorBeforeGdcmAllocates) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t at = element_offset(bytes, 0x0008, 0x0060);  // Modality, CS
+  bytes[at + 4] = ' ';
+  bytes[at + 5] = '\0';
+  bytes[at + 6] = '\xff';  // as an implicit VR length: far past the end of the file
+  bytes[at + 7] = '\x7f';
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg, paths[0].string());
+  EXPECT_CONTAINS(msg, fmt::format("the data element at byte {} has no valid VR (bytes 0x20 0x00)", at));
+  EXPECT_CONTAINS(msg, "read as implicit VR the data set is not valid either");
+}
+
+// Also found by fuzzing: GDCM stops the process on an assertion when a file meta element has no VR.
+TEST(DicomSeries, FileMetaElementWithoutVrIsAnErrorNotACrash) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t at = element_offset(bytes, 0x0002, 0x0003);  // Media Storage SOP Instance UID
+  bytes[at + 4] = '1';
+  bytes[at + 5] = '1';
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg,
+                  fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x31 0x31)", at));
+}
+
+// Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.
+TEST(DicomSeries, ReservedGroupIsAnError) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t at = element_offset(bytes, 0x0008, 0x0060);
+  bytes[at] = '\xff';
+  bytes[at + 1] = '\xff';
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  std::string msg = error_of<InvalidInputError>([&] { read_dicom_series(dir.path(), {}, {}); });
+  EXPECT_CONTAINS(msg, fmt::format("data element (FFFF,0060) at byte {} is in group FFFF, which DICOM reserves", at));
 }
 
 TEST(DicomSeries, FolderWithoutDicomIsInvalid) {

@@ -114,6 +114,48 @@ TEST(MeshFormatNames, ParseAndErrors) {
   EXPECT_THROW(read_mesh(dir / "mesh.gltf"), InvalidInputError);
 }
 
+// Found by fuzzing (tests/fuzz/fuzz_vtp.cpp): VTK 9.1's XML reader dereferences a null array, and the process
+// dies, when a field-data Array has a type VTK does not know. The types are checked before VTK reads the file.
+TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
+  ivorybill::testing::ScratchDir dir;
+  const std::string polydata =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+      "<PolyData>\n<FieldData><Array type=\"TYPE\" Name=\"frame\" NumberOfTuples=\"1\" format=\"ascii\">76 80 83 0"
+      "</Array></FieldData>\n<Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\">\n<Points><DataArray type=\"Float64\" "
+      "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 0 0 1 0</DataArray></Points>\n<Polys><DataArray "
+      "type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2</DataArray><DataArray type=\"Int64\" "
+      "Name=\"offsets\" format=\"ascii\">3</DataArray></Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  auto with_type = [&](const std::string& type) {
+    std::string text = polydata;
+    text.replace(text.find("TYPE"), 4, type);
+    return text;
+  };
+  ivorybill::testing::write_text(dir / "bad_type.vtp", with_type("Stryng"));
+  try {
+    read_mesh(dir / "bad_type.vtp");
+    ADD_FAILURE() << "an Array of type Stryng was read";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_type.vtp: the <Array> at byte 110 has type=\"Stryng\""),
+              std::string::npos)
+        << e.what();
+  }
+  VertexArrays arrays;
+  EXPECT_THROW(read_vtp_with_arrays(dir / "bad_type.vtp", arrays), InvalidInputError);
+  std::string untyped = polydata;
+  untyped.replace(untyped.find("type=\"TYPE\" "), 12, "");
+  ivorybill::testing::write_text(dir / "no_type.vtp", untyped);
+  EXPECT_THROW(read_mesh(dir / "no_type.vtp"), InvalidInputError);
+  // The same file with a String array is read, with the array as metadata.
+  ivorybill::testing::write_text(dir / "good.vtp", with_type("String"));
+  MeshMetadata metadata;
+  const TriMesh mesh = read_mesh(dir / "good.vtp", &metadata);
+  EXPECT_EQ(mesh.vertices.size(), 3u);
+  EXPECT_EQ(mesh.triangles.size(), 1u);
+  ASSERT_EQ(metadata.size(), 1u);
+  EXPECT_EQ(metadata[0].first, "frame");
+  EXPECT_EQ(metadata[0].second, "LPS");
+}
+
 }  // namespace
 }  // namespace ivorybill::io
 

@@ -74,6 +74,18 @@ TEST(VtuWriter, BadGridsAndBadFilesAreNamed) {
   EXPECT_THROW(read_vtu(dir / "missing.vtu"), IOError);
   ivorybill::testing::write_text(dir / "junk.vtu", "<VTKFile type=\"UnstructuredGrid\"><Unstructured");
   EXPECT_THROW(read_vtu(dir / "junk.vtu"), InvalidInputError);
+  // A type VTK does not know crashes VTK 9.1's XML reader; it is refused first (vtk_xml_io.h).
+  ivorybill::testing::write_text(dir / "float128.vtu",
+                                 "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\">\n"
+                                 "<UnstructuredGrid><FieldData><Array type=\"Float128\" Name=\"t\" "
+                                 "NumberOfTuples=\"1\" format=\"ascii\">1</Array></FieldData></UnstructuredGrid>"
+                                 "</VTKFile>\n");
+  try {
+    read_vtu(dir / "float128.vtu");
+    ADD_FAILURE() << "a Float128 array was read";
+  } catch (const InvalidInputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("float128.vtu: the <Array> at byte 99 has type=\"Float128\""));
+  }
   // A triangle cell: the reader takes tetrahedra only.
   ivorybill::testing::write_text(
       dir / "tri.vtu",
