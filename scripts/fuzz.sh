@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of tests/fuzz with clang into build-fuzz/ (-DIVORYBILL_FUZZ=ON: ASan, UBSan and
 # the fuzzer's coverage instrumentation), collects their seed corpora (scripts/fuzz_corpus.sh) and fuzzes.
-#   scripts/fuzz.sh [TARGET] [SECONDS]   one target (nrrd, dicom, pipeline_config, ...; default: all, one after
-#                                        the other), each SECONDS long (default 600)
-#   scripts/fuzz.sh --smoke [TARGET]     each target 30 s (what CI runs)
-#   scripts/fuzz.sh --build [TARGET]     build and collect the corpora only
-#   scripts/fuzz.sh --list               the targets
+#   scripts/fuzz.sh [--seconds N] [TARGET...]   the targets one after the other, N seconds each (default 600);
+#                                               TARGET: a name (nrrd, dicom, ...), `readers` (every target but
+#                                               the two config ones) or `all` (the default)
+#   scripts/fuzz.sh --smoke [TARGET...]         each target 30 s
+#   scripts/fuzz.sh --build [TARGET...]         build and collect the corpora only
+#   scripts/fuzz.sh --list                      the targets
 # Each run uses -rss_limit_mb=2048 -timeout=10 and a -max_len fitting its format. The inputs a run finds
 # interesting accumulate in build-fuzz/corpus-grown/TARGET (the next run starts from them); a crash, sanitizer
 # report, timeout or out-of-memory input is written to build-fuzz/findings/TARGET/ and makes the script exit 1
@@ -27,23 +28,30 @@ max_len_of() {  # bytes: a small volume for the binary formats, a long text for 
   esac
 }
 
+readers=(nrrd nhdr metaimage nifti vti dicom tiff raw_sidecar slicer_markups vtp trc marker_csv gmsh_msh calculix_dat)
 mode=run
-case "${1:-}" in
-  --smoke) mode=smoke; shift ;;
-  --build) mode=build; shift ;;
-  --list) printf '%s\n' "${targets[@]}"; exit 0 ;;
-  -h | --help) sed -n '2,14p' "$0"; exit 0 ;;
-esac
-selected=("${targets[@]}")
-if [ $# -gt 0 ] && [ "$1" != all ]; then
-  if ! printf '%s\n' "${targets[@]}" | grep -qx -- "$1"; then
-    echo "fuzz.sh: unknown target '$1'; known: ${targets[*]}" >&2
-    exit 2
-  fi
-  selected=("$1")
-fi
-seconds="${2:-600}"
-[ "$mode" = smoke ] && seconds=30
+seconds=600
+selected=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --smoke) mode=smoke; seconds=30 ;;
+    --build) mode=build ;;
+    --seconds) seconds="$2"; shift ;;
+    --list) printf '%s\n' "${targets[@]}"; exit 0 ;;
+    -h | --help) sed -n '2,14p' "$0"; exit 0 ;;
+    all) selected+=("${targets[@]}") ;;
+    readers) selected+=("${readers[@]}") ;;
+    *)
+      if ! printf '%s\n' "${targets[@]}" | grep -qx -- "$1"; then
+        echo "fuzz.sh: unknown target '$1'; known: ${targets[*]}, readers, all" >&2
+        exit 2
+      fi
+      selected+=("$1")
+      ;;
+  esac
+  shift
+done
+[ ${#selected[@]} -gt 0 ] || selected=("${targets[@]}")
 
 if [ ! -f build-fuzz/build.ninja ]; then
   cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIVORYBILL_FUZZ=ON \
@@ -59,6 +67,10 @@ cmake --build build-fuzz -- ${FUZZ_JOBS:+-j "$FUZZ_JOBS"} "${ninja_targets[@]}"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$PWD/tests/sanitizers/lsan.supp}"
+# The targets' folders (tests/fuzz/fuzz_support.h) go here: one that crashed cannot remove its own.
+export TMPDIR="$PWD/build-fuzz/tmp"
+rm -rf "$TMPDIR"
+mkdir -p "$TMPDIR"
 failed=()
 for t in "${selected[@]}"; do
   grown="build-fuzz/corpus-grown/$t"

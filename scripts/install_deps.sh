@@ -27,6 +27,8 @@ packages=(
   zlib1g-dev libdeflate-dev libtiff-dev libgdcm-dev libssl-dev
   # style checks (scripts/check_format.sh, scripts/lint.sh)
   clang-format clang-tidy
+  # fuzzing (scripts/fuzz.sh): clang 14 with libFuzzer and the sanitizer runtimes; python3 writes the seeds
+  clang libclang-rt-14-dev python3
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # headless rendering for QA images (VTK 9.1 on Debian is X11-only)

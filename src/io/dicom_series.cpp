@@ -274,7 +274,7 @@ class ElementWalker {
 
  private:
   struct NotWalkable {
-    std::uint64_t vr_offset = 0;  // an explicit VR that is not two upper-case letters: where, and its bytes
+    std::uint64_t vr_offset = 0;  // an explicit VR that is no DICOM VR: where, and its bytes
     unsigned char vr[2]{};
   };
   struct Encoding {
@@ -311,6 +311,14 @@ class ElementWalker {
     read_at(off, b, 2);
     return static_cast<std::uint16_t>(get(b, 2, false));
   }
+  // The value representations of PS3.5 6.2 (2023). GDCM stops the process on an assertion for any other in the
+  // file meta information.
+  static bool is_vr(unsigned char a, unsigned char b) {
+    static const char* const vrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL", "IS", "LO", "LT",
+                                      "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST",
+                                      "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    return std::any_of(std::begin(vrs), std::end(vrs), [&](const char* v) { return v[0] == a && v[1] == b; });
+  }
   static bool long_form(const std::string& vr) {
     static const char* const vrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
     return std::any_of(std::begin(vrs), std::end(vrs), [&](const char* v) { return vr == v; });
@@ -329,7 +337,7 @@ class ElementWalker {
       h.length = get(b + 4, 4, enc.big_endian);
       return h;
     }
-    if (!std::isupper(b[4]) || !std::isupper(b[5])) throw NotWalkable{off + 4, {b[4], b[5]}};
+    if (!is_vr(b[4], b[5])) throw NotWalkable{off + 4, {b[4], b[5]}};
     h.vr = {static_cast<char>(b[4]), static_cast<char>(b[5])};
     if (!long_form(h.vr)) {
       h.length = get(b + 6, 2, enc.big_endian);

@@ -200,7 +200,9 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
       stage.definition = def;
       stage.location = problems.at(it->first);
       for (const auto& spec : def->options) stage.options.set(spec.key, spec.default_value);
-      const YAML::Node& body = it->second;
+      // A copy (a Node is a handle): yaml-cpp's iterator-> returns a proxy that dies with this statement, so a
+      // reference to its `second` dangles (ASan: stack-use-after-scope, found by the pipeline config fuzzer).
+      const YAML::Node body = it->second;
       if (body.IsMap()) {
         for (auto o = body.begin(); o != body.end(); ++o)
           apply_option(stage, o->first.Scalar(), o->second, problems.at(o->first), problems, base);

@@ -23,7 +23,9 @@ void grid_dijkstra(const VoxelNeighbours& nb, std::vector<T>& dist, const std::v
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   for (const std::size_t v : sources) queue.push({dist[v], v});
   while (!queue.empty()) {
-    const auto [dv, v] = queue.top();
+    // Named copies, not a structured binding: clang 14 (the fuzz build) cannot capture bindings in a lambda.
+    const T dv = queue.top().first;
+    const std::size_t v = queue.top().second;
     queue.pop();
     if (dv > dist[v]) continue;  // a stale entry: v was settled nearer
     nb.for_each(v, [&](std::size_t w, std::size_t n) {

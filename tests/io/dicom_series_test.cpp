@@ -416,7 +416,8 @@ TEST(DicomSeries, GarbageVrIsAnErrorBeforeGdcmAllocates) {
 TEST(DicomSeries, FileMetaElementWithoutVrIsAnErrorNotACrash) {
   ScratchDir dir;
   auto paths = write_series(dir.path(), {0});
-  std::string bytes = read_bytes(paths[0]);
+  const std::string original = read_bytes(paths[0]);
+  std::string bytes = original;
   const std::size_t at = element_offset(bytes, 0x0002, 0x0003);  // Media Storage SOP Instance UID
   bytes[at + 4] = '1';
   bytes[at + 5] = '1';
@@ -424,6 +425,14 @@ TEST(DicomSeries, FileMetaElementWithoutVrIsAnErrorNotACrash) {
   std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
   EXPECT_CONTAINS(msg,
                   fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x31 0x31)", at));
+  // Two capital letters that are no VR ("EI" for the transfer syntax's UI) stop GDCM the same way.
+  bytes = original;
+  const std::size_t ts = element_offset(bytes, 0x0002, 0x0010);
+  bytes[ts + 4] = 'E';
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg,
+                  fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x45 0x49)", ts));
 }
 
 // Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.

@@ -198,7 +198,9 @@ StageDefinition qa_images_stage() {
     const std::vector<std::pair<std::string, const TriMesh*>> surfaces = {{"skin", &skin}, {"skeleton", &skeleton}};
     if (c.options.boolean("distance_maps") && !c.truth.empty()) {
       const auto truth = phantom::SpecimenTruth::from_json(nlohmann::json::parse(read_file(c.truth)));
-      for (const auto& [name, mesh] : surfaces) {
+      for (const auto& [name, surface] : surfaces) {
+        // A plain pointer, not the binding: clang 14 (the fuzz build) cannot capture a binding in a lambda.
+        const TriMesh* mesh = surface;
         if (mesh->empty()) continue;
         std::vector<double> distance(mesh->vertices.size());
         const bool is_skin = name == "skin";
