@@ -95,7 +95,7 @@ RawSidecar parse_raw_sidecar(const std::filesystem::path& raw_file, const ReadOp
   json j;
   try {
     j = json::parse(read_file(file));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond a double (1e999)
     throw InvalidInputError(fmt::format("{}: not valid JSON: {}", file.string(), e.what()));
   }
   if (!j.is_object())

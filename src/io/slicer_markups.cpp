@@ -53,7 +53,7 @@ std::vector<MarkupPoint> parse_mrk_json(std::string_view text, const std::string
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e999
     throw InvalidInputError(fmt::format("{}: not valid JSON ({})", name, e.what()));
   }
   if (!doc.is_object() || !doc.contains("markups") || !doc["markups"].is_array())

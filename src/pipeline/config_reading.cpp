@@ -51,9 +51,58 @@ std::filesystem::path resolve_relative(const std::filesystem::path& p, const std
   return (p.is_absolute() ? p : base / p).lexically_normal();
 }
 
+bool is_file(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(p, ec);
+}
+
+bool is_folder(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_directory(p, ec);
+}
+
 bool input_exists(const std::filesystem::path& p) {
-  if (p.string().find('%') != std::string::npos) return std::filesystem::is_directory(p.parent_path());
-  return std::filesystem::exists(p);
+  if (p.string().find('%') != std::string::npos) return is_folder(p.parent_path());
+  std::error_code ec;
+  return std::filesystem::exists(p, ec);
+}
+
+void check_utf8(const std::string& text, const std::filesystem::path& file) {
+  // RFC 3629: no overlong forms, no surrogates (U+D800..U+DFFF), nothing above U+10FFFF.
+  int line = 1;
+  std::size_t line_start = 0;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    std::size_t length = 0;
+    unsigned char low = 0x80, high = 0xBF;  // allowed range of the second byte
+    if (b < 0x80) {
+      length = 1;
+    } else if (b >= 0xC2 && b <= 0xDF) {
+      length = 2;
+    } else if (b >= 0xE0 && b <= 0xEF) {
+      length = 3;
+      if (b == 0xE0) low = 0xA0;
+      if (b == 0xED) high = 0x9F;
+    } else if (b >= 0xF0 && b <= 0xF4) {
+      length = 4;
+      if (b == 0xF0) low = 0x90;
+      if (b == 0xF4) high = 0x8F;
+    }
+    bool valid = length > 0 && i + length <= text.size();
+    for (std::size_t k = 1; valid && k < length; ++k) {
+      const auto c = static_cast<unsigned char>(text[i + k]);
+      valid = k == 1 ? (c >= low && c <= high) : (c >= 0x80 && c <= 0xBF);
+    }
+    if (!valid)
+      throw ConfigError(
+          fmt::format("{}:{}: byte 0x{:02X} at column {} is not UTF-8 text; configuration files are UTF-8",
+                      file.string(), line, b, i - line_start + 1));
+    if (b == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+    i += length;
+  }
 }
 
 bool parse_plain_integer(const std::string& s, std::int64_t& out) {

@@ -45,8 +45,17 @@ std::string unknown_key_message(const std::string& key, const std::vector<std::s
 
 std::filesystem::path resolve_relative(const std::filesystem::path& p, const std::filesystem::path& base);
 
+// A regular file, a folder: false, not an exception, when the file system cannot say (a name too long, a
+// folder without permission), so that a path a config names is always a problem in words.
+bool is_file(const std::filesystem::path& p);
+bool is_folder(const std::filesystem::path& p);
+
 // An input path exists; a TIFF stack's printf pattern exists when its folder does.
 bool input_exists(const std::filesystem::path& p);
+
+// Configuration files are UTF-8 text: their strings end up in manifests and hashes as JSON, which takes nothing
+// else. ConfigError naming the file, the line, the column and the byte otherwise (before the YAML is parsed).
+void check_utf8(const std::string& text, const std::filesystem::path& file);
 
 // Numbers as a user writes them: "-12", "0.5", "1e-3" — not "0x1A", "12abc", "inf" or "".
 bool parse_plain_integer(const std::string& s, std::int64_t& out);

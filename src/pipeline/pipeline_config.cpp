@@ -113,16 +113,17 @@ void emit(YAML::Emitter& out, const OptionValue& v) {
 }  // namespace
 
 PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOverrides& overrides) {
-  if (!std::filesystem::is_regular_file(file))
-    throw ConfigError(fmt::format("pipeline file {} does not exist or is not a file", file.string()));
+  if (!is_file(file)) throw ConfigError(fmt::format("pipeline file {} does not exist or is not a file", file.string()));
   PipelineConfig config;
   config.file = std::filesystem::absolute(file).lexically_normal();
   const std::filesystem::path base = config.file.parent_path();
   ConfigProblems problems(file.string(), "pipeline configuration");
 
   YAML::Node root;
+  const std::string text = read_file(file);
+  check_utf8(text, file);
   try {
-    root = YAML::Load(read_file(file));
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", file.string(), e.mark.line + 1, e.msg));
   }
@@ -168,18 +169,18 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
   // Ground truth (a phantom's truth.json): given, or found beside the input as `ivorybill phantom` writes it.
   if (overrides.truth) {
     config.truth = std::filesystem::absolute(*overrides.truth).lexically_normal();
-    if (!std::filesystem::is_regular_file(config.truth))
+    if (!is_file(config.truth))
       problems.add({"--truth", 0}, "truth", fmt::format("{} does not exist", config.truth.string()));
   } else if (root["truth"].IsDefined()) {
     std::string given = text_field("truth", false);
     if (!given.empty()) {
       config.truth = resolve_relative(given, base);
-      if (!std::filesystem::is_regular_file(config.truth))
+      if (!is_file(config.truth))
         problems.add_at(root["truth"], "truth", fmt::format("{} does not exist", config.truth.string()));
     }
   } else if (!config.input.empty()) {
     auto beside = config.input.parent_path() / "truth.json";
-    if (std::filesystem::is_regular_file(beside)) config.truth = beside;
+    if (is_file(beside)) config.truth = beside;
   }
 
   YAML::Node stages = root["stages"];

@@ -45,7 +45,7 @@ std::vector<fs::path> expand_input(const std::string& given, const fs::path& bas
   fs::path prefix;
   std::size_t first_glob = 0;
   while (first_glob < parts.size() && !has_glob(parts[first_glob])) prefix /= parts[first_glob++];
-  if (!fs::is_directory(prefix)) {
+  if (!is_folder(prefix)) {
     problem = fmt::format("'{}': folder {} does not exist", given, prefix.string());
     return {};
   }
@@ -56,7 +56,7 @@ std::vector<fs::path> expand_input(const std::string& given, const fs::path& bas
     for (const auto& dir : current) {
       if (!has_glob(parts[i])) {
         fs::path candidate = dir / parts[i];
-        if (last ? input_exists(candidate) : fs::is_directory(candidate)) next.push_back(candidate);
+        if (last ? input_exists(candidate) : is_folder(candidate)) next.push_back(candidate);
         continue;
       }
       std::error_code ec;
@@ -452,8 +452,10 @@ struct SweepFile {
 
 // Parses the file; not YAML or not a mapping ends the reading at once.
 void read_root(SweepFile& f) {
+  const std::string text = read_file(f.file);
+  check_utf8(text, f.file);
   try {
-    f.root = YAML::Load(read_file(f.file));
+    f.root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(fmt::format("{}:{}: not valid YAML: {}", f.file.string(), e.mark.line + 1, e.msg));
   }
@@ -478,7 +480,7 @@ void read_name_and_pipeline(SweepFile& f, SweepConfig& sweep) {
     f.problems.add(0, "pipeline", "missing; name the base pipeline, e.g. pipeline: ../pipelines/reconstruct.yaml");
   } else if (auto t = f.text_at(f.root["pipeline"], "pipeline")) {
     sweep.pipeline = resolve_relative(*t, f.base);
-    if (!fs::is_regular_file(sweep.pipeline)) {
+    if (!is_file(sweep.pipeline)) {
       f.problems.add_at(f.root["pipeline"], "pipeline",
                         fmt::format("'{}' does not exist (looked for {})", *t, sweep.pipeline.string()));
       sweep.pipeline.clear();
@@ -791,8 +793,7 @@ void load_first_run(const fs::path& file, const SweepConfig& sweep) {
 }  // namespace
 
 SweepConfig load_sweep(const fs::path& file, bool force) {
-  if (!fs::is_regular_file(file))
-    throw ConfigError(fmt::format("sweep file {} does not exist or is not a file", file.string()));
+  if (!is_file(file)) throw ConfigError(fmt::format("sweep file {} does not exist or is not a file", file.string()));
   SweepConfig sweep;
   sweep.file = fs::absolute(file).lexically_normal();
   SweepFile f(file, sweep.file.parent_path());

@@ -77,6 +77,16 @@ TEST(RawSidecar, WrongTypesAreNamed) {
   expect_error<InvalidInputError>([&] { read_raw(dir / "s.raw"); }, {"s.raw.json", "not valid JSON"});
 }
 
+// Found by fuzzing (tests/fuzz/fuzz_raw_sidecar.cpp): a number beyond a double made nlohmann::json throw
+// out_of_range, which escaped the reader instead of an InvalidInputError.
+TEST(RawSidecar, NumberBeyondADoubleIsInvalidJson) {
+  testing::ScratchDir dir;
+  write_file(dir / "s.raw", encode<std::int16_t>(known_voxels()));
+  write_file(dir / "s.raw.json", R"({"dims": [4, 3, 2], "spacing": [1, 1, 1e999], "scalar_type": "int16"})");
+  expect_error<InvalidInputError>([&] { read_raw(dir / "s.raw"); },
+                                  {"s.raw.json: not valid JSON", "number overflow parsing '1e999'"});
+}
+
 TEST(RawSidecar, MissingSidecarAndMissingSpacing) {
   testing::ScratchDir dir;
   write_file(dir / "lone.raw", encode<std::int16_t>(known_voxels()));

@@ -79,6 +79,15 @@ TEST(SlicerMarkups, WrittenFileReadsBackThroughTheDispatcher) {
   expect_near(f[0].position, {-1, -2, 3});
 }
 
+// As for the raw sidecar (found by fuzzing): nlohmann::json's out_of_range for 1e999 is an InvalidInputError.
+TEST(SlicerMarkups, NumberBeyondADoubleIsInvalidJson) {
+  const std::string m = error_of([] {
+    parse_mrk_json(R"({"markups": [{"controlPoints": [{"label": "a", "position": [1e999, 0, 0]}]}]})", "p.mrk.json");
+  });
+  EXPECT_NE(m.find("p.mrk.json: not valid JSON"), std::string::npos) << m;
+  EXPECT_NE(m.find("number overflow parsing '1e999'"), std::string::npos) << m;
+}
+
 TEST(SlicerMarkups, BadInputNamesFileFieldAndValue) {
   std::string m = error_of([] { parse_fcsv("# CoordinateSystem = IJK\n", "p.fcsv"); });
   EXPECT_NE(m.find("p.fcsv:1"), std::string::npos) << m;

@@ -68,8 +68,12 @@ TEST_F(PipelineConfigTest, ResolvedYamlReadsBackToTheSameConfig) {
 }
 
 TEST_F(PipelineConfigTest, UnknownKeySuggestsTheNearestWithFileAndLine) {
-  std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  hu_statistics:\n    bin_widht_hu: 5\n  load: {}\n");
-  EXPECT_THAT(e, HasSubstr("p.yaml:5: stages.hu_statistics.bin_widht_hu: unknown option 'bin_widht_hu' (did you mean bin_width_hu?)"));
+  std::string e =
+      error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  hu_statistics:\n    bin_widht_hu: 5\n  load: {}\n");
+  EXPECT_THAT(
+      e,
+      HasSubstr(
+          "p.yaml:5: stages.hu_statistics.bin_widht_hu: unknown option 'bin_widht_hu' (did you mean bin_width_hu?)"));
   // The stage order problem is reported in the same message.
   EXPECT_THAT(e, HasSubstr("needs 'volume'"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  lod: {}\n"), HasSubstr("did you mean load?"));
@@ -77,8 +81,11 @@ TEST_F(PipelineConfigTest, UnknownKeySuggestsTheNearestWithFileAndLine) {
 }
 
 TEST_F(PipelineConfigTest, WrongTypesAreNotCoerced) {
-  std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: \"5\"\n");
-  EXPECT_THAT(e, HasSubstr("p.yaml:6: stages.hu_statistics.bin_width_hu: got the quoted string \"5\"; expected a whole number"));
+  std::string e =
+      error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: \"5\"\n");
+  EXPECT_THAT(
+      e,
+      HasSubstr("p.yaml:6: stages.hu_statistics.bin_width_hu: got the quoted string \"5\"; expected a whole number"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_width_hu: 2.5}\n"),
               HasSubstr("got '2.5'; expected a whole number between 1 and 4096 HU"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {spacing: \"0.5\"}\n"),
@@ -89,15 +96,43 @@ TEST_F(PipelineConfigTest, WrongTypesAreNotCoerced) {
 
 TEST_F(PipelineConfigTest, OutOfRangeValuesNameTheLimits) {
   std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_width_hu: 0}\n");
-  EXPECT_THAT(e, HasSubstr("stages.hu_statistics.bin_width_hu: got '0'; expected a whole number between 1 and 4096 HU"));
+  EXPECT_THAT(e,
+              HasSubstr("stages.hu_statistics.bin_width_hu: got '0'; expected a whole number between 1 and 4096 HU"));
   EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {spacing: [0.2, -1, 0.5]}\n"),
               HasSubstr("between 0.0001 and 100 mm"));
 }
 
 TEST_F(PipelineConfigTest, DuplicateKeysAreErrors) {
-  std::string e = error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: 5\n    bin_width_hu: 6\n");
+  std::string e = error_of(
+      "pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics:\n    bin_width_hu: 5\n    bin_width_hu: "
+      "6\n");
   EXPECT_THAT(e, HasSubstr("p.yaml:7: stages.hu_statistics.bin_width_hu: duplicate key (first given on line 6)"));
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\ninput: other.nrrd\nstages:\n  load: {}\n"), HasSubstr("duplicate key"));
+  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\ninput: other.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("duplicate key"));
+}
+
+// Found by fuzzing (tests/fuzz/fuzz_pipeline_config.cpp): a byte that is not UTF-8 in a string was accepted and
+// then stopped the config's hash with nlohmann::json's type_error, an exception no caller expects.
+TEST_F(PipelineConfigTest, TextThatIsNotUtf8IsAConfigErrorNamingLineAndColumn) {
+  EXPECT_THAT(error_of("pipeline: reconstruct\ndescription: caf\xff\ninput: scan.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("p.yaml:2: byte 0xFF at column 17 is not UTF-8 text"));
+  // Overlong forms and surrogates are not UTF-8 either; the same text in real UTF-8 is read.
+  EXPECT_THAT(error_of("pipeline: \xc0\xaf\ninput: scan.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("p.yaml:1: byte 0xC0 at column 11"));
+  EXPECT_THAT(error_of("pipeline: \xed\xa0\x80\ninput: scan.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("p.yaml:1: byte 0xED at column 11"));
+  const PipelineConfig c =
+      load_pipeline(write("pipeline: reconstruct\ndescription: caf\xc3\xa9 \xf0\x9f\x90\xa6\ninput: scan.nrrd\n"
+                          "stages:\n  load: {}\n"));
+  EXPECT_EQ(c.description, "caf\xc3\xa9 \xf0\x9f\x90\xa6");
+  EXPECT_EQ(c.hash().size(), 64u);
+}
+
+TEST_F(PipelineConfigTest, APathTheFileSystemRefusesIsAConfigError) {
+  const std::string long_name(300, 'i');
+  EXPECT_THAT(error_of("pipeline: r\ninput: " + long_name + ".nrrd\nstages:\n  load: {}\n"), HasSubstr(long_name));
+  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\ntruth: " + long_name + ".json\nstages:\n  load: {}\n"),
+              HasSubstr(long_name));
 }
 
 TEST_F(PipelineConfigTest, MissingInputAndMissingFields) {
@@ -111,10 +146,13 @@ TEST_F(PipelineConfigTest, MissingInputAndMissingFields) {
 }
 
 TEST_F(PipelineConfigTest, OutputFileMustStayInsideTheRunDirectory) {
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: ../../etc/h.csv}\n"),
-              HasSubstr("leaves the run directory"));
-  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: /var/h.csv}\n"),
-              HasSubstr("is an absolute path"));
+  EXPECT_THAT(
+      error_of(
+          "pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: ../../etc/h.csv}\n"),
+      HasSubstr("leaves the run directory"));
+  EXPECT_THAT(
+      error_of("pipeline: r\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {histogram_file: /var/h.csv}\n"),
+      HasSubstr("is an absolute path"));
 }
 
 TEST_F(PipelineConfigTest, SetOverridesAndInputOverride) {
@@ -129,7 +167,9 @@ TEST_F(PipelineConfigTest, SetOverridesAndInputOverride) {
   EXPECT_EQ(c.stages[1].set_at.at("bin_width_hu").text(), "--set hu_statistics.bin_width_hu=20");
 
   o.sets = {"hu_statistics.bin_width_hu=\"5\""};
-  EXPECT_THAT(error_of(kGood, o), HasSubstr("--set hu_statistics.bin_width_hu=\"5\": stages.hu_statistics.bin_width_hu: got the quoted string"));
+  EXPECT_THAT(
+      error_of(kGood, o),
+      HasSubstr("--set hu_statistics.bin_width_hu=\"5\": stages.hu_statistics.bin_width_hu: got the quoted string"));
   o.sets = {"hu_stats.bin_width_hu=5"};
   EXPECT_THAT(error_of(kGood, o), HasSubstr("did you mean hu_statistics?"));
   o.sets = {"no_equals_sign"};

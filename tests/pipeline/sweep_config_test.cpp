@@ -82,6 +82,27 @@ TEST_F(SweepConfigTest, GridIsTheProductInFileOrderLastAxisFastest) {
   EXPECT_EQ(s.runs[5].id, "run-0005");
 }
 
+// As for pipeline files (found by fuzzing): the sweep's strings go into sweep.json and its hash.
+TEST_F(SweepConfigTest, TextThatIsNotUtf8IsAConfigError) {
+  EXPECT_THAT(error_of("description: \xfe\n"), HasSubstr("sweep.yaml:3: byte 0xFE at column 14 is not UTF-8 text"));
+}
+
+// Found by fuzzing: a name longer than the file system takes (ENAMETOOLONG) escaped as std::filesystem_error from
+// the check that the base pipeline exists; it is a ConfigError like any missing file.
+TEST_F(SweepConfigTest, APathTheFileSystemRefusesIsAConfigError) {
+  const std::string long_name(300, 'p');
+  const auto file = dir_ / "sweeps" / "long.yaml";
+  write_text(file, "sweep: test\npipeline: " + long_name + ".yaml\n");
+  try {
+    load_sweep(file);
+    ADD_FAILURE() << "a base pipeline with a 305-character name was found";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(long_name));
+  }
+  write_text(file, "sweep: test\npipeline: ../pipelines/base.yaml\ninputs: [" + long_name + "/ct.nrrd]\n");
+  EXPECT_THROW(load_sweep(file), ConfigError);
+}
+
 TEST_F(SweepConfigTest, RunIdsArePaddedToFourDigitsOrMore) {
   EXPECT_EQ(sweep_run_id(0, 1), "run-0000");
   EXPECT_EQ(sweep_run_id(42, 10000), "run-0042");
