@@ -229,7 +229,14 @@ class ElementWalker {
       std::string transfer_syntax;
       const Encoding meta{true, false};
       while (off + 2 <= size_ && peek_group(off) == 0x0002) {
-        Header h = header_at(off, meta);
+        Header h;
+        try {
+          h = header_at(off, meta);
+        } catch (const NotWalkable& e) {
+          // GDCM stops the process on an assertion ("Should not happen") for such a file meta element.
+          broken(fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X})",
+                             off, e.vr[0], e.vr[1]));
+        }
         check_fits(h);
         if (h.element == 0x0010) {
           transfer_syntax.resize(h.length);
@@ -241,7 +248,24 @@ class ElementWalker {
       if (off >= size_) broken("the file ends after the file meta information; it holds no data set");
       if (transfer_syntax == "1.2.840.10008.1.2.1.99") return layout;  // deflated: the walker cannot follow
       Encoding enc{transfer_syntax != "1.2.840.10008.1.2", transfer_syntax == "1.2.840.10008.1.2.2"};
-      walk_elements(off, size_, false, enc, 0, &layout);
+      try {
+        walk_elements(off, size_, false, enc, 0, &layout);
+      } catch (const NotWalkable& e) {
+        if (!enc.explicit_vr || e.vr_offset == 0) throw;
+        // A data set written implicit although its transfer syntax says explicit is read by GDCM; one that is
+        // neither is corrupt, and left to GDCM it may allocate what garbage lengths declare (gigabytes).
+        layout = ElementLayout{};
+        try {
+          walk_elements(off, size_, false, Encoding{false, enc.big_endian}, 0, &layout);
+        } catch (const InvalidInputError& implicit) {
+          const std::string why = implicit.what();
+          const std::size_t after_file = why.find("): ");  // past "<file>: truncated or corrupt ... (N bytes)"
+          broken(fmt::format(
+              "the data element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X}), and read as "
+              "implicit VR the data set is not valid either ({})",
+              e.vr_offset - 4, e.vr[0], e.vr[1], after_file == std::string::npos ? why : why.substr(after_file + 3)));
+        }
+      }
       layout.validated = true;
     } catch (const NotWalkable&) {
       layout = ElementLayout{};
@@ -250,7 +274,10 @@ class ElementWalker {
   }
 
  private:
-  struct NotWalkable {};
+  struct NotWalkable {
+    std::uint64_t vr_offset = 0;  // an explicit VR that is no DICOM VR: where, and its bytes
+    unsigned char vr[2]{};
+  };
   struct Encoding {
     bool explicit_vr;
     bool big_endian;
@@ -285,6 +312,14 @@ class ElementWalker {
     read_at(off, b, 2);
     return static_cast<std::uint16_t>(get(b, 2, false));
   }
+  // The value representations of PS3.5 6.2 (2023). GDCM stops the process on an assertion for any other in the
+  // file meta information.
+  static bool is_vr(unsigned char a, unsigned char b) {
+    static const char* const vrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL", "IS", "LO", "LT",
+                                      "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST",
+                                      "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    return std::any_of(std::begin(vrs), std::end(vrs), [&](const char* v) { return v[0] == a && v[1] == b; });
+  }
   static bool long_form(const std::string& vr) {
     static const char* const vrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
     return std::any_of(std::begin(vrs), std::end(vrs), [&](const char* v) { return vr == v; });
@@ -303,7 +338,7 @@ class ElementWalker {
       h.length = get(b + 4, 4, enc.big_endian);
       return h;
     }
-    if (!std::isupper(b[4]) || !std::isupper(b[5])) throw NotWalkable{};
+    if (!is_vr(b[4], b[5])) throw NotWalkable{off + 4, {b[4], b[5]}};
     h.vr = {static_cast<char>(b[4]), static_cast<char>(b[5])};
     if (!long_form(h.vr)) {
       h.length = get(b + 6, 2, enc.big_endian);
@@ -338,6 +373,11 @@ class ElementWalker {
       if (!until_delimiter && off == end) return off;
       if (!until_delimiter && off > end) broken(fmt::format("a data element overruns its item ending at byte {}", end));
       Header h = header_at(off, enc);
+      // PS3.5 7.1: groups 0001, 0003, 0005, 0007 and FFFF shall not be used; GDCM, given one, may go on to
+      // allocate a length read from the wrong bytes.
+      if (h.group == 0xFFFF || h.group == 0x0001 || h.group == 0x0003 || h.group == 0x0005 || h.group == 0x0007)
+        broken(fmt::format("data element ({:04X},{:04X}) at byte {} is in group {:04X}, which DICOM reserves", h.group,
+                           h.element, h.offset, h.group));
       if (h.group == 0xFFFE) {
         if (until_delimiter && h.element == 0xE00D) return h.value_offset;
         throw NotWalkable{};  // a stray delimiter: leave the judgement to GDCM

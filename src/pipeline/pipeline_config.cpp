@@ -113,8 +113,7 @@ void emit(YAML::Emitter& out, const OptionValue& v) {
 }  // namespace
 
 PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOverrides& overrides) {
-  if (!std::filesystem::is_regular_file(file))
-    throw ConfigError(fmt::format("pipeline file {} does not exist or is not a file", file.string()));
+  if (!is_file(file)) throw ConfigError(fmt::format("pipeline file {} does not exist or is not a file", file.string()));
   PipelineConfig config;
   config.file = std::filesystem::absolute(file).lexically_normal();
   const std::filesystem::path base = config.file.parent_path();
@@ -163,18 +162,18 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
   // Ground truth (a phantom's truth.json): given, or found beside the input as `ivorybill phantom` writes it.
   if (overrides.truth) {
     config.truth = std::filesystem::absolute(*overrides.truth).lexically_normal();
-    if (!std::filesystem::is_regular_file(config.truth))
+    if (!is_file(config.truth))
       problems.add({"--truth", 0}, "truth", fmt::format("{} does not exist", config.truth.string()));
   } else if (root["truth"].IsDefined()) {
     std::string given = text_field("truth", false);
     if (!given.empty()) {
       config.truth = resolve_relative(given, base);
-      if (!std::filesystem::is_regular_file(config.truth))
+      if (!is_file(config.truth))
         problems.add_at(root["truth"], "truth", fmt::format("{} does not exist", config.truth.string()));
     }
   } else if (!config.input.empty()) {
     auto beside = config.input.parent_path() / "truth.json";
-    if (std::filesystem::is_regular_file(beside)) config.truth = beside;
+    if (is_file(beside)) config.truth = beside;
   }
 
   YAML::Node stages = root["stages"];
@@ -195,7 +194,9 @@ PipelineConfig load_pipeline(const std::filesystem::path& file, const ConfigOver
       stage.definition = def;
       stage.location = problems.at(it->first);
       for (const auto& spec : def->options) stage.options.set(spec.key, spec.default_value);
-      const YAML::Node& body = it->second;
+      // A copy (a Node is a handle): yaml-cpp's iterator-> returns a proxy that dies with this statement, so a
+      // reference to its `second` dangles (ASan: stack-use-after-scope, found by the pipeline config fuzzer).
+      const YAML::Node body = it->second;
       if (body.IsMap()) {
         for (auto o = body.begin(); o != body.end(); ++o)
           apply_option(stage, o->first.Scalar(), o->second, problems.at(o->first), problems, base);

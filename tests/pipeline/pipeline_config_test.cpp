@@ -153,6 +153,30 @@ TEST_F(PipelineConfigTest, DuplicateKeysAreErrors) {
               HasSubstr("duplicate key"));
 }
 
+// Found by fuzzing (tests/fuzz/fuzz_pipeline_config.cpp): a byte that is not UTF-8 in a string was accepted and
+// then stopped the config's hash with nlohmann::json's type_error, an exception no caller expects.
+TEST_F(PipelineConfigTest, TextThatIsNotUtf8IsAConfigErrorNamingLineAndColumn) {
+  EXPECT_THAT(error_of("pipeline: reconstruct\ndescription: caf\xff\ninput: scan.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("p.yaml:2: byte 0xFF at column 17 is not UTF-8 text"));
+  // Overlong forms and surrogates are not UTF-8 either; the same text in real UTF-8 is read.
+  EXPECT_THAT(error_of("pipeline: \xc0\xaf\ninput: scan.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("p.yaml:1: byte 0xC0 at column 11"));
+  EXPECT_THAT(error_of("pipeline: \xed\xa0\x80\ninput: scan.nrrd\nstages:\n  load: {}\n"),
+              HasSubstr("p.yaml:1: byte 0xED at column 11"));
+  const PipelineConfig c =
+      load_pipeline(write("pipeline: reconstruct\ndescription: caf\xc3\xa9 \xf0\x9f\x90\xa6\ninput: scan.nrrd\n"
+                          "stages:\n  load: {}\n"));
+  EXPECT_EQ(c.description, "caf\xc3\xa9 \xf0\x9f\x90\xa6");
+  EXPECT_EQ(c.hash().size(), 64u);
+}
+
+TEST_F(PipelineConfigTest, APathTheFileSystemRefusesIsAConfigError) {
+  const std::string long_name(300, 'i');
+  EXPECT_THAT(error_of("pipeline: r\ninput: " + long_name + ".nrrd\nstages:\n  load: {}\n"), HasSubstr(long_name));
+  EXPECT_THAT(error_of("pipeline: r\ninput: scan.nrrd\ntruth: " + long_name + ".json\nstages:\n  load: {}\n"),
+              HasSubstr(long_name));
+}
+
 TEST_F(PipelineConfigTest, MissingInputAndMissingFields) {
   EXPECT_THAT(error_of("pipeline: r\ninput: nowhere.nrrd\nstages:\n  load: {}\n"),
               HasSubstr("p.yaml:2: input: " + (dir_.path() / "nowhere.nrrd").string() + " does not exist"));
