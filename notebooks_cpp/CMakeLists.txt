@@ -18,3 +18,4 @@ ivorybill_notebook(05_sweeps ivorybill_pipeline)
 ivorybill_notebook(06_wingbeat ivorybill_motion)
 ivorybill_notebook(07_skinning ivorybill_motion)
 add_dependencies(notebook_05_sweeps ivorybill)  # the sweep's runs are ivorybill processes
+ivorybill_notebook(08_patagium_fem ivorybill_fem ivorybill_io)
