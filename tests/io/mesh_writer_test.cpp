@@ -145,6 +145,20 @@ TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
   untyped.replace(untyped.find("type=\"TYPE\" "), 12, "");
   ivorybill::testing::write_text(dir / "no_type.vtp", untyped);
   EXPECT_THROW(read_mesh(dir / "no_type.vtp"), InvalidInputError);
+  // Found by fuzzing too: more strings in an ASCII String array than NumberOfTuples says made VTK write past
+  // the array (ASan: heap-buffer-overflow in vtkXMLReader::ReadArrayValues).
+  std::string two_strings = with_type("String");
+  two_strings.replace(two_strings.find("76 80 83 0"), 10, "76 8 0 83 0");
+  ivorybill::testing::write_text(dir / "two_strings.vtp", two_strings);
+  try {
+    read_mesh(dir / "two_strings.vtp");
+    ADD_FAILURE() << "two strings for one tuple were read";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds 2 strings (0-terminated character codes) where NumberOfTuples x "
+                                         "NumberOfComponents says 1"),
+              std::string::npos)
+        << e.what();
+  }
   // The same file with a String array is read, with the array as metadata.
   ivorybill::testing::write_text(dir / "good.vtp", with_type("String"));
   MeshMetadata metadata;
