@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "volume/connected_components.h"
 #include "volume/crop.h"
 #include "volume/local_thickness.h"
 
@@ -167,45 +167,26 @@ PatagiumVoxels patagium_voxels(const Volume& hu, const LabelMap& skin, const Lab
   report_progress(progress, "patagium voxels", 0.8);
 
   // The largest 26-connected piece of the thin candidates.
-  std::vector<std::int32_t> piece(crop.voxels.size(), -1);
-  std::vector<std::vector<std::size_t>> pieces;
-  for (std::size_t start = 0; start < crop.voxels.size(); ++start) {
-    if (!candidate[start] || thick[start] >= o.max_thickness_mm || piece[start] >= 0) continue;
-    const auto id = static_cast<std::int32_t>(pieces.size());
-    pieces.emplace_back();
-    std::deque<std::size_t> queue{start};
-    piece[start] = id;
-    while (!queue.empty()) {
-      const std::size_t v = queue.front();
-      queue.pop_front();
-      pieces.back().push_back(v);
-      const std::int64_t vi = static_cast<std::int64_t>(v) % cg.dims[0];
-      const std::int64_t vj = static_cast<std::int64_t>(v) / cg.dims[0] % cg.dims[1];
-      const std::int64_t vk = static_cast<std::int64_t>(v) / (cg.dims[0] * cg.dims[1]);
-      for (std::int64_t dk = -1; dk <= 1; ++dk)
-        for (std::int64_t dj = -1; dj <= 1; ++dj)
-          for (std::int64_t di = -1; di <= 1; ++di) {
-            const std::int64_t ni = vi + di, nj = vj + dj, nk = vk + dk;
-            if (ni < 0 || nj < 0 || nk < 0 || ni >= cg.dims[0] || nj >= cg.dims[1] || nk >= cg.dims[2]) continue;
-            const std::size_t u = cg.linear_index(ni, nj, nk);
-            if (candidate[u] && thick[u] < o.max_thickness_mm && piece[u] < 0) {
-              piece[u] = id;
-              queue.push_back(u);
-            }
-          }
-    }
-  }
-  out.pieces = static_cast<std::int64_t>(pieces.size());
-  const auto largest =
-      std::max_element(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
-  if (largest == pieces.end() || static_cast<std::int64_t>(largest->size()) < o.min_voxels)
+  LabelMap thin;
+  thin.geometry = cg;
+  thin.voxels.resize(crop.voxels.size());
+  for (std::size_t v = 0; v < crop.voxels.size(); ++v) thin.voxels[v] = candidate[v] && thick[v] < o.max_thickness_mm;
+  const volume::RunLabelling labels = volume::label_runs(thin, true, volume::Connectivity::full26);
+  const std::vector<std::int64_t> sizes = volume::component_voxel_counts(labels);
+  out.pieces = static_cast<std::int64_t>(sizes.size());
+  const auto biggest = std::max_element(sizes.begin(), sizes.end());
+  const std::int64_t largest_size = biggest == sizes.end() ? 0 : *biggest;
+  if (largest_size < o.min_voxels)
     throw InvalidInputError(fmt::format(
         "patagium, {} wing: no skin fold between the shoulder, elbow and wrist: of {} skin voxels over their "
         "triangle (not bone), the largest connected piece thinner than max_thickness_mm {} mm has {} voxels, "
         "fewer than min_voxels {}",
-        wing, out.candidates, o.max_thickness_mm, largest == pieces.end() ? 0 : largest->size(), o.min_voxels));
-  std::sort(largest->begin(), largest->end());
-  for (std::size_t c : *largest) {
+        wing, out.candidates, o.max_thickness_mm, largest_size, o.min_voxels));
+  const auto keep = static_cast<std::size_t>(biggest - sizes.begin());
+  std::vector<std::uint8_t> wanted(sizes.size(), 0);
+  wanted[keep] = 1;
+  const std::vector<std::size_t> largest = std::move(volume::component_voxels(labels, wanted)[keep]);
+  for (std::size_t c : largest) {
     const std::int64_t i = static_cast<std::int64_t>(c) % cg.dims[0];
     const std::int64_t j = static_cast<std::int64_t>(c) / cg.dims[0] % cg.dims[1];
     const std::int64_t k = static_cast<std::int64_t>(c) / (cg.dims[0] * cg.dims[1]);
