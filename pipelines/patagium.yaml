@@ -1,12 +1,11 @@
 # The patagium as an FEM model (docs/patagium.md): the rig's joint centres find each wing's skin fold in the
 # CT; its slab is meshed by TetGen and written as patagium/<side>.inp (CalculiX), .msh (Gmsh 4.1), .feb (FEBio 4.0)
-# and _mesh.vtu (ParaView). Given the joint centres of a second pose, the attachments move with the bones and the
-# built-in solver solves it (patagium/<side>_solved.vtu). For the sample in both poses:
+# and _mesh.vtu (ParaView). With a scan of a second pose (rig.second_pose), the rig carries its joint centres into
+# that scan, the attachments move with the bones, patagium_fem solves the model (patagium/<side>_solved.vtu,
+# _steps.pvd) and compares the solved membrane with the fold the second scan shows. For the sample in both poses:
 #   ivorybill phantom --preset sample --pose spread --out runs/spread
 #   ivorybill run pipelines/patagium.yaml --out runs/patagium --set rig.second_pose=runs/spread/ct.nrrd
-#   ivorybill run pipelines/patagium.yaml --out runs/patagium --set rig.second_pose=runs/spread/ct.nrrd \
-#     --set patagium.second_pose_joints=runs/patagium/second_pose_joints.mrk.json
-# (the first run writes the rig's centres carried into the spread scan, the second solves with them).
+# Without a second pose the models are written unloaded and patagium_fem stops, saying what it needs.
 # Every option not listed has its default; `ivorybill plan` prints them all, resolved.
 pipeline: patagium
 description: CT to the rig, then each wing's patagium as an FEM model (CalculiX, Gmsh, FEBio, ParaView), solved into a second pose
@@ -49,7 +48,10 @@ stages:
     thickness_mm: ~           # empty: the fold's measured partial-volume thickness (median)
     edge_thicknesses: 1.5     # mid-surface edges of 1.5 thicknesses
     max_step_deg: 15          # load steps along each bone's arc
-    second_pose_joints: ""    # markups of the joint centres in a second pose; empty: the model is not solved
+    second_pose_joints: ""    # markups of the second pose's joint centres; empty: the rig stage's (rig.second_pose)
+    second_pose_scan: ""      # the second pose's scan, for the comparison; empty: rig.second_pose
+  patagium_fem:
+    time_limit_s: 1800        # per wing
   surface_metrics:
     compare_with_truth: true  # distances and volume errors against truth.json when there is one
   qa_images:

@@ -35,4 +35,18 @@ std::vector<ElementField> element_fields(const FemModel& m, const std::vector<gl
   return out;
 }
 
+std::vector<double> node_means(const FemModel& m, const std::vector<double>& per_tet, double unused) {
+  if (per_tet.size() != m.tets.size())
+    throw InvalidInputError("node means: " + std::to_string(per_tet.size()) + " values for " +
+                            std::to_string(m.tets.size()) + " tetrahedra");
+  std::vector<double> sum(m.nodes.size(), 0.0), count(m.nodes.size(), 0.0);
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    for (std::int32_t n : m.tets[t]) {
+      sum[static_cast<std::size_t>(n)] += per_tet[t];
+      count[static_cast<std::size_t>(n)] += 1.0;
+    }
+  for (std::size_t n = 0; n < sum.size(); ++n) sum[n] = count[n] > 0.0 ? sum[n] / count[n] : unused;
+  return sum;
+}
+
 }  // namespace ivorybill::fem

@@ -23,4 +23,8 @@ struct ElementField {
 // One field per tetrahedron; `displacement_mm` has one vector per node. Requires a validated model.
 std::vector<ElementField> element_fields(const FemModel& model, const std::vector<glm::dvec3>& displacement_mm);
 
+// A per-tetrahedron value at the nodes: each node's mean over the tetrahedra it belongs to (`unused` at a node of
+// none), for pictures and point arrays that need values at the nodes.
+std::vector<double> node_means(const FemModel& model, const std::vector<double>& per_tet, double unused = 0.0);
+
 }  // namespace ivorybill::fem

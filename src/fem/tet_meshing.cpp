@@ -17,7 +17,9 @@
 namespace ivorybill::fem {
 namespace {
 
-constexpr int kHistogramBins = 18;  // 10-degree bins over [0, 180]
+constexpr int kHistogramBins = 18;   // 10-degree bins over [0, 180]
+constexpr int kRadiusEdgeBins = 19;  // 0.25-wide bins from 0.5, the last open-ended
+constexpr double kRadiusEdgeFirst = 0.5, kRadiusEdgeBin = 0.25;
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -176,6 +178,7 @@ nlohmann::json TetMeshQuality::to_json() const {
           {"above_radius_edge_bound", above_radius_edge_bound},
           {"below_dihedral_bound", below_dihedral_bound},
           {"dihedral_histogram_10deg", dihedral_histogram},
+          {"radius_edge_histogram_0.25_from_0.5", radius_edge_histogram},
           {"flipped", flipped},
           {"tetgen_seconds", tetgen_seconds},
           {"seconds", seconds}};
@@ -268,6 +271,7 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
 
   TetMeshQuality& q = result.quality;
   q.dihedral_histogram.assign(kHistogramBins, 0);
+  q.radius_edge_histogram.assign(kRadiusEdgeBins, 0);
   q.worst_min_dihedral_deg = 180.0;
   std::vector<double> volumes(tet_count);
   for (std::size_t t = 0; t < tet_count; ++t) {
@@ -293,6 +297,9 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
     q.total_volume_mm3 += volume;
     q.worst_radius_edge = std::max(q.worst_radius_edge, shape.radius_edge);
     q.above_radius_edge_bound += shape.radius_edge > options.max_radius_edge;
+    ++q.radius_edge_histogram[static_cast<std::size_t>(
+        std::clamp(static_cast<int>(std::floor((shape.radius_edge - kRadiusEdgeFirst) / kRadiusEdgeBin)), 0,
+                   kRadiusEdgeBins - 1))];
     q.below_dihedral_bound +=
         *std::min_element(shape.dihedral_deg.begin(), shape.dihedral_deg.end()) < options.min_dihedral_deg;
     for (double d : shape.dihedral_deg) {

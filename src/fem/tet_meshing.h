@@ -44,6 +44,9 @@ struct TetMeshQuality {
   std::int64_t above_radius_edge_bound = 0, below_dihedral_bound = 0;
   // Counts of all 6 dihedral angles of every tetrahedron in 10-degree bins: [0,10), [10,20), ..., [170,180].
   std::vector<std::int64_t> dihedral_histogram;
+  // Counts of radius-edge ratios in bins of 0.25 from 0.5 (a regular tetrahedron's is 0.61): [0.5, 0.75), ...,
+  // [4.75, 5), and the last bin [5, inf).
+  std::vector<std::int64_t> radius_edge_histogram;
   std::int64_t flipped = 0;  // tetrahedra TetGen returned negatively oriented (their nodes 0 and 1 swapped)
   double tetgen_seconds = 0.0, seconds = 0.0;
 

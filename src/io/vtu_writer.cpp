@@ -38,6 +38,10 @@ void check_grid(const std::filesystem::path& path, const TetGrid& g) {
     if (a.values.size() != g.tets.size())
       throw InvalidInputError(fmt::format("{}: cell array '{}' has {} values for {} tetrahedra", path.string(), a.name,
                                           a.values.size(), g.tets.size()));
+  for (const VtuCellArray& a : g.cell_value_arrays)
+    if (a.components < 1 || a.values.size() != g.tets.size() * static_cast<std::size_t>(a.components))
+      throw InvalidInputError(fmt::format("{}: cell array '{}' has {} values of {} components for {} tetrahedra",
+                                          path.string(), a.name, a.values.size(), a.components, g.tets.size()));
   for (const VtuPointArray& a : g.point_arrays)
     if (a.components < 1 || a.values.size() != g.points.size() * static_cast<std::size_t>(a.components))
       throw InvalidInputError(fmt::format("{}: point array '{}' has {} values of {} components for {} points",
@@ -70,6 +74,14 @@ void write_vtu(const std::filesystem::path& path, const TetGrid& g) {
     array->SetName(a.name.c_str());
     array->SetNumberOfTuples(n);
     if (n > 0) std::memcpy(array->GetPointer(0), a.values.data(), a.values.size() * sizeof(std::int32_t));
+    grid->GetCellData()->AddArray(array);
+  }
+  for (const VtuCellArray& a : g.cell_value_arrays) {
+    vtkNew<vtkDoubleArray> array;
+    array->SetName(a.name.c_str());
+    array->SetNumberOfComponents(a.components);
+    array->SetNumberOfTuples(n);
+    if (!a.values.empty()) std::memcpy(array->GetPointer(0), a.values.data(), a.values.size() * sizeof(double));
     grid->GetCellData()->AddArray(array);
   }
   for (const VtuPointArray& a : g.point_arrays) {
@@ -116,9 +128,19 @@ TetGrid read_vtu(const std::filesystem::path& path) {
   vtkCellData* cell_data = grid->GetCellData();
   for (int a = 0; a < cell_data->GetNumberOfArrays(); ++a) {
     vtkDataArray* array = cell_data->GetArray(a);
-    if (!array || !array->GetName() || array->GetNumberOfComponents() != 1) continue;
+    if (!array || !array->GetName()) continue;
     const int type = array->GetDataType();
-    if (type == VTK_FLOAT || type == VTK_DOUBLE) continue;
+    if (type == VTK_FLOAT || type == VTK_DOUBLE) {
+      VtuCellArray out{array->GetName(), array->GetNumberOfComponents(), {}};
+      out.values.resize(static_cast<std::size_t>(n_cells) * static_cast<std::size_t>(out.components));
+      for (vtkIdType c = 0; c < n_cells; ++c)
+        for (int k = 0; k < out.components; ++k)
+          out.values[static_cast<std::size_t>(c) * static_cast<std::size_t>(out.components) +
+                     static_cast<std::size_t>(k)] = array->GetComponent(c, k);
+      g.cell_value_arrays.push_back(std::move(out));
+      continue;
+    }
+    if (array->GetNumberOfComponents() != 1) continue;
     VtuIntCellArray out{array->GetName(), std::vector<std::int32_t>(static_cast<std::size_t>(n_cells))};
     for (vtkIdType c = 0; c < n_cells; ++c)
       out.values[static_cast<std::size_t>(c)] = static_cast<std::int32_t>(array->GetTuple1(c));

@@ -19,6 +19,12 @@ struct VtuIntCellArray {
   std::vector<std::int32_t> values;  // one per tetrahedron
 };
 
+struct VtuCellArray {
+  std::string name;  // "von_mises_mpa"
+  int components = 1;
+  std::vector<double> values;  // components per tetrahedron, interleaved
+};
+
 struct VtuPointArray {
   std::string name;  // "displacement"
   int components = 1;
@@ -29,6 +35,7 @@ struct TetGrid {
   std::vector<glm::dvec3> points;
   std::vector<std::array<std::int32_t, 4>> tets;  // VTK_TETRA order: positive volume for (1-0, 2-0, 3-0)
   std::vector<VtuIntCellArray> cell_arrays;
+  std::vector<VtuCellArray> cell_value_arrays;  // float64 per tetrahedron (element results)
   std::vector<VtuPointArray> point_arrays;
 };
 
@@ -38,8 +45,8 @@ struct TetGrid {
 void write_vtu(const std::filesystem::path& path, const TetGrid& grid);
 
 // Throws IOError for a missing file and InvalidInputError for one VTK cannot read or one with cells other than
-// tetrahedra (the first such cell and its VTK type). Integer cell arrays come back as cell_arrays, every other
-// cell array is skipped; point arrays come back as doubles.
+// tetrahedra (the first such cell and its VTK type). Integer cell arrays come back as cell_arrays, floating-point
+// ones as cell_value_arrays; point arrays come back as doubles.
 TetGrid read_vtu(const std::filesystem::path& path);
 
 }  // namespace ivorybill::io

@@ -12,8 +12,11 @@
 #include "core/image.h"
 #include "core/plane.h"
 #include "core/tri_mesh.h"
+#include "fem/fem_model.h"
 #include "motion/motion_cycle.h"
 #include "pipeline/stages/bone_outputs.h"
+#include "pipeline/stages/patagium_models.h"
+#include "pipeline/stages/rig_input.h"
 #include "pipeline/stages/stages.h"
 #include "rig/rig_model.h"
 #include "volume/hu_statistics.h"
@@ -125,6 +128,93 @@ ArtifactCodec codec(std::string type, std::function<void(const T&, ByteWriter&)>
   return c;
 }
 
+// A count read before its elements: more than the bytes left cannot be right (every element takes one byte at least).
+std::uint64_t read_count(ByteReader& r, const char* what) {
+  const auto n = r.pod<std::uint64_t>();
+  if (n > r.remaining()) throw InvalidInputError(fmt::format("cached {}: damaged count", what));
+  return n;
+}
+
+template <class T>
+std::vector<T> read_array(ByteReader& r) {
+  return r.array<T>(r.remaining() / sizeof(T));
+}
+
+void write_fem_model(const fem::FemModel& m, ByteWriter& w) {
+  w.array(m.nodes);
+  w.array(m.tets);
+  w.pod(static_cast<std::uint64_t>(m.element_sets.size()));
+  for (const fem::ElementSet& e : m.element_sets) {
+    w.text(e.name);
+    w.text(e.material);
+    w.array(e.elements);
+  }
+  w.pod(static_cast<std::uint64_t>(m.node_sets.size()));
+  for (const fem::NodeSet& n : m.node_sets) {
+    w.text(n.name);
+    w.array(n.nodes);
+  }
+  w.pod(static_cast<std::uint64_t>(m.materials.size()));
+  for (const fem::NeoHookean& mat : m.materials) {
+    w.text(mat.name);
+    w.pod(mat.c10_mpa);
+    w.pod(mat.d1_per_mpa);
+    w.text(mat.source);
+  }
+  w.pod(static_cast<std::uint64_t>(m.steps.size()));
+  for (const fem::LoadStep& step : m.steps) {
+    w.text(step.name);
+    w.pod(static_cast<std::uint64_t>(step.displacement_mm.size()));
+    for (const auto& [set, u] : step.displacement_mm) {
+      w.text(set);
+      w.array(u);
+    }
+  }
+  w.pod(static_cast<std::uint64_t>(m.prescribed_components.size()));
+  for (const auto& [set, components] : m.prescribed_components) {
+    w.text(set);
+    w.pod(components);
+  }
+}
+
+fem::FemModel read_fem_model(ByteReader& r) {
+  fem::FemModel m;
+  m.nodes = read_array<glm::dvec3>(r);
+  m.tets = read_array<fem::Tet4>(r);
+  m.element_sets.resize(read_count(r, "FEM model"));
+  for (fem::ElementSet& e : m.element_sets) {
+    e.name = r.text();
+    e.material = r.text();
+    e.elements = read_array<std::int32_t>(r);
+  }
+  m.node_sets.resize(read_count(r, "FEM model"));
+  for (fem::NodeSet& n : m.node_sets) {
+    n.name = r.text();
+    n.nodes = read_array<std::int32_t>(r);
+  }
+  m.materials.resize(read_count(r, "FEM model"));
+  for (fem::NeoHookean& mat : m.materials) {
+    mat.name = r.text();
+    mat.c10_mpa = r.pod<double>();
+    mat.d1_per_mpa = r.pod<double>();
+    mat.source = r.text();
+  }
+  m.steps.resize(read_count(r, "FEM model"));
+  for (fem::LoadStep& step : m.steps) {
+    step.name = r.text();
+    for (std::uint64_t k = read_count(r, "FEM model"); k > 0; --k) {
+      std::string set = r.text();
+      step.displacement_mm[set] = read_array<glm::dvec3>(r);
+    }
+  }
+  for (std::uint64_t k = read_count(r, "FEM model"); k > 0; --k) {
+    std::string set = r.text();
+    m.prescribed_components[set] = r.pod<std::array<bool, 3>>();
+  }
+  fem::validate(m);  // a damaged entry is refused, never solved
+  return m;
+}
+
 void write_geometry(const ImageGeometry& g, ByteWriter& w) {
   for (auto d : g.dims) w.pod(d);
   w.pod(g.spacing);
@@ -204,6 +294,61 @@ const std::vector<ArtifactCodec>& codecs() {
           const auto j = nlohmann::json::parse(r.text(), nullptr, false);
           if (j.is_discarded()) throw InvalidInputError("cached motion cycle: damaged JSON");
           return motion::motion_from_json(j);
+        }));
+    v.push_back(codec<stages::SecondPose>(
+        "second_pose",
+        [](const stages::SecondPose& p, ByteWriter& w) {
+          w.text(p.scan);
+          w.pod(static_cast<std::uint64_t>(p.joint_centres.size()));
+          for (const auto& [joint, centre] : p.joint_centres) {
+            w.text(joint);
+            w.pod(centre);
+          }
+        },
+        [](ByteReader& r) {
+          stages::SecondPose p;
+          p.scan = r.text();
+          for (std::uint64_t k = read_count(r, "second pose"); k > 0; --k) {
+            std::string joint = r.text();
+            p.joint_centres[joint] = r.pod<glm::dvec3>();
+          }
+          return p;
+        }));
+    v.push_back(codec<stages::PatagiumModels>(
+        "patagium_models",
+        [](const stages::PatagiumModels& wings, ByteWriter& w) {
+          w.pod(static_cast<std::uint64_t>(wings.size()));
+          for (const stages::WingPatagium& wing : wings) {
+            w.text(wing.side);
+            write_fem_model(wing.model.model, w);
+            w.pod(wing.model.max_rotation_deg);
+            w.pod(static_cast<std::uint64_t>(wing.model.attached.size()));
+            for (const std::string& bone : wing.model.attached) w.text(bone);
+            w.pod(wing.model.chord_start);
+            w.pod(wing.model.chord_end);
+            w.pod(wing.rest);
+            w.pod(wing.moved.has_value());
+            if (wing.moved) w.pod(*wing.moved);
+            w.array(wing.second_pose_fold_mm);
+            w.pod(wing.axes);
+          }
+        },
+        [](ByteReader& r) {
+          stages::PatagiumModels wings(read_count(r, "patagium models"));
+          for (stages::WingPatagium& wing : wings) {
+            wing.side = r.text();
+            wing.model.model = read_fem_model(r);
+            wing.model.max_rotation_deg = r.pod<double>();
+            wing.model.attached.resize(read_count(r, "patagium models"));
+            for (std::string& bone : wing.model.attached) bone = r.text();
+            wing.model.chord_start = r.pod<std::int32_t>();
+            wing.model.chord_end = r.pod<std::int32_t>();
+            wing.rest = r.pod<fem::WingJointCentres>();
+            if (r.pod<bool>()) wing.moved = r.pod<fem::WingJointCentres>();
+            wing.second_pose_fold_mm = read_array<glm::dvec3>(r);
+            wing.axes = r.pod<rig::SpecimenAxes>();
+          }
+          return wings;
         }));
     v.push_back(codec<std::vector<stages::NamedBoneMesh>>(
         "bone_meshes",

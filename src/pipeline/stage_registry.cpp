@@ -31,6 +31,7 @@ const std::vector<StageDefinition>& stage_registry() {
       stages::wingbeat_stage(),
       stages::skinning_stage(),
       stages::patagium_stage(),
+      stages::patagium_fem_stage(),
       stages::animation_mesh_stage(),
       stages::surface_metrics_stage(),
       stages::qa_images_stage(),

@@ -12,6 +12,7 @@
 #include <vtkTextProperty.h>
 #include <vtkUnsignedCharArray.h>
 
+#include "qa/chart.h"
 #include "qa/distance_map.h"
 #include "qa/headless_display.h"
 #include "qa/png_image.h"
@@ -41,7 +42,7 @@ void add_legend(vtkRenderer* renderer, const RenderOptions& o,
                                             VTK_TEXT_CENTERED));
 }
 
-void add_unit_bar(vtkRenderer* renderer, const RenderOptions& o, const std::string& caption) {
+void add_unit_bar(vtkRenderer* renderer, const RenderOptions& o, const std::string& caption, double lo, double hi) {
   using detail::kInk;
   const double width = std::min(260.0, 0.35 * o.width), height = 12;
   const double x1 = o.width - 20, x0 = x1 - width, y0 = 36, y1 = y0 + height;
@@ -53,10 +54,7 @@ void add_unit_bar(vtkRenderer* renderer, const RenderOptions& o, const std::stri
     const double x = x0 + width * k / 2.0;
     renderer->AddActor2D(detail::rect_actor(x - 0.5, y0 - 4, x + 0.5, y0, kInk));
     const int hjust = k == 0 ? VTK_TEXT_LEFT : k == 1 ? VTK_TEXT_CENTERED : VTK_TEXT_RIGHT;
-    renderer->AddActor2D(detail::text_actor(k == 0   ? "0"
-                                            : k == 1 ? "0.5"
-                                                     : "1",
-                                            12, kInk,
+    renderer->AddActor2D(detail::text_actor(tick_text(lo + (hi - lo) * k / 2.0, (hi - lo) / 20.0), 12, kInk,
                                             static_cast<int>(k == 0   ? x0
                                                              : k == 1 ? x
                                                                       : x1),
@@ -117,7 +115,7 @@ void render_vertex_colours_png(const TriMesh& mesh, const std::vector<glm::dvec3
   if (!options.legend.empty())
     add_legend(renderer, o, options.legend);
   else if (!options.colour_bar.empty())
-    add_unit_bar(renderer, o, options.colour_bar);
+    add_unit_bar(renderer, o, options.colour_bar, options.bar_min, options.bar_max);
   write_png(render_to_image(renderer, o, png.filename().string()), png);
 }
 

@@ -22,6 +22,8 @@ struct VertexColourOptions {
   // colour_bar is not, a viridis bar from 0 to 1 with this caption ("weight of l_elbow").
   std::vector<std::pair<std::string, glm::dvec3>> legend;
   std::string colour_bar;
+  // The values the bar's ends stand for (the caller mapped them to viridis 0 and 1): its tick labels.
+  double bar_min = 0.0, bar_max = 1.0;
 };
 
 // rgb: one 0..1 colour per vertex. Writes `png` atomically. Throws NothingToRenderError for an empty mesh,

@@ -11,9 +11,6 @@
 #include <fstream>
 #include <functional>
 
-#include <Eigen/LU>
-#include <Eigen/SVD>
-
 #include <gtest/gtest.h>
 
 #include "fem/calculix_deck.h"
@@ -21,6 +18,7 @@
 #include "fem/membrane_sheet.h"
 #include "fem/patagium_model.h"
 #include "fem/patagium_voxels.h"
+#include "fem/pose_prediction.h"
 #include "fem/static_solver.h"
 #include "fem/tet_meshing.h"
 #include "phantom/phantom.h"
@@ -65,20 +63,6 @@ double seconds_of(const std::function<void()>& f) {
   const auto t0 = std::chrono::steady_clock::now();
   f();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Mean and 95th percentile of the distances from each point to the nearest of `to`.
-std::pair<double, double> distances(const std::vector<glm::dvec3>& from, const std::vector<glm::dvec3>& to) {
-  std::vector<double> d;
-  for (const glm::dvec3& p : from) {
-    double best = 1e300;
-    for (const glm::dvec3& q : to) best = std::min(best, glm::dot(p - q, p - q));
-    d.push_back(std::sqrt(best));
-  }
-  double mean = 0.0;
-  for (double x : d) mean += x / static_cast<double>(d.size());
-  std::sort(d.begin(), d.end());
-  return {mean, d[static_cast<std::size_t>(0.95 * static_cast<double>(d.size() - 1))]};
 }
 
 TEST(PatagiumFem, SampleFoldFromCtSolvedAndComparedWithCcxAndTheSpreadScan) {
@@ -135,39 +119,13 @@ TEST(PatagiumFem, SampleFoldFromCtSolvedAndComparedWithCcxAndTheSpreadScan) {
 
   // Against the spread scan's fold: the solved nodes and the nodes carried by the attachments' best rigid motion.
   const PatagiumVoxels target = fold(spread);
-  std::vector<glm::dvec3> solved, rigid;
+  std::vector<glm::dvec3> solved;
   for (std::size_t i = 0; i < pm.model.nodes.size(); ++i) solved.push_back(pm.model.nodes[i] + end.displacement_mm[i]);
-  {
-    // Kabsch on the attachment nodes: rest -> prescribed.
-    std::vector<glm::dvec3> a, b;
-    for (const auto& [set, u] : pm.model.steps.back().displacement_mm) {
-      const NodeSet& s = *std::find_if(pm.model.node_sets.begin(), pm.model.node_sets.end(),
-                                       [&](const NodeSet& x) { return x.name == set; });
-      for (std::size_t k = 0; k < s.nodes.size(); ++k) {
-        a.push_back(pm.model.nodes[static_cast<std::size_t>(s.nodes[k])]);
-        b.push_back(a.back() + u[k]);
-      }
-    }
-    glm::dvec3 ca(0.0), cb(0.0);
-    for (std::size_t k = 0; k < a.size(); ++k) ca += a[k] / double(a.size()), cb += b[k] / double(b.size());
-    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-    for (std::size_t k = 0; k < a.size(); ++k)
-      h += Eigen::Vector3d(a[k].x - ca.x, a[k].y - ca.y, a[k].z - ca.z) *
-           Eigen::Vector3d(b[k].x - cb.x, b[k].y - cb.y, b[k].z - cb.z).transpose();
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d r = svd.matrixV() * svd.matrixU().transpose();
-    if (r.determinant() < 0) {
-      Eigen::Matrix3d v2 = svd.matrixV();
-      v2.col(2) *= -1;
-      r = v2 * svd.matrixU().transpose();
-    }
-    for (const glm::dvec3& x : pm.model.nodes) {
-      const Eigen::Vector3d y = r * Eigen::Vector3d(x.x - ca.x, x.y - ca.y, x.z - ca.z);
-      rigid.push_back(cb + glm::dvec3(y.x(), y.y(), y.z()));
-    }
-  }
-  const auto [solved_mean, solved_p95] = distances(solved, target.centres_mm);
-  const auto [rigid_mean, rigid_p95] = distances(rigid, target.centres_mm);
+  const DistanceSummary to_solved = summarise_distances(nearest_distances(solved, target.centres_mm));
+  const DistanceSummary to_rigid =
+      summarise_distances(nearest_distances(rigidly_carried_nodes(pm.model, pm.model.steps.back()), target.centres_mm));
+  const double solved_mean = to_solved.mean_mm, solved_p95 = to_solved.p95_mm, rigid_mean = to_rigid.mean_mm,
+               rigid_p95 = to_rigid.p95_mm;
   std::printf(
       "[ patagium ] chord from node %d (%.1f mm from the shoulder) to node %d (%.1f mm from the wrist): "
       "%.1f -> %.1f mm; shoulder-wrist %.1f -> %.1f mm\n",

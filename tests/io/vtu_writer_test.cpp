@@ -23,6 +23,7 @@ TetGrid two_tets() {
               o + glm::dvec3(1.1, 2.2, 3.3 + 1e-9)};
   g.tets = {{0, 1, 2, 3}, {1, 4, 2, 3}};
   g.cell_arrays = {{"region", {0, 1}}};
+  g.cell_value_arrays = {{"von_mises_mpa", 1, {0.25, 1.0 / 3.0}}, {"stretch", 3, {1, 1.5, 2, 0.9, 1, 1e-12}}};
   std::vector<double> u;
   for (std::size_t i = 0; i < g.points.size(); ++i) u.insert(u.end(), {0.1 * i, -0.3 / (i + 1), 1e-7 * i});
   g.point_arrays = {{"displacement", 3, u}, {"temperature", 1, {1, 2, 3, 4, 5.5}}};
@@ -42,6 +43,11 @@ TEST(VtuWriter, RoundTripIsExactAndTheCellsAreTetrahedra) {
   ASSERT_EQ(r.cell_arrays.size(), 1u);
   EXPECT_EQ(r.cell_arrays[0].name, "region");
   EXPECT_EQ(r.cell_arrays[0].values, (std::vector<std::int32_t>{0, 1}));
+  ASSERT_EQ(r.cell_value_arrays.size(), 2u);
+  EXPECT_EQ(r.cell_value_arrays[0].name, "von_mises_mpa");
+  EXPECT_EQ(r.cell_value_arrays[0].values, g.cell_value_arrays[0].values);  // float64: bit-identical
+  EXPECT_EQ(r.cell_value_arrays[1].components, 3);
+  EXPECT_EQ(r.cell_value_arrays[1].values, g.cell_value_arrays[1].values);
   ASSERT_EQ(r.point_arrays.size(), 2u);
   EXPECT_EQ(r.point_arrays[0].name, "displacement");
   EXPECT_EQ(r.point_arrays[0].components, 3);
@@ -69,6 +75,14 @@ TEST(VtuWriter, BadGridsAndBadFilesAreNamed) {
   g = two_tets();
   g.cell_arrays[0].values.pop_back();
   EXPECT_THROW(write_vtu(dir / "bad.vtu", g), InvalidInputError);
+  g = two_tets();
+  g.cell_value_arrays[1].values.pop_back();
+  try {
+    write_vtu(dir / "bad.vtu", g);
+    ADD_FAILURE() << "a cell array one value short was written";
+  } catch (const InvalidInputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("cell array 'stretch' has 5 values of 3 components for 2 tetrahedra"));
+  }
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.vtu"));
   EXPECT_THROW(write_vtu(dir / "no_such_folder" / "x.vtu", two_tets()), IOError);
   EXPECT_THROW(read_vtu(dir / "missing.vtu"), IOError);

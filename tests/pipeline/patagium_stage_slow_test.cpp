@@ -1,12 +1,15 @@
-// The patagium stage on the bundled sample with its true rig: both wings' folds found, meshed and written (the
-// VTU read back, the Gmsh file checked by gmsh when it is installed); with the spread pose's true joint centres as
-// the second pose, the right wing solved into it; and a second pose that lacks a joint named.
+// The patagium and patagium_fem stages on the bundled sample with its true rig: both wings' folds found, meshed and
+// written (the VTU read back, the Gmsh file checked by gmsh when it is installed); with the spread pose's true joint
+// centres and its scan as the second pose, the right wing solved into it and compared with the spread scan's fold;
+// patagium_fem without a second pose, and a second pose that lacks a joint, named.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
+#include "io/nrrd_writer.h"
+#include "io/pvd_collection.h"
 #include "io/slicer_markups.h"
 #include "io/vtu_writer.h"
 #include "phantom/phantom.h"
@@ -25,11 +28,13 @@ class PatagiumStage : public ::testing::Test {
  protected:
   void SetUp() override {
     const fs::path src = ivorybill::testing::source_dir();
-    write_file_atomic(dir_ / "p.yaml",
-                      fmt::format("pipeline: patagium_test\ninput: {}\nstages:\n  load: {{}}\n  thresholds: {{}}\n"
-                                  "  skin_mask: {{}}\n  bone_mask: {{}}\n  patagium:\n    rig_file: {}\n",
-                                  (src / "data_samples/phantom_sample/tucked/ct.nrrd").string(),
-                                  (src / "data_samples/phantom_sample/tucked/truth_rig.json").string()));
+    const std::string stages = fmt::format(
+        "pipeline: patagium_test\ninput: {}\nstages:\n  load: {{}}\n  thresholds: {{}}\n  skin_mask: {{}}\n"
+        "  bone_mask: {{}}\n  patagium:\n    rig_file: {}\n",
+        (src / "data_samples/phantom_sample/tucked/ct.nrrd").string(),
+        (src / "data_samples/phantom_sample/tucked/truth_rig.json").string());
+    write_file_atomic(dir_ / "p.yaml", stages);
+    write_file_atomic(dir_ / "p_fem.yaml", stages + "  patagium_fem: {}\n");
     // The spread pose's true joint centres (every preset scans the same specimen: the tiny one is quickest).
     phantom::PhantomOptions po;
     po.preset = phantom::Preset::tiny;
@@ -45,7 +50,7 @@ class PatagiumStage : public ::testing::Test {
     io::write_mrk_json(dir_ / "spread_joints.mrk.json", joints, "spread");
     io::write_mrk_json(dir_ / "no_elbow.mrk.json", partial, "spread");
   }
-  RunOutcome run(const std::vector<std::string>& sets, const std::string& out) {
+  RunOutcome run(const std::vector<std::string>& sets, const std::string& out, const std::string& pipeline = "p.yaml") {
     ConfigOverrides o;
     o.sets = sets;
     RunOptions r;
@@ -53,10 +58,10 @@ class PatagiumStage : public ::testing::Test {
     r.force = true;
     r.command_line = "test";
     r.cache = &cache_;
-    return run_pipeline(load_pipeline(dir_ / "p.yaml", o), r);
+    return run_pipeline(load_pipeline(dir_ / pipeline, o), r);
   }
-  static nlohmann::json metrics(const RunOutcome& r) {
-    return nlohmann::json::parse(read_file(r.run_dir / "metrics.json"))["patagium"];
+  static nlohmann::json metrics(const RunOutcome& r, const std::string& stage = "patagium") {
+    return nlohmann::json::parse(read_file(r.run_dir / "metrics.json"))[stage];
   }
   ivorybill::testing::ScratchDir dir_;
   StageCache cache_{dir_ / "cache", 0};
@@ -91,26 +96,52 @@ TEST_F(PatagiumStage, BothWingsModelledAndWrittenFromOnePose) {
     }
   }
   EXPECT_FALSE(fs::exists(r.run_dir / "patagium/r_solved.vtu"));  // no second pose, nothing solved
+  EXPECT_TRUE(fs::exists(r.run_dir / "report/patagium_l_mesh_quality.png"));
 }
 
-TEST_F(PatagiumStage, RightWingSolvedIntoTheSpreadPose) {
+TEST_F(PatagiumStage, RightWingSolvedIntoTheSpreadPoseAndComparedWithItsScan) {
+  phantom::PhantomOptions po;
+  po.preset = phantom::Preset::sample;
+  po.pose = phantom::Pose::spread;
+  io::write_nrrd(dir_ / "spread.nrrd", phantom::make_phantom(po).ct);
   const RunOutcome r =
-      run({"patagium.sides=right", "patagium.second_pose_joints=" + (dir_ / "spread_joints.mrk.json").string()},
-          "two_poses");
-  const nlohmann::json m = metrics(r)["r"];
-  ASSERT_TRUE(m.contains("solve")) << m.dump();
-  std::printf("[ patagium stage ] right wing solved: %s\n", m["solve"].dump().c_str());
-  EXPECT_GT(m["solve"]["max_principal_stretch"].get<double>(), 1.1);
+      run({"patagium.sides=right", "patagium.second_pose_joints=" + (dir_ / "spread_joints.mrk.json").string(),
+           "patagium.second_pose_scan=" + (dir_ / "spread.nrrd").string()},
+          "two_poses", "p_fem.yaml");
+  const nlohmann::json fold = metrics(r)["r"]["second_pose_fold"];
+  EXPECT_GT(fold["voxels"].get<std::int64_t>(), 1000) << fold.dump();
+  const nlohmann::json m = metrics(r, "patagium_fem")["r"];
+  std::printf("[ patagium stage ] right wing solved: %s\n", m.dump().c_str());
+  EXPECT_GT(m["max_principal_stretch"].get<double>(), 1.1);
+  EXPECT_GT(m["min_volume_ratio"].get<double>(), 0.0);
   // The ligament lengthens with the shoulder-wrist chord (see tests/fem/patagium_fem_slow_test.cpp).
-  const double chord = m["solve"]["ligament_chord_mm"]["second_pose"].get<double>() -
-                       m["solve"]["ligament_chord_mm"]["first_pose"].get<double>();
-  const double rig = m["solve"]["shoulder_wrist_mm"]["second_pose"].get<double>() -
-                     m["solve"]["shoulder_wrist_mm"]["first_pose"].get<double>();
-  EXPECT_NEAR(chord, rig, 0.05 * m["solve"]["shoulder_wrist_mm"]["first_pose"].get<double>());
+  EXPECT_NEAR(m["chord_lengthening_points_of_rig"].get<double>(), 0.0, 5.0);
+  // The solved membrane lies nearer the spread scan's fold than the rigidly carried one.
+  const nlohmann::json d = m["to_second_scan_fold"];
+  EXPECT_LT(d["solved"]["mean_mm"].get<double>(), d["rigidly_carried"]["mean_mm"].get<double>()) << d.dump();
+  EXPECT_LT(d["solved"]["mean_mm"].get<double>(), 2.5) << d.dump();
+  // The outputs: the last step with its fields, every step as a ParaView series, the pictures.
   const io::TetGrid solved = io::read_vtu(r.run_dir / "patagium/r_solved.vtu");
   ASSERT_EQ(solved.point_arrays.size(), 3u);
   EXPECT_EQ(solved.point_arrays[0].name, "displacement_mm");
+  ASSERT_EQ(solved.cell_value_arrays.size(), 3u);
+  EXPECT_EQ(solved.cell_value_arrays[0].name, "max_principal_stretch");
+  EXPECT_NEAR(*std::max_element(solved.cell_value_arrays[0].values.begin(), solved.cell_value_arrays[0].values.end()),
+              m["max_principal_stretch"].get<double>(), 1e-12);
+  const std::vector<io::PvdEntry> steps = io::read_pvd(r.run_dir / "patagium/r_steps.pvd");
+  EXPECT_EQ(steps.size(), m["steps"].size());
   EXPECT_FALSE(fs::exists(r.run_dir / "patagium/l_solved.vtu"));
+  for (const std::string picture : {"patagium_r_mesh_quality.png", "patagium_r_chord.png"})
+    EXPECT_TRUE(fs::exists(r.run_dir / "report" / picture)) << picture;
+}
+
+TEST_F(PatagiumStage, SolvingWithoutASecondPoseIsNamed) {
+  try {
+    run({"patagium.sides=right"}, "no_second", "p_fem.yaml");
+    FAIL() << "patagium_fem ran without a second pose";
+  } catch (const std::exception& e) {
+    EXPECT_THAT(e.what(), HasSubstr("no wing's model has a load"));
+  }
 }
 
 TEST_F(PatagiumStage, SecondPoseWithoutAnElbowIsNamed) {

@@ -18,6 +18,8 @@
 #include "pipeline/artifact_codec.h"
 #include "pipeline/runner.h"
 #include "pipeline/stages/bone_outputs.h"
+#include "pipeline/stages/patagium_models.h"
+#include "pipeline/stages/rig_input.h"
 #include "pipeline/stages/stages.h"
 #include "rig/rig_model.h"
 #include "support/ball_scan.h"
@@ -113,6 +115,47 @@ TEST(ArtifactCodec, EveryArtifactTypeComesBackBitIdentical) {
   ASSERT_EQ(c2.frame_count(), 3u);
   EXPECT_NEAR(glm::length(c2.position(1, 1) - glm::dvec3(1.0, 2.0, 3.0)), 0.0, 1e-12);
   EXPECT_EQ(c2.period_s, 0.2);
+
+  // The second pose and the patagium's models (the rig stage hands them to patagium, patagium to patagium_fem).
+  const stages::SecondPose pose2 = round_trip(stages::SecondPose{"spread/ct.nrrd", {{"r_elbow", {1.5, -2, 1e-9}}}});
+  EXPECT_EQ(pose2.scan, "spread/ct.nrrd");
+  EXPECT_EQ(pose2.joint_centres.at("r_elbow"), glm::dvec3(1.5, -2, 1e-9));
+  stages::WingPatagium wing;
+  wing.side = "r";
+  fem::FemModel& fm = wing.model.model;
+  fm.nodes = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1.0 / 3.0}};
+  fm.tets = {{0, 1, 2, 3}};
+  fm.materials = {{"SKIN", 0.1, 0.2, "[E] test"}};
+  fm.element_sets = {{"SKIN", {0}, "SKIN"}};
+  fm.node_sets = {{"HUMERUS", {0, 1, 2}}};
+  fm.steps = {{"pose_1", {{"HUMERUS", {{0, 0, 0.1}, {0, 0, 0.2}, {0, 0, 0.3}}}}}};
+  fm.prescribed_components = {{"HUMERUS", {true, false, true}}};
+  wing.model.attached = {"HUMERUS"};
+  wing.model.chord_start = 1, wing.model.chord_end = 2;
+  wing.model.max_rotation_deg = 12.5;
+  wing.rest = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}, {10, 11, 12}};
+  wing.moved = fem::WingJointCentres{{1, 2, 3}, {4, 5, 7}, {7, 8, 10}, {10, 11, 13}};
+  wing.second_pose_fold_mm = {{0.5, 0.25, 0.125}};
+  wing.axes = {{0, 0, -1}, {-1, 0, 0}, {0, 1, 0}};
+  const stages::PatagiumModels wings = round_trip(stages::PatagiumModels{wing, stages::WingPatagium{}});
+  ASSERT_EQ(wings.size(), 2u);
+  const stages::WingPatagium& w2 = wings[0];
+  EXPECT_EQ(w2.side, "r");
+  EXPECT_EQ(w2.model.model.nodes, fm.nodes);
+  EXPECT_EQ(w2.model.model.tets, fm.tets);
+  EXPECT_EQ(w2.model.model.materials[0].source, "[E] test");
+  EXPECT_EQ(w2.model.model.element_sets[0].elements, fm.element_sets[0].elements);
+  EXPECT_EQ(w2.model.model.node_sets[0].nodes, fm.node_sets[0].nodes);
+  EXPECT_EQ(w2.model.model.steps[0].displacement_mm.at("HUMERUS"), fm.steps[0].displacement_mm.at("HUMERUS"));
+  EXPECT_EQ(w2.model.model.components_of("HUMERUS"), (std::array<bool, 3>{true, false, true}));
+  EXPECT_EQ(w2.model.attached, wing.model.attached);
+  EXPECT_EQ(w2.model.chord_end, 2);
+  EXPECT_EQ(w2.model.max_rotation_deg, 12.5);
+  ASSERT_TRUE(w2.moved.has_value());
+  EXPECT_EQ(w2.moved->wrist, glm::dvec3(7, 8, 10));
+  EXPECT_EQ(w2.second_pose_fold_mm, wing.second_pose_fold_mm);
+  EXPECT_EQ(w2.axes.anterior, glm::dvec3(0, 0, -1));
+  EXPECT_FALSE(wings[1].moved.has_value());
 }
 
 TEST(ArtifactCodec, DamagedBytesAreAnErrorNotAValue) {

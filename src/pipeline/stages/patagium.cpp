@@ -1,33 +1,35 @@
 // Stage "patagium": per wing, the skin fold between shoulder, elbow and wrist found in the CT from the rig's
 // joint centres (fem/patagium_voxels.h), its slab (fem/membrane_sheet.h) meshed by TetGen with the mid-surface
-// inside, and its FEM model (fem/patagium_model.h) written for CalculiX, Gmsh, FEBio and ParaView. With the
-// joint centres of a second pose (the rig stage's second_pose_joints.mrk.json, or any markups naming
-// <side>_shoulder, <side>_elbow, <side>_wrist), the model's load carries the attachments there and the built-in
-// solver solves it; the solved membrane goes to <side>_solved.vtu with its displacements, principal stretch and
-// von Mises stress per node (the mean of its tetrahedra's).
-//   patagium/<side>_membrane.vtp   the slab's surface
+// inside, and its FEM model (fem/patagium_model.h) written for CalculiX, Gmsh, FEBio and ParaView. With a second
+// pose -- the rig stage's (rig.second_pose), or joint centres from markups naming <side>_shoulder, <side>_elbow,
+// <side>_wrist -- the model carries the load that moves the attachments there, and the second scan's fold is found
+// too, for patagium_fem to compare the solved membrane with.
+//   patagium/<side>_membrane.vtp          the slab's surface
 //   patagium/<side>.inp, .msh, .feb, <side>_mesh.vtu
-//   patagium/<side>_solved.vtu     (with a second pose)
+//   report/patagium_<side>_mesh_quality.png, report/patagium_<side>_attachments.png
+// Artifact "patagium_models" (patagium_models.h) for patagium_fem.
 #include <algorithm>
-#include <cmath>
 #include <map>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "core/error.h"
 #include "fem/calculix_deck.h"
-#include "fem/element_fields.h"
 #include "fem/febio_feb.h"
 #include "fem/gmsh_msh.h"
 #include "fem/membrane_sheet.h"
 #include "fem/patagium_model.h"
 #include "fem/patagium_voxels.h"
-#include "fem/static_solver.h"
 #include "fem/tet_meshing.h"
 #include "io/mesh_writer.h"
 #include "io/slicer_markups.h"
+#include "io/volume_reader.h"
 #include "io/vtu_writer.h"
+#include "pipeline/stages/masks.h"
+#include "pipeline/stages/patagium_models.h"
+#include "pipeline/stages/patagium_report.h"
 #include "pipeline/stages/rig_input.h"
 #include "pipeline/stages/stages.h"
 #include "rig/rig_model.h"
@@ -51,27 +53,81 @@ fem::WingJointCentres rig_wing(const rig::Rig& rig, const std::string& side) {
   return {centre("shoulder"), centre("elbow"), centre("wrist"), centre("major_digit")};
 }
 
-// The second pose's centres of one wing from markups; without the digit, the hand is taken straight on from the
-// forearm, as long as in the first pose.
-fem::WingJointCentres markup_wing(const std::vector<io::MarkupPoint>& points, const std::string& file,
-                                  const std::string& side, const fem::WingJointCentres& rest) {
-  std::map<std::string, glm::dvec3> at;
-  for (const io::MarkupPoint& p : points) at[p.label] = p.position;
+// An orthonormal frame of the forearm: x along it, z normal to the plane of humerus and forearm.
+glm::dmat3 forearm_frame(const fem::WingJointCentres& w) {
+  const glm::dvec3 x = glm::normalize(w.wrist - w.elbow);
+  const glm::dvec3 z = glm::normalize(glm::cross(w.elbow - w.shoulder, x));
+  return glm::dmat3(x, glm::cross(z, x), z);
+}
+
+// One wing's centres in the second pose, from joint centres by name (`source` says where they came from). Without
+// the digit (the rig stage tracks the hand's joint centre only where a second bone beyond it is found), the hand
+// keeps the angle to the forearm it has in the first pose: it turns with the forearm.
+fem::WingJointCentres second_pose_wing(const std::map<std::string, glm::dvec3>& at, const std::string& source,
+                                       const std::string& side, const fem::WingJointCentres& rest) {
   const auto centre = [&](const std::string& joint) {
     const auto it = at.find(side + "_" + joint);
     if (it == at.end())
-      throw InvalidInputError(
-          fmt::format("patagium.second_pose_joints: {} has no point labelled {}_{}", file, side, joint));
+      throw InvalidInputError(fmt::format("patagium: {} has no point labelled {}_{}", source, side, joint));
     return it->second;
   };
   fem::WingJointCentres w{centre("shoulder"), centre("elbow"), centre("wrist"), {}};
   const auto digit = at.find(side + "_major_digit");
-  w.digit = digit != at.end() ? digit->second
-                              : w.wrist + glm::length(rest.digit - rest.wrist) * glm::normalize(w.wrist - w.elbow);
+  w.digit = digit != at.end()
+                ? digit->second
+                : w.wrist + forearm_frame(w) * glm::transpose(forearm_frame(rest)) * (rest.digit - rest.wrist);
   return w;
 }
 
-io::TetGrid tet_grid(const fem::FemModel& m) {
+// The second pose: its joint centres and, when its scan is known, the scan's masks, made as the skin_mask and
+// bone_mask stages make them with their default options and this run's thresholds.
+struct SecondPoseInput {
+  std::map<std::string, glm::dvec3> joints;
+  std::string joints_source;
+  std::optional<Volume> hu;
+  LabelMap skin, bone;
+};
+
+std::optional<SecondPoseInput> second_pose_input(StageContext& c) {
+  const std::string joints_file = c.options.text("second_pose_joints");
+  std::string scan = c.options.text("second_pose_scan");
+  const SecondPose* rig_pose = c.artifacts.has("second_pose") ? &c.artifacts.get<SecondPose>("second_pose") : nullptr;
+  if (joints_file.empty() && !rig_pose) {
+    if (!scan.empty())
+      throw ConfigError(
+          "patagium.second_pose_scan is set but there are no second-pose joint centres: set rig.second_pose (the "
+          "rig stage carries its centres into that scan) or patagium.second_pose_joints");
+    return std::nullopt;
+  }
+  SecondPoseInput in;
+  if (!joints_file.empty()) {
+    for (const io::MarkupPoint& p : io::read_slicer_markups(joints_file)) in.joints[p.label] = p.position;
+    in.joints_source = "patagium.second_pose_joints (" + joints_file + ")";
+  } else {
+    in.joints = rig_pose->joint_centres;
+    in.joints_source = "the rig stage's second pose (" + rig_pose->scan + ")";
+    if (scan.empty()) scan = rig_pose->scan;
+  }
+  if (scan.empty()) return in;
+  io::ReadResult read = io::read_volume(scan, {}, {});
+  for (const auto& w : read.warnings) c.warnings.push_back("second pose scan: " + w);
+  const Thresholds& t = c.artifacts.get<Thresholds>("thresholds");
+  nlohmann::json ignored;
+  MaskSettings skin;
+  skin.threshold_hu = t.air_tissue_hu;
+  skin.fill_holes = true;
+  skin.min_island_mm3 = 50.0;
+  skin.artifact = "patagium.second_pose_scan skin mask";
+  in.skin = compute_mask(read.volume, skin, nullptr, ignored);
+  MaskSettings bone;
+  bone.threshold_hu = t.tissue_bone_hu;
+  bone.artifact = "patagium.second_pose_scan bone mask";
+  in.bone = compute_mask(read.volume, bone, nullptr, ignored);
+  in.hu = std::move(read.volume);
+  return in;
+}
+
+io::TetGrid mesh_grid(const fem::FemModel& m) {
   io::TetGrid g;
   g.points = m.nodes;
   g.tets.assign(m.tets.begin(), m.tets.end());
@@ -82,16 +138,15 @@ io::TetGrid tet_grid(const fem::FemModel& m) {
   return g;
 }
 
-nlohmann::json wing_patagium(StageContext& c, const std::string& side, const fem::WingJointCentres& rest,
-                             const fem::WingJointCentres* moved) {
+WingPatagium wing_patagium(StageContext& c, const std::string& side, const fem::WingJointCentres& rest,
+                           const SecondPoseInput* second, const rig::SpecimenAxes& axes, nlohmann::json& out,
+                           nlohmann::json& images) {
   const Volume& hu = c.artifacts.get<Volume>("volume");
-  const LabelMap& skin = c.artifacts.get<LabelMap>("skin_mask");
-  const LabelMap& bone = c.artifacts.get<LabelMap>("bone_mask");
   fem::PatagiumVoxelOptions vo;
   vo.max_thickness_mm = c.options.number("max_thickness_mm");
-  const fem::PatagiumVoxels voxels = fem::patagium_voxels(hu, skin, bone, side, rest.shoulder, rest.elbow, rest.wrist,
-                                                          vo, sub_progress(c.progress, 0.0, 0.3));
-  nlohmann::json out;
+  const fem::PatagiumVoxels voxels =
+      fem::patagium_voxels(hu, c.artifacts.get<LabelMap>("skin_mask"), c.artifacts.get<LabelMap>("bone_mask"), side,
+                           rest.shoulder, rest.elbow, rest.wrist, vo, sub_progress(c.progress, 0.0, 0.3));
   out["voxels"] = voxels.to_json();
   fem::MembraneSheetOptions so;
   so.thickness_mm = c.options.has("thickness_mm") ? c.options.number("thickness_mm") : voxels.median_thickness_mm;
@@ -116,72 +171,31 @@ nlohmann::json wing_patagium(StageContext& c, const std::string& side, const fem
   out["mesh"]["switches"] = mesh.switches;
   report_progress(c.progress, "patagium", 0.4);
 
+  WingPatagium wing;
+  wing.side = side;
+  wing.rest = rest;
+  wing.axes = axes;
+  if (second) wing.moved = second_pose_wing(second->joints, second->joints_source, side, rest);
   fem::PatagiumModelOptions po;
   po.max_step_deg = c.options.number("max_step_deg");
-  const fem::PatagiumModel pm = fem::patagium_model(mesh.model, rest, moved ? *moved : rest, po);
-  fem::FemModel model = pm.model;
-  if (!moved) model.steps.clear();  // no second pose: the model without a load
-  out["model"] = pm.to_json();
+  wing.model = fem::patagium_model(mesh.model, rest, wing.moved ? *wing.moved : rest, po);
+  if (!wing.moved) wing.model.model.steps.clear();  // no second pose: the model without a load
+  out["model"] = wing.model.to_json();
+  if (second && second->hu) {
+    const fem::PatagiumVoxels fold = fem::patagium_voxels(
+        *second->hu, second->skin, second->bone, side, wing.moved->shoulder, wing.moved->elbow, wing.moved->wrist, vo);
+    wing.second_pose_fold_mm = fold.centres_mm;
+    out["second_pose_fold"] = fold.to_json();
+  }
+  const fem::FemModel& model = wing.model.model;
   const std::string base = "patagium/" + side;
   c.run_dir.write_output(base + ".inp", fem::calculix_deck(model));
   c.run_dir.write_output(base + ".msh", fem::write_gmsh_msh41(model));
   c.run_dir.write_output(base + ".feb", fem::write_febio_feb(model));
-  io::write_vtu(c.run_dir.output_path(base + "_mesh.vtu"), tet_grid(model));
+  io::write_vtu(c.run_dir.output_path(base + "_mesh.vtu"), mesh_grid(model));
   c.run_dir.record_output(base + "_mesh.vtu");
-  if (!moved) return out;
-
-  fem::StaticSolverOptions solver;
-  solver.time_limit_s = c.options.number("time_limit_s");
-  const fem::StaticSolution solution = fem::solve_static(model, solver, sub_progress(c.progress, 0.45, 0.95));
-  const fem::StaticStepResult& end = solution.steps.back();
-  const std::vector<fem::ElementField> fields = fem::element_fields(model, end.displacement_mm);
-  // Per node, the mean over its tetrahedra (the VTU holds point arrays).
-  std::vector<double> stretch(model.nodes.size(), 0.0), mises(model.nodes.size(), 0.0), count(model.nodes.size(), 0.0);
-  double max_stretch = 0.0, max_mises = 0.0;
-  for (std::size_t t = 0; t < model.tets.size(); ++t) {
-    max_stretch = std::max(max_stretch, fields[t].principal_stretch[2]);
-    max_mises = std::max(max_mises, fields[t].von_mises_mpa);
-    for (std::int32_t n : model.tets[t]) {
-      stretch[static_cast<std::size_t>(n)] += fields[t].principal_stretch[2];
-      mises[static_cast<std::size_t>(n)] += fields[t].von_mises_mpa;
-      count[static_cast<std::size_t>(n)] += 1.0;
-    }
-  }
-  io::TetGrid solved = tet_grid(model);
-  io::VtuPointArray u{"displacement_mm", 3, {}}, s{"max_principal_stretch", 1, {}}, v{"von_mises_mpa", 1, {}};
-  for (std::size_t n = 0; n < model.nodes.size(); ++n) {
-    for (int k = 0; k < 3; ++k) u.values.push_back(end.displacement_mm[n][k]);
-    s.values.push_back(count[n] > 0 ? stretch[n] / count[n] : 1.0);
-    v.values.push_back(count[n] > 0 ? mises[n] / count[n] : 0.0);
-  }
-  solved.point_arrays = {u, s, v};
-  io::write_vtu(c.run_dir.output_path(base + "_solved.vtu"), solved);
-  c.run_dir.record_output(base + "_solved.vtu");
-  int increments = 0, iterations = 0, shifted = 0;
-  for (const fem::StaticStepResult& step : solution.steps) {
-    increments += step.increments;
-    iterations += step.iterations;
-    shifted += step.shifted_iterations;
-  }
-  const auto chord = [&](bool solved_pose) {
-    const auto at = [&](std::int32_t n) {
-      return model.nodes[static_cast<std::size_t>(n)] +
-             (solved_pose ? end.displacement_mm[static_cast<std::size_t>(n)] : glm::dvec3(0.0));
-    };
-    return glm::length(at(pm.chord_end) - at(pm.chord_start));
-  };
-  out["solve"] = {{"steps", solution.steps.size()},
-                  {"increments", increments},
-                  {"iterations", iterations},
-                  {"shifted_tangent_iterations", shifted},
-                  {"seconds", solution.seconds},
-                  {"max_principal_stretch", max_stretch},
-                  {"max_von_mises_mpa", max_mises},
-                  {"ligament_chord_mm", {{"first_pose", chord(false)}, {"second_pose", chord(true)}}},
-                  {"shoulder_wrist_mm",
-                   {{"first_pose", glm::length(rest.wrist - rest.shoulder)},
-                    {"second_pose", glm::length(moved->wrist - moved->shoulder)}}}};
-  return out;
+  for (auto& image : write_patagium_mesh_pictures(c, wing, mesh.quality, mo)) images.push_back(image);
+  return wing;
 }
 
 }  // namespace
@@ -189,13 +203,14 @@ nlohmann::json wing_patagium(StageContext& c, const std::string& side, const fem
 StageDefinition patagium_stage() {
   StageDefinition s;
   s.name = kStage;
-  s.version = 1;
+  s.version = 2;
   s.summary =
       "the patagium of each wing from the CT and the rig: its voxels, a slab meshed by TetGen, the FEM model "
-      "(attachments, ligament, neo-Hookean materials) -> patagium/<side>.inp, .msh, .feb, _mesh.vtu; with a "
-      "second pose's joint centres, solved -> _solved.vtu";
-  s.consumes = {"volume", "skin_mask", "bone_mask"};
-  s.optional_consumes = {"rig"};
+      "(attachments, ligament, neo-Hookean materials, with a second pose the load) -> patagium/<side>.inp, .msh, "
+      ".feb, _mesh.vtu; solved by patagium_fem";
+  s.consumes = {"volume", "skin_mask", "bone_mask", "thresholds"};
+  s.optional_consumes = {"rig", "second_pose"};
+  s.produces = {"patagium_models"};
   const fem::PatagiumVoxelOptions vo;
   const fem::TetMeshOptions mo;
   const fem::PatagiumModelOptions po;
@@ -213,27 +228,34 @@ StageDefinition patagium_stage() {
                     "TetGen's minimum dihedral target (best effort)"),
       number_option("max_step_deg", po.max_step_deg, 1.0, 90.0, "deg", "the largest bone rotation of one load step"),
       input_path_option("second_pose_joints",
-                        "markups (.mrk.json or .fcsv) of the joint centres in the second pose, e.g. the rig stage's "
-                        "second_pose_joints.mrk.json; empty: the model is written without a load and not solved"),
-      number_option("time_limit_s", 1800.0, 1.0, 1e6, "s", "the solve's time limit per wing"),
+                        "markups (.mrk.json or .fcsv) of the joint centres in a second pose, used instead of the rig "
+                        "stage's second pose; empty: the rig stage's (rig.second_pose), or no load without one"),
+      input_path_option("second_pose_scan",
+                        "the second pose's scan, whose fold the solved membrane is compared with; empty: the rig "
+                        "stage's rig.second_pose"),
   };
-  s.estimate = [](EstimateContext&) { return MemoryEstimate{1ull << 30, 0}; };
+  s.estimate = [](EstimateContext& c) {
+    std::uint64_t second = 0;  // a second scan's int16 volume and two masks
+    if (c.header && !c.options.text("second_pose_scan").empty())
+      second = static_cast<std::uint64_t>(c.header->geometry.voxel_count()) * 4;
+    return MemoryEstimate{(1ull << 30) + second, 256ull << 20};
+  };
   s.run = [](StageContext& c) {
     const rig::Rig rig = read_rig(c, kStage);
     const std::string sides = c.options.text("sides");
-    const std::string second_file = c.options.text("second_pose_joints");
-    const std::vector<io::MarkupPoint> second =
-        second_file.empty() ? std::vector<io::MarkupPoint>{} : io::read_slicer_markups(second_file);
+    const std::optional<SecondPoseInput> second = second_pose_input(c);
+    c.metrics["second_pose"] = second ? nlohmann::json(second->joints_source) : nlohmann::json(nullptr);
+    c.metrics["second_pose_scan_fold"] = second && second->hu;
+    PatagiumModels wings;
+    nlohmann::json images = nlohmann::json::array();
     std::vector<std::string> failures;
-    int modelled = 0;
     for (const std::string side : {"l", "r"}) {
       if ((side == "l" && sides == "right") || (side == "r" && sides == "left")) continue;
-      const fem::WingJointCentres rest = rig_wing(rig, side);
-      fem::WingJointCentres moved;
-      if (!second_file.empty()) moved = markup_wing(second, second_file, side, rest);
       try {
-        c.metrics[side] = wing_patagium(c, side, rest, second_file.empty() ? nullptr : &moved);
-        ++modelled;
+        const fem::WingJointCentres rest = rig_wing(rig, side);
+        nlohmann::json metrics;
+        wings.push_back(wing_patagium(c, side, rest, second ? &*second : nullptr, rig.axes, metrics, images));
+        c.metrics[side] = metrics;
       } catch (const InvalidInputError& e) {
         // One wing without a patagium (a damaged or folded wing) does not stop the other.
         c.warnings.push_back(fmt::format("{} wing: {}", side, e.what()));
@@ -241,8 +263,10 @@ StageDefinition patagium_stage() {
         failures.push_back(fmt::format("{} wing: {}", side, e.what()));
       }
     }
-    if (modelled == 0)
+    if (wings.empty())
       throw InvalidInputError(fmt::format("patagium: no wing could be modelled: {}", fmt::join(failures, "; ")));
+    c.metrics["images"] = images;
+    c.artifacts.put("patagium_models", std::move(wings));
   };
   return s;
 }

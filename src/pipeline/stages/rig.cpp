@@ -27,6 +27,7 @@
 #include "io/volume_reader.h"
 #include "pipeline/stages/bone_outputs.h"
 #include "pipeline/stages/masks.h"
+#include "pipeline/stages/rig_input.h"
 #include "pipeline/stages/stages.h"
 #include "qa/headless_display.h"
 #include "qa/joint_render.h"
@@ -291,14 +292,15 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 10;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 11;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
       "rig.json, report/rig_joints.png";
   s.consumes = {"bone_mask", "thresholds", "volume"};
   s.optional_consumes = {"symmetry_plane"};  // the midsagittal plane when a symmetry stage ran
-  s.produces = {"rig", "bone_meshes"};       // "rig" only when the rig can be built
+  // "rig" only when the rig can be built; "second_pose" only with one (the patagium's load)
+  s.produces = {"rig", "bone_meshes", "second_pose"};
   const rig::BoneSeparationOptions sep;
   const rig::JointEstimationOptions est;
   s.options = {
@@ -402,6 +404,7 @@ StageDefinition rig_stage() {
       write_bone_segmentation(c.run_dir, est.second_pose->tracking.labels, sep, bone_meshes,
                               "second_pose_bones.seg.nrrd");
     write_joint_outputs(c, est, landmarks, second_file, plane.has_value());
+    if (est.second_pose) c.artifacts.put("second_pose", SecondPose{second_file, est.second_pose_centres()});
     write_rig(c, est, sep, plane);
     if (c.options.boolean("picture"))
       render_pictures(c, est, sep, bone_meshes, second_file);

@@ -3,10 +3,23 @@
 // this one way (wingbeat, patagium).
 #pragma once
 
+#include <map>
+#include <string>
+
+#include <glm/glm.hpp>
+
 #include "pipeline/stage.h"
 #include "rig/rig_model.h"
 
 namespace ivorybill::pipeline::stages {
+
+// The rig stage's second pose (artifact "second_pose", when rig.second_pose is set): the scan it read and the
+// joint centres carried into that scan by their parent bones (as second_pose_joints.mrk.json holds them), so that
+// a later stage (patagium) models the motion between the poses in the same run.
+struct SecondPose {
+  std::string scan;                                 // the second scan's path, as rig.second_pose gave it
+  std::map<std::string, glm::dvec3> joint_centres;  // mm LPS, by rig joint name
+};
 
 // The option spec of rig_file.
 OptionSpec rig_file_option();

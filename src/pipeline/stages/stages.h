@@ -36,9 +36,11 @@ StageDefinition rig_stage();  // "bone_mask", "thresholds" (+ "symmetry_plane"; 
 StageDefinition wingbeat_stage();
 // "motion_cycle", "skin_mesh" (+ "bone_meshes") -> wingbeat/skin_weights.vtp, skin.pvd, specimen.glb, report pictures
 StageDefinition skinning_stage();
-// "volume", "skin_mask", "bone_mask", "rig" (+ a second pose's joint centres) -> patagium/<side>.inp, .msh, .feb,
-// _membrane.vtp, _mesh.vtu, _solved.vtu
+// "volume", "skin_mask", "bone_mask", "thresholds", "rig" (+ "second_pose") -> "patagium_models";
+// patagium/<side>.inp, .msh, .feb, _membrane.vtp, _mesh.vtu; mesh-quality and attachment pictures
 StageDefinition patagium_stage();
+// "patagium_models" -> patagium/<side>_solved.vtu, _steps.pvd; stretch, stress and chord pictures
+StageDefinition patagium_fem_stage();
 // "skin_mesh", "skeleton_mesh" -> decimated, repaired, TetGen-checked; *_animation.vtp/.off
 StageDefinition animation_mesh_stage();
 StageDefinition surface_metrics_stage();  // meshes (+ truth) -> metrics
