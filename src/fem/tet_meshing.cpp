@@ -4,13 +4,19 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstdint>
 #include <map>
+#include <new>
 #include <numbers>
+#include <type_traits>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "fem/forked_child.h"
 #include "fem/tetgen_check.h"
 #include "fem/tetgen_surface.h"
 
@@ -104,6 +110,9 @@ void check_options(const TetMeshOptions& o) {
                     o.min_dihedral_deg));
   if (!(o.max_volume_mm3 >= 0.0) || !std::isfinite(o.max_volume_mm3))
     throw ConfigError(fmt::format("tet meshing: max_volume_mm3 = {} must be >= 0 (0 = no bound)", o.max_volume_mm3));
+  if (!(o.time_limit_s > 0.0) || !std::isfinite(o.time_limit_s))
+    throw ConfigError(fmt::format("tet meshing: time_limit_s = {} must be a number of seconds > 0 (the default is 600)",
+                                  o.time_limit_s));
 }
 
 std::string build_switches(const TetMeshOptions& o, const std::vector<RegionSeed>& regions) {
@@ -128,6 +137,161 @@ void fill_input(const TriMesh& mesh, const std::vector<RegionSeed>& regions, tet
     in.regionlist[5 * r + 3] = static_cast<REAL>(r + 1);
     in.regionlist[5 * r + 4] = regions[r].max_volume_mm3 > 0.0 ? regions[r].max_volume_mm3 : -1.0;
   }
+}
+
+static_assert(std::is_same_v<REAL, double>, "TetGen built with single-precision REAL");
+
+// What the mesh is built from: TetGen's points, tetrahedra and their attributes, viewed in a tetgenio of this
+// process or in the arrays a child process sent.
+struct TetgenArrays {
+  int first_number = 0, corners = 0, attributes = 0;
+  std::int64_t points = 0, tets = 0;
+  const double* point = nullptr;      // 3 a point
+  const int* tet = nullptr;           // `corners` a tetrahedron
+  const double* attribute = nullptr;  // `attributes` a tetrahedron
+};
+
+TetgenArrays arrays_of(const tetgenio& out) {
+  return {out.firstnumber,     out.numberofcorners,         out.numberoftetrahedronattributes,
+          out.numberofpoints,  out.numberoftetrahedra,      out.pointlist,
+          out.tetrahedronlist, out.tetrahedronattributelist};
+}
+
+// What surrounds a TetGen failure in a message.
+struct TetgenCall {
+  const std::string& switches;
+  std::size_t surface_triangles;
+};
+
+[[noreturn]] void throw_tetgen_error(int code, const TetgenCall& call) {
+  if (code == 1)
+    throw ResourceError(fmt::format("tet meshing: TetGen ran out of memory (switches \"{}\", {} surface triangles)",
+                                    call.switches, call.surface_triangles));
+  throw InvalidInputError(fmt::format("tet meshing: {} (switches \"{}\", {} surface triangles)", tetgen_failure(code),
+                                      call.switches, call.surface_triangles));
+}
+
+// TetGen in this process: its exit codes (thrown as int) become the exceptions above.
+void run_tetgen_here(std::string switches, tetgenio& in, tetgenio& out, const TetgenCall& call) {
+  try {
+    tetrahedralize(switches.data(), &in, &out);
+  } catch (int code) {
+    throw_tetgen_error(code, call);
+  } catch (const std::bad_alloc&) {
+    throw_tetgen_error(1, call);
+  }
+}
+
+// What the child process sends first: how TetGen ended and the sizes of the arrays that follow (points as
+// 3 doubles each, then tetrahedra as `corners` ints each, then their `attributes` doubles each), raw, in this
+// machine's byte order: the parent is the same program on the same machine.
+struct ChildHeader {
+  enum Status : std::int32_t { meshed = 0, tetgen_error = 1 };
+  std::int32_t status = meshed;
+  std::int32_t tetgen_code = 0;  // tetgen_error: TetGen's exit code (1 = out of memory)
+  std::int32_t first_number = 0, corners = 0, attributes = 0, unused = 0;
+  std::int64_t points = 0, tets = 0;
+};
+
+void tetgen_child(const std::string& switches, tetgenio& in, int fd) {
+  ChildHeader header;
+  tetgenio out;
+  try {
+    std::string s = switches;
+    tetrahedralize(s.data(), &in, &out);
+  } catch (int code) {
+    header.status = ChildHeader::tetgen_error;
+    header.tetgen_code = code;
+  } catch (const std::bad_alloc&) {
+    header.status = ChildHeader::tetgen_error;
+    header.tetgen_code = 1;
+  }
+  if (header.status == ChildHeader::meshed) {
+    header.first_number = out.firstnumber;
+    header.corners = out.numberofcorners;
+    header.attributes = out.tetrahedronattributelist ? out.numberoftetrahedronattributes : 0;
+    header.points = out.pointlist ? out.numberofpoints : 0;
+    header.tets = out.tetrahedronlist ? out.numberoftetrahedra : 0;
+  }
+  if (!detail::write_all(fd, &header, sizeof header) || header.status != ChildHeader::meshed) return;
+  if (detail::write_all(fd, out.pointlist, sizeof(double) * 3 * static_cast<std::size_t>(header.points)) &&
+      detail::write_all(fd, out.tetrahedronlist, sizeof(int) * static_cast<std::size_t>(header.corners * header.tets)))
+    detail::write_all(fd, out.tetrahedronattributelist,
+                      sizeof(double) * static_cast<std::size_t>(header.attributes * header.tets));
+}
+
+// The arrays a child process sent, read straight into their place (the parent holds one copy of the mesh).
+struct ChildMesh {
+  ChildHeader header;
+  std::vector<double> points, attributes;
+  std::vector<int> tets;
+  TetgenArrays arrays() const {
+    return {header.first_number, header.corners, header.attributes, header.points,
+            header.tets,         points.data(),  tets.data(),       attributes.data()};
+  }
+};
+
+// TetGen in a forked child process under the time limit; its errors, its crash or its time running out become
+// the exceptions tetrahedralize_surface promises.
+ChildMesh run_tetgen_in_child(const std::string& switches, tetgenio& in, const TetMeshOptions& options,
+                              const TetgenCall& call) {
+  ChildMesh mesh;
+  bool sizes_valid = true;
+  const detail::ForkedOutcome outcome = detail::run_in_forked_child(
+      [&](int fd) { tetgen_child(switches, in, fd); },
+      [&](detail::ChildReader& reader) {
+        ChildHeader& h = mesh.header;
+        if (!reader.read_exact(&h, sizeof h)) return false;
+        if (h.status != ChildHeader::meshed) return true;
+        // Sizes beyond these are not from a child that meshed (TetGen counts in int).
+        sizes_valid = h.points >= 0 && h.points <= INT32_MAX && h.tets >= 0 && h.tets <= INT32_MAX && h.corners >= 0 &&
+                      h.corners <= 10 && h.attributes >= 0 && h.attributes <= 64;
+        if (!sizes_valid) return true;
+        mesh.points.resize(3 * static_cast<std::size_t>(h.points));
+        mesh.tets.resize(static_cast<std::size_t>(h.corners) * static_cast<std::size_t>(h.tets));
+        mesh.attributes.resize(static_cast<std::size_t>(h.attributes) * static_cast<std::size_t>(h.tets));
+        return reader.read_exact(mesh.points.data(), sizeof(double) * mesh.points.size()) &&
+               reader.read_exact(mesh.tets.data(), sizeof(int) * mesh.tets.size()) &&
+               reader.read_exact(mesh.attributes.data(), sizeof(double) * mesh.attributes.size());
+      },
+      options.time_limit_s);
+  using End = detail::ForkedOutcome::End;
+  switch (outcome.end) {
+    case End::timed_out:
+      throw ResourceError(fmt::format(
+          "tet meshing: TetGen did not finish within {:g} s (time_limit_s; switches \"{}\", {} surface triangles) "
+          "and was stopped; ask for a coarser mesh: a larger edge length of the surface, a larger radius-edge "
+          "bound (max_radius_edge, now {:g}), a looser minimum dihedral angle (min_dihedral_deg, now {:g}) or a "
+          "larger volume bound, or allow more time",
+          options.time_limit_s, call.switches, call.surface_triangles, options.max_radius_edge,
+          options.min_dihedral_deg));
+    case End::signalled:
+      // Nobody else sends SIGKILL to a child of ours but the kernel's out-of-memory killer.
+      if (outcome.signal == SIGKILL)
+        throw ResourceError(fmt::format(
+            "tet meshing: TetGen's process was killed ({}; the system's out-of-memory killer does this) after "
+            "{:.1f} s (switches \"{}\", {} surface triangles); ask for a coarser mesh or give it more memory",
+            outcome.signal_description(), outcome.seconds, call.switches, call.surface_triangles));
+      throw InvalidInputError(fmt::format(
+          "tet meshing: TetGen crashed ({}) on this surface (switches \"{}\", {} surface triangles); nearly "
+          "coincident or nearly touching triangles can do this: try no_boundary_steiner (-Y), a looser "
+          "min_dihedral_deg or repair the surface",
+          outcome.signal_description(), call.switches, call.surface_triangles));
+    case End::exited:
+      throw InvalidInputError(fmt::format(
+          "tet meshing: TetGen's process ended (exit status {}) before it sent the mesh (switches \"{}\", {} "
+          "surface triangles)",
+          outcome.exit_status, call.switches, call.surface_triangles));
+    case End::completed:
+      break;
+  }
+  if (mesh.header.status == ChildHeader::tetgen_error) throw_tetgen_error(mesh.header.tetgen_code, call);
+  if (!sizes_valid)
+    throw InvalidInputError(
+        fmt::format("tet meshing: TetGen's process sent sizes no mesh has ({} points, {} "
+                    "tetrahedra of {} corners)",
+                    mesh.header.points, mesh.header.tets, mesh.header.corners));
+  return mesh;
 }
 
 struct TetShape {
@@ -229,39 +393,40 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
         "another (first: triangle {}); switches \"{}\" not run",
         check.intersecting_triangles.size(), plc.triangle_count(), check.intersecting_triangles.front(),
         result.switches));
-  tetgenio in, out;
+  tetgenio in, here;
   fill_input(plc, regions, in);
+  const TetgenCall call{result.switches, closed_surface.triangle_count()};
   const auto t_tetgen = std::chrono::steady_clock::now();
-  try {
-    tetrahedralize(result.switches.data(), &in, &out);
-  } catch (int code) {
-    if (code == 1)
-      throw ResourceError(fmt::format("tet meshing: TetGen ran out of memory (switches \"{}\", {} surface triangles)",
-                                      result.switches, closed_surface.triangle_count()));
-    throw InvalidInputError(fmt::format("tet meshing: {} (switches \"{}\", {} surface triangles)", tetgen_failure(code),
-                                        result.switches, closed_surface.triangle_count()));
+  ChildMesh child;
+  TetgenArrays out;
+  if (options.run_in_child_process) {
+    child = run_tetgen_in_child(result.switches, in, options, call);
+    out = child.arrays();
+  } else {
+    run_tetgen_here(result.switches, in, here, call);
+    out = arrays_of(here);
   }
   result.quality.tetgen_seconds = seconds_since(t_tetgen);
-  if (out.numberoftetrahedra <= 0 || out.numberofcorners < 4)
+  if (out.tets <= 0 || out.corners < 4 || out.tet == nullptr || out.point == nullptr)
     throw InvalidInputError(
         fmt::format("tet meshing: TetGen returned no tetrahedra (switches \"{}\")", result.switches));
 
   // Keep only the points the tetrahedra use (input vertices no triangle refers to may be left over).
-  const int base = out.firstnumber;
-  const auto tet_count = static_cast<std::size_t>(out.numberoftetrahedra);
-  std::vector<std::int32_t> node_of(static_cast<std::size_t>(out.numberofpoints), -1);
+  const int base = out.first_number;
+  const auto tet_count = static_cast<std::size_t>(out.tets);
+  std::vector<std::int32_t> node_of(static_cast<std::size_t>(out.points), -1);
   FemModel& model = result.model;
   model.tets.resize(tet_count);
   for (std::size_t t = 0; t < tet_count; ++t)
     for (int k = 0; k < 4; ++k) {
-      const int p = out.tetrahedronlist[t * static_cast<std::size_t>(out.numberofcorners) + k] - base;
-      if (p < 0 || p >= out.numberofpoints)
+      const std::int64_t p = out.tet[t * static_cast<std::size_t>(out.corners) + static_cast<std::size_t>(k)] - base;
+      if (p < 0 || p >= out.points)
         throw InvalidInputError(
-            fmt::format("tet meshing: TetGen's tetrahedron {} refers to point {} of {}", t, p, out.numberofpoints));
+            fmt::format("tet meshing: TetGen's tetrahedron {} refers to point {} of {}", t, p, out.points));
       auto& node = node_of[static_cast<std::size_t>(p)];
       if (node < 0) {
         node = static_cast<std::int32_t>(model.nodes.size());
-        model.nodes.emplace_back(out.pointlist[3 * p], out.pointlist[3 * p + 1], out.pointlist[3 * p + 2]);
+        model.nodes.emplace_back(out.point[3 * p], out.point[3 * p + 1], out.point[3 * p + 2]);
       }
       model.tets[t][static_cast<std::size_t>(k)] = node;
     }
@@ -309,11 +474,10 @@ TetMeshResult tetrahedralize_surface(const TriMesh& closed_surface, const std::v
 
   // Element sets from TetGen's region attribute r + 1 (0, or no attribute: a region no seed marks).
   result.region_of_tet.assign(tet_count, -1);
-  const int attributes = out.numberoftetrahedronattributes;
-  if (!regions.empty() && attributes > 0)
+  const int attributes = out.attributes;
+  if (!regions.empty() && attributes > 0 && out.attribute != nullptr)
     for (std::size_t t = 0; t < tet_count; ++t) {
-      const auto a =
-          static_cast<long>(std::lround(out.tetrahedronattributelist[t * static_cast<std::size_t>(attributes)]));
+      const auto a = static_cast<long>(std::lround(out.attribute[t * static_cast<std::size_t>(attributes)]));
       if (a >= 1 && a <= static_cast<long>(regions.size())) result.region_of_tet[t] = static_cast<std::int32_t>(a - 1);
     }
   model.element_sets.resize(regions.size());

@@ -32,6 +32,12 @@ struct TetMeshOptions {
   double min_dihedral_deg = 10.0;
   double max_volume_mm3 = 0.0;       // -a<v>: a bound on every tetrahedron's volume; 0 = none
   bool no_boundary_steiner = false;  // -Y: keep the surface's triangles as they are (no points added on it)
+  // TetGen cannot be interrupted, so it runs in a forked child process that is killed after this many seconds
+  // (wall time); a crash of TetGen's then ends the child, not the program. Must be > 0.
+  double time_limit_s = 600.0;
+  // false: TetGen runs in this process, with no time limit and no protection from its crashes (for debuggers
+  // and profilers, or where the process's memory is too large to fork); the mesh is the same either way.
+  bool run_in_child_process = true;
 };
 
 struct TetMeshQuality {
@@ -63,7 +69,9 @@ struct TetMeshResult {
 // InvalidInputError for an empty surface, an index out of range, a degenerate triangle, a non-finite vertex,
 // an open or non-manifold surface (an edge not shared by exactly two triangles), a seed outside the surface, or
 // TetGen's refusal (the reason in words and the switch string), or a tetrahedron of ~zero volume in the output;
-// ConfigError for options out of range; ResourceError when TetGen runs out of memory.
+// ConfigError for options out of range; ResourceError when TetGen runs out of memory, does not finish within
+// time_limit_s (the message says what to loosen) or no child process can be started; InvalidInputError when
+// TetGen crashes (a signal ends its child process; the message names the signal and the switches).
 // interior_triangles: facets inside the solid (indices into closed_surface.vertices) the mesh must conform to,
 // e.g. a membrane's mid-surface, so that no tetrahedron crosses them; they are not part of the closedness check,
 // but of the self-intersection check.

@@ -1,10 +1,12 @@
 // Quality tetrahedral meshing with TetGen: orientation, the radius-edge and dihedral statistics computed from the
 // tetrahedra, volume conservation against the surface's enclosed volume, regions as element sets, and the
-// refusals (open surface, self-intersection, seed outside).
+// refusals (open surface, self-intersection, seed outside); TetGen in a child process under a time limit, its
+// mesh bit for bit the one it makes in this process.
 #include "fem/tet_meshing.h"
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <gtest/gtest.h>
@@ -186,6 +188,91 @@ TEST(TetMeshing, SeedOutsideAndBadOptionsAreRefused) {
       "worst min dihedral %.2f deg\n",
       static_cast<long long>(r.quality.tetrahedra), static_cast<long long>(r.quality.nodes), r.quality.max_volume_mm3,
       r.quality.worst_radius_edge, r.quality.worst_min_dihedral_deg);
+}
+
+void expect_same_mesh(const TetMeshResult& a, const TetMeshResult& b, const char* what) {
+  ASSERT_EQ(a.model.nodes.size(), b.model.nodes.size()) << what;
+  ASSERT_EQ(a.model.tets.size(), b.model.tets.size()) << what;
+  std::size_t differing_nodes = 0, differing_tets = 0;
+  for (std::size_t i = 0; i < a.model.nodes.size(); ++i)
+    for (int k = 0; k < 3; ++k) differing_nodes += a.model.nodes[i][k] != b.model.nodes[i][k];  // bit for bit
+  for (std::size_t t = 0; t < a.model.tets.size(); ++t) differing_tets += a.model.tets[t] != b.model.tets[t];
+  EXPECT_EQ(differing_nodes, 0u) << what;
+  EXPECT_EQ(differing_tets, 0u) << what;
+  EXPECT_EQ(a.region_of_tet, b.region_of_tet) << what;
+  ASSERT_EQ(a.model.element_sets.size(), b.model.element_sets.size()) << what;
+  for (std::size_t s = 0; s < a.model.element_sets.size(); ++s) {
+    EXPECT_EQ(a.model.element_sets[s].name, b.model.element_sets[s].name) << what;
+    EXPECT_EQ(a.model.element_sets[s].elements, b.model.element_sets[s].elements) << what;
+  }
+  EXPECT_EQ(a.quality.flipped, b.quality.flipped) << what;
+  EXPECT_EQ(a.quality.worst_radius_edge, b.quality.worst_radius_edge) << what;
+  EXPECT_EQ(a.quality.dihedral_histogram, b.quality.dihedral_histogram) << what;
+  EXPECT_EQ(a.switches, b.switches) << what;
+}
+
+TEST(TetMeshing, ChildProcessMeshIsTheInProcessMeshBitForBit) {
+  TetMeshOptions here;
+  here.run_in_child_process = false;
+  const TetMeshOptions child;  // the default
+  ASSERT_TRUE(child.run_in_child_process);
+
+  // Regions with their own volume bounds (tetrahedron attributes come back from the child too).
+  const TriMesh two = st::concatenate(box_surface({0, 0, 0}, {2, 2, 2}), box_surface({5, 0, 0}, {8, 1, 1}));
+  const std::vector<RegionSeed> seeds{{"CUBE", {1, 1, 1}, 0.0}, {"BAR", {6.5, 0.5, 0.5}, 0.02}};
+  const TetMeshResult boxes_child = tetrahedralize_surface(two, seeds, child);
+  const TetMeshResult boxes_here = tetrahedralize_surface(two, seeds, here);
+  expect_same_mesh(boxes_child, boxes_here, "two boxes");
+  EXPECT_EQ(boxes_child.model.tets.size(), 478u);
+
+  // A refined sphere with a global volume bound: thousands of Steiner points.
+  const TriMesh sphere = st::icosphere({{1.5, -2.0, 3.0}, 5.0}, 3);
+  TetMeshOptions bounded_child = child, bounded_here = here;
+  bounded_child.max_volume_mm3 = bounded_here.max_volume_mm3 = 0.2;
+  const TetMeshResult sphere_child = tetrahedralize_surface(sphere, {}, bounded_child);
+  const TetMeshResult sphere_here = tetrahedralize_surface(sphere, {}, bounded_here);
+  expect_same_mesh(sphere_child, sphere_here, "icosphere a0.2");
+  EXPECT_GT(sphere_child.model.tets.size(), 2600u);  // 519 mm^3 at most 0.2 mm^3 a tetrahedron
+  std::printf("[ tet mesh ] child process and in-process: %zu and %zu tets, identical; TetGen %.3f s against %.3f s\n",
+              boxes_child.model.tets.size(), sphere_child.model.tets.size(), sphere_child.quality.tetgen_seconds,
+              sphere_here.quality.tetgen_seconds);
+}
+
+TEST(TetMeshing, TimeLimitStopsTetGen) {
+  // 5120 triangles and a 0.05 mm^3 bound: about 600 000 tetrahedra, several seconds of TetGen.
+  const TriMesh sphere = st::icosphere({{0, 0, 0}, 10.0}, 4);
+  TetMeshOptions o;
+  o.max_volume_mm3 = 0.05;
+  o.time_limit_s = 0.05;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    tetrahedralize_surface(sphere, {}, o);
+    FAIL() << "expected ResourceError";
+  } catch (const ResourceError& e) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("did not finish within 0.05 s"), std::string::npos) << what;
+    EXPECT_NE(what.find("pq1.4/10a0.05Q"), std::string::npos) << what;
+    EXPECT_NE(what.find("5120 surface triangles"), std::string::npos) << what;
+    EXPECT_NE(what.find("max_radius_edge"), std::string::npos) << what;
+    EXPECT_NE(what.find("min_dihedral_deg"), std::string::npos) << what;
+    EXPECT_LT(s, 0.05 + 2.0) << what;
+    std::printf("[ tet mesh ] time limit 0.05 s: stopped after %.3f s\n", s);
+  }
+}
+
+TEST(TetMeshing, TimeLimitMustBePositive) {
+  const TriMesh box = box_surface({0, 0, 0}, {1, 1, 1});
+  for (double limit : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    TetMeshOptions o;
+    o.time_limit_s = limit;
+    try {
+      tetrahedralize_surface(box, {}, o);
+      FAIL() << "expected ConfigError for time_limit_s = " << limit;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("time_limit_s"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(TetMeshing, FiftyThousandTetSphereTime) {
