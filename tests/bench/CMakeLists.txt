@@ -32,3 +32,8 @@ set_target_properties(skinning_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE
 add_executable(skin_weights_bench skin_weights_bench.cpp)
 target_link_libraries(skin_weights_bench PRIVATE ivorybill_motion ivorybill_io)
 set_target_properties(skin_weights_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+# The built-in FEM solver against ccx on the sample's right-wing patagium (the model of the fem slow test).
+add_executable(patagium_solve_bench patagium_solve_bench.cpp)
+target_link_libraries(patagium_solve_bench PRIVATE ivorybill_fem ivorybill_phantom ivorybill_test_support)
+target_include_directories(patagium_solve_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/fem)
+set_target_properties(patagium_solve_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

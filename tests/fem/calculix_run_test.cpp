@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "displacement_difference.h"
 #include "fem/calculix_deck.h"
 #include "fem/calculix_results.h"
 #include "fem/static_solver.h"
@@ -197,13 +198,7 @@ TEST(CalculixRun, BuiltInSolverMatchesCalculixOnANonHomogeneousModel) {
   for (int step = 1; step <= 2; ++step) {
     const CalculixFrame& theirs = ccx.end_of_step(step);
     const StaticStepResult& mine = ours.steps[static_cast<std::size_t>(step - 1)];
-    double diff = 0.0, norm = 0.0;
-    for (std::size_t n = 0; n < m.nodes.size(); ++n) {
-      const glm::dvec3 d = mine.displacement_mm[n] - theirs.displacement_mm[n];
-      diff += glm::dot(d, d);
-      norm += glm::dot(theirs.displacement_mm[n], theirs.displacement_mm[n]);
-    }
-    const double relative_l2 = std::sqrt(diff / norm);
+    const double relative_l2 = testing::relative_l2_difference(mine.displacement_mm, theirs.displacement_mm);
     std::printf("[ vs ccx ] step %d: relative L2 displacement difference %.2e;", step, relative_l2);
     EXPECT_LT(relative_l2, 1e-5);
     for (const NodeSet& set : m.node_sets) {

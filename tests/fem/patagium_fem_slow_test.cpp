@@ -16,45 +16,18 @@
 
 #include <gtest/gtest.h>
 
+#include "displacement_difference.h"
 #include "fem/calculix_deck.h"
 #include "fem/calculix_results.h"
-#include "fem/membrane_sheet.h"
-#include "fem/patagium_model.h"
-#include "fem/patagium_voxels.h"
 #include "fem/static_solver.h"
-#include "fem/tet_meshing.h"
-#include "phantom/phantom.h"
+#include "patagium_sample.h"
 #include "support/test_support.h"
 
 namespace ivorybill::fem {
 namespace {
 
-struct Pose {
-  phantom::Phantom p;
-  phantom::SpecimenTruth truth;
-  LabelMap skin, bone;
-  WingJointCentres joints;
-};
-
-Pose make_pose(phantom::Pose pose) {
-  phantom::PhantomOptions o;
-  o.preset = phantom::Preset::sample;
-  o.pose = pose;
-  Pose s{phantom::make_phantom(o), {}, {}, {}, {}};
-  s.truth = phantom::SpecimenTruth::from_json(s.p.truth);
-  s.skin.geometry = s.bone.geometry = s.p.ct.geometry;
-  for (std::int16_t v : s.p.ct.voxels) {
-    s.skin.voxels.push_back(v > -470 ? 1 : 0);
-    s.bone.voxels.push_back(v > 500 ? 1 : 0);
-  }
-  s.joints = {s.truth.joint_centre("r_shoulder"), s.truth.joint_centre("r_elbow"), s.truth.joint_centre("r_wrist"),
-              s.truth.joint_centre("r_digit")};
-  return s;
-}
-
-PatagiumVoxels fold(const Pose& s) {
-  return patagium_voxels(s.p.ct, s.skin, s.bone, "r", s.joints.shoulder, s.joints.elbow, s.joints.wrist);
-}
+using testing::right_fold;
+using testing::SamplePose;
 
 std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -82,21 +55,14 @@ std::pair<double, double> distances(const std::vector<glm::dvec3>& from, const s
 }
 
 TEST(PatagiumFem, SampleFoldFromCtSolvedAndComparedWithCcxAndTheSpreadScan) {
-  const Pose tucked = make_pose(phantom::Pose::tucked), spread = make_pose(phantom::Pose::spread);
-  const PatagiumVoxels v = fold(tucked);
-  MembraneSheetOptions so;
-  so.thickness_mm = v.median_thickness_mm;
-  so.edge_mm = 2.0 * so.thickness_mm;  // the coarse end of 1-2 thicknesses, to keep the test's solves short
-  so.cell_mm = tucked.p.ct.geometry.spacing.x;
-  const MembraneSheet sheet = membrane_sheet(
-      v.centres_mm,
-      glm::cross(tucked.joints.elbow - tucked.joints.shoulder, tucked.joints.wrist - tucked.joints.shoulder), so);
-  TetMeshOptions mo;
-  mo.max_radius_edge = 2.0;
-  TetMeshResult mesh;
-  const double mesh_s =
-      seconds_of([&] { mesh = tetrahedralize_surface(sheet.surface, {}, mo, sheet.interior_triangles); });
-  const PatagiumModel pm = patagium_model(mesh.model, tucked.joints, spread.joints);
+  const SamplePose tucked = testing::make_sample_pose(phantom::Pose::tucked),
+                   spread = testing::make_sample_pose(phantom::Pose::spread);
+  const testing::SampleWingModel wing = testing::sample_right_wing_model(tucked, spread);
+  const PatagiumVoxels& v = wing.fold;
+  const MembraneSheet& sheet = wing.sheet;
+  const TetMeshResult& mesh = wing.mesh;
+  const double mesh_s = wing.mesh_seconds;
+  const PatagiumModel& pm = wing.model;
   std::printf(
       "[ patagium ] %zu voxels, thickness %.2f mm (p05 %.2f, p95 %.2f); mid-surface %.0f mm^2; %lld tets "
       "(%lld nodes) in %.2f s, worst radius-edge %.2f (%lld above 2), worst dihedral %.1f deg (%lld below "
@@ -134,7 +100,7 @@ TEST(PatagiumFem, SampleFoldFromCtSolvedAndComparedWithCcxAndTheSpreadScan) {
                             1.0;
 
   // Against the spread scan's fold: the solved nodes and the nodes carried by the attachments' best rigid motion.
-  const PatagiumVoxels target = fold(spread);
+  const PatagiumVoxels target = right_fold(spread);
   std::vector<glm::dvec3> solved, rigid;
   for (std::size_t i = 0; i < pm.model.nodes.size(); ++i) solved.push_back(pm.model.nodes[i] + end.displacement_mm[i]);
   {
@@ -209,17 +175,12 @@ TEST(PatagiumFem, SampleFoldFromCtSolvedAndComparedWithCcxAndTheSpreadScan) {
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const CalculixResults ccx = parse_calculix_dat(read_file(dir / "job.dat"), "job.dat");
   const CalculixFrame& theirs = ccx.end_of_step(compared);
-  double diff = 0.0, norm = 0.0;
-  for (std::size_t i = 0; i < pm.model.nodes.size(); ++i) {
-    const glm::dvec3 d = mine.displacement_mm[i] - theirs.displacement_mm[i];
-    diff += glm::dot(d, d);
-    norm += glm::dot(theirs.displacement_mm[i], theirs.displacement_mm[i]);
-  }
+  const double relative_l2 = testing::relative_l2_difference(mine.displacement_mm, theirs.displacement_mm);
   std::printf(
       "[ patagium ] ccx, the first %d steps: %.2f s (built-in %.2f s to the same point, ratio built-in / ccx "
       "%.2f); relative L2 displacement difference %.2e\n",
-      compared, ccx_s, mine.seconds, mine.seconds / ccx_s, std::sqrt(diff / norm));
-  EXPECT_LT(std::sqrt(diff / norm), 1e-3);
+      compared, ccx_s, mine.seconds, mine.seconds / ccx_s, relative_l2);
+  EXPECT_LT(relative_l2, 1e-3);
   for (const std::string& set : pm.attached) {
     const NodeSet& s = *std::find_if(pm.model.node_sets.begin(), pm.model.node_sets.end(),
                                      [&](const NodeSet& x) { return x.name == set; });
