@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   }
   std::printf("built-in solve: %zu steps in %.2f s; largest principal stretch %.3f, von Mises %.3f MPa\n",
               ours.steps.size(), ours.seconds, largest_stretch, largest_mises);
-  io::TetGrid grid{pm.model.nodes, {pm.model.tets.begin(), pm.model.tets.end()}, {}, {}};
+  io::TetGrid grid{pm.model.nodes, {pm.model.tets.begin(), pm.model.tets.end()}, {}, {}, {}};
   io::VtuPointArray u{"displacement_mm", 3, {}};
   for (const glm::dvec3& d : end.displacement_mm) u.values.insert(u.values.end(), {d.x, d.y, d.z});
   grid.point_arrays.push_back(u);

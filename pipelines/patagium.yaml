@@ -47,6 +47,8 @@ stages:
     max_thickness_mm: 3       # thinner than this across the joint triangle is the fold; the arm's flesh is thicker
     thickness_mm: ~           # empty: the fold's measured partial-volume thickness (median)
     edge_thicknesses: 1.5     # mid-surface edges of 1.5 thicknesses
+    tetgen_time_limit_s: 600  # per wing; TetGen is stopped past it
+    materials: ../configs/materials/patagium.yaml  # shear and bulk moduli per element set, with their sources
     max_step_deg: 15          # load steps along each bone's arc
     second_pose_joints: ""    # markups of the second pose's joint centres; empty: the rig stage's (rig.second_pose)
     second_pose_scan: ""      # the second pose's scan, for the comparison; empty: rig.second_pose

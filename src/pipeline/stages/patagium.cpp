@@ -20,6 +20,7 @@
 #include "fem/febio_feb.h"
 #include "fem/gmsh_msh.h"
 #include "fem/membrane_sheet.h"
+#include "fem/patagium_materials.h"
 #include "fem/patagium_model.h"
 #include "fem/patagium_voxels.h"
 #include "fem/tet_meshing.h"
@@ -166,6 +167,7 @@ WingPatagium wing_patagium(StageContext& c, const std::string& side, const fem::
   fem::TetMeshOptions mo;
   mo.max_radius_edge = c.options.number("max_radius_edge");
   mo.min_dihedral_deg = c.options.number("min_dihedral_deg");
+  mo.time_limit_s = c.options.number("tetgen_time_limit_s");
   const fem::TetMeshResult mesh = fem::tetrahedralize_surface(sheet.surface, {}, mo, sheet.interior_triangles);
   out["mesh"] = mesh.quality.to_json();
   out["mesh"]["switches"] = mesh.switches;
@@ -178,6 +180,8 @@ WingPatagium wing_patagium(StageContext& c, const std::string& side, const fem::
   if (second) wing.moved = second_pose_wing(second->joints, second->joints_source, side, rest);
   fem::PatagiumModelOptions po;
   po.max_step_deg = c.options.number("max_step_deg");
+  if (const std::string file = c.options.text("materials"); !file.empty())
+    po.materials = fem::read_patagium_materials(file);
   wing.model = fem::patagium_model(mesh.model, rest, wing.moved ? *wing.moved : rest, po);
   if (!wing.moved) wing.model.model.steps.clear();  // no second pose: the model without a load
   out["model"] = wing.model.to_json();
@@ -203,7 +207,7 @@ WingPatagium wing_patagium(StageContext& c, const std::string& side, const fem::
 StageDefinition patagium_stage() {
   StageDefinition s;
   s.name = kStage;
-  s.version = 2;
+  s.version = 2;  // 2: the solve moved to patagium_fem
   s.summary =
       "the patagium of each wing from the CT and the rig: its voxels, a slab meshed by TetGen, the FEM model "
       "(attachments, ligament, neo-Hookean materials, with a second pose the load) -> patagium/<side>.inp, .msh, "
@@ -226,7 +230,12 @@ StageDefinition patagium_stage() {
       number_option("max_radius_edge", 2.0, 1.0, 10.0, "", "TetGen's radius-edge bound (-q)"),
       number_option("min_dihedral_deg", mo.min_dihedral_deg, 0.0, 60.0, "deg",
                     "TetGen's minimum dihedral target (best effort)"),
+      number_option("tetgen_time_limit_s", mo.time_limit_s, 1.0, 1e6, "s",
+                    "TetGen's time limit per wing (it runs in a child process, stopped when the limit passes)"),
       number_option("max_step_deg", po.max_step_deg, 1.0, 90.0, "deg", "the largest bone rotation of one load step"),
+      input_path_option("materials",
+                        "the materials file (configs/materials/patagium.yaml: shear and bulk moduli per element set, "
+                        "MPa, with sources); empty: the same values built in"),
       input_path_option("second_pose_joints",
                         "markups (.mrk.json or .fcsv) of the joint centres in a second pose, used instead of the rig "
                         "stage's second pose; empty: the rig stage's (rig.second_pose), or no load without one"),
