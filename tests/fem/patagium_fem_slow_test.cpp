@@ -3,8 +3,9 @@
 // attachments moved with the bones to the spread pose's joint centres, solved by the built-in solver and by
 // ccx on the same mesh and load; the solved membrane compared with the fold the spread scan shows, beside the
 // membrane carried rigidly. ccx's Newton stops where the membrane buckles, in the 4th to 6th of the 7 load steps
-// depending on the mesh ("increment size smaller than minimum"), where the built-in solver's shifted tangent
-// goes through: the two are compared at the end of the 3rd step (45 of the humerus's 95 degrees).
+// depending on the mesh ("increment size smaller than minimum"), where the built-in solver, its energy line search
+// accepting only steps that lower the energy, goes through: the two are compared at the end of the 3rd step (45 of the
+// humerus's 95 degrees).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
