@@ -228,26 +228,49 @@ PatagiumModel patagium_model(const FemModel& mesh, const WingJointCentres& rest,
   for (ElementSet* s : {&skin, &elastic, &collagen})
     if (!s->elements.empty()) m.element_sets.push_back(std::move(*s));
 
-  // The load: each attached bone's rigid motion, in steps along its arc.
-  std::vector<glm::dquat> rotation(3);
-  for (std::size_t b : attached_bones) {
+  // The load: each attached bone's rigid motion, in steps along the chain's arcs. The motions are interpolated down
+  // the chain, so that the wing stays jointed between the poses: the humerus's rotation and its shoulder's
+  // position, then each further bone's rotation relative to the one before (about the wing plane's normal, the
+  // joint's own opening), its proximal joint carried by the bone before. Interpolating each bone on its own would
+  // pull the bones apart at their joints halfway (a humerus turning 140 degrees puts its elbow tens of millimetres
+  // off the chord the forearm's elbow would follow) and tear the membrane between them.
+  std::array<glm::dquat, 3> rotation, relative;
+  for (std::size_t b = 0; b < 3; ++b) {
     rotation[b] = glm::quat_cast(bones[b].moved_frame * glm::transpose(bones[b].rest_frame));
-    out.max_rotation_deg = std::max(out.max_rotation_deg, glm::degrees(glm::angle(rotation[b])));
+    relative[b] = b == 0 ? rotation[b] : glm::inverse(rotation[b - 1]) * rotation[b];
   }
+  for (std::size_t b : attached_bones)
+    out.max_rotation_deg =
+        std::max({out.max_rotation_deg, glm::degrees(glm::angle(rotation[b])), glm::degrees(glm::angle(relative[b]))});
+  // Where a bone's proximal joint ends up, carried by the bone before, against where the second pose has it (the
+  // bone lengths of two poses differ a little): the difference is ramped in.
+  std::array<glm::dvec3, 3> joint_gap{};
+  for (std::size_t b = 1; b < 3; ++b)
+    joint_gap[b] =
+        bones[b].moved_start -
+        (bones[b - 1].moved_start + glm::mat3_cast(rotation[b - 1]) * (bones[b].rest_start - bones[b - 1].rest_start));
   const int steps = std::max(1, static_cast<int>(std::ceil(out.max_rotation_deg / o.max_step_deg - 1e-9)));
   const glm::dquat identity(1.0, 0.0, 0.0, 0.0);
   for (int k = 1; k <= steps; ++k) {
     const double f = static_cast<double>(k) / steps;
+    std::array<glm::dmat3, 3> r;
+    std::array<glm::dvec3, 3> origin;
+    glm::dquat q = identity;
+    for (std::size_t b = 0; b < 3; ++b) {
+      q = q * glm::slerp(identity, relative[b], f);
+      r[b] = glm::mat3_cast(q);
+      origin[b] = b == 0
+                      ? bones[0].rest_start + f * (bones[0].moved_start - bones[0].rest_start)
+                      : origin[b - 1] + r[b - 1] * (bones[b].rest_start - bones[b - 1].rest_start) + f * joint_gap[b];
+    }
     LoadStep step{fmt::format("pose_{}", k), {}};
     for (std::size_t b : attached_bones) {
-      const glm::dmat3 r = glm::mat3_cast(glm::slerp(identity, rotation[b], f));
-      const glm::dvec3 origin = bones[b].rest_start + f * (bones[b].moved_start - bones[b].rest_start);
       const NodeSet& set = *std::find_if(m.node_sets.begin(), m.node_sets.end(),
                                          [&](const NodeSet& s) { return s.name == bones[b].set; });
       std::vector<glm::dvec3> u;
       for (std::int32_t v : set.nodes) {
         const glm::dvec3& x = m.nodes[static_cast<std::size_t>(v)];
-        u.push_back(r * (x - bones[b].rest_start) + origin - x);
+        u.push_back(r[b] * (x - bones[b].rest_start) + origin[b] - x);
       }
       step.displacement_mm[set.name] = std::move(u);
     }

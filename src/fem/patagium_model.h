@@ -14,10 +14,11 @@
 // `ligament_insertion_mm` move with the humerus, its last with the forearm.
 // Each bone's motion is the rigid transform of a frame built from the joint centres (origin at the proximal
 // joint, x along the bone, z normal to the plane of the bone and its neighbour) in each pose; the spin about
-// the bone's own axis is the plane's. Large motions are split into load steps of at most `max_step_deg`,
-// each step's targets on the bone's arc (rotation interpolated, proximal joint moved linearly), so that no
-// step asks a chord of a large rotation (CalculiX and the built-in solver ramp a step's displacements
-// linearly).
+// the bone's own axis is the plane's. Large motions are split into load steps of at most `max_step_deg` (of any
+// bone's rotation and of any joint's), each step's targets on the chain's arcs: the humerus's rotation
+// interpolated and its shoulder moved linearly, each further bone's rotation relative to the one before
+// interpolated and its proximal joint carried by it, so that the wing stays jointed at every step and no step
+// asks a chord of a large rotation (CalculiX and the built-in solver ramp a step's displacements linearly).
 #pragma once
 
 #include <string>

@@ -337,13 +337,18 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
       // Newton: converged when the residual is small and the last correction was (the predictor counts as
       // no correction, so every increment takes at least one Newton step).
       double last_correction = std::numeric_limits<double>::infinity();
+      // Whether the last correction left the energy unchanged to its rounding: on a buckled membrane, with the
+      // residual already negligible, Newton's corrections can run along a mode of no stiffness (a free flap turning)
+      // without ever getting small; such a state is an equilibrium, and where on that flat valley it lies the
+      // forces do not tell.
+      bool flat_correction = false;
       for (;;) {
         const std::optional<double> energy = assembly.evaluate(trial, &force, n_free > 0);
         if (!energy) break;  // the prescribed change alone inverts an element: cut back
         const Eigen::VectorXd r = free_part(force);
         measure = max_abs(r) / reaction_scale(force);
         if (n_free == 0 || (max_abs(r) <= o.residual_tolerance * step_force + force_floor &&
-                            last_correction <= o.correction_tolerance * increment_size)) {
+                            (last_correction <= o.correction_tolerance * increment_size || flat_correction))) {
           converged = true;
           break;
         }
@@ -360,8 +365,10 @@ StaticSolution solve_static(const FemModel& m, const StaticSolverOptions& o, con
           std::vector<glm::dvec3> x = trial;
           add(x, d_full, alpha);
           const std::optional<double> e = assembly.evaluate(x, nullptr, false);
-          if (e && (*e <= *energy + 1e-4 * alpha * slope || std::abs(*e - *energy) <= 1e-12 * std::abs(*energy))) {
+          const bool flat = e && std::abs(*e - *energy) <= 1e-12 * std::abs(*energy);
+          if (e && (*e <= *energy + 1e-4 * alpha * slope || flat)) {
             accepted = std::move(x);
+            flat_correction = flat;
             break;
           }
         }

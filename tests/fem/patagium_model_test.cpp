@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "fem/membrane_sheet.h"
+#include "fem/pose_prediction.h"
 #include "fem/tet_meshing.h"
 
 namespace ivorybill::fem {
@@ -131,6 +132,35 @@ TEST(PatagiumModel, AttachmentsLeadingEdgeLigamentAndRigidBoneLoads) {
     EXPECT_NEAR(glm::length(x + middle.displacement_mm.at("FOREARM")[k] - kRest.elbow), glm::length(x - kRest.elbow),
                 1e-9);
   }
+}
+
+// The whole wing turned 140 degrees about an axis through the shoulder while the elbow opens 40 degrees: at every
+// load step the humerus and the forearm still meet at the elbow (each bone's motion, fitted to its nodes' targets,
+// carries the elbow to the same point), though each bone turns through a large arc of its own.
+TEST(PatagiumModel, TheWingStaysJointedAtEveryLoadStep) {
+  const glm::dvec3 axis = glm::normalize(glm::dvec3(0.3, 1.0, 0.5));
+  const double a = 140.0 * M_PI / 180.0;
+  const auto turn = [&](const glm::dvec3& p) {  // Rodrigues, about `axis` through the shoulder (the origin)
+    return std::cos(a) * p + std::sin(a) * glm::cross(axis, p) + (1.0 - std::cos(a)) * glm::dot(axis, p) * axis;
+  };
+  const WingJointCentres o = opened();
+  const WingJointCentres moved{turn(o.shoulder), turn(o.elbow), turn(o.wrist), turn(o.digit)};
+  const PatagiumModel pm = patagium_model(membrane(), kRest, moved);
+  EXPECT_NEAR(pm.max_rotation_deg, 140.0, 1e-6);
+  EXPECT_EQ(pm.model.steps.size(), 10u);  // 140 degrees in steps of at most 15
+  FemModel with_elbow = pm.model;
+  with_elbow.nodes.push_back(kRest.elbow);
+  for (const LoadStep& step : pm.model.steps) {
+    const auto elbow_by = [&](const std::string& bone) {
+      const LoadStep one{step.name, {{bone, step.displacement_mm.at(bone)}}};
+      return rigidly_carried_nodes(with_elbow, one).back();
+    };
+    EXPECT_LT(glm::length(elbow_by("HUMERUS") - elbow_by("FOREARM")), 1e-9) << step.name;
+  }
+  const LoadStep last{"last", {{"FOREARM", pm.model.steps.back().displacement_mm.at("FOREARM")}}};
+  FemModel at_wrist = pm.model;
+  at_wrist.nodes.push_back(kRest.wrist);
+  EXPECT_LT(glm::length(rigidly_carried_nodes(at_wrist, last).back() - moved.wrist), 1e-9);
 }
 
 TEST(PatagiumModel, RefusesAMembraneFarFromTheBonesCoincidentJointsAndBadOptions) {

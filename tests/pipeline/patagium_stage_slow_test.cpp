@@ -35,6 +35,14 @@ class PatagiumStage : public ::testing::Test {
         (src / "data_samples/phantom_sample/tucked/truth_rig.json").string());
     write_file_atomic(dir_ / "p.yaml", stages);
     write_file_atomic(dir_ / "p_fem.yaml", stages + "  patagium_fem: {}\n");
+    // The wingbeat before the patagium: its pose at a phase loads the model.
+    const std::string wingbeat =
+        fmt::format("  wingbeat:\n    rig_file: {}\n    curves: {}\n    frames: 40\n    pictures: false\n",
+                    (src / "data_samples/phantom_sample/tucked/truth_rig.json").string(),
+                    (src / "data_samples/kinematics/dial1991_starling.yaml").string());
+    const std::size_t at = stages.find("  patagium:");
+    write_file_atomic(dir_ / "p_wingbeat.yaml",
+                      stages.substr(0, at) + wingbeat + stages.substr(at) + "  patagium_fem: {}\n");
     // The spread pose's true joint centres (every preset scans the same specimen: the tiny one is quickest).
     phantom::PhantomOptions po;
     po.preset = phantom::Preset::tiny;
@@ -133,6 +141,26 @@ TEST_F(PatagiumStage, RightWingSolvedIntoTheSpreadPoseAndComparedWithItsScan) {
   EXPECT_FALSE(fs::exists(r.run_dir / "patagium/l_solved.vtu"));
   for (const std::string picture : {"patagium_r_mesh_quality.png", "patagium_r_chord.png"})
     EXPECT_TRUE(fs::exists(r.run_dir / "report" / picture)) << picture;
+}
+
+// Mid-downstroke of the starling's cycle (Dial, Goslow & Jenkins 1991): the wing spread from the scan's tucked pose.
+TEST_F(PatagiumStage, RightWingSolvedIntoAWingbeatPhase) {
+  const RunOutcome r = run({"patagium.sides=right", "patagium.wingbeat_phase=0.25"}, "wingbeat", "p_wingbeat.yaml");
+  EXPECT_THAT(metrics(r)["second_pose"].get<std::string>(), HasSubstr("the wingbeat at phase 0.25 (frame 10 of 40)"));
+  const nlohmann::json m = metrics(r, "patagium_fem")["r"];
+  std::printf("[ patagium stage ] right wing solved into the wingbeat at phase 0.25: %s\n", m.dump().c_str());
+  EXPECT_GT(m["steps"].size(), 1u);  // a large motion, in steps along the bones' arcs
+  EXPECT_GT(m["shoulder_wrist_mm"]["second_pose"].get<double>(), m["shoulder_wrist_mm"]["first_pose"].get<double>());
+  EXPECT_GT(m["min_volume_ratio"].get<double>(), 0.0);
+  EXPECT_NEAR(m["chord_lengthening_points_of_rig"].get<double>(), 0.0, 10.0);
+  EXPECT_FALSE(m.contains("to_second_scan_fold"));  // no scan of that pose
+  // Without the wingbeat stage, the phase is refused with what to do.
+  try {
+    run({"patagium.wingbeat_phase=0.25"}, "no_wingbeat", "p_fem.yaml");
+    FAIL() << "a wingbeat phase without a wingbeat was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_THAT(e.what(), HasSubstr("run the wingbeat stage before patagium"));
+  }
 }
 
 TEST_F(PatagiumStage, SolvingWithoutASecondPoseIsNamed) {

@@ -1,14 +1,16 @@
 // Stage "patagium": per wing, the skin fold between shoulder, elbow and wrist found in the CT from the rig's
 // joint centres (fem/patagium_voxels.h), its slab (fem/membrane_sheet.h) meshed by TetGen with the mid-surface
 // inside, and its FEM model (fem/patagium_model.h) written for CalculiX, Gmsh, FEBio and ParaView. With a second
-// pose -- the rig stage's (rig.second_pose), or joint centres from markups naming <side>_shoulder, <side>_elbow,
-// <side>_wrist -- the model carries the load that moves the attachments there, and the second scan's fold is found
-// too, for patagium_fem to compare the solved membrane with.
+// pose -- the rig stage's (rig.second_pose), joint centres from markups naming <side>_shoulder, <side>_elbow,
+// <side>_wrist, or the wingbeat's pose at a phase of its cycle -- the model carries the load that moves the
+// attachments there, and with a second scan its fold is found too, for patagium_fem to compare the solved
+// membrane with.
 //   patagium/<side>_membrane.vtp          the slab's surface
 //   patagium/<side>.inp, .msh, .feb, <side>_mesh.vtu
 //   report/patagium_<side>_mesh_quality.png, report/patagium_<side>_attachments.png
 // Artifact "patagium_models" (patagium_models.h) for patagium_fem.
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <optional>
 
@@ -28,6 +30,7 @@
 #include "io/slicer_markups.h"
 #include "io/volume_reader.h"
 #include "io/vtu_writer.h"
+#include "motion/motion_cycle.h"
 #include "pipeline/stages/masks.h"
 #include "pipeline/stages/patagium_models.h"
 #include "pipeline/stages/patagium_report.h"
@@ -89,7 +92,24 @@ struct SecondPoseInput {
   LabelMap skin, bone;
 };
 
+// The wingbeat's pose at a phase of its cycle (the nearest frame): every joint's centre.
+SecondPoseInput wingbeat_pose(StageContext& c, double phase) {
+  if (!c.artifacts.has("motion_cycle"))
+    throw ConfigError(
+        "patagium.wingbeat_phase is set but there is no wingbeat: run the wingbeat stage before patagium (its "
+        "motion cycle gives the pose), or leave wingbeat_phase empty");
+  const motion::MotionCycle& cycle = c.artifacts.get<motion::MotionCycle>("motion_cycle");
+  const std::size_t n = cycle.frame_count();
+  if (n == 0) throw InvalidInputError("patagium: the wingbeat's motion cycle has no frames");
+  const std::size_t frame = static_cast<std::size_t>(std::lround(phase * static_cast<double>(n))) % n;
+  SecondPoseInput in;
+  for (std::size_t j = 0; j < cycle.joints.size(); ++j) in.joints[cycle.joints[j].name] = cycle.position(frame, j);
+  in.joints_source = fmt::format("the wingbeat at phase {:g} (frame {} of {})", phase, frame, n);
+  return in;
+}
+
 std::optional<SecondPoseInput> second_pose_input(StageContext& c) {
+  if (c.options.has("wingbeat_phase")) return wingbeat_pose(c, c.options.number("wingbeat_phase"));
   const std::string joints_file = c.options.text("second_pose_joints");
   std::string scan = c.options.text("second_pose_scan");
   const SecondPose* rig_pose = c.artifacts.has("second_pose") ? &c.artifacts.get<SecondPose>("second_pose") : nullptr;
@@ -213,7 +233,7 @@ StageDefinition patagium_stage() {
       "(attachments, ligament, neo-Hookean materials, with a second pose the load) -> patagium/<side>.inp, .msh, "
       ".feb, _mesh.vtu; solved by patagium_fem";
   s.consumes = {"volume", "skin_mask", "bone_mask", "thresholds"};
-  s.optional_consumes = {"rig", "second_pose"};
+  s.optional_consumes = {"rig", "second_pose", "motion_cycle"};
   s.produces = {"patagium_models"};
   const fem::PatagiumVoxelOptions vo;
   const fem::TetMeshOptions mo;
@@ -239,6 +259,9 @@ StageDefinition patagium_stage() {
       input_path_option("second_pose_joints",
                         "markups (.mrk.json or .fcsv) of the joint centres in a second pose, used instead of the rig "
                         "stage's second pose; empty: the rig stage's (rig.second_pose), or no load without one"),
+      optional_number_option("wingbeat_phase", 0.0, 1.0, "",
+                             "load the model with the wingbeat's pose at this phase of its cycle (0: the cycle's "
+                             "start; the nearest frame) instead of a second scan's; needs the wingbeat stage"),
       input_path_option("second_pose_scan",
                         "the second pose's scan, whose fold the solved membrane is compared with; empty: the rig "
                         "stage's rig.second_pose"),
