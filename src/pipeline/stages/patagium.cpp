@@ -148,17 +148,6 @@ std::optional<SecondPoseInput> second_pose_input(StageContext& c) {
   return in;
 }
 
-io::TetGrid mesh_grid(const fem::FemModel& m) {
-  io::TetGrid g;
-  g.points = m.nodes;
-  g.tets.assign(m.tets.begin(), m.tets.end());
-  io::VtuIntCellArray region{"element_set", std::vector<std::int32_t>(m.tets.size(), -1)};
-  for (std::size_t s = 0; s < m.element_sets.size(); ++s)
-    for (std::int32_t e : m.element_sets[s].elements) region.values[static_cast<std::size_t>(e)] = static_cast<int>(s);
-  g.cell_arrays.push_back(std::move(region));
-  return g;
-}
-
 WingPatagium wing_patagium(StageContext& c, const std::string& side, const fem::WingJointCentres& rest,
                            const SecondPoseInput* second, const rig::SpecimenAxes& axes, nlohmann::json& out,
                            nlohmann::json& images) {
@@ -216,7 +205,7 @@ WingPatagium wing_patagium(StageContext& c, const std::string& side, const fem::
   c.run_dir.write_output(base + ".inp", fem::calculix_deck(model));
   c.run_dir.write_output(base + ".msh", fem::write_gmsh_msh41(model));
   c.run_dir.write_output(base + ".feb", fem::write_febio_feb(model));
-  io::write_vtu(c.run_dir.output_path(base + "_mesh.vtu"), mesh_grid(model));
+  io::write_vtu(c.run_dir.output_path(base + "_mesh.vtu"), model_grid(model));
   c.run_dir.record_output(base + "_mesh.vtu");
   for (auto& image : write_patagium_mesh_pictures(c, wing, mesh.quality, mo)) images.push_back(image);
   return wing;

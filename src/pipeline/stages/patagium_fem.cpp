@@ -27,13 +27,7 @@ namespace {
 // The model's mesh with a step's displacements and its element fields.
 io::TetGrid solved_grid(const fem::FemModel& m, const std::vector<glm::dvec3>& u,
                         const std::vector<fem::ElementField>& fields) {
-  io::TetGrid g;
-  g.points = m.nodes;
-  g.tets.assign(m.tets.begin(), m.tets.end());
-  io::VtuIntCellArray region{"element_set", std::vector<std::int32_t>(m.tets.size(), -1)};
-  for (std::size_t s = 0; s < m.element_sets.size(); ++s)
-    for (std::int32_t e : m.element_sets[s].elements) region.values[static_cast<std::size_t>(e)] = static_cast<int>(s);
-  g.cell_arrays.push_back(std::move(region));
+  io::TetGrid g = model_grid(m);
   io::VtuCellArray stretch{"max_principal_stretch", 1, {}}, mises{"von_mises_mpa", 1, {}}, j{"volume_ratio", 1, {}};
   for (const fem::ElementField& f : fields) {
     stretch.values.push_back(f.principal_stretch[2]);

@@ -10,6 +10,7 @@
 #include <glm/glm.hpp>
 
 #include "fem/patagium_model.h"
+#include "io/vtu_writer.h"
 #include "rig/rig_model.h"
 
 namespace ivorybill::pipeline::stages {
@@ -24,5 +25,18 @@ struct WingPatagium {
 };
 
 using PatagiumModels = std::vector<WingPatagium>;
+
+// A model's mesh as a VTU grid: its tetrahedra with the index of their element set ("element_set", -1 for none).
+inline io::TetGrid model_grid(const fem::FemModel& m) {
+  io::TetGrid g;
+  g.points = m.nodes;
+  g.tets.assign(m.tets.begin(), m.tets.end());
+  io::VtuIntCellArray region{"element_set", std::vector<std::int32_t>(m.tets.size(), -1)};
+  for (std::size_t s = 0; s < m.element_sets.size(); ++s)
+    for (std::int32_t e : m.element_sets[s].elements)
+      region.values[static_cast<std::size_t>(e)] = static_cast<std::int32_t>(s);
+  g.cell_arrays.push_back(std::move(region));
+  return g;
+}
 
 }  // namespace ivorybill::pipeline::stages
