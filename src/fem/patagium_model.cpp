@@ -152,10 +152,14 @@ PatagiumModel patagium_model(const FemModel& mesh, const WingJointCentres& rest,
                            glm::dot(forward, glm::normalize(wing_normal(rest))) * glm::normalize(wing_normal(rest)));
   // Only nodes over the shoulder-wrist segment: past its ends the foremost rim is the arm's edge (the joint
   // triangle of a folded wing is obtuse at the shoulder or the wrist).
+  // And only nodes in the triangle's front half: where the fold is narrow over a stretch of the chord (a wing
+  // folded tight at the shoulder), a bin's foremost node can be the rim by the elbow, which is no leading edge.
   const double chord = glm::length(s1 - s0);
+  const double elbow_depth = -glm::dot(rest.elbow - s0, forward);
   const auto over_chord = [&](std::int32_t v) {
-    const double t = glm::dot(m.nodes[static_cast<std::size_t>(v)] - s0, along);
-    return t >= 0.0 && t <= chord;
+    const glm::dvec3 d = m.nodes[static_cast<std::size_t>(v)] - s0;
+    const double t = glm::dot(d, along);
+    return t >= 0.0 && t <= chord && glm::dot(d, forward) >= -0.5 * elbow_depth;
   };
   std::map<int, double> reach;
   const std::vector<std::int32_t> rim = boundary_nodes(m);
