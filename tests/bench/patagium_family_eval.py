@@ -33,7 +33,8 @@ def run_member(ivorybill, seed, out):
     d = Path(out) / f"member_{seed}"
     for pose in ("tucked", "spread"):
         subprocess.run([ivorybill, "phantom", "--preset", "sample", "--vary", str(seed), "--pose", pose,
-                        "--out", str(d / pose)], check=True, stdout=subprocess.DEVNULL)
+                        "--out", str(d / pose)], check=True, stdout=subprocess.DEVNULL,
+                        stderr=subprocess.DEVNULL)
     markups_of(d / "spread" / "truth_rig.json", d / "spread_joints.mrk.json")
     (d / "patagium.yaml").write_text(
         f"pipeline: patagium_family\ninput: {d / 'tucked' / 'ct.nrrd'}\nstages:\n  load: {{}}\n  thresholds: {{}}\n"
