@@ -100,8 +100,10 @@ DistanceSummary summarise_distances(std::vector<double> d) {
 std::vector<glm::dvec3> rigidly_carried_nodes(const FemModel& model, const LoadStep& step) {
   std::vector<glm::dvec3> from, to;
   for (const auto& [name, u] : step.displacement_mm) {
-    const auto set =
-        std::find_if(model.node_sets.begin(), model.node_sets.end(), [&](const NodeSet& s) { return s.name == name; });
+    // A plain reference to capture: clang 14 cannot capture a structured binding in a lambda.
+    const std::string& set_name = name;
+    const auto set = std::find_if(model.node_sets.begin(), model.node_sets.end(),
+                                  [&](const NodeSet& s) { return s.name == set_name; });
     if (set == model.node_sets.end() || set->nodes.size() != u.size())
       throw InvalidInputError(
           fmt::format("rigid carry: step {} names node set {}, which the model lacks or sizes "
