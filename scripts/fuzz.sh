@@ -3,7 +3,7 @@
 # the fuzzer's coverage instrumentation), collects their seed corpora (scripts/fuzz_corpus.sh) and fuzzes.
 #   scripts/fuzz.sh [--seconds N] [TARGET...]   the targets one after the other, N seconds each (default 600);
 #                                               TARGET: a name (nrrd, dicom, ...), `readers` (every target but
-#                                               the two config ones) or `all` (the default)
+#                                               the pipeline and sweep ones) or `all` (the default)
 #   scripts/fuzz.sh --smoke [TARGET...]         each target 30 s
 #   scripts/fuzz.sh --build [TARGET...]         build and collect the corpora only
 #   scripts/fuzz.sh --list                      the targets
@@ -18,17 +18,19 @@ export CCACHE_BASEDIR="$PWD"
 export CCACHE_NOHASHDIR=true
 
 targets=(nrrd nhdr metaimage nifti vti dicom tiff raw_sidecar slicer_markups vtp trc marker_csv gmsh_msh
-  calculix_dat pipeline_config sweep_config)
+  calculix_dat patagium_materials pipeline_config sweep_config)
 
 max_len_of() {  # bytes: a small volume for the binary formats, a long text for the text ones
   case "$1" in
     nrrd | nhdr | metaimage | nifti | vti | dicom | tiff | vtp) echo 65536 ;;
-    pipeline_config | sweep_config) echo 8192 ;;
+    pipeline_config | sweep_config | patagium_materials) echo 8192 ;;
     *) echo 16384 ;;
   esac
 }
 
-readers=(nrrd nhdr metaimage nifti vti dicom tiff raw_sidecar slicer_markups vtp trc marker_csv gmsh_msh calculix_dat)
+# The pipeline and sweep targets are left out: they need the pipeline library, and with it every library.
+readers=(nrrd nhdr metaimage nifti vti dicom tiff raw_sidecar slicer_markups vtp trc marker_csv gmsh_msh calculix_dat
+  patagium_materials)
 mode=run
 seconds=600
 selected=()

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Collects the seed corpora of the fuzz targets (tests/fuzz) into OUT/<target>/ (default build-fuzz/corpus):
-# the small generated inputs of tests/fuzz/make_seeds.py, the head of the bundled marker paths, and the repository's pipeline and sweep files with their input and base pipeline pointed at
-# the files the config targets keep beside their input (tests/fuzz/config_fixture.h). Nothing here is
+# the small generated inputs of tests/fuzz/make_seeds.py, the head of the bundled marker paths, the materials files
+# of configs/materials, and the repository's pipeline and sweep files with their input and base pipeline pointed
+# at the files the config targets keep beside their input (tests/fuzz/config_fixture.h). Nothing here is
 # committed: the folder is rebuilt from the repository each time. Takes a second.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -10,7 +11,8 @@ rm -rf "$out"
 mkdir -p "$out"
 python3 "$root/tests/fuzz/make_seeds.py" "$out"
 
-mkdir -p "$out/trc" "$out/pipeline_config" "$out/sweep_config"
+mkdir -p "$out/trc" "$out/pipeline_config" "$out/sweep_config" "$out/patagium_materials"
+cp "$root"/configs/materials/*.yaml "$out/patagium_materials/"
 # Not the sample's volumes: its CT is 10 MB, and its label maps (20 and 39 kB of gzip) inflate to 10 MB,
 # which would slow the NRRD target from hundreds of executions a second to a few.
 for trc in "$root"/data_samples/*/*.trc; do

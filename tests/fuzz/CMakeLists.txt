@@ -14,6 +14,12 @@ add_library(ivorybill_fuzz_markers STATIC
   ${PROJECT_SOURCE_DIR}/src/motion/trc_file.cpp)
 target_link_libraries(ivorybill_fuzz_markers PUBLIC ivorybill_core glm::glm PRIVATE fmt::fmt)
 
+# The patagium's materials reader of src/fem without the rest of the FEM library (TetGen, CHOLMOD, the volume
+# library): it needs yaml-cpp and the FEM model's value types only.
+add_library(ivorybill_fuzz_patagium_materials STATIC ${PROJECT_SOURCE_DIR}/src/fem/patagium_materials.cpp)
+target_link_libraries(ivorybill_fuzz_patagium_materials PUBLIC ivorybill_core glm::glm nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp fmt::fmt)
+
 add_library(ivorybill_fuzz_config_fixture STATIC config_fixture.cpp)
 target_link_libraries(ivorybill_fuzz_config_fixture PUBLIC ivorybill_fuzz_support)
 target_compile_definitions(ivorybill_fuzz_config_fixture PRIVATE IVORYBILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -55,5 +61,6 @@ ivorybill_add_fuzzer(NAME trc LIBS ivorybill_fuzz_markers)
 ivorybill_add_fuzzer(NAME marker_csv LIBS ivorybill_fuzz_markers)
 ivorybill_add_fuzzer(NAME gmsh_msh LIBS ivorybill_fem)
 ivorybill_add_fuzzer(NAME calculix_dat LIBS ivorybill_fem)
+ivorybill_add_fuzzer(NAME patagium_materials LIBS ivorybill_fuzz_patagium_materials)
 ivorybill_add_fuzzer(NAME pipeline_config LIBS ivorybill_fuzz_config_fixture ivorybill_pipeline)
 ivorybill_add_fuzzer(NAME sweep_config LIBS ivorybill_fuzz_config_fixture ivorybill_pipeline)

@@ -2,10 +2,10 @@
 """Writes small, valid inputs for the fuzz targets of tests/fuzz: one folder per target under the folder given.
 
 Each seed is a few hundred bytes: a 4 x 4 x 4 volume in each of its formats' main variants (raw and compressed,
-both byte orders, attached and detached data), and short text files for the markup, marker, mesh and results
-readers. They are made here rather than committed so that the repository holds no binary test data; the
-detached seeds name the fixed data files the targets write beside their input (fuzz_support.h: "data.raw",
-4 x 4 x 4 little-endian int16, and "data.raw.gz").
+both byte orders, attached and detached data), short text files for the markup, marker, mesh and results
+readers, and variants of the patagium's materials file. They are made here rather than committed so that the
+repository holds no binary test data; the detached seeds name the fixed data files the targets write beside
+their input (fuzz_support.h: "data.raw", 4 x 4 x 4 little-endian int16, and "data.raw.gz").
   tests/fuzz/make_seeds.py OUT_DIR
 """
 
@@ -263,12 +263,30 @@ def text_seeds(out):
     write(out, "calculix_dat", "job.dat", dat)
 
 
+def materials_seeds(out):
+    """Small variants of configs/materials/patagium.yaml (which fuzz_corpus.sh adds as it is): the YAML forms a
+    user may write (flow maps, anchors, quoting, a second document) and the refusals (units, keys, numbers)."""
+    write(out, "patagium_materials", "flow.yaml",
+          "units: mm, N, MPa\nSKIN: {mu_mpa: 0.2, k_mpa: 10, source: '[E] skin'}\n"
+          "LIG_ELASTIC: {mu_mpa: 0.333, k_mpa: 16.7, source: '[E] elastic'}\n"
+          "LIG_COLLAGEN: {mu_mpa: 100, k_mpa: 5e3, source: '[E] collagen'}\n")
+    write(out, "patagium_materials", "anchors.yaml",
+          "units: \"mm,N,MPa\"\nSKIN: &soft\n  mu_mpa: +0.2\n  k_mpa: 1.0e+1\n  source: &why \"[E] estimate\"\n"
+          "LIG_ELASTIC: *soft\nLIG_COLLAGEN:\n  mu_mpa: 100.0\n  k_mpa: 5000\n  source: *why\n---\nunits: m\n")
+    write(out, "patagium_materials", "refused_units_keys.yaml",
+          "units: [mm, N, MPa]\nSKIN:\n  mu_mpa: 0.2\n  mu_mpa: 0.3\n  E_mpa: 1\n  source: ''\n"
+          "LIG_ELASTIC: 3\nLIGCOLLAGEN: {}\n? [a, b]\n: c\n")
+    write(out, "patagium_materials", "refused_numbers.yaml",
+          "units: mm, N, MPa\nSKIN: {mu_mpa: 1e-320, k_mpa: 1e999, source: x}\n"
+          "LIG_ELASTIC: {mu_mpa: .inf, k_mpa: 0x1A, source: y}\nLIG_COLLAGEN: {mu_mpa: -1, k_mpa: 12abc, source: [z]}\n")
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     out = sys.argv[1]
     for make in (nrrd_seeds, metaimage_seeds, nifti_seeds, vti_seeds, dicom_seeds, tiff_seeds, sidecar_seeds,
-                 text_seeds):
+                 text_seeds, materials_seeds):
         make(out)
 
 
