@@ -5,7 +5,7 @@
 # _steps.pvd) and compares the solved membrane with the fold the second scan shows. For the sample in both poses:
 #   ivorybill phantom --preset sample --pose spread --out runs/spread
 #   ivorybill run pipelines/patagium.yaml --out runs/patagium --set rig.second_pose=runs/spread/ct.nrrd
-# Without a second pose the models are written unloaded and patagium_fem stops, saying what it needs.
+# Without a second pose the models are written unloaded and patagium_fem warns that it solved nothing.
 # Every option not listed has its default; `ivorybill plan` prints them all, resolved.
 pipeline: patagium
 description: CT to the rig, then each wing's patagium as an FEM model (CalculiX, Gmsh, FEBio, ParaView), solved into a second pose

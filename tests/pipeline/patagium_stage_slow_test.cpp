@@ -163,13 +163,13 @@ TEST_F(PatagiumStage, RightWingSolvedIntoAWingbeatPhase) {
   }
 }
 
-TEST_F(PatagiumStage, SolvingWithoutASecondPoseIsNamed) {
-  try {
-    run({"patagium.sides=right"}, "no_second", "p_fem.yaml");
-    FAIL() << "patagium_fem ran without a second pose";
-  } catch (const std::exception& e) {
-    EXPECT_THAT(e.what(), HasSubstr("no wing's model has a load"));
-  }
+TEST_F(PatagiumStage, NothingToSolveWithoutASecondPoseIsSaidNotFailed) {
+  const RunOutcome r = run({"patagium.sides=right"}, "no_second", "p_fem.yaml");
+  EXPECT_EQ(metrics(r, "patagium_fem")["solved_wings"].get<int>(), 0);
+  const nlohmann::json manifest = nlohmann::json::parse(read_file(r.run_dir / "manifest.json"));
+  EXPECT_THAT(manifest["warnings"].dump(), HasSubstr("nothing solved: no wing's model has a load"));
+  EXPECT_TRUE(fs::exists(r.run_dir / "patagium/r.inp"));
+  EXPECT_FALSE(fs::exists(r.run_dir / "patagium/r_solved.vtu"));
 }
 
 TEST_F(PatagiumStage, SecondPoseWithoutAnElbowIsNamed) {

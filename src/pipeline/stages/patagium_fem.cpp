@@ -141,16 +141,19 @@ StageDefinition patagium_fem_stage() {
     nlohmann::json images = nlohmann::json::array();
     std::size_t solved = 0, loaded = 0;
     for (const WingPatagium& w : wings) loaded += !w.model.model.steps.empty();
+    // Nothing to solve is said, not failed: the models are written, and a first run on one scan completes.
     if (loaded == 0)
-      throw InvalidInputError(
-          "patagium_fem: no wing's model has a load: the patagium stage had no second pose (set rig.second_pose to "
-          "the other pose's scan, or patagium.second_pose_joints to its joint centres)");
+      c.warnings.push_back(
+          "nothing solved: no wing's model has a load, since the patagium stage had no second pose (set "
+          "rig.second_pose to the other pose's scan, patagium.second_pose_joints to its joint centres, or "
+          "patagium.wingbeat_phase with the wingbeat stage)");
     for (const WingPatagium& w : wings) {
       if (w.model.model.steps.empty()) continue;
       const double a = static_cast<double>(solved) / static_cast<double>(loaded);
       c.metrics[w.side] = solve_wing(c, w, sub_progress(c.progress, a, a + 1.0 / static_cast<double>(loaded)), images);
       ++solved;
     }
+    c.metrics["solved_wings"] = solved;
     c.metrics["images"] = images;
   };
   return s;
