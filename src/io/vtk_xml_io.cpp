@@ -92,9 +92,12 @@ void check_vtk_xml_array_types(const std::filesystem::path& path) {
               "UInt64, Float32, Float64, String and Bit",
               path.string(), element, pending_offset + lt, type ? fmt::format("type=\"{}\"", *type) : "no type"));
         // An ASCII String array holds its strings as character codes, each ended by a 0; VTK 9.1 writes past the
-        // array it sized from NumberOfTuples when there are more (found by fuzzing), so the count is checked.
+        // array it sized from NumberOfTuples when there are more (found by fuzzing), so the count is checked. VTK
+        // reads an array of any format other than binary or appended as ASCII (a misspelt "ascki" too: found by
+        // fuzzing as well), so every such array is checked.
         const std::optional<std::string> tuples = attribute(tag, "NumberOfTuples");
-        if (*type == "String" && attribute(tag, "format").value_or("") == "ascii" && tuples) {
+        const std::string format = attribute(tag, "format").value_or("");
+        if (*type == "String" && format != "binary" && format != "appended" && tuples) {
           const std::size_t content_end = pending.find('<', gt + 1);
           if (content_end == std::string::npos && pending.size() - lt <= max_tag_bytes) {
             pos = lt;  // the strings go on in the next chunk: read it first

@@ -159,6 +159,11 @@ TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
               std::string::npos)
         << e.what();
   }
+  // And when the format is misspelt, which VTK reads as ASCII all the same.
+  std::string misspelt = two_strings;
+  misspelt.replace(misspelt.find("format=\"ascii\">76 8"), 14, "format=\"ascki\"");
+  ivorybill::testing::write_text(dir / "misspelt_format.vtp", misspelt);
+  EXPECT_THROW(read_mesh(dir / "misspelt_format.vtp"), InvalidInputError);
   // The same file with a String array is read, with the array as metadata.
   ivorybill::testing::write_text(dir / "good.vtp", with_type("String"));
   MeshMetadata metadata;
