@@ -51,6 +51,20 @@ double chord(const WingPatagium& w, const std::vector<glm::dvec3>* u) {
   return glm::length(at(w.model.chord_end) - at(w.model.chord_start));
 }
 
+// The fields' extremes over the tetrahedra.
+struct FieldExtremes {
+  double max_stretch = 1.0, max_mises = 0.0, min_volume_ratio = 1e300;
+};
+FieldExtremes extremes_of(const std::vector<fem::ElementField>& fields) {
+  FieldExtremes e;
+  for (const fem::ElementField& f : fields) {
+    e.max_stretch = std::max(e.max_stretch, f.principal_stretch[2]);
+    e.max_mises = std::max(e.max_mises, f.von_mises_mpa);
+    e.min_volume_ratio = std::min(e.min_volume_ratio, f.volume_ratio);
+  }
+  return e;
+}
+
 nlohmann::json solve_wing(StageContext& c, const WingPatagium& wing, const ProgressCallback& progress,
                           nlohmann::json& images) {
   const fem::FemModel& model = wing.model.model;
@@ -61,17 +75,19 @@ nlohmann::json solve_wing(StageContext& c, const WingPatagium& wing, const Progr
   std::vector<io::PvdEntry> series;
   std::vector<double> chord_mm{chord(wing, nullptr)};
   std::vector<fem::ElementField> fields;
+  io::TetGrid grid;
+  FieldExtremes end_extremes;
   nlohmann::json steps = nlohmann::json::array();
   for (std::size_t k = 0; k < solution.steps.size(); ++k) {
     const fem::StaticStepResult& step = solution.steps[k];
     fields = fem::element_fields(model, step.displacement_mm);
+    grid = solved_grid(model, step.displacement_mm, fields);
     const std::string file = fmt::format("{}_step_{}.vtu", base, k + 1);
-    io::write_vtu(c.run_dir.output_path(file), solved_grid(model, step.displacement_mm, fields));
+    io::write_vtu(c.run_dir.output_path(file), grid);
     c.run_dir.record_output(file);
     series.push_back({static_cast<double>(k + 1), 0, fmt::format("{}_step_{}.vtu", wing.side, k + 1)});
     chord_mm.push_back(chord(wing, &step.displacement_mm));
-    double max_stretch = 1.0;
-    for (const fem::ElementField& f : fields) max_stretch = std::max(max_stretch, f.principal_stretch[2]);
+    end_extremes = extremes_of(fields);
     steps.push_back({{"name", step.name},
                      {"increments", step.increments},
                      {"iterations", step.iterations},
@@ -79,28 +95,21 @@ nlohmann::json solve_wing(StageContext& c, const WingPatagium& wing, const Progr
                      {"residual_ratio", step.residual_ratio},
                      {"seconds", step.seconds},
                      {"ligament_chord_mm", chord_mm.back()},
-                     {"max_principal_stretch", max_stretch}});
+                     {"max_principal_stretch", end_extremes.max_stretch}});
   }
   io::write_pvd(c.run_dir.output_path(base + "_steps.pvd"), series);
   c.run_dir.record_output(base + "_steps.pvd");
   const fem::StaticStepResult& end = solution.steps.back();
-  io::write_vtu(c.run_dir.output_path(base + "_solved.vtu"), solved_grid(model, end.displacement_mm, fields));
+  io::write_vtu(c.run_dir.output_path(base + "_solved.vtu"), grid);  // the last step's, under its own name
   c.run_dir.record_output(base + "_solved.vtu");
-
-  double max_stretch = 1.0, max_mises = 0.0, min_j = 1e300;
-  for (const fem::ElementField& f : fields) {
-    max_stretch = std::max(max_stretch, f.principal_stretch[2]);
-    max_mises = std::max(max_mises, f.von_mises_mpa);
-    min_j = std::min(min_j, f.volume_ratio);
-  }
   const double shoulder_wrist_0 = glm::length(wing.rest.wrist - wing.rest.shoulder),
                shoulder_wrist_1 = glm::length(wing.moved->wrist - wing.moved->shoulder);
   nlohmann::json out = {
       {"steps", steps},
       {"seconds", solution.seconds},
-      {"max_principal_stretch", max_stretch},
-      {"max_von_mises_mpa", max_mises},
-      {"min_volume_ratio", min_j},
+      {"max_principal_stretch", end_extremes.max_stretch},
+      {"max_von_mises_mpa", end_extremes.max_mises},
+      {"min_volume_ratio", end_extremes.min_volume_ratio},
       {"ligament_chord_mm", {{"first_pose", chord_mm.front()}, {"second_pose", chord_mm.back()}}},
       {"shoulder_wrist_mm", {{"first_pose", shoulder_wrist_0}, {"second_pose", shoulder_wrist_1}}},
       // Lengthening compares like with like: the ligament runs insertion to insertion, short of the joints.
