@@ -28,6 +28,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "io/string_checked_xml_reader.h"
 #include "io/vtk_xml_io.h"
 
 namespace ivorybill::io {
@@ -409,7 +410,7 @@ TriMesh read_mesh(const std::filesystem::path& path, MeshMetadata* metadata) {
   vtkSmartPointer<vtkAlgorithm> reader;
   switch (format) {
     case MeshFormat::vtp: {
-      auto r = vtkSmartPointer<vtkXMLPolyDataReader>::New();
+      auto r = vtkSmartPointer<detail::StringCheckedXmlReader<vtkXMLPolyDataReader>>::New();
       r->SetFileName(path.c_str());
       reader = r;
       break;
@@ -477,7 +478,7 @@ TriMesh read_vtp_with_arrays(const std::filesystem::path& path, VertexArrays& ar
   if (mesh_format_from_path(path) != MeshFormat::vtp)
     throw InvalidInputError(fmt::format("{}: vertex arrays are read from a .vtp file", path.string()));
   detail::check_vtk_xml_array_types(path);
-  auto reader = vtkSmartPointer<vtkXMLPolyDataReader>::New();
+  auto reader = vtkSmartPointer<detail::StringCheckedXmlReader<vtkXMLPolyDataReader>>::New();
   reader->SetFileName(path.c_str());
   detail::VtkMessages messages(reader);
   reader->Update();

@@ -23,6 +23,7 @@
 
 #include "core/error.h"
 #include "io/reader_support.h"
+#include "io/string_checked_xml_reader.h"
 #include "io/vtk_xml_io.h"
 
 namespace ivorybill::io {
@@ -357,7 +358,7 @@ ReadResult read_vti(const std::filesystem::path& file, const ReadOptions& option
   vtkSmartPointer<vtkImageData> image;
   {
     ScopedOutputCapture capture;
-    vtkNew<vtkXMLImageDataReader> reader;
+    vtkNew<detail::StringCheckedXmlReader<vtkXMLImageDataReader>> reader;
     events.reader = reader;
     vtkNew<vtkCallbackCommand> callback;
     callback->SetCallback(on_reader_event);

@@ -21,6 +21,7 @@
 #include <vtkXMLUnstructuredGridWriter.h>
 
 #include "core/error.h"
+#include "io/string_checked_xml_reader.h"
 #include "io/vtk_xml_io.h"
 
 namespace ivorybill::io {
@@ -101,7 +102,7 @@ TetGrid read_vtu(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw IOError(fmt::format("{}: no such file", path.string()));
   detail::check_vtk_xml_array_types(path);
-  vtkNew<vtkXMLUnstructuredGridReader> reader;
+  vtkNew<detail::StringCheckedXmlReader<vtkXMLUnstructuredGridReader>> reader;
   detail::VtkMessages messages(reader);
   reader->SetFileName(path.c_str());
   reader->Update();

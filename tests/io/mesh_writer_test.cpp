@@ -1,6 +1,9 @@
 #include "io/mesh_writer.h"
 
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -168,6 +171,84 @@ TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
   ASSERT_EQ(metadata.size(), 1u);
   EXPECT_EQ(metadata[0].first, "frame");
   EXPECT_EQ(metadata[0].second, "LPS");
+}
+
+// Found by fuzzing (fuzz_vtp, a 600 s run): the ASCII count above looked only at format="ascii", but VTK 9.1
+// reads a String array as ASCII under any format but "binary", and writes past the array for every encoding
+// (format="ascki" here; ASan: heap-buffer-overflow in vtkXMLReader::ReadArrayValues). The reader itself now
+// reads String arrays into room for VTK's overshoot, so every encoding, and point-data String arrays, are
+// refused when the count is wrong.
+TEST(MeshReader, StringArrayOfTheWrongLengthIsRefusedInEveryEncoding) {
+  ivorybill::testing::ScratchDir dir;
+  auto polydata = [](const std::string& field, const std::string& point_data, const std::string& appended) {
+    return "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+           "header_type=\"UInt64\">\n<PolyData>\n<FieldData>" +
+           field + "</FieldData>\n<Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\">\n<PointData>" + point_data +
+           "</PointData>\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 "
+           "0 0 1 0</DataArray></Points>\n<Polys><DataArray type=\"Int64\" Name=\"connectivity\" "
+           "format=\"ascii\">0 1 2</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">3"
+           "</DataArray></Polys>\n</Piece>\n</PolyData>\n" +
+           (appended.empty() ? "" : "<AppendedData encoding=\"raw\">\n_" + appended + "\n</AppendedData>\n") +
+           "</VTKFile>\n";
+  };
+  auto field_array = [](const std::string& attributes, const std::string& content) {
+    return "<Array type=\"String\" Name=\"frame\" NumberOfTuples=\"1\" " + attributes + ">" + content + "</Array>";
+  };
+  // Two 0-terminated strings, "L\b" and "S", where NumberOfTuples says one; 8 bytes of little-endian length first
+  // in the binary and appended encodings.
+  const std::string two_strings("L\b\0S\0", 5);
+  const std::string with_length = std::string("\x05\0\0\0\0\0\0\0", 8) + two_strings;
+  const std::string two_strings_base64 = "BQAAAAAAAABMCABTAA==";  // base64 of with_length
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* expected;
+  };
+  const std::vector<Case> cases = {
+      {"ascki.vtp", polydata(field_array("format=\"ascki\"", "76 8 0 83 0"), "", ""),
+       "the String array 'frame' holds more than its 1 strings"},
+      {"no_format.vtp", polydata(field_array("", "76 8 0 83 0"), "", ""),
+       "the String array 'frame' holds more than its 1 strings"},
+      {"binary.vtp", polydata(field_array("format=\"binary\"", two_strings_base64), "", ""),
+       "the String array 'frame' holds more than its 1 strings"},
+      {"appended.vtp",
+       polydata("<Array type=\"String\" Name=\"frame\" NumberOfTuples=\"1\" format=\"appended\" offset=\"0\"/>", "",
+                with_length),
+       "the String array 'frame' holds more than its 1 strings"},
+      {"point_data_more.vtp",
+       polydata("", "<DataArray type=\"String\" Name=\"names\" format=\"ascii\">65 0 66 0 67 0 68 0</DataArray>", ""),
+       "the String array 'names' holds more than its 3 strings"},
+      {"point_data_fewer.vtp",
+       polydata("", "<DataArray type=\"String\" Name=\"names\" format=\"ascii\">65 0 66 0</DataArray>", ""),
+       "the String array 'names' cannot be read as its 3 strings"},
+  };
+  for (const Case& c : cases) {
+    ivorybill::testing::write_text(dir / c.name, c.text);
+    try {
+      read_mesh(dir / c.name);
+      ADD_FAILURE() << c.name << " was read";
+    } catch (const InvalidInputError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << c.name << ": " << e.what();
+    }
+    VertexArrays arrays;
+    EXPECT_THROW(read_vtp_with_arrays(dir / c.name, arrays), InvalidInputError) << c.name;
+  }
+  // Strings of the right number are read, in each encoding, and point-data String arrays are left alone.
+  const std::string one_string = std::string("\x04\0\0\0\0\0\0\0", 8) + std::string("LPS\0", 4);
+  const std::vector<std::pair<const char*, std::string>> good = {
+      {"ascki_good.vtp", polydata(field_array("format=\"ascki\"", "76 80 83 0"), "", "")},
+      {"binary_good.vtp", polydata(field_array("format=\"binary\"", "BAAAAAAAAABMUFMA"), "", "")},
+      {"appended_good.vtp",
+       polydata("<Array type=\"String\" Name=\"frame\" NumberOfTuples=\"1\" format=\"appended\" offset=\"0\"/>",
+                "<DataArray type=\"String\" Name=\"names\" format=\"ascii\">65 0 66 0 67 0</DataArray>", one_string)},
+  };
+  for (const auto& [name, text] : good) {
+    ivorybill::testing::write_text(dir / name, text);
+    MeshMetadata metadata;
+    const TriMesh mesh = read_mesh(dir / name, &metadata);
+    EXPECT_EQ(mesh.triangles.size(), 1u) << name;
+    EXPECT_EQ(metadata, (MeshMetadata{{"frame", "LPS"}})) << name;
+  }
 }
 
 }  // namespace
