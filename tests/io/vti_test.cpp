@@ -96,6 +96,22 @@ TEST(Vti, WrongTypeAndCellDataAreNamed) {
   expect_error<InvalidInputError>([&] { read_vti(dir / "i.vti"); }, {"i.vti", "type \"Int64\""});
 }
 
+// Found by fuzzing (fuzz_vtp): VTK 9.1 writes past a String array holding more strings than its size, here a
+// field-data one read as ASCII under a format that is not "ascii"; the reader refuses it instead.
+TEST(Vti, StringArrayWithMoreStringsThanItsSizeIsRefused) {
+  testing::ScratchDir dir;
+  std::string s = ascii_vti();
+  s.insert(s.find("  <Piece"),
+           "  <FieldData><Array type=\"String\" Name=\"note\" NumberOfTuples=\"1\" format=\"ascki\">76 8 0 83 0"
+           "</Array></FieldData>\n");
+  write_file(dir / "s.vti", s);
+  expect_error<InvalidInputError>([&] { read_vti(dir / "s.vti"); },
+                                  {"s.vti", "the String array 'note' holds more than its 1 strings"});
+  s.replace(s.find("76 8 0 83 0"), 11, "76 80 83 0");
+  write_file(dir / "good.vti", s);
+  expect_known_voxels(read_vti(dir / "good.vti").volume);
+}
+
 TEST(Vti, MemoryLimitIsCheckedBeforeVtkAllocates) {
   testing::ScratchDir dir;
   std::string s = ascii_vti();
