@@ -91,31 +91,6 @@ void check_vtk_xml_array_types(const std::filesystem::path& path) {
               "{}: the <{}> at byte {} has {}; VTK XML types are Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, "
               "UInt64, Float32, Float64, String and Bit",
               path.string(), element, pending_offset + lt, type ? fmt::format("type=\"{}\"", *type) : "no type"));
-        // An ASCII String array holds its strings as character codes, each ended by a 0; VTK 9.1 writes past the
-        // array it sized from NumberOfTuples when there are more (found by fuzzing), so the count is checked. VTK
-        // reads an array of any format other than binary or appended as ASCII (a misspelt "ascki" too: found by
-        // fuzzing as well), so every such array is checked.
-        const std::optional<std::string> tuples = attribute(tag, "NumberOfTuples");
-        const std::string format = attribute(tag, "format").value_or("");
-        if (*type == "String" && format != "binary" && format != "appended" && tuples) {
-          const std::size_t content_end = pending.find('<', gt + 1);
-          if (content_end == std::string::npos && pending.size() - lt <= max_tag_bytes) {
-            pos = lt;  // the strings go on in the next chunk: read it first
-            break;
-          }
-          if (content_end != std::string::npos) {
-            std::istringstream values(pending.substr(gt + 1, content_end - gt - 1));
-            std::int64_t strings = 0;
-            for (std::string v; values >> v;) strings += v == "0";
-            const long long components = std::atoll(attribute(tag, "NumberOfComponents").value_or("1").c_str());
-            const long long expected = std::atoll(tuples->c_str()) * components;
-            if (strings != expected)
-              throw InvalidInputError(
-                  fmt::format("{}: the String <{}> at byte {} holds {} strings (0-terminated character codes) where "
-                              "NumberOfTuples x NumberOfComponents says {}",
-                              path.string(), element, pending_offset + lt, strings, expected));
-          }
-        }
       }
       pos = gt + 1;
     }

@@ -149,7 +149,7 @@ TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
   ivorybill::testing::write_text(dir / "no_type.vtp", untyped);
   EXPECT_THROW(read_mesh(dir / "no_type.vtp"), InvalidInputError);
   // Found by fuzzing too: more strings in an ASCII String array than NumberOfTuples says made VTK write past
-  // the array (ASan: heap-buffer-overflow in vtkXMLReader::ReadArrayValues).
+  // the array (ASan: heap-buffer-overflow in vtkXMLReader::ReadArrayValues); every encoding is tested below.
   std::string two_strings = with_type("String");
   two_strings.replace(two_strings.find("76 80 83 0"), 10, "76 8 0 83 0");
   ivorybill::testing::write_text(dir / "two_strings.vtp", two_strings);
@@ -157,16 +157,8 @@ TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
     read_mesh(dir / "two_strings.vtp");
     ADD_FAILURE() << "two strings for one tuple were read";
   } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("holds 2 strings (0-terminated character codes) where NumberOfTuples x "
-                                         "NumberOfComponents says 1"),
-              std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("holds more than its 1 strings"), std::string::npos) << e.what();
   }
-  // And when the format is misspelt, which VTK reads as ASCII all the same.
-  std::string misspelt = two_strings;
-  misspelt.replace(misspelt.find("format=\"ascii\">76 8"), 14, "format=\"ascki\"");
-  ivorybill::testing::write_text(dir / "misspelt_format.vtp", misspelt);
-  EXPECT_THROW(read_mesh(dir / "misspelt_format.vtp"), InvalidInputError);
   // The same file with a String array is read, with the array as metadata.
   ivorybill::testing::write_text(dir / "good.vtp", with_type("String"));
   MeshMetadata metadata;
@@ -178,11 +170,10 @@ TEST(MeshReader, UnknownArrayTypeIsAnErrorNotACrash) {
   EXPECT_EQ(metadata[0].second, "LPS");
 }
 
-// Found by fuzzing (fuzz_vtp, a 600 s run): the ASCII count above looked only at format="ascii", but VTK 9.1
-// reads a String array as ASCII under any format but "binary", and writes past the array for every encoding
-// (format="ascki" here; ASan: heap-buffer-overflow in vtkXMLReader::ReadArrayValues). The reader itself now
-// reads String arrays into room for VTK's overshoot, so every encoding, and point-data String arrays, are
-// refused when the count is wrong.
+// Found by fuzzing (fuzz_vtp, a 600 s run): VTK 9.1 reads a String array as ASCII under any format but "binary"
+// (format="ascki" here), and writes past the array for every encoding (ASan: heap-buffer-overflow in
+// vtkXMLReader::ReadArrayValues). The reader reads String arrays into room for VTK's overshoot, so every
+// encoding, and point-data String arrays, are refused when the count is wrong.
 TEST(MeshReader, StringArrayOfTheWrongLengthIsRefusedInEveryEncoding) {
   ivorybill::testing::ScratchDir dir;
   auto polydata = [](const std::string& field, const std::string& point_data, const std::string& appended) {
