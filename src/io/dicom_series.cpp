@@ -228,6 +228,7 @@ class ElementWalker {
       std::uint64_t off = 132;
       std::string transfer_syntax;
       const Encoding meta{true, false};
+      std::optional<std::uint16_t> previous_element;
       while (off + 2 <= size_ && peek_group(off) == 0x0002) {
         Header h;
         try {
@@ -238,6 +239,14 @@ class ElementWalker {
                              off, e.vr[0], e.vr[1]));
         }
         check_fits(h);
+        // PS3.5 7.1: a data set's elements come in ascending tag order. A file meta group that starts over (a
+        // second "DICM" and group 0002 inside the first) made GDCM fail an assertion that ends the process.
+        if (previous_element && h.element <= *previous_element)
+          broken(
+              fmt::format("the file meta information element (0002,{:04X}) at byte {} follows (0002,{:04X}); "
+                          "DICOM orders elements by ascending tag",
+                          h.element, off, *previous_element));
+        previous_element = h.element;
         if (h.element == 0x0010) {
           transfer_syntax.resize(h.length);
           read_at(h.value_offset, transfer_syntax.data(), h.length);

@@ -462,6 +462,25 @@ TEST(DicomSeries, FileMetaElementWithoutVrIsAnErrorNotACrash) {
                   fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x45 0x49)", ts));
 }
 
+// Also found by fuzzing (the file kept in tests/fuzz/open_findings until this fix): a file meta group that
+// starts over, (0002,0000) again after the transfer syntax, made GDCM fail an assertion that ends the process.
+TEST(DicomSeries, FileMetaGroupOutOfOrderIsAnErrorNotACrash) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t group_length = element_offset(bytes, 0x0002, 0x0000);
+  const std::size_t ts = element_offset(bytes, 0x0002, 0x0010);
+  const std::size_t after_ts = ts + 8 + static_cast<unsigned char>(bytes[ts + 6]);
+  // A copy of the first meta element, (0002,0000) UL 4, right after the transfer syntax.
+  bytes.insert(after_ts, bytes.substr(group_length, 12));
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  const std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg, paths[0].string());
+  EXPECT_CONTAINS(msg, fmt::format("the file meta information element (0002,0000) at byte {} follows (0002,0010); "
+                                   "DICOM orders elements by ascending tag",
+                                   after_ts));
+}
+
 // Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.
 TEST(DicomSeries, ReservedGroupIsAnError) {
   ScratchDir dir;
