@@ -13,6 +13,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 export CCACHE_BASEDIR="$PWD"
 export CCACHE_NOHASHDIR=true
+# The sanitized objects have a cache of their own, so that they do not push the regular build's out of it.
+export CCACHE_DIR="${SANITIZE_CCACHE_DIR:-$HOME/.cache/ccache-sanitize}"
+export CCACHE_MAXSIZE="${SANITIZE_CCACHE_MAXSIZE:-8G}"
 root="$PWD"
 # Also set for the build: gtest_discover_tests runs each test program once to list its tests.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:halt_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:check_initialization_order=1"
