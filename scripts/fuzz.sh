@@ -82,12 +82,18 @@ for t in "${selected[@]}"; do
   mkdir -p build-fuzz/logs
   echo "fuzz.sh: $t for ${seconds} s (log: $log)"
   # The grown corpus comes first: libFuzzer writes the new inputs it finds into the first folder.
+  status=0
   # shellcheck disable=SC2086
-  if build-fuzz/fuzz/fuzz_"$t" "$grown" "build-fuzz/corpus/$t" -max_total_time="$seconds" -rss_limit_mb=2048 \
-    -timeout=10 -max_len="$(max_len_of "$t")" -artifact_prefix="$findings/" -print_final_stats=1 ${FUZZ_FLAGS:-} \
-    >"$log" 2>&1; then
+  build-fuzz/fuzz/fuzz_"$t" "$grown" "build-fuzz/corpus/$t" -max_total_time="$seconds" -rss_limit_mb=2048 \
+    -timeout=10 -max_len="$(max_len_of "$t")" -artifact_prefix="$findings/" -print_final_stats=1 \
+    -interrupted_exitcode=72 ${FUZZ_FLAGS:-} >"$log" 2>&1 || status=$?
+  if [ "$status" -eq 0 ]; then
     runs="$(grep -m1 '^stat::number_of_executed_units' "$log" | awk '{print $2}')"
     echo "fuzz.sh: $t clean: ${runs:-?} executions, $((${runs:-0} / seconds)) per second"
+  elif [ "$status" -eq 72 ]; then
+    # SIGINT or SIGTERM: libFuzzer stops without a finding; the targets left are not run.
+    echo "fuzz.sh: $t interrupted by a signal, no finding so far (log: $log); stopping" >&2
+    exit 130
   else
     echo "fuzz.sh: $t FOUND A PROBLEM; $findings/ holds the input, $log the report:" >&2
     grep -m3 -E 'ERROR|SUMMARY|runtime error|timeout|out-of-memory' "$log" >&2 || tail -n 20 "$log" >&2
