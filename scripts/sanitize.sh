@@ -28,8 +28,10 @@ quick_targets=(ivorybill ivorybill_core_tests ivorybill_io_tests ivorybill_phant
 read -r -a targets <<<"${SANITIZE_TARGETS:-${quick_targets[*]}}"
 
 if [ ! -f build-asan/build.ninja ]; then
+  # -O1 -g1: about the sanitizers' usual optimisation, and line tables only (the reports' file:line), which
+  # compile much faster than full debug information.
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIVORYBILL_SANITIZE=ON \
-    -DIVORYBILL_BUILD_BENCHMARKS=OFF
+    -DIVORYBILL_BUILD_BENCHMARKS=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1"
 fi
 start=$(date +%s)
 cmake --build build-asan -- ${SANITIZE_JOBS:+-j "$SANITIZE_JOBS"} "${targets[@]}"
