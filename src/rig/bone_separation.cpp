@@ -683,7 +683,8 @@ Plane mirror_plane(const Grid& grid, const std::vector<std::size_t>& order, cons
 // 3b. Head or tail: the skull, the end piece of the head, outweighs the pygostyle, the end piece of the
 // tail. Compared: sizeable (0.2 % of the skeleton) midline connected pieces at the two ends of the axis,
 // taken before any splitting, so that a skull split at a thickness jump (thin braincase, thick bill) does
-// not turn the comparison around. Flips ax.anterior when the tail end is heavier; sets ax.evidence.
+// not turn the comparison around. When the two differ by less than twice, the reach of the midline decides
+// (below). Flips ax.anterior when the tail end is heavier (or reaches farther); sets ax.evidence.
 void orient_anterior(const Grid& grid, const std::vector<std::size_t>& order, const ConnectedPieces& pieces,
                      double midline_fraction, BodyAxes& ax, std::vector<std::string>& warnings) {
   const double voxel_mm3 = grid.g.voxel_volume_mm3();
@@ -730,12 +731,45 @@ void orient_anterior(const Grid& grid, const std::vector<std::size_t>& order, co
     if (*t >= t_front - window) head_mm3 = std::max(head_mm3, comp_mm3[i]);
     if (*t <= t_back + window) tail_mm3 = std::max(tail_mm3, comp_mm3[i]);
   }
-  if (tail_mm3 > head_mm3) ax.anterior = -ax.anterior;
-  ax.evidence = fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)",
-                            std::max(head_mm3, tail_mm3), std::min(head_mm3, tail_mm3));
-  if (std::max(head_mm3, tail_mm3) < 2.0 * std::min(head_mm3, tail_mm3))
-    warnings.push_back("the midline end pieces differ little in volume (" + ax.evidence +
-                       "): anterior may be reversed; pass landmarks (skull, pygostyle) to be sure");
+  const std::string volumes =
+      fmt::format("largest midline pieces at the ends: {:.0f} mm3 (head end) vs {:.0f} mm3 (tail end)",
+                  std::max(head_mm3, tail_mm3), std::min(head_mm3, tail_mm3));
+  if (std::max(head_mm3, tail_mm3) >= 2.0 * std::min(head_mm3, tail_mm3)) {
+    if (tail_mm3 > head_mm3) ax.anterior = -ax.anterior;
+    ax.evidence = volumes;
+    return;
+  }
+  // End pieces alike in volume (a pygostyle fused to the synsacrum rivals the skull, or a skull in pieces): the
+  // head is the end that reaches farther from the skeleton's centroid along the midline, the neck and skull
+  // beyond the trunk against the short tail (the sample phantom's midline bone reaches 113 mm forward of it and
+  // 45 mm back). Reach: the 1st and 99th percentiles of the midline voxels along the axis.
+  std::vector<double> along;
+  for (std::size_t v : order) {
+    const dvec3 p = grid.point(v);
+    if (std::abs(ax.midsagittal.signed_distance(p)) <= midline_fraction * ax.body_length_mm)
+      along.push_back(glm::dot(p - ax.origin, ax.anterior));
+  }
+  if (along.size() < 2) {
+    ax.evidence = volumes;
+    warnings.push_back("the midline end pieces differ little in volume (" + volumes +
+                       ") and the midline holds too few voxels to compare its reach: anterior may be reversed; pass "
+                       "landmarks (skull, pygostyle) to be sure");
+    return;
+  }
+  std::sort(along.begin(), along.end());
+  const double forward = along[along.size() - 1 - along.size() / 100], backward = -along[along.size() / 100];
+  if (backward > forward) ax.anterior = -ax.anterior;
+  ax.evidence = fmt::format(
+      "{}, too alike; the midline reaches {:.0f} mm from the centroid at the head end, {:.0f} mm "
+      "at the tail end",
+      volumes, std::max(forward, backward), std::min(forward, backward));
+  if (std::max(forward, backward) < 1.5 * std::min(forward, backward))
+    warnings.push_back(
+        "the midline end pieces differ little in volume and the midline's reach little at the two "
+        "ends (" +
+        ax.evidence +
+        "): anterior may be reversed; pass landmarks (skull, pygostyle) to "
+        "be sure");
 }
 
 // 3. Body axes: left from the midsagittal plane, anterior the long principal axis within it (signed by

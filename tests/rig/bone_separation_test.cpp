@@ -249,5 +249,24 @@ TEST(BoneSeparation, AxesFromTheMirrorPlaneAndTheHeavierEnd) {
   EXPECT_LT(g.axes.left.x, -0.99);
 }
 
+// Found on the phantom family (two of twenty variants, solid bones with no joint space): a pygostyle fused to the
+// synsacrum rivals the skull in volume, and the heavier end was taken for the head. When the end pieces are alike,
+// the end the midline reaches farther from the centroid is the head: the neck and skull beyond the trunk.
+TEST(BoneSeparation, AnteriorFromTheMidlinesReachWhenTheEndsWeighAlike) {
+  // A trunk (a thick rod) at -20..0 on LPS z and a thin neck to +36; past gaps of about 3 mm a skull ball of
+  // radius 3 at +42 and a tail ball a little larger (radius 3.2) at -29; lateral rods and a ventral plate fix
+  // the mirror plane.
+  const LabelMap m = make_mask({40, 30, 170}, dvec3(0.6), [](const dvec3& p) {
+    if (std::abs(p.x) <= 6 && std::abs(p.y + 6) <= 0.8 && std::abs(p.z + 10) <= 8) return true;
+    return segment_distance(p, dvec3(0, 0, -20), dvec3(0, 0, 0)) <= 3.0 ||
+           segment_distance(p, dvec3(0, 0, 0), dvec3(0, 0, 35)) <= 1.0 || glm::length(p - dvec3(0, 0, 42)) <= 3.0 ||
+           glm::length(p - dvec3(0, 0, -29)) <= 3.2 || segment_distance(p, dvec3(8, 0, -18), dvec3(8, 0, -2)) <= 1.2 ||
+           segment_distance(p, dvec3(-8, 0, -18), dvec3(-8, 0, -2)) <= 1.2;
+  });
+  const BoneSeparationResult r = separate_bones(m);
+  EXPECT_GT(r.axes.anterior.z, 0.99) << r.axes.evidence;
+  EXPECT_NE(r.axes.evidence.find("the midline reaches"), std::string::npos) << r.axes.evidence;
+}
+
 }  // namespace
 }  // namespace ivorybill::rig
