@@ -94,13 +94,24 @@ class Namer {
   // and a fragment there is that bone's (the humeral or femoral head, which places the ball joint; a radius broken to
   // 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5; an olecranon cut off the ulna). The scapula is a
   // blade: its volume is at most 0.22 of its length squared (0.12 in the specimen; a humerus along the column 0.39).
+  static const std::map<std::string, double>& proportion() {
+    static const std::map<std::string, double> p = {{"humerus", 0.33},         {"radius", 0.35}, {"ulna", 0.36},
+                                                    {"carpometacarpus", 0.19}, {"femur", 0.19},  {"tibiotarsus", 0.29},
+                                                    {"tarsometatarsus", 0.15}};
+    return p;
+  }
+  static std::string unsided(const std::string& name) {
+    return name.size() > 2 && name[1] == '_' ? name.substr(2) : name;
+  }
+  // Piece i is shorter than 0.4 of bone `name`'s proportion of the body (see implausible_as): a fragment.
+  bool fragment_for(int i, const std::string& name) const {
+    const auto it = proportion().find(unsided(name));
+    return it != proportion().end() && f(i).length_mm / L_ < 0.4 * it->second;
+  }
   std::string implausible_as(int i, const std::string& name) const {
-    static const std::map<std::string, double> proportion = {
-        {"humerus", 0.33}, {"radius", 0.35},      {"ulna", 0.36},           {"carpometacarpus", 0.19},
-        {"femur", 0.19},   {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}};
-    const std::string bone = name.size() > 2 && name[1] == '_' ? name.substr(2) : name;
+    const std::string bone = unsided(name);
     const double length = f(i).length_mm, fraction = length / L_;
-    if (const auto it = proportion.find(bone); it != proportion.end()) {
+    if (const auto it = proportion().find(bone); it != proportion().end()) {
       // Bones whose rules take the piece at their joint have no shortest length (see above).
       const bool any_length = bone == "humerus" || bone == "femur" || bone == "radius" || bone == "ulna";
       if (!any_length && fraction < 0.4 * it->second)
@@ -627,6 +638,18 @@ class Namer {
         miss(s + smaller, fmt::format("one piece at {}, {} and {} not told apart", where, smaller, larger));
         miss(s + larger, fmt::format("one piece at {}, {} and {} not told apart", where, smaller, larger));
       }
+      return;
+    }
+    // Two fragments (each shorter than 0.4 of either bone's proportion of the body): which is which cannot be told
+    // from their thickness, and they need not be these bones at all (over the phantom family, 16 of 22 such names
+    // were wrong: pieces of the humerus, coracoid or hand).
+    if (fragment_for(near[0], s + smaller) && fragment_for(near[1], s + smaller) && fragment_for(near[0], s + larger) &&
+        fragment_for(near[1], s + larger)) {
+      for (int i : near)
+        out_.reasons[static_cast<std::size_t>(i)] =
+            fmt::format("one of two fragments at {}: {} and {} not told apart", where, smaller, larger);
+      miss(s + smaller, fmt::format("two fragments at {}, {} and {} not told apart", where, smaller, larger));
+      miss(s + larger, fmt::format("two fragments at {}, {} and {} not told apart", where, smaller, larger));
       return;
     }
     // Thicker rather than larger: a mean cross-section (volume over length) is the same for a bone and its

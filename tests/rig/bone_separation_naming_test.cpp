@@ -135,6 +135,40 @@ TEST(BoneNaming, AMissingTarsometatarsusIsListedWithItsReason) {
   EXPECT_EQ(n.missing.size(), 5u) << ::testing::PrintToString(n.missing);
 }
 
+// Found on the phantom family: at coarse voxels a thin forearm's cortex falls apart, and the two pieces nearest
+// the elbow were often fragments of the humerus, coracoid or hand (16 of 22 such names wrong). Two fragments are
+// not told apart; a fragment beside a whole forearm bone still is (a radius broken short beside its ulna).
+TEST(BoneNaming, TwoFragmentsAtTheElbowAreNotNamedRadiusAndUlna) {
+  auto rods = skeleton();
+  const auto rod = [&](const std::string& name) -> Rod& {
+    return *std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
+  };
+  auto m = [](double a, double l, double d) { return dvec3(a, l, d); };
+  rod("l_ulna").b = m(-22, 34, 6);  // 8 mm of the ulna's 60, 0.04 of the body
+  rod("l_ulna").volume = 60;
+  rod("l_radius").b = m(-23, 28, 6);
+  rod("l_radius").volume = 30;
+  const BoneNaming n = name_rods(rods);
+  const auto has = [&](const std::string& prefix) {
+    return std::any_of(n.missing.begin(), n.missing.end(),
+                       [&](const std::string& x) { return x.rfind(prefix, 0) == 0; });
+  };
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    if (rods[i].name == "l_ulna" || rods[i].name == "l_radius") {
+      EXPECT_EQ(n.names[i], "") << n.reasons[i];
+      EXPECT_NE(n.reasons[i].find("one of two fragments at the elbow"), std::string::npos) << n.reasons[i];
+    }
+  EXPECT_TRUE(has("l_radius: two fragments at the elbow (humerus)")) << ::testing::PrintToString(n.missing);
+  EXPECT_TRUE(has("l_ulna: two fragments at the elbow (humerus)")) << ::testing::PrintToString(n.missing);
+  // The ulna whole again: the radius's fragment beside it is named.
+  rods = skeleton();
+  rod("l_radius").b = m(-23, 28, 6);
+  rod("l_radius").volume = 30;
+  const BoneNaming whole = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    if (rods[i].name == "l_ulna" || rods[i].name == "l_radius") EXPECT_EQ(whole.names[i], rods[i].name);
+}
+
 TEST(BoneNaming, MergedNeckVertebraeAreReportedNotGuessed) {
   auto rods = skeleton();
   // cervical_2 and cervical_3 as one piece.
