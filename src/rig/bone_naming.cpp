@@ -12,6 +12,12 @@ namespace ivorybill::rig {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A limb piece shorter than this fraction of its bone's proportion of the body is a fragment (implausible_as).
+// Half: proportions differ by a fifth between birds (the phantom family's range), and a thin bone at coarse voxels
+// loses up to about a quarter of its length at its ends (0.8 x 0.75 = 0.6), with a margin. Over the phantom family
+// 0.4 named 22 more fragments, nearly all wrongly (a tarsometatarsus taken for the tibiotarsus, toes for the
+// tarsometatarsus); 0.6 loses a bone of the sample phantom's spread pose.
+constexpr double kShortest = 0.5;
 
 class Namer {
  public:
@@ -86,7 +92,7 @@ class Namer {
     if (!taken(name)) out_.missing.push_back(name + ": " + reason);
   }
   // "" when piece i's length and build allow it to be bone `name`, else why not. Lengths are fractions of the body
-  // length: a limb bone is named only when its piece is at least 0.4 and at most 1.5 times its proportion in a
+  // length: a limb bone is named only when its piece is at least 0.5 and at most 1.5 times its proportion in a
   // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, femur 0.19, tibiotarsus 0.29,
   // tarsometatarsus 0.15 of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"): a
   // shorter piece is a fragment, a longer one holds more than one bone. The humerus, femur, radius and ulna have no
@@ -103,10 +109,10 @@ class Namer {
   static std::string unsided(const std::string& name) {
     return name.size() > 2 && name[1] == '_' ? name.substr(2) : name;
   }
-  // Piece i is shorter than 0.4 of bone `name`'s proportion of the body (see implausible_as): a fragment.
+  // Piece i is shorter than kShortest of bone `name`'s proportion of the body (see implausible_as): a fragment.
   bool fragment_for(int i, const std::string& name) const {
     const auto it = proportion().find(unsided(name));
-    return it != proportion().end() && f(i).length_mm / L_ < 0.4 * it->second;
+    return it != proportion().end() && f(i).length_mm / L_ < kShortest * it->second;
   }
   std::string implausible_as(int i, const std::string& name) const {
     const std::string bone = unsided(name);
@@ -114,9 +120,9 @@ class Namer {
     if (const auto it = proportion().find(bone); it != proportion().end()) {
       // Bones whose rules take the piece at their joint have no shortest length (see above).
       const bool any_length = bone == "humerus" || bone == "femur" || bone == "radius" || bone == "ulna";
-      if (!any_length && fraction < 0.4 * it->second)
+      if (!any_length && fraction < kShortest * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: a fragment (a {} is at least {:.2f})", length, fraction,
-                           bone, 0.4 * it->second);
+                           bone, kShortest * it->second);
       if (fraction > 1.5 * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: more than one bone (a {} is at most {:.2f})", length,
                            fraction, bone, 1.5 * it->second);
@@ -640,7 +646,7 @@ class Namer {
       }
       return;
     }
-    // Two fragments (each shorter than 0.4 of either bone's proportion of the body): which is which cannot be told
+    // Two fragments (each shorter than half of either bone's proportion of the body): which is which cannot be told
     // from their thickness, and they need not be these bones at all (over the phantom family, 16 of 22 such names
     // were wrong: pieces of the humerus, coracoid or hand).
     if (fragment_for(near[0], s + smaller) && fragment_for(near[1], s + smaller) && fragment_for(near[0], s + larger) &&

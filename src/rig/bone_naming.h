@@ -19,7 +19,7 @@
 //    to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
 // missing with that reason rather than guessed from fragments. A limb bone is named only when its piece's length
-// is 0.4 to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
+// is 0.5 to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
 // the cervical vertebrae only when their pieces are alike: a fragment or a merged piece keeps no name, and says why.
 // A fragment at the elbow may be the radius or ulna beside a whole forearm bone, but two fragments there are not
 // told apart.

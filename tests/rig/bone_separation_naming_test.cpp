@@ -319,6 +319,31 @@ TEST(BoneNaming, AFemurInFragmentsStillGivesTheLegBeyondIt) {
   }
 }
 
+// Found on the phantom family: with the tibiotarsus in fragments, the whole tarsometatarsus was the longest
+// piece below the body and was named tibiotarsus, and a toe then the tarsometatarsus. A piece shorter than half a
+// tibiotarsus's proportion of the body is not one: the leg is reported missing from there instead.
+TEST(BoneNaming, AWholeTarsometatarsusIsNotTakenForAFragmentedTibiotarsus) {
+  auto rods = skeleton();
+  for (auto& r : rods) {
+    if (r.name == "l_tibiotarsus") {
+      const dvec3 a = r.a, b = r.b;
+      r.b = glm::mix(a, b, 0.4), r.volume = 150;  // 23 mm of 56
+      rods.push_back({"l_tibiotarsus fragment", glm::mix(a, b, 0.5), glm::mix(a, b, 0.9), 150});
+    }
+    if (r.name == "l_tarsometatarsus") r.a = glm::mix(r.a, r.b, 0.1);  // 25 mm, 0.13 of the body
+  }
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i) {
+    if (rods[i].name == "l_tarsometatarsus" || rods[i].name.rfind("l_tibiotarsus", 0) == 0 ||
+        rods[i].name.rfind("l_toe", 0) == 0)
+      EXPECT_NE(n.names[i], "l_tibiotarsus") << rods[i].name << ": " << n.reasons[i];
+    if (rods[i].name.rfind("l_toe", 0) == 0) EXPECT_NE(n.names[i], "l_tarsometatarsus") << rods[i].name;
+  }
+  EXPECT_TRUE(std::any_of(n.missing.begin(), n.missing.end(), [](const std::string& m) {
+    return m.rfind("l_tibiotarsus: ", 0) == 0;
+  })) << ::testing::PrintToString(n.missing);
+}
+
 // The hand in two pieces: its major and minor metacarpals side by side, the thin minor one nearer the forearm. The
 // larger is the carpometacarpus (the minor one alone would tilt and shift the hand's axis); the minor is left out
 // with its reason.
