@@ -223,62 +223,57 @@ class ElementWalker {
 
   ElementLayout walk() {
     ElementLayout layout;
-    try {
-      // File meta information: group 0002, always explicit VR little endian, right after "DICM".
-      std::uint64_t off = 132;
-      std::string transfer_syntax;
-      const Encoding meta{true, false};
-      std::optional<std::uint16_t> previous_element;
-      while (off + 2 <= size_ && peek_group(off) == 0x0002) {
-        Header h;
-        try {
-          h = header_at(off, meta);
-        } catch (const NotWalkable& e) {
-          // GDCM stops the process on an assertion ("Should not happen") for such a file meta element.
-          broken(fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X})",
-                             off, e.vr[0], e.vr[1]));
-        }
-        check_fits(h);
-        // PS3.5 7.1: a data set's elements come in ascending tag order. A file meta group that starts over (a
-        // second "DICM" and group 0002 inside the first) made GDCM fail an assertion that ends the process.
-        if (previous_element && h.element <= *previous_element)
-          broken(
-              fmt::format("the file meta information element (0002,{:04X}) at byte {} follows (0002,{:04X}); "
-                          "DICOM orders elements by ascending tag",
-                          h.element, off, *previous_element));
-        previous_element = h.element;
-        if (h.element == 0x0010) {
-          transfer_syntax.resize(h.length);
-          read_at(h.value_offset, transfer_syntax.data(), h.length);
-          transfer_syntax = trim(transfer_syntax);
-        }
-        off = h.value_offset + h.length;
-      }
-      if (off >= size_) broken("the file ends after the file meta information; it holds no data set");
-      if (transfer_syntax == "1.2.840.10008.1.2.1.99") return layout;  // deflated: the walker cannot follow
-      Encoding enc{transfer_syntax != "1.2.840.10008.1.2", transfer_syntax == "1.2.840.10008.1.2.2"};
+    // File meta information: group 0002, always explicit VR little endian, right after "DICM".
+    std::uint64_t off = 132;
+    std::string transfer_syntax;
+    const Encoding meta{true, false};
+    std::optional<std::uint16_t> previous_element;
+    while (off + 2 <= size_ && peek_group(off) == 0x0002) {
+      Header h;
       try {
-        walk_elements(off, size_, false, enc, 0, &layout);
+        h = header_at(off, meta);
       } catch (const NotWalkable& e) {
-        if (!enc.explicit_vr || e.vr_offset == 0) throw;
-        // A data set written implicit although its transfer syntax says explicit is read by GDCM; one that is
-        // neither is corrupt, and left to GDCM it may allocate what garbage lengths declare (gigabytes).
-        layout = ElementLayout{};
-        try {
-          walk_elements(off, size_, false, Encoding{false, enc.big_endian}, 0, &layout);
-        } catch (const InvalidInputError& implicit) {
-          const std::string why = implicit.what();
-          const std::size_t after_file = why.find("): ");  // past "<file>: truncated or corrupt ... (N bytes)"
-          broken(fmt::format(
-              "the data element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X}), and read as "
-              "implicit VR the data set is not valid either ({})",
-              e.vr_offset - 4, e.vr[0], e.vr[1], after_file == std::string::npos ? why : why.substr(after_file + 3)));
-        }
+        // GDCM stops the process on an assertion ("Should not happen") for such a file meta element.
+        broken(fmt::format("the file meta information element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X})",
+                           off, e.vr[0], e.vr[1]));
       }
-      layout.validated = true;
-    } catch (const NotWalkable&) {
-      layout = ElementLayout{};
+      check_fits(h);
+      // PS3.5 7.1: a data set's elements come in ascending tag order. A file meta group that starts over (a
+      // second "DICM" and group 0002 inside the first) made GDCM fail an assertion that ends the process.
+      if (previous_element && h.element <= *previous_element)
+        broken(
+            fmt::format("the file meta information element (0002,{:04X}) at byte {} follows (0002,{:04X}); "
+                        "DICOM orders elements by ascending tag",
+                        h.element, off, *previous_element));
+      previous_element = h.element;
+      if (h.element == 0x0010) {
+        transfer_syntax.resize(h.length);
+        read_at(h.value_offset, transfer_syntax.data(), h.length);
+        transfer_syntax = trim(transfer_syntax);
+      }
+      off = h.value_offset + h.length;
     }
+    if (off >= size_) broken("the file ends after the file meta information; it holds no data set");
+    if (transfer_syntax == "1.2.840.10008.1.2.1.99") return layout;  // deflated: the walker cannot follow
+    Encoding enc{transfer_syntax != "1.2.840.10008.1.2", transfer_syntax == "1.2.840.10008.1.2.2"};
+    try {
+      walk_elements(off, size_, false, enc, 0, &layout);
+    } catch (const NotWalkable& e) {
+      // A data set written implicit although its transfer syntax says explicit is read by GDCM; one that is
+      // neither is corrupt, and left to GDCM it may allocate what garbage lengths declare (gigabytes).
+      layout = ElementLayout{};
+      try {
+        walk_elements(off, size_, false, Encoding{false, enc.big_endian}, 0, &layout);
+      } catch (const InvalidInputError& implicit) {
+        const std::string why = implicit.what();
+        const std::size_t after_file = why.find("): ");  // past "<file>: truncated or corrupt ... (N bytes)"
+        broken(fmt::format(
+            "the data element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X}), and read as "
+            "implicit VR the data set is not valid either ({})",
+            e.vr_offset - 4, e.vr[0], e.vr[1], after_file == std::string::npos ? why : why.substr(after_file + 3)));
+      }
+    }
+    layout.validated = true;
     return layout;
   }
 
@@ -389,7 +384,9 @@ class ElementWalker {
                            h.element, h.offset, h.group));
       if (h.group == 0xFFFE) {
         if (until_delimiter && h.element == 0xE00D) return h.value_offset;
-        throw NotWalkable{};  // a stray delimiter: leave the judgement to GDCM
+        // An item tag outside a sequence is corrupt: left to GDCM, the bytes after one were read as a length of
+        // 673 MB and allocated (found by fuzz_dicom).
+        broken(fmt::format("item tag (FFFE,{:04X}) at byte {} outside a sequence", h.element, h.offset));
       }
       const bool pixel_data = top && h.group == 0x7FE0 && h.element == 0x0010;
       if (pixel_data) {

@@ -481,6 +481,20 @@ TEST(DicomSeries, FileMetaGroupOutOfOrderIsAnErrorNotACrash) {
                                    after_ts));
 }
 
+// Also found by fuzzing: an item tag in the data set itself, outside any sequence, was left to GDCM, which read the
+// bytes after it as a length of 673 MB and allocated it.
+TEST(DicomSeries, ItemTagOutsideASequenceIsAnError) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t at = element_offset(bytes, 0x0008, 0x0060);          // Modality, in the data set
+  bytes.insert(at, std::string("\xfe\xff\xed\xfa\x00\x00\x00\x40", 8));  // (FFFE,FAED), length 1 GB
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  const std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg, paths[0].string());
+  EXPECT_CONTAINS(msg, fmt::format("item tag (FFFE,FAED) at byte {} outside a sequence", at));
+}
+
 // Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.
 TEST(DicomSeries, ReservedGroupIsAnError) {
   ScratchDir dir;
