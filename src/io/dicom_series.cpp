@@ -253,6 +253,14 @@ class ElementWalker {
       }
       off = h.value_offset + h.length;
     }
+    // PS3.10 7.1: the file meta information, with its Transfer Syntax UID (type 1), follows "DICM". Without it
+    // GDCM guesses the encoding, and guessed big endian a file's garbage gave a length of 2.5 GB that it
+    // allocated (found by fuzz_dicom).
+    if (!previous_element)
+      broken(fmt::format("no file meta information after 'DICM': group 0002 expected at byte 132, found group {:04X}",
+                         off + 2 <= size_ ? peek_group(off) : 0));
+    if (transfer_syntax.empty())
+      broken("the file meta information has no Transfer Syntax UID (0002,0010), which DICOM requires");
     if (off >= size_) broken("the file ends after the file meta information; it holds no data set");
     if (transfer_syntax == "1.2.840.10008.1.2.1.99") return layout;  // deflated: the walker cannot follow
     Encoding enc{transfer_syntax != "1.2.840.10008.1.2", transfer_syntax == "1.2.840.10008.1.2.2"};

@@ -495,6 +495,26 @@ TEST(DicomSeries, ItemTagOutsideASequenceIsAnError) {
   EXPECT_CONTAINS(msg, fmt::format("item tag (FFFE,FAED) at byte {} outside a sequence", at));
 }
 
+// Also found by fuzzing: a file whose "DICM" is followed by no file meta group, or by one without a transfer
+// syntax, left GDCM to guess the encoding; guessing big endian it allocated a garbage length of 2.5 GB.
+TEST(DicomSeries, FileMetaGroupAndTransferSyntaxAreRequired) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  const std::string original = read_bytes(paths[0]);
+  std::string bytes = original;
+  bytes[132] = '\x02';
+  bytes[133] = '\xf7';  // group F702 where 0002 belongs
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg, paths[0].string());
+  EXPECT_CONTAINS(msg, "no file meta information after 'DICM': group 0002 expected at byte 132, found group F702");
+  bytes = original;
+  bytes[element_offset(bytes, 0x0002, 0x0010) + 2] = '\x11';  // (0002,0010) becomes (0002,0011)
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg, "the file meta information has no Transfer Syntax UID (0002,0010)");
+}
+
 // Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.
 TEST(DicomSeries, ReservedGroupIsAnError) {
   ScratchDir dir;
