@@ -40,6 +40,13 @@ if(IVORYBILL_FUZZ)
     -fno-omit-frame-pointer -Wno-unknown-warning-option)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(IVORYBILL_SANITIZE OR IVORYBILL_FUZZ)
+  # Under AddressSanitizer Eigen aligns its own heap blocks (its test of __SANITIZE_ADDRESS__), while Debian's
+  # Ceres, built without, frees them with plain free(): a matrix resized in ivorybill's code and freed in Ceres's
+  # is then an alloc-dealloc mismatch (ceres::Covariance, rig/hinge_fit.cpp). glibc's malloc is 16-byte
+  # aligned on x86-64, as Eigen needs, so both sides agree on plain malloc.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
 if(IVORYBILL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined)

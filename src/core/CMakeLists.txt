@@ -6,6 +6,7 @@ add_library(ivorybill_core
   memory.cpp
   progress.cpp
   text.cpp
+  tri_mesh.cpp
 )
 target_include_directories(ivorybill_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(ivorybill_core PUBLIC glm::glm fmt::fmt PRIVATE OpenSSL::Crypto)

@@ -459,6 +459,8 @@ nlohmann::json RepairReport::to_json() const {
 RepairResult repair_mesh(const TriMesh& mesh, const RepairOptions& options, const ProgressCallback& progress) {
   if (const std::string problem = options.validate(); !problem.empty()) throw ConfigError("mesh repair: " + problem);
   if (mesh.empty()) throw InvalidInputError("mesh repair: the mesh has no triangles");
+  if (const std::string problem = vertex_index_problem(mesh); !problem.empty())
+    throw InvalidInputError("mesh repair: " + problem);
   const auto t0 = std::chrono::steady_clock::now();
   RepairReport r;
   r.triangles_before = static_cast<std::int64_t>(mesh.triangle_count());

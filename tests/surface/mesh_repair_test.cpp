@@ -256,7 +256,14 @@ TEST(MeshRepair, EmptyAndBadIndices) {
   EXPECT_THROW(repair_mesh(TriMesh{}), InvalidInputError);
   TriMesh m = testing::cube_mesh();
   m.triangles[0][0] = 99;
-  EXPECT_THROW(repair_mesh(m), InvalidInputError);
+  // Refused before anything reads vertex 99 (the volume was measured first: a heap overflow under ASan).
+  try {
+    repair_mesh(m);
+    ADD_FAILURE() << "a vertex index beyond the mesh was repaired";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("triangle 0 has vertex index 99 (the mesh has 8 vertices)"), std::string::npos)
+        << e.what();
+  }
   RepairOptions o;
   o.max_hole_edges = -1;
   EXPECT_THROW(repair_mesh(testing::cube_mesh(), o), ConfigError);
