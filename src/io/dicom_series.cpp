@@ -280,6 +280,14 @@ class ElementWalker {
             "implicit VR the data set is not valid either ({})",
             e.vr_offset - 4, e.vr[0], e.vr[1], after_file == std::string::npos ? why : why.substr(after_file + 3)));
       }
+      // Garbage can be a valid implicit data set by chance (one element whose length reaches the file's end), and
+      // GDCM, reading it as explicit, allocated 841 MB for it (found by fuzz_dicom): only an image, whose Pixel
+      // Data the implicit walk reaches, is taken as written implicit.
+      if (!layout.has_pixel_data)
+        broken(
+            fmt::format("the data element at byte {} has no valid VR (bytes 0x{:02X} 0x{:02X}), and read as "
+                        "implicit VR the data set holds no Pixel Data (7FE0,0010)",
+                        e.vr_offset - 4, e.vr[0], e.vr[1]));
     }
     layout.validated = true;
     return layout;

@@ -74,7 +74,7 @@ class ByteReader {
     if (n > expected_max) fail(fmt::format("{} elements where at most {} fit", n, expected_max));
     need(n * sizeof(T));
     std::vector<T> v(n);
-    std::memcpy(v.data(), bytes_.data() + pos_, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), bytes_.data() + pos_, n * sizeof(T));  // an empty vector's data() may be null
     pos_ += n * sizeof(T);
     return v;
   }

@@ -1,5 +1,6 @@
 #include "io/dicom_series.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -513,6 +514,28 @@ TEST(DicomSeries, FileMetaGroupAndTransferSyntaxAreRequired) {
   ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
   msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
   EXPECT_CONTAINS(msg, "the file meta information has no Transfer Syntax UID (0002,0010)");
+}
+
+// Also found by fuzzing: garbage that reads as a valid implicit VR data set by chance, one element whose length
+// reaches the end of the file, was taken as written implicit, and GDCM, reading it as explicit, allocated 841 MB.
+TEST(DicomSeries, AnImplicitReadingWithoutPixelDataIsNoImage) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t group_length = element_offset(bytes, 0x0002, 0x0000);
+  std::uint32_t meta_bytes = 0;
+  std::memcpy(&meta_bytes, bytes.data() + group_length + 8, 4);
+  const std::size_t data_set = group_length + 12 + meta_bytes;
+  // The first data-set element's VR and length bytes become one implicit length: to the end of the file.
+  const auto rest = static_cast<std::uint32_t>(bytes.size() - data_set - 8);
+  std::memcpy(bytes.data() + data_set + 4, &rest, 4);
+  ASSERT_FALSE(std::isupper(static_cast<unsigned char>(bytes[data_set + 4])) &&
+               std::isupper(static_cast<unsigned char>(bytes[data_set + 5])));  // no VR any more
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  const std::string msg = error_of<InvalidInputError>([&] { read_dicom_series_header(dir.path(), {}); });
+  EXPECT_CONTAINS(msg, paths[0].string());
+  EXPECT_CONTAINS(msg, fmt::format("the data element at byte {} has no valid VR", data_set));
+  EXPECT_CONTAINS(msg, "read as implicit VR the data set holds no Pixel Data (7FE0,0010)");
 }
 
 // Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.
