@@ -25,6 +25,8 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 quick_targets=(ivorybill ivorybill_core_tests ivorybill_io_tests ivorybill_phantom_tests ivorybill_volume_tests
   ivorybill_surface_tests ivorybill_rig_tests ivorybill_motion_tests ivorybill_fem_tests ivorybill_qa_tests
   ivorybill_pipeline_tests ivorybill_cli_tests)
+# The executable notebooks are quick tests too (label notebooks).
+for notebook in notebooks_cpp/*.cpp; do quick_targets+=("notebook_$(basename "$notebook" .cpp)"); done
 read -r -a targets <<<"${SANITIZE_TARGETS:-${quick_targets[*]}}"
 
 if [ ! -f build-asan/build.ninja ]; then
