@@ -384,6 +384,41 @@ class ElementWalker {
                       h.group, h.element, h.offset, h.length, size_));
     }
   }
+  // The image elements GDCM reads as typed attributes (geometry, pixel format, rescale) must carry their VR of
+  // PS3.6 (or UN): GDCM stops the process on an assertion when one does not, e.g. an Image Position (Patient)
+  // written as DT (found by fuzz_dicom).
+  void check_image_vr(const Header& h) const {
+    if (h.vr.empty() || h.vr == "UN") return;  // implicit VR, or explicitly unknown
+    struct Expected {
+      std::uint16_t group, element;
+      const char* vr;
+      const char* keyword;
+    };
+    static constexpr Expected expected[] = {
+        {0x0018, 0x0050, "DS", "SliceThickness"},
+        {0x0018, 0x0088, "DS", "SpacingBetweenSlices"},
+        {0x0020, 0x0013, "IS", "InstanceNumber"},
+        {0x0020, 0x0032, "DS", "ImagePositionPatient"},
+        {0x0020, 0x0037, "DS", "ImageOrientationPatient"},
+        {0x0028, 0x0002, "US", "SamplesPerPixel"},
+        {0x0028, 0x0004, "CS", "PhotometricInterpretation"},
+        {0x0028, 0x0006, "US", "PlanarConfiguration"},
+        {0x0028, 0x0008, "IS", "NumberOfFrames"},
+        {0x0028, 0x0010, "US", "Rows"},
+        {0x0028, 0x0011, "US", "Columns"},
+        {0x0028, 0x0030, "DS", "PixelSpacing"},
+        {0x0028, 0x0100, "US", "BitsAllocated"},
+        {0x0028, 0x0101, "US", "BitsStored"},
+        {0x0028, 0x0102, "US", "HighBit"},
+        {0x0028, 0x0103, "US", "PixelRepresentation"},
+        {0x0028, 0x1052, "DS", "RescaleIntercept"},
+        {0x0028, 0x1053, "DS", "RescaleSlope"},
+    };
+    for (const Expected& e : expected)
+      if (h.group == e.group && h.element == e.element && h.vr != e.vr)
+        broken(fmt::format("{} ({:04X},{:04X}) at byte {} has VR {}; DICOM gives it VR {}", e.keyword, e.group,
+                           e.element, h.offset, h.vr, e.vr));
+  }
   // Elements from `off` up to `end`, or up to an item delimiter when `until_delimiter`. Returns the offset
   // after the last element (after the delimiter).
   std::uint64_t walk_elements(std::uint64_t off, std::uint64_t end, bool until_delimiter, const Encoding& enc,
@@ -404,6 +439,7 @@ class ElementWalker {
         // 673 MB and allocated (found by fuzz_dicom).
         broken(fmt::format("item tag (FFFE,{:04X}) at byte {} outside a sequence", h.element, h.offset));
       }
+      check_image_vr(h);
       const bool pixel_data = top && h.group == 0x7FE0 && h.element == 0x0010;
       if (pixel_data) {
         top->has_pixel_data = true;

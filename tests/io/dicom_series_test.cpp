@@ -538,6 +538,21 @@ TEST(DicomSeries, AnImplicitReadingWithoutPixelDataIsNoImage) {
   EXPECT_CONTAINS(msg, "read as implicit VR the data set holds no Pixel Data (7FE0,0010)");
 }
 
+// Also found by fuzzing: an Image Position (Patient) written with VR DT stopped the process on a GDCM assertion
+// (its typed attribute accepts DS only) when the image was read.
+TEST(DicomSeries, AnImageElementOfTheWrongVrIsAnErrorNotACrash) {
+  ScratchDir dir;
+  auto paths = write_series(dir.path(), {0});
+  std::string bytes = read_bytes(paths[0]);
+  const std::size_t at = element_offset(bytes, 0x0020, 0x0032);
+  ASSERT_EQ(bytes.substr(at + 4, 2), "DS");
+  bytes[at + 5] = 'T';
+  ivorybill::testing::write_bytes(paths[0], bytes.data(), bytes.size());
+  const std::string msg = error_of<InvalidInputError>([&] { read_dicom_series(dir.path(), {}, {}); });
+  EXPECT_CONTAINS(msg, paths[0].string());
+  EXPECT_CONTAINS(msg, fmt::format("ImagePositionPatient (0020,0032) at byte {} has VR DT; DICOM gives it VR DS", at));
+}
+
 // Also found by fuzzing: an element of group FFFF, which DICOM reserves, sent GDCM into the same allocation.
 TEST(DicomSeries, ReservedGroupIsAnError) {
   ScratchDir dir;
