@@ -765,11 +765,9 @@ void orient_anterior(const Grid& grid, const std::vector<std::size_t>& order, co
       volumes, std::max(forward, backward), std::min(forward, backward));
   if (std::max(forward, backward) < 1.5 * std::min(forward, backward))
     warnings.push_back(
-        "the midline end pieces differ little in volume and the midline's reach little at the two "
-        "ends (" +
-        ax.evidence +
-        "): anterior may be reversed; pass landmarks (skull, pygostyle) to "
-        "be sure");
+        fmt::format("the midline's end pieces and its reach both differ little ({}): anterior may be "
+                    "reversed; pass landmarks (skull, pygostyle) to be sure",
+                    ax.evidence));
 }
 
 // 3. Body axes: left from the midsagittal plane, anterior the long principal axis within it (signed by
