@@ -48,6 +48,9 @@ endfunction()
 add_library(ivorybill_test_support STATIC support/test_support.cpp)
 target_include_directories(ivorybill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ivorybill_test_support PUBLIC ivorybill_core GTest::gtest)
+if(IVORYBILL_SANITIZE)
+  target_compile_definitions(ivorybill_test_support PRIVATE IVORYBILL_SANITIZED_BUILD)  # time_limit()
+endif()
 target_compile_definitions(ivorybill_test_support PRIVATE
   IVORYBILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IVORYBILL_BIN="${IVORYBILL_BIN_DIR}/ivorybill")
 

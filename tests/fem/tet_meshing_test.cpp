@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "support/test_support.h"
 #include "surface_fixtures.h"
 
 namespace ivorybill::fem {
@@ -283,7 +284,7 @@ TEST(TetMeshing, FiftyThousandTetSphereTime) {
   expect_quality_mesh(r, enclosed_volume(sphere), "sphere r=10 level 4, a0.5");
   EXPECT_GT(r.quality.tetrahedra, 40000);
   EXPECT_LT(r.quality.tetrahedra, 70000);
-  EXPECT_LT(r.quality.seconds, 5.0);
+  EXPECT_LT(r.quality.seconds, ivorybill::testing::time_limit(5.0));
   std::printf("[ tet mesh ] %lld tets in %.3f s (TetGen %.3f s); target <= 5 s\n",
               static_cast<long long>(r.quality.tetrahedra), r.quality.seconds, r.quality.tetgen_seconds);
 }

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "phantom_test_util.h"
+#include "support/test_support.h"
 
 using namespace ivorybill;
 using namespace ivorybill::phantom;
@@ -383,7 +384,7 @@ TEST(PhantomTiny, QuickEnoughForTests) {
   std::printf("[tiny] make_phantom %.3f s\n", s);
   // A guard against a hang or an accidental O(n^2), not a benchmark: measured 0.64 s alone and 5.3 s beside two
   // builds on a shared machine.
-  EXPECT_LT(s, 10.0);
+  EXPECT_LT(s, ivorybill::testing::time_limit(10.0));
 }
 
 TEST(PhantomTiny, ProgressAndCancel) {

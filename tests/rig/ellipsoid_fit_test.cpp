@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "rig/sphere_fit.h"
+#include "support/test_support.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -63,7 +64,7 @@ TEST(EllipsoidFit, RecoversAnEggShapedHead) {
   EXPECT_NEAR(r.rms_residual_mm, 0.1, 0.015);
   // A guard against a hang or an accidental O(n^2), not a benchmark: measured 3-23 ms, so 500 ms (over 20x) leaves
   // room for a loaded shared machine.
-  EXPECT_LT(r.solve_ms, 500.0);
+  EXPECT_LT(r.solve_ms, ivorybill::testing::time_limit(500.0));
   // The sphere fit on the same patch misplaces the centre by far more.
   const SphereFitResult s = fit_sphere(pts);
   EXPECT_GT(glm::length(s.centre() - c), 10.0 * err);

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "support/test_support.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -53,7 +54,7 @@ TEST(HingeFit, RecoversTheAxisOfAPartialCylinder) {
   EXPECT_LT(angle_deg(r.axis, d), 4.0 * r.axis_sd_deg);
   // A guard against a hang or an accidental O(n^2), not a benchmark: measured 3-23 ms, so 500 ms (over 20x) leaves
   // room for a loaded shared machine.
-  EXPECT_LT(r.solve_ms, 500.0);
+  EXPECT_LT(r.solve_ms, ivorybill::testing::time_limit(500.0));
   std::printf(
       "hinge (cylinder) fit: 2500 points, %.2f ms, axis error %.3f deg (sd %.3f), point error "
       "%.4f mm (sd %.4f)\n",

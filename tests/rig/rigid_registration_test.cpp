@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "support/test_support.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -91,7 +92,7 @@ TEST(RigidRegistration, StartsFromTheGivenTransform) {
   EXPECT_LT(glm::length(r.transform.translation - truth.translation), 0.1);
   // A guard against a hang or an accidental O(n^2), not a benchmark: measured 36 ms with a start, so 1 s (over 25x)
   // leaves room for a loaded shared machine.
-  EXPECT_LT(r.solve_ms, 1000.0);
+  EXPECT_LT(r.solve_ms, ivorybill::testing::time_limit(1000.0));
 }
 
 TEST(RigidRegistration, FailuresNameTheBone) {

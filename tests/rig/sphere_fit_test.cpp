@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "support/test_support.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -57,7 +58,7 @@ TEST(SphereFit, RecoversTheCentreOfANoisyCap) {
   // A guard against a hang or an accidental O(n^2), not a benchmark: measured 3-23 ms, so 500 ms (over 20x) leaves
   // room for a loaded shared machine.
   EXPECT_LT(ms, 500.0);
-  EXPECT_LT(r.solve_ms, 500.0);
+  EXPECT_LT(r.solve_ms, ivorybill::testing::time_limit(500.0));
   std::printf("sphere fit: 2000 points, %.2f ms, error %.4f mm, sd %.4f mm\n", r.solve_ms, glm::length(r.centre() - c),
               r.estimate.sd_mm());
 }

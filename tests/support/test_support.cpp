@@ -24,7 +24,9 @@ ScratchDir::~ScratchDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
-void write_text(const std::filesystem::path& path, const std::string& text) { write_bytes(path, text.data(), text.size()); }
+void write_text(const std::filesystem::path& path, const std::string& text) {
+  write_bytes(path, text.data(), text.size());
+}
 
 void write_bytes(const std::filesystem::path& path, const void* data, std::size_t bytes) {
   std::filesystem::create_directories(path.parent_path());
@@ -53,6 +55,14 @@ CommandResult run_command(const std::string& command_line) {
   int status = ::pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return result;
+}
+
+double time_limit(double limit) {
+#ifdef IVORYBILL_SANITIZED_BUILD
+  return 15.0 * limit;
+#else
+  return limit;
+#endif
 }
 
 }  // namespace ivorybill::testing
