@@ -73,6 +73,12 @@ LabelMap compute_mask(const Volume& hu, const MaskSettings& settings, const Labe
     for (auto v : m.voxels) n += v != 0;
     return n;
   };
+  // What follows works on the thresholded voxels' bounding box: a specimen fills a fraction of the field (a quarter of
+  // the thesis-size phantom's). Its margin is the final crop's (below), two voxels; one would do for hole filling: the
+  // background outside the box is one piece that reaches the volume's border and touches the margin all round, so
+  // the holes are those of the whole volume. Opening and closing reach farther, so with them the whole mask is kept.
+  if (settings.close_radius_mm == 0 && settings.open_radius_mm == 0)
+    if (const auto box = volume::nonzero_bounds(mask, 2)) mask = volume::crop(mask, *box);
   metrics["threshold_hu"] = threshold;
   metrics["thresholded_mm3"] = static_cast<double>(count(mask)) * voxel_mm3;
   if (settings.close_radius_mm > 0) mask = volume::close_mask(mask, settings.close_radius_mm, progress);
@@ -80,6 +86,10 @@ LabelMap compute_mask(const Volume& hu, const MaskSettings& settings, const Labe
   if (settings.fill_holes)
     metrics["holes_filled_mm3"] = static_cast<double>(volume::fill_holes(mask, progress)) * voxel_mm3;
   volume::IslandRemoval islands = volume::remove_small_components(mask, settings.min_island_mm3, progress);
+  // The pieces' boxes in the volume's voxels, as a user finds them in the scan.
+  const volume::IndexBox at = volume::box_in(hu.geometry, mask.geometry);
+  for (volume::ComponentStats& c : islands.components)
+    for (int a = 0; a < 3; ++a) c.bbox_min[a] += at.lo[a], c.bbox_max[a] += at.lo[a];
   metrics["islands"] = islands.to_json();
   const std::int64_t kept = count(mask);
   if (kept == 0)
@@ -88,17 +98,20 @@ LabelMap compute_mask(const Volume& hu, const MaskSettings& settings, const Labe
   metrics["mask_mm3"] = static_cast<double>(kept) * voxel_mm3;
   // Kept over the specimen's bounding box only; two voxels of margin hold the blurred edge that the
   // isosurface interpolates.
-  const volume::IndexBox box = *volume::nonzero_bounds(mask, 2);
+  LabelMap cropped = volume::crop(mask, *volume::nonzero_bounds(mask, 2));
+  std::vector<std::uint8_t>().swap(mask.voxels);
+  const volume::IndexBox box = volume::box_in(hu.geometry, cropped.geometry);  // in the volume's voxels
+  // Its origin from the volume's own, as one crop of it gives (two crops in a row round differently in the last
+  // bits, and the volume cropped to `box` must lie on the mask's grid exactly).
+  cropped.geometry.origin = hu.geometry.index_to_physical(glm::dvec3(box.lo[0], box.lo[1], box.lo[2]));
   metrics["bounding_box_voxels"] = {{"first", box.lo}, {"end", box.hi}};
-  if (!settings.solid) return volume::crop(mask, box);
+  if (!settings.solid) return cropped;
   // The cavities are filled after cropping: each bone is filled on a grid of its own around it, and no cavity
   // reaches beyond the bone's box.
   volume::BoneCavityFillOptions fill;
   fill.max_gap_mm = settings.solid_max_gap_mm;
   fill.min_enclosure = settings.solid_min_enclosure;
   if (const std::string e = fill.validate(); !e.empty()) throw ConfigError(fmt::format("{}.solid_{}", artifact, e));
-  LabelMap cropped = volume::crop(mask, box);
-  std::vector<std::uint8_t>().swap(mask.voxels);
   for (std::uint8_t& v : cropped.voxels) v = v ? volume::kBoneMaterial : 0;
   nlohmann::json pneumatic = with_pneumatic_cavities(volume::crop(hu, box), cropped);
   volume::BoneCavityFill solid = volume::fill_bone_cavities(cropped, fill, progress);
