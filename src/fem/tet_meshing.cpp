@@ -56,7 +56,8 @@ std::string tetgen_failure(int code) {
 // The closedness TetGen needs for a volume: every undirected edge in exactly two triangles.
 void check_surface(const TriMesh& s) {
   if (s.empty()) throw InvalidInputError("tetrahedralize_surface: the surface has no triangles");
-  const auto n = static_cast<std::int64_t>(s.vertices.size());
+  if (const std::string problem = vertex_index_problem(s); !problem.empty())
+    throw InvalidInputError("tetrahedralize_surface: " + problem);
   for (std::size_t v = 0; v < s.vertices.size(); ++v)
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(s.vertices[v][k]))
@@ -64,10 +65,6 @@ void check_surface(const TriMesh& s) {
   std::map<std::pair<std::int32_t, std::int32_t>, int> edge_uses;
   for (std::size_t f = 0; f < s.triangles.size(); ++f) {
     const auto& t = s.triangles[f];
-    for (int k = 0; k < 3; ++k)
-      if (t[k] < 0 || t[k] >= n)
-        throw InvalidInputError(fmt::format(
-            "tetrahedralize_surface: triangle {} refers to vertex {}; the surface has {} vertices", f, t[k], n));
     if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0])
       throw InvalidInputError(
           fmt::format("tetrahedralize_surface: triangle {} repeats a vertex ({}, {}, {})", f, t[0], t[1], t[2]));

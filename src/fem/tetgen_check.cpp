@@ -55,12 +55,8 @@ nlohmann::json TetgenCheckResult::to_json() const {
 TetgenCheckResult tetgen_check(const TriMesh& mesh, const TetgenCheckOptions& options,
                                const ProgressCallback& progress) {
   if (mesh.empty()) throw InvalidInputError("TetGen check: the mesh has no triangles");
-  const auto n = static_cast<std::int64_t>(mesh.vertices.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int k = 0; k < 3; ++k)
-      if (mesh.triangles[f][k] < 0 || mesh.triangles[f][k] >= n)
-        throw InvalidInputError(fmt::format("TetGen check: triangle {} refers to vertex {}; the mesh has {} vertices",
-                                            f, mesh.triangles[f][k], n));
+  if (const std::string problem = vertex_index_problem(mesh); !problem.empty())
+    throw InvalidInputError("TetGen check: " + problem);
   TetgenCheckResult r;
   report_progress(progress, "TetGen check", 0.0);
   {

@@ -91,11 +91,8 @@ TriMesh from_polydata(vtkPolyData* pd, const std::filesystem::path& file) {
 void check_mesh(const std::filesystem::path& path, const TriMesh& mesh) {
   if (mesh.empty())
     throw InvalidInputError(fmt::format("{}: refusing to write an empty mesh (no triangles)", path.string()));
-  const auto nv = static_cast<std::int64_t>(mesh.vertices.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (std::int32_t v : mesh.triangles[f])
-      if (v < 0 || v >= nv)
-        throw InvalidInputError(fmt::format("{}: triangle {} refers to vertex {} of {}", path.string(), f, v, nv));
+  if (const std::string problem = vertex_index_problem(mesh); !problem.empty())
+    throw InvalidInputError(fmt::format("{}: {}", path.string(), problem));
 }
 
 // Buffered output through AtomicFileWriter: one write per few MB instead of one per number.

@@ -263,10 +263,8 @@ const std::vector<ArtifactCodec>& codecs() {
           TriMesh m;
           m.vertices = r.array<glm::dvec3>(r.remaining() / sizeof(glm::dvec3));
           m.triangles = r.array<std::array<std::int32_t, 3>>(r.remaining() / sizeof(std::array<std::int32_t, 3>));
-          for (const auto& t : m.triangles)
-            for (auto i : t)
-              if (i < 0 || static_cast<std::size_t>(i) >= m.vertices.size())
-                throw InvalidInputError("cached mesh: a triangle indexes a vertex that does not exist");
+          if (const std::string problem = vertex_index_problem(m); !problem.empty())
+            throw InvalidInputError("cached mesh: " + problem);
           return m;
         }));
     v.push_back(codec<Plane>(
@@ -373,10 +371,8 @@ const std::vector<ArtifactCodec>& codecs() {
             b.mesh.vertices = r.array<glm::dvec3>(r.remaining() / sizeof(glm::dvec3));
             b.mesh.triangles =
                 r.array<std::array<std::int32_t, 3>>(r.remaining() / sizeof(std::array<std::int32_t, 3>));
-            for (const auto& t : b.mesh.triangles)
-              for (auto i : t)
-                if (i < 0 || static_cast<std::size_t>(i) >= b.mesh.vertices.size())
-                  throw InvalidInputError("cached bone mesh: a triangle indexes a vertex that does not exist");
+            if (const std::string problem = vertex_index_problem(b.mesh); !problem.empty())
+              throw InvalidInputError("cached bone mesh: " + problem);
           }
           return bones;
         }));

@@ -73,13 +73,9 @@ double corner_angle(const dvec3& at, const dvec3& u, const dvec3& v) {
 
 MeshDistanceField::MeshDistanceField(const TriMesh& mesh) {
   if (mesh.empty()) throw InvalidInputError("mesh distance: the target mesh has no triangles");
+  if (const std::string problem = vertex_index_problem(mesh); !problem.empty())
+    throw InvalidInputError("mesh distance: " + problem);
   const std::size_t nf = mesh.triangles.size(), nv = mesh.vertices.size();
-  for (std::size_t f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k)
-      if (mesh.triangles[f][k] < 0 || static_cast<std::size_t>(mesh.triangles[f][k]) >= nv)
-        throw InvalidInputError(
-            fmt::format("mesh distance: triangle {} refers to vertex {}, but the mesh has {} vertices", f,
-                        mesh.triangles[f][k], nv));
   triangles_ = mesh.triangles;
 
   // Pseudo-normals: faces, angle-weighted vertex sums, and edge sums of the two adjacent faces.

@@ -42,16 +42,9 @@ void to_soup(const TriMesh& mesh, std::vector<Point>& points, std::vector<Polygo
   points.reserve(mesh.vertices.size());
   for (const auto& p : mesh.vertices) points.emplace_back(p.x, p.y, p.z);
   polygons.reserve(mesh.triangles.size());
-  const auto n = static_cast<std::int64_t>(mesh.vertices.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const auto& t = mesh.triangles[f];
-    for (int k = 0; k < 3; ++k)
-      if (t[k] < 0 || t[k] >= n)
-        throw InvalidInputError(
-            fmt::format("mesh repair: triangle {} refers to vertex {}; the mesh has {} vertices", f, t[k], n));
+  for (const auto& t : mesh.triangles)  // indices checked by repair_mesh (vertex_index_problem)
     polygons.push_back(
         {static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2])});
-  }
 }
 
 TriMesh from_mesh(Mesh& m) {

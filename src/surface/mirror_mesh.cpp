@@ -22,6 +22,8 @@ TriMesh reflect_mesh(const TriMesh& mesh, const Plane& plane) {
 
 TriMesh mirror_half(const TriMesh& mesh, const Plane& plane_in, KeepSide keep, const MirrorHalfOptions& options) {
   if (mesh.empty()) throw InvalidInputError("mirror: the mesh has no triangles");
+  if (const std::string problem = vertex_index_problem(mesh); !problem.empty())
+    throw InvalidInputError("mirror: " + problem);
   if (!(options.snap_mm >= 0.0)) throw ConfigError(fmt::format("mirror: snap_mm {} must be >= 0", options.snap_mm));
   const double nl = glm::length(plane_in.normal);
   if (!(nl > 0.0) || !std::isfinite(nl)) throw InvalidInputError("mirror: the plane normal is zero or not finite");
@@ -63,9 +65,6 @@ TriMesh mirror_half(const TriMesh& mesh, const Plane& plane_in, KeepSide keep, c
   };
 
   for (const auto& tri : mesh.triangles) {
-    for (int k = 0; k < 3; ++k)
-      if (tri[k] < 0 || static_cast<std::size_t>(tri[k]) >= nv)
-        throw InvalidInputError(fmt::format("mirror: a triangle refers to vertex {}, but the mesh has {} vertices", tri[k], nv));
     if (d[tri[0]] <= 0.0 && d[tri[1]] <= 0.0 && d[tri[2]] <= 0.0) continue;  // nothing strictly on the kept side
     // Sutherland-Hodgman against d >= 0: at most four corners.
     std::int32_t poly[4];
