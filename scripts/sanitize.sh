@@ -18,7 +18,11 @@ export CCACHE_DIR="${SANITIZE_CCACHE_DIR:-$HOME/.cache/ccache-sanitize}"
 export CCACHE_MAXSIZE="${SANITIZE_CCACHE_MAXSIZE:-8G}"
 root="$PWD"
 # Also set for the build: gtest_discover_tests runs each test program once to list its tests.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:halt_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:check_initialization_order=1"
+# intercept_tls_get_addr=0: gcc 12's runtime takes a dynamic TLS block whose address is 16 past a page boundary
+# for one with a pre-2.25 glibc header and reads the two words before it as a range; LeakSanitizer's tracer then
+# scans garbage and dies ("Tracer caught signal 11") at exit. Mesa's llvmpipe threads in the rendering tests
+# hit it whenever their blocks happen to land there. Fixed in the runtime of GCC 14 and LLVM 17.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:halt_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:check_initialization_order=1:intercept_tls_get_addr=0"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 
