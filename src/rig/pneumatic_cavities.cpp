@@ -45,12 +45,14 @@ struct CavityWall {
   bool bone_near = false;
 };
 
-CavityWall cavity_wall(const Volume& hu, const LabelMap& bone_mask, const std::vector<std::int32_t>& component,
-                       std::int32_t c, const std::vector<std::size_t>& cavity, const PneumaticCavityOptions& o,
-                       std::vector<std::uint8_t>& mark) {
+// `mark` is all kUnmarked on entry and on return; while it runs it tells the cavity's own voxels from its wall's
+// (a whole-volume component index would cost four bytes a voxel, the largest array of the bone_mask stage).
+CavityWall cavity_wall(const Volume& hu, const LabelMap& bone_mask, const std::vector<std::size_t>& cavity,
+                       const PneumaticCavityOptions& o, std::vector<std::uint8_t>& mark) {
   const ImageGeometry& g = hu.geometry;
   const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
-  enum : std::uint8_t { kUnmarked = 0, kShell = 1, kOuter = 2 };
+  enum : std::uint8_t { kUnmarked = 0, kShell = 1, kOuter = 2, kCavity = 3 };
+  for (const std::size_t v : cavity) mark[v] = kCavity;
   CavityWall w;
   const int reach = std::max({1, o.wall_search_voxels, o.wall_voxels});
   for (const std::size_t v : cavity) {
@@ -62,7 +64,7 @@ CavityWall cavity_wall(const Volume& hu, const LabelMap& bone_mask, const std::v
           const std::int64_t a = i + di, b = j + dj, cc = k + dk;
           if (a < 0 || b < 0 || cc < 0 || a >= ni || b >= nj || cc >= nk) continue;
           const std::size_t q = g.linear_index(a, b, cc);
-          if (component[q] == c) continue;
+          if (mark[q] == kCavity) continue;
           const std::int64_t cheb = std::max({std::abs(di), std::abs(dj), std::abs(dk)});
           if (bone_mask.voxels[q] && cheb <= o.wall_search_voxels) w.bone_near = true;
           if (cheb > 1) {
@@ -80,6 +82,7 @@ CavityWall cavity_wall(const Volume& hu, const LabelMap& bone_mask, const std::v
   }
   for (const std::size_t q : w.shell) mark[q] = kUnmarked;
   for (const std::size_t q : w.outer) mark[q] = kUnmarked;
+  for (const std::size_t v : cavity) mark[v] = kUnmarked;
   return w;
 }
 
@@ -115,7 +118,6 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
     const double mm3 = static_cast<double>(size[c]) * voxel_mm3;
     sized[c] = mm3 >= o.min_cavity_mm3 && mm3 <= o.max_cavity_mm3;
   }
-  const std::vector<std::int32_t> component = volume::voxel_components(runs);
   const std::vector<std::vector<std::size_t>> cavities = volume::component_voxels(runs, sized);
   std::vector<std::uint8_t> mark(hu.voxels.size(), 0);
   auto add = [&](std::size_t v) {
@@ -123,7 +125,7 @@ PneumaticCavityResult fill_pneumatic_cavities(const Volume& hu, const LabelMap& 
   };
   for (std::size_t c = 0; c < cavities.size(); ++c) {
     if (!sized[c]) continue;
-    CavityWall wall = cavity_wall(hu, bone_mask, component, static_cast<std::int32_t>(c), cavities[c], o, mark);
+    CavityWall wall = cavity_wall(hu, bone_mask, cavities[c], o, mark);
     auto& w = wall.hu_of_shell;
     std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2), w.end());
     const double median = w.empty() ? -1e9 : w[w.size() / 2];

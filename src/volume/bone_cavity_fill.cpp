@@ -77,58 +77,64 @@ struct RadiusOutcome {
   int accepted = 0, rejected = 0;
 };
 
+// The masks of one radius on a piece's grid, reused from radius to radius: a fresh set each time costs about as
+// much in page faults as the work on it.
+struct RadiusMasks {
+  explicit RadiusMasks(const LabelMap& piece)
+      : centres(like(piece)), outside_centres(like(piece)), exterior(like(piece)), leftover(like(piece)) {}
+  LabelMap centres, outside_centres, exterior, leftover;
+};
+
 // Step 2 at one radius: marks the accepted cavity voxels of the piece in `cavity`.
 RadiusOutcome cavities_at_radius(const LabelMap& piece, const std::vector<float>& d2_to_piece, double radius_mm,
-                                 double min_enclosure, LabelMap& cavity) {
+                                 double min_enclosure, RadiusMasks& m, LabelMap& cavity) {
   const IndexBox whole{{0, 0, 0}, piece.geometry.dims};
   const float r2 = static_cast<float>(radius_mm * radius_mm);
   const std::size_t n = piece.voxels.size();
   // Ball centres (background farther than r from the piece) and, among them, the ones reachable from outside.
-  LabelMap centres = like(piece);
-  for (std::size_t v = 0; v < n; ++v) centres.voxels[v] = d2_to_piece[v] > r2;
-  const RunLabelling centre_runs = label_runs(centres, true, Connectivity::faces6);
-  const std::vector<std::uint8_t> outside_component = border_components(centre_runs);
-  const std::vector<std::int32_t> centre_component = voxel_components(centre_runs);
-  LabelMap outside_centres = like(piece);
-  for (std::size_t v = 0; v < n; ++v)
-    outside_centres.voxels[v] =
-        centre_component[v] >= 0 && outside_component[static_cast<std::size_t>(centre_component[v])];
+  for (std::size_t v = 0; v < n; ++v) m.centres.voxels[v] = d2_to_piece[v] > r2;
+  const RunLabelling centre_runs = label_runs(m.centres, true, Connectivity::faces6);
+  std::fill(m.outside_centres.voxels.begin(), m.outside_centres.voxels.end(), std::uint8_t{0});
+  paint_components(centre_runs, border_components(centre_runs), 1, m.outside_centres.voxels);
   // The exterior at scale r: every voxel within r of an outside ball centre.
   const std::vector<float> d2_to_outside =
-      squared_distance_mm2(outside_centres, DistanceSites::foreground, whole, BeyondBox::no_sites);
-  LabelMap exterior = like(piece);
-  LabelMap leftover = like(piece);
+      squared_distance_mm2(m.outside_centres, DistanceSites::foreground, whole, BeyondBox::no_sites);
   for (std::size_t v = 0; v < n; ++v) {
-    exterior.voxels[v] = d2_to_outside[v] <= r2;
-    leftover.voxels[v] = !piece.voxels[v] && !exterior.voxels[v];
+    m.exterior.voxels[v] = d2_to_outside[v] <= r2;
+    m.leftover.voxels[v] = !piece.voxels[v] && !m.exterior.voxels[v];
   }
-  const RunLabelling left_runs = label_runs(leftover, true, Connectivity::faces6);
-  const std::vector<std::int32_t> left_component = voxel_components(left_runs);
-  const std::size_t count = left_runs.component_count;
+  // Per leftover component: whether it holds a ball centre, and its boundary faces to the piece and to the
+  // exterior. Counted run by run; a face between two voxels of a run is between leftover voxels and counts neither.
+  const RunLabelling left = label_runs(m.leftover, true, Connectivity::faces6);
+  const std::size_t count = left.component_count;
   std::vector<std::uint8_t> has_centre(count, 0);
   std::vector<std::int64_t> faces_bone(count, 0), faces_open(count, 0);
-  const ImageGeometry& g = piece.geometry;
-  const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
-  const std::int64_t step[3] = {1, ni, ni * nj};
-  for (std::int64_t k = 0; k < nk; ++k)
-    for (std::int64_t j = 0; j < nj; ++j)
-      for (std::int64_t i = 0; i < ni; ++i) {
-        const std::size_t v = g.linear_index(i, j, k);
-        const std::int32_t c = left_component[v];
-        if (c < 0) continue;
-        if (centres.voxels[v]) has_centre[static_cast<std::size_t>(c)] = 1;
-        const std::int64_t at[3] = {i, j, k};
-        for (int a = 0; a < 3; ++a)
-          for (int sign : {-1, 1}) {
-            const std::int64_t x = at[a] + sign;
-            if (x < 0 || x >= g.dims[a]) continue;
-            const std::size_t w = static_cast<std::size_t>(static_cast<std::int64_t>(v) + sign * step[a]);
-            if (piece.voxels[w])
-              ++faces_bone[static_cast<std::size_t>(c)];
-            else if (exterior.voxels[w])
-              ++faces_open[static_cast<std::size_t>(c)];
-          }
+  const std::int64_t ni = left.ni, nj = left.nj, nk = left.nk;
+  for (std::int64_t row = 0; row < nj * nk; ++row) {
+    const std::int64_t j = row % nj, k = row / nj;
+    for (std::int64_t r = left.row_first[row]; r < left.row_first[row + 1]; ++r) {
+      const std::size_t c = left.component[r];
+      auto face = [&](std::size_t w) {
+        if (piece.voxels[w])
+          ++faces_bone[c];
+        else if (m.exterior.voxels[w])
+          ++faces_open[c];
+      };
+      const std::int64_t i0 = left.runs[r].i0, i1 = left.runs[r].i1;
+      const auto first = static_cast<std::size_t>(row * ni + i0);
+      if (i0 > 0) face(first - 1);
+      if (i1 < ni) face(first + static_cast<std::size_t>(i1 - i0));
+      for (std::int64_t i = i0; i < i1; ++i) {
+        const auto v = static_cast<std::size_t>(row * ni + i);
+        if (m.centres.voxels[v]) has_centre[c] = 1;
+        const auto row_step = static_cast<std::size_t>(ni), slice_step = static_cast<std::size_t>(ni * nj);
+        if (j > 0) face(v - row_step);
+        if (j < nj - 1) face(v + row_step);
+        if (k > 0) face(v - slice_step);
+        if (k < nk - 1) face(v + slice_step);
       }
+    }
+  }
   RadiusOutcome out;
   std::vector<std::uint8_t> accept(count, 0);
   for (std::size_t c = 0; c < count; ++c) {
@@ -140,8 +146,7 @@ RadiusOutcome cavities_at_radius(const LabelMap& piece, const std::vector<float>
     else
       ++out.rejected;
   }
-  for (std::size_t v = 0; v < n; ++v)
-    if (left_component[v] >= 0 && accept[static_cast<std::size_t>(left_component[v])]) cavity.voxels[v] = 1;
+  paint_components(left, accept, 1, cavity.voxels);
   return out;
 }
 
@@ -188,8 +193,9 @@ BoneCavityFill fill_bone_cavities(const LabelMap& material, const BoneCavityFill
     if (!r.radii_mm.empty()) {
       const std::vector<float> d2 = squared_distance_mm2(piece, DistanceSites::foreground,
                                                          IndexBox{{0, 0, 0}, piece.geometry.dims}, BeyondBox::no_sites);
+      RadiusMasks masks(piece);
       for (const double radius : r.radii_mm) {
-        const RadiusOutcome out = cavities_at_radius(piece, d2, radius, o.min_enclosure, cavity);
+        const RadiusOutcome out = cavities_at_radius(piece, d2, radius, o.min_enclosure, masks, cavity);
         r.cavities_accepted += out.accepted;
         r.cavities_rejected += out.rejected;
       }

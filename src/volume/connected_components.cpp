@@ -170,6 +170,16 @@ std::vector<std::uint8_t> border_components(const RunLabelling& l) {
   return out;
 }
 
+void paint_components(const RunLabelling& l, const std::vector<std::uint8_t>& wanted, std::uint8_t value,
+                      std::vector<std::uint8_t>& out) {
+  tbb::parallel_for(std::int64_t{0}, l.nk, [&](std::int64_t k) {
+    for (std::int64_t row = k * l.nj; row < (k + 1) * l.nj; ++row)
+      for (std::int64_t r = l.row_first[row]; r < l.row_first[row + 1]; ++r)
+        if (wanted[l.component[r]])
+          std::fill_n(out.begin() + row * l.ni + l.runs[r].i0, l.runs[r].i1 - l.runs[r].i0, value);
+  });
+}
+
 std::vector<std::vector<std::size_t>> component_voxels(const RunLabelling& l, const std::vector<std::uint8_t>& wanted) {
   std::vector<std::vector<std::size_t>> out(l.component_count);
   for (std::int64_t row = 0; row < l.nj * l.nk; ++row)

@@ -45,6 +45,10 @@ std::vector<std::int32_t> voxel_components(const RunLabelling& l);
 std::vector<std::int64_t> component_voxel_counts(const RunLabelling& l);
 // Per component 1 when one of its voxels lies on a face of the volume (the component reaches outside).
 std::vector<std::uint8_t> border_components(const RunLabelling& l);
+// Sets `value` on the voxels of every component c with wanted[c] != 0 (`out` holds the labelled map's voxel
+// count; the other voxels keep theirs): a mask of chosen components without a per-voxel component array.
+void paint_components(const RunLabelling& l, const std::vector<std::uint8_t>& wanted, std::uint8_t value,
+                      std::vector<std::uint8_t>& out);
 // The voxels (linear index, increasing) of each component c with wanted[c] != 0; the other lists stay empty.
 std::vector<std::vector<std::size_t>> component_voxels(const RunLabelling& l, const std::vector<std::uint8_t>& wanted);
 

@@ -152,5 +152,21 @@ TEST(ConnectedComponents, VoxelMapsCountsBorderAndVoxelLists) {
                                                 m.geometry.linear_index(4, 3, 2), m.geometry.linear_index(5, 3, 2)}));
 }
 
+TEST(ConnectedComponents, PaintsTheChosenComponentsOnly) {
+  LabelMap m = empty_mask({8, 6, 5});
+  fill_box(m, {0, 0, 0}, {1, 1, 1});
+  fill_box(m, {4, 2, 2}, {5, 3, 2});
+  const RunLabelling l = label_runs(m, true, Connectivity::full26);
+  std::vector<std::uint8_t> out(m.voxels.size(), 9);  // voxels outside the chosen component keep their value
+  paint_components(l, {0, 1}, 3, out);
+  const std::vector<std::int32_t> c = voxel_components(l);
+  std::size_t painted = 0;
+  for (std::size_t v = 0; v < out.size(); ++v) {
+    EXPECT_EQ(out[v], c[v] == 1 ? 3 : 9) << v;
+    painted += out[v] == 3;
+  }
+  EXPECT_EQ(painted, 4u);
+}
+
 }  // namespace
 }  // namespace ivorybill::volume
