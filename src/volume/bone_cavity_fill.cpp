@@ -85,24 +85,45 @@ struct RadiusMasks {
   LabelMap centres, outside_centres, exterior, leftover;
 };
 
-// Step 2 at one radius: marks the accepted cavity voxels of the piece in `cavity`.
-RadiusOutcome cavities_at_radius(const LabelMap& piece, const std::vector<float>& d2_to_piece, double radius_mm,
-                                 double min_enclosure, RadiusMasks& m, LabelMap& cavity) {
-  const IndexBox whole{{0, 0, 0}, piece.geometry.dims};
+// Step 2 at one radius: marks the accepted cavity voxels of the piece in `cavity`. `piece_box`: the piece's
+// bounding box on its grid.
+RadiusOutcome cavities_at_radius(const LabelMap& piece, const IndexBox& piece_box, const std::vector<float>& d2_to_piece,
+                                 double radius_mm, double min_enclosure, RadiusMasks& m, LabelMap& cavity) {
+  const ImageGeometry& g = piece.geometry;
   const float r2 = static_cast<float>(radius_mm * radius_mm);
   const std::size_t n = piece.voxels.size();
   // Ball centres (background farther than r from the piece) and, among them, the ones reachable from outside.
   for (std::size_t v = 0; v < n; ++v) m.centres.voxels[v] = d2_to_piece[v] > r2;
   const RunLabelling centre_runs = label_runs(m.centres, true, Connectivity::faces6);
+  const std::vector<std::uint8_t> outside_component = border_components(centre_runs);
+  // A cavity candidate holds a ball centre that cannot get out (an outside centre is exterior itself). Without
+  // one there is nothing to find at this radius, and the distance transform below, most of the cost, is skipped.
+  if (std::all_of(outside_component.begin(), outside_component.end(), [](std::uint8_t o) { return o != 0; }))
+    return {};
   std::fill(m.outside_centres.voxels.begin(), m.outside_centres.voxels.end(), std::uint8_t{0});
-  paint_components(centre_runs, border_components(centre_runs), 1, m.outside_centres.voxels);
-  // The exterior at scale r: every voxel within r of an outside ball centre.
-  const std::vector<float> d2_to_outside =
-      squared_distance_mm2(m.outside_centres, DistanceSites::foreground, whole, BeyondBox::no_sites);
-  for (std::size_t v = 0; v < n; ++v) {
-    m.exterior.voxels[v] = d2_to_outside[v] <= r2;
-    m.leftover.voxels[v] = !piece.voxels[v] && !m.exterior.voxels[v];
+  paint_components(centre_runs, outside_component, 1, m.outside_centres.voxels);
+  // The exterior at scale r: every voxel within r of an outside ball centre. Its distance transform runs over
+  // the piece's box grown by 2 r and two voxels only. A voxel beyond that box is farther than r from the piece
+  // along one axis, as is every voxel from it to the grid's border along that axis: it is an outside centre,
+  // exterior itself. A voxel in the box within r of one beyond it lies farther than r from the piece along that
+  // axis too, so it is an outside centre of the box, at distance 0. Sites beyond the box change nothing.
+  IndexBox box;
+  for (int a = 0; a < 3; ++a) {
+    const auto reach = static_cast<std::int64_t>(std::ceil(2.0 * radius_mm / g.spacing[a])) + 2;
+    box.lo[a] = std::max<std::int64_t>(0, piece_box.lo[a] - reach);
+    box.hi[a] = std::min<std::int64_t>(g.dims[a], piece_box.hi[a] + reach);
   }
+  const std::vector<float> d2_to_outside =
+      squared_distance_mm2(m.outside_centres, DistanceSites::foreground, box, BeyondBox::no_sites);
+  std::fill(m.exterior.voxels.begin(), m.exterior.voxels.end(), std::uint8_t{1});
+  const std::int64_t bi = box.hi[0] - box.lo[0], bj = box.hi[1] - box.lo[1];
+  for (std::int64_t k = box.lo[2]; k < box.hi[2]; ++k)
+    for (std::int64_t j = box.lo[1]; j < box.hi[1]; ++j)
+      for (std::int64_t i = box.lo[0]; i < box.hi[0]; ++i)
+        m.exterior.voxels[g.linear_index(i, j, k)] =
+            d2_to_outside[static_cast<std::size_t>(((k - box.lo[2]) * bj + (j - box.lo[1])) * bi + (i - box.lo[0]))] <=
+            r2;
+  for (std::size_t v = 0; v < n; ++v) m.leftover.voxels[v] = !piece.voxels[v] && !m.exterior.voxels[v];
   // Per leftover component: whether it holds a ball centre, and its boundary faces to the piece and to the
   // exterior. Counted run by run; a face between two voxels of a run is between leftover voxels and counts neither.
   const RunLabelling left = label_runs(m.leftover, true, Connectivity::faces6);
@@ -194,8 +215,10 @@ BoneCavityFill fill_bone_cavities(const LabelMap& material, const BoneCavityFill
       const std::vector<float> d2 = squared_distance_mm2(piece, DistanceSites::foreground,
                                                          IndexBox{{0, 0, 0}, piece.geometry.dims}, BeyondBox::no_sites);
       RadiusMasks masks(piece);
+      IndexBox piece_box;
+      for (int a = 0; a < 3; ++a) piece_box.lo[a] = margin[a], piece_box.hi[a] = piece.geometry.dims[a] - margin[a];
       for (const double radius : r.radii_mm) {
-        const RadiusOutcome out = cavities_at_radius(piece, d2, radius, o.min_enclosure, masks, cavity);
+        const RadiusOutcome out = cavities_at_radius(piece, piece_box, d2, radius, o.min_enclosure, masks, cavity);
         r.cavities_accepted += out.accepted;
         r.cavities_rejected += out.rejected;
       }
