@@ -87,8 +87,9 @@ struct RadiusMasks {
 
 // Step 2 at one radius: marks the accepted cavity voxels of the piece in `cavity`. `piece_box`: the piece's
 // bounding box on its grid.
-RadiusOutcome cavities_at_radius(const LabelMap& piece, const IndexBox& piece_box, const std::vector<float>& d2_to_piece,
-                                 double radius_mm, double min_enclosure, RadiusMasks& m, LabelMap& cavity) {
+RadiusOutcome cavities_at_radius(const LabelMap& piece, const IndexBox& piece_box,
+                                 const std::vector<float>& d2_to_piece, double radius_mm, double min_enclosure,
+                                 RadiusMasks& m, LabelMap& cavity) {
   const ImageGeometry& g = piece.geometry;
   const float r2 = static_cast<float>(radius_mm * radius_mm);
   const std::size_t n = piece.voxels.size();
@@ -98,8 +99,7 @@ RadiusOutcome cavities_at_radius(const LabelMap& piece, const IndexBox& piece_bo
   const std::vector<std::uint8_t> outside_component = border_components(centre_runs);
   // A cavity candidate holds a ball centre that cannot get out (an outside centre is exterior itself). Without
   // one there is nothing to find at this radius, and the distance transform below, most of the cost, is skipped.
-  if (std::all_of(outside_component.begin(), outside_component.end(), [](std::uint8_t o) { return o != 0; }))
-    return {};
+  if (std::all_of(outside_component.begin(), outside_component.end(), [](std::uint8_t o) { return o != 0; })) return {};
   std::fill(m.outside_centres.voxels.begin(), m.outside_centres.voxels.end(), std::uint8_t{0});
   paint_components(centre_runs, outside_component, 1, m.outside_centres.voxels);
   // The exterior at scale r: every voxel within r of an outside ball centre. Its distance transform runs over
