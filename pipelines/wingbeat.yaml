@@ -68,5 +68,6 @@ stages:
     weights: bone_heat        # Baran & Popovic 2007; nearest_bone; file (weights_file: a painted skin_weights.vtp)
     weights_file: ""
     roll_joints: 3            # along the humerus and the forearm: their twist spread, no candy wrapper
+    trunk_surfaces: true      # the sternum's, spine's and synsacrum's surfaces heat the body's skin (docs/skinning.md)
     method: linear_blend      # or dual_quaternion (skin.pvd; the glTF is linear-blend)
     gltf: true                # wingbeat/specimen.glb: skin, bones, the animation (Blender, three.js, ParaView)

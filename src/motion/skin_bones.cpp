@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "motion/bone_attachment.h"
 
 namespace ivorybill::motion {
 
@@ -213,6 +214,21 @@ std::vector<SkinBone> skin_bones(const MotionCycle& cycle, const SkinBoneOptions
       end_at_joint_on_ray(g, j);
   }
   return bones_from(std::move(g), options, notes);
+}
+
+std::vector<SkinBone> trunk_surface_points(const std::vector<std::pair<std::string, const TriMesh*>>& bone_meshes,
+                                           const MotionCycle& cycle, std::size_t max_points) {
+  std::vector<SkinBone> points;
+  if (max_points == 0) return points;
+  for (const auto& [name, mesh] : bone_meshes) {
+    if (mesh == nullptr || mesh->vertices.empty()) continue;
+    const BoneAttachment a = attach_bone(name, cycle);
+    if (a.joint != "root" && a.joint != "sacrum") continue;
+    // Every k-th vertex: a decimated bone mesh spreads its vertices over the surface about evenly.
+    const std::size_t n = mesh->vertices.size(), step = (n + max_points - 1) / max_points;
+    for (std::size_t v = 0; v < n; v += step) points.push_back({a.joint, mesh->vertices[v], mesh->vertices[v]});
+  }
+  return points;
 }
 
 }  // namespace ivorybill::motion

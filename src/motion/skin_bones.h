@@ -26,11 +26,14 @@
 // long-axis twist fades toward the shoulder instead of wringing the shoulder's skin.
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
 
+#include "core/tri_mesh.h"
 #include "motion/motion_cycle.h"
 #include "rig/rig_model.h"
 
@@ -45,6 +48,15 @@ struct SkinBone {
 struct SkinBoneOptions {
   std::vector<std::string> exclude;  // joints that carry no weight (e.g. a patagium chain bound separately)
 };
+
+// The trunk's bones as heat sources (docs/skinning.md, "Weights"): points spread over the surfaces of the bone
+// meshes that ride on the trunk's joints, root and sacrum (bone_attachment.h: the sternum and thoracic spine,
+// the synsacrum; a girdle bone too when the cycle has no girdle joints), at most `max_points` a bone, each a
+// SkinBone of zero length on that joint. The trunk's segments alone are its axis: the skin of the flanks and
+// the back lies 15-25 mm from them, where heat diffusion carries a raised humerus's weight over half the body.
+// Meshes of other bones, or riding on no joint of the cycle, give none.
+std::vector<SkinBone> trunk_surface_points(const std::vector<std::pair<std::string, const TriMesh*>>& bone_meshes,
+                                           const MotionCycle& cycle, std::size_t max_points = 200);
 
 // notes (optional) receives one line per joint that carries no bone of its own and why.
 std::vector<SkinBone> skin_bones(const rig::Rig& rig, const SkinBoneOptions& options = {},

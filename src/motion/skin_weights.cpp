@@ -232,18 +232,29 @@ SkinBinding bone_heat_weights(const TriMesh& skin, const std::vector<SkinBone>& 
       closest[b] = closest_on_segment(p, bones[b]);
       dist[b] = glm::length(closest[b] - p);
     }
+    // Bones in order of distance, sorted only as far as the search goes: the nearest few are usually visible,
+    // and the trunk's surface points make the bones many.
     std::iota(by_distance.begin(), by_distance.end(), 0);
-    std::sort(by_distance.begin(), by_distance.end(),
-              [&](int a, int b) { return dist[a] < dist[b] || (dist[a] == dist[b] && a < b); });
-    nearest_bone[v] = by_distance[0];
-    nearest_distance[v] = dist[by_distance[0]];
+    const auto nearer = [&](int a, int b) { return dist[a] < dist[b] || (dist[a] == dist[b] && a < b); };
+    std::size_t sorted = 0;
+    const auto bone_at = [&](std::size_t k) {
+      if (k >= sorted) {
+        sorted = k < 16 ? std::min<std::size_t>(16, nb) : nb;
+        std::partial_sort(by_distance.begin() + static_cast<std::ptrdiff_t>(k),
+                          by_distance.begin() + static_cast<std::ptrdiff_t>(sorted), by_distance.end(), nearer);
+      }
+      return by_distance[k];
+    };
+    nearest_bone[v] = bone_at(0);
+    nearest_distance[v] = dist[nearest_bone[v]];
     auto visible = [&](int b) {
       const glm::dvec3 dir = closest[b] - p;
       if (glm::length(dir) <= min_distance) return true;  // on the bone
       return visibility.clear(segment_start[v], closest[b], skip_around[v]);
     };
     double d_best = -1.0;
-    for (int b : by_distance) {
+    for (std::size_t k = 0; k < nb; ++k) {
+      const int b = bone_at(k);
       if (d_best >= 0.0 && dist[b] > d_best * (1.0 + options.tie_tolerance) + 1e-12) break;
       if (!visible(b)) continue;
       if (d_best < 0.0) d_best = dist[b];
@@ -251,9 +262,10 @@ SkinBinding bone_heat_weights(const TriMesh& skin, const std::vector<SkinBone>& 
     }
     if (d_best < 0.0) {
       ++rep.fallback_vertices;
-      ++fallback_by_joint[bone_joint[by_distance[0]]];
-      d_best = dist[by_distance[0]];
-      for (int b : by_distance) {
+      ++fallback_by_joint[bone_joint[nearest_bone[v]]];
+      d_best = nearest_distance[v];
+      for (std::size_t k = 0; k < nb; ++k) {
+        const int b = bone_at(k);
         if (dist[b] > d_best * (1.0 + options.tie_tolerance) + 1e-12) break;
         source[v].emplace_back(b, 1.0);
       }
@@ -305,23 +317,25 @@ SkinBinding bone_heat_weights(const TriMesh& skin, const std::vector<SkinBone>& 
   rep.factor_seconds = seconds_since(started);
 
   const auto solve_started = Clock::now();
+  // One solve per joint: the system is linear, so the bones of one joint (a rolled bone's segments, the points
+  // of a trunk bone's surface) are solved together with the sum of their sources.
   std::vector<std::vector<float>> dense(binding.joints.size(), std::vector<float>(n, 0.0f));
   Eigen::VectorXd rhs(static_cast<Eigen::Index>(n));
-  for (std::size_t b = 0; b < nb; ++b) {
+  for (std::size_t j = 0; j < binding.joints.size(); ++j) {
     rhs.setZero();
     bool any = false;
     for (std::size_t v = 0; v < n; ++v)
       for (const auto& [bone, share] : source[v])
-        if (bone == static_cast<int>(b)) {
-          rhs[static_cast<Eigen::Index>(v)] = mass_heat[static_cast<Eigen::Index>(v)] * share;
+        if (bone_joint[static_cast<std::size_t>(bone)] == static_cast<int>(j)) {
+          rhs[static_cast<Eigen::Index>(v)] += mass_heat[static_cast<Eigen::Index>(v)] * share;
           any = true;
         }
     if (!any) continue;  // nearest to no vertex: its weights are zero everywhere
     const Eigen::VectorXd w = solver.solve(rhs);
     if (solver.info() != Eigen::Success)
-      throw SolverError(fmt::format("{}: the solve for the bone of joint '{}' failed", what, bones[b].joint));
-    std::vector<float>& out = dense[bone_joint[b]];
-    for (std::size_t v = 0; v < n; ++v) out[v] += static_cast<float>(w[static_cast<Eigen::Index>(v)]);
+      throw SolverError(fmt::format("{}: the solve for joint '{}' failed", what, binding.joints[j]));
+    std::vector<float>& out = dense[j];
+    for (std::size_t v = 0; v < n; ++v) out[v] = static_cast<float>(w[static_cast<Eigen::Index>(v)]);
   }
   rep.solve_seconds = seconds_since(solve_started);
 

@@ -91,6 +91,36 @@ TEST(SkinBones, ExcludedJointsCarryNothing) {
               HasSubstr("'root' carries no skin weight of its own: excluded"));
 }
 
+TEST(SkinBones, TrunkSurfacePointsComeFromTheTrunksBonesOnTheirJoints) {
+  const MotionCycle cycle = testing::synthetic_cycle(6);
+  auto sphere_of = [](int n, double x) {
+    TriMesh m;
+    for (int k = 0; k < n; ++k) m.vertices.push_back({x, 0.1 * k, 0.0});
+    return m;
+  };
+  const TriMesh sternum = sphere_of(1000, 1.0), synsacrum = sphere_of(50, 2.0), humerus = sphere_of(300, 3.0),
+                pebble = sphere_of(300, 4.0);
+  const std::vector<std::pair<std::string, const TriMesh*>> meshes = {
+      {"sternum", &sternum}, {"synsacrum", &synsacrum}, {"l_humerus", &humerus}, {"pebble", &pebble}};
+  const std::vector<SkinBone> points = trunk_surface_points(meshes, cycle, 200);
+  std::size_t on_root = 0, on_sacrum = 0;
+  for (const SkinBone& p : points) {
+    EXPECT_EQ(p.start, p.end);
+    if (p.joint == "root") {
+      ++on_root;
+      EXPECT_EQ(p.start.x, 1.0) << "a sternum vertex";
+    } else {
+      EXPECT_EQ(p.joint, "sacrum");
+      ++on_sacrum;
+      EXPECT_EQ(p.start.x, 2.0) << "a synsacrum vertex";
+    }
+  }
+  EXPECT_EQ(on_root, 200u);   // every fifth of 1000
+  EXPECT_EQ(on_sacrum, 50u);  // fewer than the limit: all of them
+  EXPECT_TRUE(trunk_surface_points(meshes, cycle, 0).empty());
+  EXPECT_TRUE(trunk_surface_points({{"sternum", nullptr}}, cycle, 200).empty());
+}
+
 TEST(SkinBones, CycleBonesFollowChildrenRaysAndTheFramesRigidity) {
   const MotionCycle cycle = testing::synthetic_cycle(6);
   const rig::Rig rig = testing::bird_rig();

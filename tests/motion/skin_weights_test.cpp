@@ -239,6 +239,42 @@ TEST(BoneHeat, TwoBonesOfOneJointAddUp) {
   for (std::size_t v = 0; v < c.mesh.vertex_count(); ++v) EXPECT_NEAR(w.weight[v][0], 1.0, 1e-6);
 }
 
+// Points on a bone's surface (zero-length bones of its joint, as trunk_surface_points makes them) hold the skin
+// near that surface: a vertex 10 mm before the joint takes much less of the next bone's weight than with the
+// axis alone, while the joint itself still blends.
+TEST(BoneHeat, SurfacePointsOfABoneHoldTheSkinNearItAgainstTheNextBone) {
+  const TwoBoneCapsule c;
+  const glm::dvec3 side = glm::normalize(glm::cross(c.axis, glm::dvec3(0.0, 0.0, 1.0)));
+  const glm::dvec3 up = glm::cross(c.axis, side);
+  std::vector<SkinBone> with_surface = c.bones;
+  for (int k = 0; k <= 16; ++k)  // rings of a bone surface of radius 7 along the first half
+    for (int a = 0; a < 12; ++a) {
+      const double t = 2.0 * 3.14159265358979323846 * a / 12.0;
+      const glm::dvec3 p = c.start + (3.0 * k) * c.axis + 7.0 * (std::cos(t) * side + std::sin(t) * up);
+      with_surface.push_back({"a", p, p});
+    }
+  const SkinBinding axis_only = bone_heat_weights(c.mesh, c.bones, {}, nullptr);
+  const SkinBinding surface = bone_heat_weights(c.mesh, with_surface, {}, nullptr);
+  expect_valid_binding(surface, c.mesh.vertex_count());
+  EXPECT_EQ(surface.joints, (std::vector<std::string>{"a", "b"}));
+  auto ring_mean = [&](const SkinBinding& w, double s, const std::string& joint) {
+    double sum = 0.0;
+    int count = 0;
+    for (std::size_t v = 0; v < c.mesh.vertex_count(); ++v)
+      if (std::abs(c.along(c.mesh.vertices[v]) - s) < 1e-6) sum += weight_of(w, v, joint), ++count;
+    return count > 0 ? sum / count : -1.0;
+  };
+  const double before = ring_mean(axis_only, 40.0, "b"), after = ring_mean(surface, 40.0, "b");
+  EXPECT_GT(before, 0.05) << "the axis alone lets the next bone's weight reach 10 mm before the joint";
+  EXPECT_LT(after, 0.5 * before) << "axis only " << before << ", with the surface " << after;
+  // The blend moves past the surface's end (48 mm) and is still a blend: some ring beyond takes half of each
+  // (57.5 mm when written; the axis alone puts it at the joint, 50 mm).
+  double half_at = -1.0;
+  for (double s = 50.0; s <= 70.0 && half_at < 0.0; s += 2.5)
+    if (const double m = ring_mean(surface, s, "b"); m > 0.3 && m < 0.7) half_at = s;
+  EXPECT_GT(half_at, 0.0) << "no ring between 50 and 70 mm blends the two bones";
+}
+
 TEST(BoneHeat, BadInputAndOptionsAreRefused) {
   const TwoBoneCapsule c;
   EXPECT_THROW(bone_heat_weights(TriMesh{}, c.bones, {}, nullptr), InvalidInputError);

@@ -62,6 +62,36 @@ class SkinningStage : public ::testing::Test {
   StageCache cache_{dir_ / "cache", 0};
 };
 
+// The bundled wingbeat pipeline, whose rig stage gives the bone meshes: the trunk's bone surfaces as heat
+// sources keep the body's skin with the body, and the skin's volume gain at the top of the stroke falls (on the
+// tucked sample at 120 frames when written: a peak of 141 % of rest with the trunk's axis alone, 128 % with its
+// surfaces).
+TEST(SkinningStageTrunk, TrunkSurfacesLowerTheSkinsVolumeGain) {
+  ivorybill::testing::ScratchDir dir;
+  StageCache cache{dir / "cache", 0};
+  auto peak = [&](const std::string& trunk, nlohmann::json* weights) {
+    ConfigOverrides o;
+    o.sets = {"wingbeat.frames=48",  "wingbeat.pictures=false", "skinning.pictures=false",
+              "skinning.gltf=false", "rig.picture=false",       "skinning.trunk_surfaces=" + trunk};
+    RunOptions r;
+    r.out = dir / ("run_" + trunk);
+    r.force = true;
+    r.command_line = "test";
+    r.cache = &cache;
+    const RunOutcome out =
+        run_pipeline(load_pipeline(ivorybill::testing::source_dir() / "pipelines/wingbeat.yaml", o), r);
+    const nlohmann::json m = nlohmann::json::parse(read_file(out.run_dir / "metrics.json"))["skinning"];
+    if (weights) *weights = m["weights"];
+    return m["measures"]["volume"]["max_percent_of_rest"].get<double>();
+  };
+  nlohmann::json with_weights, without_weights;
+  const double with_surfaces = peak("true", &with_weights), axis_only = peak("false", &without_weights);
+  EXPECT_GT(with_weights["bone_heat"]["trunk_surface_points"].get<int>(), 100);
+  EXPECT_EQ(without_weights["bone_heat"]["trunk_surface_points"].get<int>(), 0);
+  EXPECT_LT(with_surfaces, axis_only - 5.0) << "volume peak, % of rest";
+  EXPECT_LT(with_surfaces, 135.0);
+}
+
 TEST_F(SkinningStage, WeightsFramesAndGltfOfTheSample) {
   const RunOutcome r = run({}, "run");
   const nlohmann::json m = metrics(r);

@@ -123,6 +123,10 @@ StageDefinition skinning_stage() {
           "patagium_weights", true,
           "the patagium chain's joints carry weight (the skin of the leading edge stretches with the chord); "
           "false: that skin follows the wing's bones"),
+      boolean_option("trunk_surfaces", true,
+                     "the trunk's bone surfaces (sternum, thoracic spine, synsacrum) heat the skin for the root and "
+                     "sacrum joints, so the body's skin stays with the body; false: the trunk's axis alone (the "
+                     "surfaces come from the rig stage's bone meshes)"),
       choice_option("method", "linear_blend", {"linear_blend", "dual_quaternion"},
                     "the skinning of skin.pvd (the glTF is linear-blend, as glTF viewers skin)"),
       boolean_option("gltf", true, "write wingbeat/specimen.glb (glTF 2.0: skin, bone meshes, the animation)"),
@@ -141,8 +145,15 @@ StageDefinition skinning_stage() {
     motion::RollJointOptions ro;
     ro.humerus_roll_joints = ro.forearm_roll_joints = static_cast<int>(c.options.integer("roll_joints"));
     const motion::MotionCycle cycle = ro.humerus_roll_joints > 0 ? motion::with_roll_joints(wingbeat, ro) : wingbeat;
-    const std::vector<motion::SkinBone> skin_bones =
+    std::vector<motion::SkinBone> skin_bones =
         bones_with_roll_segments(cycle, ro, c.options.boolean("patagium_weights"));
+    std::vector<motion::SkinBone> trunk_points;
+    if (c.options.boolean("trunk_surfaces") && bones) {
+      std::vector<std::pair<std::string, const TriMesh*>> meshes;
+      for (const NamedBoneMesh& b : *bones) meshes.emplace_back(b.name, &b.mesh);
+      trunk_points = motion::trunk_surface_points(meshes, cycle);
+      skin_bones.insert(skin_bones.end(), trunk_points.begin(), trunk_points.end());
+    }
     report_progress(c.progress, "weights", 0.05);
 
     // Weights.
@@ -230,7 +241,8 @@ StageDefinition skinning_stage() {
       w["bone_heat"] = {{"fallback_vertices", heat.fallback_vertices},
                         {"unreached_pieces", heat.unreached_pieces},
                         {"degenerate_faces", heat.degenerate_faces},
-                        {"joints_without_vertices", heat.joints_without_vertices}};
+                        {"joints_without_vertices", heat.joints_without_vertices},
+                        {"trunk_surface_points", trunk_points.size()}};
     c.metrics["weights"] = w;
     c.metrics["roll_joints_per_bone"] = ro.humerus_roll_joints;
     c.metrics["method"] = c.options.text("method");
