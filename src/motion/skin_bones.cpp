@@ -216,17 +216,42 @@ std::vector<SkinBone> skin_bones(const MotionCycle& cycle, const SkinBoneOptions
   return bones_from(std::move(g), options, notes);
 }
 
+namespace {
+
+bool limb_joint(const std::string& joint) {
+  const bool sided = joint.starts_with("l_") || joint.starts_with("r_");
+  return sided && !joint.ends_with("coracoid") && !joint.ends_with("scapula");
+}
+
+double distance_to_segment(const glm::dvec3& p, const SkinBone& b) {
+  const glm::dvec3 d = b.end - b.start;
+  const double len2 = glm::dot(d, d);
+  const double t = len2 > 0.0 ? std::clamp(glm::dot(p - b.start, d) / len2, 0.0, 1.0) : 0.0;
+  return glm::length(p - (b.start + t * d));
+}
+
+}  // namespace
+
 std::vector<SkinBone> trunk_surface_points(const std::vector<std::pair<std::string, const TriMesh*>>& bone_meshes,
-                                           const MotionCycle& cycle, std::size_t max_points) {
+                                           const MotionCycle& cycle, const std::vector<SkinBone>& segments,
+                                           std::size_t max_points) {
   std::vector<SkinBone> points;
   if (max_points == 0) return points;
+  auto nearest_is_limb = [&](const glm::dvec3& p) {
+    double best = std::numeric_limits<double>::infinity();
+    bool limb = false;
+    for (const SkinBone& s : segments)
+      if (const double d = distance_to_segment(p, s); d < best) best = d, limb = limb_joint(s.joint);
+    return limb;
+  };
   for (const auto& [name, mesh] : bone_meshes) {
     if (mesh == nullptr || mesh->vertices.empty()) continue;
     const BoneAttachment a = attach_bone(name, cycle);
     if (a.joint != "root" && a.joint != "sacrum") continue;
     // Every k-th vertex: a decimated bone mesh spreads its vertices over the surface about evenly.
     const std::size_t n = mesh->vertices.size(), step = (n + max_points - 1) / max_points;
-    for (std::size_t v = 0; v < n; v += step) points.push_back({a.joint, mesh->vertices[v], mesh->vertices[v]});
+    for (std::size_t v = 0; v < n; v += step)
+      if (!nearest_is_limb(mesh->vertices[v])) points.push_back({a.joint, mesh->vertices[v], mesh->vertices[v]});
   }
   return points;
 }

@@ -54,9 +54,12 @@ struct SkinBoneOptions {
 // the synsacrum; a girdle bone too when the cycle has no girdle joints), at most `max_points` a bone, each a
 // SkinBone of zero length on that joint. The trunk's segments alone are its axis: the skin of the flanks and
 // the back lies 15-25 mm from them, where heat diffusion carries a raised humerus's weight over half the body.
-// Meshes of other bones, or riding on no joint of the cycle, give none.
+// A point whose nearest of `segments` (the other bones) is a limb's (a joint named l_/r_ other than the girdle's
+// coracoid and scapula) is left out: a wing or leg bone misnamed as a trunk bone must not tie its skin to the
+// body. Meshes of other bones, or riding on no joint of the cycle, give none.
 std::vector<SkinBone> trunk_surface_points(const std::vector<std::pair<std::string, const TriMesh*>>& bone_meshes,
-                                           const MotionCycle& cycle, std::size_t max_points = 200);
+                                           const MotionCycle& cycle, const std::vector<SkinBone>& segments,
+                                           std::size_t max_points = 200);
 
 // notes (optional) receives one line per joint that carries no bone of its own and why.
 std::vector<SkinBone> skin_bones(const rig::Rig& rig, const SkinBoneOptions& options = {},

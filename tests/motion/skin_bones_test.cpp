@@ -102,7 +102,8 @@ TEST(SkinBones, TrunkSurfacePointsComeFromTheTrunksBonesOnTheirJoints) {
                 pebble = sphere_of(300, 4.0);
   const std::vector<std::pair<std::string, const TriMesh*>> meshes = {
       {"sternum", &sternum}, {"synsacrum", &synsacrum}, {"l_humerus", &humerus}, {"pebble", &pebble}};
-  const std::vector<SkinBone> points = trunk_surface_points(meshes, cycle, 200);
+  const std::vector<SkinBone> segments = skin_bones(cycle);
+  const std::vector<SkinBone> points = trunk_surface_points(meshes, cycle, {}, 200);
   std::size_t on_root = 0, on_sacrum = 0;
   for (const SkinBone& p : points) {
     EXPECT_EQ(p.start, p.end);
@@ -117,8 +118,22 @@ TEST(SkinBones, TrunkSurfacePointsComeFromTheTrunksBonesOnTheirJoints) {
   }
   EXPECT_EQ(on_root, 200u);   // every fifth of 1000
   EXPECT_EQ(on_sacrum, 50u);  // fewer than the limit: all of them
-  EXPECT_TRUE(trunk_surface_points(meshes, cycle, 0).empty());
-  EXPECT_TRUE(trunk_surface_points({{"sternum", nullptr}}, cycle, 200).empty());
+  EXPECT_TRUE(trunk_surface_points(meshes, cycle, {}, 0).empty());
+  EXPECT_TRUE(trunk_surface_points({{"sternum", nullptr}}, cycle, {}, 200).empty());
+  // A "sternum" lying along the left humerus (a misnamed wing bone) gives no points: its nearest bone is a
+  // limb's. One along the trunk's own bone keeps them.
+  const SkinBone* humerus_bone = find_bone(segments, "l_shoulder");
+  const SkinBone* trunk_bone = find_bone(segments, "root");
+  ASSERT_NE(humerus_bone, nullptr);
+  ASSERT_NE(trunk_bone, nullptr);
+  auto along = [](const SkinBone& b) {
+    TriMesh m;
+    for (int k = 1; k < 20; ++k) m.vertices.push_back(b.start + (k / 20.0) * (b.end - b.start));
+    return m;
+  };
+  const TriMesh on_humerus = along(*humerus_bone), on_trunk = along(*trunk_bone);
+  EXPECT_TRUE(trunk_surface_points({{"sternum", &on_humerus}}, cycle, segments, 200).empty());
+  EXPECT_EQ(trunk_surface_points({{"sternum", &on_trunk}}, cycle, segments, 200).size(), 19u);
 }
 
 TEST(SkinBones, CycleBonesFollowChildrenRaysAndTheFramesRigidity) {

@@ -64,7 +64,7 @@ class SkinningStage : public ::testing::Test {
 
 // The bundled wingbeat pipeline, whose rig stage gives the bone meshes: the trunk's bone surfaces as heat
 // sources keep the body's skin with the body, and the skin's volume gain at the top of the stroke falls (on the
-// tucked sample at 120 frames when written: a peak of 141 % of rest with the trunk's axis alone, 128 % with its
+// tucked sample at 120 frames when written: a peak of 141 % of rest with the trunk's axis alone, 129 % with its
 // surfaces).
 TEST(SkinningStageTrunk, TrunkSurfacesLowerTheSkinsVolumeGain) {
   ivorybill::testing::ScratchDir dir;

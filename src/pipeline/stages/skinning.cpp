@@ -151,7 +151,7 @@ StageDefinition skinning_stage() {
     if (c.options.boolean("trunk_surfaces") && bones) {
       std::vector<std::pair<std::string, const TriMesh*>> meshes;
       for (const NamedBoneMesh& b : *bones) meshes.emplace_back(b.name, &b.mesh);
-      trunk_points = motion::trunk_surface_points(meshes, cycle);
+      trunk_points = motion::trunk_surface_points(meshes, cycle, skin_bones);
       skin_bones.insert(skin_bones.end(), trunk_points.begin(), trunk_points.end());
     }
     report_progress(c.progress, "weights", 0.05);
