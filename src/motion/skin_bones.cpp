@@ -223,14 +223,14 @@ bool limb_joint(const std::string& joint) {
   return sided && !joint.ends_with("coracoid") && !joint.ends_with("scapula");
 }
 
-double distance_to_segment(const glm::dvec3& p, const SkinBone& b) {
+}  // namespace
+
+glm::dvec3 closest_on_segment(const glm::dvec3& p, const SkinBone& b) {
   const glm::dvec3 d = b.end - b.start;
   const double len2 = glm::dot(d, d);
   const double t = len2 > 0.0 ? std::clamp(glm::dot(p - b.start, d) / len2, 0.0, 1.0) : 0.0;
-  return glm::length(p - (b.start + t * d));
+  return b.start + t * d;
 }
-
-}  // namespace
 
 std::vector<SkinBone> trunk_surface_points(const std::vector<std::pair<std::string, const TriMesh*>>& bone_meshes,
                                            const MotionCycle& cycle, const std::vector<SkinBone>& segments,
@@ -241,7 +241,7 @@ std::vector<SkinBone> trunk_surface_points(const std::vector<std::pair<std::stri
     double best = std::numeric_limits<double>::infinity();
     bool limb = false;
     for (const SkinBone& s : segments)
-      if (const double d = distance_to_segment(p, s); d < best) best = d, limb = limb_joint(s.joint);
+      if (const double d = glm::length(closest_on_segment(p, s) - p); d < best) best = d, limb = limb_joint(s.joint);
     return limb;
   };
   for (const auto& [name, mesh] : bone_meshes) {

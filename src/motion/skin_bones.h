@@ -49,6 +49,9 @@ struct SkinBoneOptions {
   std::vector<std::string> exclude;  // joints that carry no weight (e.g. a patagium chain bound separately)
 };
 
+// The point of bone b's segment nearest to p (b.start for a bone of zero length).
+glm::dvec3 closest_on_segment(const glm::dvec3& p, const SkinBone& b);
+
 // The trunk's bones as heat sources (docs/skinning.md, "Weights"): points spread over the surfaces of the bone
 // meshes that ride on the trunk's joints, root and sacrum (bone_attachment.h: the sternum and thoracic spine,
 // the synsacrum; a girdle bone too when the cycle has no girdle joints), at most `max_points` a bone, each a

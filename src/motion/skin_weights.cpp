@@ -27,13 +27,6 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 bool finite(const glm::dvec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
-glm::dvec3 closest_on_segment(const glm::dvec3& p, const SkinBone& b) {
-  const glm::dvec3 d = b.end - b.start;
-  const double len2 = glm::dot(d, d);
-  const double t = len2 > 0.0 ? std::clamp(glm::dot(p - b.start, d) / len2, 0.0, 1.0) : 0.0;
-  return b.start + t * d;
-}
-
 // The bones' joint names, first appearance first, and each bone's index among them.
 std::vector<std::string> joint_names(const std::vector<SkinBone>& bones, std::vector<int>& bone_joint) {
   std::vector<std::string> names;
