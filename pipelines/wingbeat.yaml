@@ -63,6 +63,7 @@ stages:
     prior_sd_deg: 30          # how far the fit may stray from the curves
     smoothness_sd_deg: 1.0
     girdle: true
+    girdle_coracoid: swing    # the coracoid turns on the sternum; slide: it moves rigidly (lab records, docs/marker_data.md)
     patagium_chain: true
   skinning:
     weights: bone_heat        # Baran & Popovic 2007; nearest_bone; file (weights_file: a painted skin_weights.vtp)

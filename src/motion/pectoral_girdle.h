@@ -20,6 +20,11 @@ struct GirdleOptions {
   // The elevation of the pose the rig was built in: the shoulders are where the rig has them there, so the
   // shoulder offsets are zero at it [E: the horizontal rest].
   double reference_elevation_deg = 0.0;
+  // How the coracoid follows its shoulder (rig_pose.h). swing: it turns about its sternal end, a strut on the
+  // sternum (the shoulder swings outward and a little toward the sternum); slide: it moves rigidly outward with
+  // the shoulder, its sternal end sliding along the sternum (the shoulders move only outward).
+  enum class Coracoid { swing, slide };
+  Coracoid coracoid = Coracoid::swing;
 };
 
 class GirdleModel {

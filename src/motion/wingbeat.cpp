@@ -43,10 +43,12 @@ PatagiumPoseChords pose_chords(const WingChain& chain) {
   return c;
 }
 
-std::vector<glm::dvec3> girdle_offsets(const GirdleModel& girdle, const std::vector<double>& elevation,
-                                       const glm::dvec3& outward) {
+std::vector<glm::dvec3> girdle_offsets(const rig::Rig& rig, const WingChain& chain, const GirdleModel& girdle,
+                                       const std::vector<double>& elevation) {
+  const glm::dvec3 outward = lateral(rig.axes, chain.side());
   std::vector<glm::dvec3> out;
-  for (double e : elevation) out.push_back(girdle.shoulder_offset_mm(e) * outward);
+  for (double e : elevation)
+    out.push_back(girdle_shoulder_offset(rig, chain, girdle.shoulder_offset_mm(e), outward, girdle.options().coracoid));
   return out;
 }
 
@@ -118,8 +120,7 @@ Wingbeat fit_wingbeat(const rig::Rig& rig, const JointAngleCurves& curves,
     wf.prior = prior_from_curves(chain, rig.axes, curves, options.frames);
     for (std::size_t f = 0; f < options.frames; ++f)
       wf.prior_elevation.push_back(curves.body_angles(static_cast<double>(f) / options.frames).elevation_deg);
-    const glm::dvec3 outward = lateral(rig.axes, chain.side());
-    if (out.girdle) wf.shoulder_offsets = girdle_offsets(*out.girdle, wf.prior_elevation, outward);
+    if (out.girdle) wf.shoulder_offsets = girdle_offsets(rig, chain, *out.girdle, wf.prior_elevation);
     const auto m = markers.find(chain.side());
     wf.markers_from_curves = m == markers.end();
     wf.markers = wf.markers_from_curves ? markers_from_angles(chain, wf.prior, wf.shoulder_offsets) : m->second;
@@ -134,7 +135,7 @@ Wingbeat fit_wingbeat(const rig::Rig& rig, const JointAngleCurves& curves,
       std::vector<double> fitted;
       for (std::size_t f = 0; f < options.frames; ++f)
         fitted.push_back(body_angles_from_rig(chain, rig.axes, wf.fit.angles[f]).elevation_deg);
-      wf.shoulder_offsets = girdle_offsets(*out.girdle, fitted, outward);
+      wf.shoulder_offsets = girdle_offsets(rig, chain, *out.girdle, fitted);
       ik.shoulder_offsets = wf.shoulder_offsets;
       wf.fit = fit_cycle(chain, wf.markers, wf.prior, ik);
     }
@@ -142,7 +143,7 @@ Wingbeat fit_wingbeat(const rig::Rig& rig, const JointAngleCurves& curves,
     for (std::size_t f = 0; f < options.frames; ++f) {
       const glm::dvec3 off = wf.shoulder_offsets.empty() ? glm::dvec3(0.0) : wf.shoulder_offsets[f];
       wf.fitted_body.push_back(body_angles_from_rig(chain, rig.axes, wf.fit.angles[f], off));
-      add_wing_pose(rig, chain, wf.fit.angles[f], off, poses[f]);
+      add_wing_pose(rig, chain, wf.fit.angles[f], off, options.girdle_options.coracoid, poses[f]);
     }
     out.wings.push_back(std::move(wf));
   }

@@ -20,18 +20,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The rotation turning unit a onto unit b (the shortest arc; a half turn about any normal when opposite).
-glm::dmat3 align(const glm::dvec3& a, const glm::dvec3& b) {
-  const glm::dvec3 n = glm::cross(a, b);
-  const double s = glm::length(n), c = glm::dot(a, b);
-  if (s < 1e-12) {
-    if (c > 0) return glm::dmat3(1.0);
-    const glm::dvec3 any = std::abs(a.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    return axis_angle_rotation(glm::normalize(glm::cross(a, any)), kPi);
-  }
-  return axis_angle_rotation(n / s, std::atan2(s, c));
-}
-
 // n directions spread evenly over the sphere (Fibonacci lattice).
 std::vector<glm::dvec3> sphere_directions(int n) {
   std::vector<glm::dvec3> out;
@@ -179,7 +167,7 @@ std::vector<RigidTransform> joint_starts(const RigidTransform& P, const glm::dve
   a = glm::length(a) > 1e-9 ? glm::normalize(a) : glm::dvec3(1, 0, 0);
   for (const glm::dvec3& u : sphere_directions(options.directions))
     for (int k = 0; k < options.spins; ++k) {
-      const glm::dmat3 r = axis_angle_rotation(u, 2.0 * kPi * k / options.spins) * align(a, u);
+      const glm::dmat3 r = axis_angle_rotation(u, 2.0 * kPi * k / options.spins) * rotation_between(a, u);
       out.push_back({r, moved_pivot - r * pivot});
     }
   return out;

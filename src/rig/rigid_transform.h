@@ -40,4 +40,16 @@ inline glm::dmat3 axis_angle_rotation(const glm::dvec3& axis, double angle_rad) 
   return glm::dmat3(1.0) + s * kx + (1.0 - c) * (kx * kx);
 }
 
+// The rotation turning unit a onto unit b (the shortest arc; a half turn about any normal when opposite).
+inline glm::dmat3 rotation_between(const glm::dvec3& a, const glm::dvec3& b) {
+  const glm::dvec3 n = glm::cross(a, b);
+  const double s = glm::length(n), c = glm::dot(a, b);
+  if (s < 1e-12) {
+    if (c > 0) return glm::dmat3(1.0);
+    const glm::dvec3 any = std::abs(a.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    return axis_angle_rotation(glm::cross(a, any), 3.14159265358979323846);
+  }
+  return axis_angle_rotation(n / s, std::atan2(s, c));
+}
+
 }  // namespace ivorybill::rig

@@ -119,7 +119,7 @@ TEST(RigPose, TheWholeRigPosedAgreesWithTheWingChain) {
   const WingAngles a{-40.0, 20.0, 25.0, 15.0, -3.0, -30.0, 5.0};
   const glm::dvec3 offset(0.0, 1.5, -0.5);
   RigPose pose;
-  add_wing_pose(r, left, a, offset, pose);
+  add_wing_pose(r, left, a, offset, GirdleOptions::Coracoid::swing, pose);
   const std::vector<glm::dmat4> world = pose_rig(r, pose);
   const auto chain_world = left.world(a, offset);
   for (int j = 0; j < kWingJointCount; ++j) {
@@ -127,16 +127,47 @@ TEST(RigPose, TheWholeRigPosedAgreesWithTheWingChain) {
     for (int c = 0; c < 4; ++c)
       for (int k = 0; k < 3; ++k) EXPECT_NEAR(w[c][k], chain_world[j][c][k], 1e-9);
   }
-  // The coracoid moves with the shoulder (translated by the girdle's offset), the coracoid's parent does not.
-  EXPECT_NEAR(glm::length(glm::dvec3(world[static_cast<std::size_t>(r.index("l_coracoid"))][3]) -
-                          (r.joint("l_coracoid").centre + offset)),
-              0.0, 1e-9);
+  // The coracoid (and a scapula) turn about their fixed ends to aim at the moved shoulder; they stay rigid.
+  const glm::dvec3 moved = r.joint("l_shoulder").centre + offset;
+  for (const char* girdle : {"l_coracoid", "l_scapula"}) {
+    if (r.index(girdle) < 0) continue;  // the fixture's rig has no scapula
+    const rig::RigJoint& g = r.joint(girdle);
+    const glm::dmat4& w = world[static_cast<std::size_t>(r.index(girdle))];
+    EXPECT_NEAR(glm::length(glm::dvec3(w[3]) - g.centre), 0.0, 1e-9) << girdle;
+    const glm::dvec3 aim_rest = glm::normalize(r.joint("l_shoulder").centre - g.centre);
+    const glm::dvec3 aim_local = glm::transpose(glm::dmat3(g.rest_world)) * aim_rest;
+    EXPECT_NEAR(glm::length(glm::dmat3(w) * aim_local - glm::normalize(moved - g.centre)), 0.0, 1e-9) << girdle;
+    EXPECT_NEAR(glm::determinant(glm::dmat3(w)), 1.0, 1e-9) << girdle;
+  }
   // The radius follows the elbow; the right wing and the body stay at rest.
   const glm::dmat4 radius = world[static_cast<std::size_t>(r.index("l_radius"))];
   EXPECT_NEAR(glm::length(glm::dvec3(radius[3]) - glm::dvec3(chain_world[2][3])), 0.0, 1e-9);
   for (const char* name : {"r_wrist", "root", "head"})
     EXPECT_NEAR(glm::length(glm::dvec3(world[static_cast<std::size_t>(r.index(name))][3]) - r.joint(name).centre), 0.0,
                 1e-9);
+}
+
+// The girdle swings the shoulder on its coracoid: outward by the asked amount, the strut's length kept, the rest
+// of the way toward the sternum; without a coracoid (or along the strut) it is a plain translation.
+TEST(RigPose, TheGirdleSwingsTheShoulderOnItsCoracoid) {
+  constexpr auto kSwing = GirdleOptions::Coracoid::swing;
+  const rig::Rig r = testing::bird_rig(true);
+  const WingChain left(r, rig::Side::left);
+  const glm::dvec3 outward = r.axes.left, foot = r.joint("l_coracoid").centre, head = r.joint("l_shoulder").centre;
+  const glm::dvec3 d = girdle_shoulder_offset(r, left, 4.0, outward, kSwing);
+  EXPECT_NEAR(glm::dot(d, outward), 4.0, 1e-9);
+  EXPECT_NEAR(glm::length(head + d - foot), glm::length(head - foot), 1e-9);
+  EXPECT_GT(glm::length(d), 4.0);  // the swing also carries the shoulder toward the foot
+  EXPECT_NEAR(glm::length(girdle_shoulder_offset(r, left, 0.0, outward, kSwing)), 0.0, 1e-12);
+  // Far beyond the strut's reach the swing stops at 80 deg off the plane normal to outward.
+  const glm::dvec3 far = girdle_shoulder_offset(r, left, 1e4, outward, kSwing);
+  EXPECT_NEAR(glm::dot(glm::normalize(head + far - foot), outward), std::sin(80.0 * M_PI / 180.0), 1e-9);
+  // Posed with the swung offset the shoulder lands where the chain puts it, with no extra shift.
+  RigPose pose;
+  add_wing_pose(r, left, WingAngles{}, d, GirdleOptions::Coracoid::swing, pose);
+  const std::vector<glm::dmat4> world = pose_rig(r, pose);
+  EXPECT_NEAR(glm::length(glm::dvec3(world[static_cast<std::size_t>(r.index("l_shoulder"))][3]) - (head + d)), 0.0,
+              1e-9);
 }
 
 }  // namespace

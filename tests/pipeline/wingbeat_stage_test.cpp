@@ -144,7 +144,9 @@ TEST_F(WingbeatStage, TheBundledPathsFitBack) {
 // A lab record of three and a half wingbeats of a bird flying forward and turning, with a dorsal marker and a
 // missing stretch: turned into the body frame, cut into cycles and averaged, it gives the motion back.
 TEST_F(WingbeatStage, ALabRecordOfSeveralBeatsIsCutAveragedAndFitted) {
-  const RunOutcome first = run();
+  // The body frame is rebuilt from the shoulder markers, so the girdle's coracoids slide: a swing would drop the
+  // shoulders' midpoint, and the frame with it (docs/marker_data.md).
+  const RunOutcome first = run({"wingbeat.girdle_coracoid=slide"});
   const motion::TrcRecord one = motion::read_trc(first.run_dir / "wingbeat/paths.trc");
   const motion::MarkerSeries& body = one.markers;  // one cycle, body coordinates
   const std::size_t n = body.frame_count();
@@ -172,7 +174,7 @@ TEST_F(WingbeatStage, ALabRecordOfSeveralBeatsIsCutAveragedAndFitted) {
   }
   write_file_atomic(dir_ / "lab.trc", motion::write_trc_text(lab, static_cast<double>(n) / period, "lab.trc"));
   const RunOutcome r = run({"wingbeat.markers=" + (dir_ / "lab.trc").string(), "wingbeat.marker_frame=lab",
-                            "wingbeat.cycles=average", "wingbeat.scale_markers=true"},
+                            "wingbeat.cycles=average", "wingbeat.scale_markers=true", "wingbeat.girdle_coracoid=slide"},
                            "lab");
   const nlohmann::json m = wingbeat_metrics(r);
   EXPECT_EQ(m["marker_file"]["cycles"].get<int>(), 3);

@@ -197,6 +197,8 @@ motion::WingbeatOptions wingbeat_options(const StageContext& c) {
   o.period_s = c.options.number("period_s");
   o.sides = sides_option(c);
   o.girdle = c.options.boolean("girdle");
+  o.girdle_options.coracoid = c.options.text("girdle_coracoid") == "slide" ? motion::GirdleOptions::Coracoid::slide
+                                                                           : motion::GirdleOptions::Coracoid::swing;
   o.patagium_chain = c.options.boolean("patagium_chain");
   o.ik.marker_sd_mm = c.options.number("marker_sd_mm");
   o.ik.prior_sd_deg = c.options.number("prior_sd_deg");
@@ -483,6 +485,10 @@ StageDefinition wingbeat_stage() {
       number_option("smoothness_sd_deg", ik.smoothness_sd_deg, 1e-4, 1000.0, "deg",
                     "sd of an angle's second difference at 100 frames a cycle (temporal smoothness)"),
       boolean_option("girdle", true, "the shoulders spread as the humerus rises (furcula spring)"),
+      choice_option("girdle_coracoid", "swing", {"swing", "slide"},
+                    "how the coracoid follows its spreading shoulder: swing (it turns about its sternal end, so the "
+                    "shoulders also drop a little) or slide (it moves outward rigidly, its sternal end along the "
+                    "sternum; the shoulders' midpoint stays put, as a body frame built on shoulder markers assumes)"),
       boolean_option("patagium_chain", true, "the stretchable joint chain of the patagium's leading edge"),
       choice_option("bvh_axes", "y_up", {"y_up", "lps"},
                     "skeleton.bvh's axes: y_up (X left, Y dorsal, Z anterior: Blender's importer makes dorsal +Z) or "
