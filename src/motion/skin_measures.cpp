@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <glm/gtc/quaternion.hpp>
+
 #include "motion/bone_attachment.h"
 
 namespace ivorybill::motion {
@@ -91,6 +93,27 @@ glm::dmat3 joint_turn(const MotionCycle& cycle, std::size_t frame, std::size_t j
   return {x, y, glm::cross(x, y)};
 }
 
+// Per vertex, the rotation its weights blend its joints' turns into: the quaternions' weighted sum (signs in the
+// hemisphere of the largest-weight joint), normalised, the rotation dual-quaternion skinning gives the vertex. A
+// vertex weighted 0.5 to a joint turned 120 deg turns its skin by about 60 deg; measured against its dominant
+// joint's full turn, a triangle that follows that blend looks half turned over.
+std::vector<glm::dmat3> blended_turns(const SkinBinding& binding, const std::vector<glm::dmat3>& turns) {
+  std::vector<glm::dquat> q;
+  for (const glm::dmat3& t : turns) q.push_back(glm::quat_cast(t));
+  std::vector<glm::dmat3> out;
+  out.reserve(binding.vertex_count());
+  for (std::size_t v = 0; v < binding.vertex_count(); ++v) {
+    const glm::dquat q0 = q[binding.joint_index[v][0]];
+    glm::dquat sum(0.0, 0.0, 0.0, 0.0);
+    for (std::size_t i = 0; i < kMaxInfluences; ++i) {
+      const glm::dquat qi = q[binding.joint_index[v][i]];
+      sum += static_cast<double>(binding.weight[v][i]) * (glm::dot(qi, q0) < 0.0 ? -qi : qi);
+    }
+    out.push_back(glm::mat3_cast(glm::normalize(sum)));
+  }
+  return out;
+}
+
 struct Section {
   std::string name;
   glm::dvec3 centre, normal;
@@ -144,6 +167,7 @@ SkinCycleMeasures measure_skin_cycle(const TriMesh& skin, const SkinBinding& bin
     per_vertex.reserve(binding.vertex_count());
     for (std::size_t v = 0; v < binding.vertex_count(); ++v) per_vertex.push_back(turns[binding.joint_index[v][0]]);
     m.inverted.push_back(inverted_triangles(skin, frames[f], per_vertex));
+    m.inverted_blended.push_back(inverted_triangles(skin, frames[f], blended_turns(binding, turns)));
   }
   // A sample of the bones' vertices, spread over all bones.
   std::size_t total = 0;
@@ -189,6 +213,8 @@ nlohmann::json SkinCycleMeasures::to_json() const {
   }
   j["cross_sections"] = sec;
   j["inverted_triangles_max"] = inverted.empty() ? 0 : *std::max_element(inverted.begin(), inverted.end());
+  j["inverted_triangles_blended_max"] =
+      inverted_blended.empty() ? 0 : *std::max_element(inverted_blended.begin(), inverted_blended.end());
   j["bone_points"] = bone_points;
   j["bone_outside_fraction_rest"] = bone_outside_rest;
   double worst = bone_outside_rest;

@@ -39,14 +39,16 @@ double fraction_outside(const std::vector<glm::dvec3>& points, const std::vector
 
 // The skin over a whole cycle, as the targets ask: its enclosed volume per frame against rest, the
 // wing's cross-sections at the elbow (the plane bisecting humerus and forearm) and mid-forearm (normal to the
-// forearm) per side, triangles turned inside out per frame, and at `phases` evenly spaced frames the fraction
-// of the bone meshes' vertices (a sample of at most `bone_points`) outside the skin, against the rest pose's.
+// forearm) per side, triangles turned inside out per frame (against each triangle's first vertex's dominant joint's
+// turn, and against the turn its weights blend: see skin_measures.cpp), and at `phases` evenly spaced frames the
+// fraction of the bone meshes' vertices (a sample of at most `bone_points`) outside the skin, against the rest pose's.
 struct SkinCycleMeasures {
   double rest_volume_mm3 = 0.0;
   std::vector<double> volume_mm3;                          // per frame
   std::map<std::string, double> rest_section_mm2;          // "l_elbow", "l_mid_forearm", "r_..."
   std::map<std::string, std::vector<double>> section_mm2;  // per frame
-  std::vector<std::size_t> inverted;                       // per frame
+  std::vector<std::size_t> inverted;                       // per frame, against the dominant joint's turn
+  std::vector<std::size_t> inverted_blended;               // per frame, against the vertex's blended turn
   double bone_outside_rest = 0.0;
   std::vector<std::pair<std::size_t, double>> bone_outside;  // (frame, fraction) at the sampled phases
   std::size_t bone_points = 0;

@@ -92,5 +92,48 @@ TEST(SkinMeasures, ARestingCycleMeasuresItsRest) {
   EXPECT_NEAR(j["volume"]["max_percent_of_rest"].get<double>(), 100.0, 1e-9);
 }
 
+// A triangle turned by what its weights blend is not turned over, though its dominant joint turned much farther:
+// weights 0.4 to an elbow turned 180 deg and 0.6 to joints at rest blend into a turn of 2 atan(0.4 / 0.6) = 67 deg,
+// 113 deg short of the elbow's.
+TEST(SkinMeasures, ATriangleFollowingItsBlendedTurnIsNotInverted) {
+  const TriMesh c = cylinder(5.0, 100.0, 24, 10);
+  MotionCycle cycle;
+  cycle.period_s = 0.1;
+  const char* names[] = {"root", "l_shoulder", "l_elbow", "l_wrist"};
+  const double x[] = {0.0, 0.0, 50.0, 100.0};
+  for (int j = 0; j < 4; ++j) {
+    glm::dmat4 w(1.0);
+    w[3] = glm::dvec4(x[j], 0.0, 0.0, 1.0);
+    cycle.joints.push_back({names[j], j == 0 ? "" : names[j - 1], w});
+  }
+  std::vector<glm::dmat4> rest;
+  for (const auto& j : cycle.joints) rest.push_back(j.rest_world);
+  cycle.world.assign(2, rest);
+  const glm::dmat3 half_turn(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);  // 180 deg about the tube's axis
+  cycle.world[1][2] = cycle.joints[2].rest_world * glm::dmat4(half_turn);
+  cycle.world[1][3] = cycle.world[1][2] * glm::inverse(cycle.joints[2].rest_world) * cycle.joints[3].rest_world;
+  SkinBinding b;
+  b.joints = {"l_elbow", "l_shoulder", "root"};
+  b.joint_index.assign(c.vertices.size(), {0, 1, 2, 0});
+  b.weight.assign(c.vertices.size(), {0.4f, 0.3f, 0.3f, 0.0f});
+  const double angle = 2.0 * std::atan(0.4 / 0.6), co = std::cos(angle), si = std::sin(angle);
+  std::vector<glm::dvec3> turned;
+  for (const glm::dvec3& p : c.vertices) turned.push_back({p.x, co * p.y - si * p.z, si * p.y + co * p.z});
+  const SkinCycleMeasures m = measure_skin_cycle(c, b, cycle, {c.vertices, turned}, {}, 2, 0);
+  const std::size_t side = 2 * 24 * 10;  // the tube's side; its end caps face along the axis and never turn over
+  EXPECT_EQ(m.inverted[0], 0u);
+  EXPECT_EQ(m.inverted_blended[0], 0u);
+  EXPECT_EQ(m.inverted[1], side);  // every side triangle is 113 deg off the elbow's turn
+  EXPECT_EQ(m.inverted_blended[1], 0u);
+  // The same skin turned a half turn beyond its blend (247 deg, 67 deg past the elbow's) is turned over against
+  // the blend, not against the elbow.
+  std::vector<glm::dvec3> back;
+  for (const glm::dvec3& p : c.vertices) back.push_back({p.x, -co * p.y + si * p.z, -si * p.y - co * p.z});
+  const SkinCycleMeasures w = measure_skin_cycle(c, b, cycle, {c.vertices, back}, {}, 2, 0);
+  EXPECT_EQ(w.inverted[1], 0u);
+  EXPECT_EQ(w.inverted_blended[1], side);
+  EXPECT_EQ(w.to_json()["inverted_triangles_blended_max"].get<std::size_t>(), side);
+}
+
 }  // namespace
 }  // namespace ivorybill::motion
