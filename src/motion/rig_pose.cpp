@@ -15,14 +15,10 @@ int shoulder_coracoid(const rig::Rig& rig, const WingChain& chain) {
   return parent == chain.prefix() + "coracoid" ? rig.index(parent) : -1;
 }
 
-glm::dmat3 rest_rotation(const rig::Rig& rig, int j) {
-  return glm::dmat3(rig.joints[static_cast<std::size_t>(j)].rest_world);
-}
-
 // The local turn of joint j that turns its bone by the world rotation q about the joint's centre (the rig at
 // rest above it): world = T(centre) q R_rest = T(centre) R_rest (R_rest^T q R_rest).
 glm::dmat3 world_turn_as_local(const rig::Rig& rig, int j, const glm::dmat3& q) {
-  const glm::dmat3 r = rest_rotation(rig, j);
+  const glm::dmat3 r(rig.joints[static_cast<std::size_t>(j)].rest_world);
   return glm::transpose(r) * q * r;
 }
 

@@ -569,20 +569,39 @@ void merge_small_parts(const std::vector<std::size_t>& order, const Steps& st, c
 }
 
 // The non-empty pieces numbered 1 … n (landmark pieces first) into r.labels and r.bones with their
-// statistics; returns per bone the landmark it holds (−1: none).
-std::vector<int> number_bones(const Grid& grid, const std::vector<std::size_t>& order, const PieceSplit& s,
+// statistics; returns per bone the landmark it holds (−1: none). Voxels left unlabelled leave `order`.
+std::vector<int> number_bones(const Grid& grid, std::vector<std::size_t>& order, const PieceSplit& s,
                               double min_piece_mm3, BoneSeparationResult& r) {
   std::vector<std::int64_t> psize(static_cast<std::size_t>(s.count), 0);
   for (std::size_t v : order) ++psize[static_cast<std::size_t>(s.piece[v])];
   std::vector<int> label_of(static_cast<std::size_t>(s.count), 0);
-  int labels = 0;
+  // A label map holds 255 bones. A mask broken into more pieces (a thin cortex at coarse voxels) keeps its 255
+  // largest, the landmarks' first, and leaves the rest unlabelled, as it leaves specks: said in the warnings.
+  std::vector<int> present;
   for (int p = 0; p < s.count; ++p)
-    if (psize[static_cast<std::size_t>(p)] > 0) label_of[static_cast<std::size_t>(p)] = ++labels;
-  if (labels > 255)
-    throw InvalidInputError(
-        fmt::format("bone separation: {} pieces of at least min_piece_mm3 = {} mm3; a label map holds 255 "
-                    "(raise min_piece_mm3 or clean the bone mask)",
-                    labels, min_piece_mm3));
+    if (psize[static_cast<std::size_t>(p)] > 0) present.push_back(p);
+  constexpr std::size_t kMaxLabels = 255;
+  if (present.size() > kMaxLabels) {
+    std::stable_sort(present.begin(), present.end(), [&](int a, int b) {
+      const bool sa = s.seed[static_cast<std::size_t>(a)] >= 0, sb = s.seed[static_cast<std::size_t>(b)] >= 0;
+      return sa != sb ? sa : psize[static_cast<std::size_t>(a)] > psize[static_cast<std::size_t>(b)];
+    });
+    std::int64_t left_voxels = 0;
+    for (std::size_t k = kMaxLabels; k < present.size(); ++k)
+      left_voxels += psize[static_cast<std::size_t>(present[k])];
+    const double voxel_mm3 = grid.g.voxel_volume_mm3();
+    r.warnings.push_back(fmt::format(
+        "bone separation: {} pieces of at least min_piece_mm3 = {} mm3, more than the 255 a label map holds; the {} "
+        "smallest (each at most {:.1f} mm3, {:.0f} mm3 in all) are left unlabelled, as specks are (a bone mask "
+        "broken into fragments: raise min_piece_mm3 or lower bone_mask.thin_cortex_low_hu)",
+        present.size(), min_piece_mm3, present.size() - kMaxLabels,
+        static_cast<double>(psize[static_cast<std::size_t>(present[kMaxLabels])]) * voxel_mm3,
+        static_cast<double>(left_voxels) * voxel_mm3));
+    present.resize(kMaxLabels);
+    std::sort(present.begin(), present.end());
+  }
+  int labels = 0;
+  for (int p : present) label_of[static_cast<std::size_t>(p)] = ++labels;
   r.split_pieces = labels;
   r.bones.resize(static_cast<std::size_t>(labels));
   std::vector<int> bone_seed(static_cast<std::size_t>(labels), -1);
@@ -592,6 +611,7 @@ std::vector<int> number_bones(const Grid& grid, const std::vector<std::size_t>& 
           s.seed[static_cast<std::size_t>(p)];
   for (std::size_t v : order)
     r.labels.voxels[v] = static_cast<std::uint8_t>(label_of[static_cast<std::size_t>(s.piece[v])]);
+  std::erase_if(order, [&](std::size_t v) { return r.labels.voxels[v] == 0; });
   gather_bone_statistics(grid, order, r);
   return bone_seed;
 }

@@ -143,10 +143,11 @@ struct BoneSeparationResult {
 // Splits and names the bones of `bone_mask` (nonzero = bone). `midsagittal`: the specimen's symmetry
 // plane (surface::fit_symmetry_plane) or nullopt to estimate it from the mask. `seeds`: landmarks, one per
 // bone, trusted over the heuristics. Throws ConfigError for bad options, InvalidInputError for an empty
-// mask, more than 255 pieces, a landmark name given twice or two landmarks on one voxel, and (strict_seeds)
+// mask, a landmark name given twice or two landmarks on one voxel, and (strict_seeds)
 // a landmark farther than max_seed_distance_mm from the mask, naming the landmark, its position and the
 // distance; without strict_seeds that bone is listed in `missing` with the same words and is not guessed.
-// CancelledError when progress asks to stop.
+// A mask in more than 255 pieces (at least min_piece_mm3) keeps the 255 largest, the landmarks' first; a warning
+// says how many were left unlabelled. CancelledError when progress asks to stop.
 BoneSeparationResult separate_bones(const LabelMap& bone_mask, const std::optional<Plane>& midsagittal = std::nullopt,
                                     const std::vector<BoneSeed>& seeds = {}, const BoneSeparationOptions& options = {},
                                     const ProgressCallback& progress = {});

@@ -16,6 +16,56 @@ std::string ThinCortexOptions::validate() const {
   return "";
 }
 
+std::int64_t drop_faint_beside_core(const Volume& hu, double core_hu, CoreHalo halo, LabelMap& mask) {
+  const auto& g = hu.geometry;
+  if (!g.same_grid(mask.geometry))
+    throw InvalidInputError("drop_faint_beside_core: the mask is not on the volume's grid");
+  const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
+  const std::int16_t core = static_cast<std::int16_t>(std::ceil(core_hu));
+  auto is_core = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
+    return a >= 0 && b >= 0 && c >= 0 && a < ni && b < nj && c < nk && hu.voxels[g.linear_index(a, b, c)] >= core;
+  };
+  auto any_neighbour = [&](std::int64_t i, std::int64_t j, std::int64_t k, auto&& test) {
+    for (std::int64_t dk = -1; dk <= 1; ++dk)
+      for (std::int64_t dj = -1; dj <= 1; ++dj)
+        for (std::int64_t di = -1; di <= 1; ++di) {
+          const std::int64_t a = i + di, b = j + dj, c = k + dk;
+          if (a >= 0 && b >= 0 && c >= 0 && a < ni && b < nj && c < nk && test(g.linear_index(a, b, c))) return true;
+        }
+    return false;
+  };
+  // The core voxels whose faint neighbours are halo: all of them, or those of thick core only (1: a core voxel
+  // whose six face neighbours are core, the inside of a thick core; 2: a core voxel beside one, its rim).
+  std::vector<std::uint8_t> halo_core(mask.voxels.size(), 0);
+  for (std::int64_t k = 0; k < nk; ++k)
+    for (std::int64_t j = 0; j < nj; ++j)
+      for (std::int64_t i = 0; i < ni; ++i)
+        if (is_core(i, j, k) &&
+            (halo == CoreHalo::any_core || (is_core(i - 1, j, k) && is_core(i + 1, j, k) && is_core(i, j - 1, k) &&
+                                            is_core(i, j + 1, k) && is_core(i, j, k - 1) && is_core(i, j, k + 1))))
+          halo_core[g.linear_index(i, j, k)] = 1;
+  if (halo == CoreHalo::thick_core)
+    for (std::int64_t k = 0; k < nk; ++k)
+      for (std::int64_t j = 0; j < nj; ++j)
+        for (std::int64_t i = 0; i < ni; ++i) {
+          const std::size_t v = g.linear_index(i, j, k);
+          if (halo_core[v] == 0 && is_core(i, j, k) &&
+              any_neighbour(i, j, k, [&](std::size_t u) { return halo_core[u] == 1; }))
+            halo_core[v] = 2;
+        }
+  std::vector<std::size_t> drop;
+  for (std::int64_t k = 0; k < nk; ++k)
+    for (std::int64_t j = 0; j < nj; ++j)
+      for (std::int64_t i = 0; i < ni; ++i) {
+        const std::size_t v = g.linear_index(i, j, k);
+        if (mask.voxels[v] && hu.voxels[v] < core &&
+            any_neighbour(i, j, k, [&](std::size_t u) { return halo_core[u] != 0; }))
+          drop.push_back(v);
+      }
+  for (std::size_t v : drop) mask.voxels[v] = 0;
+  return static_cast<std::int64_t>(drop.size());
+}
+
 ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& o, const ProgressCallback& progress) {
   if (const std::string e = o.validate(); !e.empty()) throw ConfigError("thin-cortex bone mask: " + e);
   LabelMap low = threshold_mask(hu, o.low_hu, std::nullopt, sub_progress(progress, 0.0, 0.2));
@@ -56,29 +106,8 @@ ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& 
     }
   }
   if (o.drop_core_halo) {
-    // A faint voxel with a core voxel among its 26 neighbours is the edge of thick bone.
-    const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
-    std::vector<std::uint8_t> drop(out.mask.voxels.size(), 0);
-    for (std::int64_t k = 0; k < nk; ++k)
-      for (std::int64_t j = 0; j < nj; ++j)
-        for (std::int64_t i = 0; i < ni; ++i) {
-          const std::size_t v = g.linear_index(i, j, k);
-          if (!out.mask.voxels[v] || hu.voxels[v] >= core) continue;
-          bool near_core = false;
-          for (std::int64_t dk = -1; dk <= 1 && !near_core; ++dk)
-            for (std::int64_t dj = -1; dj <= 1 && !near_core; ++dj)
-              for (std::int64_t di = -1; di <= 1; ++di) {
-                const std::int64_t a = i + di, b = j + dj, c = k + dk;
-                if (a < 0 || b < 0 || c < 0 || a >= ni || b >= nj || c >= nk) continue;
-                if (hu.voxels[g.linear_index(a, b, c)] >= core) {
-                  near_core = true;
-                  break;
-                }
-              }
-          drop[v] = near_core;
-        }
-    for (std::size_t v = 0; v < drop.size(); ++v)
-      if (drop[v]) out.mask.voxels[v] = 0, ++out.halo_voxels, --kept;
+    out.halo_voxels = drop_faint_beside_core(hu, o.core_hu, CoreHalo::thick_core, out.mask);
+    kept -= out.halo_voxels;
   }
   out.added_voxels = kept - out.core_voxels;
   report_progress(progress, "thin-cortex bone mask", 1.0);

@@ -19,9 +19,9 @@ namespace ivorybill::volume {
 struct ThinCortexOptions {
   double core_hu = 530;  // unmistakable bone: the usual half-maximum bone threshold
   double low_hu = 250;   // faint bone: HU of a sub-voxel cortex, well above soft tissue (+60) and its noise
-  // Faint voxels touching a core voxel (26-neighbours) are dropped when true: around thick bone they are
-  // the blurred edge, outside the half-maximum surface, and keeping them would grow every thick bone by a
-  // voxel (and bridge nearby bones); a thin shaft's faint voxels are mostly farther from any core voxel.
+  // Faint voxels beside thick core are dropped when true (drop_faint_beside_core, CoreHalo::thick_core): around
+  // thick bone they are the blurred edge, outside the half-maximum surface, and keeping them would grow every
+  // thick bone by a voxel. A thin cortex's faint voxels are its wall and stay, beside its core or not.
   bool drop_core_halo = true;
   std::string validate() const;  // "" or what is wrong (non-finite, low >= core)
 };
@@ -32,6 +32,21 @@ struct ThinCortexMask {
   std::int64_t added_voxels = 0;  // voxels in [low_hu, core_hu) connected to the core (and kept)
   std::int64_t halo_voxels = 0;   // of those, dropped as the blurred edge of core bone
 };
+
+// Which core voxels' faint neighbours drop_faint_beside_core takes out.
+enum class CoreHalo {
+  // Thick core only (a core voxel with its six face neighbours core, or beside one): the blurred edge of bone
+  // thicker than about three voxels. A cortex one or two voxels thick reaches core_hu only here and there along a
+  // shaft at coarse voxels; its faint voxels carry the rest of the wall and keep the shaft in one piece.
+  thick_core,
+  // Every core voxel: what stays is the core and the faint voxels at least a voxel from it. It comes apart where
+  // bones touch through faint voxels (a joint narrower than a voxel), so bone separation works on it.
+  any_core,
+};
+
+// Clears the voxels of `mask` (on hu's grid) below core_hu that have a `halo` core voxel among their 26
+// neighbours; returns how many. Throws InvalidInputError when the mask is not on the volume's grid.
+std::int64_t drop_faint_beside_core(const Volume& hu, double core_hu, CoreHalo halo, LabelMap& mask);
 
 // Throws ConfigError for invalid options, InvalidInputError when no voxel reaches core_hu.
 ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& options,

@@ -268,5 +268,34 @@ TEST(BoneSeparation, AnteriorFromTheMidlinesReachWhenTheEndsWeighAlike) {
   EXPECT_NE(r.axes.evidence.find("the midline reaches"), std::string::npos) << r.axes.evidence;
 }
 
+// A mask broken into more pieces than a label map holds (a thin cortex at coarse voxels) is not an error: the 255
+// largest pieces are labelled and the warnings say how many smaller ones were left, as specks are.
+TEST(BoneSeparation, MoreThan255PiecesKeepsTheLargestAndSaysSo) {
+  // 300 cubes on a 10 x 6 x 5 lattice, 2 voxels a side (8 mm3), every tenth 3 voxels a side (27 mm3).
+  LabelMap m;
+  m.geometry.dims = {50, 30, 25};
+  m.geometry.spacing = dvec3(1.0);
+  m.voxels.assign(static_cast<std::size_t>(m.geometry.voxel_count()), 0);
+  int cube = 0;
+  for (int c = 0; c < 5; ++c)
+    for (int b = 0; b < 6; ++b)
+      for (int a = 0; a < 10; ++a, ++cube) {
+        const int side = cube % 10 == 0 ? 3 : 2;
+        for (int k = 0; k < side; ++k)
+          for (int j = 0; j < side; ++j)
+            for (int i = 0; i < side; ++i) m.at(5 * a + i, 5 * b + j, 5 * c + k) = 1;
+      }
+  const BoneSeparationResult r = separate_bones(m);
+  ASSERT_EQ(r.bones.size(), 255u);
+  int large = 0;
+  for (const SeparatedBone& bone : r.bones) large += bone.voxel_count == 27;
+  EXPECT_EQ(large, 30);
+  bool said = false;
+  for (const std::string& w : r.warnings)
+    said |= w.find("300 pieces") != std::string::npos &&
+            w.find("the 45 smallest (each at most 8.0 mm3") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
 }  // namespace
 }  // namespace ivorybill::rig

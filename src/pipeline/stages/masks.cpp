@@ -188,6 +188,8 @@ struct MaskKind {
 StageDefinition mask_stage(const MaskKind& kind) {
   StageDefinition s;
   s.name = kind.name;
+  // 2: the thin cortex's faint voxels beside thin core are kept (volume::CoreHalo::thick_core)
+  s.version = 2;
   s.summary = kind.summary;
   s.consumes = {"volume", "thresholds"};
   s.optional_consumes = {"metal_mask"};  // the metal stage's halo and streaks are re-decided when it ran

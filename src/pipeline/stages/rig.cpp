@@ -39,7 +39,9 @@
 #include "rig/rig_model.h"
 #include "surface/surface_distance.h"
 #include "volume/bone_cavity_fill.h"
+#include "volume/connected_components.h"
 #include "volume/crop.h"
+#include "volume/thin_cortex_bone_mask.h"
 
 namespace ivorybill::pipeline::stages {
 namespace {
@@ -56,13 +58,32 @@ std::vector<rig::BoneSeed> read_seeds(const std::string& file) {
   return seeds;
 }
 
+Volume over_mask(const Volume& hu, const LabelMap& mask) {
+  return hu.geometry.same_grid(mask.geometry) ? hu : volume::crop(hu, volume::box_in(hu.geometry, mask.geometry));
+}
+
 // The bone mask with its pneumatic cavities filled (rig/pneumatic_cavities.h), over the mask's own (cropped) grid.
 LabelMap with_pneumatic_cavities(const Volume& hu, const LabelMap& mask, nlohmann::json& metrics) {
-  const Volume part =
-      hu.geometry.same_grid(mask.geometry) ? hu : volume::crop(hu, volume::box_in(hu.geometry, mask.geometry));
-  rig::PneumaticCavityResult r = rig::fill_pneumatic_cavities(part, mask);
+  rig::PneumaticCavityResult r = rig::fill_pneumatic_cavities(over_mask(hu, mask), mask);
   metrics = r.to_json();
   return std::move(r.mask);
+}
+
+// The bone that separation and the fits work on: the mask without its faint voxels beside core bone
+// (volume::CoreHalo::any_core), its islands below min_island_mm3 dropped and cropped again, as the bone mask was
+// made before it kept a thin cortex's faint voxels. Those voxels are the wall of a thin cortex; but where two bones
+// meet closer than a voxel they are what joins them, and without them the joint shows as a gap.
+LabelMap without_faint_joins(const Volume& hu, double core_hu, double min_island_mm3, LabelMap mask) {
+  volume::drop_faint_beside_core(over_mask(hu, mask), core_hu, volume::CoreHalo::any_core, mask);
+  volume::remove_small_components(mask, min_island_mm3);
+  const std::optional<volume::IndexBox> box = volume::nonzero_bounds(mask, 2);
+  if (!box) throw InvalidInputError("rig: the bone mask holds no bone above the bone threshold");
+  LabelMap cropped = volume::crop(mask, *box);
+  // On the volume's grid exactly (as masks.cpp places the bone mask): its origin from the volume's own.
+  const volume::IndexBox in_volume = volume::box_in(hu.geometry, cropped.geometry);
+  cropped.geometry.origin =
+      hu.geometry.index_to_physical(glm::dvec3(in_volume.lo[0], in_volume.lo[1], in_volume.lo[2]));
+  return cropped;
 }
 
 rig::BoneSeparationOptions separation_options(const ResolvedOptions& o) {
@@ -108,7 +129,8 @@ SecondPoseMask read_second_pose_mask(StageContext& c, const std::string& file) {
   if (c.options.has("second_pose_thin_cortex_low_hu"))
     ms.thin_cortex_low_hu = c.options.number("second_pose_thin_cortex_low_hu");
   ms.artifact = "rig.second_pose bone mask";
-  out.mask = compute_mask(scan.volume, ms, nullptr, out.metrics, {});
+  out.mask = without_faint_joins(scan.volume, ms.threshold_hu, ms.min_island_mm3,
+                                 compute_mask(scan.volume, ms, nullptr, out.metrics, {}));
   nlohmann::json cavities;
   if (c.options.boolean("pneumatic_cavities")) out.mask = with_pneumatic_cavities(scan.volume, out.mask, cavities);
   out.metrics["pneumatic_cavities"] = cavities;
@@ -292,7 +314,7 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 11;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 12;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
@@ -311,6 +333,9 @@ StageDefinition rig_stage() {
                         "a scan of the specimen in another pose (same formats as the input): each wing bone is "
                         "registered between the poses and SCoRE/SARA estimates are combined with the geometric "
                         "ones; empty: geometric fits only"),
+      number_option("min_island_mm3", MaskSettings{}.min_island_mm3, 0, 1e9, "mm3",
+                    "pieces of the bone the rig separates (the bone mask without the faint voxels that join bones) "
+                    "below this are specks: as bone_mask.min_island_mm3 (set it the same)"),
       number_option("second_pose_min_island_mm3", MaskSettings{}.min_island_mm3, 0, 1e9, "mm3",
                     "the second pose's bone mask: as bone_mask.min_island_mm3 (set it the same)"),
       optional_number_option("second_pose_thin_cortex_low_hu", -1024, 3071, "HU",
@@ -371,6 +396,10 @@ StageDefinition rig_stage() {
     // the fits are tuned on it, and the pneumatic cavities are filled below as before.
     LabelMap bone_mask = c.artifacts.get<LabelMap>("bone_mask");
     for (std::uint8_t& v : bone_mask.voxels) v = v == volume::kBoneMaterial ? 1 : 0;
+    if (c.artifacts.has("volume") && c.artifacts.has("thresholds"))  // (a mask given as it is has no scan)
+      bone_mask = without_faint_joins(c.artifacts.get<Volume>("volume"),
+                                      c.artifacts.get<Thresholds>("thresholds").tissue_bone_hu,
+                                      c.options.number("min_island_mm3"), std::move(bone_mask));
     const LabelMap mask =
         c.options.boolean("pneumatic_cavities")
             ? with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), bone_mask, c.metrics["pneumatic_cavities"])

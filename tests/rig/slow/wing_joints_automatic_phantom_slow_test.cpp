@@ -46,6 +46,8 @@ Measured run(phantom::Pose pose, bool pipeline) {
   tc.core_hu = volume::suggest_thresholds(ph.ct).tissue_bone_hu;
   tc.low_hu = 250;  // pipelines/rig.yaml bone_mask.thin_cortex_low_hu
   LabelMap mask = volume::thin_cortex_bone_mask(ph.ct, tc).mask;
+  // The bone the rig stage separates: the bone mask without the faint voxels beside core bone, its specks dropped.
+  volume::drop_faint_beside_core(ph.ct, tc.core_hu, volume::CoreHalo::any_core, mask);
   volume::remove_small_components(mask, 5.0);  // bone_mask.min_island_mm3
   Measured r;
   BoneSeparationOptions so;  // the defaults: holes filled, splits at thickness jumps (the rig stage's)
