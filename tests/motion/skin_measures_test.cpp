@@ -56,10 +56,8 @@ TEST(SkinMeasures, InsideOutsideAndInversion) {
   EXPECT_GE(inverted_triangles(c, moved, still), 1u);
 }
 
-// A straight arm along the cylinder's axis, at rest in every frame: the volume and sections stay at 100 %, no
-// triangle inverts, and a bone inside stays inside.
-TEST(SkinMeasures, ARestingCycleMeasuresItsRest) {
-  const TriMesh c = cylinder(5.0, 100.0, 48, 20);
+// A straight arm along x (root and shoulder at 0, elbow at 50, wrist at 100 mm), at rest in all its frames.
+MotionCycle straight_arm(std::size_t frames) {
   MotionCycle cycle;
   cycle.period_s = 0.1;
   const char* names[] = {"root", "l_shoulder", "l_elbow", "l_wrist"};
@@ -71,7 +69,15 @@ TEST(SkinMeasures, ARestingCycleMeasuresItsRest) {
   }
   std::vector<glm::dmat4> rest;
   for (const auto& j : cycle.joints) rest.push_back(j.rest_world);
-  cycle.world.assign(4, rest);
+  cycle.world.assign(frames, rest);
+  return cycle;
+}
+
+// A straight arm along the cylinder's axis, at rest in every frame: the volume and sections stay at 100 %, no
+// triangle inverts, and a bone inside stays inside.
+TEST(SkinMeasures, ARestingCycleMeasuresItsRest) {
+  const TriMesh c = cylinder(5.0, 100.0, 48, 20);
+  MotionCycle cycle = straight_arm(4);
   SkinBinding b;
   b.joints = {"l_elbow"};
   b.joint_index.assign(c.vertices.size(), {0, 0, 0, 0});
@@ -97,18 +103,7 @@ TEST(SkinMeasures, ARestingCycleMeasuresItsRest) {
 // 113 deg short of the elbow's.
 TEST(SkinMeasures, ATriangleFollowingItsBlendedTurnIsNotInverted) {
   const TriMesh c = cylinder(5.0, 100.0, 24, 10);
-  MotionCycle cycle;
-  cycle.period_s = 0.1;
-  const char* names[] = {"root", "l_shoulder", "l_elbow", "l_wrist"};
-  const double x[] = {0.0, 0.0, 50.0, 100.0};
-  for (int j = 0; j < 4; ++j) {
-    glm::dmat4 w(1.0);
-    w[3] = glm::dvec4(x[j], 0.0, 0.0, 1.0);
-    cycle.joints.push_back({names[j], j == 0 ? "" : names[j - 1], w});
-  }
-  std::vector<glm::dmat4> rest;
-  for (const auto& j : cycle.joints) rest.push_back(j.rest_world);
-  cycle.world.assign(2, rest);
+  MotionCycle cycle = straight_arm(2);
   const glm::dmat3 half_turn(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);  // 180 deg about the tube's axis
   cycle.world[1][2] = cycle.joints[2].rest_world * glm::dmat4(half_turn);
   cycle.world[1][3] = cycle.world[1][2] * glm::inverse(cycle.joints[2].rest_world) * cycle.joints[3].rest_world;
