@@ -34,36 +34,32 @@ std::int64_t drop_faint_beside_core(const Volume& hu, double core_hu, CoreHalo h
         }
     return false;
   };
-  // The core voxels whose faint neighbours are halo: all of them, or those of thick core only (1: a core voxel
-  // whose six face neighbours are core, the inside of a thick core; 2: a core voxel beside one, its rim).
+  // The core voxels whose faint neighbours are halo: all of them, or those in a sheet of core (at least
+  // kSheetNeighbours core voxels among their 26 neighbours; a digital surface's voxel has about eight, in any
+  // orientation), so not the isolated spots and lines where a sub-voxel cortex just reaches the threshold.
+  constexpr int kSheetNeighbours = 5;
   std::vector<std::uint8_t> halo_core(mask.voxels.size(), 0);
   for (std::int64_t k = 0; k < nk; ++k)
     for (std::int64_t j = 0; j < nj; ++j)
-      for (std::int64_t i = 0; i < ni; ++i)
-        if (is_core(i, j, k) &&
-            (halo == CoreHalo::any_core || (is_core(i - 1, j, k) && is_core(i + 1, j, k) && is_core(i, j - 1, k) &&
-                                            is_core(i, j + 1, k) && is_core(i, j, k - 1) && is_core(i, j, k + 1))))
-          halo_core[g.linear_index(i, j, k)] = 1;
-  if (halo == CoreHalo::thick_core)
-    for (std::int64_t k = 0; k < nk; ++k)
-      for (std::int64_t j = 0; j < nj; ++j)
-        for (std::int64_t i = 0; i < ni; ++i) {
-          const std::size_t v = g.linear_index(i, j, k);
-          if (halo_core[v] == 0 && is_core(i, j, k) &&
-              any_neighbour(i, j, k, [&](std::size_t u) { return halo_core[u] == 1; }))
-            halo_core[v] = 2;
-        }
-  std::vector<std::size_t> drop;
+      for (std::int64_t i = 0; i < ni; ++i) {
+        if (!is_core(i, j, k)) continue;
+        int n = 0;
+        if (halo == CoreHalo::core_sheets)
+          for (std::int64_t dk = -1; dk <= 1; ++dk)
+            for (std::int64_t dj = -1; dj <= 1; ++dj)
+              for (std::int64_t di = -1; di <= 1; ++di) n += (di || dj || dk) && is_core(i + di, j + dj, k + dk);
+        if (halo == CoreHalo::any_core || n >= kSheetNeighbours) halo_core[g.linear_index(i, j, k)] = 1;
+      }
+  std::int64_t dropped = 0;
   for (std::int64_t k = 0; k < nk; ++k)
     for (std::int64_t j = 0; j < nj; ++j)
       for (std::int64_t i = 0; i < ni; ++i) {
         const std::size_t v = g.linear_index(i, j, k);
         if (mask.voxels[v] && hu.voxels[v] < core &&
             any_neighbour(i, j, k, [&](std::size_t u) { return halo_core[u] != 0; }))
-          drop.push_back(v);
+          mask.voxels[v] = 0, ++dropped;
       }
-  for (std::size_t v : drop) mask.voxels[v] = 0;
-  return static_cast<std::int64_t>(drop.size());
+  return dropped;
 }
 
 ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& o, const ProgressCallback& progress) {
@@ -106,7 +102,7 @@ ThinCortexMask thin_cortex_bone_mask(const Volume& hu, const ThinCortexOptions& 
     }
   }
   if (o.drop_core_halo) {
-    out.halo_voxels = drop_faint_beside_core(hu, o.core_hu, CoreHalo::thick_core, out.mask);
+    out.halo_voxels = drop_faint_beside_core(hu, o.core_hu, o.halo, out.mask);
     kept -= out.halo_voxels;
   }
   out.added_voxels = kept - out.core_voxels;

@@ -16,13 +16,27 @@
 
 namespace ivorybill::volume {
 
+// Which core voxels' faint neighbours drop_faint_beside_core takes out.
+enum class CoreHalo {
+  // Core in sheets: a core voxel with at least five core voxels among its 26 neighbours, as on a wall that
+  // reaches core_hu along its surface or inside thicker bone. A cortex thinner than a voxel at coarse voxels
+  // reaches core_hu only in isolated spots and lines along a shaft; its faint voxels carry the rest of the wall,
+  // they stay, and the shaft stays in one piece.
+  core_sheets,
+  // Every core voxel: what stays is the core and the faint voxels at least a voxel from it. It comes apart where
+  // bones touch through faint voxels (a joint narrower than a voxel), so bone separation works on it; at coarse
+  // voxels it also cuts a sub-voxel cortex into fragments around its core spots.
+  any_core,
+};
+
 struct ThinCortexOptions {
   double core_hu = 530;  // unmistakable bone: the usual half-maximum bone threshold
   double low_hu = 250;   // faint bone: HU of a sub-voxel cortex, well above soft tissue (+60) and its noise
-  // Faint voxels beside thick core are dropped when true (drop_faint_beside_core, CoreHalo::thick_core): around
-  // thick bone they are the blurred edge, outside the half-maximum surface, and keeping them would grow every
-  // thick bone by a voxel. A thin cortex's faint voxels are its wall and stay, beside its core or not.
+  // Faint voxels beside core are dropped when true (drop_faint_beside_core with `halo`): around bone whose wall
+  // reaches core_hu they are the blurred edge, outside the half-maximum surface, and keeping them would grow every
+  // bone by a voxel (and bridge nearby bones).
   bool drop_core_halo = true;
+  CoreHalo halo = CoreHalo::core_sheets;
   std::string validate() const;  // "" or what is wrong (non-finite, low >= core)
 };
 
@@ -31,17 +45,6 @@ struct ThinCortexMask {
   std::int64_t core_voxels = 0;   // voxels >= core_hu
   std::int64_t added_voxels = 0;  // voxels in [low_hu, core_hu) connected to the core (and kept)
   std::int64_t halo_voxels = 0;   // of those, dropped as the blurred edge of core bone
-};
-
-// Which core voxels' faint neighbours drop_faint_beside_core takes out.
-enum class CoreHalo {
-  // Thick core only (a core voxel with its six face neighbours core, or beside one): the blurred edge of bone
-  // thicker than about three voxels. A cortex one or two voxels thick reaches core_hu only here and there along a
-  // shaft at coarse voxels; its faint voxels carry the rest of the wall and keep the shaft in one piece.
-  thick_core,
-  // Every core voxel: what stays is the core and the faint voxels at least a voxel from it. It comes apart where
-  // bones touch through faint voxels (a joint narrower than a voxel), so bone separation works on it.
-  any_core,
 };
 
 // Clears the voxels of `mask` (on hu's grid) below core_hu that have a `halo` core voxel among their 26

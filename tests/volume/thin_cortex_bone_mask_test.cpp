@@ -55,21 +55,26 @@ TEST(ThinCortexBoneMask, BadOptionsAndNoCore) {
 }
 
 // A thin shaft at coarse voxels: a faint rod two voxels across whose wall reaches the core threshold only in a few
-// spots along it. The blurred edge of thick bone goes (thick_core); the shaft's faint voxels beside its own spots
-// stay, so it stays one piece. Dropped beside any core (any_core, what the rig separates) it falls into pieces.
+// spots along it. With CoreHalo::core_sheets the blurred edge of thick bone goes; the shaft's faint voxels beside its
+// own spots stay, so it stays one piece. Dropped beside any core (any_core, what the rig separates) it falls into
+// pieces.
 TEST(ThinCortexBoneMask, AThinShaftsFaintWallStaysBesideItsOwnCoreSpots) {
   Volume v = scene();
   for (int i = 14; i < 30; i += 5) v.at(i, 9, 9) = 600;  // core spots along the shaft (x = 14, 19, 24, 29)
-  const ThinCortexOptions o{530, 250, true};
+  ThinCortexOptions o{530, 250, true};                   // core_sheets
   const ThinCortexMask thin = thin_cortex_bone_mask(v, o);
   EXPECT_EQ(thin.halo_voxels, 100);  // the thick bone's edge layer alone
   for (int i = 11; i < 30; ++i) EXPECT_EQ(thin.mask.at(i, 10, 10), 1) << i;
+  // any_core gives the thin mask with those voxels dropped.
+  o.halo = CoreHalo::any_core;
+  const LabelMap by_any_core = thin_cortex_bone_mask(v, o).mask;
   LabelMap separated = thin.mask;
   const std::int64_t dropped = drop_faint_beside_core(v, o.core_hu, CoreHalo::any_core, separated);
   EXPECT_GT(dropped, 0);
   EXPECT_EQ(separated.at(13, 10, 10), 0);  // beside the spot at x = 14
   EXPECT_EQ(separated.at(16, 10, 10), 1);  // between spots
   EXPECT_EQ(separated.at(14, 9, 9), 1);    // the spot itself
+  EXPECT_EQ(separated.voxels, by_any_core.voxels);
   LabelMap other_grid = thin.mask;
   other_grid.geometry.dims[0] -= 1;
   EXPECT_THROW(drop_faint_beside_core(v, o.core_hu, CoreHalo::any_core, other_grid), InvalidInputError);

@@ -50,6 +50,7 @@ LabelMap compute_mask(const Volume& hu, const MaskSettings& settings, const Labe
     volume::ThinCortexOptions tc;
     tc.core_hu = threshold;
     tc.low_hu = *settings.thin_cortex_low_hu;
+    tc.halo = settings.thin_cortex_halo_any_core ? volume::CoreHalo::any_core : volume::CoreHalo::core_sheets;
     if (tc.low_hu >= threshold)
       throw ConfigError(fmt::format("{}.thin_cortex_low_hu ({} HU) must lie below the bone threshold ({} HU)", artifact,
                                     tc.low_hu, threshold));
@@ -188,7 +189,7 @@ struct MaskKind {
 StageDefinition mask_stage(const MaskKind& kind) {
   StageDefinition s;
   s.name = kind.name;
-  // 2: the thin cortex's faint voxels beside thin core are kept (volume::CoreHalo::thick_core)
+  // 2: thin_cortex_halo (core_sheets by default)
   s.version = 2;
   s.summary = kind.summary;
   s.consumes = {"volume", "thresholds"};
@@ -206,6 +207,12 @@ StageDefinition mask_stage(const MaskKind& kind) {
         "thin_cortex_low_hu", -1024, 3071, "HU",
         "keep fainter bone connected to bone above the threshold (hysteresis, volume/thin_cortex_bone_mask.h): "
         "sub-voxel cortical shells; empty: the threshold alone"));
+    s.options.push_back(choice_option(
+        "thin_cortex_halo", "core_sheets", {"core_sheets", "any_core"},
+        "which faint voxels are the blurred edge and dropped: those beside bone above the threshold in sheets "
+        "(core_sheets: a cortex thinner than a voxel that reaches the threshold only in spots keeps its faint "
+        "wall) or beside any voxel above it (any_core: the earlier rule, which breaks such shafts into "
+        "fragments; docs/surfaces.md)"));
     const volume::BoneCavityFillOptions fill;
     s.options.push_back(boolean_option(
         "solid", true,
@@ -237,6 +244,7 @@ StageDefinition mask_stage(const MaskKind& kind) {
     m.open_radius_mm = c.options.number("open_radius_mm");
     m.close_radius_mm = c.options.number("close_radius_mm");
     if (!is_skin && c.options.has("thin_cortex_low_hu")) m.thin_cortex_low_hu = c.options.number("thin_cortex_low_hu");
+    if (!is_skin) m.thin_cortex_halo_any_core = c.options.text("thin_cortex_halo") == "any_core";
     m.solid = !is_skin && c.options.boolean("solid");
     if (m.solid) {
       m.solid_max_gap_mm = c.options.number("solid_max_gap_mm");

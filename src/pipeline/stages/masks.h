@@ -19,6 +19,7 @@ struct MaskSettings {
   double open_radius_mm = 0.0;               // morphological opening radius (0: none)
   double close_radius_mm = 0.0;              // morphological closing radius (0: none)
   std::optional<double> thin_cortex_low_hu;  // bone only: hysteresis low threshold (below threshold_hu)
+  bool thin_cortex_halo_any_core = false;    // the halo beside any core, not core sheets (volume::CoreHalo)
   // Bone only: each bone's cavities filled (volume/bone_cavity_fill.h), values kBoneMaterial (thresholded),
   // kBoneWall (a pneumatic cavity's wall) and kBoneInterior; false leaves the cortical shells as thresholded.
   // The bone_mask stage's option `solid` (default true) sets it.
