@@ -22,17 +22,18 @@ std::int64_t drop_faint_beside_core(const Volume& hu, double core_hu, CoreHalo h
     throw InvalidInputError("drop_faint_beside_core: the mask is not on the volume's grid");
   const std::int64_t ni = g.dims[0], nj = g.dims[1], nk = g.dims[2];
   const std::int16_t core = static_cast<std::int16_t>(std::ceil(core_hu));
-  auto is_core = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
-    return a >= 0 && b >= 0 && c >= 0 && a < ni && b < nj && c < nk && hu.voxels[g.linear_index(a, b, c)] >= core;
-  };
-  auto any_neighbour = [&](std::int64_t i, std::int64_t j, std::int64_t k, auto&& test) {
+  // How many of the 26 neighbours of (i, j, k) pass test(linear index), counting up to `enough`.
+  auto count_neighbours = [&](std::int64_t i, std::int64_t j, std::int64_t k, int enough, auto&& test) {
+    int n = 0;
     for (std::int64_t dk = -1; dk <= 1; ++dk)
       for (std::int64_t dj = -1; dj <= 1; ++dj)
         for (std::int64_t di = -1; di <= 1; ++di) {
           const std::int64_t a = i + di, b = j + dj, c = k + dk;
-          if (a >= 0 && b >= 0 && c >= 0 && a < ni && b < nj && c < nk && test(g.linear_index(a, b, c))) return true;
+          if ((di || dj || dk) && a >= 0 && b >= 0 && c >= 0 && a < ni && b < nj && c < nk &&
+              test(g.linear_index(a, b, c)) && ++n == enough)
+            return n;
         }
-    return false;
+    return n;
   };
   // The core voxels whose faint neighbours are halo: all of them, or those in a sheet of core (at least
   // kSheetNeighbours core voxels among their 26 neighbours; a digital surface's voxel has about eight, in any
@@ -42,13 +43,11 @@ std::int64_t drop_faint_beside_core(const Volume& hu, double core_hu, CoreHalo h
   for (std::int64_t k = 0; k < nk; ++k)
     for (std::int64_t j = 0; j < nj; ++j)
       for (std::int64_t i = 0; i < ni; ++i) {
-        if (!is_core(i, j, k)) continue;
-        int n = 0;
-        if (halo == CoreHalo::core_sheets)
-          for (std::int64_t dk = -1; dk <= 1; ++dk)
-            for (std::int64_t dj = -1; dj <= 1; ++dj)
-              for (std::int64_t di = -1; di <= 1; ++di) n += (di || dj || dk) && is_core(i + di, j + dj, k + dk);
-        if (halo == CoreHalo::any_core || n >= kSheetNeighbours) halo_core[g.linear_index(i, j, k)] = 1;
+        if (hu.voxels[g.linear_index(i, j, k)] < core) continue;
+        const bool sheet = halo == CoreHalo::any_core ||
+                           count_neighbours(i, j, k, kSheetNeighbours,
+                                            [&](std::size_t u) { return hu.voxels[u] >= core; }) == kSheetNeighbours;
+        if (sheet) halo_core[g.linear_index(i, j, k)] = 1;
       }
   std::int64_t dropped = 0;
   for (std::int64_t k = 0; k < nk; ++k)
@@ -56,7 +55,7 @@ std::int64_t drop_faint_beside_core(const Volume& hu, double core_hu, CoreHalo h
       for (std::int64_t i = 0; i < ni; ++i) {
         const std::size_t v = g.linear_index(i, j, k);
         if (mask.voxels[v] && hu.voxels[v] < core &&
-            any_neighbour(i, j, k, [&](std::size_t u) { return halo_core[u] != 0; }))
+            count_neighbours(i, j, k, 1, [&](std::size_t u) { return halo_core[u] != 0; }) == 1)
           mask.voxels[v] = 0, ++dropped;
       }
   return dropped;
