@@ -42,6 +42,7 @@ stages:
   rig:
     landmarks: ""             # 3D Slicer markups (.mrk.json or .fcsv), one point per bone; empty: automatic naming
     second_pose: ""           # the other pose's scan: functional fits (SCoRE/SARA) combined with the geometric ones
+    separation_mask: auto     # thresholded | solid | auto: both separated, the one with more named wing bones kept
     second_pose_min_island_mm3: 5         # as bone_mask.min_island_mm3
     second_pose_thin_cortex_low_hu: 250   # as bone_mask.thin_cortex_low_hu
     mirror: none              # left_from_right: the rig's left side mirrored from the right (the real left wing held lead)

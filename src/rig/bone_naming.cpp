@@ -5,6 +5,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -369,6 +370,7 @@ class Namer {
       for (int i : shoulder) girdle += f(i).body;
       girdle /= static_cast<double>(shoulder.size());
       const double humerus_reach = glm::length(f(humerus).body - girdle);
+      humerus_fragments(side, humerus);
       chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)", false,
                  [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
       const std::vector<int> forearm = forearm_with_fragments(side);
@@ -500,6 +502,25 @@ class Namer {
     std::size_t r = 0;
     for (int t = 1; t < 4; ++t)
       if (!taken(toe_names[t])) give(rest[r++], toe_names[t], "forward toe, medial to lateral");
+  }
+
+  // Fragments of the humerus: unnamed pieces touching it (split from its connected piece, no joint gap between), too
+  // short to be a radius or an ulna, whose centroids lie on its long axis within its half-width (the mean cross-
+  // section's radius) join it. A bend cut at a tucked elbow or a constriction above the condyles leaves the condyles
+  // in a piece of their own, which lies on the humerus's axis; a forearm bone's end lies on its own axis, beside it.
+  // Otherwise the condyles are the nearest piece at the elbow and take the radius's or the ulna's name (over the
+  // phantom family, 8 of 14 such names).
+  void humerus_fragments(int side, int humerus) {
+    const std::string s = side > 0 ? "l_" : "r_";
+    if (o_.touch_mm <= 0.0) return;
+    const double half_width = std::sqrt(vol(humerus) / std::max(f(humerus).length_mm, 1e-9) / std::numbers::pi);
+    for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
+      if (!free(i) || !on_side(i, side) || gap(i, humerus) >= o_.touch_mm || vol(i) >= vol(humerus)) continue;
+      if (!fragment_for(i, s + "radius") || !fragment_for(i, s + "ulna")) continue;
+      if (axis_distance(i, humerus) > half_width) continue;
+      out_.part_of[static_cast<std::size_t>(i)] = s + "humerus";
+      out_.reasons[static_cast<std::size_t>(i)] = "fragment of " + s + "humerus (touches it, on its axis)";
+    }
   }
 
   // The radius and ulna with their fragments: unnamed pieces touching either (split from their connected piece, no

@@ -22,7 +22,7 @@
 // is 0.5 to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
 // the cervical vertebrae only when their pieces are alike: a fragment or a merged piece keeps no name, and says why.
 // A fragment at the elbow may be the radius or ulna beside a whole forearm bone, but two fragments there are not
-// told apart.
+// told apart; a piece touching the humerus on its axis, too short for either, is the humerus's (its condyles cut off).
 #pragma once
 
 #include <string>

@@ -11,9 +11,11 @@
 #include "io/mesh_writer.h"
 #include "io/nrrd.h"
 #include "io/slicer_markups.h"
+#include "rig/naming_truth_errors.h"
 #include "rig_stage_support.h"
 #include "support/test_support.h"
 #include "surface/mesh_metrics.h"
+#include "volume/bone_cavity_fill.h"
 
 namespace ivorybill::pipeline {
 namespace {
@@ -112,6 +114,42 @@ TEST(RigStage, TinyPhantomTrueBonesGiveWingCentresNearTheTruth) {
     EXPECT_NEAR(surface::mesh_signed_volume_mm3(mesh), b["volume_mm3"].get<double>(),
                 0.25 * b["volume_mm3"].get<double>());
   }
+}
+
+// rig.separation_mask: auto separates both the thresholded bone (bone_mask's material) and the solid bone (all of
+// bone_mask) and keeps the one whose wings have more named bones. Here the wings' long bones are all interior (as a
+// thin cortex around marrow that the thresholded bone loses): auto keeps the solid bone, and finds more joints.
+TEST(RigStage, AutoSeparatesTheBoneWhoseWingsHaveMoreNamedBones) {
+  ivorybill::testing::ScratchDir dir;
+  const Poses& p = poses();
+  LabelMap mask = rig_test::true_bone_mask(p.tucked);
+  const std::map<int, std::string> names = rig::truth_bone_names(p.tucked.truth);
+  for (std::size_t v = 0; v < mask.voxels.size(); ++v) {
+    const auto it = names.find(p.tucked.bones.voxels[v]);
+    if (it == names.end()) continue;
+    for (const char* bone : {"humerus", "radius", "ulna", "carpometacarpus"})
+      if (it->second.find(bone) != std::string::npos) mask.voxels[v] = volume::kBoneInterior;
+  }
+  const auto named = [&](const std::string& run, const std::string& bone) {
+    const auto doc = nlohmann::json::parse(read_file(dir / run / "bones.json"));
+    for (const auto& b : doc["bones"])
+      if (b["name"] == bone) return true;
+    return false;
+  };
+  // Both separated with the same options, so that only the bone differs.
+  std::map<std::string, OptionValue> set = {{"solid_thickness_jump_ratio", 0.7}, {"solid_bend_turn_deg", 0.0}};
+  const StageRun a = run_rig(mask, p.dir / "truth.json", dir / "auto", set);
+  const auto& choice = a.metrics["separation_mask"];
+  EXPECT_EQ(choice["option"], "auto");
+  EXPECT_EQ(choice["chosen"], "solid") << choice.dump();
+  EXPECT_GT(choice["wing_bones_named"]["solid"].get<int>(), choice["wing_bones_named"]["thresholded"].get<int>())
+      << choice.dump();
+  EXPECT_TRUE(named("auto", "l_humerus"));
+  set["separation_mask"] = std::string("thresholded");
+  const StageRun t = run_rig(mask, p.dir / "truth.json", dir / "thresholded", set);
+  EXPECT_EQ(t.metrics["separation_mask"]["chosen"], "thresholded");
+  EXPECT_FALSE(t.metrics["separation_mask"]["wing_bones_named"].contains("solid"));
+  EXPECT_LT(t.metrics["joints_identifiable"].get<int>(), a.metrics["joints_identifiable"].get<int>());
 }
 
 TEST(RigStage, SecondPoseWritesFunctionalEntriesAndTheRig) {

@@ -238,6 +238,29 @@ TEST(BoneNaming, ForearmFragmentsAreJoinedToTheirBoneAndTheHandLiesBeyond) {
   for (std::size_t i = 0; i + 1 < rods.size(); ++i) EXPECT_EQ(n.part_of[i], "") << rods[i].name;
 }
 
+// The humerus's condyles cut off at a tucked elbow (a bend cut, or a constriction above them) touch the humerus and
+// lie on its axis: they join the humerus, and the radius and ulna are the forearm's rods. Before, the condyles were the
+// nearest piece at the elbow and took the ulna's name.
+TEST(BoneNaming, TheHumerusCondylesCutOffAtTheElbowJoinTheHumerus) {
+  auto rods = skeleton();
+  auto humerus = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_humerus"; });
+  const dvec3 cut = glm::mix(humerus->a, humerus->b, 0.85);
+  Rod condyles{"l_humerus (condyles)", cut, humerus->b, 0.15 * humerus->volume};
+  humerus->b = cut;
+  humerus->volume *= 0.85;
+  rods.push_back(condyles);
+  BoneNamingOptions o;
+  o.touch_mm = 0.3;
+  const BoneNaming n = name_rods(rods, {}, o);
+  // (The rods' folded hand touches the forearm, so at this touch_mm it is a forearm fragment: see above.)
+  for (std::size_t i = 0; i + 1 < rods.size(); ++i)
+    if (rods[i].name == "l_humerus" || rods[i].name == "l_radius" || rods[i].name == "l_ulna")
+      EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+  EXPECT_EQ(n.names.back(), "");
+  EXPECT_EQ(n.part_of.back(), "l_humerus") << n.reasons.back();
+  EXPECT_NE(n.reasons.back().find("fragment of l_humerus"), std::string::npos) << n.reasons.back();
+}
+
 // A thin braincase split from a thick bill at the thickness jump between them: the bill is the most anterior
 // sizeable piece and names the skull; the braincase is left unnamed. Before, the furcula rule took it (the largest
 // midline piece anterior of the sternum and ventral of the column, which a head held low is); the furcula is

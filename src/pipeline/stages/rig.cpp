@@ -86,13 +86,84 @@ LabelMap without_faint_joins(const Volume& hu, double core_hu, double min_island
   return cropped;
 }
 
-rig::BoneSeparationOptions separation_options(const ResolvedOptions& o) {
+// `solid`: the options for the solid bone (solid_* in place of the thresholded bone's).
+rig::BoneSeparationOptions separation_options(const ResolvedOptions& o, bool solid) {
+  const std::string prefix = solid ? "solid_" : "";
   rig::BoneSeparationOptions s;
   s.max_hole_mm3 = o.number("max_hole_mm3");
-  s.thickness_jump_ratio = o.number("thickness_jump_ratio");
+  s.thickness_jump_ratio = o.number(prefix + "thickness_jump_ratio");
   s.min_split_depth_voxels = o.number("min_split_depth_voxels");
-  s.bend_turn_deg = o.number("bend_turn_deg");
+  s.bend_turn_deg = o.number(prefix + "bend_turn_deg");
   return s;
+}
+
+// The thresholded bone: bone_mask's material (its filled interiors and pneumatic walls left out), without the
+// faint voxels that join bones, its pneumatic cavities filled. Separation and the fits were first tuned on it.
+LabelMap thresholded_bone(StageContext& c) {
+  LabelMap mask = c.artifacts.get<LabelMap>("bone_mask");
+  for (std::uint8_t& v : mask.voxels) v = v == volume::kBoneMaterial ? 1 : 0;
+  if (c.artifacts.has("volume") && c.artifacts.has("thresholds"))  // (a mask given as it is has no scan)
+    mask =
+        without_faint_joins(c.artifacts.get<Volume>("volume"), c.artifacts.get<Thresholds>("thresholds").tissue_bone_hu,
+                            c.options.number("min_island_mm3"), std::move(mask));
+  if (!c.options.boolean("pneumatic_cavities")) return mask;
+  return with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), mask, c.metrics["pneumatic_cavities"]);
+}
+
+// The solid bone: bone_mask as it is, every cortex whole and the cavities and marrow inside filled (with
+// bone_mask.solid). A cortex thinner than a voxel stays in one piece here; where bones meet closer than a voxel
+// they are joined, and only the bends and constrictions part them.
+LabelMap solid_bone(StageContext& c) {
+  LabelMap mask = c.artifacts.get<LabelMap>("bone_mask");
+  for (std::uint8_t& v : mask.voxels) v = v != 0;
+  return mask;
+}
+
+// The wings' and girdles' bones that have a name: what the wing joints' fits need (rig/joint_centres.h).
+int wing_bones_named(const rig::BoneSeparationResult& sep) {
+  int n = 0;
+  for (const rig::SeparatedBone& b : sep.bones)
+    for (const char* side : {"l_", "r_"})
+      for (const char* bone : {"coracoid", "scapula", "humerus", "radius", "ulna", "carpometacarpus"})
+        n += b.name == std::string(side) + bone;
+  return n;
+}
+
+struct SeparatedBoneMask {
+  LabelMap mask;
+  rig::BoneSeparationResult separation;
+};
+
+// The bone separated as rig.separation_mask says. `auto` separates both the thresholded and the solid bone and keeps
+// the one whose wings have more named bones, the solid one on a tie (it holds each bone whole): the naming names a
+// piece only when its size and place fit the bone, so more names are more bones separated whole. The thresholded bone
+// keeps joints that show as faint gaps and loses a thin cortex around marrow; the solid bone keeps the cortex and joins
+// the bones at such joints. Over the phantom family (tests/bench/phantom_family_eval.py) auto chose the solid bone on
+// 16 of 20 variants; on the bundled sample the thresholded (12 named wing bones against 8). The counts go into the
+// metrics.
+SeparatedBoneMask separated_bone(StageContext& c, const std::optional<Plane>& plane,
+                                 const std::vector<rig::BoneSeed>& seeds) {
+  const std::string mode = c.options.text("separation_mask");
+  nlohmann::json& m = c.metrics["separation_mask"];
+  m = {{"option", mode}};
+  std::optional<SeparatedBoneMask> chosen;
+  const double share = mode == "auto" ? 0.2 : 0.4;
+  double at = 0.0;
+  for (const bool solid : {false, true}) {
+    if (mode != "auto" && (mode == "solid") != solid) continue;
+    SeparatedBoneMask candidate;
+    candidate.mask = solid ? solid_bone(c) : thresholded_bone(c);
+    candidate.separation = rig::separate_bones(candidate.mask, plane, seeds, separation_options(c.options, solid),
+                                               sub_progress(c.progress, at, at + share));
+    at += share;
+    const int named = wing_bones_named(candidate.separation);
+    m["wing_bones_named"][solid ? "solid" : "thresholded"] = named;
+    if (!chosen || named >= wing_bones_named(chosen->separation)) {
+      chosen = std::move(candidate);
+      m["chosen"] = solid ? "solid" : "thresholded";
+    }
+  }
+  return std::move(*chosen);
 }
 
 rig::JointEstimationOptions estimation_options(const ResolvedOptions& o) {
@@ -314,7 +385,7 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 12;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 13;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
@@ -353,6 +424,17 @@ StageDefinition rig_stage() {
                     "a hinge whose geometric fit found no condyles: its centre along the functional axis from the "
                     "midpoint of the bones' closest ends, with this sd (about the half-width of a condyle pair; "
                     "0: no centre for such a hinge)"),
+      choice_option(
+          "separation_mask", "auto", {"auto", "thresholded", "solid"},
+          "the bone that is separated into bones: thresholded (bone_mask's material without the faint "
+          "voxels that join bones, pneumatic cavities filled: joints narrower than a voxel show as gaps, "
+          "a cortex thinner than a voxel falls apart), solid (bone_mask as it is: whole cortices, cavities "
+          "filled, bones that touch joined), or auto: both, keeping the one whose wings have more named bones"),
+      number_option("solid_thickness_jump_ratio", 0.0, 0.0, 0.99, "",
+                    "as thickness_jump_ratio, on the solid bone (0: its whole flat bones, the sternum's plate and "
+                    "keel, would fall into fragments at the jump)"),
+      number_option("solid_bend_turn_deg", 70.0, 0.0, 180.0, "deg",
+                    "as bend_turn_deg, on the solid bone, whose limbs are whole chains where bones touch"),
       boolean_option("pneumatic_cavities", true,
                      "fill enclosed air walled brighter than flesh and tied to bone into the bone mask (a pneumatized "
                      "humerus's 0.6 mm cortex is 150-300 HU at 1 mm voxels; without it the bone falls apart)"),
@@ -392,26 +474,15 @@ StageDefinition rig_stage() {
   };
   s.run = [](StageContext& c) {
     const auto t0 = clock_type::now();
-    // The thresholded bone (bone_mask.solid's filled interior and pneumatic walls left out): bone separation and
-    // the fits are tuned on it, and the pneumatic cavities are filled below as before.
-    LabelMap bone_mask = c.artifacts.get<LabelMap>("bone_mask");
-    for (std::uint8_t& v : bone_mask.voxels) v = v == volume::kBoneMaterial ? 1 : 0;
-    if (c.artifacts.has("volume") && c.artifacts.has("thresholds"))  // (a mask given as it is has no scan)
-      bone_mask = without_faint_joins(c.artifacts.get<Volume>("volume"),
-                                      c.artifacts.get<Thresholds>("thresholds").tissue_bone_hu,
-                                      c.options.number("min_island_mm3"), std::move(bone_mask));
-    const LabelMap mask =
-        c.options.boolean("pneumatic_cavities")
-            ? with_pneumatic_cavities(c.artifacts.get<Volume>("volume"), bone_mask, c.metrics["pneumatic_cavities"])
-            : bone_mask;
     std::optional<Plane> plane;
     if (c.artifacts.has("symmetry_plane")) plane = c.artifacts.get<Plane>("symmetry_plane");
 
     // Bones.
     const std::string landmarks = c.options.text("landmarks");
     const std::vector<rig::BoneSeed> seeds = read_seeds(landmarks);
-    const rig::BoneSeparationResult sep =
-        rig::separate_bones(mask, plane, seeds, separation_options(c.options), sub_progress(c.progress, 0.0, 0.4));
+    const SeparatedBoneMask separated = separated_bone(c, plane, seeds);
+    const LabelMap& mask = separated.mask;
+    const rig::BoneSeparationResult& sep = separated.separation;
     c.run_dir.write_output("bones.json", sep.to_json().dump(2) + "\n");
     for (const auto& w : sep.warnings) c.warnings.push_back(w);
     const std::vector<NamedBoneMesh> bone_meshes = named_bone_meshes(sep);

@@ -52,14 +52,14 @@ TEST(PhantomFamilySlow, NoBoneIsNamedAsAnotherOnTrueMasks) {
       for (const auto& m : sep.missing) std::printf("   missing %s\n", m.c_str());
   }
   std::printf("%d named, %d wrong, %d wing long bones named right\n", named, wrong, wing_named);
-  // The target is no wrong name. Measured 2026-12-23: 128 named, 16 wrong (26 before names had to fit the bone's
-  // length, the radius and ulna were told apart by thickness and the column had to be long: docs/rig.md), 29 of the
-  // 48 wing long bones named right. What is left: the humerus's distal end, cut off at the elbow, taken for the
-  // ulna (choosing the forearm pair among pieces of a forearm bone's length removes it, 9 wrong and 35 named, but
-  // then a radius broken to 4.6 mm on the sample phantom's noise seed 5 is lost), a sternum half taken for a leg
-  // bone, the neck's cut from the thoracic spine, leg bones merged at knee or ankle, a digit taken for the hand.
-  EXPECT_LE(wrong, 16);
-  EXPECT_GE(wing_named, 27);
+  // The target is no wrong name. Measured 2026-12-24: 126 named, 9 wrong (16 before the humerus's condyles, cut
+  // off at the elbow, joined the humerus instead of taking the ulna's name; 26 before names had to fit the bone's
+  // length, the radius and ulna were told apart by thickness and the column had to be long: docs/rig.md), 35 of the
+  // 48 wing long bones named right (29 before). What is left: a femur taken for the ulna, leg bones merged at knee
+  // or ankle (each leg name shifted by one), a sternum piece taken for the femur, the neck's cut from the thoracic
+  // spine, a digit taken for the hand.
+  EXPECT_LE(wrong, 9);
+  EXPECT_GE(wing_named, 34);
 }
 
 }  // namespace
