@@ -376,8 +376,12 @@ class Namer {
       const std::vector<int> forearm = forearm_with_fragments(side);
       int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
-        cmc = best([&](int i) { return lateral(i) && gap_to(i, forearm) <= g && gap_to(i, forearm) >= o_.touch_mm; },
-                   [&](int i) { return gap_to(i, forearm); });
+        // A piece touching the forearm is its fragment, unless a bend cut parted them (the wrist).
+        cmc = best(
+            [&](int i) {
+              return lateral(i) && gap_to(i, forearm) <= g && (gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend);
+            },
+            [&](int i) { return gap_to(i, forearm); });
         if (cmc >= 0) cmc = metacarpals(cmc, lateral, s + "carpometacarpus");
         cmc = at(s + "carpometacarpus");
       }
@@ -538,7 +542,7 @@ class Namer {
     for (bool grew = true; grew;) {
       grew = false;
       for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
-        if (!free(i) || !on_side(i, side) || gap_to(i, forearm) >= o_.touch_mm) continue;
+        if (!free(i) || !on_side(i, side) || gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend) continue;
         // A fragment is smaller than the bone it would join: a piece larger than both is a bone of its own.
         if (std::all_of(parts.begin(), parts.end(), [&](const auto& kv) { return vol(i) > vol(at(kv.first)); }))
           continue;

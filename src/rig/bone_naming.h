@@ -38,6 +38,9 @@ struct PieceFeatures {
   glm::dvec3 axis_body{0.0};  // unit main axis in body coordinates (sign arbitrary)
   double length_mm = 0.0;     // extent along the main axis
   std::string fixed_name;     // already named (e.g. by a landmark): kept, and taken out of the rules
+  // A part of a limb piece cut where its centreline turns (bend_split.h): it meets its neighbour across the cut at a
+  // joint, so it is a bone of its own even where it touches that neighbour (a hand cut from the forearm at the wrist).
+  bool cut_at_bend = false;
 };
 
 struct BoneNamingOptions {

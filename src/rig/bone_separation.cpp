@@ -208,6 +208,7 @@ nlohmann::json SeparatedBone::to_json() const {
           {"name", name},
           {"reason", reason},
           {"from_seed", from_seed},
+          {"cut_at_bend", cut_at_bend},
           {"voxels", voxel_count},
           {"volume_mm3", volume_mm3},
           {"centroid_mm", v(centroid)},
@@ -396,7 +397,8 @@ struct PieceSplit {
   int count = 0;
   std::vector<int> seed;
   std::vector<char> from_jump;
-  int first_unseeded = 0;  // pieces below this hold landmarks
+  std::vector<char> at_bend;  // per piece: a part of a bend cut (empty: none was cut)
+  int first_unseeded = 0;     // pieces below this hold landmarks
 };
 
 // Seeded flood: a geodesic Voronoi partition of the kept voxels reachable from `sources` (Dijkstra from all
@@ -606,9 +608,11 @@ std::vector<int> number_bones(const Grid& grid, std::vector<std::size_t>& order,
   r.bones.resize(static_cast<std::size_t>(labels));
   std::vector<int> bone_seed(static_cast<std::size_t>(labels), -1);
   for (int p = 0; p < s.count; ++p)
-    if (label_of[static_cast<std::size_t>(p)] > 0)
-      bone_seed[static_cast<std::size_t>(label_of[static_cast<std::size_t>(p)] - 1)] =
-          s.seed[static_cast<std::size_t>(p)];
+    if (const int l = label_of[static_cast<std::size_t>(p)]; l > 0) {
+      bone_seed[static_cast<std::size_t>(l - 1)] = s.seed[static_cast<std::size_t>(p)];
+      r.bones[static_cast<std::size_t>(l - 1)].cut_at_bend =
+          !s.at_bend.empty() && s.at_bend[static_cast<std::size_t>(p)];
+    }
   for (std::size_t v : order)
     r.labels.voxels[v] = static_cast<std::uint8_t>(label_of[static_cast<std::size_t>(s.piece[v])]);
   std::erase_if(order, [&](std::size_t v) { return r.labels.voxels[v] == 0; });
@@ -646,6 +650,7 @@ void split_lateral_bends(const Grid& grid, const std::vector<std::size_t>& order
   BendSplitOptions bo;
   bo.min_turn_deg = o.bend_turn_deg;
   const int pieces_before = s.count;
+  s.at_bend.assign(static_cast<std::size_t>(s.count), 0);
   for (int p = s.first_unseeded; p < pieces_before; ++p) {
     const auto& vox = voxels[static_cast<std::size_t>(p)];
     if (static_cast<double>(vox.size()) * voxel_mm3 < min_volume) continue;
@@ -660,6 +665,8 @@ void split_lateral_bends(const Grid& grid, const std::vector<std::size_t>& order
     for (const BendCut& cut : split_at_bends(grid.g, dt, vox, p, s.piece, s.count, bo)) {
       s.seed.push_back(-1);
       s.from_jump.push_back(0);
+      s.at_bend.push_back(1);
+      s.at_bend[static_cast<std::size_t>(cut.piece)] = 1;
       r.warnings.push_back(
           fmt::format("a limb piece is cut where its centreline turns {:.0f} deg at {} (bones that "
                       "touch at a joint)",
@@ -881,6 +888,7 @@ BoneNaming name_bones(const std::vector<std::vector<double>>& gap, const std::ve
     features[i].axis_body = {glm::dot(b.main_axis, ax.anterior), glm::dot(b.main_axis, ax.left),
                              glm::dot(b.main_axis, ax.dorsal)};
     features[i].length_mm = b.length_mm;
+    features[i].cut_at_bend = b.cut_at_bend;
     if (bone_seed[i] >= 0) features[i].fixed_name = placed.seeds[static_cast<std::size_t>(bone_seed[i])].name;
   }
   // Separate 26-connected pieces lie at least two voxel steps apart; split parts of one piece one step.

@@ -109,10 +109,11 @@ struct BodyAxes {
 };
 
 struct SeparatedBone {
-  std::uint8_t label = 0;  // value in BoneSeparationResult::labels
-  std::string name;        // "" when it could not be named
-  std::string reason;      // which rule named it, or why none did
-  bool from_seed = false;  // named by a landmark
+  std::uint8_t label = 0;    // value in BoneSeparationResult::labels
+  std::string name;          // "" when it could not be named
+  std::string reason;        // which rule named it, or why none did
+  bool from_seed = false;    // named by a landmark
+  bool cut_at_bend = false;  // a part of a limb piece cut where its centreline turns (bend_split.h)
   std::int64_t voxel_count = 0;
   double volume_mm3 = 0.0;
   glm::dvec3 centroid{0.0};   // mm LPS

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -64,8 +65,9 @@ double segment_gap(const Rod& x, const Rod& y, double rx, double ry) {
   return std::max(0.0, best - rx - ry);
 }
 
+// `cut_at_bend`: the rods that are parts of a bend cut (PieceFeatures::cut_at_bend).
 BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, std::string>& fixed = {},
-                     const BoneNamingOptions& options = {}) {
+                     const BoneNamingOptions& options = {}, const std::set<std::string>& cut_at_bend = {}) {
   std::vector<PieceFeatures> f(rods.size());
   std::vector<double> radius(rods.size());
   for (std::size_t i = 0; i < rods.size(); ++i) {
@@ -75,6 +77,7 @@ BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, s
     f[i].axis_body = (rods[i].b - rods[i].a) / len;
     f[i].length_mm = len;
     if (auto it = fixed.find(rods[i].name); it != fixed.end()) f[i].fixed_name = it->second;
+    f[i].cut_at_bend = cut_at_bend.contains(rods[i].name);
     radius[i] = std::sqrt(rods[i].volume / (3.14159 * len));
   }
   std::vector<std::vector<double>> gap(rods.size(), std::vector<double>(rods.size(), 0.0));
@@ -259,6 +262,25 @@ TEST(BoneNaming, TheHumerusCondylesCutOffAtTheElbowJoinTheHumerus) {
   EXPECT_EQ(n.names.back(), "");
   EXPECT_EQ(n.part_of.back(), "l_humerus") << n.reasons.back();
   EXPECT_NE(n.reasons.back().find("fragment of l_humerus"), std::string::npos) << n.reasons.back();
+}
+
+// The folded hand touching the forearm (the rods' hands lie against the ulna's shaft) is a fragment of the forearm,
+// unless a bend cut parted them: then it is the hand, and the wrist lies between them.
+TEST(BoneNaming, AHandCutFromTheForearmAtABendIsTheHand) {
+  const auto rods = skeleton();
+  BoneNamingOptions o;
+  o.touch_mm = 0.3;
+  const auto name_of = [&](const BoneNaming& n, const std::string& rod) {
+    for (std::size_t i = 0; i < rods.size(); ++i)
+      if (rods[i].name == rod) return n.names[i] + "|" + n.part_of[i];
+    return std::string("?");
+  };
+  const BoneNaming touching = name_rods(rods, {}, o);
+  EXPECT_EQ(name_of(touching, "l_carpometacarpus"), "|l_ulna");
+  const BoneNaming cut = name_rods(rods, {}, o, {"l_ulna", "l_radius", "l_carpometacarpus"});
+  EXPECT_EQ(name_of(cut, "l_carpometacarpus"), "l_carpometacarpus|");
+  EXPECT_EQ(name_of(cut, "l_ulna"), "l_ulna|");
+  EXPECT_EQ(name_of(cut, "l_radius"), "l_radius|");
 }
 
 // A thin braincase split from a thick bill at the thickness jump between them: the bill is the most anterior

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -119,14 +120,15 @@ LabelMap solid_bone(StageContext& c) {
   return mask;
 }
 
-// The wings' and girdles' bones that have a name: what the wing joints' fits need (rig/joint_centres.h).
-int wing_bones_named(const rig::BoneSeparationResult& sep) {
-  int n = 0;
+// How well a separation went: the wings' and girdles' bones that have a name (what the wing joints' fits need,
+// rig/joint_centres.h), then all named bones.
+std::pair<int, int> named_bones(const rig::BoneSeparationResult& sep) {
+  int wing = 0;
   for (const rig::SeparatedBone& b : sep.bones)
     for (const char* side : {"l_", "r_"})
       for (const char* bone : {"coracoid", "scapula", "humerus", "radius", "ulna", "carpometacarpus"})
-        n += b.name == std::string(side) + bone;
-  return n;
+        wing += b.name == std::string(side) + bone;
+  return {wing, sep.named_count()};
 }
 
 struct SeparatedBoneMask {
@@ -135,12 +137,12 @@ struct SeparatedBoneMask {
 };
 
 // The bone separated as rig.separation_mask says. `auto` separates both the thresholded and the solid bone and keeps
-// the one whose wings have more named bones, the solid one on a tie (it holds each bone whole): the naming names a
-// piece only when its size and place fit the bone, so more names are more bones separated whole. The thresholded bone
-// keeps joints that show as faint gaps and loses a thin cortex around marrow; the solid bone keeps the cortex and joins
-// the bones at such joints. Over the phantom family (tests/bench/phantom_family_eval.py) auto chose the solid bone on
-// 16 of 20 variants; on the bundled sample the thresholded (12 named wing bones against 8). The counts go into the
-// metrics.
+// the one whose wings have more named bones, then more named bones in all, the solid one on a tie (it holds each bone
+// whole): the naming names a piece only when its size and place fit the bone, so more names are more bones separated
+// whole. The thresholded bone keeps joints that show as faint gaps and loses a thin cortex around marrow; the solid
+// bone keeps the cortex and joins the bones at such joints. Over the phantom family
+// (tests/bench/phantom_family_eval.py) auto chose the solid bone on most variants; on the bundled sample the
+// thresholded (12 named wing bones against 8). The counts go into the metrics.
 SeparatedBoneMask separated_bone(StageContext& c, const std::optional<Plane>& plane,
                                  const std::vector<rig::BoneSeed>& seeds) {
   const std::string mode = c.options.text("separation_mask");
@@ -156,9 +158,10 @@ SeparatedBoneMask separated_bone(StageContext& c, const std::optional<Plane>& pl
     candidate.separation = rig::separate_bones(candidate.mask, plane, seeds, separation_options(c.options, solid),
                                                sub_progress(c.progress, at, at + share));
     at += share;
-    const int named = wing_bones_named(candidate.separation);
-    m["wing_bones_named"][solid ? "solid" : "thresholded"] = named;
-    if (!chosen || named >= wing_bones_named(chosen->separation)) {
+    const auto named = named_bones(candidate.separation);
+    m["wing_bones_named"][solid ? "solid" : "thresholded"] = named.first;
+    m["bones_named"][solid ? "solid" : "thresholded"] = named.second;
+    if (!chosen || named >= named_bones(chosen->separation)) {
       chosen = std::move(candidate);
       m["chosen"] = solid ? "solid" : "thresholded";
     }
