@@ -397,7 +397,7 @@ struct PieceSplit {
   int count = 0;
   std::vector<int> seed;
   std::vector<char> from_jump;
-  std::vector<char> at_bend;  // per piece: a part of a bend cut (empty: none was cut)
+  std::vector<char> at_bend;  // per piece: a part of a bend cut (empty: no bend was searched)
   int first_unseeded = 0;     // pieces below this hold landmarks
 };
 

@@ -149,6 +149,7 @@ SeparatedBoneMask separated_bone(StageContext& c, const std::optional<Plane>& pl
   nlohmann::json& m = c.metrics["separation_mask"];
   m = {{"option", mode}};
   std::optional<SeparatedBoneMask> chosen;
+  std::pair<int, int> chosen_named;
   const double share = mode == "auto" ? 0.2 : 0.4;
   double at = 0.0;
   for (const bool solid : {false, true}) {
@@ -161,8 +162,9 @@ SeparatedBoneMask separated_bone(StageContext& c, const std::optional<Plane>& pl
     const auto named = named_bones(candidate.separation);
     m["wing_bones_named"][solid ? "solid" : "thresholded"] = named.first;
     m["bones_named"][solid ? "solid" : "thresholded"] = named.second;
-    if (!chosen || named >= named_bones(chosen->separation)) {
+    if (!chosen || named >= chosen_named) {
       chosen = std::move(candidate);
+      chosen_named = named;
       m["chosen"] = solid ? "solid" : "thresholded";
     }
   }
