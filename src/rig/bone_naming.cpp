@@ -371,8 +371,7 @@ class Namer {
       girdle /= static_cast<double>(shoulder.size());
       const double humerus_reach = glm::length(f(humerus).body - girdle);
       humerus_fragments(side, humerus);
-      chain_pair(side, {humerus}, "radius", "ulna", "the elbow (humerus)", false,
-                 [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
+      forearm(side, humerus, girdle, [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
       const std::vector<int> forearm = forearm_with_fragments(side);
       int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
@@ -637,58 +636,101 @@ class Namer {
     }
   }
 
-  // The two bones that follow `from` in a chain: the thinner and the thicker of the (up to two) nearest
-  // pieces (the radius and the ulna). One piece alone is the larger bone only when `single_is_larger` (a digit whose
-  // small neighbour is below the resolution); otherwise both are reported missing (not told apart).
-  void chain_pair(int side, const std::vector<int>& from, const char* smaller, const char* larger, const char* where,
-                  bool single_is_larger = false, const std::function<bool(int)>& also = {}) {
+  // The radius and the ulna: the (up to two) nearest pieces beyond the humerus's distal end. One piece alone is both
+  // bones not told apart. Two are told apart by where they lie (radius_side_of), else by thickness.
+  // A forearm piece has an end nearer the humerus's elbow end than the shoulder end: the coracoid, scapula and their
+  // fragments touch the humerus at its head.
+  void forearm(int side, int humerus, const glm::dvec3& girdle, const std::function<bool(int)>& beyond) {
     const std::string s = side > 0 ? "l_" : "r_";
+    const std::string radius = s + "radius", ulna = s + "ulna";
+    const char* where = "the elbow (humerus)";
     const double g = o_.max_joint_gap_mm;
-    if (taken(s + smaller) && taken(s + larger)) return;
-    std::vector<int> near =
-        ranked([&](int i) { return on_side(i, side) && gap_to(i, from) <= g && (!also || also(i)); },
-               [&](int i) { return gap_to(i, from); });
-    const int want = !taken(s + smaller) + !taken(s + larger);
+    if (taken(radius) && taken(ulna)) return;
+    const auto [shoulder, elbow] = humerus_ends(humerus, girdle);
+    const auto nearest_end = [&](int i, const glm::dvec3& q) {
+      const auto [e1, e2] = ends(i);
+      return std::min(glm::length(e1 - q), glm::length(e2 - q));
+    };
+    std::vector<int> near = ranked(
+        [&](int i) {
+          return on_side(i, side) && gap(i, humerus) <= g && beyond(i) &&
+                 nearest_end(i, elbow) < nearest_end(i, shoulder);
+        },
+        [&](int i) { return gap(i, humerus); });
+    const int want = !taken(radius) + !taken(ulna);
     if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));
     if (near.empty()) {
-      miss(s + smaller, fmt::format("no piece within {} mm of {}", g, where));
-      miss(s + larger, fmt::format("no piece within {} mm of {}", g, where));
+      miss(radius, fmt::format("no piece within {} mm of {}", g, where));
+      miss(ulna, fmt::format("no piece within {} mm of {}", g, where));
       return;
     }
     if (want == 1) {
-      give(near[0], s + (taken(s + smaller) ? larger : smaller), std::string("remaining piece nearest to ") + where);
+      give(near[0], taken(radius) ? ulna : radius, std::string("remaining piece nearest to ") + where);
       return;
     }
     if (near.size() == 1) {
-      if (single_is_larger) {
-        give(near[0], s + larger, std::string("only piece at ") + where);
-        miss(s + smaller, fmt::format("only one piece within {} mm of {}", g, where));
-      } else {
-        out_.reasons[static_cast<std::size_t>(near[0])] =
-            fmt::format("one piece at {}: {} and {} not told apart", where, smaller, larger);
-        miss(s + smaller, fmt::format("one piece at {}, {} and {} not told apart", where, smaller, larger));
-        miss(s + larger, fmt::format("one piece at {}, {} and {} not told apart", where, smaller, larger));
-      }
+      out_.reasons[static_cast<std::size_t>(near[0])] =
+          fmt::format("one piece at {}: radius and ulna not told apart", where);
+      miss(radius, fmt::format("one piece at {}, radius and ulna not told apart", where));
+      miss(ulna, fmt::format("one piece at {}, radius and ulna not told apart", where));
       return;
     }
     // Two fragments (each shorter than half of either bone's proportion of the body): which is which cannot be told
     // from their thickness, and they need not be these bones at all (over the phantom family, 16 of 22 such names
     // were wrong: pieces of the humerus, coracoid or hand).
-    if (fragment_for(near[0], s + smaller) && fragment_for(near[1], s + smaller) && fragment_for(near[0], s + larger) &&
-        fragment_for(near[1], s + larger)) {
+    if (fragment_for(near[0], radius) && fragment_for(near[1], radius) && fragment_for(near[0], ulna) &&
+        fragment_for(near[1], ulna)) {
       for (int i : near)
         out_.reasons[static_cast<std::size_t>(i)] =
-            fmt::format("one of two fragments at {}: {} and {} not told apart", where, smaller, larger);
-      miss(s + smaller, fmt::format("two fragments at {}, {} and {} not told apart", where, smaller, larger));
-      miss(s + larger, fmt::format("two fragments at {}, {} and {} not told apart", where, smaller, larger));
+            fmt::format("one of two fragments at {}: radius and ulna not told apart", where);
+      miss(radius, fmt::format("two fragments at {}, radius and ulna not told apart", where));
+      miss(ulna, fmt::format("two fragments at {}, radius and ulna not told apart", where));
+      return;
+    }
+    if (const int r = radius_side_of(shoulder, elbow, near[0], near[1]); r != 0) {
+      const int ri = r > 0 ? near[0] : near[1];
+      give(ri, radius, std::string("piece on the shoulder's side of the forearm (its leading edge) at ") + where);
+      give(ri == near[0] ? near[1] : near[0], ulna, std::string("piece on the forearm's trailing edge at ") + where);
       return;
     }
     // Thicker rather than larger: a mean cross-section (volume over length) is the same for a bone and its
     // fragments, while a fragment of the ulna can hold less volume than the whole radius.
-    const auto section = [&](int i) { return vol(i) / std::max(f(i).length_mm, 1e-9); };
     const bool first_larger = section(near[0]) >= section(near[1]);
-    give(first_larger ? near[1] : near[0], s + smaller, std::string("thinner of two pieces at ") + where);
-    give(first_larger ? near[0] : near[1], s + larger, std::string("thicker of two pieces at ") + where);
+    give(first_larger ? near[1] : near[0], radius, std::string("thinner of two pieces at ") + where);
+    give(first_larger ? near[0] : near[1], ulna, std::string("thicker of two pieces at ") + where);
+  }
+
+  // The ends of piece i's main axis, mm (body coordinates).
+  std::pair<glm::dvec3, glm::dvec3> ends(int i) const {
+    const glm::dvec3 half = 0.5 * f(i).length_mm * f(i).axis_body;
+    return {f(i).body + half, f(i).body - half};
+  }
+  // The humerus's shoulder end (the one nearer the girdle's centre) and elbow end.
+  std::pair<glm::dvec3, glm::dvec3> humerus_ends(int humerus, const glm::dvec3& girdle) const {
+    const auto [e1, e2] = ends(humerus);
+    return glm::length(e1 - girdle) < glm::length(e2 - girdle) ? std::pair{e1, e2} : std::pair{e2, e1};
+  }
+
+  // Mean cross-section of piece i (volume over length), mm2.
+  double section(int i) const { return vol(i) / std::max(f(i).length_mm, 1e-9); }
+
+  // Which of the forearm pieces a and b is the radius, from where they lie: +1 a, -1 b, 0 not told. The radius runs
+  // along the forearm's leading edge, which faces the shoulder across the propatagium whenever the elbow is bent:
+  // in the plane of shoulder, elbow and forearm, the radius lies on the shoulder's side of the forearm and the ulna
+  // on the far side (the radius cranial, the ulna caudal: docs/references.md, "Forearm"). Untold when
+  // the shoulder lies within 10 degrees of the forearm's line (the elbow straight or folded flat) or when the two
+  // pieces lie less than half their mean radius apart across the forearm (side by side, not one in front of the other).
+  int radius_side_of(const glm::dvec3& shoulder, const glm::dvec3& elbow, int a, int b) const {
+    const glm::dvec3 along = 0.5 * (f(a).body + f(b).body) - elbow;
+    if (glm::length(along) < 1e-9) return 0;
+    const glm::dvec3 dir = glm::normalize(along), to_shoulder = shoulder - elbow;
+    const glm::dvec3 across = to_shoulder - glm::dot(to_shoulder, dir) * dir;
+    if (glm::length(across) < std::sin(10.0 * std::numbers::pi / 180.0) * glm::length(to_shoulder)) return 0;
+    const double offset = glm::dot(f(a).body - f(b).body, glm::normalize(across));
+    const double mean_radius =
+        0.5 * (std::sqrt(section(a) / std::numbers::pi) + std::sqrt(section(b) / std::numbers::pi));
+    if (std::abs(offset) < 0.5 * mean_radius) return 0;
+    return offset > 0 ? 1 : -1;
   }
 
   const std::vector<PieceFeatures>& p_;

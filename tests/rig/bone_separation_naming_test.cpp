@@ -209,6 +209,37 @@ TEST(BoneNaming, LandmarkNamesAreKeptAndTakenOutOfTheRules) {
   }
 }
 
+// The radius lies on the forearm's leading edge, on the shoulder's side while the elbow is bent: told by where it
+// lies, not by its thickness, which a thin cortex at coarse voxels can turn round (over the phantom family, 9 of
+// the radius's and ulna's names were swapped when told by thickness).
+TEST(BoneNaming, TheRadiusIsThePieceOnTheShouldersSideOfTheForearmEvenWhenThicker) {
+  auto rods = skeleton();
+  const auto rod = [&](const std::string& name) -> Rod& {
+    return *std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
+  };
+  rod("l_radius").volume = 700;  // thicker than the ulna's 500
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    if (rods[i].name == "l_radius" || rods[i].name == "l_ulna") {
+      EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+      EXPECT_NE(n.reasons[i].find("edge"), std::string::npos) << n.reasons[i];
+    }
+}
+
+// A piece touching the humerus at its head (a coracoid or scapula fragment) is no forearm bone, though it lies
+// farther from the girdle's centre than the humerus's: without the radius at the elbow, it used to be named radius.
+TEST(BoneNaming, APieceAtTheHumeralHeadIsNotTakenForAForearmBone) {
+  auto rods = skeleton();
+  rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_radius"; }));
+  rods.push_back({"head_fragment", {36, 28, 16}, {40, 30, 17}, 40});
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i)
+    if (rods[i].name == "head_fragment") EXPECT_EQ(n.names[i], "") << n.reasons[i];
+  EXPECT_TRUE(std::any_of(n.missing.begin(), n.missing.end(), [](const std::string& x) {
+    return x.rfind("l_radius: one piece at the elbow", 0) == 0;
+  })) << ::testing::PrintToString(n.missing);
+}
+
 // The thin shafts of the forearm break where they narrow: the ulna's distal third is a piece of its own,
 // touching the rest (no joint gap). It is joined to the ulna, and the hand is still found beyond it — before,
 // the chain took such a piece for the carpometacarpus, and the real hand's neighbours for the digits.
