@@ -15,7 +15,12 @@ std::string to_string(JointKind kind) { return kind == JointKind::ball ? "ball" 
 std::vector<JointSpec> default_joint_table() {
   std::vector<JointSpec> t;
   for (const std::string s : {"l_", "r_"}) {
-    t.push_back({s + "shoulder", JointKind::ball, {s + "humerus"}, {s + "coracoid", s + "scapula"}, {}});
+    t.push_back({s + "shoulder",
+                 JointKind::ball,
+                 {s + "humerus"},
+                 {s + "coracoid", s + "scapula"},
+                 {},
+                 {s + "coracoid", s + "scapula"}});
     t.push_back(
         {s + "elbow", JointKind::hinge, {s + "humerus"}, {s + "radius", s + "ulna"}, {s + "coracoid", s + "scapula"}});
     t.push_back({s + "wrist", JointKind::hinge, {s + "carpometacarpus"}, {s + "radius", s + "ulna"}, {}});
@@ -39,6 +44,10 @@ std::string JointCentreOptions::validate() const {
     return fmt::format("end_cap_min_coverage {} must be in [0, 10]", end_cap_min_coverage);
   if (!(hinge_end_cap_fraction >= 0.0 && hinge_end_cap_fraction <= 1.0))
     return fmt::format("hinge_end_cap_fraction {} must be in [0, 1]", hinge_end_cap_fraction);
+  if (!(ball_end_cap_fraction >= 0.0 && ball_end_cap_fraction <= 1.0))
+    return fmt::format("ball_end_cap_fraction {} must be in [0, 1]", ball_end_cap_fraction);
+  if (!(ball_cap_min_half_angle_deg >= 0.0 && ball_cap_min_half_angle_deg <= 180.0))
+    return fmt::format("ball_cap_min_half_angle_deg {} must be in [0, 180]", ball_cap_min_half_angle_deg);
   if (!(correlation_length_voxels >= 0.0) || !std::isfinite(correlation_length_voxels))
     return fmt::format("correlation_length_voxels {} must be a finite number >= 0", correlation_length_voxels);
   return "";
@@ -171,18 +180,20 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
   // whose cap comes closest to the adjacent bones' surface: the joint's contact (a bone's centroid can mislead:
   // a folded hand points its far end back toward the forearm's middle).
   double sign = 1.0;
-  if (!spec.far_from.empty()) {
+  if (!spec.far_from.empty() || !spec.near_to.empty()) {
+    const bool far = !spec.far_from.empty();
+    const std::vector<std::string>& refs = far ? spec.far_from : spec.near_to;
     glm::dvec3 ref(0.0);
     double w = 0.0;
-    for (const auto& n : spec.far_from)
+    for (const auto& n : refs)
       if (const SeparatedBone* r = sep.find(n))
         ref += std::max(1.0, r->volume_mm3) * r->centroid, w += std::max(1.0, r->volume_mm3);
     if (!(w > 0.0)) {
-      patch.reason =
-          fmt::format("no bone of {} found to tell the joint's end of {}", fmt::join(spec.far_from, "/"), names);
+      patch.reason = fmt::format("no bone of {} found to tell the joint's end of {}", fmt::join(refs, "/"), names);
       return;
     }
-    sign = glm::dot(ref / w - centroid, axis) >= 0.0 ? -1.0 : 1.0;
+    const bool toward_plus = glm::dot(ref / w - centroid, axis) >= 0.0;
+    sign = toward_plus != far ? 1.0 : -1.0;
   } else {
     double near_hi = 1e300, near_lo = 1e300;
     for (const auto& p : own) {
@@ -201,6 +212,49 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
     if (sign * glm::dot(p - centroid, axis) >= extreme - cap_mm) patch.points.push_back(p);
   patch.joint_location = centroid + sign * extreme * axis;
   if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + names;
+}
+
+// A sphere on the end cap of spec's bones (end_cap_patch), unidentifiable with the reason when the cap is no
+// complete bone end: it wraps the end (its half-angle at least min_half_angle_deg) and holds at least
+// end_cap_min_coverage of the face points a closed end of the fitted radius would give — a hinge's hemisphere and
+// the cylinder behind it up to the cap's length, a ball's hemisphere (a head's neck is narrower than the head);
+// face points per mm^2 of a surface of random orientation: 0.5 sum_a 1 / (s_b s_c).
+void end_cap_fit(const BoneSeparationResult& separation, const JointSpec& spec, double cap_fraction,
+                 double min_half_angle_deg, const JointCentreOptions& o, JointCentreDetail& d) {
+  const bool ball = spec.kind == JointKind::ball;
+  const glm::dvec3 sp = separation.labels.geometry.spacing;
+  end_cap_patch(separation, spec, cap_fraction, d.patch);
+  if (!d.patch.found()) {
+    d.estimate = unidentifiable(spec, "end_cap_sphere", d.patch.reason);
+  } else {
+    SphereFitOptions so = o.sphere;
+    so.joint = spec.joint;
+    SphereFitResult sr = fit_sphere(d.patch.points, so);
+    sr.estimate.joint = spec.joint;
+    sr.estimate.method = "end_cap_sphere";
+    d.fit = "end_cap_sphere";
+    d.fit_report = sr.to_json();
+    d.estimate = sr.estimate;
+    if (d.estimate.identifiable) {
+      double length = 0.0;
+      for (const auto& n : d.patch.bones_used) length = std::max(length, separation.find(n)->length_mm);
+      const std::string names = fmt::format("{}", fmt::join(d.patch.bones_used, "+"));
+      const double r = sr.radius_mm, cap = cap_fraction * length;
+      const double area = 2.0 * 3.14159265358979323846 * r * (ball ? std::min(r, cap) : r + std::max(0.0, cap - r));
+      const double density = 0.5 * (1.0 / (sp.y * sp.z) + 1.0 / (sp.x * sp.z) + 1.0 / (sp.x * sp.y));
+      const double coverage = static_cast<double>(d.patch.points.size()) / (area * density);
+      d.fit_report["end_cap_coverage"] = coverage;
+      if (sr.cap_half_angle_deg < min_half_angle_deg || coverage < o.end_cap_min_coverage) {
+        d.estimate.identifiable = false;
+        d.estimate.reason = fmt::format(
+            "the end cap of {} is no complete bone end: it spans {:.0f} deg (at least {:.0f} needed) and holds "
+            "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the "
+            "bone's end is missing from the mask",
+            names, sr.cap_half_angle_deg, min_half_angle_deg, 100.0 * coverage, r, 100.0 * o.end_cap_min_coverage);
+      }
+    }
+    if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);
+  }
 }
 
 // A line through the mean centroid of `names` along their mean main axis (signs aligned with the largest
@@ -288,75 +342,45 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     JointCentreDetail d;
     d.spec = spec;
     const bool ball = spec.kind == JointKind::ball;
-    const bool end_cap = !ball && o.hinge_end_cap_fraction > 0.0;
-    if (end_cap)
-      end_cap_patch(separation, spec, o.hinge_end_cap_fraction, d.patch);
-    else
-      d.patch = articular_patch(separation, spec.bones, spec.adjacent, ball ? options.ball_patch : options.hinge_patch);
-    if (!d.patch.found()) {
-      d.estimate = unidentifiable(spec, ball ? "ellipsoid" : "hinge_cylinder", d.patch.reason);
-    } else if (end_cap) {
-      SphereFitOptions so = o.sphere;
-      so.joint = spec.joint;
-      SphereFitResult sr = fit_sphere(d.patch.points, so);
-      sr.estimate.joint = spec.joint;
-      sr.estimate.method = "end_cap_sphere";
-      d.fit = "end_cap_sphere";
-      d.fit_report = sr.to_json();
-      d.estimate = sr.estimate;
-      // A complete bone end, not the last fragment of a bone the mask holds in patches: the cap wraps the end
-      // (half-angle >= end_cap_min_half_angle_deg) and holds at least end_cap_min_coverage of the face points a
-      // closed end of the fitted radius would give (a hemisphere and the cylinder behind it up to the cap's
-      // length; face points per mm^2 of a surface of random orientation: 0.5 sum_a 1 / (s_b s_c)).
-      if (d.estimate.identifiable) {
-        double length = 0.0;
-        for (const auto& n : d.patch.bones_used) length = std::max(length, separation.find(n)->length_mm);
-        const std::string names = fmt::format("{}", fmt::join(d.patch.bones_used, "+"));
-        const double r = sr.radius_mm, cap = o.hinge_end_cap_fraction * length;
-        const double area = 2.0 * 3.14159265358979323846 * r * (r + std::max(0.0, cap - r));
-        const double density = 0.5 * (1.0 / (sp.y * sp.z) + 1.0 / (sp.x * sp.z) + 1.0 / (sp.x * sp.y));
-        const double coverage = static_cast<double>(d.patch.points.size()) / (area * density);
-        d.fit_report["end_cap_coverage"] = coverage;
-        if (sr.cap_half_angle_deg < o.end_cap_min_half_angle_deg || coverage < o.end_cap_min_coverage) {
-          d.estimate.identifiable = false;
-          d.estimate.reason = fmt::format(
-              "the end cap of {} is no complete bone end: it spans {:.0f} deg (at least {:.0f} needed) and holds "
-              "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the bone's "
-              "end is missing from the mask",
-              names, sr.cap_half_angle_deg, o.end_cap_min_half_angle_deg, 100.0 * coverage, r,
-              100.0 * o.end_cap_min_coverage);
-        }
-      }
-      if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);
-    } else if (ball) {
-      d.estimate = fit_ball(spec, d.patch.points, o, d.fit, d.fit_report);
-    } else {
-      d.estimate = fit_hinge_centre(separation, d, o, d.fit, d.fit_report);
-    }
-    // An end cap that is no complete bone end (or cannot be taken): the contact patch and cylinder, as without it.
-    if (end_cap && !d.estimate.identifiable) {
-      JointCentreDetail c;
-      c.spec = spec;
-      c.patch = articular_patch(separation, spec.bones, spec.adjacent, options.hinge_patch);
-      if (c.patch.found()) {
+    const double cap_fraction = ball ? o.ball_end_cap_fraction : o.hinge_end_cap_fraction;
+    const bool end_cap = cap_fraction > 0.0;
+    // The contact patch and its fit: the ellipsoid (sphere fallback) for a ball, the cylinder for a hinge.
+    const auto contact_fit = [&](JointCentreDetail& c) {
+      c.patch = articular_patch(separation, spec.bones, spec.adjacent, ball ? o.ball_patch : o.hinge_patch);
+      if (!c.patch.found())
+        c.estimate = unidentifiable(spec, ball ? "ellipsoid" : "hinge_cylinder", c.patch.reason);
+      else if (ball)
+        c.estimate = fit_ball(spec, c.patch.points, o, c.fit, c.fit_report);
+      else
         c.estimate = fit_hinge_centre(separation, c, o, c.fit, c.fit_report);
+    };
+    if (!end_cap) {
+      contact_fit(d);
+    } else {
+      end_cap_fit(separation, spec, cap_fraction, ball ? o.ball_cap_min_half_angle_deg : o.end_cap_min_half_angle_deg,
+                  o, d);
+      // An end cap that is no complete bone end (or cannot be taken): the contact patch, as without it.
+      if (!d.estimate.identifiable) {
+        JointCentreDetail c;
+        c.spec = spec;
+        contact_fit(c);
         if (c.estimate.identifiable) {
           c.fit_report["end_cap_reason"] = d.estimate.reason;
           d.patch = std::move(c.patch);
           d.estimate = std::move(c.estimate);
           d.fit = c.fit;
           d.fit_report = std::move(c.fit_report);
-        } else {
-          d.estimate.reason += "; contact cylinder: " + c.estimate.reason;
+        } else if (c.patch.found()) {
+          d.estimate.reason += fmt::format("; contact {}: {}", ball ? "ellipsoid" : "cylinder", c.estimate.reason);
+        } else if (c.patch.reason != d.estimate.reason) {
+          d.estimate.reason += "; contact patch: " + c.patch.reason;
         }
-      } else if (c.patch.reason != d.estimate.reason) {
-        d.estimate.reason += "; contact patch: " + c.patch.reason;
       }
     }
     // The crossing of the long axes when there is no end cap: where no contact cylinder fits, and in place of
     // one it fits more tightly (smaller sd; a cylinder on a wrist's contact patch of a few voxels can be 8 mm
     // off with an sd of 3 mm: noise seeds 1, 3 and 4 of the sample phantom).
-    const bool capped = d.fit == "end_cap_sphere";
+    const bool capped = d.fit.rfind("end_cap_", 0) == 0;
     if (!ball && o.hinge_axes_fallback && (!d.estimate.identifiable || !capped)) {
       CentreEstimate x = axes_crossing(separation, spec, d.estimate.reason);
       if (x.identifiable && (!d.estimate.identifiable || x.sd_mm() < d.estimate.sd_mm())) {

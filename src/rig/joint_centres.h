@@ -38,6 +38,8 @@ struct JointSpec {
   // fitted bones farther from these bones (the humerus's distal end is the one away from the girdle); empty:
   // the end whose cap comes closest to the adjacent bones' surface.
   std::vector<std::string> far_from{};
+  // ... or at the end nearer these bones' centroid (the humeral head is the end toward the girdle). far_from wins.
+  std::vector<std::string> near_to{};
 };
 
 // Shoulder, elbow and wrist of both wings: l_shoulder (ball: l_humerus vs l_coracoid + l_scapula),
@@ -89,6 +91,20 @@ struct JointCentreOptions {
   // 1.04 on the filled humeri; 0.45-0.78 on fragments). The margins are a few degrees and percent: measured on
   // one phantom, not a law.
   double end_cap_min_coverage = 0.85;
+  // Ball joints: > 0 fits a sphere to the humerus's surface within this fraction of its length of its extreme
+  // toward the girdle (JointSpec::near_to) — the humeral head — instead of an ellipsoid to the contact patch; the
+  // contact patch when the cap is incomplete. In a folded wing the humerus lies along the scapula, and its contact
+  // patch holds shaft beside the head, which pulls the centre toward the elbow. Over the phantom family (20
+  // variants): 19 of 37 shoulders within 1.5 voxels, median 1.43 voxels, with the contact patch; 26 of 38, median
+  // 1.16, with the cap. 0.10: the head's radius is about 0.064 of the humerus's length (4.2 of 66 mm in the bundled
+  // specimen), so the cap holds the whole head and the start of its neck; 0.08 and 0.12 gave 22 and 24 shoulders
+  // within 1.5 voxels. A sphere rather than an ellipsoid: the ellipsoid's extra freedom follows the neck along the
+  // bone. 0: off.
+  double ball_end_cap_fraction = 0.10;
+  // A ball's cap is complete when its sphere spans at least this half-angle (the head and its neck: 107-146 deg
+  // over the family's humeri; a fragment at the head 82 deg, 18 mm off) and holds at least end_cap_min_coverage
+  // of a hemisphere's face points (the cap reaches past the head's equator).
+  double ball_cap_min_half_angle_deg = 100.0;
   // Hinge joints whose contact patch gives no centre (no contact within contact_mm — a wrist whose carpal bones
   // are below the scan's resolution — or a degenerate cylinder): the centre is where the long axes of the
   // fitted bones (their mean line) and of the adjacent bones cross (midpoint of their closest approach),

@@ -65,13 +65,19 @@ std::string PoseTrackingOptions::validate() const {
   if (score_points < 10) return fmt::format("score_points {} must be at least 10", score_points);
   if (starts_refined < 1) return fmt::format("starts_refined {} must be at least 1", starts_refined);
   if (!(max_dislocation_mm > 0.0)) return fmt::format("max_dislocation_mm {} must be > 0", max_dislocation_mm);
+  if (!(max_on_found_fraction >= 0.0 && max_on_found_fraction <= 1.0))
+    return fmt::format("max_on_found_fraction {} must be in [0, 1]", max_on_found_fraction);
   if (!(min_spin_contrast_voxels >= 0.0) || !std::isfinite(min_spin_contrast_voxels))
     return fmt::format("min_spin_contrast_voxels {} must be a finite number >= 0", min_spin_contrast_voxels);
   return registration.validate();
 }
 
 nlohmann::json TrackedBone::to_json() const {
-  nlohmann::json j = {{"bone", bone}, {"ok", ok}, {"starts_scored", starts}, {"seconds", seconds}};
+  nlohmann::json j = {{"bone", bone},
+                      {"ok", ok},
+                      {"starts_scored", starts},
+                      {"on_found_fraction", on_found_fraction},
+                      {"seconds", seconds}};
   if (ok) {
     j["registration"] = registration.to_json();
     j["spin"] = {
@@ -133,6 +139,27 @@ void explain(const BoneSeparationResult& first, const SeparatedBone& bone, const
             break;
           }
       }
+}
+
+// The fraction of `points` (first scan) that `motion` carries beside voxels of `labels` (second scan) already
+// labelled: within the 26-neighbourhood of the voxel each lands in.
+double fraction_beside_labelled(const std::vector<glm::dvec3>& points, const RigidTransform& motion,
+                                const LabelMap& labels) {
+  if (points.empty()) return 0.0;
+  const ImageGeometry& g = labels.geometry;
+  std::size_t beside = 0;
+  for (const auto& p : points) {
+    const glm::dvec3 q = g.physical_to_index(motion.apply(p));
+    const std::int64_t a = std::llround(q.x), b = std::llround(q.y), c = std::llround(q.z);
+    for (int n = 0; n < 27; ++n) {
+      const std::int64_t i = a + n % 3 - 1, j = b + (n / 3) % 3 - 1, k = c + n / 9 - 1;
+      if (i >= 0 && j >= 0 && k >= 0 && i < g.dims[0] && j < g.dims[1] && k < g.dims[2] && labels.at(i, j, k) != 0) {
+        ++beside;
+        break;
+      }
+    }
+  }
+  return static_cast<double>(beside) / static_cast<double>(points.size());
 }
 
 // The surface of the second scan's bone not yet explained, within `radius` mm of `centre` (voxel_set_surface:
@@ -357,6 +384,17 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
             "the registration that fits best ({:.2f} mm RMS) takes it {:.1f} mm away from {} (at most "
             "{:.1f} mm): a wrong match, not the bone",
             t.registration.rms_mm, gap, link.joint.empty() ? link.parent : link.joint, options.max_dislocation_mm);
+      }
+    }
+    // Nor does it lie along bones found before it: that is their rim (see max_on_found_fraction).
+    if (t.ok && !link.parent.empty()) {
+      t.on_found_fraction = fraction_beside_labelled(source, t.registration.transform, result.labels);
+      if (t.on_found_fraction > options.max_on_found_fraction) {
+        t.ok = false;
+        t.reason = fmt::format(
+            "the registration that fits best ({:.2f} mm RMS) lays {:.0f} % of its surface beside bones found before "
+            "it (at most {:.0f} %): it fits their rim, a wrong match, not the bone",
+            t.registration.rms_mm, 100.0 * t.on_found_fraction, 100.0 * options.max_on_found_fraction);
       }
     }
     if (t.ok)

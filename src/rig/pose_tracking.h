@@ -95,6 +95,11 @@ struct PoseTrackingOptions {
   // bones side by side) vary by 0.47-0.94 voxel and fit within half a degree on seed 1. On the true bone labels the
   // hands vary by 0.35-0.37 voxel.
   double min_spin_contrast_voxels = 0.3;
+  // A bone whose registered surface lies for more than this fraction beside bones found before it (their voxels in
+  // the second scan within one voxel of its points) is not found: it fits their partial-volume rim, which stays in
+  // the targets (explain, pose_tracking.cpp), not a bone of its own. A bone found touches its parent only at the
+  // joint. 1: off.
+  double max_on_found_fraction = 0.3;
   std::string validate() const;
 };
 
@@ -110,6 +115,7 @@ struct TrackedBone {
   double spin_contrast_mm = 0.0;
   bool spin_determined = true;
   double spin_turn_deg = 0.0;
+  double on_found_fraction = 0.0;  // of its registered points beside bones found before it
   double seconds = 0.0;
   nlohmann::json to_json() const;
 };

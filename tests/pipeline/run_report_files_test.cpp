@@ -21,13 +21,15 @@ void write_run(const std::filesystem::path& dir) {
       {"input", {{"path", "ct.nrrd"}}},
       {"versions", {{"ivorybill", "0.1.0"}}},
       {"status", "complete"},
-      {"stages", nlohmann::json::array({{{"name", "load"}, {"seconds", 0.5}, {"peak_rss_bytes", 1e8}, {"hash", "ab"}},
-                                        {{"name", "skin_surface"}, {"seconds", 2.0}, {"peak_rss_bytes", 2e8}, {"hash", "cd"}}})},
+      {"stages",
+       nlohmann::json::array({{{"name", "load"}, {"seconds", 0.5}, {"peak_rss_bytes", 1e8}, {"hash", "ab"}},
+                              {{"name", "skin_surface"}, {"seconds", 2.0}, {"peak_rss_bytes", 2e8}, {"hash", "cd"}}})},
       {"outputs", nlohmann::json::array()}};
   const nlohmann::json metrics = {
       {"surface_metrics",
        {{"skin", {{"triangles", 40000}, {"vertices", 20000}}},
-        {"truth", {{"skin", {{"distance", {{"mean_voxels", 0.07}, {"p95_voxels", 0.22}}}, {"volume_error_percent", -0.5}}}}}}}};
+        {"truth",
+         {{"skin", {{"distance", {{"mean_voxels", 0.07}, {"p95_voxels", 0.22}}}, {"volume_error_percent", -0.5}}}}}}}};
   std::filesystem::create_directories(dir);
   write_file_atomic(dir / "manifest.json", manifest.dump(2));
   write_file_atomic(dir / "metrics.json", metrics.dump(2));

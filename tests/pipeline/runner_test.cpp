@@ -23,8 +23,9 @@ class RunnerTest : public ::testing::Test {
     v.voxels.resize(8 * 6 * 4);
     for (std::size_t n = 0; n < v.voxels.size(); ++n) v.voxels[n] = n % 4 == 0 ? 1000 : -1000;  // 25% bone
     io::write_nrrd(dir_ / "scan.nrrd", v);
-    ivorybill::testing::write_text(dir_ / "p.yaml",
-                                   "pipeline: test\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_width_hu: 50}\n");
+    ivorybill::testing::write_text(
+        dir_ / "p.yaml",
+        "pipeline: test\ninput: scan.nrrd\nstages:\n  load: {}\n  hu_statistics: {bin_width_hu: 50}\n");
   }
   PipelineConfig config(const std::vector<std::string>& sets = {}) {
     ConfigOverrides o;

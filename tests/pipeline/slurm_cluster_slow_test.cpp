@@ -2,9 +2,9 @@
 // (root and Debian's slurm-wlm + munge needed; otherwise the test is skipped and says why). One test, so
 // ctest never runs two of these clusters at once; its ports are drawn from the pid to stay clear of a
 // cluster a developer left running on the script's default ports.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>

@@ -181,6 +181,46 @@ TEST(JointCentres, HingeEndCapFindsTheCondylesOfAFoldedElbow) {
   EXPECT_NE(none[0].estimate.reason.find("l_radius"), std::string::npos) << none[0].estimate.reason;
 }
 
+// A folded shoulder: the humeral head (radius 4 mm at c) on a shaft of radius 3 mm along +x, 56 mm, and a scapula
+// rod of radius 1.5 mm along the shaft, touching it from the head to mid-shaft, with a coracoid plate at the head.
+// The contact patch holds the shaft beside the scapula; the head's cap toward the girdle holds the head.
+const glm::dvec3 head_centre(0.27, -0.18, 0.33);
+int folded_shoulder(const glm::dvec3& p) {
+  const glm::dvec3 q = p - head_centre;
+  if (glm::length(q) <= 4.0 || (q.x > 0.0 && q.x <= 56.0 && q.y * q.y + q.z * q.z <= 3.0 * 3.0)) return 1;
+  if (q.x >= -2.0 && q.x <= 30.0 && (q.y - 5.0) * (q.y - 5.0) + q.z * q.z <= 1.5 * 1.5) return 2;  // scapula
+  if (q.x >= -7.5 && q.x <= -5.5 && q.y * q.y + q.z * q.z <= 5.0 * 5.0) return 3;                  // coracoid
+  return 0;
+}
+
+TEST(JointCentres, BallEndCapFitsTheHumeralHeadOfAFoldedShoulder) {
+  BoneSeparationResult sep = make_separation(folded_shoulder, {"l_humerus", "l_scapula", "l_coracoid"}, 80, 1.0);
+  sep.labels.geometry.origin.x += 25.0;  // x from -14.5 to 64.5 mm
+  for (std::int64_t k = 0; k < 80; ++k)
+    for (std::int64_t j = 0; j < 80; ++j)
+      for (std::int64_t i = 0; i < 80; ++i)
+        sep.labels.at(i, j, k) =
+            static_cast<std::uint8_t>(folded_shoulder(sep.labels.geometry.index_to_physical(glm::dvec3(i, j, k))));
+  add_bone_features(sep);
+  JointCentreOptions o;
+  o.joints = {default_joint_table().front()};  // l_shoulder: the cap toward the coracoid and scapula
+  ASSERT_EQ(o.joints[0].joint, "l_shoulder");
+  const auto cap = geometric_joint_centre_details(sep, o);
+  ASSERT_TRUE(cap[0].estimate.identifiable) << cap[0].estimate.reason;
+  EXPECT_EQ(cap[0].fit, "end_cap_sphere");
+  const double err = glm::length(cap[0].estimate.centre - head_centre);
+  o.ball_end_cap_fraction = 0.0;
+  const auto contact = geometric_joint_centre_details(sep, o);
+  ASSERT_TRUE(contact[0].estimate.identifiable) << contact[0].estimate.reason;
+  const double contact_err = glm::length(contact[0].estimate.centre - head_centre);
+  std::printf("folded shoulder: head cap error %.3f mm (sd %.3f), contact patch %.3f mm (%s)\n", err,
+              cap[0].estimate.sd_mm(), contact_err, contact[0].fit.c_str());
+  EXPECT_LT(err, 0.5);  // half a voxel
+  EXPECT_GT(contact_err, 2.0 * err);
+  // The cap lies at the head: within a tenth of the humerus's ~60 mm of its extreme toward the girdle.
+  for (const auto& p : cap[0].patch.points) EXPECT_LT(p.x, head_centre.x - 4.0 + 6.5);
+}
+
 // A wrist whose carpal bones are below the resolution: the forearm (two parallel rods) ends 2.5 mm short of the
 // joint and the hand (a rod at 145 deg to it) starts 2 mm beyond it, with no contact between them. The
 // centre is where the long axes cross.

@@ -70,7 +70,8 @@ BoneSeparationResult first_scan(double knob_mm = 3.0) {
 
 // The arm raised 70 deg and turned 25 deg about its own axis, about the pivot.
 RigidTransform arm_motion() {
-  const glm::dmat3 r = axis_angle_rotation({0, 0, 1}, 70.0 * kPi / 180.0) * axis_angle_rotation({1, 0, 0}, 25.0 * kPi / 180.0);
+  const glm::dmat3 r =
+      axis_angle_rotation({0, 0, 1}, 70.0 * kPi / 180.0) * axis_angle_rotation({1, 0, 0}, 25.0 * kPi / 180.0);
   return {r, pivot - r * pivot};
 }
 
@@ -131,8 +132,8 @@ TEST(PoseTracking, ARoundBoneAtAHingeTakesTheLeastTwistAndAKnobbedOneKeepsItsSpi
     EXPECT_FALSE(rod.spin_determined);
     EXPECT_LT(rod.spin_contrast_mm, 0.5);
     EXPECT_GT(std::abs(rod.spin_turn_deg), 15.0);  // the registration had found the knob's 25 deg
-    const glm::dmat3 relative = glm::transpose(r.bones.at("sternum").registration.transform.rotation) *
-                                rod.registration.transform.rotation;
+    const glm::dmat3 relative =
+        glm::transpose(r.bones.at("sternum").registration.transform.rotation) * rod.registration.transform.rotation;
     EXPECT_LT(rotation_angle_deg(glm::transpose(swing) * relative), 3.0);
     const glm::dvec3 tip = pivot + glm::dvec3(30, 0, 0);
     EXPECT_LT(glm::length(rod.registration.transform.apply(tip) - truth.apply(tip)), 0.8);
@@ -157,7 +158,8 @@ TEST(PoseTrackingBadInput, AMissingBoneAndAParentOutOfOrderAreNamed) {
   const PoseTrackingResult r = track_bones(first, second, c, {}, default_rigid_with_torso(), options());
   EXPECT_EQ(r.bones.at("l_radius+l_ulna").reason, "l_radius not found in the first scan");
   EXPECT_EQ(r.bones.at("l_carpometacarpus").reason, "l_carpometacarpus not found in the first scan");
-  EXPECT_TRUE(r.bones.at("l_humerus").ok) << r.bones.at("l_humerus").reason;  // no pivot: the arm's point nearest the torso
+  EXPECT_TRUE(r.bones.at("l_humerus").ok)
+      << r.bones.at("l_humerus").reason;  // no pivot: the arm's point nearest the torso
   const PoseTrackingResult orphan =
       track_bones(first, second, {{{"l_ulna"}, "", ""}, {{"l_humerus"}, "l_ulna", "l_shoulder"}}, {}, {}, options());
   EXPECT_EQ(orphan.bones.at("l_humerus").reason, "its parent l_ulna was not found in the second scan");
@@ -166,7 +168,8 @@ TEST(PoseTrackingBadInput, AMissingBoneAndAParentOutOfOrderAreNamed) {
     track_bones(first, second, reversed, {}, {}, options());
     FAIL() << "a parent after its child was accepted";
   } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("l_humerus hangs from sternum, which comes later"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("l_humerus hangs from sternum, which comes later"), std::string::npos)
+        << e.what();
   }
   PoseTrackingOptions bad;
   bad.spins = 0;

@@ -49,8 +49,10 @@ std::map<std::string, CentreEstimate> place(const std::vector<Rod>& rods) {
 
 TEST(RuleJoints, SeparateVertebraeMeetWhereTheyTouchAndATailAcrossAGapAtItsEnd) {
   // Column along y (anterior +y): synsacrum, thoracic spine, five cervicals, skull; a pygostyle 6 mm behind.
-  std::vector<Rod> rods = {{"synsacrum", {0, -40, 0}, {0, -20, 0}, 4.0}, {"thoracic_spine", {0, -19, 0}, {0, 0, 0}, 3.0}};
-  for (int i = 1; i <= 5; ++i) rods.push_back({"cervical_" + std::to_string(i), {0, 1.0 + 8 * (i - 1), 0}, {0, 7.0 + 8 * (i - 1), 0}, 2.0});
+  std::vector<Rod> rods = {{"synsacrum", {0, -40, 0}, {0, -20, 0}, 4.0},
+                           {"thoracic_spine", {0, -19, 0}, {0, 0, 0}, 3.0}};
+  for (int i = 1; i <= 5; ++i)
+    rods.push_back({"cervical_" + std::to_string(i), {0, 1.0 + 8 * (i - 1), 0}, {0, 7.0 + 8 * (i - 1), 0}, 2.0});
   rods.push_back({"skull", {0, 41, 0}, {0, 55, 0}, 6.0});
   rods.push_back({"pygostyle", {0, -58, 0}, {0, -50, 0}, 2.0});
   const auto j = place(rods);

@@ -59,13 +59,14 @@ TEST(VertebralColumn, LevelsFollowTheCentrelineFromTheAnteriorTip) {
 }
 
 TEST(VertebralColumn, NeckAndSynsacrumAreCutWhereTheWidthChanges) {
-  const ColumnPartition p = partition_column(column_levels(make_column(bird_column), 1, dvec3(0, 0, 1), dvec3(1, 0, 0)));
+  const ColumnPartition p =
+      partition_column(column_levels(make_column(bird_column), 1, dvec3(0, 0, 1), dvec3(1, 0, 0)));
   ASSERT_GE(p.neck_end, 0) << p.evidence;
   ASSERT_GE(p.synsacrum_begin, 0) << p.evidence;
   const double step = p.levels.step_mm;
   // Arcs count from the tip voxel, on the neck's rounded end one radius (2 mm) beyond the axis' end.
   const double neck_len = glm::length(kHead - kNeckBase) + 2.0, thorax_len = glm::length(kNeckBase - kThoraxEnd);
-  EXPECT_NEAR(p.neck_end * step, neck_len, 2.0 * step) << p.evidence;      // measured +0.3 mm
+  EXPECT_NEAR(p.neck_end * step, neck_len, 2.0 * step) << p.evidence;                      // measured +0.3 mm
   EXPECT_NEAR(p.synsacrum_begin * step, neck_len + thorax_len, 2.5 * step) << p.evidence;  // +2.3 mm
   EXPECT_NEAR(p.neck_width_mm, 3.0, 1.01);
   EXPECT_NEAR(p.thorax_width_mm, 7.0, 1.01);

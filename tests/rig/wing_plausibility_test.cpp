@@ -48,7 +48,8 @@ TEST(WingPlausibility, AHumerusOfAFewMillimetresWithdrawsTheWingAndNamesTheSpan)
   EXPECT_NE(warnings[0].find("l_elbow lies 4.5 mm from l_shoulder"), std::string::npos) << warnings[0];
   for (int k = 0; k < 3; ++k) {
     EXPECT_FALSE(w[k].identifiable) << w[k].joint;
-    EXPECT_NE(w[k].reason.find("a humerus shorter than 5 % of the body length (9.9 mm)"), std::string::npos) << w[k].reason;
+    EXPECT_NE(w[k].reason.find("a humerus shorter than 5 % of the body length (9.9 mm)"), std::string::npos)
+        << w[k].reason;
     EXPECT_GE(w[k].sd_mm(), 1e3);
   }
   EXPECT_EQ(w[0].reason.rfind("l_shoulder: withdrawn with the wing", 0), 0u) << w[0].reason;
@@ -58,7 +59,7 @@ TEST(WingPlausibility, AHumerusOfAFewMillimetresWithdrawsTheWingAndNamesTheSpan)
 TEST(WingPlausibility, AShortRadiusKeepsTheShoulderAndAnUnfittedJointBreaksNoSpan) {
   auto w = wings();
   w[5].centre = w[4].centre + glm::dvec3(0.0, 3.0, 0.0);  // right radius 3 mm
-  w[1].identifiable = false;                                // left elbow not fitted: no span to judge
+  w[1].identifiable = false;                              // left elbow not fitted: no span to judge
   w[1].reason = "l_elbow: not fitted";
   withdraw_implausible_wings(pointers(w), 198.0);
   EXPECT_TRUE(w[0].identifiable);

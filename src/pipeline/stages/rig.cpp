@@ -176,6 +176,8 @@ rig::JointEstimationOptions estimation_options(const ResolvedOptions& o) {
   e.geometric.hinge_patch.contact_mm = o.number("contact_mm");
   e.geometric.ball_patch.contact_mm = o.number("ball_contact_mm");
   e.geometric.ball_patch.end_radius_mm = e.geometric.hinge_patch.end_radius_mm = o.number("end_radius_mm");
+  e.geometric.ball_end_cap_fraction = o.number("ball_end_cap_fraction");
+  e.geometric.ball_cap_min_half_angle_deg = o.number("ball_cap_min_half_angle_deg");
   if (o.has("registration_max_rms_mm")) e.registration_max_rms_mm = o.number("registration_max_rms_mm");
   e.registration_sd_floor_mm = o.number("registration_sd_floor_mm");
   e.combine_sd_floor_mm = o.number("combine_sd_floor_mm");
@@ -459,6 +461,12 @@ StageDefinition rig_stage() {
       number_option("ball_contact_mm", est.geometric.ball_patch.contact_mm, 0.1, 50.0, "mm",
                     "ball joints (shoulder): the humeral head's patch, points within this distance of the girdle "
                     "bones; wide enough to take most of the head"),
+      number_option("ball_end_cap_fraction", est.geometric.ball_end_cap_fraction, 0.0, 1.0, "",
+                    "ball joints (shoulder): fit a sphere to the humeral head, the humerus's surface within this "
+                    "fraction of its length of its end toward the girdle (0: an ellipsoid on the contact patch)"),
+      number_option("ball_cap_min_half_angle_deg", est.geometric.ball_cap_min_half_angle_deg, 0.0, 180.0, "deg",
+                    "ball joints: the head's cap is complete when its sphere spans at least this half-angle (else "
+                    "the contact patch)"),
       number_option("end_radius_mm", est.geometric.hinge_patch.end_radius_mm, 0.0, 200.0, "mm",
                     "only contact within this distance of the bones' closest ends (0: no limit)"),
       boolean_option("omit_missing_joints", true,
