@@ -364,14 +364,11 @@ class Namer {
     if (humerus < 0) {
       for (const char* b : wing_beyond) miss(s + b, "the wing chain stops before it: no humerus");
     } else {
-      // The forearm lies beyond the humerus, farther from the shoulder girdle than the humerus's centre: a
-      // fragment of the coracoid or scapula at the humeral head is near the humerus too.
       glm::dvec3 girdle(0.0);
       for (int i : shoulder) girdle += f(i).body;
       girdle /= static_cast<double>(shoulder.size());
-      const double humerus_reach = glm::length(f(humerus).body - girdle);
       humerus_fragments(side, humerus);
-      forearm(side, humerus, girdle, [&](int i) { return glm::length(f(i).body - girdle) > humerus_reach; });
+      forearm(side, humerus, girdle);
       const std::vector<int> forearm = forearm_with_fragments(side);
       int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
@@ -638,30 +635,32 @@ class Namer {
 
   // The radius and the ulna: the (up to two) nearest pieces beyond the humerus's distal end. One piece alone is both
   // bones not told apart. Two are told apart by where they lie (radius_side_of), else by thickness.
-  // A forearm piece has an end nearer the humerus's elbow end than the shoulder end: the coracoid, scapula and their
-  // fragments touch the humerus at its head.
-  void forearm(int side, int humerus, const glm::dvec3& girdle, const std::function<bool(int)>& beyond) {
+  // A forearm piece lies farther from the girdle's centre (`girdle`) than the humerus's centre, and has an end nearer
+  // the humerus's elbow end than the shoulder end: the coracoid, scapula and their fragments touch the humerus at its
+  // head.
+  void forearm(int side, int humerus, const glm::dvec3& girdle) {
     const std::string s = side > 0 ? "l_" : "r_";
     const std::string radius = s + "radius", ulna = s + "ulna";
     const char* where = "the elbow (humerus)";
     const double g = o_.max_joint_gap_mm;
     if (taken(radius) && taken(ulna)) return;
+    const auto miss_both = [&](const std::string& why) { miss(radius, why), miss(ulna, why); };
     const auto [shoulder, elbow] = humerus_ends(humerus, girdle);
+    const double humerus_reach = glm::length(f(humerus).body - girdle);
     const auto nearest_end = [&](int i, const glm::dvec3& q) {
       const auto [e1, e2] = ends(i);
       return std::min(glm::length(e1 - q), glm::length(e2 - q));
     };
     std::vector<int> near = ranked(
         [&](int i) {
-          return on_side(i, side) && gap(i, humerus) <= g && beyond(i) &&
+          return on_side(i, side) && gap(i, humerus) <= g && glm::length(f(i).body - girdle) > humerus_reach &&
                  nearest_end(i, elbow) < nearest_end(i, shoulder);
         },
         [&](int i) { return gap(i, humerus); });
     const int want = !taken(radius) + !taken(ulna);
     if (near.size() > static_cast<std::size_t>(want)) near.resize(static_cast<std::size_t>(want));
     if (near.empty()) {
-      miss(radius, fmt::format("no piece within {} mm of {}", g, where));
-      miss(ulna, fmt::format("no piece within {} mm of {}", g, where));
+      miss_both(fmt::format("no piece within {} mm of {}", g, where));
       return;
     }
     if (want == 1) {
@@ -671,8 +670,7 @@ class Namer {
     if (near.size() == 1) {
       out_.reasons[static_cast<std::size_t>(near[0])] =
           fmt::format("one piece at {}: radius and ulna not told apart", where);
-      miss(radius, fmt::format("one piece at {}, radius and ulna not told apart", where));
-      miss(ulna, fmt::format("one piece at {}, radius and ulna not told apart", where));
+      miss_both(fmt::format("one piece at {}, radius and ulna not told apart", where));
       return;
     }
     // Two fragments (each shorter than half of either bone's proportion of the body): which is which cannot be told
@@ -683,8 +681,7 @@ class Namer {
       for (int i : near)
         out_.reasons[static_cast<std::size_t>(i)] =
             fmt::format("one of two fragments at {}: radius and ulna not told apart", where);
-      miss(radius, fmt::format("two fragments at {}, radius and ulna not told apart", where));
-      miss(ulna, fmt::format("two fragments at {}, radius and ulna not told apart", where));
+      miss_both(fmt::format("two fragments at {}, radius and ulna not told apart", where));
       return;
     }
     if (const int r = radius_side_of(shoulder, elbow, near[0], near[1]); r != 0) {

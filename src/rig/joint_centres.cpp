@@ -214,47 +214,50 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
   if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + names;
 }
 
-// A sphere on the end cap of spec's bones (end_cap_patch), unidentifiable with the reason when the cap is no
-// complete bone end: it wraps the end (its half-angle at least min_half_angle_deg) and holds at least
-// end_cap_min_coverage of the face points a closed end of the fitted radius would give — a hinge's hemisphere and
-// the cylinder behind it up to the cap's length, a ball's hemisphere (a head's neck is narrower than the head);
-// face points per mm^2 of a surface of random orientation: 0.5 sum_a 1 / (s_b s_c).
-void end_cap_fit(const BoneSeparationResult& separation, const JointSpec& spec, double cap_fraction,
-                 double min_half_angle_deg, const JointCentreOptions& o, JointCentreDetail& d) {
+// A sphere on the end cap of spec's bones (end_cap_patch), within the cap fraction of its kind (ball or hinge);
+// unidentifiable with the reason when the cap is no complete bone end: it wraps the end (a half-angle of at least
+// ball_cap_min_half_angle_deg or end_cap_min_half_angle_deg) and holds at least end_cap_min_coverage of the face points
+// a closed end of the fitted radius would give — a hinge's hemisphere and the cylinder behind it up to the cap's
+// length, a ball's hemisphere (a head's neck is narrower than the head); face points per mm^2 of a surface of random
+// orientation: 0.5 sum_a 1 / (s_b s_c).
+void end_cap_fit(const BoneSeparationResult& separation, const JointSpec& spec, const JointCentreOptions& o,
+                 JointCentreDetail& d) {
   const bool ball = spec.kind == JointKind::ball;
-  const glm::dvec3 sp = separation.labels.geometry.spacing;
+  const double cap_fraction = ball ? o.ball_end_cap_fraction : o.hinge_end_cap_fraction;
+  const double min_half_angle_deg = ball ? o.ball_cap_min_half_angle_deg : o.end_cap_min_half_angle_deg;
   end_cap_patch(separation, spec, cap_fraction, d.patch);
   if (!d.patch.found()) {
     d.estimate = unidentifiable(spec, "end_cap_sphere", d.patch.reason);
-  } else {
-    SphereFitOptions so = o.sphere;
-    so.joint = spec.joint;
-    SphereFitResult sr = fit_sphere(d.patch.points, so);
-    sr.estimate.joint = spec.joint;
-    sr.estimate.method = "end_cap_sphere";
-    d.fit = "end_cap_sphere";
-    d.fit_report = sr.to_json();
-    d.estimate = sr.estimate;
-    if (d.estimate.identifiable) {
-      double length = 0.0;
-      for (const auto& n : d.patch.bones_used) length = std::max(length, separation.find(n)->length_mm);
-      const std::string names = fmt::format("{}", fmt::join(d.patch.bones_used, "+"));
-      const double r = sr.radius_mm, cap = cap_fraction * length;
-      const double area = 2.0 * 3.14159265358979323846 * r * (ball ? std::min(r, cap) : r + std::max(0.0, cap - r));
-      const double density = 0.5 * (1.0 / (sp.y * sp.z) + 1.0 / (sp.x * sp.z) + 1.0 / (sp.x * sp.y));
-      const double coverage = static_cast<double>(d.patch.points.size()) / (area * density);
-      d.fit_report["end_cap_coverage"] = coverage;
-      if (sr.cap_half_angle_deg < min_half_angle_deg || coverage < o.end_cap_min_coverage) {
-        d.estimate.identifiable = false;
-        d.estimate.reason = fmt::format(
-            "the end cap of {} is no complete bone end: it spans {:.0f} deg (at least {:.0f} needed) and holds "
-            "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the "
-            "bone's end is missing from the mask",
-            names, sr.cap_half_angle_deg, min_half_angle_deg, 100.0 * coverage, r, 100.0 * o.end_cap_min_coverage);
-      }
-    }
-    if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);
+    return;
   }
+  SphereFitOptions so = o.sphere;
+  so.joint = spec.joint;
+  SphereFitResult sr = fit_sphere(d.patch.points, so);
+  sr.estimate.joint = spec.joint;
+  sr.estimate.method = "end_cap_sphere";
+  d.fit = "end_cap_sphere";
+  d.fit_report = sr.to_json();
+  d.estimate = sr.estimate;
+  if (d.estimate.identifiable) {
+    const glm::dvec3 sp = separation.labels.geometry.spacing;
+    double length = 0.0;
+    for (const auto& n : d.patch.bones_used) length = std::max(length, separation.find(n)->length_mm);
+    const std::string names = fmt::format("{}", fmt::join(d.patch.bones_used, "+"));
+    const double r = sr.radius_mm, cap = cap_fraction * length;
+    const double area = 2.0 * 3.14159265358979323846 * r * (ball ? std::min(r, cap) : r + std::max(0.0, cap - r));
+    const double density = 0.5 * (1.0 / (sp.y * sp.z) + 1.0 / (sp.x * sp.z) + 1.0 / (sp.x * sp.y));
+    const double coverage = static_cast<double>(d.patch.points.size()) / (area * density);
+    d.fit_report["end_cap_coverage"] = coverage;
+    if (sr.cap_half_angle_deg < min_half_angle_deg || coverage < o.end_cap_min_coverage) {
+      d.estimate.identifiable = false;
+      d.estimate.reason = fmt::format(
+          "the end cap of {} is no complete bone end: it spans {:.0f} deg (at least {:.0f} needed) and holds "
+          "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the "
+          "bone's end is missing from the mask",
+          names, sr.cap_half_angle_deg, min_half_angle_deg, 100.0 * coverage, r, 100.0 * o.end_cap_min_coverage);
+    }
+  }
+  if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);
 }
 
 // A line through the mean centroid of `names` along their mean main axis (signs aligned with the largest
@@ -342,8 +345,7 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     JointCentreDetail d;
     d.spec = spec;
     const bool ball = spec.kind == JointKind::ball;
-    const double cap_fraction = ball ? o.ball_end_cap_fraction : o.hinge_end_cap_fraction;
-    const bool end_cap = cap_fraction > 0.0;
+    const bool end_cap = (ball ? o.ball_end_cap_fraction : o.hinge_end_cap_fraction) > 0.0;
     // The contact patch and its fit: the ellipsoid (sphere fallback) for a ball, the cylinder for a hinge.
     const auto contact_fit = [&](JointCentreDetail& c) {
       c.patch = articular_patch(separation, spec.bones, spec.adjacent, ball ? o.ball_patch : o.hinge_patch);
@@ -357,8 +359,7 @@ std::vector<JointCentreDetail> geometric_joint_centre_details(const BoneSeparati
     if (!end_cap) {
       contact_fit(d);
     } else {
-      end_cap_fit(separation, spec, cap_fraction, ball ? o.ball_cap_min_half_angle_deg : o.end_cap_min_half_angle_deg,
-                  o, d);
+      end_cap_fit(separation, spec, o, d);
       // An end cap that is no complete bone end (or cannot be taken): the contact patch, as without it.
       if (!d.estimate.identifiable) {
         JointCentreDetail c;

@@ -57,6 +57,11 @@ std::vector<Rod> skeleton() {
   return r;
 }
 
+// The rod named `name` in `rods` (end() when none).
+std::vector<Rod>::iterator rod_named(std::vector<Rod>& rods, const std::string& name) {
+  return std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
+}
+
 double segment_gap(const Rod& x, const Rod& y, double rx, double ry) {
   double best = 1e300;
   for (int i = 0; i <= 40; ++i)
@@ -97,7 +102,7 @@ TEST(BoneNaming, NamesEveryBoneOfACompleteSkeleton) {
 
 TEST(BoneNaming, AMissingHumerusStopsTheWingChainWithReasons) {
   auto rods = skeleton();
-  rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_humerus"; }));
+  rods.erase(rod_named(rods, "l_humerus"));
   const BoneNaming n = name_rods(rods);
   const auto has = [&](const std::string& prefix) {
     return std::any_of(n.missing.begin(), n.missing.end(),
@@ -143,9 +148,7 @@ TEST(BoneNaming, AMissingTarsometatarsusIsListedWithItsReason) {
 // not told apart; a fragment beside a whole forearm bone still is (a radius broken short beside its ulna).
 TEST(BoneNaming, TwoFragmentsAtTheElbowAreNotNamedRadiusAndUlna) {
   auto rods = skeleton();
-  const auto rod = [&](const std::string& name) -> Rod& {
-    return *std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
-  };
+  const auto rod = [&](const std::string& name) -> Rod& { return *rod_named(rods, name); };
   auto m = [](double a, double l, double d) { return dvec3(a, l, d); };
   rod("l_ulna").b = m(-22, 34, 6);  // 8 mm of the ulna's 60, 0.04 of the body
   rod("l_ulna").volume = 60;
@@ -169,13 +172,15 @@ TEST(BoneNaming, TwoFragmentsAtTheElbowAreNotNamedRadiusAndUlna) {
   rod("l_radius").volume = 30;
   const BoneNaming whole = name_rods(rods);
   for (std::size_t i = 0; i < rods.size(); ++i)
-    if (rods[i].name == "l_ulna" || rods[i].name == "l_radius") EXPECT_EQ(whole.names[i], rods[i].name);
+    if (rods[i].name == "l_ulna" || rods[i].name == "l_radius") {
+      EXPECT_EQ(whole.names[i], rods[i].name);
+    }
 }
 
 TEST(BoneNaming, MergedNeckVertebraeAreReportedNotGuessed) {
   auto rods = skeleton();
   // cervical_2 and cervical_3 as one piece.
-  auto c2 = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "cervical_2"; });
+  auto c2 = rod_named(rods, "cervical_2");
   auto c3 = c2 + 1;
   c2->b = c3->b;
   c2->volume += c3->volume;
@@ -214,9 +219,7 @@ TEST(BoneNaming, LandmarkNamesAreKeptAndTakenOutOfTheRules) {
 // the radius's and ulna's names were swapped when told by thickness).
 TEST(BoneNaming, TheRadiusIsThePieceOnTheShouldersSideOfTheForearmEvenWhenThicker) {
   auto rods = skeleton();
-  const auto rod = [&](const std::string& name) -> Rod& {
-    return *std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
-  };
+  const auto rod = [&](const std::string& name) -> Rod& { return *rod_named(rods, name); };
   rod("l_radius").volume = 700;  // thicker than the ulna's 500
   const BoneNaming n = name_rods(rods);
   for (std::size_t i = 0; i < rods.size(); ++i)
@@ -230,11 +233,13 @@ TEST(BoneNaming, TheRadiusIsThePieceOnTheShouldersSideOfTheForearmEvenWhenThicke
 // farther from the girdle's centre than the humerus's: without the radius at the elbow, it used to be named radius.
 TEST(BoneNaming, APieceAtTheHumeralHeadIsNotTakenForAForearmBone) {
   auto rods = skeleton();
-  rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_radius"; }));
+  rods.erase(rod_named(rods, "l_radius"));
   rods.push_back({"head_fragment", {36, 28, 16}, {40, 30, 17}, 40});
   const BoneNaming n = name_rods(rods);
   for (std::size_t i = 0; i < rods.size(); ++i)
-    if (rods[i].name == "head_fragment") EXPECT_EQ(n.names[i], "") << n.reasons[i];
+    if (rods[i].name == "head_fragment") {
+      EXPECT_EQ(n.names[i], "") << n.reasons[i];
+    }
   EXPECT_TRUE(std::any_of(n.missing.begin(), n.missing.end(), [](const std::string& x) {
     return x.rfind("l_radius: one piece at the elbow", 0) == 0;
   })) << ::testing::PrintToString(n.missing);
@@ -245,7 +250,7 @@ TEST(BoneNaming, APieceAtTheHumeralHeadIsNotTakenForAForearmBone) {
 // the chain took such a piece for the carpometacarpus, and the real hand's neighbours for the digits.
 TEST(BoneNaming, ForearmFragmentsAreJoinedToTheirBoneAndTheHandLiesBeyond) {
   auto rods = skeleton();
-  auto ulna = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_ulna"; });
+  auto ulna = rod_named(rods, "l_ulna");
   const dvec3 cut = glm::mix(ulna->a, ulna->b, 0.65);
   Rod distal{"l_ulna (distal fragment)", cut, ulna->b, 0.35 * ulna->volume};
   ulna->b = cut;
@@ -254,7 +259,7 @@ TEST(BoneNaming, ForearmFragmentsAreJoinedToTheirBoneAndTheHandLiesBeyond) {
   // The rods' folded hand lies against the ulna's shaft and their alula against the radius's end (gap 0);
   // the sample phantom's hand is a voxel clear of the forearm (its alula, 7 voxels, below the resolution).
   // Here likewise: the hands are moved 3 mm forward and 5 mm outward, and the left alula is left out.
-  rods.erase(std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_alular_digit"; }));
+  rods.erase(rod_named(rods, "l_alular_digit"));
   for (auto& r : rods)
     if (r.name.find("carpometacarpus") != std::string::npos || r.name.find("digit") != std::string::npos) {
       const dvec3 shift(3.0, r.name[0] == 'l' ? 5.0 : -5.0, 0.0);
@@ -277,7 +282,7 @@ TEST(BoneNaming, ForearmFragmentsAreJoinedToTheirBoneAndTheHandLiesBeyond) {
 // nearest piece at the elbow and took the ulna's name.
 TEST(BoneNaming, TheHumerusCondylesCutOffAtTheElbowJoinTheHumerus) {
   auto rods = skeleton();
-  auto humerus = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_humerus"; });
+  auto humerus = rod_named(rods, "l_humerus");
   const dvec3 cut = glm::mix(humerus->a, humerus->b, 0.85);
   Rod condyles{"l_humerus (condyles)", cut, humerus->b, 0.15 * humerus->volume};
   humerus->b = cut;
@@ -288,8 +293,9 @@ TEST(BoneNaming, TheHumerusCondylesCutOffAtTheElbowJoinTheHumerus) {
   const BoneNaming n = name_rods(rods, {}, o);
   // (The rods' folded hand touches the forearm, so at this touch_mm it is a forearm fragment: see above.)
   for (std::size_t i = 0; i + 1 < rods.size(); ++i)
-    if (rods[i].name == "l_humerus" || rods[i].name == "l_radius" || rods[i].name == "l_ulna")
+    if (rods[i].name == "l_humerus" || rods[i].name == "l_radius" || rods[i].name == "l_ulna") {
       EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+    }
   EXPECT_EQ(n.names.back(), "");
   EXPECT_EQ(n.part_of.back(), "l_humerus") << n.reasons.back();
   EXPECT_NE(n.reasons.back().find("fragment of l_humerus"), std::string::npos) << n.reasons.back();
@@ -320,7 +326,7 @@ TEST(BoneNaming, AHandCutFromTheForearmAtABendIsTheHand) {
 // nearer to the sternum.
 TEST(BoneNaming, ABraincaseSplitFromTheBillIsNotTakenForTheFurcula) {
   auto rods = skeleton();
-  auto skull = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "skull"; });
+  auto skull = rod_named(rods, "skull");
   // The head held low (below the column's level, as the sample phantom's body axes put its braincase).
   skull->a.z -= 65.0, skull->b.z -= 65.0;
   const dvec3 cut = glm::mix(skull->a, skull->b, 0.3);
@@ -341,9 +347,7 @@ TEST(BoneNaming, ABraincaseSplitFromTheBillIsNotTakenForTheFurcula) {
 // by the separation. A small piece touching the skull (a vertebra the naming left unnamed) is not.
 TEST(BoneNaming, LargeTouchingMidlinePiecesAreFragmentsOfTheSkullAndTheSternum) {
   auto rods = skeleton();
-  auto find = [&](const std::string& name) {
-    return std::find_if(rods.begin(), rods.end(), [&](const Rod& r) { return r.name == name; });
-  };
+  auto find = [&](const std::string& name) { return rod_named(rods, name); };
   auto skull = find("skull");
   skull->a.z -= 65.0, skull->b.z -= 65.0;  // the head held low, as in the sample phantom's body axes
   const dvec3 cut = glm::mix(skull->a, skull->b, 0.3);
@@ -425,7 +429,7 @@ TEST(BoneNaming, AWholeTarsometatarsusIsNotTakenForAFragmentedTibiotarsus) {
 // with its reason.
 TEST(BoneNaming, AHandInTwoMetacarpalPiecesIsNamedByTheMajorOne) {
   auto rods = skeleton();
-  auto hand = std::find_if(rods.begin(), rods.end(), [](const Rod& r) { return r.name == "l_carpometacarpus"; });
+  auto hand = rod_named(rods, "l_carpometacarpus");
   hand->volume = 160;
   const dvec3 toward_forearm(0.0, -2.5, 0.0);
   Rod minor{"l_carpometacarpus (minor metacarpal)", hand->a + toward_forearm + dvec3(-6, 0, 0),

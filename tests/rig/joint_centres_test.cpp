@@ -17,14 +17,15 @@ namespace {
 
 using Inside = std::function<int(const glm::dvec3&)>;  // label (0 = none) of a point, mm LPS
 
-// A 0.5 mm grid of `n` voxels a side centred near the origin, labelled by `f`; bones named in label order.
-BoneSeparationResult make_separation(const Inside& f, const std::vector<std::string>& names, int n = 64,
-                                     double h = 0.5) {
+// A 0.5 mm grid of `n` voxels a side centred near the origin (moved by `shift`, mm), labelled by `f`; bones named in
+// label order.
+BoneSeparationResult make_separation(const Inside& f, const std::vector<std::string>& names, int n = 64, double h = 0.5,
+                                     const glm::dvec3& shift = glm::dvec3(0.0)) {
   BoneSeparationResult r;
   ImageGeometry& g = r.labels.geometry;
   g.dims = {n, n, n};
   g.spacing = glm::dvec3(h);
-  g.origin = glm::dvec3(-0.5 * h * (n - 1));
+  g.origin = glm::dvec3(-0.5 * h * (n - 1)) + shift;
   r.labels.voxels.assign(static_cast<std::size_t>(g.voxel_count()), 0);
   for (std::int64_t k = 0; k < n; ++k)
     for (std::int64_t j = 0; j < n; ++j)
@@ -145,13 +146,8 @@ int folded_elbow(const glm::dvec3& p) {
 
 TEST(JointCentres, HingeEndCapFindsTheCondylesOfAFoldedElbow) {
   // 1 mm voxels, as the sample phantom's; the grid spans x from -70 to +10 mm.
-  BoneSeparationResult sep = make_separation(folded_elbow, {"l_humerus", "l_ulna", "l_coracoid"}, 80, 1.0);
-  sep.labels.geometry.origin.x -= 30.0;
-  for (std::int64_t k = 0; k < 80; ++k)
-    for (std::int64_t j = 0; j < 80; ++j)
-      for (std::int64_t i = 0; i < 80; ++i)
-        sep.labels.at(i, j, k) =
-            static_cast<std::uint8_t>(folded_elbow(sep.labels.geometry.index_to_physical(glm::dvec3(i, j, k))));
+  BoneSeparationResult sep =
+      make_separation(folded_elbow, {"l_humerus", "l_ulna", "l_coracoid"}, 80, 1.0, glm::dvec3(-30.0, 0.0, 0.0));
   add_bone_features(sep);
   JointCentreOptions o;
   o.joints = {{"l_elbow", JointKind::hinge, {"l_humerus"}, {"l_radius", "l_ulna"}, {"l_coracoid", "l_scapula"}}};
@@ -194,13 +190,8 @@ int folded_shoulder(const glm::dvec3& p) {
 }
 
 TEST(JointCentres, BallEndCapFitsTheHumeralHeadOfAFoldedShoulder) {
-  BoneSeparationResult sep = make_separation(folded_shoulder, {"l_humerus", "l_scapula", "l_coracoid"}, 80, 1.0);
-  sep.labels.geometry.origin.x += 25.0;  // x from -14.5 to 64.5 mm
-  for (std::int64_t k = 0; k < 80; ++k)
-    for (std::int64_t j = 0; j < 80; ++j)
-      for (std::int64_t i = 0; i < 80; ++i)
-        sep.labels.at(i, j, k) =
-            static_cast<std::uint8_t>(folded_shoulder(sep.labels.geometry.index_to_physical(glm::dvec3(i, j, k))));
+  BoneSeparationResult sep = make_separation(folded_shoulder, {"l_humerus", "l_scapula", "l_coracoid"}, 80, 1.0,
+                                             glm::dvec3(25.0, 0.0, 0.0));  // x from -14.5 to 64.5 mm
   add_bone_features(sep);
   JointCentreOptions o;
   o.joints = {default_joint_table().front()};  // l_shoulder: the cap toward the coracoid and scapula
@@ -237,13 +228,8 @@ int gapped_wrist(const glm::dvec3& p) {
 }
 
 TEST(JointCentres, HingeWithoutContactFromTheCrossingOfTheLongAxes) {
-  BoneSeparationResult sep = make_separation(gapped_wrist, {"l_radius", "l_ulna", "l_carpometacarpus"}, 64, 0.5);
-  sep.labels.geometry.origin.x -= 6.0;  // x from -22 to +10 mm
-  for (std::int64_t k = 0; k < 64; ++k)
-    for (std::int64_t j = 0; j < 64; ++j)
-      for (std::int64_t i = 0; i < 64; ++i)
-        sep.labels.at(i, j, k) =
-            static_cast<std::uint8_t>(gapped_wrist(sep.labels.geometry.index_to_physical(glm::dvec3(i, j, k))));
+  BoneSeparationResult sep = make_separation(gapped_wrist, {"l_radius", "l_ulna", "l_carpometacarpus"}, 64, 0.5,
+                                             glm::dvec3(-6.0, 0.0, 0.0));  // x from -22 to +10 mm
   add_bone_features(sep);
   JointCentreOptions o;
   o.joints = {{"l_wrist", JointKind::hinge, {"l_radius", "l_ulna"}, {"l_carpometacarpus"}, {}}};
