@@ -55,6 +55,7 @@ std::string bone_rig_joint(const std::string& bone) {
   static const std::map<std::string, std::string> sided = {{"humerus", "arm_turn"},
                                                            {"ulna", "ulna"},
                                                            {"radius", "radius"},
+                                                           {"radioulna", "ulna"},
                                                            {"carpometacarpus", "carpometacarpus"},
                                                            {"major_digit", "major_digit"},
                                                            {"alular_digit", "alula"},

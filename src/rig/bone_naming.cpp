@@ -99,11 +99,14 @@ class Namer {
   // shorter piece is a fragment, a longer one holds more than one bone. The humerus, femur, radius and ulna have no
   // shortest length: their rules take the piece at the shoulder, the largest at the hip and the pieces at the elbow,
   // and a fragment there is that bone's (the humeral or femoral head, which places the ball joint; a radius broken to
-  // 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5; an olecranon cut off the ulna). The scapula is a
+  // 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5; an olecranon cut off the ulna). The radioulna (both
+  // forearm bones in one piece) takes the ulna's proportion and has a shortest length: one fragment alone at the
+  // elbow is no whole forearm (over the phantom family, a 34 mm piece of 0.13 of the body). The scapula is a
   // blade: its volume is at most 0.22 of its length squared (0.12 in the specimen; a humerus along the column 0.39).
   static const std::map<std::string, double>& proportion() {
     static const std::map<std::string, double> p = {{"humerus", 0.33},         {"radius", 0.35}, {"ulna", 0.36},
-                                                    {"carpometacarpus", 0.19}, {"femur", 0.19},  {"tibiotarsus", 0.29},
+                                                    {"radioulna", 0.36},       {"carpometacarpus", 0.19},
+                                                    {"femur", 0.19},           {"tibiotarsus", 0.29},
                                                     {"tarsometatarsus", 0.15}};
     return p;
   }
@@ -346,7 +349,7 @@ class Namer {
     for (const char* b : {"coracoid", "scapula"})
       if (at(s + b) >= 0) shoulder.push_back(at(s + b));
     const double g = o_.max_joint_gap_mm;
-    const char* wing_beyond[] = {"radius", "ulna", "carpometacarpus", "major_digit", "alular_digit"};
+    const char* wing_beyond[] = {"radius", "ulna", "radioulna", "carpometacarpus", "major_digit", "alular_digit"};
     int humerus = at(s + "humerus");
     if (humerus < 0) {
       if (shoulder.empty()) {
@@ -530,7 +533,7 @@ class Namer {
   std::vector<int> forearm_with_fragments(int side) {
     const std::string s = side > 0 ? "l_" : "r_";
     std::map<std::string, std::vector<int>> parts;
-    for (const char* b : {"radius", "ulna"})
+    for (const char* b : {"radius", "ulna", "radioulna"})
       if (at(s + b) >= 0) parts[s + b].push_back(at(s + b));
     std::vector<int> forearm;
     for (const auto& [name, set] : parts) forearm.insert(forearm.end(), set.begin(), set.end());
@@ -634,7 +637,8 @@ class Namer {
   }
 
   // The radius and the ulna: the (up to two) nearest pieces beyond the humerus's distal end. One piece alone is both
-  // bones not told apart. Two are told apart by where they lie (radius_side_of), else by thickness.
+  // bones not told apart, named the radioulna (a forearm in one piece: at the scan's resolution the two shafts touch,
+  // or they lie too close to part). Two are told apart by where they lie (radius_side_of), else by thickness.
   // A forearm piece lies farther from the girdle's centre (`girdle`) than the humerus's centre, and has an end nearer
   // the humerus's elbow end than the shoulder end: the coracoid, scapula and their fragments touch the humerus at its
   // head.
@@ -668,9 +672,10 @@ class Namer {
       return;
     }
     if (near.size() == 1) {
-      out_.reasons[static_cast<std::size_t>(near[0])] =
-          fmt::format("one piece at {}: radius and ulna not told apart", where);
-      miss_both(fmt::format("one piece at {}, radius and ulna not told apart", where));
+      // Both bones in one piece (or one of them lost): named as the forearm, so that the elbow and the wrist have
+      // their adjacent bone, and never as the radius or the ulna alone.
+      miss_both(fmt::format("one piece at {}, radius and ulna not told apart ({})", where, s + "radioulna"));
+      give(near[0], s + "radioulna", fmt::format("one piece at {}: radius and ulna not told apart", where));
       return;
     }
     // Two fragments (each shorter than half of either bone's proportion of the body): which is which cannot be told

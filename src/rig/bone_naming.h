@@ -14,7 +14,7 @@
 //    mostly dorso-ventral, closest to the sternum; the scapula the piece along the anterior axis closest to the column
 //    and dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the smallest
 //    gaps: humerus, then the forearm (of two pieces the radius the one on the shoulder's side of the forearm while
-//    the elbow is bent, else the thinner), the carpometacarpus,
+//    the elbow is bent, else the thinner; one piece the radioulna, both bones not told apart), the carpometacarpus,
 //    the digits (the major digit beyond the hand's distal end, the alular digit at its wrist end); the leg a chain from
 //    the synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4 from medial
 //    to lateral).

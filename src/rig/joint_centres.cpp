@@ -21,9 +21,10 @@ std::vector<JointSpec> default_joint_table() {
                  {s + "coracoid", s + "scapula"},
                  {},
                  {s + "coracoid", s + "scapula"}});
-    t.push_back(
-        {s + "elbow", JointKind::hinge, {s + "humerus"}, {s + "radius", s + "ulna"}, {s + "coracoid", s + "scapula"}});
-    t.push_back({s + "wrist", JointKind::hinge, {s + "carpometacarpus"}, {s + "radius", s + "ulna"}, {}});
+    // The forearm: radius and ulna, or the one piece holding both (radioulna, rig/bone_naming.h).
+    const std::vector<std::string> forearm = {s + "radius", s + "ulna", s + "radioulna"};
+    t.push_back({s + "elbow", JointKind::hinge, {s + "humerus"}, forearm, {s + "coracoid", s + "scapula"}});
+    t.push_back({s + "wrist", JointKind::hinge, {s + "carpometacarpus"}, forearm, {}});
   }
   return t;
 }
@@ -313,12 +314,24 @@ CentreEstimate axes_crossing(const BoneSeparationResult& sep, const JointSpec& s
   const glm::dvec3 q1 = p1 + t1 * d1, q2 = p2 + t2 * d2;
   e.centre = 0.5 * (q1 + q2);
   const double gap = glm::length(q1 - q2);
-  // The crossing must lie near the bones' ends, not far along an extrapolated axis.
-  double reach = 0.0;
-  for (const SeparatedBone* x : own) reach = std::max(reach, x->length_mm);
-  if (std::abs(t1) > reach + gap) {
-    e.reason = why_not +
-               fmt::format("; the long axes cross {:.1f} mm from the bones' centre, beyond their ends", std::abs(t1));
+  // The crossing must lie near both bones' ends, not far along an extrapolated axis, and the axes must pass closer
+  // than half the shorter bone's length: a fragment's axis points anywhere (the mask alone of the sample phantom's
+  // tucked pose: a 12 mm3 humeral head and a piece holding the distal humerus and forearm gave 86 mm).
+  const auto reach = [](const std::vector<const SeparatedBone*>& bones) {
+    double r = 0.0;
+    for (const SeparatedBone* x : bones) r = std::max(r, x->length_mm);
+    return r;
+  };
+  const double reach_own = reach(own), reach_adj = reach(adj);
+  if (std::abs(t1) > reach_own + gap || std::abs(t2) > reach_adj + gap) {
+    e.reason = why_not + fmt::format("; the long axes cross {:.1f} and {:.1f} mm from the bones' centres, beyond "
+                                     "their ends",
+                                     std::abs(t1), std::abs(t2));
+    return e;
+  }
+  if (gap > 0.5 * std::min(reach_own, reach_adj)) {
+    e.reason = why_not + fmt::format("; the long axes pass {:.1f} mm apart, more than half the shorter bone ({:.1f} mm)",
+                                     gap, std::min(reach_own, reach_adj));
     return e;
   }
   double spread2 = 0.0;

@@ -29,17 +29,6 @@ nlohmann::json estimate_json(const CentreEstimate& e) {
   return j;
 }
 
-// "a+b" names the union of bones a and b, moved as one body (the radius and ulna of a forearm, whose split
-// between them differs between two scans more than their union does).
-std::vector<std::string> link_bones(const std::string& link) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  for (std::size_t p; (p = link.find('+', start)) != std::string::npos; start = p + 1)
-    out.push_back(link.substr(start, p - start));
-  out.push_back(link.substr(start));
-  return out;
-}
-
 // sd (mm) of a registered bone's transform at point p: the translation sd of its centroid and its rotation sd
 // times the lever arm, in quadrature.
 double pose_sd_at(const TrackedBone& bone, const glm::dvec3& p) {
@@ -121,6 +110,7 @@ FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTra
   }
   const TrackedBone& parent = *pose.bone(f.parent_bone);
   const TrackedBone& child = *pose.bone(f.child_bone);
+  f.parent_moved = parent.moved, f.child_moved = child.moved;
   FunctionalJointOptions fo;
   fo.joint = r.joint;
   const glm::dvec3 prior = r.geometric.identifiable ? r.geometric.centre : 0.5 * (parent.centroid + child.centroid);
@@ -173,17 +163,17 @@ FunctionalEstimate functional_estimate(const JointRecord& r, const SecondPoseTra
 // the joint gets a centre that says how uncertain it is along the axis. Unset when a bone is not in the separation.
 std::optional<CentreEstimate> bone_end_prior(const BoneSeparationResult& separation, const FunctionalEstimate& f,
                                              const std::string& joint, double sd_mm) {
-  auto ends = [&](const std::string& link) {
+  auto ends = [&](const std::vector<std::string>& bones) {
     std::vector<glm::dvec3> out;
-    for (const std::string& name : link_bones(link))
+    for (const std::string& name : bones)
       if (const SeparatedBone* b = separation.find(name))
         for (const double half : {-0.5, 0.5}) out.push_back(b->centroid + half * b->length_mm * b->main_axis);
     return out;
   };
   double best = INFINITY;
   glm::dvec3 mid(0.0);
-  for (const glm::dvec3& a : ends(f.parent_bone))
-    for (const glm::dvec3& b : ends(f.child_bone))
+  for (const glm::dvec3& a : ends(f.parent_moved))
+    for (const glm::dvec3& b : ends(f.child_moved))
       if (const double d = glm::length(a - b); d < best) best = d, mid = 0.5 * (a + b);
   if (!std::isfinite(best)) return std::nullopt;
   const glm::dvec3 d = *f.line_direction;

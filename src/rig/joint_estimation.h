@@ -58,6 +58,7 @@ struct FunctionalEstimate {
   bool ran = false;         // false: its bones were not both found in the second scan, or the fit failed
   std::string parent_bone;  // the tracking links moving relative to each other ("" when the chain lacks one)
   std::string child_bone;   // ("l_radius+l_ulna": one body)
+  std::vector<std::string> parent_moved, child_moved;  // the first scan's bones of each (TrackedBone::moved)
   std::string prior;        // what picked the reported point on a line: "geometric centre", ...
   double pose_sd_mm = 0.0;  // the two registrations' sd at the joint, floored, in quadrature
   CentreEstimate estimate;  // the line's point nearest the prior (identifiable false for a line), or a point

@@ -7,6 +7,16 @@
 
 namespace ivorybill::rig {
 
+namespace {
+
+bool is_radioulna_of(const std::string& name, const std::string& truth) {
+  for (const std::string s : {"l_", "r_"})
+    if (name == s + "radioulna") return truth == s + "radius" || truth == s + "ulna";
+  return false;
+}
+
+}  // namespace
+
 nlohmann::json NamingCheck::to_json() const {
   auto list = [](const std::vector<Entry>& entries) {
     nlohmann::json j = nlohmann::json::array();
@@ -64,8 +74,10 @@ NamingCheck check_names_against_truth(const BoneSeparationResult& separation, co
     }
     e.truth = truth_names.at(best_id);
     e.fraction = static_cast<double>(best) / static_cast<double>(total);
-    // "neck" is the name of a neck whose vertebrae could not be separated: right when it is mostly vertebrae.
-    const bool right = e.truth == bone.name || (bone.name == "neck" && e.truth.rfind("cervical_", 0) == 0);
+    // "neck" is the name of a neck whose vertebrae could not be separated: right when it is mostly vertebrae; a
+    // radioulna, of a forearm in one piece: right when it is mostly that side's radius or ulna.
+    const bool right = e.truth == bone.name || (bone.name == "neck" && e.truth.rfind("cervical_", 0) == 0) ||
+                       is_radioulna_of(bone.name, e.truth);
     (right ? check.right : check.wrong).push_back(e);
   }
   return check;

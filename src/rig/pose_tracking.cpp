@@ -39,7 +39,7 @@ std::vector<TrackingLink> default_wing_chain() {
   std::vector<TrackingLink> c = {{{"sternum"}, "", ""}};
   for (const std::string s : {"l_", "r_"}) {
     c.push_back({{s + "humerus"}, "sternum", s + "shoulder"});
-    c.push_back({{s + "radius", s + "ulna"}, s + "humerus", s + "elbow", true});
+    c.push_back({{s + "radius", s + "ulna"}, s + "humerus", s + "elbow", true, {s + "radioulna"}});
     c.push_back({{s + "carpometacarpus"}, s + "radius+" + s + "ulna", s + "wrist", true});
   }
   return c;
@@ -74,6 +74,7 @@ std::string PoseTrackingOptions::validate() const {
 
 nlohmann::json TrackedBone::to_json() const {
   nlohmann::json j = {{"bone", bone},
+                      {"moved", moved},
                       {"ok", ok},
                       {"starts_scored", starts},
                       {"on_found_fraction", on_found_fraction},
@@ -292,23 +293,25 @@ PoseTrackingResult track_bones(const BoneSeparationResult& first, const LabelMap
     }
     std::vector<const SeparatedBone*> parts;
     std::vector<glm::dvec3> source;
-    std::string absent;
+    const auto first_absent = [&](const std::vector<std::string>& bones) {
+      const auto it = std::find_if(bones.begin(), bones.end(), [&](const std::string& b) { return !first.find(b); });
+      return it == bones.end() ? std::string() : *it;
+    };
+    const std::string absent = first_absent(link.bones);
+    const bool instead = !absent.empty() && !link.or_else.empty() && first_absent(link.or_else).empty();
+    if (!absent.empty() && !instead) {
+      t.reason = absent + " not found in the first scan";
+      done(std::move(t));
+      continue;
+    }
     double volume = 0.0;
-    for (const auto& b : link.bones) {
+    t.moved = instead ? link.or_else : link.bones;
+    for (const auto& b : t.moved) {
       const SeparatedBone* sb = first.find(b);
-      if (!sb) {
-        absent = b;
-        break;
-      }
       parts.push_back(sb);
       const auto p = bone_surface_points(first.labels, *sb);
       source.insert(source.end(), p.begin(), p.end());
       t.centroid += sb->volume_mm3 * sb->centroid, volume += sb->volume_mm3;
-    }
-    if (!absent.empty()) {
-      t.reason = absent + " not found in the first scan";
-      done(std::move(t));
-      continue;
     }
     // The torso moves as one body with its rigid companions (those found): a sternum alone is a plate that slides
     // in its own plane onto the coracoids it touches (2.5 mm on the tiny phantom).

@@ -55,6 +55,9 @@ struct TrackingLink {
   // axis (PoseTrackingOptions::min_spin_contrast_voxels), the spin that twists it least relative to its parent
   // is taken instead of whichever the surface happens to favour.
   bool least_twist = false;
+  // Moved instead when a bone of `bones` is not in the first scan and these all are: the radioulna, a forearm
+  // whose radius and ulna are one piece. The link keeps its name.
+  std::vector<std::string> or_else = {};
   std::string name() const;  // the bones joined by '+': "l_radius+l_ulna"
 };
 
@@ -104,7 +107,8 @@ struct PoseTrackingOptions {
 };
 
 struct TrackedBone {
-  std::string bone;  // TrackingLink::name()
+  std::string bone;                // TrackingLink::name()
+  std::vector<std::string> moved;  // the first scan's bones moved as this body (the link's, or its or_else)
   bool ok = false;
   std::string reason;                    // why not
   RigidRegistrationResult registration;  // first scan -> second scan

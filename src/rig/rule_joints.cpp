@@ -188,6 +188,7 @@ class Placer {
     const SeparatedBone* digit = sep_.find(s + "alular_digit");
     const SeparatedBone* hand = sep_.find(s + "carpometacarpus");
     const SeparatedBone* ulna = sep_.find(s + "ulna");
+    if (!ulna) ulna = sep_.find(s + "radioulna");  // a forearm in one piece
     if (!digit || !hand || !ulna) {
       why = fmt::format("{} not found in the bone mask", !digit  ? s + "alular_digit"
                                                          : !hand ? s + "carpometacarpus"

@@ -20,6 +20,7 @@ TEST(BoneAttachment, EachBoneRidesOnTheJointThatTurnsIt) {
   EXPECT_EQ(bone_rig_joint("r_humerus"), "r_arm_turn");
   EXPECT_EQ(bone_rig_joint("l_ulna"), "l_ulna");
   EXPECT_EQ(bone_rig_joint("l_radius"), "l_radius");
+  EXPECT_EQ(bone_rig_joint("l_radioulna"), "l_ulna");  // a forearm in one piece rides on the ulna
   EXPECT_EQ(bone_rig_joint("r_carpometacarpus"), "r_carpometacarpus");
   EXPECT_EQ(bone_rig_joint("l_major_digit"), "l_major_digit");
   EXPECT_EQ(bone_rig_joint("r_alular_digit"), "r_alula");

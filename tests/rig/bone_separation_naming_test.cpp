@@ -229,6 +229,26 @@ TEST(BoneNaming, TheRadiusIsThePieceOnTheShouldersSideOfTheForearmEvenWhenThicke
     }
 }
 
+// A forearm in one piece (the radius and ulna touching along their shafts at the scan's resolution, or fused): the
+// piece at the elbow is the radioulna, never the radius or the ulna alone, and the hand is still found beyond it.
+TEST(BoneNaming, AForearmInOnePieceIsTheRadioulnaAndTheHandLiesBeyondIt) {
+  auto rods = skeleton();
+  const auto radius = rod_named(rods, "l_radius");
+  auto& ulna = *rod_named(rods, "l_ulna");
+  ulna = {"l_radioulna", glm::mix(ulna.a, radius->a, 0.4), glm::mix(ulna.b, radius->b, 0.4), 800};
+  rods.erase(radius);
+  const BoneNaming n = name_rods(rods);
+  for (std::size_t i = 0; i < rods.size(); ++i) EXPECT_EQ(n.names[i], rods[i].name) << n.reasons[i];
+  const Rod& one = *rod_named(rods, "l_radioulna");
+  const std::size_t at = static_cast<std::size_t>(&one - rods.data());
+  EXPECT_NE(n.reasons[at].find("radius and ulna not told apart"), std::string::npos) << n.reasons[at];
+  for (const char* bone : {"l_radius: one piece at the elbow", "l_ulna: one piece at the elbow"})
+    EXPECT_TRUE(std::any_of(n.missing.begin(), n.missing.end(), [&](const std::string& m) {
+      return m.rfind(bone, 0) == 0 && m.find("(l_radioulna)") != std::string::npos;
+    })) << ::testing::PrintToString(n.missing);
+  EXPECT_EQ(n.missing.size(), 2u) << ::testing::PrintToString(n.missing);
+}
+
 // A piece touching the humerus at its head (a coracoid or scapula fragment) is no forearm bone, though it lies
 // farther from the girdle's centre than the humerus's: without the radius at the elbow, it used to be named radius.
 TEST(BoneNaming, APieceAtTheHumeralHeadIsNotTakenForAForearmBone) {

@@ -177,6 +177,24 @@ TEST(JointCentres, HingeEndCapFindsTheCondylesOfAFoldedElbow) {
   EXPECT_NE(none[0].estimate.reason.find("l_radius"), std::string::npos) << none[0].estimate.reason;
 }
 
+// A forearm in one piece (radius and ulna not told apart, named the radioulna) is the elbow's adjacent bone in the
+// default table, as the radius and ulna are.
+TEST(JointCentres, TheDefaultElbowFitsAForearmInOnePiece) {
+  BoneSeparationResult sep =
+      make_separation(folded_elbow, {"l_humerus", "l_radioulna", "l_coracoid"}, 80, 1.0, glm::dvec3(-30.0, 0.0, 0.0));
+  add_bone_features(sep);
+  JointCentreOptions o;
+  const auto table = default_joint_table();
+  const auto elbow = std::find_if(table.begin(), table.end(), [](const JointSpec& j) { return j.joint == "l_elbow"; });
+  ASSERT_NE(elbow, table.end());
+  o.joints = {*elbow};
+  const auto d = geometric_joint_centre_details(sep, o);
+  ASSERT_EQ(d.size(), 1u);
+  ASSERT_TRUE(d[0].estimate.identifiable) << d[0].estimate.reason;
+  EXPECT_EQ(d[0].patch.adjacent_used, std::vector<std::string>{"l_radioulna"});
+  EXPECT_LT(glm::length(d[0].estimate.centre - elbow_centre), 1.0);
+}
+
 // A folded shoulder: the humeral head (radius 4 mm at c) on a shaft of radius 3 mm along +x, 56 mm, and a scapula
 // rod of radius 1.5 mm along the shaft, touching it from the head to mid-shaft, with a coracoid plate at the head.
 // The contact patch holds the shaft beside the scapula; the head's cap toward the girdle holds the head.

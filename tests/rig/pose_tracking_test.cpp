@@ -149,6 +149,28 @@ TEST(PoseTracking, ARoundBoneAtAHingeTakesTheLeastTwistAndAKnobbedOneKeepsItsSpi
   EXPECT_LT(rotation_angle_deg(glm::transpose(truth.rotation) * arm.registration.transform.rotation), 3.0);
 }
 
+// A link whose bones are not in the first scan moves its or_else instead, under its own name: the radioulna of a
+// forearm in one piece stands for the radius and ulna. Here the arm stands in for a missing pair.
+TEST(PoseTracking, ALinkMovesItsOrElseWhenItsBonesAreMissing) {
+  const BoneSeparationResult first = first_scan();
+  const RigidTransform truth = arm_motion();
+  const LabelMap second = grid_of([&](const glm::dvec3& p) { return scene(p, truth) ? 1 : 0; });
+  const std::vector<TrackingLink> c = {{{"sternum"}, "", ""},
+                                       {{"l_radius", "l_ulna"}, "sternum", "l_shoulder", false, {"l_humerus"}}};
+  const PoseTrackingResult r = track_bones(first, second, c, {{"l_shoulder", pivot}}, default_rigid_with_torso(),
+                                           options());
+  const TrackedBone& arm = r.bones.at("l_radius+l_ulna");
+  ASSERT_TRUE(arm.ok) << arm.reason;
+  EXPECT_EQ(arm.moved, std::vector<std::string>{"l_humerus"});
+  EXPECT_EQ(arm.to_json()["moved"], nlohmann::json::array({"l_humerus"}));
+  EXPECT_LT(rotation_angle_deg(glm::transpose(truth.rotation) * arm.registration.transform.rotation), 3.0);
+  // Neither the bones nor the or_else: the first missing bone is named.
+  const std::vector<TrackingLink> neither = {{{"sternum"}, "", ""},
+                                             {{"l_radius", "l_ulna"}, "sternum", "l_shoulder", false, {"l_radioulna"}}};
+  const PoseTrackingResult n = track_bones(first, second, neither, {}, default_rigid_with_torso(), options());
+  EXPECT_EQ(n.bones.at("l_radius+l_ulna").reason, "l_radius not found in the first scan");
+}
+
 TEST(PoseTrackingBadInput, AMissingBoneAndAParentOutOfOrderAreNamed) {
   const BoneSeparationResult first = first_scan();
   const LabelMap second = grid_of([](const glm::dvec3& p) { return scene(p, arm_motion()) ? 1 : 0; });

@@ -126,7 +126,7 @@ std::pair<int, int> named_bones(const rig::BoneSeparationResult& sep) {
   int wing = 0;
   for (const rig::SeparatedBone& b : sep.bones)
     for (const char* side : {"l_", "r_"})
-      for (const char* bone : {"coracoid", "scapula", "humerus", "radius", "ulna", "carpometacarpus"})
+      for (const char* bone : {"coracoid", "scapula", "humerus", "radius", "ulna", "radioulna", "carpometacarpus"})
         wing += b.name == std::string(side) + bone;
   return {wing, sep.named_count()};
 }
@@ -392,7 +392,7 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 14;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 15;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
