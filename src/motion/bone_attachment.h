@@ -5,11 +5,11 @@
 // A bone rides on the rig joint at its proximal end, the one that turns it: l_humerus on l_arm_turn (which
 // carries the humeral long-axis rotation), l_ulna on l_ulna, l_radius on l_radius, l_radioulna (a forearm in one
 // piece) on l_ulna, l_carpometacarpus on l_carpometacarpus, l_major_digit on l_major_digit, l_alular_digit on
-// l_alula, l_coracoid and l_scapula on theirs, furcula on furcula, l_femur on l_hip, l_tibiotarsus on l_knee, l_tarsometatarsus on l_ankle, l_toe_k
-// on l_toe_k, skull on head, cervical_k on neck_k, neck (a column whose vertebrae were not separated) on
-// neck_1, synsacrum on sacrum, pygostyle on pygostyle, sternum and thoracic_spine on root (the trunk).
-// When the cycle lacks that joint (a rig built without the girdle, a cycle of the wing alone) the bone rides
-// on the joint's nearest ancestor in the rig hierarchy (docs/rig.md) that the cycle has.
+// l_alula, l_coracoid and l_scapula on theirs, furcula on furcula, l_femur on l_hip, l_tibiotarsus on l_knee,
+// l_tarsometatarsus on l_ankle, l_toe_k on l_toe_k, skull on head, cervical_k on neck_k, neck (a column whose vertebrae
+// were not separated) on neck_1, synsacrum on sacrum, pygostyle on pygostyle, sternum and thoracic_spine on root (the
+// trunk). When the cycle lacks that joint (a rig built without the girdle, a cycle of the wing alone) the bone rides on
+// the joint's nearest ancestor in the rig hierarchy (docs/rig.md) that the cycle has.
 #pragma once
 
 #include <cstddef>

@@ -104,10 +104,9 @@ class Namer {
   // elbow is no whole forearm (over the phantom family, a 34 mm piece of 0.13 of the body). The scapula is a
   // blade: its volume is at most 0.22 of its length squared (0.12 in the specimen; a humerus along the column 0.39).
   static const std::map<std::string, double>& proportion() {
-    static const std::map<std::string, double> p = {{"humerus", 0.33},         {"radius", 0.35}, {"ulna", 0.36},
-                                                    {"radioulna", 0.36},       {"carpometacarpus", 0.19},
-                                                    {"femur", 0.19},           {"tibiotarsus", 0.29},
-                                                    {"tarsometatarsus", 0.15}};
+    static const std::map<std::string, double> p = {{"humerus", 0.33},     {"radius", 0.35},          {"ulna", 0.36},
+                                                    {"radioulna", 0.36},   {"carpometacarpus", 0.19}, {"femur", 0.19},
+                                                    {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}};
     return p;
   }
   static std::string unsided(const std::string& name) {

@@ -324,14 +324,16 @@ CentreEstimate axes_crossing(const BoneSeparationResult& sep, const JointSpec& s
   };
   const double reach_own = reach(own), reach_adj = reach(adj);
   if (std::abs(t1) > reach_own + gap || std::abs(t2) > reach_adj + gap) {
-    e.reason = why_not + fmt::format("; the long axes cross {:.1f} and {:.1f} mm from the bones' centres, beyond "
-                                     "their ends",
-                                     std::abs(t1), std::abs(t2));
+    e.reason = why_not + fmt::format(
+                             "; the long axes cross {:.1f} and {:.1f} mm from the bones' centres, beyond "
+                             "their ends",
+                             std::abs(t1), std::abs(t2));
     return e;
   }
   if (gap > 0.5 * std::min(reach_own, reach_adj)) {
-    e.reason = why_not + fmt::format("; the long axes pass {:.1f} mm apart, more than half the shorter bone ({:.1f} mm)",
-                                     gap, std::min(reach_own, reach_adj));
+    e.reason =
+        why_not + fmt::format("; the long axes pass {:.1f} mm apart, more than half the shorter bone ({:.1f} mm)", gap,
+                              std::min(reach_own, reach_adj));
     return e;
   }
   double spread2 = 0.0;

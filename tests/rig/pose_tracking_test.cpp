@@ -157,8 +157,8 @@ TEST(PoseTracking, ALinkMovesItsOrElseWhenItsBonesAreMissing) {
   const LabelMap second = grid_of([&](const glm::dvec3& p) { return scene(p, truth) ? 1 : 0; });
   const std::vector<TrackingLink> c = {{{"sternum"}, "", ""},
                                        {{"l_radius", "l_ulna"}, "sternum", "l_shoulder", false, {"l_humerus"}}};
-  const PoseTrackingResult r = track_bones(first, second, c, {{"l_shoulder", pivot}}, default_rigid_with_torso(),
-                                           options());
+  const PoseTrackingResult r =
+      track_bones(first, second, c, {{"l_shoulder", pivot}}, default_rigid_with_torso(), options());
   const TrackedBone& arm = r.bones.at("l_radius+l_ulna");
   ASSERT_TRUE(arm.ok) << arm.reason;
   EXPECT_EQ(arm.moved, std::vector<std::string>{"l_humerus"});
