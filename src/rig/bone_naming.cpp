@@ -19,6 +19,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // 0.4 named 22 more fragments, nearly all wrongly (a tarsometatarsus taken for the tibiotarsus, toes for the
 // tarsometatarsus); 0.6 loses a bone of the sample phantom's spread pose.
 constexpr double kShortest = 0.5;
+// A piece touching the forearm whose axis turns more than this off it is the hand (Namer::hand_off_forearm).
+constexpr double kWristTurnDeg = 30.0;
 
 class Namer {
  public:
@@ -95,18 +97,20 @@ class Namer {
   // "" when piece i's length and build allow it to be bone `name`, else why not. Lengths are fractions of the body
   // length: a limb bone is named only when its piece is at least 0.5 and at most 1.5 times its proportion in a
   // woodpecker (humerus 0.33, radius 0.35, ulna 0.36, carpometacarpus 0.19, femur 0.19, tibiotarsus 0.29,
-  // tarsometatarsus 0.15 of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing bone lengths"): a
-  // shorter piece is a fragment, a longer one holds more than one bone. The humerus, femur, radius and ulna have no
-  // shortest length: their rules take the piece at the shoulder, the largest at the hip and the pieces at the elbow,
-  // and a fragment there is that bone's (the humeral or femoral head, which places the ball joint; a radius broken to
-  // 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5; an olecranon cut off the ulna). The radioulna (both
+  // tarsometatarsus 0.15, major digit 0.10 of the 198 mm skeleton of the bundled specimen; docs/references.md, "Wing
+  // bone lengths"): a shorter piece is a fragment, a longer one holds more than one bone. The humerus, femur, radius,
+  // ulna and major digit have no shortest length: their rules take the piece at the shoulder, the largest at the hip,
+  // the pieces at the elbow and the piece beyond the hand, and a fragment there is that bone's (the humeral or femoral
+  // head, which places the ball joint; a radius broken to 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5;
+  // an olecranon cut off the ulna). The radioulna (both
   // forearm bones in one piece) takes the ulna's proportion and has a shortest length: one fragment alone at the
   // elbow is no whole forearm (over the phantom family, a 34 mm piece of 0.13 of the body). The scapula is a
   // blade: its volume is at most 0.22 of its length squared (0.12 in the specimen; a humerus along the column 0.39).
   static const std::map<std::string, double>& proportion() {
-    static const std::map<std::string, double> p = {{"humerus", 0.33},     {"radius", 0.35},          {"ulna", 0.36},
-                                                    {"radioulna", 0.36},   {"carpometacarpus", 0.19}, {"femur", 0.19},
-                                                    {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}};
+    static const std::map<std::string, double> p = {
+        {"humerus", 0.33},     {"radius", 0.35},          {"ulna", 0.36},
+        {"radioulna", 0.36},   {"carpometacarpus", 0.19}, {"femur", 0.19},
+        {"tibiotarsus", 0.29}, {"tarsometatarsus", 0.15}, {"major_digit", 0.10}};
     return p;
   }
   static std::string unsided(const std::string& name) {
@@ -122,7 +126,8 @@ class Namer {
     const double length = f(i).length_mm, fraction = length / L_;
     if (const auto it = proportion().find(bone); it != proportion().end()) {
       // Bones whose rules take the piece at their joint have no shortest length (see above).
-      const bool any_length = bone == "humerus" || bone == "femur" || bone == "radius" || bone == "ulna";
+      const bool any_length =
+          bone == "humerus" || bone == "femur" || bone == "radius" || bone == "ulna" || bone == "major_digit";
       if (!any_length && fraction < kShortest * it->second)
         return fmt::format("{:.0f} mm long, {:.2f} of the body: a fragment (a {} is at least {:.2f})", length, fraction,
                            bone, kShortest * it->second);
@@ -157,12 +162,27 @@ class Namer {
     // Skull: the most anterior midline piece that is not a speck (0.5 % of the skeleton: the braincase and
     // bill of any bird are far above that; a stray fragment of the bill tip is below).
     if (!taken("skull")) {
-      const int s =
+      const int tip =
           best([&](int i) { return midline(i) && vol(i) >= 0.005 * total_mm3_; }, [&](int i) { return -a(i); });
-      if (s >= 0)
-        give(s, "skull", "most anterior sizeable midline piece");
-      else
+      // A skull in parts (the bill's tip cut from the braincase at a thickness jump): the largest midline piece
+      // touching the most anterior one and lying in the head's end of the body (its front quarter: not the neck and
+      // column, which touch the skull too when the atlas joint shows no gap) is its main part, and the tip joins it.
+      // A head held low and forward puts that part below the sternum, where the sternum's rule would take it (a
+      // phantom family variant's solid bone: a 1610 mm3 braincase 14 mm more ventral than the sternum).
+      int s = tip;
+      for (int i = 0; tip >= 0 && i < static_cast<int>(p_.size()); ++i)
+        if (free(i) && midline(i) && gap(i, tip) < o_.touch_mm && a(i) >= 0.25 * L_ && vol(i) > vol(s)) s = i;
+      if (s < 0) {
         miss("skull", "no midline piece of 0.5 % of the skeleton's volume");
+      } else if (s == tip) {
+        give(s, "skull", "most anterior sizeable midline piece");
+      } else {
+        give(s, "skull", "largest piece touching the most anterior sizeable midline piece");
+        if (at("skull") == s) {
+          out_.part_of[static_cast<std::size_t>(tip)] = "skull";
+          out_.reasons[static_cast<std::size_t>(tip)] = "fragment of skull (its most anterior part, touching it)";
+        }
+      }
     }
     const int skull = at("skull");
     if (!taken("pygostyle")) {
@@ -310,7 +330,10 @@ class Namer {
               return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm &&
                      std::abs(f(i).axis_body.z) >= 0.5;
             },
-            [&](int i) { return gap(i, sternum); });
+            // The nearest long one (a tenth of the body, as the scapula; the sample phantom's is 0.17) before any
+            // short one: a fragment of the sternum touching it (a phantom family variant: 12 mm, 0.05 of the body,
+            // beside the 35 mm coracoid) is nearer. A coracoid in fragments is still found by its nearest.
+            [&](int i) { return gap(i, sternum) + (f(i).length_mm < 0.1 * L_ ? 1e6 : 0.0); });
         if (c >= 0)
           give(c, s + "coracoid", "lateral piece anterior of the sternum nearest to it");
         else
@@ -374,13 +397,27 @@ class Namer {
       const std::vector<int> forearm = forearm_with_fragments(side);
       int cmc = at(s + "carpometacarpus");
       if (cmc < 0 && !forearm.empty()) {
-        // A piece touching the forearm is its fragment, unless a bend cut parted them (the wrist).
-        cmc = best(
-            [&](int i) {
-              return lateral(i) && gap_to(i, forearm) <= g && (gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend);
-            },
-            [&](int i) { return gap_to(i, forearm); });
-        if (cmc >= 0) cmc = metacarpals(cmc, lateral, s + "carpometacarpus");
+        // A piece touching the forearm is its fragment, unless a bend cut parted them or it turns off it at the
+        // wrist (hand_off_forearm). A piece beyond the forearm's end and in line with it (its axis within
+        // kWristTurnDeg of the forearm's) is passed over with its reason: a forearm fragment split off with a gap and
+        // a hand held straight are not told apart. Over the phantom family, every such nearest piece was a forearm
+        // fragment (2-8 deg off), and every hand turned 36-61 deg. A hand folded flat lies beside the forearm.
+        const auto near_wrist = [&](int i) {
+          return lateral(i) && gap_to(i, forearm) <= g &&
+                 (gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend || hand_off_forearm(i, side));
+        };
+        for (int i : ranked(near_wrist, [&](int i) { return gap_to(i, forearm); })) {
+          if (const double turn = forearm_turn_deg(i, side);
+              turn >= 0.0 && turn < kWristTurnDeg && beyond_forearm(i, side)) {
+            out_.reasons[static_cast<std::size_t>(i)] = fmt::format(
+                "nearest piece to the wrist, but beyond the forearm in line with it ({:.0f} deg off its axis): a "
+                "fragment of it or a hand held straight, not told apart",
+                turn);
+            continue;
+          }
+          cmc = metacarpals(i, lateral, s + "carpometacarpus");
+          break;
+        }
         cmc = at(s + "carpometacarpus");
       }
       if (cmc < 0) {
@@ -540,7 +577,9 @@ class Namer {
     for (bool grew = true; grew;) {
       grew = false;
       for (int i = 0; i < static_cast<int>(p_.size()); ++i) {
-        if (!free(i) || !on_side(i, side) || gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend) continue;
+        if (!free(i) || !on_side(i, side) || gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend ||
+            hand_off_forearm(i, side))
+          continue;
         // A fragment is smaller than the bone it would join: a piece larger than both is a bone of its own.
         if (std::all_of(parts.begin(), parts.end(), [&](const auto& kv) { return vol(i) > vol(at(kv.first)); }))
           continue;
@@ -557,6 +596,42 @@ class Namer {
       }
     }
     return forearm;
+  }
+
+  // Piece i, touching the forearm, is the hand rather than a fragment of it: it is long enough to be a whole
+  // carpometacarpus, smaller than the forearm's longest bone, and its axis turns more than kWristTurnDeg off that
+  // bone's. At a joint space below the voxel size the hand touches the forearm's end, and the separation parts them
+  // where the axis turns. A forearm bone's own fragments continue its shaft, and the radius runs beside the ulna: over
+  // the phantom family both lie within 7 deg of the bone they touch; hands at the wrist turn 36-61 deg. The longest
+  // bone, not the nearest: a stub of the ulna at the elbow has no axis to measure against. Smaller, as a hand is than
+  // its forearm: a leg bone beyond a femur the chain took for the ulna (a phantom family variant, true bone mask) is
+  // larger.
+  bool hand_off_forearm(int i, int side) const {
+    const std::string s = side > 0 ? "l_" : "r_";
+    const int longest = longest_forearm_bone(side);
+    if (longest < 0 || fragment_for(i, s + "carpometacarpus") || vol(i) >= vol(longest)) return false;
+    return forearm_turn_deg(i, side) > kWristTurnDeg;
+  }
+  // The named radius, ulna or radioulna that is longest (-1: none): the forearm's axis.
+  int longest_forearm_bone(int side) const {
+    const std::string s = side > 0 ? "l_" : "r_";
+    int longest = -1;
+    for (const char* b : {"radius", "ulna", "radioulna"})
+      if (const int j = at(s + b); j >= 0 && (longest < 0 || f(j).length_mm > f(longest).length_mm)) longest = j;
+    return longest;
+  }
+  // Piece i's centroid lies past an end of the forearm's longest bone, along that bone's axis.
+  bool beyond_forearm(int i, int side) const {
+    const int longest = longest_forearm_bone(side);
+    return longest >= 0 &&
+           std::abs(glm::dot(f(i).body - f(longest).body, f(longest).axis_body)) > 0.5 * f(longest).length_mm;
+  }
+  // The angle (deg, 0-90) between piece i's axis and the forearm's; -1 without a forearm.
+  double forearm_turn_deg(int i, int side) const {
+    const int longest = longest_forearm_bone(side);
+    if (longest < 0) return -1.0;
+    const double c = std::min(1.0, std::abs(glm::dot(f(i).axis_body, f(longest).axis_body)));
+    return std::acos(c) * 180.0 / std::numbers::pi;
   }
 
   // The hand from the piece nearest the wrist: the major and minor metacarpals run side by side, fused only at

@@ -5,19 +5,20 @@
 // Coordinates are body coordinates (anterior, left, dorsal) in mm relative to a point on the midsagittal
 // plane. The rules follow a bird's skeleton (thesis 2.3; the phantom, src/phantom/specimen.cpp):
 //  - midline pieces (centroid within midline_fraction x body length of the plane): the skull is the most
-//    anterior sizeable one, the pygostyle the most posterior; the sternum the most ventral of the large ones; the
-//    furcula the one anterior of the sternum, ventral of the vertebral column and nearer to the sternum than to the
-//    skull; of the two largest dorsal ones the posterior is the synsacrum and the anterior the thoracic spine; the
-//    pieces between the thoracic spine and the skull are the cervical vertebrae, named 1 (posterior) to N only when
-//    there are exactly N of them.
+//    anterior sizeable one (or the largest piece touching it: a skull in parts), the pygostyle the most posterior;
+//    the sternum the most ventral of the large ones; the furcula the one anterior of the sternum, ventral of the
+//    vertebral column and nearer to the sternum than to the skull; of the two largest dorsal ones the posterior is the
+//    synsacrum and the anterior the thoracic spine; the pieces between the thoracic spine and the skull are the
+//    cervical vertebrae, named 1 (posterior) to N only when there are exactly N of them.
 //  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column, its axis
-//    mostly dorso-ventral, closest to the sternum; the scapula the piece along the anterior axis closest to the column
-//    and dorsal of the coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the smallest
-//    gaps: humerus, then the forearm (of two pieces the radius the one on the shoulder's side of the forearm while
-//    the elbow is bent, else the thinner; one piece the radioulna, both bones not told apart), the carpometacarpus,
-//    the digits (the major digit beyond the hand's distal end, the alular digit at its wrist end); the leg a chain from
-//    the synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4 from medial
-//    to lateral).
+//    mostly dorso-ventral, closest to the sternum (a piece a tenth of the body long before a shorter one); the scapula
+//    the piece along the anterior axis closest to the column and dorsal of the coracoid; the wing is a chain outward
+//    from the shoulder (coracoid and scapula) by the smallest gaps: humerus, then the forearm (of two pieces the
+//    radius the one on the shoulder's side of the forearm while the elbow is bent, else the thinner; one piece the
+//    radioulna, both bones not told apart), the carpometacarpus (not a piece beyond the forearm in line with it),
+//    the digits (the major digit beyond the hand's distal end, the alular digit at its wrist end); the leg a chain
+//    from the synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4 from
+//    medial to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
 // missing with that reason rather than guessed from fragments. A limb bone is named only when its piece's length
 // is 0.5 to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
@@ -50,8 +51,9 @@ struct BoneNamingOptions {
   int cervical_count = 5;
   std::vector<std::string> reserved;  // names no rule may give (e.g. a landmark's bone absent from the mask)
   // Pieces closer than this (mm) touch: parts of one connected piece split apart, with no joint gap between.
-  // A piece touching the radius or ulna is a fragment of it (BoneNaming::part_of); the carpometacarpus is
-  // never a piece touching the forearm. So a hand or alula the mask fuses to the forearm's end is taken for
+  // A piece touching the radius or ulna is a fragment of it (BoneNaming::part_of), unless it is a whole
+  // carpometacarpus long and turns off the forearm's axis at the wrist (more than 30 deg): that piece is the hand.
+  // So a hand in line with the forearm, or an alula, that the mask fuses to the forearm's end is taken for
   // forearm, and the hand reported missing beyond it. A free midline piece touching the skull or the sternum
   // is a fragment of it (the braincase split from the bill, the keel from the plate). 0: off.
   double touch_mm = 0.0;

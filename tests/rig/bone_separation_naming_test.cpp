@@ -340,6 +340,103 @@ TEST(BoneNaming, AHandCutFromTheForearmAtABendIsTheHand) {
   EXPECT_EQ(name_of(cut, "l_radius"), "l_radius|");
 }
 
+// A hand touching the forearm's end (a joint space below the voxel size) whose axis turns off the forearm at the wrist
+// is the hand, though no bend cut parted them; a piece as turned but too short for a whole carpometacarpus (an alula,
+// a condyle) is still a forearm fragment, and so is the rods' hand folded flat along the ulna (see above).
+TEST(BoneNaming, AHandTurnedOffTheForearmAtTheWristIsTheHandThoughItTouches) {
+  BoneNamingOptions o;
+  o.touch_mm = 0.3;
+  const auto hand_at_wrist = [&](double length) {
+    auto rods = skeleton();
+    auto ulna = rod_named(rods, "l_ulna");
+    const dvec3 along = glm::normalize(ulna->b - ulna->a), out(0.0, 1.0, 0.0);
+    const double turn = 50.0 * 3.14159265358979 / 180.0;  // the wrist bent 130 deg: the hand's axis 50 deg off
+    auto cmc = rod_named(rods, "l_carpometacarpus");
+    cmc->a = ulna->b;
+    cmc->b = ulna->b + length * (std::cos(turn) * -along + std::sin(turn) * out);
+    cmc->volume = 200.0 * length / 35.0;
+    auto digit = rod_named(rods, "l_major_digit");
+    digit->a = cmc->b + 2.0 * out;
+    digit->b = digit->a + 15.0 * out;
+    const BoneNaming n = name_rods(rods, {}, o);
+    const auto i = static_cast<std::size_t>(cmc - rods.begin());
+    return n.names[i] + "|" + n.part_of[i] + "|" + n.reasons[i];
+  };
+  EXPECT_EQ(hand_at_wrist(35.0).rfind("l_carpometacarpus||", 0), 0u) << hand_at_wrist(35.0);
+  EXPECT_EQ(hand_at_wrist(12.0).rfind("|l_ulna|fragment of l_ulna", 0), 0u) << hand_at_wrist(12.0);
+}
+
+// A piece beyond the forearm's end and in line with it (a distal fragment of the ulna split off with a gap) is nearer
+// to the wrist than the folded hand, which lies beside the forearm: it is passed over with its reason, and the hand
+// is named. Before, the fragment took the hand's name and the wrist was placed on it.
+TEST(BoneNaming, APieceInLineBeyondTheForearmIsNotTakenForTheHand) {
+  auto rods = skeleton();
+  // The hand a few mm clear of the forearm and the alula left out, as in the test above.
+  rods.erase(rod_named(rods, "l_alular_digit"));
+  for (const char* name : {"l_carpometacarpus", "l_major_digit"}) {
+    auto r = rod_named(rods, name);
+    r->a += dvec3(3, 5, 0), r->b += dvec3(3, 5, 0);
+  }
+  const auto ulna = rod_named(rods, "l_ulna");
+  // 20 deg off the ulna's axis and 31 deg off the hand's (so that the alula's rule, within 25 deg of the hand, passes
+  // it).
+  const dvec3 along = glm::normalize(ulna->b - ulna->a);
+  const dvec3 dir = std::cos(0.349) * along + std::sin(0.349) * dvec3(0, 1, 0);
+  rods.push_back({"l_ulna (distal fragment)", ulna->b + 1.0 * dir, ulna->b + 21.0 * dir, 60});
+  const BoneNaming n = name_rods(rods);
+  const auto cmc = static_cast<std::size_t>(rod_named(rods, "l_carpometacarpus") - rods.begin());
+  EXPECT_EQ(n.names[cmc], "l_carpometacarpus") << n.reasons[cmc];
+  EXPECT_EQ(n.names.back(), "") << n.reasons.back();
+  EXPECT_NE(n.reasons.back().find("beyond the forearm in line with it"), std::string::npos) << n.reasons.back();
+}
+
+// A piece beyond the hand longer than any major digit (a forearm bone the chain passed over) is not named the major
+// digit: it says why, and the digit is missing with that reason.
+TEST(BoneNaming, APieceBeyondTheHandTooLongForADigitIsNotTheMajorDigit) {
+  auto rods = skeleton();
+  auto digit = rod_named(rods, "l_major_digit");
+  digit->b = digit->a + 60.0 * glm::normalize(digit->b - digit->a);  // 0.32 of the 190 mm body; a digit is 0.10
+  digit->volume = 400.0;
+  const BoneNaming n = name_rods(rods);
+  const auto i = static_cast<std::size_t>(digit - rods.begin());
+  EXPECT_EQ(n.names[i], "") << n.reasons[i];
+  EXPECT_NE(n.reasons[i].find("more than one bone (a major_digit is at most 0.15)"), std::string::npos) << n.reasons[i];
+  EXPECT_TRUE(std::any_of(n.missing.begin(), n.missing.end(),
+                          [](const std::string& m) { return m.rfind("l_major_digit: piece beyond", 0) == 0; }));
+  EXPECT_EQ(n.names[static_cast<std::size_t>(rod_named(rods, "r_major_digit") - rods.begin())], "r_major_digit");
+}
+
+// A skull in two parts that touch (the bill's tip cut from the braincase), the head held low and forward so that the
+// braincase lies below the sternum: the braincase, the largest part touching the most anterior piece, is the skull,
+// and the sternum's rule (the most ventral large midline piece) no longer takes it.
+TEST(BoneNaming, TheLargestPartOfASkullInPartsIsTheSkullThoughItLiesBelowTheSternum) {
+  auto rods = skeleton();
+  auto skull = rod_named(rods, "skull");
+  *skull = {"skull", {75, 0, -26}, {99, 0, -28}, 1800};
+  rods.push_back({"bill tip", {99, 0, -28}, {112, 0, -30}, 150});
+  BoneNamingOptions o;
+  o.touch_mm = 0.3;
+  const BoneNaming n = name_rods(rods, {}, o);
+  const auto i = static_cast<std::size_t>(rod_named(rods, "skull") - rods.begin());
+  EXPECT_EQ(n.names[i], "skull") << n.reasons[i];
+  EXPECT_NE(n.reasons[i].find("largest piece touching"), std::string::npos) << n.reasons[i];
+  EXPECT_EQ(n.names[static_cast<std::size_t>(rod_named(rods, "sternum") - rods.begin())], "sternum");
+  EXPECT_EQ(n.names.back(), "") << n.reasons.back();
+  EXPECT_EQ(n.part_of.back(), "skull") << n.reasons.back();
+}
+
+// A fragment of the sternum beside it, lateral, anterior of its centre and pointing dorso-ventrally, is too short for
+// a coracoid (a tenth of the body): the coracoid farther along is named, not the fragment.
+TEST(BoneNaming, AShortFragmentAtTheSternumIsNotTheCoracoid) {
+  auto rods = skeleton();
+  // 10 mm (0.05 of the body), nearer to the sternum than the coracoid's foot is
+  rods.push_back({"sternum fragment", {18, 10, -16}, {18.5, 10.2, -26}, 120});
+  const BoneNaming n = name_rods(rods);
+  const auto c = static_cast<std::size_t>(rod_named(rods, "l_coracoid") - rods.begin());
+  EXPECT_EQ(n.names[c], "l_coracoid") << n.reasons[c];
+  EXPECT_EQ(n.names.back(), "") << n.reasons.back();
+}
+
 // A thin braincase split from a thick bill at the thickness jump between them: the bill is the most anterior
 // sizeable piece and names the skull; the braincase is left unnamed. Before, the furcula rule took it (the largest
 // midline piece anterior of the sternum and ventral of the column, which a head held low is); the furcula is

@@ -52,14 +52,15 @@ TEST(PhantomFamilySlow, NoBoneIsNamedAsAnotherOnTrueMasks) {
       for (const auto& m : sep.missing) std::printf("   missing %s\n", m.c_str());
   }
   std::printf("%d named, %d wrong, %d wing long bones named right\n", named, wrong, wing_named);
-  // The target is no wrong name. Measured 2026-12-24: 126 named, 9 wrong (16 before the humerus's condyles, cut
+  // The target is no wrong name. Measured 2026-12-25: 129 named, 8 wrong (9 before a hand touching the forearm and
+  // turned off it at the wrist was the hand rather than a forearm fragment; 16 before the humerus's condyles, cut
   // off at the elbow, joined the humerus instead of taking the ulna's name; 26 before names had to fit the bone's
-  // length, the radius and ulna were told apart by thickness and the column had to be long: docs/rig.md), 35 of the
-  // 48 wing long bones named right (29 before). What is left: a femur taken for the ulna, leg bones merged at knee
-  // or ankle (each leg name shifted by one), a sternum piece taken for the femur, the neck's cut from the thoracic
-  // spine, a digit taken for the hand.
-  EXPECT_LE(wrong, 9);
-  EXPECT_GE(wing_named, 34);
+  // length, the radius and ulna were told apart by thickness and the column had to be long: docs/rig.md), 38 of the
+  // 48 wing long bones named right (35 before, 29 before that). What is left: a femur taken for the ulna, leg bones
+  // merged at knee or ankle (each leg name shifted by one), a sternum piece taken for the femur, the neck's cut from
+  // the thoracic spine.
+  EXPECT_LE(wrong, 8);
+  EXPECT_GE(wing_named, 37);
 }
 
 }  // namespace
