@@ -326,9 +326,11 @@ class Namer {
       } else {
         const int c = best(
             [&](int i) {
-              // A strut from the shoulder down to the sternum: its axis runs mostly dorso-ventral.
+              // A strut from the shoulder down to the sternum: its axis runs mostly dorso-ventral, and it is at most
+              // 1.5 times the sample phantom's 0.17 of the body (a folded forearm reaching past the sternum's front,
+              // 0.30 of the body, took the name on a phantom family variant).
               return lateral(i) && a(i) > a(sternum) && d(i) < column_d && gap(i, sternum) <= 2 * o_.max_joint_gap_mm &&
-                     std::abs(f(i).axis_body.z) >= 0.5;
+                     std::abs(f(i).axis_body.z) >= 0.5 && f(i).length_mm <= 1.5 * 0.17 * L_;
             },
             // The nearest long one (a tenth of the body, as the scapula; the sample phantom's is 0.17) before any
             // short one: a fragment of the sternum touching it (a phantom family variant: 12 mm, 0.05 of the body,

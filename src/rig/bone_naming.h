@@ -11,7 +11,8 @@
 //    synsacrum and the anterior the thoracic spine; the pieces between the thoracic spine and the skull are the
 //    cervical vertebrae, named 1 (posterior) to N only when there are exactly N of them.
 //  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column, its axis
-//    mostly dorso-ventral, closest to the sternum (a piece a tenth of the body long before a shorter one); the scapula
+//    mostly dorso-ventral, at most 0.26 of the body long, closest to the sternum (a piece a tenth of the body long
+//    before a shorter one); the scapula
 //    the piece along the anterior axis closest to the column and dorsal of the coracoid; the wing is a chain outward
 //    from the shoulder (coracoid and scapula) by the smallest gaps: humerus, then the forearm (of two pieces the
 //    radius the one on the shoulder's side of the forearm while the elbow is bent, else the thinner; one piece the

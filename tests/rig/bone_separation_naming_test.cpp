@@ -437,6 +437,17 @@ TEST(BoneNaming, AShortFragmentAtTheSternumIsNotTheCoracoid) {
   EXPECT_EQ(n.names.back(), "") << n.reasons.back();
 }
 
+// A forearm folded down past the sternum's front (56 mm, 0.29 of the body; a coracoid is at most 1.5 x 0.17), lateral
+// and dorso-ventral, nearer to the sternum than the coracoid's foot: it is not the coracoid.
+TEST(BoneNaming, APieceTooLongForACoracoidIsNotTheCoracoid) {
+  auto rods = skeleton();
+  rods.push_back({"folded forearm", {24, 9.6, -18}, {27, 11, 38}, 500});
+  const BoneNaming n = name_rods(rods);
+  const auto c = static_cast<std::size_t>(rod_named(rods, "l_coracoid") - rods.begin());
+  EXPECT_EQ(n.names[c], "l_coracoid") << n.reasons[c];
+  EXPECT_NE(n.names.back(), "l_coracoid");
+}
+
 // A thin braincase split from a thick bill at the thickness jump between them: the bill is the most anterior
 // sizeable piece and names the skull; the braincase is left unnamed. Before, the furcula rule took it (the largest
 // midline piece anterior of the sternum and ventral of the column, which a head held low is); the furcula is
