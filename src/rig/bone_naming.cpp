@@ -102,10 +102,10 @@ class Namer {
   // ulna and major digit have no shortest length: their rules take the piece at the shoulder, the largest at the hip,
   // the pieces at the elbow and the piece beyond the hand, and a fragment there is that bone's (the humeral or femoral
   // head, which places the ball joint; a radius broken to 4.6 mm at 1 mm voxels on the sample phantom's noise seed 5;
-  // an olecranon cut off the ulna). The radioulna (both
-  // forearm bones in one piece) takes the ulna's proportion and has a shortest length: one fragment alone at the
-  // elbow is no whole forearm (over the phantom family, a 34 mm piece of 0.13 of the body). The scapula is a
-  // blade: its volume is at most 0.22 of its length squared (0.12 in the specimen; a humerus along the column 0.39).
+  // an olecranon cut off the ulna). The radioulna (both forearm bones in one piece) takes the ulna's proportion and
+  // has a shortest length: one fragment alone at the elbow is no whole forearm (over the phantom family, a 34 mm piece
+  // of 0.13 of the body). The scapula is a blade: its volume is at most 0.22 of its length squared (0.12 in the
+  // specimen; a humerus along the column 0.39).
   static const std::map<std::string, double>& proportion() {
     static const std::map<std::string, double> p = {
         {"humerus", 0.33},     {"radius", 0.35},          {"ulna", 0.36},
@@ -600,14 +600,14 @@ class Namer {
     return forearm;
   }
 
-  // Piece i, touching the forearm, is the hand rather than a fragment of it: it is long enough to be a whole
-  // carpometacarpus, smaller than the forearm's longest bone, and its axis turns more than kWristTurnDeg off that
-  // bone's. At a joint space below the voxel size the hand touches the forearm's end, and the separation parts them
-  // where the axis turns. A forearm bone's own fragments continue its shaft, and the radius runs beside the ulna: over
-  // the phantom family both lie within 7 deg of the bone they touch; hands at the wrist turn 36-61 deg. The longest
-  // bone, not the nearest: a stub of the ulna at the elbow has no axis to measure against. Smaller, as a hand is than
-  // its forearm: a leg bone beyond a femur the chain took for the ulna (a phantom family variant, true bone mask) is
-  // larger.
+  // Piece i, touching the forearm, is the hand rather than a fragment of it: it is no fragment for a carpometacarpus
+  // (at least half its proportion long), smaller than the forearm's longest bone, and its axis turns more than
+  // kWristTurnDeg off that bone's. At a joint space below the voxel size the hand touches the forearm's end, and the
+  // separation parts them where the axis turns. A forearm bone's own fragments continue its shaft, and the radius runs
+  // beside the ulna: over the phantom family both lie within 7 deg of the bone they touch; hands at the wrist turn
+  // 36-61 deg. The longest bone, not the nearest: a stub of the ulna at the elbow has no axis to measure against.
+  // Smaller, as a hand is than its forearm: a leg bone beyond a femur the chain took for the ulna (a phantom family
+  // variant, true bone mask) is larger.
   bool hand_off_forearm(int i, int side) const {
     const std::string s = side > 0 ? "l_" : "r_";
     const int longest = longest_forearm_bone(side);

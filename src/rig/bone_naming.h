@@ -12,14 +12,13 @@
 //    cervical vertebrae, named 1 (posterior) to N only when there are exactly N of them.
 //  - each side: the coracoid is the piece anterior of the sternum's centre and ventral of the column, its axis
 //    mostly dorso-ventral, at most 0.26 of the body long, closest to the sternum (a piece a tenth of the body long
-//    before a shorter one); the scapula
-//    the piece along the anterior axis closest to the column and dorsal of the coracoid; the wing is a chain outward
-//    from the shoulder (coracoid and scapula) by the smallest gaps: humerus, then the forearm (of two pieces the
-//    radius the one on the shoulder's side of the forearm while the elbow is bent, else the thinner; one piece the
-//    radioulna, both bones not told apart), the carpometacarpus (not a piece beyond the forearm in line with it),
-//    the digits (the major digit beyond the hand's distal end, the alular digit at its wrist end); the leg a chain
-//    from the synsacrum: femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4 from
-//    medial to lateral).
+//    before a shorter one); the scapula the piece along the anterior axis closest to the column and dorsal of the
+//    coracoid; the wing is a chain outward from the shoulder (coracoid and scapula) by the smallest gaps: humerus,
+//    then the forearm (of two pieces the radius the one on the shoulder's side of the forearm while the elbow is bent,
+//    else the thinner; one piece the radioulna, both bones not told apart), the carpometacarpus (a piece touching the
+//    forearm when it turns off it at the wrist; not a piece beyond the forearm in line with it), the digits (the
+//    major digit beyond the hand's distal end, the alular digit at its wrist end); the leg a chain from the synsacrum:
+//    femur, tibiotarsus, tarsometatarsus, toes (the hallux the most posterior, then toes 2-4 from medial to lateral).
 // A chain stops at the first link with no piece within max_joint_gap_mm; the bones beyond are reported
 // missing with that reason rather than guessed from fragments. A limb bone is named only when its piece's length
 // is 0.5 to 1.5 times the bone's proportion of the body in a woodpecker, a scapula only when it is a blade, and
