@@ -21,6 +21,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kShortest = 0.5;
 // A piece touching the forearm whose axis turns more than this off it is the hand (Namer::hand_off_forearm).
 constexpr double kWristTurnDeg = 30.0;
+// The forearm's bones: radius and ulna, or one piece holding both.
+constexpr const char* kForearmBones[] = {"radius", "ulna", "radioulna"};
 
 class Namer {
  public:
@@ -408,9 +410,9 @@ class Namer {
           return lateral(i) && gap_to(i, forearm) <= g &&
                  (gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend || hand_off_forearm(i, side));
         };
+        const int axis = longest_forearm_bone(side);
         for (int i : ranked(near_wrist, [&](int i) { return gap_to(i, forearm); })) {
-          if (const double turn = forearm_turn_deg(i, side);
-              turn >= 0.0 && turn < kWristTurnDeg && beyond_forearm(i, side)) {
+          if (const double turn = axis >= 0 ? axis_angle_deg(i, axis) : 90.0; turn < kWristTurnDeg && beyond(i, axis)) {
             out_.reasons[static_cast<std::size_t>(i)] = fmt::format(
                 "nearest piece to the wrist, but beyond the forearm in line with it ({:.0f} deg off its axis): a "
                 "fragment of it or a hand held straight, not told apart",
@@ -571,7 +573,7 @@ class Namer {
   std::vector<int> forearm_with_fragments(int side) {
     const std::string s = side > 0 ? "l_" : "r_";
     std::map<std::string, std::vector<int>> parts;
-    for (const char* b : {"radius", "ulna", "radioulna"})
+    for (const char* b : kForearmBones)
       if (at(s + b) >= 0) parts[s + b].push_back(at(s + b));
     std::vector<int> forearm;
     for (const auto& [name, set] : parts) forearm.insert(forearm.end(), set.begin(), set.end());
@@ -610,30 +612,25 @@ class Namer {
   // variant, true bone mask) is larger.
   bool hand_off_forearm(int i, int side) const {
     const std::string s = side > 0 ? "l_" : "r_";
-    const int longest = longest_forearm_bone(side);
-    if (longest < 0 || fragment_for(i, s + "carpometacarpus") || vol(i) >= vol(longest)) return false;
-    return forearm_turn_deg(i, side) > kWristTurnDeg;
+    const int axis = longest_forearm_bone(side);
+    return axis >= 0 && !fragment_for(i, s + "carpometacarpus") && vol(i) < vol(axis) &&
+           axis_angle_deg(i, axis) > kWristTurnDeg;
   }
   // The named radius, ulna or radioulna that is longest (-1: none): the forearm's axis.
   int longest_forearm_bone(int side) const {
     const std::string s = side > 0 ? "l_" : "r_";
     int longest = -1;
-    for (const char* b : {"radius", "ulna", "radioulna"})
+    for (const char* b : kForearmBones)
       if (const int j = at(s + b); j >= 0 && (longest < 0 || f(j).length_mm > f(longest).length_mm)) longest = j;
     return longest;
   }
-  // Piece i's centroid lies past an end of the forearm's longest bone, along that bone's axis.
-  bool beyond_forearm(int i, int side) const {
-    const int longest = longest_forearm_bone(side);
-    return longest >= 0 &&
-           std::abs(glm::dot(f(i).body - f(longest).body, f(longest).axis_body)) > 0.5 * f(longest).length_mm;
+  // Piece i's centroid lies past an end of piece j, along j's axis.
+  bool beyond(int i, int j) const {
+    return std::abs(glm::dot(f(i).body - f(j).body, f(j).axis_body)) > 0.5 * f(j).length_mm;
   }
-  // The angle (deg, 0-90) between piece i's axis and the forearm's; -1 without a forearm.
-  double forearm_turn_deg(int i, int side) const {
-    const int longest = longest_forearm_bone(side);
-    if (longest < 0) return -1.0;
-    const double c = std::min(1.0, std::abs(glm::dot(f(i).axis_body, f(longest).axis_body)));
-    return std::acos(c) * 180.0 / std::numbers::pi;
+  // The angle (deg, 0-90) between the axes of pieces i and j.
+  double axis_angle_deg(int i, int j) const {
+    return std::acos(std::min(1.0, std::abs(glm::dot(f(i).axis_body, f(j).axis_body)))) * 180.0 / std::numbers::pi;
   }
 
   // The hand from the piece nearest the wrist: the major and minor metacarpals run side by side, fused only at
