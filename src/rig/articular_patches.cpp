@@ -82,7 +82,7 @@ namespace {
 
 std::vector<glm::dvec3> surface_points_in_box(const LabelMap& labels, std::uint8_t label,
                                               const std::array<std::int64_t, 3>& lo,
-                                              const std::array<std::int64_t, 3>& hi) {
+                                              const std::array<std::int64_t, 3>& hi, std::vector<bool>* cut = nullptr) {
   const ImageGeometry& g = labels.geometry;
   std::vector<glm::dvec3> out;
   if (label == 0) return out;
@@ -97,6 +97,7 @@ std::vector<glm::dvec3> surface_points_in_box(const LabelMap& labels, std::uint8
           const std::int64_t a = i + f[0], b = j + f[1], c = k + f[2];
           const bool inside = a >= 0 && b >= 0 && c >= 0 && a < n[0] && b < n[1] && c < n[2];
           if (inside && labels.at(a, b, c) == label) continue;
+          if (cut) cut->push_back(inside && labels.at(a, b, c) != 0);
           out.push_back(
               g.index_to_physical(glm::dvec3(static_cast<double>(i) + 0.5 * f[0], static_cast<double>(j) + 0.5 * f[1],
                                              static_cast<double>(k) + 0.5 * f[2])));
@@ -107,9 +108,11 @@ std::vector<glm::dvec3> surface_points_in_box(const LabelMap& labels, std::uint8
 
 }  // namespace
 
-std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label) {
+std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label, std::vector<bool>* cut) {
+  if (cut) cut->clear();
   return surface_points_in_box(labels, label, {0, 0, 0},
-                               {labels.geometry.dims[0] - 1, labels.geometry.dims[1] - 1, labels.geometry.dims[2] - 1});
+                               {labels.geometry.dims[0] - 1, labels.geometry.dims[1] - 1, labels.geometry.dims[2] - 1},
+                               cut);
 }
 
 std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, const SeparatedBone& bone) {

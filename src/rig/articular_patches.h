@@ -19,8 +19,11 @@
 namespace ivorybill::rig {
 
 // Face-midpoint surface points (mm LPS) of the voxels labelled `label` in `labels`; faces on the image
-// border count as surface. Empty when no voxel has the label.
-std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label);
+// border count as surface. Empty when no voxel has the label. With `cut`, per point whether its face lies against
+// another bone's label (a cut face) rather than the background: where bones touch without a visible joint space, the
+// separation drew that boundary, and it follows the cut, not the bone.
+std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, std::uint8_t label,
+                                            std::vector<bool>* cut = nullptr);
 // The same for a separated bone, scanning only its bounding box.
 std::vector<glm::dvec3> bone_surface_points(const LabelMap& labels, const SeparatedBone& bone);
 
@@ -47,6 +50,7 @@ struct ArticularPatch {
   std::vector<std::string> bones_used;  // the fitted bones found in the separation
   std::vector<std::string> adjacent_used;
   glm::dvec3 joint_location{0.0};  // mm LPS, when end_radius_mm > 0
+  std::vector<bool> cut;           // an end cap's (joint_centres.h): per point, a cut face (bone_surface_points)
   std::string reason;  // "" when points were found, else what was missing ("l_humerus not found in the bone mask")
   bool found() const { return reason.empty(); }
 };

@@ -164,12 +164,15 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
   double volume = 0.0, length = 0.0;
   const SeparatedBone* largest = own_bones.front();
   std::vector<glm::dvec3> own;
+  std::vector<bool> own_cut;
   for (const SeparatedBone* b : own_bones) {
     centroid += b->volume_mm3 * b->centroid, volume += b->volume_mm3;
     length = std::max(length, b->length_mm);
     if (b->volume_mm3 > largest->volume_mm3) largest = b;
-    const auto p = bone_surface_points(sep.labels, b->label);
+    std::vector<bool> cut;
+    const auto p = bone_surface_points(sep.labels, b->label, &cut);
     own.insert(own.end(), p.begin(), p.end());
+    own_cut.insert(own_cut.end(), cut.begin(), cut.end());
   }
   centroid /= volume;
   const glm::dvec3 axis = glm::normalize(largest->main_axis);
@@ -209,10 +212,34 @@ void end_cap_patch(const BoneSeparationResult& sep, const JointSpec& spec, doubl
     sign = near_hi <= near_lo ? 1.0 : -1.0;
   }
   const double extreme = sign > 0 ? hi : -lo;
-  for (const auto& p : own)
-    if (sign * glm::dot(p - centroid, axis) >= extreme - cap_mm) patch.points.push_back(p);
+  for (std::size_t i = 0; i < own.size(); ++i)
+    if (sign * glm::dot(own[i] - centroid, axis) >= extreme - cap_mm)
+      patch.points.push_back(own[i]), patch.cut.push_back(own_cut[i]);
   patch.joint_location = centroid + sign * extreme * axis;
   if (patch.points.empty()) patch.reason = "no surface point in the end cap of " + names;
+}
+
+// A complete end cap's centre from its free surface alone when its cut faces bias the whole cap's sphere `whole`.
+// Cut faces lie against another bone's label, where the separation parted touching bones: inside the joint's ball or
+// short of it, they follow the cut, not the bone, and pull the sphere (over the phantom family, the shoulders'
+// centres by 0.7 voxel, median, toward the shaft). The free surface's centre is taken when it lies more than twice
+// its sd from the whole cap's; otherwise the whole cap, with more points, stands (a cut along a thin joint space
+// follows the bone). Completeness stays the whole cap's: a cut on one side narrows the free surface's span on
+// complete ends (the bundled sample's left elbow: 134 deg) as on ends cut short.
+void free_surface_centre(JointCentreDetail& d, const SphereFitOptions& so, const SphereFitResult& whole) {
+  std::vector<glm::dvec3> free;
+  for (std::size_t i = 0; i < d.patch.points.size(); ++i)
+    if (!d.patch.cut[i]) free.push_back(d.patch.points[i]);
+  if (free.size() == d.patch.points.size()) return;
+  SphereFitResult f = fit_sphere(free, so);
+  d.fit_report["cut_points"] = d.patch.points.size() - free.size();
+  d.fit_report["free_surface_fit"] = f.to_json();
+  if (!f.estimate.identifiable || !(glm::length(f.estimate.centre - whole.estimate.centre) > 2.0 * f.estimate.sd_mm()))
+    return;
+  f.estimate.joint = d.spec.joint;
+  f.estimate.method = "end_cap_sphere";
+  d.fit_report["centre_from"] = "free_surface_fit";
+  d.estimate = f.estimate;
 }
 
 // A sphere on the end cap of spec's bones (end_cap_patch), within the cap fraction of its kind (ball or hinge);
@@ -256,6 +283,8 @@ void end_cap_fit(const BoneSeparationResult& separation, const JointSpec& spec, 
           "{:.0f} % of the surface points of a closed end of radius {:.1f} mm (at least {:.0f} %): the "
           "bone's end is missing from the mask",
           names, sr.cap_half_angle_deg, min_half_angle_deg, 100.0 * coverage, r, 100.0 * o.end_cap_min_coverage);
+    } else {
+      free_surface_centre(d, so, sr);
     }
   }
   if (!d.estimate.identifiable) d.estimate.covariance = glm::dmat3(unidentified_variance_mm2);

@@ -10,6 +10,8 @@
 //    the honest uncertainty of "somewhere across the condyles". The fit starts from the flexion plane's
 //    normal, main_axis(bone) x main_axis(adjacent), when the bones are not nearly parallel: the shaft
 //    next to the condyles is a cylinder too, along the bone, and a start along it would settle there.
+// An end cap's faces against another bone's label (cut faces, where the separation parted touching bones) can bias
+// its sphere: the centre is its free surface's when the two fits differ by more than twice that one's sd.
 // A joint whose bones are absent, whose patch is empty or whose fit is degenerate gives a CentreEstimate
 // with identifiable == false and the reason ("l_humerus not found in the bone mask"). Units: mm, LPS.
 #pragma once

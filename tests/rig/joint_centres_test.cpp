@@ -230,6 +230,38 @@ TEST(JointCentres, BallEndCapFitsTheHumeralHeadOfAFoldedShoulder) {
   for (const auto& p : cap[0].patch.points) EXPECT_LT(p.x, head_centre.x - 4.0 + 6.5);
 }
 
+// The same shoulder with no joint space: the separation gave the head's pole (the last 1.5 mm toward the coracoid) to
+// the coracoid's piece. The cut face, flat against the coracoid's label, pulls a sphere fitted to the whole cap toward
+// the shaft; the centre comes from the head's free surface.
+int cut_shoulder(const glm::dvec3& p) {
+  const glm::dvec3 q = p - head_centre;
+  if (glm::length(q) <= 4.0 && q.x < -2.5) return 3;  // the head's pole, in the coracoid's piece
+  if (q.x >= -5.5 && q.x <= -2.5 && q.y * q.y + q.z * q.z <= 5.0 * 5.0) return 3;
+  const int label = folded_shoulder(p);
+  return label == 3 ? 0 : label;
+}
+
+TEST(JointCentres, BallEndCapCutIntoBySeparationIsFittedOnItsFreeSurface) {
+  BoneSeparationResult sep =
+      make_separation(cut_shoulder, {"l_humerus", "l_scapula", "l_coracoid"}, 80, 1.0, glm::dvec3(25.0, 0.0, 0.0));
+  add_bone_features(sep);
+  JointCentreOptions o;
+  o.joints = {default_joint_table().front()};
+  const auto cap = geometric_joint_centre_details(sep, o);
+  ASSERT_TRUE(cap[0].estimate.identifiable) << cap[0].estimate.reason;
+  ASSERT_TRUE(cap[0].fit_report.contains("free_surface_fit")) << cap[0].fit_report.dump();
+  EXPECT_EQ(cap[0].fit_report.value("centre_from", ""), "free_surface_fit") << cap[0].fit_report.dump();
+  EXPECT_GT(cap[0].fit_report["cut_points"].get<int>(), 20);
+  const auto& w = cap[0].fit_report["estimate"]["centre_mm"];
+  const glm::dvec3 whole(w[0].get<double>(), w[1].get<double>(), w[2].get<double>());
+  const double err = glm::length(cap[0].estimate.centre - head_centre), whole_err = glm::length(whole - head_centre);
+  std::printf("cut shoulder: free surface %.3f mm (sd %.3f), whole cap %.3f mm\n", err, cap[0].estimate.sd_mm(),
+              whole_err);
+  // Measured: 0.23 mm from the free surface, 0.39 from the whole cap (1 mm voxels).
+  EXPECT_LT(err, 0.3);
+  EXPECT_LT(err, 0.7 * whole_err);
+}
+
 // A wrist whose carpal bones are below the resolution: the forearm (two parallel rods) ends 2.5 mm short of the
 // joint and the hand (a rod at 145 deg to it) starts 2 mm beyond it, with no contact between them. The
 // centre is where the long axes cross.
