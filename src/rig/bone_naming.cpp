@@ -642,11 +642,11 @@ class Namer {
   // axis; digits beyond them. Returns the named piece.
   int metacarpals(int first, const std::function<bool(int)>& lateral, const std::string& name) {
     std::vector<int> group = {first};
-    const double len = std::max(f(first).length_mm, 1e-9), cos_max = std::cos(15.0 * 3.14159265358979323846 / 180.0);
+    const double len = std::max(f(first).length_mm, 1e-9);
     for (int i = 0; i < static_cast<int>(p_.size()); ++i)
       if (i != first && free(i) && lateral(i) && gap(i, first) <= o_.max_joint_gap_mm &&
           std::abs(glm::dot(f(i).body - f(first).body, f(first).axis_body)) <= 0.25 * len &&
-          std::abs(glm::dot(f(i).axis_body, f(first).axis_body)) >= cos_max)
+          axis_angle_deg(i, first) <= 15.0)
         group.push_back(i);
     const int main = *std::max_element(group.begin(), group.end(), [&](int x, int y) { return vol(x) < vol(y); });
     give(main, name,
@@ -695,10 +695,8 @@ class Namer {
         miss(s + "major_digit", fmt::format("no piece within {} mm of the hand's distal end", g));
     }
     if (!taken(s + "alular_digit")) {
-      const double cos_max = std::cos(25.0 * 3.14159265358979323846 / 180.0);
-      const int m =
-          best([&](int i) { return near(i) && t(i) < -0.25 && std::abs(glm::dot(f(i).axis_body, axis)) >= cos_max; },
-               [&](int i) { return gap(i, cmc); });
+      const int m = best([&](int i) { return near(i) && t(i) < -0.25 && axis_angle_deg(i, cmc) <= 25.0; },
+                         [&](int i) { return gap(i, cmc); });
       if (m >= 0)
         give(m, s + "alular_digit", "piece at the wrist end of the hand (carpometacarpus), along it");
       else
