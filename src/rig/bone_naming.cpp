@@ -19,6 +19,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // 0.4 named 22 more fragments, nearly all wrongly (a tarsometatarsus taken for the tibiotarsus, toes for the
 // tarsometatarsus); 0.6 loses a bone of the sample phantom's spread pose.
 constexpr double kShortest = 0.5;
+// A tarsometatarsus's piece is at least this many times as long as broad (Namer::implausible_as).
+constexpr double kRodRatio = 2.2;
 // A piece touching the forearm whose axis turns more than this off it is the hand (Namer::hand_off_forearm).
 constexpr double kWristTurnDeg = 30.0;
 // The forearm's bones: radius and ulna, or one piece holding both.
@@ -137,6 +139,15 @@ class Namer {
         return fmt::format("{:.0f} mm long, {:.2f} of the body: more than one bone (a {} is at most {:.2f})", length,
                            fraction, bone, 1.5 * it->second);
     }
+    // The tarsometatarsus is a rod; the toes, when the separation leaves them one piece without it (the
+    // tarsometatarsus merged into the tibiotarsus's piece, or broken up), spread in a fan about as broad as long.
+    // Over the phantom family's feet the length / breadth of the toes' pieces is 1.6-2.5 (median 1.8) and of the
+    // tarsometatarsi 2.4-8.4, the lowest with toes merged into it.
+    if (bone == "tarsometatarsus" && f(i).breadth_mm > 0.0 && length < kRodRatio * f(i).breadth_mm)
+      return fmt::format(
+          "{:.0f} mm long and {:.0f} mm broad: a fan, not a rod (toes without the tarsometatarsus; a "
+          "tarsometatarsus is at least {} times as long as broad)",
+          length, f(i).breadth_mm, kRodRatio);
     if (bone == "scapula" && vol(i) > 0.22 * length * length)
       return fmt::format(
           "{:.0f} mm3 over {:.0f} mm is no blade (volume / length^2 {:.2f}, a scapula's is at most 0.22)", vol(i),

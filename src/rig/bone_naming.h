@@ -39,6 +39,7 @@ struct PieceFeatures {
   glm::dvec3 body{0.0};       // centroid (anterior, left, dorsal), mm
   glm::dvec3 axis_body{0.0};  // unit main axis in body coordinates (sign arbitrary)
   double length_mm = 0.0;     // extent along the main axis
+  double breadth_mm = 0.0;    // extent along the second principal axis (0: unknown, no shape test)
   std::string fixed_name;     // already named (e.g. by a landmark): kept, and taken out of the rules
   // A part of a limb piece cut where its centreline turns (bend_split.h): it meets its neighbour across the cut at a
   // joint, so it is a bone of its own even where it touches that neighbour (a hand cut from the forearm at the wrist).

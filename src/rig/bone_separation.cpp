@@ -96,6 +96,7 @@ void gather_bone_statistics(const Grid& grid, const std::vector<std::size_t>& or
     b.main_axis = glm::normalize(dvec3(ax.x(), ax.y(), ax.z()));
     // Extent of a uniform rod from its variance (length^2 / 12), never less than a voxel.
     b.length_mm = std::max(min_spacing, std::sqrt(12.0 * std::max(0.0, eig.eigenvalues()(2))));
+    b.breadth_mm = std::max(min_spacing, std::sqrt(12.0 * std::max(0.0, eig.eigenvalues()(1))));
   }
 }
 
@@ -213,7 +214,8 @@ nlohmann::json SeparatedBone::to_json() const {
           {"volume_mm3", volume_mm3},
           {"centroid_mm", v(centroid)},
           {"body_mm", v(body)},
-          {"length_mm", length_mm}};
+          {"length_mm", length_mm},
+          {"breadth_mm", breadth_mm}};
 }
 
 const SeparatedBone* BoneSeparationResult::find(const std::string& name) const {
@@ -888,6 +890,7 @@ BoneNaming name_bones(const std::vector<std::vector<double>>& gap, const std::ve
     features[i].axis_body = {glm::dot(b.main_axis, ax.anterior), glm::dot(b.main_axis, ax.left),
                              glm::dot(b.main_axis, ax.dorsal)};
     features[i].length_mm = b.length_mm;
+    features[i].breadth_mm = b.breadth_mm;
     features[i].cut_at_bend = b.cut_at_bend;
     if (bone_seed[i] >= 0) features[i].fixed_name = placed.seeds[static_cast<std::size_t>(bone_seed[i])].name;
   }

@@ -120,6 +120,7 @@ struct SeparatedBone {
   glm::dvec3 body{0.0};       // centroid in body coordinates (anterior, left, dorsal), mm
   glm::dvec3 main_axis{0.0};  // unit, LPS: direction of largest extent
   double length_mm = 0.0;     // extent along main_axis
+  double breadth_mm = 0.0;    // extent along the second principal axis (a rod's diameter, a fan's spread)
   std::array<std::int64_t, 3> bbox_min{0, 0, 0}, bbox_max{0, 0, 0};  // voxel index in labels, inclusive
   nlohmann::json to_json() const;
 };

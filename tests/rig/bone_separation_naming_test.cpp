@@ -19,6 +19,7 @@ struct Rod {
   std::string name;
   dvec3 a, b;
   double volume;
+  double breadth = 0.0;  // PieceFeatures::breadth_mm (0: no shape test)
 };
 
 std::vector<Rod> skeleton() {
@@ -81,6 +82,7 @@ BoneNaming name_rods(const std::vector<Rod>& rods, const std::map<std::string, s
     f[i].body = 0.5 * (rods[i].a + rods[i].b);
     f[i].axis_body = (rods[i].b - rods[i].a) / len;
     f[i].length_mm = len;
+    f[i].breadth_mm = rods[i].breadth;
     if (auto it = fixed.find(rods[i].name); it != fixed.end()) f[i].fixed_name = it->second;
     f[i].cut_at_bend = cut_at_bend.contains(rods[i].name);
     radius[i] = std::sqrt(rods[i].volume / (3.14159 * len));
@@ -543,13 +545,44 @@ TEST(BoneNaming, AWholeTarsometatarsusIsNotTakenForAFragmentedTibiotarsus) {
   const BoneNaming n = name_rods(rods);
   for (std::size_t i = 0; i < rods.size(); ++i) {
     if (rods[i].name == "l_tarsometatarsus" || rods[i].name.rfind("l_tibiotarsus", 0) == 0 ||
-        rods[i].name.rfind("l_toe", 0) == 0)
+        rods[i].name.rfind("l_toe", 0) == 0) {
       EXPECT_NE(n.names[i], "l_tibiotarsus") << rods[i].name << ": " << n.reasons[i];
-    if (rods[i].name.rfind("l_toe", 0) == 0) EXPECT_NE(n.names[i], "l_tarsometatarsus") << rods[i].name;
+    }
+    if (rods[i].name.rfind("l_toe", 0) == 0) {
+      EXPECT_NE(n.names[i], "l_tarsometatarsus") << rods[i].name;
+    }
   }
   EXPECT_TRUE(std::any_of(n.missing.begin(), n.missing.end(), [](const std::string& m) {
     return m.rfind("l_tibiotarsus: ", 0) == 0;
   })) << ::testing::PrintToString(n.missing);
+}
+
+// Found on the phantom family: the tarsometatarsus merged into the tibiotarsus's piece and toes 2-4 left one
+// piece beyond it, a fan as broad as it is long. That piece is the longest beyond the tibiotarsus, and was named
+// the tarsometatarsus (4 of the family's wrong names); a rod of the same length there still is.
+TEST(BoneNaming, AFanOfToesBeyondTheTibiotarsusIsNotTheTarsometatarsus) {
+  auto rods = skeleton();
+  rods.erase(std::remove_if(rods.begin(), rods.end(),
+                            [](const Rod& r) {
+                              return r.name == "l_tarsometatarsus" || r.name == "l_toe_2" || r.name == "l_toe_3" ||
+                                     r.name == "l_toe_4";
+                            }),
+             rods.end());
+  rod_named(rods, "l_tibiotarsus")->b = {-34, 22, -102};  // 73 mm: tibiotarsus and tarsometatarsus in one piece
+  rods.push_back({"l_toes", {-31, 22, -104}, {-10, 22, -106}, 97, 15.0});
+  const auto named_as = [&](const BoneNaming& n, const std::string& piece) {
+    return n.names[static_cast<std::size_t>(rod_named(rods, piece) - rods.begin())];
+  };
+  const BoneNaming fan = name_rods(rods);
+  EXPECT_EQ(named_as(fan, "l_tibiotarsus"), "l_tibiotarsus");
+  EXPECT_EQ(named_as(fan, "l_toes"), "");
+  EXPECT_TRUE(std::any_of(fan.missing.begin(), fan.missing.end(), [](const std::string& m) {
+    return m.rfind("l_tarsometatarsus: ", 0) == 0 && m.find("a fan, not a rod") != std::string::npos;
+  })) << ::testing::PrintToString(fan.missing);
+  EXPECT_EQ(named_as(fan, "r_tarsometatarsus"), "r_tarsometatarsus");
+
+  rod_named(rods, "l_toes")->breadth = 4.0;  // the same piece as a rod
+  EXPECT_EQ(named_as(name_rods(rods), "l_toes"), "l_tarsometatarsus");
 }
 
 // The hand in two pieces: its major and minor metacarpals side by side, the thin minor one nearer the forearm. The
