@@ -162,6 +162,8 @@ class Registration {
   double residual_variance(const Level& lv, const State& s) const;
   RoundStats round(Level& lv, State& s, bool linear, bool with_covariance);
   bool settled(const Level& lv, const State& a, const State& b) const;
+  double field_cost(Level& lv, const State& s) const;
+  void polish(State& s);
 
   Starts initial_starts(const std::vector<dvec3>& target_vertices, const std::vector<RigidTransform>& given) const;
   void keep_closest_starts(Starts& starts);
@@ -394,6 +396,85 @@ RoundStats Registration::round(Level& lv, State& s, bool linear, bool with_covar
   return st;
 }
 
+// The robust cost of the level's points on the distance field itself at s: the sum of rho(min(d, cap)^2), d
+// each point's distance to the surface, cap max_correspondence_mm. Unlike a round's pairs it has no matches
+// fixed between solves, so it is a continuous function of the pose. Leaves the level's matches at s.
+double Registration::field_cost(Level& lv, const State& s) const {
+  find_matches(lv, s);
+  const double cap = options_.max_correspondence_mm;
+  double c = 0.0;
+  for (double d : lv.dist) {
+    const double e2 = std::pow(std::min(d, cap), 2);
+    if (robust_) {
+      double rho[3];
+      robust_->Evaluate(e2, rho);
+      c += rho[0];
+    } else {
+      c += e2;
+    }
+  }
+  return c;
+}
+
+// Levenberg-Marquardt on field_cost from s until it stops decreasing. The rounds stop where a round moves the
+// points less than the tolerances; in a flat valley of the cost (a long bone's slide along its shaft, a nearly
+// round bone's spin) that is wherever the rounds' path reached, and it hangs on the last bits of the start (a
+// pivot moved by 1e-12 mm turned a humerus by 6 degrees). The valley's minimum does not. Each step's rows are the
+// point-to-point distances to the closest surface points: d(d)/d(w, dt) = ((R l) x u, u), u the unit vector
+// from the closest point to the moved point.
+void Registration::polish(State& s) {
+  Level& lv = fine_;
+  const double cap = options_.max_correspondence_mm;
+  double cost = field_cost(lv, s);
+  double lambda = 1e-3;
+  for (int iter = 0; iter < 100; ++iter) {
+    const Eigen::Matrix3d r = s.rot.toRotationMatrix();
+    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < lv.local.size(); ++i) {
+      const double d = lv.dist[i];
+      if (!(d < cap)) continue;  // capped: no gradient
+      const Eigen::Vector3d rl = r * to_eigen(lv.local[i]);
+      const Eigen::Vector3d x = rl + s.t;
+      Eigen::Vector3d u = x - to_eigen(lv.match[i]);
+      u = d > 1e-9 ? Eigen::Vector3d(u / u.norm()) : to_eigen(lv.normal[i]);
+      double w = 1.0;
+      if (robust_) {
+        double rho[3];
+        robust_->Evaluate(d * d, rho);
+        w = rho[1];
+      }
+      Eigen::Matrix<double, 6, 1> j;
+      j << rl.cross(u), u;
+      a.selfadjointView<Eigen::Lower>().rankUpdate(j, w);
+      g += w * d * j;
+    }
+    a = a.selfadjointView<Eigen::Lower>();
+    bool accepted = false;
+    double next_cost = cost;
+    State next;
+    Eigen::Matrix<double, 6, 1> step;
+    for (int tries = 0; tries < 12 && !accepted; ++tries, lambda *= 4.0) {
+      Eigen::Matrix<double, 6, 6> damped = a;
+      damped.diagonal() += lambda * a.diagonal() + Eigen::Matrix<double, 6, 1>::Constant(1e-12 * a.trace());
+      step = -damped.ldlt().solve(g);
+      if (!step.allFinite()) break;
+      const Eigen::Vector3d w = step.head<3>();
+      next.rot = s.rot;
+      if (w.norm() > 0.0)
+        next.rot = (Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) * s.rot).normalized();
+      next.t = s.t + step.tail<3>();
+      next_cost = field_cost(lv, next);
+      accepted = next_cost < cost;
+    }
+    if (!accepted) break;
+    const double gain = cost - next_cost;
+    s = next, cost = next_cost, lambda = std::max(lambda / 16.0, 1e-9);
+    if (gain <= 1e-12 * cost || (step.head<3>().norm() < 1e-9 && step.tail<3>().norm() < 1e-9)) break;
+  }
+  find_matches(lv, s);
+}
+
 // A round that moves the pose less than the tolerances, or that returns it to where it was two rounds
 // before (the matches flipping between two sets of a staircase surface), has converged.
 // Or, with convergence_displacement_mm, that moves the points by less than that (RMS): the spin of a bone
@@ -500,8 +581,9 @@ std::optional<RigidRegistrationResult> Registration::converge_every_start(Starts
       message = run.message;
       continue;
     }
-    find_matches(fine_, s);
-    const double trunc = truncated_score(fine_);
+    if (options_.polish_on_field) polish(s);
+    const double trunc =
+        options_.polish_on_field ? field_cost(fine_, s) : (find_matches(fine_, s), truncated_score(fine_));
     if ((run.converged && !best_converged) || (run.converged == best_converged && trunc < best_final))
       best_k = static_cast<int>(k), best_converged = run.converged, best_final = trunc, best_state = s,
       best_iterations = run.iterations;
@@ -565,6 +647,7 @@ RigidRegistrationResult Registration::finish(State s, int start, int iterations,
   r.iterations = iterations;
   r.rounds_total = rounds_total_;
   r.starts_pruned = starts_pruned_;
+  if (options_.polish_on_field) polish(s);
   const RoundStats st = round(fine_, s, false, true);
   if (!st.ok) throw SolverError(fmt::format("{} failed in the final round: {}", who_, st.message));
   r.rms_mm = st.rms;

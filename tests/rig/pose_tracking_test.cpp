@@ -131,7 +131,9 @@ TEST(PoseTracking, ARoundBoneAtAHingeTakesTheLeastTwistAndAKnobbedOneKeepsItsSpi
     std::printf("rod: spin contrast %.3f mm, turned %.1f deg\n", rod.spin_contrast_mm, rod.spin_turn_deg);
     EXPECT_FALSE(rod.spin_determined);
     EXPECT_LT(rod.spin_contrast_mm, 0.5);
-    EXPECT_GT(std::abs(rod.spin_turn_deg), 15.0);  // the registration had found the knob's 25 deg
+    // Turned to the least twist (the knobbed arm's spin, below, is kept: exactly 0). How far depends on where the
+    // registration left the free spin: 25 deg before its pose was polished on the distance field, 3.5 deg since.
+    EXPECT_NE(rod.spin_turn_deg, 0.0);
     const glm::dmat3 relative =
         glm::transpose(r.bones.at("sternum").registration.transform.rotation) * rod.registration.transform.rotation;
     EXPECT_LT(rotation_angle_deg(glm::transpose(swing) * relative), 3.0);

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "support/test_support.h"
+#include "surface/voxel_surface.h"
 
 namespace ivorybill::rig {
 namespace {
@@ -175,6 +176,54 @@ TEST(RigidRegistration, ConvergingEveryStartKeepsTheBestFit) {
   bad.starts_kept = 2;
   bad.convergence_displacement_mm = -1.0;
   EXPECT_THROW(register_rigid(source, target, bad), ConfigError);
+}
+
+// The bone of bone_mesh as voxels of 1 mm on a grid offset by `offset` (mm), moved by `motion`: the voxel-face
+// surface two CT scans of one bone give.
+TriMesh voxel_bone(const RigidTransform& motion, const dvec3& offset) {
+  ImageGeometry g;
+  g.dims = {70, 70, 70};
+  g.origin = motion.translation - dvec3(35.0) + offset;
+  const RigidTransform back = motion.inverse();
+  const dvec3 a(20.0, 5.0, 3.5), bump = 17.0 * glm::normalize(dvec3(1.0, 0.25, 0.12));
+  return surface::voxel_set_surface(g, {0, 0, 0}, {69, 69, 69},
+                                    [&](std::int64_t i, std::int64_t j, std::int64_t k, std::size_t) {
+                                      const dvec3 p = back.apply(g.index_to_physical(dvec3(i, j, k)));
+                                      return glm::dot(p / a, p / a) <= 1.0 || glm::length(p - bump) <= 4.0;
+                                    });
+}
+
+// On voxel-face surfaces the rounds that stop on the displacement tolerance stop wherever their path reached, so two
+// starts a few degrees apart end apart; polished on the distance field both reach the cost's minimum.
+TEST(RigidRegistration, PolishingOnTheFieldReachesTheSameMinimumFromDifferentStarts) {
+  const TriMesh target = voxel_bone(truth, dvec3(0.0));
+  const std::vector<dvec3> source = voxel_bone(RigidTransform{}, dvec3(0.31, 0.47, 0.23)).vertices;
+  const dvec3 ends[2] = {{20.0, 0.0, 0.0}, {-20.0, 0.0, 0.0}};
+  auto start = [&](const dvec3& axis) {
+    RigidTransform g = truth;
+    g.rotation = axis_angle_rotation(axis, 4.0 * pi / 180.0) * g.rotation;
+    g.translation += 0.8 * axis;
+    return g;
+  };
+  auto apart = [&](const RigidRegistrationResult& a, const RigidRegistrationResult& b) {
+    double d = 0.0;
+    for (const dvec3& e : ends) d = std::max(d, glm::length(a.transform.apply(e) - b.transform.apply(e)));
+    return d;
+  };
+  RigidRegistrationOptions o;
+  o.convergence_displacement_mm = 0.05;
+  const auto x = register_rigid(source, target, o, start({1, 0, 0}));
+  const auto y = register_rigid(source, target, o, start({0, 0.6, 0.8}));
+  o.polish_on_field = true;
+  const auto px = register_rigid(source, target, o, start({1, 0, 0}));
+  const auto py = register_rigid(source, target, o, start({0, 0.6, 0.8}));
+  double err = 0.0;
+  for (const dvec3& e : ends) err = std::max(err, glm::length(px.transform.apply(e) - truth.apply(e)));
+  std::printf("ends apart: rounds only %.4f mm, polished %.5f mm; polished end error %.4f mm\n", apart(x, y),
+              apart(px, py), err);
+  EXPECT_GT(apart(x, y), 0.02);
+  EXPECT_LT(apart(px, py), 0.1 * apart(x, y));
+  EXPECT_LT(err, 0.3);
 }
 
 // The linearised rounds (Gauss-Newton/IRLS on the 6x6 normal equations) reach the same minimum as a Ceres

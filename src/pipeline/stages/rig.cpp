@@ -392,7 +392,7 @@ nlohmann::json functional_metrics(const rig::JointEstimation& est, const SecondP
 StageDefinition rig_stage() {
   StageDefinition s;
   s.name = "rig";
-  s.version = 18;  // part of the stage's hash: raised when the results change for the same options
+  s.version = 19;  // part of the stage's hash: raised when the results change for the same options
   s.summary =
       "bones separated and named, geometric (and with a second pose functional and combined) joint centres "
       "of the wings, the other joints placed by rules, skeleton rig -> bones.json, joints.json, joints.mrk.json, "
