@@ -187,10 +187,11 @@ std::optional<CentreEstimate> bone_end_prior(const BoneSeparationResult& separat
   return prior;
 }
 
-// Inverse-covariance weighting of the geometric and the functional estimate over the directions each determines,
-// each floored to combine_sd_floor_mm; the bone-end prior joins when the two leave the centre open along a hinge
-// axis. Returns a warning when the inputs disagree, else "".
-std::string combine(JointRecord& r, const BoneSeparationResult& separation, const JointEstimationOptions& options) {
+}  // namespace
+
+// Each input floored to combine_sd_floor_mm before the weighting (joint_estimation.h).
+std::string combine_joint_estimates(JointRecord& r, const BoneSeparationResult& separation,
+                                    const JointEstimationOptions& options) {
   if (!r.functional || !r.functional->ran) {
     r.combined = r.geometric;
     r.combination = {{"inputs", {"geometric"}}};
@@ -201,7 +202,10 @@ std::string combine(JointRecord& r, const BoneSeparationResult& separation, cons
   std::vector<CentreEstimate> inputs = {with_sd_floor(r.geometric, floor_mm), with_sd_floor(f.estimate, floor_mm)};
   std::vector<std::string> names = {"geometric", f.estimate.method};
   CombinedEstimate ce = combine_estimates(inputs, r.joint);
-  if (!ce.estimate.identifiable && f.line_direction && options.hinge_prior_sd_mm > 0.0)
+  // Hinges only: the closest ends of the humerus and the torso are no shoulder (the sternum's end lies tens of mm
+  // from it, and a folded humerus's distal end can be the nearer one: on noise seed 6 that prior put the left
+  // shoulder 24 voxels off with an sd of 3 mm). A ball whose head gave no centre stays a line, reported so.
+  if (!ce.estimate.identifiable && r.kind == JointKind::hinge && f.line_direction && options.hinge_prior_sd_mm > 0.0)
     if (const auto prior = bone_end_prior(separation, f, r.joint, options.hinge_prior_sd_mm)) {
       inputs.push_back(*prior);
       CombinedEstimate with_prior = combine_estimates(inputs, r.joint);
@@ -224,8 +228,6 @@ std::string combine(JointRecord& r, const BoneSeparationResult& separation, cons
   return fmt::format("{}: geometric and functional estimates disagree (chi2 {:.1f} over {} dof)", r.joint, ce.chi2,
                      ce.dof);
 }
-
-}  // namespace
 
 std::string JointEstimationOptions::validate() const {
   if (const std::string p = geometric.validate(); !p.empty()) return p;
@@ -377,7 +379,8 @@ JointEstimation estimate_joints(const BoneSeparationResult& separation, const La
 
   std::vector<CentreEstimate*> combined;
   for (JointRecord& r : out.joints) {
-    if (std::string w = combine(r, separation, options); !w.empty()) out.warnings.push_back(std::move(w));
+    if (std::string w = combine_joint_estimates(r, separation, options); !w.empty())
+      out.warnings.push_back(std::move(w));
     r.combined.joint = r.joint;
     combined.push_back(&r.combined);
   }

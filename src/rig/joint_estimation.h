@@ -142,4 +142,11 @@ JointEstimation estimate_joints(const BoneSeparationResult& separation, const La
                                 const JointEstimationOptions& options = {}, const ProgressCallback& progress = {},
                                 const std::string& second_pose_name = "the second pose");
 
+// Sets r.combined and r.combination from r.geometric and r.functional (estimate_joints calls it for every fitted
+// joint): inverse-covariance weighting over the directions each determines; a hinge whose two estimates leave its
+// centre open along the functional axis also takes the bone-end prior there (hinge_prior_sd_mm), a ball does not.
+// Returns a warning when the inputs disagree, else "".
+std::string combine_joint_estimates(JointRecord& r, const BoneSeparationResult& separation,
+                                    const JointEstimationOptions& options = {});
+
 }  // namespace ivorybill::rig

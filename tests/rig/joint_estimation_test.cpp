@@ -136,6 +136,57 @@ TEST(JointEstimation, ABoneMissingInTheSecondPoseLeavesTheGeometricCentre) {
   EXPECT_TRUE(e.find("r_shoulder")->functional->line_direction);
 }
 
+// A joint whose geometric fit gave no centre and whose two poses give a line (along z through x = 12): a hinge takes
+// its place along the line from the bone-end prior, the midpoint of the bones' closest ends (x = 10 and 15); a ball
+// does not (the closest ends of the humerus and the torso are no shoulder: on noise seed 6 of the sample that put
+// the left shoulder 24 voxels off with an sd of 3 mm) and is reported without a centre, with its reason.
+TEST(JointEstimation, OnlyAHingeTakesTheBoneEndPriorAlongItsFunctionalAxis) {
+  BoneSeparationResult separation;
+  for (const auto& [name, x] : {std::pair<std::string, double>{"parent", 0.0}, {"child", 25.0}}) {
+    SeparatedBone b;
+    b.name = name;
+    b.centroid = {x, 0.0, 0.0};
+    b.main_axis = {1.0, 0.0, 0.0};
+    b.length_mm = 20.0;
+    separation.bones.push_back(b);
+  }
+  JointRecord r;
+  r.joint = "l_elbow";
+  r.geometric.joint = r.joint;
+  r.geometric.method = "end_cap_sphere";
+  r.geometric.reason = "no complete end cap";
+  r.geometric.covariance = glm::dmat3(unidentified_variance_mm2);
+  FunctionalEstimate f;
+  f.ran = true;
+  f.parent_moved = {"parent"};
+  f.child_moved = {"child"};
+  f.line_direction = glm::dvec3(0.0, 0.0, 1.0);
+  f.estimate.joint = r.joint;
+  f.estimate.method = "sara";
+  f.estimate.centre = {12.0, 0.0, 6.0};
+  f.estimate.covariance = glm::dmat3(0.25);
+  f.estimate.covariance[2][2] = unidentified_variance_mm2;
+  r.functional = f;
+
+  r.kind = JointKind::hinge;
+  JointRecord hinge = r;
+  EXPECT_EQ(combine_joint_estimates(hinge, separation), "");
+  ASSERT_TRUE(hinge.combined.identifiable) << hinge.combined.reason;
+  EXPECT_EQ(hinge.combined.method, "combined (functional axis, bone-end prior along it)");
+  EXPECT_EQ(hinge.combination["inputs"], nlohmann::json({"geometric", "sara", "bone-end prior along the axis"}));
+  EXPECT_NEAR(hinge.combined.centre.x, 12.0, 0.01);  // across the line: the line's
+  EXPECT_NEAR(hinge.combined.centre.z, 0.0, 0.01);   // along it: the prior's
+  EXPECT_NEAR(hinge.combined.sd_mm(), 3.0, 0.01);
+
+  r.kind = JointKind::ball;
+  r.joint = r.geometric.joint = r.functional->estimate.joint = "l_shoulder";
+  combine_joint_estimates(r, separation);
+  EXPECT_FALSE(r.combined.identifiable);
+  EXPECT_EQ(r.combined.reason.rfind("l_shoulder: ", 0), 0u) << r.combined.reason;
+  EXPECT_EQ(r.combination["inputs"], nlohmann::json({"geometric", "sara"}));
+  EXPECT_FALSE(r.functional->bone_end_prior);
+}
+
 // The joints placed by rules (rule_joints.h): every bone is there, so every joint is placed, and each says how.
 TEST(JointEstimation, RuleJointsOnTrueBones) {
   const Poses& p = poses();
