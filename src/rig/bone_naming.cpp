@@ -417,21 +417,40 @@ class Namer {
         // kWristTurnDeg of the forearm's) is passed over with its reason: a forearm fragment split off with a gap and
         // a hand held straight are not told apart. Over the phantom family, every such nearest piece was a forearm
         // fragment (2-8 deg off), and every hand turned 36-61 deg. A hand folded flat lies beside the forearm.
+        // A piece too long for any hand (more than 1.5 times its proportion) is a forearm bone's part split off
+        // with a gap (a distal ulna beside a named proximal one): passed over, and the search goes on from it too.
+        std::vector<int> reach = forearm;
         const auto near_wrist = [&](int i) {
-          return lateral(i) && gap_to(i, forearm) <= g &&
+          return lateral(i) && gap_to(i, reach) <= g &&
                  (gap_to(i, forearm) >= o_.touch_mm || f(i).cut_at_bend || hand_off_forearm(i, side));
         };
         const int axis = longest_forearm_bone(side);
-        for (int i : ranked(near_wrist, [&](int i) { return gap_to(i, forearm); })) {
-          if (const double turn = axis >= 0 ? axis_angle_deg(i, axis) : 90.0; turn < kWristTurnDeg && beyond(i, axis)) {
-            out_.reasons[static_cast<std::size_t>(i)] = fmt::format(
-                "nearest piece to the wrist, but beyond the forearm in line with it ({:.0f} deg off its axis): a "
-                "fragment of it or a hand held straight, not told apart",
-                turn);
-            continue;
+        std::vector<int> passed;  // pieces passed over, not looked at again
+        for (bool again = true; again && cmc < 0;) {
+          again = false;
+          for (int i : ranked(near_wrist, [&](int i) { return gap_to(i, reach); })) {
+            if (std::find(passed.begin(), passed.end(), i) != passed.end()) continue;
+            passed.push_back(i);
+            if (const double turn = axis >= 0 ? axis_angle_deg(i, axis) : 90.0;
+                turn < kWristTurnDeg && beyond(i, axis)) {
+              out_.reasons[static_cast<std::size_t>(i)] = fmt::format(
+                  "nearest piece to the wrist, but beyond the forearm in line with it ({:.0f} deg off its axis): a "
+                  "fragment of it or a hand held straight, not told apart",
+                  turn);
+              continue;
+            }
+            if (f(i).length_mm / L_ > 1.5 * proportion().at("carpometacarpus")) {
+              out_.reasons[static_cast<std::size_t>(i)] = fmt::format(
+                  "piece near the wrist {:.0f} mm long, {:.2f} of the body: too long for a hand, a part of the forearm "
+                  "split off; the hand is sought beyond it",
+                  f(i).length_mm, f(i).length_mm / L_);
+              reach.push_back(i);
+              again = true;
+              break;
+            }
+            cmc = metacarpals(i, lateral, s + "carpometacarpus");
+            break;
           }
-          cmc = metacarpals(i, lateral, s + "carpometacarpus");
-          break;
         }
         cmc = at(s + "carpometacarpus");
       }

@@ -557,6 +557,24 @@ TEST(BoneNaming, AWholeTarsometatarsusIsNotTakenForAFragmentedTibiotarsus) {
   })) << ::testing::PrintToString(n.missing);
 }
 
+// A piece nearer the wrist than the hand but far too long for one (0.34 of the body; at most 1.5 x 0.19): on the
+// phantom family such a piece held an ulna's distal half or a merge of fragments, and the wrist was reported missing
+// because it took the hand's turn. It is passed over and the hand found beyond it.
+TEST(BoneNaming, APieceTooLongForAHandIsPassedOverAtTheWrist) {
+  auto rods = skeleton();
+  // Touching the ulna's end as the hand does; first in the list, so that it comes first at the same gap.
+  rods.insert(rods.begin(), {"l_forearm part", {31, 39.6, 4}, {-30, 60, 4}, 300});
+  const BoneNaming n = name_rods(rods);
+  const auto at = [&](const std::string& piece) {
+    return static_cast<std::size_t>(rod_named(rods, piece) - rods.begin());
+  };
+  EXPECT_EQ(n.names[at("l_carpometacarpus")], "l_carpometacarpus") << ::testing::PrintToString(n.missing);
+  EXPECT_EQ(n.names[at("l_forearm part")], "");
+  EXPECT_NE(n.reasons[at("l_forearm part")].find("too long for a hand"), std::string::npos)
+      << n.reasons[at("l_forearm part")];
+  EXPECT_EQ(n.names[at("r_carpometacarpus")], "r_carpometacarpus");
+}
+
 // Found on the phantom family: the tarsometatarsus merged into the tibiotarsus's piece and toes 2-4 left one
 // piece beyond it, a fan as broad as it is long. That piece is the longest beyond the tibiotarsus, and was named
 // the tarsometatarsus (4 of the family's wrong names); a rod of the same length there still is.
