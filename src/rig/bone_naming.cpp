@@ -182,13 +182,22 @@ class Namer {
       // column, which touch the skull too when the atlas joint shows no gap) is its main part, and the tip joins it.
       // A head held low and forward puts that part below the sternum, where the sternum's rule would take it (a
       // phantom family variant's solid bone: a 1610 mm3 braincase 14 mm more ventral than the sternum).
+      // A tip apart from the braincase (a bill's fragment with a gap) is no skull either: the largest midline piece
+      // whose centre lies within a tenth of the body of the tip's is (a phantom family variant: a 97 mm3 piece 4 mm
+      // ahead of the 1166 mm3 skull took its name, and the skull, held low, the sternum's).
       int s = tip;
-      for (int i = 0; tip >= 0 && i < static_cast<int>(p_.size()); ++i)
-        if (free(i) && midline(i) && gap(i, tip) < o_.touch_mm && a(i) >= 0.25 * L_ && vol(i) > vol(s)) s = i;
+      bool touching = false;
+      for (int i = 0; tip >= 0 && i < static_cast<int>(p_.size()); ++i) {
+        if (i == tip || !free(i) || !midline(i) || vol(i) <= vol(s)) continue;
+        const bool touches = gap(i, tip) < o_.touch_mm && a(i) >= 0.25 * L_;
+        if (touches || a(tip) - a(i) <= 0.1 * L_) s = i, touching = touches;
+      }
       if (s < 0) {
         miss("skull", "no midline piece of 0.5 % of the skeleton's volume");
       } else if (s == tip) {
         give(s, "skull", "most anterior sizeable midline piece");
+      } else if (!touching) {
+        give(s, "skull", "largest midline piece near the most anterior sizeable one");
       } else {
         give(s, "skull", "largest piece touching the most anterior sizeable midline piece");
         if (at("skull") == s) {

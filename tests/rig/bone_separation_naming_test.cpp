@@ -411,6 +411,22 @@ TEST(BoneNaming, APieceBeyondTheHandTooLongForADigitIsNotTheMajorDigit) {
 // A skull in two parts that touch (the bill's tip cut from the braincase), the head held low and forward so that the
 // braincase lies below the sternum: the braincase, the largest part touching the most anterior piece, is the skull,
 // and the sternum's rule (the most ventral large midline piece) no longer takes it.
+// Found on the phantom family: a small piece of the bill 4 mm ahead of the skull, not touching it, was the most
+// anterior sizeable midline piece and took the skull's name; the skull, held low, then took the sternum's. The
+// largest midline piece within a tenth of the body of the tip is the skull; the tip, apart from it, is left unnamed.
+TEST(BoneNaming, ABillPieceApartFromTheSkullDoesNotTakeItsName) {
+  auto rods = skeleton();
+  *rod_named(rods, "skull") = {"skull", {75, 0, -26}, {95, 0, -28}, 1800};
+  rods.push_back({"bill tip", {100, 0, -28}, {108, 0, -29}, 110});
+  const BoneNaming n = name_rods(rods);
+  const auto i = static_cast<std::size_t>(rod_named(rods, "skull") - rods.begin());
+  EXPECT_EQ(n.names[i], "skull") << n.reasons[i];
+  EXPECT_EQ(n.reasons[i], "largest midline piece near the most anterior sizeable one");
+  EXPECT_EQ(n.names[static_cast<std::size_t>(rod_named(rods, "sternum") - rods.begin())], "sternum");
+  EXPECT_EQ(n.names.back(), "") << n.reasons.back();
+  EXPECT_EQ(n.part_of.back(), "");
+}
+
 TEST(BoneNaming, TheLargestPartOfASkullInPartsIsTheSkullThoughItLiesBelowTheSternum) {
   auto rods = skeleton();
   auto skull = rod_named(rods, "skull");
