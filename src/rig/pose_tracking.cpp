@@ -58,7 +58,7 @@ RigidRegistrationOptions bone_registration_options(double voxel_mm, double max_r
   ro.min_overlap_fraction = 0.75;
   // Every kept start settled and polished on the distance field, the lowest cost kept: where the rounds alone
   // stopped in a flat valley hung on the last bits of the start (a shoulder centre moved by 1e-12 mm turned the
-  // sample's right humerus by 6 degrees and lost its hand), and the start that the coarse rounds ranked first
+  // sample's right humerus by up to 5 degrees and lost its hand), and the start that the coarse rounds ranked first
   // is not always the one that settles lowest.
   ro.converge_every_start = true;
   ro.polish_on_field = true;

@@ -419,7 +419,7 @@ double Registration::field_cost(Level& lv, const State& s) const {
 // Levenberg-Marquardt on field_cost from s until it stops decreasing. The rounds stop where a round moves the
 // points less than the tolerances; in a flat valley of the cost (a long bone's slide along its shaft, a nearly
 // round bone's spin) that is wherever the rounds' path reached, and it hangs on the last bits of the start (a
-// pivot moved by 1e-12 mm turned a humerus by 6 degrees). The valley's minimum does not. Each step's rows are the
+// pivot moved by 1e-12 mm turned a humerus by up to 5 degrees). The valley's minimum does not. Each step's rows are the
 // point-to-point distances to the closest surface points: d(d)/d(w, dt) = ((R l) x u, u), u the unit vector
 // from the closest point to the moved point.
 void Registration::polish(State& s) {

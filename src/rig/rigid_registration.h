@@ -70,7 +70,8 @@ struct RigidRegistrationOptions {
   // distance wins (costs up to starts_kept times the rounds).
   bool converge_every_start = false;
   // The settled pose refined by Levenberg-Marquardt on the distance field itself (no fixed matches) before the
-  // final round: the minimum of a continuous cost, not where the rounds stopped in a flat valley of it.
+  // final round: the minimum of a continuous cost, not where the rounds stopped in a flat valley of it. With
+  // converge_every_start every start is polished, and the lowest such cost wins.
   bool polish_on_field = false;
   // Rounds solved by the linearised Gauss-Newton/IRLS step (true) or by a Ceres solve each (false: the
   // method before; kept to compare). The final round is a Ceres solve either way.
