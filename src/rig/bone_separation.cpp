@@ -214,6 +214,7 @@ nlohmann::json SeparatedBone::to_json() const {
           {"volume_mm3", volume_mm3},
           {"centroid_mm", v(centroid)},
           {"body_mm", v(body)},
+          {"axis", v(main_axis)},
           {"length_mm", length_mm},
           {"breadth_mm", breadth_mm}};
 }
