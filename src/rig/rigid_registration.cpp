@@ -7,6 +7,7 @@
 #include <numeric>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -39,6 +40,28 @@ struct State {
   Eigen::Quaterniond rot = Eigen::Quaterniond::Identity();
   Eigen::Vector3d t = Eigen::Vector3d::Zero();  // image of the source centroid minus the centroid
 };
+
+using Vector6 = Eigen::Matrix<double, 6, 1>;
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+// s moved by the step (w, dt): R <- exp([w]x) R, t <- t + dt.
+State stepped(const State& s, const Vector6& step) {
+  State next;
+  const Eigen::Vector3d w = step.head<3>();
+  next.rot = s.rot;
+  if (w.norm() > 0.0) next.rot = (Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) * s.rot).normalized();
+  next.t = s.t + step.tail<3>();
+  return next;
+}
+
+// One residual r of weight w into the normal equations (lower triangle of a, and g): its row
+// d r / d(w, dt) = ((R l) x n, n), with R l the turned point and n the residual's unit direction.
+void add_row(Matrix6& a, Vector6& g, const Eigen::Vector3d& rl, const Eigen::Vector3d& n, double r, double w) {
+  Vector6 j;
+  j << rl.cross(n), n;
+  a.selfadjointView<Eigen::Lower>().rankUpdate(j, w);
+  g += w * r * j;
+}
 
 // Source points relative to their centroid and their matches of the last round.
 struct Level {
@@ -155,8 +178,9 @@ class Registration {
   double truncated_score(const Level& lv) const;
   bool paired(const Level& lv, std::size_t i) const;
   double pair_rms(const Level& lv, const State& s, int used) const;
+  std::pair<double, double> robust(double e2) const;
   double robust_cost(const Level& lv, const State& s) const;
-  Eigen::Matrix<double, 6, 1> gauss_newton_step(const Level& lv, const State& s) const;
+  Vector6 gauss_newton_step(const Level& lv, const State& s) const;
   void solve_linear(const Level& lv, State& s) const;
   void solve_ceres(const Level& lv, State& s, int used, bool with_covariance, RoundStats& st) const;
   double residual_variance(const Level& lv, const State& s) const;
@@ -240,6 +264,14 @@ double Registration::pair_rms(const Level& lv, const State& s, int used) const {
   return std::sqrt(s2 / used);
 }
 
+// rho(e2) and rho'(e2) of the robust loss (e2 and 1 without one).
+std::pair<double, double> Registration::robust(double e2) const {
+  if (!robust_) return {e2, 1.0};
+  double rho[3];
+  robust_->Evaluate(e2, rho);
+  return {rho[0], rho[1]};
+}
+
 // The robust point-to-plane cost of the level's pairs at state s: the sum of rho(e^2).
 double Registration::robust_cost(const Level& lv, const State& s) const {
   const Eigen::Matrix3d r = s.rot.toRotationMatrix();
@@ -247,13 +279,7 @@ double Registration::robust_cost(const Level& lv, const State& s) const {
   for (std::size_t i = 0; i < lv.local.size(); ++i) {
     if (!paired(lv, i)) continue;
     const double e = glm::dot(lv.normal[i], to_glm(Eigen::Vector3d(r * to_eigen(lv.local[i]) + s.t)) - lv.match[i]);
-    if (robust_) {
-      double rho[3];
-      robust_->Evaluate(e * e, rho);
-      c += rho[0];
-    } else {
-      c += e * e;
-    }
+    c += robust(e * e).first;
   }
   return c;
 }
@@ -261,25 +287,16 @@ double Registration::robust_cost(const Level& lv, const State& s) const {
 // The Gauss-Newton step (w, dt) from s on the pairs, weighted by rho'(e^2) (IRLS). Row of a pair:
 // d e / d(w, dt) = ((R l) x n, n). A trace-relative damping of 1e-9 keeps the free spin of a body of
 // revolution bounded.
-Eigen::Matrix<double, 6, 1> Registration::gauss_newton_step(const Level& lv, const State& s) const {
+Vector6 Registration::gauss_newton_step(const Level& lv, const State& s) const {
   const Eigen::Matrix3d r = s.rot.toRotationMatrix();
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  Matrix6 a = Matrix6::Zero();
+  Vector6 g = Vector6::Zero();
   for (std::size_t i = 0; i < lv.local.size(); ++i) {
     if (!paired(lv, i)) continue;
     const Eigen::Vector3d rl = r * to_eigen(lv.local[i]);
     const Eigen::Vector3d nn = to_eigen(lv.normal[i]);
     const double e = nn.dot(rl + s.t - to_eigen(lv.match[i]));
-    double w = 1.0;
-    if (robust_) {
-      double rho[3];
-      robust_->Evaluate(e * e, rho);
-      w = rho[1];
-    }
-    Eigen::Matrix<double, 6, 1> j;
-    j << rl.cross(nn), nn;
-    a.selfadjointView<Eigen::Lower>().rankUpdate(j, w);
-    g += w * e * j;
+    add_row(a, g, rl, nn, e, robust(e * e).second);
   }
   a = a.selfadjointView<Eigen::Lower>();
   a.diagonal().array() += 1e-9 * std::max(a.trace(), 1.0);
@@ -291,17 +308,13 @@ Eigen::Matrix<double, 6, 1> Registration::gauss_newton_step(const Level& lv, con
 void Registration::solve_linear(const Level& lv, State& s) const {
   double current = robust_cost(lv, s);
   for (int iter = 0; iter < 10; ++iter) {
-    const Eigen::Matrix<double, 6, 1> step = gauss_newton_step(lv, s);
+    const Vector6 step = gauss_newton_step(lv, s);
     if (!step.allFinite()) break;
     double f = 1.0;
     State next;
     double c = current;
     for (int half = 0; half < 8; ++half, f *= 0.5) {
-      const Eigen::Vector3d w = f * step.head<3>();
-      next.rot = s.rot;
-      if (w.norm() > 0.0)
-        next.rot = (Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) * s.rot).normalized();
-      next.t = s.t + f * step.tail<3>();
+      next = stepped(s, f * step);
       c = robust_cost(lv, next);
       if (c <= current) break;
     }
@@ -403,16 +416,7 @@ double Registration::field_cost(Level& lv, const State& s) const {
   find_matches(lv, s);
   const double cap = options_.max_correspondence_mm;
   double c = 0.0;
-  for (double d : lv.dist) {
-    const double e2 = std::pow(std::min(d, cap), 2);
-    if (robust_) {
-      double rho[3];
-      robust_->Evaluate(e2, rho);
-      c += rho[0];
-    } else {
-      c += e2;
-    }
-  }
+  for (double d : lv.dist) c += robust(std::pow(std::min(d, cap), 2)).first;
   return c;
 }
 
@@ -429,41 +433,26 @@ void Registration::polish(State& s) {
   double lambda = 1e-3;
   for (int iter = 0; iter < 100; ++iter) {
     const Eigen::Matrix3d r = s.rot.toRotationMatrix();
-    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    Matrix6 a = Matrix6::Zero();
+    Vector6 g = Vector6::Zero();
     for (std::size_t i = 0; i < lv.local.size(); ++i) {
       const double d = lv.dist[i];
       if (!(d < cap)) continue;  // capped: no gradient
       const Eigen::Vector3d rl = r * to_eigen(lv.local[i]);
-      const Eigen::Vector3d x = rl + s.t;
-      Eigen::Vector3d u = x - to_eigen(lv.match[i]);
-      u = d > 1e-9 ? Eigen::Vector3d(u / u.norm()) : to_eigen(lv.normal[i]);
-      double w = 1.0;
-      if (robust_) {
-        double rho[3];
-        robust_->Evaluate(d * d, rho);
-        w = rho[1];
-      }
-      Eigen::Matrix<double, 6, 1> j;
-      j << rl.cross(u), u;
-      a.selfadjointView<Eigen::Lower>().rankUpdate(j, w);
-      g += w * d * j;
+      const Eigen::Vector3d u = rl + s.t - to_eigen(lv.match[i]);
+      add_row(a, g, rl, d > 1e-9 ? Eigen::Vector3d(u / u.norm()) : to_eigen(lv.normal[i]), d, robust(d * d).second);
     }
     a = a.selfadjointView<Eigen::Lower>();
     bool accepted = false;
     double next_cost = cost;
     State next;
-    Eigen::Matrix<double, 6, 1> step;
+    Vector6 step;
     for (int tries = 0; tries < 12 && !accepted; ++tries, lambda *= 4.0) {
-      Eigen::Matrix<double, 6, 6> damped = a;
-      damped.diagonal() += lambda * a.diagonal() + Eigen::Matrix<double, 6, 1>::Constant(1e-12 * a.trace());
+      Matrix6 damped = a;
+      damped.diagonal() += lambda * a.diagonal() + Vector6::Constant(1e-12 * a.trace());
       step = -damped.ldlt().solve(g);
       if (!step.allFinite()) break;
-      const Eigen::Vector3d w = step.head<3>();
-      next.rot = s.rot;
-      if (w.norm() > 0.0)
-        next.rot = (Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) * s.rot).normalized();
-      next.t = s.t + step.tail<3>();
+      next = stepped(s, step);
       next_cost = field_cost(lv, next);
       accepted = next_cost < cost;
     }

@@ -408,9 +408,6 @@ TEST(BoneNaming, APieceBeyondTheHandTooLongForADigitIsNotTheMajorDigit) {
   EXPECT_EQ(n.names[static_cast<std::size_t>(rod_named(rods, "r_major_digit") - rods.begin())], "r_major_digit");
 }
 
-// A skull in two parts that touch (the bill's tip cut from the braincase), the head held low and forward so that the
-// braincase lies below the sternum: the braincase, the largest part touching the most anterior piece, is the skull,
-// and the sternum's rule (the most ventral large midline piece) no longer takes it.
 // Found on the phantom family: a small piece of the bill 4 mm ahead of the skull, not touching it, was the most
 // anterior sizeable midline piece and took the skull's name; the skull, held low, then took the sternum's. The
 // largest midline piece within a tenth of the body of the tip is the skull; the tip, apart from it, is left unnamed.
@@ -427,6 +424,9 @@ TEST(BoneNaming, ABillPieceApartFromTheSkullDoesNotTakeItsName) {
   EXPECT_EQ(n.part_of.back(), "");
 }
 
+// A skull in two parts that touch (the bill's tip cut from the braincase), the head held low and forward so that the
+// braincase lies below the sternum: the braincase, the largest part touching the most anterior piece, is the skull,
+// and the sternum's rule (the most ventral large midline piece) no longer takes it.
 TEST(BoneNaming, TheLargestPartOfASkullInPartsIsTheSkullThoughItLiesBelowTheSternum) {
   auto rods = skeleton();
   auto skull = rod_named(rods, "skull");
@@ -574,8 +574,8 @@ TEST(BoneNaming, AWholeTarsometatarsusIsNotTakenForAFragmentedTibiotarsus) {
 }
 
 // A piece nearer the wrist than the hand but far too long for one (0.34 of the body; at most 1.5 x 0.19): on the
-// phantom family such a piece held an ulna's distal half or a merge of fragments, and the wrist was reported missing
-// because it took the hand's turn. It is passed over and the hand found beyond it.
+// phantom family such a piece held an ulna's distal half or a merge of fragments; it was taken for the hand, refused as
+// more than one bone, and the wrist reported missing. It is passed over and the hand found beyond it.
 TEST(BoneNaming, APieceTooLongForAHandIsPassedOverAtTheWrist) {
   auto rods = skeleton();
   // Touching the ulna's end as the hand does; first in the list, so that it comes first at the same gap.
