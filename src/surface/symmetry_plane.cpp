@@ -29,7 +29,11 @@ constexpr double kSameCandidateDeg = 2.0;
 // Starts: the best kRefinedStarts of the scored normals that lie kStartSeparationDeg apart, from
 // kSphereDirections directions over the hemisphere and the principal axes; the pattern search starts with
 // steps of kSearchStartDeg and kSearchOffsetFraction of the diagonal and stops below kSearchStopDeg.
-constexpr int kRefinedStarts = 4;
+// Eight: with one wing raised 70 deg, the start score (best third of the samples) can rank the true plane's start
+// below four others. On the sample phantom with the humerus's metaphysis (2026-12-25, not yet in the phantom) the
+// best of four ended 35 deg off; eight found the plane. The symmetry stage takes 2.9 s on the bundled sample
+// instead of 2.5 s, its plane unchanged.
+constexpr int kRefinedStarts = 8;
 constexpr double kStartSeparationDeg = 15.0;
 // The start score is the mean mirror distance of the best third of the samples (by weight): a least-
 // trimmed-squares-like score (Rousseeuw 1984, "Least median of squares regression", JASA 79) that a plane
